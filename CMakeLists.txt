@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.25)
+project(wts VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Where To Start? Transferring simple skills to complex environments")
+
+# ---- build settings -------------------------------------------------------------------------------
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+# RelWithDebInfo keeps asserts off and optimises like Release (-O2); debug info is cheap and helps gdb.
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1 -DNDEBUG")
+
+option(WTS_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(WTS_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(WTS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(WTS_USE_CCACHE "Use ccache when it is installed" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM AND WTS_USE_CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  message(STATUS "wts: using ccache ${CCACHE_PROGRAM}")
+endif()
+
+if(WTS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
+include(cmake/WtsDependencies.cmake)
+
+# Every target finds headers as "geometry/mesh.h" etc. from the repository root.
+add_library(wts_warnings INTERFACE)
+target_compile_options(wts_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+
+add_subdirectory(geometry)
+add_subdirectory(experiments)
+
+if(WTS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(WTS_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

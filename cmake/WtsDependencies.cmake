@@ -1,0 +1,23 @@
+# Finds the third-party libraries the wts targets link, with the Debian 12 gotchas handled
+# (see docs/dependencies.md): un-namespaced embree/octomap/fcl/yaml-cpp targets are wrapped in wts:: aliases.
+find_package(Eigen3 3.4 REQUIRED CONFIG)
+find_package(CGAL REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(octomap REQUIRED)
+find_package(fcl 0.7 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(PNG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
+
+if(NOT TARGET wts::embree)
+  add_library(wts_embree INTERFACE)
+  target_link_libraries(wts_embree INTERFACE embree)
+  add_library(wts::embree ALIAS wts_embree)
+  add_library(wts_octomap INTERFACE)
+  target_include_directories(wts_octomap SYSTEM INTERFACE ${OCTOMAP_INCLUDE_DIRS})
+  target_link_libraries(wts_octomap INTERFACE octomap octomath)
+  add_library(wts::octomap ALIAS wts_octomap)
+endif()

@@ -1,0 +1,193 @@
+// wts scene --env N --seed S --out DIR [--width W --height H --noise MODEL --task grasp|place]
+// Generates a scene, observes it with the head camera and writes (each file atomically, summary.json last):
+//   scene.json + meshes/    the scene (LoadScene reads it back)
+//   head_depth.png          16-bit depth in millimetres (0 = no return), after noise
+//   head_segments.png       16-bit segment ids (0 = none; see summary.json "segments"), after distortion
+//   head_segments_color.png the same, coloured by role, for people
+//   cloud.ply               fused, down-sampled segmented cloud (x y z label segment)
+//   cuboids.json            the known obstacles: table + one box per obstacle / structure board
+//   occupancy.bt            OctoMap occupancy (free space carved from the camera)
+//   summary.json            counts and timings
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "experiments/commands.h"
+#include "geometry/camera.h"
+#include "geometry/cloud_io.h"
+#include "geometry/error.h"
+#include "geometry/file_io.h"
+#include "geometry/observation.h"
+#include "geometry/raycaster.h"
+#include "geometry/rng.h"
+#include "geometry/scene.h"
+
+namespace wts::cli {
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+struct SceneArgs {
+  int env = 1;
+  uint64_t seed = 0;
+  std::string out;
+  int width = 640, height = 480;
+  std::string noise = "kinect";
+  std::string task = "grasp";
+  double voxel = 0.005;
+  double occupancy_resolution = 0.01;
+  int threads = 0;
+};
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Creates DIR and proves it writable before any work is done, so a bad --out fails fast and cleanly.
+void PrepareOutput(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) throw IoError("--out " + dir.string() + ": cannot create folder" + (ec ? ": " + ec.message() : ""));
+  WriteFileAtomic(dir / ".write_test", "");
+  fs::remove(dir / ".write_test", ec);
+}
+
+// Colours by role (table grey, target green, structure brown, obstacles in varying blues) for people.
+std::vector<uint8_t> ColourSegments(const DepthImage& image, const std::vector<SegmentInfo>& segments) {
+  std::vector<uint8_t> rgb(image.segment.size() * 3, 0);
+  for (size_t i = 0; i < image.segment.size(); ++i) {
+    const uint16_t s = image.segment[i];
+    if (s == 0 || s > segments.size()) continue;
+    uint8_t c[3] = {0, 0, 0};
+    switch (segments[s - 1].role) {
+      case Role::Table: c[0] = c[1] = c[2] = 150; break;
+      case Role::Target: c[0] = 40; c[1] = 200; c[2] = 60; break;
+      case Role::Structure: c[0] = 150; c[1] = 100; c[2] = 50 + 20 * (segments[s - 1].part % 5); break;
+      case Role::Obstacle: {
+        const uint64_t h = Mix64(static_cast<uint64_t>(s));
+        c[0] = 30 + h % 60; c[1] = 60 + (h >> 8) % 100; c[2] = 160 + (h >> 16) % 90;
+        break;
+      }
+    }
+    for (int k = 0; k < 3; ++k) rgb[3 * i + k] = c[k];
+  }
+  return rgb;
+}
+
+Json PoseJson(const Isometry3& X) {
+  const Eigen::Quaterniond q(X.linear());
+  return Json{{"xyz", {X.translation().x(), X.translation().y(), X.translation().z()}},
+              {"quat_wxyz", {q.w(), q.x(), q.y(), q.z()}}};
+}
+
+void RunScene(const SceneArgs& a) {
+  EnvSpec spec;
+  spec.type = a.env;
+  spec.task = ParseTask(a.task);
+  std::string why;
+  if (!spec.IsValid(&why)) throw InputError("--env: " + why);
+  const DepthCamera head = HeadCamera(a.width, a.height);  // throws InputError for a bad resolution
+  ObserveOptions options;
+  options.noise.model = ParseNoiseModel(a.noise);
+  if (!(a.voxel >= 0 && a.voxel < 0.1)) throw InputError("--voxel " + std::to_string(a.voxel) + ": expected 0..0.1 m");
+  if (!(a.occupancy_resolution > 0.001 && a.occupancy_resolution < 0.5))
+    throw InputError("--occupancy-resolution " + std::to_string(a.occupancy_resolution) + ": expected 0.001..0.5 m");
+  options.voxel = a.voxel;
+  options.occupancy.resolution = a.occupancy_resolution;
+  options.occupancy.downsample = a.occupancy_resolution;
+  options.threads = a.threads;
+  const fs::path dir(a.out);
+  PrepareOutput(dir);
+  fs::remove(dir / "summary.json");  // an old summary must not vouch for a new, partial run
+
+  auto t0 = std::chrono::steady_clock::now();
+  const Scene scene = GenerateScene(spec, a.seed);
+  const double generate_ms = MsSince(t0);
+  SaveScene(scene, dir);
+
+  t0 = std::chrono::steady_clock::now();
+  const Raycaster raycaster(scene);
+  const double build_ms = MsSince(t0);
+  const Observation obs = Observe(raycaster, {head}, options, StreamKey({a.seed, 0x0B5E, static_cast<uint64_t>(a.env)}));
+  const DepthImage& image = obs.views[0].image;
+
+  std::vector<uint16_t> depth_mm(image.depth.size());
+  for (size_t i = 0; i < depth_mm.size(); ++i)
+    depth_mm[i] = static_cast<uint16_t>(std::lround(std::min(65.535f, std::max(0.0f, image.depth[i])) * 1000.0f));
+  WritePng16(dir / "head_depth.png", image.width, image.height, depth_mm);
+  WritePng16(dir / "head_segments.png", image.width, image.height, image.segment);
+  WritePngRgb(dir / "head_segments_color.png", image.width, image.height, ColourSegments(image, raycaster.Segments()));
+  WriteCloudPly(obs.cloud, dir / "cloud.ply");
+
+  Json cuboids = Json::array();
+  for (const Cuboid& c : obs.cuboids)
+    cuboids.push_back({{"label", ToString(c.label)}, {"segment", c.segment}, {"pose", PoseJson(c.X_WB)},
+                       {"half_extents", {c.half_extents.x(), c.half_extents.y(), c.half_extents.z()}}});
+  WriteFileAtomic(dir / "cuboids.json", Json{{"frame", "world"}, {"cuboids", cuboids}}.dump(1) + "\n");
+  WriteOccupancy(*obs.occupancy, (dir / "occupancy.bt").string());
+
+  Json segments = Json::array();
+  for (size_t s = 0; s < raycaster.Segments().size(); ++s) {
+    const SegmentInfo& info = raycaster.Segments()[s];
+    segments.push_back({{"id", s + 1}, {"object", scene.objects[info.object].name}, {"part", info.part},
+                        {"role", ToString(info.role)}});
+  }
+  const size_t target_px = std::count_if(image.segment.begin(), image.segment.end(), [&](uint16_t s) {
+    return s > 0 && raycaster.Segments()[s - 1].role == Role::Target;
+  });
+  Json summary{{"env", a.env},
+               {"seed", a.seed},
+               {"task", a.task},
+               {"noise", a.noise},
+               {"width", a.width},
+               {"height", a.height},
+               {"objects", scene.objects.size()},
+               {"obstacles", std::count_if(scene.objects.begin(), scene.objects.end(),
+                                           [](const SceneObject& o) { return o.role == Role::Obstacle; })},
+               {"target_kind", scene.Target().kind},
+               {"triangles", raycaster.NumTriangles()},
+               {"target_pixels", target_px},
+               {"points", obs.cloud.Size()},
+               {"target_points", obs.cloud.Count(Role::Target)},
+               {"obstacle_points", obs.cloud.Count(Role::Obstacle)},
+               {"structure_points", obs.cloud.Count(Role::Structure)},
+               {"table_points", obs.cloud.Count(Role::Table)},
+               {"cuboids", obs.cuboids.size()},
+               {"occupancy_leaves", obs.occupancy->getNumLeafNodes()},
+               {"generate_ms", generate_ms},
+               {"raycaster_build_ms", build_ms},
+               {"render_ms", obs.render_ms},
+               {"noise_ms", obs.noise_ms},
+               {"cloud_ms", obs.cloud_ms},
+               {"cuboid_ms", obs.cuboid_ms},
+               {"occupancy_ms", obs.occupancy_ms},
+               {"segments", segments}};
+  WriteFileAtomic(dir / "summary.json", summary.dump(1) + "\n");
+  std::printf("wts scene: env %d seed %llu (%s): %zu objects, target %s with %zu px / %zu points, render %.1f ms -> %s\n",
+              a.env, static_cast<unsigned long long>(a.seed), a.task.c_str(), scene.objects.size(),
+              scene.Target().kind.c_str(), target_px, obs.cloud.Count(Role::Target), obs.render_ms, dir.c_str());
+}
+
+}  // namespace
+
+Runner AddSceneCommand(CLI::App& app) {
+  auto args = std::make_shared<SceneArgs>();
+  CLI::App* cmd = app.add_subcommand("scene", "generate a scene, observe it with the head camera, write its files");
+  cmd->add_option("--env", args->env, "environment type 1..6")->required();
+  cmd->add_option("--seed", args->seed, "scene seed")->capture_default_str();
+  cmd->add_option("--out", args->out, "output folder")->required();
+  cmd->add_option("--width", args->width, "head camera width in pixels")->capture_default_str();
+  cmd->add_option("--height", args->height, "head camera height in pixels")->capture_default_str();
+  cmd->add_option("--noise", args->noise, "depth noise: none|gaussian|stereo|kinect")->capture_default_str();
+  cmd->add_option("--task", args->task, "grasp (target object) or place (target container)")->capture_default_str();
+  cmd->add_option("--voxel", args->voxel, "cloud down-sampling voxel (m, 0 = none)")->capture_default_str();
+  cmd->add_option("--occupancy-resolution", args->occupancy_resolution, "OctoMap resolution (m)")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "ray casting threads (0 = all cores)")->capture_default_str();
+  return [args] { RunScene(*args); };
+}
+
+}  // namespace wts::cli

@@ -1,0 +1,48 @@
+#pragma once
+// Embree 3 ray caster, built once per scene (Model/Data split: the committed Embree scene is shared and
+// read-only; each render call keeps its own ray packets). Renders z-depth and a per-pixel segment id in
+// coherent 4x4 packets (rtcIntersect16 with RTC_INTERSECT_CONTEXT_FLAG_COHERENT), multi-threaded over tiles.
+#include <memory>
+#include <vector>
+
+#include "geometry/camera.h"
+#include "geometry/depth_image.h"
+#include "geometry/scene.h"
+
+namespace wts {
+
+// What a segment id stands for. Objects are one segment each; structures (drawer, shelf) are one segment
+// per board (convex part), as an unknown-object segmenter splits furniture into planar pieces.
+struct SegmentInfo {
+  int object = -1;   // index into Scene::objects
+  int part = -1;     // convex part index for structures, -1 for whole objects
+  Role role = Role::Obstacle;
+};
+
+class Raycaster {
+ public:
+  explicit Raycaster(const Scene& scene);
+  ~Raycaster();
+  Raycaster(const Raycaster&) = delete;
+  Raycaster& operator=(const Raycaster&) = delete;
+
+  // Renders into *image (resized, buffers reused). threads: 0 = all cores, 1 = the calling thread only.
+  // The result is identical whatever the thread count.
+  void Render(const DepthCamera& camera, DepthImage* image, int threads = 0) const;
+
+  // Single ray in the world frame; returns the hit distance along `dir` (normalised or not: t is in units of
+  // |dir|) or +inf, and the segment id (0 = none) if `segment` is given.
+  double CastRay(const Vec3& origin, const Vec3& dir, uint16_t* segment = nullptr) const;
+
+  const std::vector<SegmentInfo>& Segments() const { return segments_; }
+  size_t NumTriangles() const { return num_triangles_; }
+
+  struct Impl;  // Embree handles (RAII), see raycaster.cpp
+
+ private:
+  std::unique_ptr<Impl> impl_;
+  std::vector<SegmentInfo> segments_;
+  size_t num_triangles_ = 0;
+};
+
+}  // namespace wts

@@ -1,0 +1,27 @@
+#pragma once
+// The two structures of the paper's environments 3-6: a drawer-like cabinet (an open-fronted box around the
+// target) and a shelf unit (boards, the target on one of them). Each is one SceneObject of Role::Structure
+// whose convex parts are its boards (one box each), plus the support surfaces it offers.
+//
+// Structure frame D: origin at the centre of the footprint on the surface it stands on, z up, x pointing from
+// the open front toward the back. A structure facing the robot has its -x axis pointing at the robot.
+#include <vector>
+
+#include "geometry/rng.h"
+#include "geometry/scene.h"
+
+namespace wts {
+
+struct StructureModel {
+  ObjectModel model;                 // mesh = union of the boards; parts = the boards
+  std::vector<Support> supports;     // in frame D (X_WS holds X_DS); object index unset
+  std::vector<int> interior;         // indices into supports of the inside surfaces (drawer floor, shelf levels)
+  Eigen::Vector2d footprint_half{0, 0};  // outer half size (x, y) in D
+};
+
+// Interior sizes are drawn so an object with footprint radius `fit_radius` and height `fit_height` fits
+// inside with room for a gripper (`headroom` above it).
+StructureModel MakeDrawer(Rng& rng, double fit_radius, double fit_height, double headroom);
+StructureModel MakeShelf(Rng& rng, double fit_radius, double fit_height, double headroom);
+
+}  // namespace wts
