@@ -33,10 +33,15 @@ struct NoiseOptions {
 double AxialSigma(const NoiseOptions& options, const CameraIntrinsics& K, double z, double theta);
 
 // Applies the depth noise model and grazing-incidence dropout in place. Counter-based randomness keyed by
-// `key`: identical output whatever the thread count.
+// `key`: identical output whatever the thread count. NoiseModel::None leaves the image untouched (no dropout
+// either). Dropout (|cos incidence| < sin(grazing_drop_deg)) sets depth 0; for Kinect it is applied to the clean
+// depth before the pixel shift. Returns whose noisy depth is <= 0 or whose sigma is infinite become 0.
+// Throws InputError for invalid options or inconsistent image buffers.
 void ApplyDepthNoise(const NoiseOptions& options, const CameraIntrinsics& K, uint64_t key, DepthImage* image);
 
-// Distorts the segment ids near segment boundaries (including object/background edges) in place.
+// Distorts the segment ids near segment boundaries (including object/background edges) in place: a pixel
+// within boundary_px (4-connected distance < boundary_px) of a boundary pixel (one with a 4-neighbour of
+// another id) takes, with probability boundary_flip, the id from across its nearest boundary. Depth untouched.
 void DistortSegmentation(const NoiseOptions& options, uint64_t key, DepthImage* image);
 
 }  // namespace wts

@@ -26,8 +26,10 @@ class Raycaster {
   Raycaster(const Raycaster&) = delete;
   Raycaster& operator=(const Raycaster&) = delete;
 
-  // Renders into *image (resized, buffers reused). threads: 0 = all cores, 1 = the calling thread only.
-  // The result is identical whatever the thread count.
+  // Renders into *image (resized, buffers reused; every pixel is overwritten). threads: 0 = all cores, 1 = the
+  // calling thread only. The result is identical whatever the thread count. Hits closer than
+  // camera.min_depth get depth 0 but keep their segment id; nothing is hit beyond camera.max_depth.
+  // Throws InputError for invalid intrinsics, depth range or thread count.
   void Render(const DepthCamera& camera, DepthImage* image, int threads = 0) const;
 
   // Single ray in the world frame; returns the hit distance along `dir` (normalised or not: t is in units of

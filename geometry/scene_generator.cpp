@@ -110,6 +110,7 @@ struct Builder {
   Scene scene;
   std::vector<std::vector<PartGeometry>> geometry;  // parallel to scene.objects
   DepthCamera head = HeadCamera(160, 96);
+  std::vector<Vec3> target_samples;  // frame O of the target
 
   void Add(SceneObject object) {
     geometry.push_back(BuildGeometry(object));
@@ -138,14 +139,12 @@ struct Builder {
   // from the camera centre to the point crossing no convex part of any other object.
   double TargetVisibility() const {
     const SceneObject& target = scene.objects[scene.target];
-    const TriMesh& mesh = target.model.mesh;
-    const int stride = std::max(1, mesh.NumVertices() / 48);
     const Vec3 eye = head.X_WC.translation();
     const Isometry3 X_CW = head.X_WC.inverse();
     int total = 0, seen = 0;
-    for (int i = 0; i < mesh.NumVertices(); i += stride) {
+    for (const Vec3& p_O : target_samples) {
       ++total;
-      const Vec3 p_W = target.X_WO * Vec3(mesh.V.col(i));
+      const Vec3 p_W = target.X_WO * p_O;
       const Vec3 p_C = X_CW * p_W;
       if (p_C.z() <= head.min_depth) continue;
       const double u = head.K.fx * p_C.x() / p_C.z() + head.K.cx, v = head.K.fy * p_C.y() / p_C.z() + head.K.cy;
@@ -155,6 +154,22 @@ struct Builder {
       if (!SegmentBlocked(eye, end, scene.target)) ++seen;
     }
     return total ? static_cast<double>(seen) / total : 0.0;
+  }
+
+  // Points spread over the target's surface (frame O): vertices and face centroids, about 128 of them.
+  void SampleTarget() {
+    const TriMesh& m = scene.objects[scene.target].model.mesh;
+    target_samples.clear();
+    const int n = m.NumVertices() + m.NumFaces();
+    const int stride = std::max(1, n / 128);
+    for (int i = 0; i < n; i += stride) {
+      if (i < m.NumVertices()) {
+        target_samples.push_back(m.V.col(i));
+      } else {
+        const int f = i - m.NumVertices();
+        target_samples.push_back((m.V.col(m.F(0, f)) + m.V.col(m.F(1, f)) + m.V.col(m.F(2, f))) / 3.0);
+      }
+    }
   }
 
   bool SegmentBlocked(const Vec3& a, const Vec3& b, int ignore) const {
@@ -395,7 +410,7 @@ void PlaceObstacles(Builder& b, Rng& rng) {
   double total_weight = 0;
   for (const auto& c : choices) total_weight += c.weight;
   const Vec3 target_W = b.scene.Target().X_WO.translation();
-  const double min_visibility = 0.5 * b.TargetVisibility();
+  const double min_visibility = 0.7 * b.TargetVisibility();
   int placed = 0;
   for (int n = 0; n < count; ++n) {
     const auto& kinds = ObstacleKinds();
@@ -451,7 +466,8 @@ Scene GenerateScene(const EnvSpec& spec, uint64_t seed, const GenerateOptions& o
     b.scene.supports.push_back(TableSupport());
     if (!PlaceTargetAndStructure(b, rng)) continue;
     if (ReachDistance(b.scene.Target().X_WO.translation()) > kMaxReach) continue;
-    if (options.check_visibility && b.TargetVisibility() < 0.2) continue;
+    b.SampleTarget();
+    if (options.check_visibility && b.TargetVisibility() < 0.25) continue;
     if (spec.HasObstacles()) PlaceObstacles(b, rng);
     return std::move(b.scene);
   }

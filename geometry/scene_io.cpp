@@ -20,10 +20,14 @@ namespace {
 
 constexpr const char* kFormat = "wts-scene-1";
 
+// Rotation stored as its 3x3 matrix (row-major), not a quaternion: the round trip is then exact, so a loaded
+// scene saves to the same bytes.
 Json PoseJson(const Isometry3& X) {
-  const Eigen::Quaterniond q(X.linear());
   const Vec3 t = X.translation();
-  return Json{{"xyz", {t.x(), t.y(), t.z()}}, {"quat_wxyz", {q.w(), q.x(), q.y(), q.z()}}};
+  const Mat3& R = X.linear();
+  Json rows = Json::array();
+  for (int i = 0; i < 3; ++i) rows.push_back({R(i, 0), R(i, 1), R(i, 2)});
+  return Json{{"xyz", {t.x(), t.y(), t.z()}}, {"rotation", rows}};
 }
 
 Json MeshJson(const TriMesh& m) {
@@ -77,9 +81,14 @@ struct Reader {
   }
   Isometry3 Pose(const Json& j, const std::string& path) const {
     const Eigen::VectorXd t = Numbers(At(j, "xyz", path), 3, path + ".xyz");
-    const Eigen::VectorXd q = Numbers(At(j, "quat_wxyz", path), 4, path + ".quat_wxyz");
-    if (std::abs(q.norm() - 1.0) > 1e-6) Fail(path + ".quat_wxyz", "not a unit quaternion");
-    return MakePose(t, Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix());
+    const Json& rows = At(j, "rotation", path);
+    if (!rows.is_array() || rows.size() != 3) Fail(path + ".rotation", "expected 3 rows of 3 numbers");
+    Mat3 R;
+    for (int i = 0; i < 3; ++i)
+      R.row(i) = Numbers(rows[i], 3, path + ".rotation[" + std::to_string(i) + "]").transpose();
+    if ((R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() < 0)
+      Fail(path + ".rotation", "not a rotation matrix");
+    return MakePose(t, R);
   }
   TriMesh Mesh(const Json& j, const std::string& path) const {
     const Json& v = At(j, "vertices", path);
@@ -153,7 +162,7 @@ std::string SceneJson(const Scene& scene) {
            {"target_support", SupportJson(scene.target_support)},
            {"supports", supports},
            {"objects", objects}};
-  return doc.dump(1) + "\n";
+  return doc.dump() + "\n";  // compact: convex parts are long; `jq . scene.json` pretty-prints
 }
 
 void SaveScene(const Scene& scene, const fs::path& dir) {

@@ -20,7 +20,7 @@ struct RunResult {
   std::string err;
 };
 
-RunResult Run(const std::string& args) {
+RunResult RunWts(const std::string& args) {
   const fs::path err = fs::temp_directory_path() / ("wts_cli_err_" + std::to_string(::getpid()));
   const std::string cmd = std::string(WTS_EXE) + " " + args + " >/dev/null 2>" + err.string();
   const int status = std::system(cmd.c_str());
@@ -40,7 +40,7 @@ fs::path TempDir(const std::string& name) {
 TEST(CliScene, WritesEveryFileForAllEnvTypes) {
   for (int env = 1; env <= 6; ++env) {
     const fs::path dir = TempDir("env" + std::to_string(env));
-    const RunResult r = Run("scene --env " + std::to_string(env) + " --seed 5 --out " + dir.string() +
+    const RunResult r = RunWts("scene --env " + std::to_string(env) + " --seed 5 --out " + dir.string() +
                             " --width 160 --height 120");
     ASSERT_EQ(r.code, 0) << r.err;
     for (const char* f : {"scene.json", "head_depth.png", "head_segments.png", "cloud.ply", "cuboids.json",
@@ -62,7 +62,7 @@ TEST(CliScene, WritesEveryFileForAllEnvTypes) {
 }
 
 void ExpectOneLineError(const std::string& args, const std::string& needle) {
-  const RunResult r = Run(args);
+  const RunResult r = RunWts(args);
   EXPECT_NE(r.code, 0) << args;
   EXPECT_NE(r.err.find(needle), std::string::npos) << args << " -> " << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;

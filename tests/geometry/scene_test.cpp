@@ -170,7 +170,7 @@ TEST(SceneIo, MalformedSceneNamesFileAndField) {
   SaveScene(GenerateScene(EnvSpec{.type = 1}, 1), dir);
   std::string text = ReadFile(dir / "scene.json");
   const std::string good = text;
-  text.replace(text.find("\"xyz\""), 5, "\"xyq\"");
+  text.replace(text.find("\"xyz\"", text.find("\"objects\"")), 5, "\"xyq\"");  // an object's pose
   WriteFileAtomic(dir / "scene.json", text);
   try {
     LoadScene(dir);

@@ -1,0 +1,402 @@
+// The only translation unit that includes CGAL (its headers cost ~40 s per TU): mesh file IO, convex hulls,
+// mesh inspection, and TriMesh <-> Surface_mesh conversion.
+#include "geometry/cgal_mesh.h"
+
+#include <CGAL/IO/OBJ.h>
+#include <CGAL/IO/OFF.h>
+#include <CGAL/IO/PLY.h>
+#include <CGAL/IO/STL.h>
+#include <CGAL/Polygon_mesh_processing/connected_components.h>
+#include <CGAL/Polygon_mesh_processing/measure.h>
+#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/orientation.h>
+#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/repair_polygon_soup.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Polygon_mesh_processing/triangulate_faces.h>
+#include <CGAL/convex_hull_3.h>
+
+#include <algorithm>
+#include <array>
+#include <numeric>
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "geometry/error.h"
+#include "geometry/file_io.h"
+#include "geometry/mesh_io.h"
+
+namespace wts {
+namespace PMP = CGAL::Polygon_mesh_processing;
+namespace {
+
+using Polygon = std::vector<std::size_t>;
+using Triangle = std::array<std::size_t, 3>;
+
+enum class MeshFormat { Obj, Off, Ply, Stl };
+
+// Format from the file extension, case-insensitive; false when unknown.
+bool FormatOf(const std::filesystem::path& file, MeshFormat* format) {
+  std::string ext = file.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".obj") *format = MeshFormat::Obj;
+  else if (ext == ".off") *format = MeshFormat::Off;
+  else if (ext == ".ply") *format = MeshFormat::Ply;
+  else if (ext == ".stl") *format = MeshFormat::Stl;
+  else return false;
+  return true;
+}
+
+const char* FormatName(MeshFormat format) {
+  switch (format) {
+    case MeshFormat::Obj: return "OBJ";
+    case MeshFormat::Off: return "OFF";
+    case MeshFormat::Ply: return "PLY";
+    case MeshFormat::Stl: return "STL";
+  }
+  return "?";
+}
+
+MeshFormat FormatOrThrow(const std::filesystem::path& file) {
+  MeshFormat format;
+  if (!FormatOf(file, &format)) {
+    throw InputError(file.string() + ": unknown mesh extension \"" + file.extension().string() +
+                     "\" (expected .obj .off .ply .stl)");
+  }
+  return format;
+}
+
+// One line for an exception message: CGAL's messages can span lines.
+std::string OneLine(std::string s) {
+  std::replace(s.begin(), s.end(), '\n', ' ');
+  std::replace(s.begin(), s.end(), '\r', ' ');
+  return s;
+}
+
+std::vector<CgalPoint> ToPoints(const Eigen::Matrix3Xd& V) {
+  std::vector<CgalPoint> points;
+  points.reserve(static_cast<size_t>(V.cols()));
+  for (Eigen::Index i = 0; i < V.cols(); ++i) points.emplace_back(V(0, i), V(1, i), V(2, i));
+  return points;
+}
+
+std::vector<Triangle> ToTriangles(const Eigen::Matrix3Xi& F) {
+  std::vector<Triangle> triangles(static_cast<size_t>(F.cols()));
+  for (Eigen::Index f = 0; f < F.cols(); ++f) {
+    triangles[f] = {static_cast<size_t>(F(0, f)), static_cast<size_t>(F(1, f)), static_cast<size_t>(F(2, f))};
+  }
+  return triangles;
+}
+
+// Fan triangulation of a polygon soup straight into a TriMesh: the fallback when the soup is not a polygon
+// mesh (non-manifold), where Surface_mesh cannot hold it.
+TriMesh FanTriangulate(const std::vector<CgalPoint>& points, const std::vector<Polygon>& polygons) {
+  TriMesh mesh;
+  mesh.V.resize(3, static_cast<Eigen::Index>(points.size()));
+  for (size_t i = 0; i < points.size(); ++i) mesh.V.col(i) << points[i].x(), points[i].y(), points[i].z();
+  Eigen::Index n_faces = 0;
+  for (const Polygon& p : polygons) n_faces += p.size() >= 3 ? static_cast<Eigen::Index>(p.size()) - 2 : 0;
+  mesh.F.resize(3, n_faces);
+  Eigen::Index f = 0;
+  for (const Polygon& p : polygons) {
+    for (size_t k = 2; k < p.size(); ++k) {
+      mesh.F.col(f++) << static_cast<int>(p[0]), static_cast<int>(p[k - 1]), static_cast<int>(p[k]);
+    }
+  }
+  return mesh;
+}
+
+// Parses `file` as a polygon soup. Returns false when CGAL's reader rejects it.
+bool ReadSoup(const std::filesystem::path& file, MeshFormat format, std::vector<CgalPoint>* points,
+              std::vector<Polygon>* polygons) {
+  // Binary mode for all: binary PLY and STL need it, and it changes nothing for text on POSIX.
+  std::ifstream in(file, std::ios::in | std::ios::binary);
+  if (!in) throw InputError(file.string() + ": cannot open for reading");
+  const auto quiet = CGAL::parameters::verbose(false);
+  switch (format) {
+    case MeshFormat::Obj: return CGAL::IO::read_OBJ(in, *points, *polygons, quiet);
+    case MeshFormat::Off: return CGAL::IO::read_OFF(in, *points, *polygons, quiet);
+    case MeshFormat::Ply: return CGAL::IO::read_PLY(in, *points, *polygons, quiet);
+    case MeshFormat::Stl: {
+      // read_STL wants triangles; it also reports success on an empty file (caught below as "no faces").
+      std::vector<Triangle> triangles;
+      const bool ok = CGAL::IO::read_STL(in, *points, triangles, quiet);
+      polygons->reserve(triangles.size());
+      for (const Triangle& t : triangles) polygons->emplace_back(t.begin(), t.end());
+      return ok;
+    }
+  }
+  return false;
+}
+
+// Index and coordinate checks CGAL's readers do not all make; the repair functions assume a valid soup.
+void CheckSoup(const std::string& name, const std::vector<CgalPoint>& points, const std::vector<Polygon>& polygons) {
+  if (points.empty()) throw InputError(name + ": no vertices");
+  if (polygons.empty()) throw InputError(name + ": no faces");
+  for (const CgalPoint& p : points) {
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
+      throw InputError(name + ": non-finite vertex coordinate");
+    }
+  }
+  for (size_t f = 0; f < polygons.size(); ++f) {
+    for (size_t idx : polygons[f]) {
+      if (idx >= points.size()) {
+        throw InputError(name + ": face " + std::to_string(f) + " has vertex index " +
+                         std::to_string(static_cast<long long>(idx)) + " out of range (" +
+                         std::to_string(points.size()) + " vertices)");
+      }
+    }
+  }
+}
+
+// Six times the signed volume enclosed by each connected component (divergence theorem, polygons fanned),
+// indexed by component id (stored in `component`). Meaningful for closed components only.
+std::vector<double> ComponentSixVolumes(SurfaceMesh& sm, SurfaceMesh::Property_map<SurfaceMesh::Face_index,
+                                                                                std::size_t>& component) {
+  component = sm.add_property_map<SurfaceMesh::Face_index, std::size_t>("f:wts_component").first;
+  std::vector<double> six_volume(PMP::connected_components(sm, component), 0.0);
+  for (SurfaceMesh::Face_index f : sm.faces()) {
+    const auto h0 = sm.halfedge(f);
+    const CgalKernel::Vector_3 p0 = sm.point(sm.source(h0)) - CGAL::ORIGIN;
+    for (auto h = sm.next(h0); sm.target(h) != sm.source(h0); h = sm.next(h)) {
+      const CgalKernel::Vector_3 a = sm.point(sm.source(h)) - CGAL::ORIGIN;
+      const CgalKernel::Vector_3 b = sm.point(sm.target(h)) - CGAL::ORIGIN;
+      six_volume[component[f]] += CGAL::scalar_product(p0, CGAL::cross_product(a, b));
+    }
+  }
+  return six_volume;
+}
+
+// Flips every connected component of a closed mesh whose signed volume is negative. (PMP's
+// orient_to_bound_a_volume also handles nested shells, but it assumes no self-intersection, which user
+// meshes do not promise.)
+void OrientComponentsOutward(SurfaceMesh& sm) {
+  SurfaceMesh::Property_map<SurfaceMesh::Face_index, std::size_t> component;
+  const std::vector<double> six_volume = ComponentSixVolumes(sm, component);
+  for (std::size_t c = 0; c < six_volume.size(); ++c) {
+    if (six_volume[c] >= 0.0) continue;
+    std::vector<SurfaceMesh::Face_index> faces;
+    for (SurfaceMesh::Face_index f : sm.faces()) {
+      if (component[f] == c) faces.push_back(f);
+    }
+    PMP::reverse_face_orientations(faces, sm);
+  }
+  sm.remove_property_map(component);
+}
+
+TriMesh ReadMeshUnchecked(const std::filesystem::path& file, MeshFormat format) {
+  const std::string name = file.string();
+  std::vector<CgalPoint> points;
+  std::vector<Polygon> polygons;
+  if (!ReadSoup(file, format, &points, &polygons)) {
+    throw InputError(name + ": cannot parse as " + FormatName(format));
+  }
+  CheckSoup(name, points, polygons);
+  // A soup that already is a closed polygon mesh is kept as it is (vertex order included, so that our own
+  // files round-trip exactly, and components touching at a vertex, like a mug's handle bars, stay apart).
+  if (PMP::is_polygon_soup_a_polygon_mesh(polygons)) {
+    SurfaceMesh sm;
+    PMP::polygon_soup_to_polygon_mesh(points, polygons, sm);
+    if (CGAL::is_closed(sm)) {
+      OrientComponentsOutward(sm);
+      return FromSurfaceMesh(sm);
+    }
+  }
+  // Merges duplicate points (STL is unindexed), drops degenerate and duplicate polygons and unused points.
+  PMP::repair_polygon_soup(points, polygons);
+  if (polygons.empty()) throw InputError(name + ": no faces (all degenerate)");
+  // Consistent orientation across shared edges; duplicates points where the soup is not manifold.
+  PMP::orient_polygon_soup(points, polygons);
+  if (!PMP::is_polygon_soup_a_polygon_mesh(polygons)) return FanTriangulate(points, polygons);
+  SurfaceMesh sm;
+  PMP::polygon_soup_to_polygon_mesh(points, polygons, sm);
+  if (CGAL::is_closed(sm)) OrientComponentsOutward(sm);
+  return FromSurfaceMesh(sm);
+}
+
+template <typename Writer>
+void WriteSoup(const TriMesh& mesh, const std::filesystem::path& file, Writer&& write) {
+  const std::vector<CgalPoint> points = ToPoints(mesh.V);
+  const std::vector<Triangle> triangles = ToTriangles(mesh.F);
+  WriteAtomicWith(file, [&](const std::filesystem::path& tmp) {
+    std::ofstream out(tmp, std::ios::out | std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError(file.string() + ": cannot open for writing");
+    // ASCII for every format (CGAL's default stream mode) with 17 significant digits: doubles round-trip.
+    if (!write(out, points, triangles, CGAL::parameters::stream_precision(17)) || !out.flush()) {
+      throw IoError(file.string() + ": write failed");
+    }
+  });
+}
+
+}  // namespace
+
+SurfaceMesh ToSurfaceMesh(const TriMesh& mesh) {
+  CheckMeshValid(mesh, "ToSurfaceMesh");
+  std::vector<CgalPoint> points = ToPoints(mesh.V);
+  std::vector<Triangle> triangles = ToTriangles(mesh.F);
+  // A non-manifold soup cannot be a Surface_mesh: orient_polygon_soup duplicates the offending vertices
+  // (and may flip faces to make orientation consistent).
+  if (!PMP::is_polygon_soup_a_polygon_mesh(triangles)) PMP::orient_polygon_soup(points, triangles);
+  SurfaceMesh sm;
+  PMP::polygon_soup_to_polygon_mesh(points, triangles, sm);
+  return sm;
+}
+
+TriMesh FromSurfaceMesh(const SurfaceMesh& mesh) {
+  const SurfaceMesh* source = &mesh;
+  SurfaceMesh triangulated;
+  if (!CGAL::is_triangle_mesh(mesh)) {
+    triangulated = mesh;
+    PMP::triangulate_faces(triangulated);
+    source = &triangulated;
+  }
+  // Vertex indices may have gaps (removed elements): compact them in iteration order.
+  std::vector<int> index(source->number_of_vertices() + source->number_of_removed_vertices(), -1);
+  TriMesh out;
+  out.V.resize(3, static_cast<Eigen::Index>(source->number_of_vertices()));
+  int n = 0;
+  for (SurfaceMesh::Vertex_index v : source->vertices()) {
+    const CgalPoint& p = source->point(v);
+    out.V.col(n) << p.x(), p.y(), p.z();
+    index[v.idx()] = n++;
+  }
+  Eigen::Index n_faces = 0;
+  for (SurfaceMesh::Face_index f : source->faces()) {
+    n_faces += static_cast<Eigen::Index>(source->degree(f)) - 2;
+  }
+  out.F.resize(3, n_faces);
+  Eigen::Index k = 0;
+  for (SurfaceMesh::Face_index f : source->faces()) {
+    // A face triangulate_faces could not split (degenerate polygon) is fanned.
+    std::vector<int> ring;
+    for (SurfaceMesh::Vertex_index v : CGAL::vertices_around_face(source->halfedge(f), *source)) {
+      ring.push_back(index[v.idx()]);
+    }
+    for (size_t j = 2; j < ring.size(); ++j) out.F.col(k++) << ring[0], ring[j - 1], ring[j];
+  }
+  out.F.conservativeResize(3, k);
+  return out;
+}
+
+TriMesh ReadMesh(const std::filesystem::path& file) {
+  const std::string name = file.string();
+  const MeshFormat format = FormatOrThrow(file);
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec)) throw InputError(name + ": file does not exist");
+  if (!std::filesystem::is_regular_file(file, ec)) throw InputError(name + ": not a regular file");
+  try {
+    return ReadMeshUnchecked(file, format);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::bad_alloc&) {
+    throw InputError(name + ": cannot parse as " + FormatName(format) + " (implausible element counts)");
+  } catch (const std::exception& e) {
+    throw InputError(name + ": cannot parse as " + FormatName(format) + " (" + OneLine(e.what()) + ")");
+  }
+}
+
+void WriteMesh(const TriMesh& mesh, const std::filesystem::path& file) {
+  const MeshFormat format = FormatOrThrow(file);
+  CheckMeshValid(mesh, file.string());
+  auto write = [&](auto&& writer) { WriteSoup(mesh, file, writer); };
+  switch (format) {
+    case MeshFormat::Obj:
+      return write([](std::ostream& os, const auto& p, const auto& t, const auto& np) {
+        return CGAL::IO::write_OBJ(os, p, t, np);
+      });
+    case MeshFormat::Off:
+      return write([](std::ostream& os, const auto& p, const auto& t, const auto& np) {
+        return CGAL::IO::write_OFF(os, p, t, np);
+      });
+    case MeshFormat::Ply:
+      return write([](std::ostream& os, const auto& p, const auto& t, const auto& np) {
+        return CGAL::IO::write_PLY(os, p, t, np);
+      });
+    case MeshFormat::Stl:
+      return write([](std::ostream& os, const auto& p, const auto& t, const auto& np) {
+        return CGAL::IO::write_STL(os, p, t, np);
+      });
+  }
+}
+
+// convex_hull_3 draws from CGAL's process-wide default random generator, so the order of the vertices and
+// faces it returns depends on what ran before. Scenes must be a pure function of their seed: sort the
+// vertices lexicographically, start every face at its smallest index (keeping its orientation), sort faces.
+static TriMesh CanonicalOrder(const TriMesh& mesh) {
+  const int n = mesh.NumVertices();
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return std::lexicographical_compare(mesh.V.col(a).data(), mesh.V.col(a).data() + 3, mesh.V.col(b).data(),
+                                        mesh.V.col(b).data() + 3);
+  });
+  std::vector<int> new_index(n);
+  TriMesh out;
+  out.V.resize(3, n);
+  for (int i = 0; i < n; ++i) {
+    out.V.col(i) = mesh.V.col(order[i]);
+    new_index[order[i]] = i;
+  }
+  std::vector<std::array<int, 3>> faces(mesh.NumFaces());
+  for (int f = 0; f < mesh.NumFaces(); ++f) {
+    std::array<int, 3> t{new_index[mesh.F(0, f)], new_index[mesh.F(1, f)], new_index[mesh.F(2, f)]};
+    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());  // a rotation keeps orientation
+    faces[f] = t;
+  }
+  std::sort(faces.begin(), faces.end());
+  out.F.resize(3, mesh.NumFaces());
+  for (int f = 0; f < mesh.NumFaces(); ++f) out.F.col(f) = Eigen::Vector3i(faces[f][0], faces[f][1], faces[f][2]);
+  return out;
+}
+
+TriMesh ConvexHull(const Eigen::Matrix3Xd& points) {
+  if (!points.allFinite()) throw InputError("ConvexHull: non-finite point coordinate");
+  const std::vector<CgalPoint> input = ToPoints(points);
+  // Exact predicates: find 4 affinely independent points, or report the degenerate input.
+  const size_t n = input.size();
+  size_t i1 = 1, i2, i3;
+  while (i1 < n && input[i1] == input[0]) ++i1;
+  for (i2 = i1 + 1; i2 < n && CGAL::collinear(input[0], input[i1], input[i2]); ++i2) {
+  }
+  for (i3 = i2 + 1; i3 < n && CGAL::coplanar(input[0], input[i1], input[i2], input[i3]); ++i3) {
+  }
+  if (n < 4 || i3 >= n) {
+    throw InputError("ConvexHull: need at least 4 non-coplanar points, got " + std::to_string(n) +
+                     " points that are coplanar or fewer");
+  }
+  // Into a Surface_mesh: CGAL 5.5's indexed-triangle-set overload of convex_hull_3 orients some triangles of
+  // coplanar facets inward (seen on a bottle's cap disk).
+  SurfaceMesh sm;
+  CGAL::convex_hull_3(input.begin(), input.end(), sm);
+  return CanonicalOrder(FromSurfaceMesh(sm));
+}
+
+MeshReport InspectMesh(const TriMesh& mesh, bool check_self_intersection) {
+  MeshReport report;
+  if (mesh.Empty()) return report;
+  CheckMeshValid(mesh, "InspectMesh");
+  const std::vector<Triangle> triangles = ToTriangles(mesh.F);
+  report.area = SurfaceArea(mesh);
+  // A soup that is not a polygon mesh (an edge used twice in one direction, a non-manifold vertex) is
+  // reported as neither closed nor outward: it has no consistent inside.
+  if (!PMP::is_polygon_soup_a_polygon_mesh(triangles)) return report;
+  const std::vector<CgalPoint> points = ToPoints(mesh.V);
+  SurfaceMesh sm;
+  PMP::polygon_soup_to_polygon_mesh(points, triangles, sm);
+  report.area = PMP::area(sm);
+  report.closed = CGAL::is_closed(sm);
+  if (report.closed) {
+    report.volume = PMP::volume(sm);
+    // Outward: every connected component encloses a positive volume (a mug's handle and body each).
+    SurfaceMesh::Property_map<SurfaceMesh::Face_index, std::size_t> component;
+    const std::vector<double> six_volume = ComponentSixVolumes(sm, component);
+    report.outward = std::all_of(six_volume.begin(), six_volume.end(), [](double v) { return v > 0.0; });
+  }
+  if (check_self_intersection) report.self_intersecting = PMP::does_self_intersect(sm);
+  return report;
+}
+
+}  // namespace wts

@@ -1,0 +1,72 @@
+#include "geometry/occupancy.h"
+
+#include <cmath>
+#include <string>
+
+#include "geometry/error.h"
+#include "geometry/file_io.h"
+
+namespace wts {
+
+std::unique_ptr<octomap::OcTree> BuildOccupancy(const std::vector<SensorView>& views,
+                                                const OccupancyOptions& options) {
+  if (!(options.resolution > 0.0) || !std::isfinite(options.resolution)) {
+    throw InputError("BuildOccupancy: resolution must be positive and finite, got " +
+                     std::to_string(options.resolution));
+  }
+  if (!(options.downsample >= 0.0) || !std::isfinite(options.downsample)) {
+    throw InputError("BuildOccupancy: downsample must be >= 0 and finite, got " +
+                     std::to_string(options.downsample));
+  }
+  if (std::isnan(options.max_range)) throw InputError("BuildOccupancy: max_range is NaN");
+  // OctoMap reads a negative range as "unlimited"; so do we for any range <= 0 or infinite.
+  const double max_range = options.max_range > 0.0 && std::isfinite(options.max_range) ? options.max_range : -1.0;
+
+  auto tree = std::make_unique<octomap::OcTree>(options.resolution);
+  SegmentedCloud downsampled;  // reused across views
+  octomap::Pointcloud scan;    // (N) world frame, reused across views
+  for (size_t v = 0; v < views.size(); ++v) {
+    const SensorView& view = views[v];
+    if (!view.origin_W.allFinite()) {
+      throw InputError("BuildOccupancy: view " + std::to_string(v) + " has a non-finite sensor origin");
+    }
+    const SegmentedCloud* cloud = &view.cloud;
+    if (options.downsample > 0.0) {
+      VoxelDownsample(view.cloud, options.downsample, &downsampled);
+      cloud = &downsampled;
+    } else if (cloud->labels.size() != cloud->points.size()) {
+      throw InputError("BuildOccupancy: view " + std::to_string(v) + " has " +
+                       std::to_string(cloud->points.size()) + " points but " +
+                       std::to_string(cloud->labels.size()) + " labels");
+    }
+    scan.clear();
+    scan.reserve(cloud->Size());
+    for (size_t i = 0; i < cloud->Size(); ++i) {
+      if (!options.include_target && cloud->labels[i] == Role::Target) continue;
+      const Eigen::Vector3f& p = cloud->points[i];
+      if (!p.allFinite()) {
+        throw InputError("BuildOccupancy: view " + std::to_string(v) + " point " + std::to_string(i) +
+                         " is not finite");
+      }
+      scan.push_back(p.x(), p.y(), p.z());
+    }
+    if (scan.size() == 0) continue;
+    const octomap::point3d origin(static_cast<float>(view.origin_W.x()), static_cast<float>(view.origin_W.y()),
+                                  static_cast<float>(view.origin_W.z()));
+    // discretize=true casts one ray per end voxel instead of per point: much faster at 1 cm (dependencies.md §4e).
+    tree->insertPointCloud(scan, origin, max_range, /*lazy_eval=*/false, /*discretize=*/true);
+  }
+  tree->updateInnerOccupancy();
+  return tree;
+}
+
+void WriteOccupancy(const octomap::OcTree& tree, const std::string& file) {
+  WriteAtomicWith(file, [&](const std::filesystem::path& temporary) {
+    // writeBinaryConst: the tree is not pruned first (writeBinary would modify it).
+    if (!tree.writeBinaryConst(temporary.string())) {
+      throw IoError(file + ": cannot write the octree");
+    }
+  });
+}
+
+}  // namespace wts
