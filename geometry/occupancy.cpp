@@ -1,5 +1,7 @@
 #include "geometry/occupancy.h"
 
+#include <fstream>
+
 #include <cmath>
 #include <string>
 
@@ -62,10 +64,10 @@ std::unique_ptr<octomap::OcTree> BuildOccupancy(const std::vector<SensorView>& v
 
 void WriteOccupancy(const octomap::OcTree& tree, const std::string& file) {
   WriteAtomicWith(file, [&](const std::filesystem::path& temporary) {
-    // writeBinaryConst: the tree is not pruned first (writeBinary would modify it).
-    if (!tree.writeBinaryConst(temporary.string())) {
-      throw IoError(file + ": cannot write the octree");
-    }
+    // writeBinaryConst: the tree is not pruned first (writeBinary would modify it). Its file overload prints
+    // progress to std::cout, so write through our own stream.
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out || !tree.writeBinaryConst(out) || !out.flush()) throw IoError(file + ": cannot write the octree");
   });
 }
 

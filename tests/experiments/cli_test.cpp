@@ -51,7 +51,9 @@ TEST(CliScene, WritesEveryFileForAllEnvTypes) {
       EXPECT_TRUE(summary.contains(key)) << key;
     EXPECT_EQ(summary["env"], env);
     EXPECT_GT(summary["target_points"].get<int>(), 0);
-    if (env == 2 || env == 4 || env == 6) EXPECT_GT(summary["obstacle_points"].get<int>(), 0);
+    if (env == 2 || env == 4 || env == 6) {
+      EXPECT_GT(summary["obstacle_points"].get<int>(), 0);
+    }
     int w = 0, h = 0;
     const auto depth = wts::ReadPng16(dir / "head_depth.png", &w, &h);
     EXPECT_EQ(w, 160);

@@ -95,7 +95,9 @@ TEST_P(SceneInvariants, FiftySeeds) {
         // covers them. Every other pair must be apart.
         const bool rests = a.role == Role::Table || a.role == Role::Structure || b.role == Role::Table ||
                            b.role == Role::Structure;
-        if (!rests) EXPECT_GE(ObjectDistance(a, b), 0.0) << a.name << " / " << b.name;
+        if (!rests) {
+          EXPECT_GE(ObjectDistance(a, b), 0.0) << a.name << " / " << b.name;
+        }
       }
     }
 
@@ -104,7 +106,9 @@ TEST_P(SceneInvariants, FiftySeeds) {
     const double min_z = (target.X_WO * target.model.mesh.V.colwise().homogeneous()).row(2).minCoeff();
     EXPECT_NEAR(min_z, s.X_WS.translation().z(), 1e-9);
     EXPECT_TRUE(InsideSupport(s, target.X_WO.translation(), 0.0));
-    if (env == 1 || env == 2) EXPECT_EQ(s.object, 0);
+    if (env == 1 || env == 2) {
+      EXPECT_EQ(s.object, 0);
+    }
     if (env >= 3) {
       ASSERT_GE(s.object, 0);
       const SceneObject& structure = scene.objects[s.object];
@@ -142,10 +146,14 @@ TEST_P(SceneInvariants, FiftySeeds) {
     EXPECT_GE(target_pixels, 20);
     const int obstacles = static_cast<int>(std::count_if(scene.objects.begin(), scene.objects.end(),
                                                          [](const SceneObject& o) { return o.role == Role::Obstacle; }));
-    if (env == 1 || env == 3 || env == 5) EXPECT_EQ(obstacles, 0);
+    if (env == 1 || env == 3 || env == 5) {
+      EXPECT_EQ(obstacles, 0);
+    }
     with_obstacles += obstacles > 0;
   }
-  if (env == 2 || env == 4 || env == 6) EXPECT_GE(with_obstacles, 45);
+  if (env == 2 || env == 4 || env == 6) {
+    EXPECT_GE(with_obstacles, 45);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(AllEnvs, SceneInvariants, ::testing::Range(1, 7));
@@ -160,7 +168,9 @@ TEST(SceneIo, SaveLoadRoundTrip) {
     ASSERT_EQ(loaded.objects.size(), scene.objects.size());
     for (size_t i = 0; i < scene.objects.size(); ++i)
       EXPECT_NEAR(SignedVolume(loaded.objects[i].model.mesh), SignedVolume(scene.objects[i].model.mesh), 1e-9);
-    if (task == Task::Place) EXPECT_TRUE(loaded.Target().model.opening.has_value());
+    if (task == Task::Place) {
+      EXPECT_TRUE(loaded.Target().model.opening.has_value());
+    }
   }
   fs::remove_all(dir);
 }

@@ -1,0 +1,72 @@
+#pragma once
+// Forward kinematics, geometric Jacobians and key point Jacobians (allocation-free after RobotData is
+// built: a test proves it with Eigen's malloc guard). All results in the world frame W (model.X_WB applied).
+// Jacobian convention: geometric, rows (v; w) of the frame origin / point, columns in q order.
+#include <Eigen/Core>
+
+#include "geometry/robot_model.h"
+
+namespace wts {
+
+struct RobotData {
+  explicit RobotData(const RobotModel& model);
+
+  Eigen::VectorXd q;                      // (nq) last configuration given to ForwardKinematics
+  std::vector<Isometry3> X_WL;            // (n_links) link poses
+  std::vector<Vec3> axis_W;               // (n_joints) joint axes in W (zero for fixed joints)
+  std::vector<Vec3> origin_W;             // (n_joints) joint origins in W
+  Eigen::Matrix3Xd keypoints_W;           // (3, K) key point positions
+  Eigen::MatrixXd keypoint_jacobians;     // (3K, nq) stacked d p_k / d q, rows 3k..3k+2 for key point k
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J;  // (6, nq) scratch for FrameJacobian
+  std::vector<int> chain_scratch;         // reused by FrameJacobian
+};
+
+// Computes X_WL for every link, joint axes and origins, and the key point positions.
+void ForwardKinematics(const RobotModel& model, RobotData* data, const Eigen::VectorXd& q);
+
+// After ForwardKinematics: fills data->keypoint_jacobians.
+void ComputeKeypointJacobians(const RobotModel& model, RobotData* data);
+
+// After ForwardKinematics: geometric Jacobian (6, nq) of the point p_L fixed in `link`, into *J (resized
+// only if its shape is wrong).
+void PointJacobian(const RobotModel& model, const RobotData& data, int link, const Vec3& p_L,
+                   Eigen::Matrix<double, 6, Eigen::Dynamic>* J);
+
+// Conveniences (after ForwardKinematics).
+inline const Isometry3& LinkPose(const RobotData& data, int link) { return data.X_WL[link]; }
+inline Isometry3 WristCameraPose(const RobotModel& model, const RobotData& data) {
+  return data.X_WL[model.wrist_camera_link()];
+}
+inline Isometry3 ToolPose(const RobotModel& model, const RobotData& data) { return data.X_WL[model.tool_link()]; }
+
+// ---- inverse kinematics -----------------------------------------------------------------------------
+enum class IkStatus { Converged, MaxIterations, JointLimits, Unreachable };
+const char* ToString(IkStatus status);
+
+struct IkOptions {
+  int max_iterations = 150;
+  int restarts = 8;                 // random restarts after the first attempt from q_seed
+  double position_tolerance = 1e-4; // m
+  double rotation_tolerance = 1e-3; // rad
+  double damping = 1e-2;            // Levenberg-Marquardt damping (scaled by the error)
+  double position_weight = 1.0, rotation_weight = 0.3;  // rotation error in rad counts as this many metres
+  bool use_rotation = true;         // false: position only
+  // Optional: only the optical axis (frame z) direction is constrained, roll about it is free.
+  bool free_roll = false;
+  bool IsValid(std::string* why) const;
+};
+
+struct IkResult {
+  IkStatus status = IkStatus::MaxIterations;
+  Eigen::VectorXd q;
+  double position_error = 0, rotation_error = 0;
+  int iterations = 0;
+};
+
+class Rng;
+// Solves X_WL(q) * X_LF = X_WF_target for `link` with the frame offset X_LF, within joint limits.
+IkResult SolveIk(const RobotModel& model, RobotData* data, int link, const Isometry3& X_LF,
+                 const Isometry3& X_WF_target, const Eigen::VectorXd& q_seed, Rng& rng,
+                 const IkOptions& options = {});
+
+}  // namespace wts

@@ -1,0 +1,129 @@
+#pragma once
+// A robot loaded from URDF with urdfdom (Model/Data split, STYLE.md item 1: RobotModel is built once and
+// constant; RobotData is the per-thread workspace; algorithms are free functions in kinematics.h).
+// Nothing here is Sawyer-specific: joints, limits, key points, camera and tool frames all come from the URDF
+// and RobotOptions.
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "geometry/transform.h"
+
+namespace wts {
+
+enum class JointType { Fixed, Revolute, Continuous, Prismatic };
+
+// Collision primitive of a link, in the link frame L. Cylinders and capsules are along the shape's local z.
+enum class ShapeType { Sphere, Cylinder, Capsule, Box };
+struct LinkShape {
+  ShapeType type = ShapeType::Sphere;
+  Vec3 size = Vec3::Zero();   // sphere: (r, 0, 0); cylinder, capsule: (r, length, 0); box: (x, y, z) full sizes
+  Isometry3 X_LS = Isometry3::Identity();
+};
+
+struct RobotLink {
+  std::string name;
+  int parent_joint = -1;      // index into joints(); -1 for the root
+  double mass = 0.0;          // kg
+  Vec3 com_L = Vec3::Zero();  // centre of mass in L
+  std::vector<LinkShape> shapes;
+  bool moves = false;         // its pose depends on q
+};
+
+struct RobotJoint {
+  std::string name;
+  JointType type = JointType::Fixed;
+  int parent_link = -1, child_link = -1;
+  Isometry3 X_PJ = Isometry3::Identity();  // joint frame in the parent link frame (URDF <origin>)
+  Vec3 axis_J = Vec3::UnitZ();             // unit axis in the joint frame
+  double lower = 0, upper = 0, velocity = 0;  // rad (m), rad/s (m/s)
+  int q_index = -1;                        // position in q; -1 for fixed joints
+};
+
+struct KeyPoint {
+  std::string name;           // the link's name
+  int link = -1;
+  Vec3 p_L = Vec3::Zero();    // position in the link frame (the link's centre of mass by default)
+};
+
+struct RobotOptions {
+  // Links whose centres of mass are the key points, in order; empty = every moving link with mass > 0, in
+  // tree order (8 for the shipped Sawyer: right_l0..right_l6 and the gripper).
+  std::vector<std::string> keypoint_links;
+  std::string tool_frame = "tool_center_point";       // the grasp point between the fingertips
+  std::string wrist_camera_frame = "wrist_camera_optical";
+  std::string head_camera_frame = "head_camera_optical";
+  std::vector<std::string> finger_links = {"left_finger", "right_finger"};  // moved by SetFingerOpening
+  std::vector<std::string> gripper_links;   // links that make up the gripper (for "eef only" key points);
+                                            // empty = the tool frame's link and its descendants
+};
+
+class RobotModel {
+ public:
+  // Throw InputError naming the file (or source) and element: malformed XML, unknown frame, no actuated
+  // joints, a loop, a key point link that does not exist, bad limits.
+  static RobotModel FromUrdfFile(const std::filesystem::path& file, const RobotOptions& options = {});
+  static RobotModel FromUrdfString(const std::string& xml, const std::string& source,
+                                   const RobotOptions& options = {});
+  // The URDF shipped in the repository (geometry/robot/models/<name>.urdf, compiled into the library):
+  // "sawyer" (Sawyer + Robotiq 2F-85 + D435 head and wrist mounts) or "panda" (Franka Panda + hand + D435).
+  static RobotModel Shipped(const std::string& name = "sawyer", const RobotOptions& options = {});
+  static std::string ShippedUrdf(const std::string& name);
+
+  const std::string& name() const { return name_; }
+  const std::string& source() const { return source_; }
+  int nq() const { return static_cast<int>(actuated_.size()); }
+  const std::vector<RobotLink>& links() const { return links_; }
+  const std::vector<RobotJoint>& joints() const { return joints_; }   // topological order (parents first)
+  const std::vector<int>& actuated() const { return actuated_; }      // joint indices in q order
+  const std::vector<KeyPoint>& keypoints() const { return keypoints_; }
+  std::vector<KeyPoint> GripperKeypoints() const;  // the key points on gripper links (Table 3 "eef only")
+  int LinkIndex(const std::string& name) const;    // throws InputError("<source>: no link named ...")
+  int FindLink(const std::string& name) const;     // -1 if absent
+  int root_link() const { return root_; }
+  int tool_link() const { return tool_; }
+  int wrist_camera_link() const { return wrist_camera_; }
+  int head_camera_link() const { return head_camera_; }
+
+  const Eigen::VectorXd& lower() const { return lower_; }
+  const Eigen::VectorXd& upper() const { return upper_; }
+  const Eigen::VectorXd& velocity_limits() const { return velocity_; }
+  const std::vector<std::string>& joint_names() const { return joint_names_; }
+  Eigen::VectorXd Home() const;  // a named "home" configuration if the URDF has one (<wts:home>), else the limit midpoints
+
+  // Pose of the root link in the world (W); FK results are in W. Default identity.
+  Isometry3 X_WB = Isometry3::Identity();
+
+  // Link pairs never checked for self-collision: parent-child pairs and pairs touching at q = home.
+  const std::vector<std::pair<int, int>>& allowed_collisions() const { return allowed_; }
+
+  // Finger opening (gap between the pads, m): moves the collision shapes of the finger links along their
+  // local y. Default: fully open (the URDF's pose).
+  double finger_opening() const { return finger_opening_; }
+  void SetFingerOpening(double gap);
+  double max_finger_opening() const { return max_opening_; }
+
+  // Throws InputError("expected 7 joint values, got 6") or naming a non-finite value.
+  void CheckConfiguration(const Eigen::VectorXd& q) const;
+  bool WithinLimits(const Eigen::VectorXd& q, double tolerance = 0.0) const;
+
+ private:
+  std::string name_, source_;
+  std::vector<RobotLink> links_;
+  std::vector<RobotJoint> joints_;
+  std::vector<int> actuated_;
+  std::vector<KeyPoint> keypoints_;
+  std::vector<std::string> joint_names_;
+  std::vector<std::pair<int, int>> allowed_;
+  std::vector<int> finger_links_;
+  std::vector<int> gripper_links_;
+  Eigen::VectorXd lower_, upper_, velocity_, home_;
+  int root_ = -1, tool_ = -1, wrist_camera_ = -1, head_camera_ = -1;
+  double finger_opening_ = 0.0, max_opening_ = 0.0;
+  std::vector<std::vector<LinkShape>> finger_shapes_open_;  // finger shapes at the URDF pose
+};
+
+}  // namespace wts
