@@ -37,6 +37,9 @@ add_library(wts_warnings INTERFACE)
 target_compile_options(wts_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
 
 add_subdirectory(geometry)
+if(EXISTS ${PROJECT_SOURCE_DIR}/planning/planner.cpp)
+  add_subdirectory(planning)
+endif()
 add_subdirectory(experiments)
 
 if(WTS_BUILD_TESTS)

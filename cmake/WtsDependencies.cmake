@@ -21,3 +21,26 @@ if(NOT TARGET wts::embree)
   target_link_libraries(wts_octomap INTERFACE octomap octomath)
   add_library(wts::octomap ALIAS wts_octomap)
 endif()
+
+# ---- robot, collision, planning ----------------------------------------------------------------------
+find_package(urdfdom REQUIRED)                     # no version file on Debian 12: never ask for a version
+find_package(ompl REQUIRED)                        # no imported target; OMPL_LIBRARIES names a missing boost lib
+find_library(WTS_OMPL_LIBRARY NAMES ompl HINTS ${OMPL_LIBRARY_DIR} REQUIRED)
+if(NOT TARGET wts::ompl)
+  add_library(wts_ompl INTERFACE)
+  target_include_directories(wts_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIR} ${OMPL_INCLUDE_DIRS})
+  target_link_libraries(wts_ompl INTERFACE ${WTS_OMPL_LIBRARY} Eigen3::Eigen)
+  add_library(wts::ompl ALIAS wts_ompl)
+endif()
+
+# Orocos KDL is a test and benchmark peer only: our FK and Jacobians must equal KDL's.
+if(WTS_BUILD_TESTS OR WTS_BUILD_BENCH)
+  find_package(orocos_kdl REQUIRED)
+  find_library(WTS_KDL_PARSER_LIBRARY NAMES kdl_parser REQUIRED)
+  if(NOT TARGET wts::kdl_peer)
+    add_library(wts_kdl_peer INTERFACE)
+    target_include_directories(wts_kdl_peer SYSTEM INTERFACE ${orocos_kdl_INCLUDE_DIRS})
+    target_link_libraries(wts_kdl_peer INTERFACE ${orocos_kdl_LIBRARIES} ${WTS_KDL_PARSER_LIBRARY})
+    add_library(wts::kdl_peer ALIAS wts_kdl_peer)
+  endif()
+endif()

@@ -1,0 +1,83 @@
+#pragma once
+// Robot collision checking with FCL (Model/Data split: a CollisionWorld is built once and shared read-only
+// across threads; a RobotCollider is the per-thread workspace holding the robot's FCL objects).
+//
+// Two kinds of world, never mixed up:
+//   - the TRUE world (CollisionWorld::FromScene): every object's convex parts; used to execute and judge
+//     (later issues) and to sample collision-free viewing configurations for rollouts;
+//   - the PERCEIVED world (CollisionWorld::FromObservation): the observation's cuboids and OcTree; the only
+//     thing the planner and the optimiser may use.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <octomap/OcTree.h>
+
+#include "geometry/kinematics.h"
+#include "geometry/point_cloud.h"
+#include "geometry/robot_model.h"
+#include "geometry/scene.h"
+
+namespace wts {
+
+class CollisionWorld {
+ public:
+  static CollisionWorld FromScene(const Scene& scene);
+  // `tree` may be null (cuboids only); it is copied into the world.
+  static CollisionWorld FromObservation(const std::vector<Cuboid>& cuboids, const octomap::OcTree* tree);
+  CollisionWorld();
+  ~CollisionWorld();
+  CollisionWorld(const CollisionWorld&);             // cheap: shares the immutable FCL data
+  CollisionWorld& operator=(const CollisionWorld&);
+
+  int NumObjects() const;                  // scene objects, or cuboids (+1 for the OcTree)
+  const std::string& ObjectName(int i) const;  // "table", "obstacle_3", "cuboid_2", "octree"
+
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  std::shared_ptr<const Impl> impl_;
+};
+
+struct CollisionOptions {
+  double margin = 0.0;               // robot shapes inflated by this much (m): the planner's safety margin
+  bool self_collision = true;        // check link pairs not in RobotModel::allowed_collisions()
+  bool world = true;                 // check against the world
+  std::vector<std::string> ignore_objects;  // world objects never reported (e.g. the held object)
+  std::vector<std::string> ignore_links;    // robot links never checked (e.g. the fingers while grasping)
+};
+
+struct Contact {
+  std::string link;                  // robot link
+  std::string object;                // world object name, or the other link for self-collision
+  bool self = false;
+};
+
+class RobotCollider {
+ public:
+  RobotCollider(const RobotModel& model, const CollisionWorld& world, const CollisionOptions& options = {});
+  ~RobotCollider();
+  RobotCollider(const RobotCollider&) = delete;
+  RobotCollider& operator=(const RobotCollider&) = delete;
+
+  // After ForwardKinematics(model, data, q). Stops at the first contact; fills *contact if given.
+  bool InCollision(const RobotData& data, Contact* contact = nullptr);
+  // Convenience: FK + InCollision.
+  bool InCollision(RobotData* data, const Eigen::VectorXd& q, Contact* contact = nullptr);
+  // Minimum distance between the robot (inflated by the margin) and the world; <= 0 when in collision.
+  // Fills the closest link and object names if given.
+  double MinDistance(const RobotData& data, Contact* closest = nullptr);
+
+  const CollisionOptions& options() const { return options_; }
+
+  struct Impl;
+
+ private:
+  const RobotModel& model_;
+  CollisionWorld world_;
+  CollisionOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace wts

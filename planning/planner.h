@@ -1,0 +1,55 @@
+#pragma once
+// Joint-space motion planning with OMPL's RRT-Connect against the PERCEIVED world only (the observation's
+// cuboids + OcTree, with a safety margin; never the true scene), path shortcutting, and a time
+// parameterisation at the joint velocity limits. Expected failures are statuses with a reason
+// (STYLE.md item 4); misuse (wrong q size, NaN) throws InputError.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "geometry/collision.h"
+#include "geometry/robot_model.h"
+
+namespace wts {
+
+enum class PlanStatus { Solved, InvalidStart, InvalidGoal, Timeout, Failed };
+const char* ToString(PlanStatus status);
+
+struct PlanOptions {
+  double timeout = 1.0;              // s of planning time (simplification not included)
+  double margin = 0.01;              // m added around the robot's shapes for validity
+  double resolution = 0.01;          // motion check resolution, as a fraction of the joint-space extent
+                                     // (OMPL's longest valid segment fraction)
+  double range = 0.0;                // RRT-Connect step (0 = OMPL's default)
+  bool simplify = true;              // shortcut + smooth (OMPL PathSimplifier)
+  uint64_t seed = 0;                 // all sampling is keyed by it: same inputs, same path
+  double max_step = 0.05;            // rad: the returned path is interpolated to at most this per joint
+  bool IsValid(std::string* why) const;
+};
+
+struct PlanResult {
+  PlanStatus status = PlanStatus::Failed;
+  std::string reason;                // e.g. "goal in collision: right_l5 with cuboid_3"
+  std::vector<Eigen::VectorXd> path; // from start to goal, collision-free at the check resolution
+  double plan_ms = 0, simplify_ms = 0;
+  long validity_checks = 0;
+};
+
+// The world is the perceived one; `options.margin` inflates the robot.
+PlanResult PlanPath(const RobotModel& model, const CollisionWorld& perceived, const Eigen::VectorXd& from,
+                    const Eigen::VectorXd& to, const PlanOptions& options = {});
+
+// A time-stamped joint trajectory: piecewise linear in q, each segment at the fastest speed that keeps every
+// joint within velocity_scale x its velocity limit.
+struct Trajectory {
+  std::vector<double> t;             // (N) seconds, t[0] = 0
+  std::vector<Eigen::VectorXd> q;    // (N)
+  double Duration() const { return t.empty() ? 0.0 : t.back(); }
+  Eigen::VectorXd At(double time) const;  // linear interpolation, clamped to the ends
+};
+Trajectory TimeParameterize(const RobotModel& model, const std::vector<Eigen::VectorXd>& path,
+                            double velocity_scale = 1.0);
+
+}  // namespace wts
