@@ -11,5 +11,8 @@ namespace wts::cli {
 using Runner = std::function<void()>;
 
 Runner AddSceneCommand(CLI::App& app);
+Runner AddRobotCommand(CLI::App& app);
+Runner AddPlanCommand(CLI::App& app);
+Runner AddViewsCommand(CLI::App& app);
 
 }  // namespace wts::cli

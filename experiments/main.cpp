@@ -12,6 +12,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::map<std::string, wts::cli::Runner> runners;
   runners["scene"] = wts::cli::AddSceneCommand(app);
+  runners["robot"] = wts::cli::AddRobotCommand(app);
+  runners["plan"] = wts::cli::AddPlanCommand(app);
+  runners["views"] = wts::cli::AddViewsCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -21,6 +21,7 @@
 #include "geometry/error.h"
 #include "geometry/file_io.h"
 #include "geometry/observation.h"
+#include "geometry/observation_io.h"
 #include "geometry/raycaster.h"
 #include "geometry/rng.h"
 #include "geometry/scene.h"
@@ -78,12 +79,6 @@ std::vector<uint8_t> ColourSegments(const DepthImage& image, const std::vector<S
   return rgb;
 }
 
-Json PoseJson(const Isometry3& X) {
-  const Eigen::Quaterniond q(X.linear());
-  return Json{{"xyz", {X.translation().x(), X.translation().y(), X.translation().z()}},
-              {"quat_wxyz", {q.w(), q.x(), q.y(), q.z()}}};
-}
-
 void RunScene(const SceneArgs& a) {
   EnvSpec spec;
   spec.type = a.env;
@@ -123,11 +118,7 @@ void RunScene(const SceneArgs& a) {
   WritePngRgb(dir / "head_segments_color.png", image.width, image.height, ColourSegments(image, raycaster.Segments()));
   WriteCloudPly(obs.cloud, dir / "cloud.ply");
 
-  Json cuboids = Json::array();
-  for (const Cuboid& c : obs.cuboids)
-    cuboids.push_back({{"label", ToString(c.label)}, {"segment", c.segment}, {"pose", PoseJson(c.X_WB)},
-                       {"half_extents", {c.half_extents.x(), c.half_extents.y(), c.half_extents.z()}}});
-  WriteFileAtomic(dir / "cuboids.json", Json{{"frame", "world"}, {"cuboids", cuboids}}.dump(1) + "\n");
+  WriteFileAtomic(dir / "cuboids.json", CuboidsJson(obs.cuboids));
   WriteOccupancy(*obs.occupancy, (dir / "occupancy.bt").string());
 
   Json segments = Json::array();

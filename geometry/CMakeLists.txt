@@ -25,7 +25,8 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -DOUT=${WTS_SHIPPED_ROBOTS_CPP} "-DNAMES=${WTS_ROBOT_NAMES}" -DDIR=${WTS_ROBOT_DIR}
           -P ${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake
   DEPENDS ${WTS_ROBOT_FILES} ${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake
-  COMMENT "Embedding the shipped robot URDFs")
+  COMMENT "Embedding the shipped robot URDFs"
+  VERBATIM)
 
 add_library(wts_geometry ${WTS_GEOMETRY_SOURCES} ${WTS_SHIPPED_ROBOTS_CPP})
 add_library(wts::geometry ALIAS wts_geometry)

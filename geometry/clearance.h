@@ -30,9 +30,18 @@ struct SphereModel {
   std::vector<int> first, count;       // per entry of `links`: range in `spheres`
 };
 
-// Covers every collision primitive so that the union of spheres contains it and overshoots it by at most
-// max_overshoot (m) along the axis direction.
+// Covers every collision primitive of every MOVING link (RobotLink::moves; a fixed link's clearance does not
+// depend on q) so that the union of its spheres contains the primitive:
+//   sphere -> itself;
+//   cylinder (r, L) -> k spheres at the centres of k equal sub-cylinders, radius sqrt(r^2 + (L/2k)^2);
+//   capsule (r, L = segment length) -> k + 1 centres along the segment (ends included), same radius rule;
+//   box -> a grid of sub-boxes, each in its circumscribed sphere.
+// k (the grid) is the smallest with the spheres bulging out of the side surface (cylinders, capsules) or
+// the faces (boxes) by at most max_overshoot (m); a cylinder's end spheres also reach past its flat ends
+// (by up to ~r), which only makes the constraint conservative. Throws InputError for max_overshoot <= 0.
 SphereModel ApproximateWithSpheres(const RobotModel& model, double max_overshoot = 0.01);
+// The cover of one primitive (centres in the link frame, X_LS applied), appended to *out.
+void AppendShapeSpheres(const LinkShape& shape, int link, double max_overshoot, std::vector<LinkSphere>* out);
 
 // Signed distance from p to the cuboid (negative inside) and its gradient d/dp.
 double CuboidSignedDistance(const Cuboid& cuboid, const Vec3& p_W, Vec3* gradient_W = nullptr);

@@ -31,7 +31,8 @@ class CollisionWorld {
   CollisionWorld& operator=(const CollisionWorld&);
 
   int NumObjects() const;                  // scene objects, or cuboids (+1 for the OcTree)
-  const std::string& ObjectName(int i) const;  // "table", "obstacle_3", "cuboid_2", "octree"
+  const std::string& ObjectName(int i) const;  // "table", "obstacle_3", "structure_5", "octree"
+  int FindObject(const std::string& name) const;  // -1 if absent
 
   struct Impl;
   const Impl& impl() const { return *impl_; }
@@ -41,11 +42,14 @@ class CollisionWorld {
 };
 
 struct CollisionOptions {
-  double margin = 0.0;               // robot shapes inflated by this much (m): the planner's safety margin
+  double margin = 0.0;               // robot shapes inflated by this much (m) against the WORLD: the planner's
+                                     // safety margin (self-collision uses the exact shapes)
   bool self_collision = true;        // check link pairs not in RobotModel::allowed_collisions()
-  bool world = true;                 // check against the world
-  std::vector<std::string> ignore_objects;  // world objects never reported (e.g. the held object)
-  std::vector<std::string> ignore_links;    // robot links never checked (e.g. the fingers while grasping)
+  bool world = true;                 // check against the world (InCollision; MinDistance always does)
+  std::vector<std::string> ignore_objects;  // world objects never reported (e.g. the held object); names
+                                            // absent from the world are fine
+  std::vector<std::string> ignore_links;    // robot links never checked (e.g. the fingers while grasping);
+                                            // an unknown link name throws InputError
 };
 
 struct Contact {
@@ -54,6 +58,8 @@ struct Contact {
   bool self = false;
 };
 
+// The robot's shapes (and the finger opening) are taken from `model` at construction; `model` must outlive
+// the collider (the world is shared). Queries allocate nothing (unless a Contact's strings grow).
 class RobotCollider {
  public:
   RobotCollider(const RobotModel& model, const CollisionWorld& world, const CollisionOptions& options = {});
@@ -65,8 +71,9 @@ class RobotCollider {
   bool InCollision(const RobotData& data, Contact* contact = nullptr);
   // Convenience: FK + InCollision.
   bool InCollision(RobotData* data, const Eigen::VectorXd& q, Contact* contact = nullptr);
-  // Minimum distance between the robot (inflated by the margin) and the world; <= 0 when in collision.
-  // Fills the closest link and object names if given.
+  // Minimum distance between the robot (inflated by the margin) and the world; <= 0 when in collision
+  // (FCL's penetration estimate of the first intersecting pair found, or -1), +inf for an empty world.
+  // Fills the closest link and object names if given. World objects only (no self-distance).
   double MinDistance(const RobotData& data, Contact* closest = nullptr);
 
   const CollisionOptions& options() const { return options_; }

@@ -45,6 +45,7 @@ std::unique_ptr<octomap::OcTree> BuildOccupancy(const std::vector<SensorView>& v
     scan.reserve(cloud->Size());
     for (size_t i = 0; i < cloud->Size(); ++i) {
       if (!options.include_target && cloud->labels[i] == Role::Target) continue;
+      if (!options.include_table && cloud->labels[i] == Role::Table) continue;
       const Eigen::Vector3f& p = cloud->points[i];
       if (!p.allFinite()) {
         throw InputError("BuildOccupancy: view " + std::to_string(v) + " point " + std::to_string(i) +

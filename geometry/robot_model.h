@@ -50,15 +50,23 @@ struct KeyPoint {
 };
 
 struct RobotOptions {
-  // Links whose centres of mass are the key points, in order; empty = every moving link with mass > 0, in
-  // tree order (8 for the shipped Sawyer: right_l0..right_l6 and the gripper).
+  // Links whose centres of mass are the key points, in order. Empty = the default rule: the child link of
+  // every actuated joint (q order) that has mass > 0, then the heaviest gripper link (see gripper_links) if it
+  // has mass > 0. 8 for both shipped robots: right_l0..right_l6 + gripper_base (Sawyer), panda_link1..7 +
+  // panda_hand (Panda). Massless links (fingers, frames) and lighter gripper attachments (the camera housing)
+  // are not key points by default.
   std::vector<std::string> keypoint_links;
   std::string tool_frame = "tool_center_point";       // the grasp point between the fingertips
   std::string wrist_camera_frame = "wrist_camera_optical";
   std::string head_camera_frame = "head_camera_optical";
   std::vector<std::string> finger_links = {"left_finger", "right_finger"};  // moved by SetFingerOpening
   std::vector<std::string> gripper_links;   // links that make up the gripper (for "eef only" key points);
-                                            // empty = the tool frame's link and its descendants
+                                            // empty = the highest link reached from the tool frame's link
+                                            // through fixed joints only (right_hand, panda_link8), and all
+                                            // its descendants
+  // Home configuration (nq values within the limits); empty = the limit midpoints. Shipped() fills it with
+  // the robot's named pose (Sawyer "neutral", Panda "ready") unless given.
+  Eigen::VectorXd home;
 };
 
 class RobotModel {
@@ -83,6 +91,7 @@ class RobotModel {
   std::vector<KeyPoint> GripperKeypoints() const;  // the key points on gripper links (Table 3 "eef only")
   int LinkIndex(const std::string& name) const;    // throws InputError("<source>: no link named ...")
   int FindLink(const std::string& name) const;     // -1 if absent
+  int ParentLink(int link) const;                  // -1 for the root
   int root_link() const { return root_; }
   int tool_link() const { return tool_; }
   int wrist_camera_link() const { return wrist_camera_; }
@@ -92,16 +101,22 @@ class RobotModel {
   const Eigen::VectorXd& upper() const { return upper_; }
   const Eigen::VectorXd& velocity_limits() const { return velocity_; }
   const std::vector<std::string>& joint_names() const { return joint_names_; }
-  Eigen::VectorXd Home() const;  // a named "home" configuration if the URDF has one (<wts:home>), else the limit midpoints
+  Eigen::VectorXd Home() const;  // RobotOptions::home, else the limit midpoints
 
   // Pose of the root link in the world (W); FK results are in W. Default identity.
   Isometry3 X_WB = Isometry3::Identity();
 
-  // Link pairs never checked for self-collision: parent-child pairs and pairs touching at q = home.
+  // Actuated joints (indices into joints(), root first) whose motion moves `link`: the columns of its Jacobian.
+  const std::vector<int>& support_joints(int link) const { return support_[link]; }
+
+  // Link pairs (i < j, both with collision shapes) never checked for self-collision: parent-child pairs, pairs
+  // with no moving joint between them (rigidly connected), and pairs whose shapes touch (within 1 mm) or
+  // overlap at q = home with the fingers open. Sorted.
   const std::vector<std::pair<int, int>>& allowed_collisions() const { return allowed_; }
 
   // Finger opening (gap between the pads, m): moves the collision shapes of the finger links along their
-  // local y. Default: fully open (the URDF's pose).
+  // local y (each toward the other finger). Default: fully open (the URDF's pose). Throws InputError outside
+  // [0, max_finger_opening()]. The finger links' shapes are only valid while no other thread reads them.
   double finger_opening() const { return finger_opening_; }
   void SetFingerOpening(double gap);
   double max_finger_opening() const { return max_opening_; }
@@ -124,6 +139,8 @@ class RobotModel {
   int root_ = -1, tool_ = -1, wrist_camera_ = -1, head_camera_ = -1;
   double finger_opening_ = 0.0, max_opening_ = 0.0;
   std::vector<std::vector<LinkShape>> finger_shapes_open_;  // finger shapes at the URDF pose
+  std::vector<Vec3> finger_outward_L_;                      // per finger: unit direction away from the other
+  std::vector<std::vector<int>> support_;                   // per link: actuated joints moving it
 };
 
 }  // namespace wts

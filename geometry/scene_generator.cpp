@@ -20,6 +20,7 @@
 
 #include "geometry/camera.h"
 #include "geometry/error.h"
+#include "geometry/fcl_shapes.h"
 #include "geometry/scene.h"
 #include "geometry/shapes.h"
 #include "geometry/structures.h"
@@ -47,19 +48,6 @@ struct PartGeometry {
   Eigen::AlignedBox3d aabb_W;
   Isometry3 X_WO;
 };
-
-std::shared_ptr<fcl::Convexd> MakeFclConvex(const TriMesh& hull) {
-  auto vertices = std::make_shared<std::vector<Eigen::Vector3d>>();
-  vertices->reserve(hull.NumVertices());
-  for (int i = 0; i < hull.NumVertices(); ++i) vertices->push_back(hull.V.col(i));
-  auto faces = std::make_shared<std::vector<int>>();
-  faces->reserve(4 * hull.NumFaces());
-  for (int f = 0; f < hull.NumFaces(); ++f) {
-    faces->push_back(3);
-    for (int k = 0; k < 3; ++k) faces->push_back(hull.F(k, f));
-  }
-  return std::make_shared<fcl::Convexd>(vertices, hull.NumFaces(), faces);
-}
 
 std::vector<PartGeometry> BuildGeometry(const SceneObject& object) {
   std::vector<PartGeometry> out;

@@ -23,9 +23,14 @@ struct PlanOptions {
   double resolution = 0.01;          // motion check resolution, as a fraction of the joint-space extent
                                      // (OMPL's longest valid segment fraction)
   double range = 0.0;                // RRT-Connect step (0 = OMPL's default)
-  bool simplify = true;              // shortcut + smooth (OMPL PathSimplifier)
+  bool simplify = true;              // random shortcuts + redundant-waypoint removal (our own, keyed by seed;
+                                     // OMPL's PathSimplifier draws from a process-seeded RNG)
+  int shortcut_attempts = 100;       // random waypoint pairs tried when simplifying
   uint64_t seed = 0;                 // all sampling is keyed by it: same inputs, same path
   double max_step = 0.05;            // rad: the returned path is interpolated to at most this per joint
+  double verify_step = 0.025;        // rad (L2): the returned (interpolated) path is checked again at
+                                     // min(this, the resolution's segment length); 0 = the resolution's
+  int resolution_retries = 2;        // if the interpolated path fails that check, replan at half resolution
   bool IsValid(std::string* why) const;
 };
 
@@ -35,6 +40,7 @@ struct PlanResult {
   std::vector<Eigen::VectorXd> path; // from start to goal, collision-free at the check resolution
   double plan_ms = 0, simplify_ms = 0;
   long validity_checks = 0;
+  int attempts = 0;                  // RRT-Connect runs (> 1 when the final check made it replan finer)
 };
 
 // The world is the perceived one; `options.margin` inflates the robot.

@@ -15,6 +15,20 @@ endfunction()
 
 wts_add_tests(geometry wts::geometry wts::embree fcl TBB::tbb PNG::PNG nlohmann_json::nlohmann_json
               wts::kdl_peer urdfdom::urdfdom_model)
+
+# Proof that FK and Jacobians allocate nothing (STYLE.md item 2): kinematics.cpp and robot_model.cpp are
+# compiled again into this program with Eigen's runtime malloc guard and assertions on (-UNDEBUG; eigen_assert
+# throws, see geometry/eigen_malloc_guard.h), and the test replaces operator new to count std allocations.
+# Everything else comes from the static wts::geometry: its copies of those two objects are never pulled
+# from the archive because every symbol they define is already defined here.
+add_executable(wts_malloc_tests geometry/kinematics_malloc_test.cpp
+               ${PROJECT_SOURCE_DIR}/geometry/kinematics.cpp ${PROJECT_SOURCE_DIR}/geometry/robot_model.cpp)
+target_link_libraries(wts_malloc_tests PRIVATE wts::geometry urdfdom::urdfdom_model fcl GTest::gtest
+                      GTest::gtest_main wts_warnings)
+target_compile_definitions(wts_malloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC WTS_MALLOC_TESTS)
+target_compile_options(wts_malloc_tests PRIVATE -UNDEBUG
+                       -include ${CMAKE_CURRENT_SOURCE_DIR}/geometry/eigen_malloc_guard.h)
+gtest_discover_tests(wts_malloc_tests DISCOVERY_TIMEOUT 60)
 if(TARGET wts::planning)
   wts_add_tests(planning wts::planning wts::geometry wts::ompl)
 endif()

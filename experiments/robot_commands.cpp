@@ -1,0 +1,219 @@
+// wts robot | plan | views: the robot on its own, planning in the perceived world, viewing configurations.
+// Every command takes --urdf FILE (default: the shipped Sawyer; --robot panda picks the shipped Panda) and
+// prints one JSON document on stdout.
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "experiments/commands.h"
+#include "geometry/cloud_io.h"
+#include "geometry/collision.h"
+#include "geometry/error.h"
+#include "geometry/kinematics.h"
+#include "geometry/observation_io.h"
+#include "geometry/robot_model.h"
+#include "geometry/scene.h"
+#include "geometry/viewing.h"
+#include "planning/planner.h"
+
+namespace wts::cli {
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+struct RobotArgs {
+  std::string urdf;              // empty = shipped
+  std::string robot = "sawyer";  // shipped robot name
+};
+
+void AddRobotOptions(CLI::App* cmd, RobotArgs* a) {
+  cmd->add_option("--urdf", a->urdf, "robot URDF file (default: the shipped robot)");
+  cmd->add_option("--robot", a->robot, "shipped robot when no --urdf: sawyer|panda")->capture_default_str();
+}
+
+RobotModel LoadRobot(const RobotArgs& a) {
+  RobotModel model = a.urdf.empty() ? RobotModel::Shipped(a.robot) : RobotModel::FromUrdfFile(a.urdf);
+  model.X_WB = RobotBasePose();
+  return model;
+}
+
+// "q0,q1,...", or "home".
+Eigen::VectorXd ParseQ(const RobotModel& model, const std::string& text, const std::string& option) {
+  if (text == "home") return model.Home();
+  std::vector<double> values;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      size_t used = 0;
+      values.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw InputError(option + ": '" + item + "' is not a number");
+    }
+  }
+  Eigen::VectorXd q = Eigen::Map<Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+  try {
+    model.CheckConfiguration(q);
+  } catch (const InputError& e) {
+    throw InputError(option + ": " + e.what());
+  }
+  return q;
+}
+
+Json PoseJson(const Isometry3& X) {
+  const Vec3& t = X.translation();
+  const Mat3& R = X.linear();
+  Json rows = Json::array();
+  for (int i = 0; i < 3; ++i) rows.push_back({R(i, 0), R(i, 1), R(i, 2)});
+  return Json{{"xyz", {t.x(), t.y(), t.z()}}, {"rotation", rows}};
+}
+
+Json VectorJson(const Eigen::VectorXd& v) { return Json(std::vector<double>(v.data(), v.data() + v.size())); }
+
+void Print(const Json& j) { std::printf("%s\n", j.dump(1).c_str()); }
+
+// The perceived world `wts scene` wrote: cuboids.json + occupancy.bt.
+CollisionWorld PerceivedWorld(const fs::path& dir) {
+  const std::vector<Cuboid> cuboids = ReadCuboids(dir / "cuboids.json");
+  const auto tree = ReadOccupancy(dir / "occupancy.bt");
+  return CollisionWorld::FromObservation(cuboids, tree.get());
+}
+
+// ---- wts robot --------------------------------------------------------------------------------------
+struct RobotCommandArgs {
+  RobotArgs robot;
+  std::string q = "home";
+  std::string scene;
+};
+
+void RunRobot(const RobotCommandArgs& a) {
+  const RobotModel model = LoadRobot(a.robot);
+  const Eigen::VectorXd q = ParseQ(model, a.q, "--q");
+  RobotData data(model);
+  ForwardKinematics(model, &data, q);
+  Json frames = Json::object();
+  for (size_t i = 0; i < model.links().size(); ++i) frames[model.links()[i].name] = PoseJson(data.X_WL[i]);
+  Json keypoints = Json::array();
+  for (size_t k = 0; k < model.keypoints().size(); ++k)
+    keypoints.push_back({{"name", model.keypoints()[k].name},
+                         {"xyz", {data.keypoints_W(0, k), data.keypoints_W(1, k), data.keypoints_W(2, k)}}});
+  Json out{{"robot", model.name()},
+           {"joints", model.joint_names()},
+           {"q", VectorJson(q)},
+           {"within_limits", model.WithinLimits(q)},
+           {"wrist_camera", PoseJson(WristCameraPose(model, data))},
+           {"tool", PoseJson(ToolPose(model, data))},
+           {"keypoints", keypoints},
+           {"frames", frames}};
+  if (!a.scene.empty()) {
+    const Scene scene = LoadScene(a.scene);
+    RobotCollider collider(model, CollisionWorld::FromScene(scene));
+    Contact contact;
+    const bool hit = collider.InCollision(data, &contact);
+    out["collides"] = hit;
+    if (hit) out["contact"] = {{"link", contact.link}, {"object", contact.object}, {"self", contact.self}};
+  }
+  Print(out);
+}
+
+// ---- wts plan ---------------------------------------------------------------------------------------
+struct PlanCommandArgs {
+  RobotArgs robot;
+  std::string scene, from = "home", to;
+  PlanOptions options;
+};
+
+void RunPlan(const PlanCommandArgs& a) {
+  const RobotModel model = LoadRobot(a.robot);
+  const Eigen::VectorXd from = ParseQ(model, a.from, "--from");
+  const Eigen::VectorXd to = ParseQ(model, a.to, "--to");
+  std::string why;
+  if (!a.options.IsValid(&why)) throw InputError(why);
+  const PlanResult r = PlanPath(model, PerceivedWorld(a.scene), from, to, a.options);
+  Json path = Json::array();
+  for (const Eigen::VectorXd& q : r.path) path.push_back(VectorJson(q));
+  Print(Json{{"status", ToString(r.status)},
+             {"reason", r.reason},
+             {"path", path},
+             {"plan_ms", r.plan_ms},
+             {"simplify_ms", r.simplify_ms},
+             {"validity_checks", r.validity_checks}});
+}
+
+// ---- wts views --------------------------------------------------------------------------------------
+struct ViewsCommandArgs {
+  RobotArgs robot;
+  std::string scene;
+  int count = 5;
+  uint64_t seed = 0;
+  std::string world = "true";
+};
+
+void RunViews(const ViewsCommandArgs& a) {
+  const RobotModel model = LoadRobot(a.robot);
+  if (a.world != "true" && a.world != "perceived") throw InputError("--world '" + a.world + "': expected true or perceived");
+  const fs::path dir(a.scene);
+  // The target as the robot sees it: the segmented target points of the scene's observation.
+  const SegmentedCloud cloud = ReadCloudPly(dir / "cloud.ply");
+  const std::vector<Eigen::Vector3f> target = cloud.Points(Role::Target);
+  const CollisionWorld world = a.world == "true" ? CollisionWorld::FromScene(LoadScene(dir)) : PerceivedWorld(dir);
+  // In the perceived world use the planner's safety margin, so a configuration found here is a valid goal.
+  CollisionOptions collision;
+  collision.margin = a.world == "perceived" ? PlanOptions{}.margin : 0.0;
+  RobotCollider collider(model, world, collision);
+  Rng rng({a.seed, 0x71E3});
+  const auto configs = SampleViewingConfigurations(model, collider, target, a.count, rng);
+  RobotData data(model);
+  ViewingOptions options;
+  Json list = Json::array();
+  for (const Eigen::VectorXd& q : configs) {
+    ForwardKinematics(model, &data, q);
+    const ViewQuality v = EvaluateView(model, data, target, options);
+    list.push_back({{"q", VectorJson(q)}, {"distance", v.distance}, {"axis_angle_deg", v.axis_angle_deg},
+                    {"in_image", v.in_image}});
+  }
+  Print(Json{{"robot", model.name()}, {"world", a.world}, {"requested", a.count}, {"found", configs.size()},
+             {"configurations", list}});
+}
+
+}  // namespace
+
+Runner AddRobotCommand(CLI::App& app) {
+  auto a = std::make_shared<RobotCommandArgs>();
+  CLI::App* cmd = app.add_subcommand("robot", "forward kinematics, key points, wrist camera pose, collision of q");
+  AddRobotOptions(cmd, &a->robot);
+  cmd->add_option("--q", a->q, "joint values q0,...,q6 or 'home'")->capture_default_str();
+  cmd->add_option("--scene", a->scene, "scene folder: also report whether q collides with its true scene");
+  return [a] { RunRobot(*a); };
+}
+
+Runner AddPlanCommand(CLI::App& app) {
+  auto a = std::make_shared<PlanCommandArgs>();
+  CLI::App* cmd = app.add_subcommand("plan", "RRT-Connect from --from to --to in a scene's perceived world");
+  AddRobotOptions(cmd, &a->robot);
+  cmd->add_option("--scene", a->scene, "scene folder written by `wts scene` (uses cuboids.json, occupancy.bt)")->required();
+  cmd->add_option("--from", a->from, "start q0,...,q6 or 'home'")->capture_default_str();
+  cmd->add_option("--to", a->to, "goal q0,...,q6 or 'home'")->required();
+  cmd->add_option("--timeout", a->options.timeout, "planning time budget (s)")->capture_default_str();
+  cmd->add_option("--margin", a->options.margin, "safety margin around the robot (m)")->capture_default_str();
+  cmd->add_option("--seed", a->options.seed, "planner seed")->capture_default_str();
+  return [a] { RunPlan(*a); };
+}
+
+Runner AddViewsCommand(CLI::App& app) {
+  auto a = std::make_shared<ViewsCommandArgs>();
+  CLI::App* cmd = app.add_subcommand("views", "viewing configurations: the wrist camera looks at the target");
+  AddRobotOptions(cmd, &a->robot);
+  cmd->add_option("--scene", a->scene, "scene folder written by `wts scene`")->required();
+  cmd->add_option("--count", a->count, "how many configurations")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "sampling seed")->capture_default_str();
+  cmd->add_option("--world", a->world, "collision world: true (the scene) or perceived (cuboids + OcTree)")->capture_default_str();
+  return [a] { RunViews(*a); };
+}
+
+}  // namespace wts::cli

@@ -1,0 +1,93 @@
+// wts robot | plan | views end to end on a scene written by `wts scene`.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+namespace fs = std::filesystem;
+
+struct Output {
+  int code;
+  std::string out, err;
+};
+
+std::string Slurp(const fs::path& p) {
+  FILE* f = std::fopen(p.c_str(), "rb");
+  std::string s;
+  if (!f) return s;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, n);
+  std::fclose(f);
+  return s;
+}
+
+Output Wts(const std::string& args) {
+  const std::string tag = std::to_string(::getpid());
+  const fs::path out = fs::temp_directory_path() / ("wts_rc_out_" + tag), err = fs::temp_directory_path() / ("wts_rc_err_" + tag);
+  const int status = std::system((std::string(WTS_EXE) + " " + args + " >" + out.string() + " 2>" + err.string()).c_str());
+  Output o{WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(out), Slurp(err)};
+  fs::remove(out);
+  fs::remove(err);
+  return o;
+}
+
+class RobotCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("wts_robot_cli_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    ASSERT_EQ(Wts("scene --env 4 --seed 2 --out " + dir_.string() + " --width 320 --height 240").code, 0);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static fs::path dir_;
+};
+fs::path RobotCli::dir_;
+
+TEST_F(RobotCli, RobotPrintsFramesAndCollision) {
+  const Output o = Wts("robot --q home --scene " + dir_.string());
+  ASSERT_EQ(o.code, 0) << o.err;
+  const auto j = nlohmann::json::parse(o.out);
+  EXPECT_EQ(j["keypoints"].size(), 8u);
+  EXPECT_TRUE(j.contains("wrist_camera"));
+  EXPECT_FALSE(j["collides"].get<bool>());
+  const Output panda = Wts("robot --robot panda --q home");
+  ASSERT_EQ(panda.code, 0) << panda.err;
+}
+
+TEST_F(RobotCli, WrongQIsOneClearLine) {
+  const Output o = Wts("robot --q 0,0,0,0,0,0");
+  EXPECT_NE(o.code, 0);
+  EXPECT_NE(o.err.find("expected 7 joint values, got 6"), std::string::npos) << o.err;
+  EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+  const fs::path bad = fs::temp_directory_path() / ("wts_bad_" + std::to_string(::getpid()) + ".urdf");
+  FILE* f = std::fopen(bad.c_str(), "w");
+  std::fputs("<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/>", f);
+  std::fclose(f);
+  const Output u = Wts("robot --urdf " + bad.string());
+  EXPECT_NE(u.code, 0);
+  EXPECT_NE(u.err.find(bad.string()), std::string::npos) << u.err;
+  EXPECT_EQ(std::count(u.err.begin(), u.err.end(), '\n'), 1) << u.err;
+  fs::remove(bad);
+}
+
+TEST_F(RobotCli, ViewsThenPlanToOne) {
+  const Output v = Wts("views --scene " + dir_.string() + " --count 2 --seed 1 --world perceived");
+  ASSERT_EQ(v.code, 0) << v.err;
+  const auto views = nlohmann::json::parse(v.out);
+  ASSERT_GE(views["found"].get<int>(), 1);
+  std::string goal;
+  for (const auto& x : views["configurations"][0]["q"]) goal += (goal.empty() ? "" : ",") + std::to_string(x.get<double>());
+  const Output p = Wts("plan --scene " + dir_.string() + " --from home --to " + goal + " --timeout 2");
+  ASSERT_EQ(p.code, 0) << p.err;
+  const auto plan = nlohmann::json::parse(p.out);
+  ASSERT_EQ(plan["status"], "solved") << p.out;
+  EXPECT_TRUE(plan.contains("plan_ms"));
+  EXPECT_GE(plan["path"].size(), 2u);
+}
+
+}  // namespace
