@@ -411,7 +411,10 @@ RobotModel RobotModel::Shipped(const std::string& name, const RobotOptions& opti
   RobotOptions with_home = options;
   if (with_home.home.size() == 0) {
     if (name == "sawyer") {
-      with_home.home = (Eigen::VectorXd(7) << 0, -1.18, 0, 2.18, 0, 0.57, 3.3161).finished();  // "neutral"
+      // Raised and retracted: the tool 34 cm above the table, 1 cm behind its near edge, pointing down and
+      // forward. Sawyer's own "neutral" pose [0, -1.18, 0, 2.18, 0, 0.57, 3.3161] holds the hand 8 cm above
+      // the table where drawers, shelves and obstacles stand: it collided in 31-39 % of env 2/4/6 scenes.
+      with_home.home = (Eigen::VectorXd(7) << 0, -1.7, 0, 2.1, 0, 1.8, 3.3161).finished();
     } else if (name == "panda") {
       with_home.home = (Eigen::VectorXd(7) << 0, -0.785, 0, -2.356, 0, 1.571, 0.785).finished();  // "ready"
     }

@@ -76,7 +76,7 @@ TEST(KinematicsTest, SawyerCheckValues) {
   Mat3 R;
   R << 0, 0, 1, -0.9848, -0.1736, 0, 0.1736, -0.9848, 0;
   EXPECT_LT((data.X_WL[hand].linear() - R).cwiseAbs().maxCoeff(), 1e-3) << data.X_WL[hand].linear();
-  ForwardKinematics(model, &data, model.Home());  // neutral
+  ForwardKinematics(model, &data, (Eigen::VectorXd(7) << 0, -1.18, 0, 2.18, 0, 0.57, 3.3161).finished());  // neutral
   EXPECT_LT((data.X_WL[hand].translation() - Vec3(0.4496, 0.1603, 0.2158)).cwiseAbs().maxCoeff(), 1e-3);
   EXPECT_LT((data.X_WL[hand].linear().col(2) - Vec3(0.0008, 0, -1.0)).cwiseAbs().maxCoeff(), 1e-3);
   // The tool is 0.135 m beyond the flange along the approach direction; key point 7 is the gripper COM.

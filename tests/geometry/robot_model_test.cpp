@@ -67,7 +67,7 @@ TEST(RobotModelTest, LoadsSawyer) {
   EXPECT_DOUBLE_EQ(model.lower()[1], -3.8095);
   EXPECT_DOUBLE_EQ(model.upper()[6], 4.7124);
   EXPECT_DOUBLE_EQ(model.velocity_limits()[4], 3.485);
-  EXPECT_TRUE(model.Home().isApprox((Eigen::VectorXd(7) << 0, -1.18, 0, 2.18, 0, 0.57, 3.3161).finished()));
+  EXPECT_TRUE(model.Home().isApprox((Eigen::VectorXd(7) << 0, -1.7, 0, 2.1, 0, 1.8, 3.3161).finished()));
   // The head moves with right_j0 (it sits on right_l0) but is not a key point.
   EXPECT_TRUE(model.links()[model.LinkIndex("head")].moves);
   EXPECT_FALSE(model.links()[model.LinkIndex("pedestal")].moves);

@@ -171,28 +171,32 @@ TEST_F(PlannerTest, GoalInCollisionNamesTheLinkAndObject) {
   EXPECT_GE(model.FindLink(m[1].str()), 0) << r.reason;
 }
 
+// Sawyer's own "neutral" pose (the hand low over the table), which the geometric set-ups below are built around.
+Eigen::VectorXd Neutral() { return (Eigen::VectorXd(7) << 0, -1.18, 0, 2.18, 0, 0.57, 3.3161).finished(); }
+
 TEST_F(PlannerTest, MarginMakesANearbyObstacleACollision) {
+  const Eigen::VectorXd neutral = Neutral();
   // A box 5 mm below the tool's lowest shape is free with no margin and a collision with 1 cm.
   const CollisionWorld probe = CollisionWorld::FromObservation({}, nullptr);
   RobotCollider collider(model, probe);
   RobotData data(model);
-  ForwardKinematics(model, &data, model.Home());
+  ForwardKinematics(model, &data, neutral);
   const Vec3 p_WT = ToolPose(model, data).translation();
   double free_z = p_WT.z();
   for (double z = p_WT.z(); z > p_WT.z() - 0.3; z -= 0.001) {  // highest top that does not touch at margin 0
     const CollisionWorld w = CollisionWorld::FromObservation({Box(At(Vec3(p_WT.x(), p_WT.y(), z - 0.05)), Vec3(0.2, 0.2, 0.05), 0)}, nullptr);
-    if (!Collides(model, w, model.Home(), 0.0)) {
+    if (!Collides(model, w, neutral, 0.0)) {
       free_z = z - 0.005;
       break;
     }
   }
   const CollisionWorld world = CollisionWorld::FromObservation({Box(At(Vec3(p_WT.x(), p_WT.y(), free_z - 0.05)), Vec3(0.2, 0.2, 0.05), 0)}, nullptr);
-  const Eigen::VectorXd to = WithJoint(model.Home(), 0, 0.2);
+  const Eigen::VectorXd to = WithJoint(neutral, 0, 0.2);
   PlanOptions options;
   options.margin = 0.0;
-  EXPECT_NE(PlanPath(model, world, model.Home(), to, options).status, PlanStatus::InvalidStart);
+  EXPECT_NE(PlanPath(model, world, neutral, to, options).status, PlanStatus::InvalidStart);
   options.margin = 0.01;
-  EXPECT_EQ(PlanPath(model, world, model.Home(), to, options).status, PlanStatus::InvalidStart);
+  EXPECT_EQ(PlanPath(model, world, neutral, to, options).status, PlanStatus::InvalidStart);
 }
 
 TEST_F(PlannerTest, OutsideJointLimitsIsAnInvalidEndpoint) {
@@ -227,7 +231,8 @@ TEST_F(PlannerTest, BadSizesNanAndOptionsThrowInputError) {
 // The forearm (right_l4) threaded through a square ring of four cuboids whose hole is larger than the forearm
 // but smaller than the links on either side (right_l3, right_l5): the goal is free but cannot be reached.
 TEST_F(PlannerTest, GoalThroughAClosedRingTimesOut) {
-  Eigen::VectorXd goal = model.Home();
+  const Eigen::VectorXd neutral = Neutral();
+  Eigen::VectorXd goal = neutral;
   goal[0] -= 1.5;
   RobotData data(model);
   ForwardKinematics(model, &data, goal);
@@ -248,8 +253,8 @@ TEST_F(PlannerTest, GoalThroughAClosedRingTimesOut) {
   PlanOptions options;
   options.timeout = 0.3;
   ASSERT_FALSE(Collides(model, world, goal, options.margin));
-  ASSERT_FALSE(Collides(model, world, model.Home(), options.margin));
-  const PlanResult r = PlanPath(model, world, model.Home(), goal, options);
+  ASSERT_FALSE(Collides(model, world, neutral, options.margin));
+  const PlanResult r = PlanPath(model, world, neutral, goal, options);
   EXPECT_EQ(r.status, PlanStatus::Timeout) << r.reason;
   EXPECT_NE(r.reason.find("no path"), std::string::npos) << r.reason;
   EXPECT_TRUE(r.path.empty());
