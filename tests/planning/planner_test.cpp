@@ -111,7 +111,7 @@ class PlannerTest : public ::testing::Test {
   RobotModel model = Sawyer();
 };
 
-TEST_F(PlannerTest, WallIsAvoidedAndPathIsValidWhenRechecked) {
+void ExpectWallAvoided(const RobotModel& model) {
   const WallProblem p = MakeWallProblem(model);
   PlanOptions options;
   // Preconditions that make the problem meaningful: both ends free, the straight segment blocked.
@@ -130,6 +130,15 @@ TEST_F(PlannerTest, WallIsAvoidedAndPathIsValidWhenRechecked) {
     EXPECT_LE((r.path[i] - r.path[i - 1]).cwiseAbs().maxCoeff(), options.max_step + 1e-12) << "segment " << i;
   EXPECT_GT(r.validity_checks, 0);
   EXPECT_GE(r.plan_ms, 0.0);
+}
+
+TEST_F(PlannerTest, WallIsAvoidedAndPathIsValidWhenRechecked) { ExpectWallAvoided(model); }
+
+// The planner is robot-agnostic: the same problem on the shipped Panda.
+TEST(PlannerPanda, WallIsAvoidedAndPathIsValidWhenRechecked) {
+  RobotModel panda = RobotModel::Shipped("panda");
+  panda.X_WB = RobotBasePose();
+  ExpectWallAvoided(panda);
 }
 
 TEST_F(PlannerTest, FreeSpaceIsTheStraightSegmentInterpolated) {
