@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iostream>
 
 #include <nlohmann/json.hpp>
 
@@ -85,7 +86,12 @@ std::unique_ptr<octomap::OcTree> ReadOccupancy(const std::filesystem::path& path
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot read");
   auto tree = std::make_unique<octomap::OcTree>(0.01);
-  if (!tree->readBinary(in)) throw InputError(path.string() + ": not an OctoMap binary (.bt) file");
+  // OctoMap's readBinary reports progress on std::cerr ("Reading binary octree type OcTree"); our commands
+  // keep stderr for errors only, so mute it for the call.
+  std::streambuf* saved = std::cerr.rdbuf(nullptr);
+  const bool ok = tree->readBinary(in);
+  std::cerr.rdbuf(saved);
+  if (!ok) throw InputError(path.string() + ": not an OctoMap binary (.bt) file");
   return tree;
 }
 
