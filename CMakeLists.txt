@@ -37,8 +37,11 @@ add_library(wts_warnings INTERFACE)
 target_compile_options(wts_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
 
 add_subdirectory(geometry)
-if(EXISTS ${PROJECT_SOURCE_DIR}/planning/planner.cpp)
-  add_subdirectory(planning)
+add_subdirectory(planning)
+# sim/ is being built up (issue 4): added once it has sources.
+file(GLOB WTS_SIM_ANY ${PROJECT_SOURCE_DIR}/sim/*.cpp)
+if(WTS_SIM_ANY)
+  add_subdirectory(sim)
 endif()
 add_subdirectory(experiments)
 

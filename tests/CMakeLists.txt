@@ -29,8 +29,9 @@ target_compile_definitions(wts_malloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC WTS_
 target_compile_options(wts_malloc_tests PRIVATE -UNDEBUG
                        -include ${CMAKE_CURRENT_SOURCE_DIR}/geometry/eigen_malloc_guard.h)
 gtest_discover_tests(wts_malloc_tests DISCOVERY_TIMEOUT 60)
-if(TARGET wts::planning)
-  wts_add_tests(planning wts::planning wts::geometry wts::ompl)
+wts_add_tests(planning wts::planning wts::geometry wts::ompl)
+if(TARGET wts::sim)
+  wts_add_tests(sim wts::sim wts::geometry fcl)
 endif()
 wts_add_tests(experiments wts::geometry nlohmann_json::nlohmann_json)
 if(TARGET wts_experiments_tests)
