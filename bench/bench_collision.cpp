@@ -27,7 +27,7 @@ namespace {
 struct Setup {
   RobotModel model = RobotModel::Shipped("sawyer");
   Scene scene;
-  CollisionWorld perceived, cuboids, truth;
+  CollisionWorld perceived, perceived_boxes, cuboids, truth;
   std::vector<Eigen::VectorXd> qs;
   size_t n_cuboids = 0, n_leaves = 0;
 
@@ -39,6 +39,8 @@ struct Setup {
     options.occupancy.resolution = 0.01;
     const Observation obs = Observe(raycaster, {HeadCamera(640, 480)}, options, 1);
     perceived = CollisionWorld::FromObservation(obs.cuboids, obs.occupancy.get());
+    perceived_boxes = CollisionWorld::FromObservation(obs.cuboids, obs.occupancy.get(),
+                                                      CollisionWorld::Occupancy::LeafBoxes);
     cuboids = CollisionWorld::FromObservation(obs.cuboids, nullptr);
     truth = CollisionWorld::FromScene(scene);
     n_cuboids = obs.cuboids.size();
@@ -59,11 +61,12 @@ const Setup& GetSetup() {
   return setup;
 }
 
-enum class WorldKind { Perceived, Cuboids, True };
+enum class WorldKind { Perceived, PerceivedLeafBoxes, Cuboids, True };
 
 const CollisionWorld& World(const Setup& s, WorldKind kind) {
   switch (kind) {
     case WorldKind::Perceived: return s.perceived;
+    case WorldKind::PerceivedLeafBoxes: return s.perceived_boxes;
     case WorldKind::Cuboids: return s.cuboids;
     case WorldKind::True: return s.truth;
   }
@@ -129,6 +132,8 @@ BENCHMARK_CAPTURE(BM_InCollision, cuboids_only, WorldKind::Cuboids, 0.0, true);
 BENCHMARK_CAPTURE(BM_InCollision, true_world, WorldKind::True, 0.0, true);
 // World only (no self-collision): comparable with the §4b reference, which has no self-collision.
 BENCHMARK_CAPTURE(BM_InCollision, perceived_world_only, WorldKind::Perceived, 0.0, false);
+BENCHMARK_CAPTURE(BM_InCollision, perceived_leaf_boxes, WorldKind::PerceivedLeafBoxes, 0.0, true);
+BENCHMARK_CAPTURE(BM_InCollision, perceived_leaf_boxes_world_only, WorldKind::PerceivedLeafBoxes, 0.0, false);
 BENCHMARK_CAPTURE(BM_InCollision, cuboids_only_world_only, WorldKind::Cuboids, 0.0, false);
 BENCHMARK_CAPTURE(BM_InCollision, true_world_only, WorldKind::True, 0.0, false);
 BENCHMARK_CAPTURE(BM_MinDistance, cuboids_only, WorldKind::Cuboids);

@@ -12,6 +12,7 @@
 #include "geometry/collision.h"
 
 #include <algorithm>
+#include <map>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -101,7 +102,8 @@ CollisionWorld CollisionWorld::FromScene(const Scene& scene) {
   return world;
 }
 
-CollisionWorld CollisionWorld::FromObservation(const std::vector<Cuboid>& cuboids, const octomap::OcTree* tree) {
+CollisionWorld CollisionWorld::FromObservation(const std::vector<Cuboid>& cuboids, const octomap::OcTree* tree,
+                                               Occupancy occupancy) {
   auto impl = std::make_shared<Impl>();
   std::unordered_map<std::string, int> uses;  // names stay unique even if two cuboids share a label/segment
   for (size_t i = 0; i < cuboids.size(); ++i) {
@@ -117,10 +119,22 @@ CollisionWorld CollisionWorld::FromObservation(const std::vector<Cuboid>& cuboid
     const Vec3 size = 2.0 * c.half_extents;
     impl->Add(std::make_shared<fcl::Boxd>(size.x(), size.y(), size.z()), c.X_WB, static_cast<int>(i));
   }
-  if (tree != nullptr) {
+  if (tree != nullptr && occupancy == Occupancy::OcTree) {
     auto copy = std::make_shared<const octomap::OcTree>(*tree);
     impl->names.push_back("octree");
     impl->Add(std::make_shared<fcl::OcTreed>(copy), Isometry3::Identity(), static_cast<int>(impl->names.size()) - 1);
+  } else if (tree != nullptr) {
+    // One axis-aligned box per occupied leaf, sharing one geometry per leaf size (leaves merge when pruned).
+    impl->names.push_back("octree");
+    const int object = static_cast<int>(impl->names.size()) - 1;
+    std::map<double, std::shared_ptr<fcl::CollisionGeometryd>> boxes;
+    for (auto it = tree->begin_leafs(), end = tree->end_leafs(); it != end; ++it) {
+      if (!tree->isNodeOccupied(*it)) continue;
+      const double size = it.getSize();
+      auto& box = boxes[size];
+      if (!box) box = std::make_shared<fcl::Boxd>(size, size, size);
+      impl->Add(box, MakePose(Vec3(it.getX(), it.getY(), it.getZ())), object);
+    }
   }
   impl->Finish();
   CollisionWorld world;

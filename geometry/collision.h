@@ -23,8 +23,13 @@ namespace wts {
 class CollisionWorld {
  public:
   static CollisionWorld FromScene(const Scene& scene);
-  // `tree` may be null (cuboids only); it is copied into the world.
-  static CollisionWorld FromObservation(const std::vector<Cuboid>& cuboids, const octomap::OcTree* tree);
+  // How the occupancy map enters FCL: as an fcl::OcTree (the map itself, traversed per robot shape), or as
+  // one box per occupied leaf in the broadphase manager (same occupied volume; ~10x faster queries on the
+  // maps we build, see docs/benchmarks.md). Both name the object "octree".
+  enum class Occupancy { OcTree, LeafBoxes };
+  // `tree` may be null (cuboids only); it is copied into the world (OcTree) or converted (LeafBoxes).
+  static CollisionWorld FromObservation(const std::vector<Cuboid>& cuboids, const octomap::OcTree* tree,
+                                        Occupancy occupancy = Occupancy::OcTree);
   CollisionWorld();
   ~CollisionWorld();
   CollisionWorld(const CollisionWorld&);             // cheap: shares the immutable FCL data

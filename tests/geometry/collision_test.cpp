@@ -11,6 +11,7 @@
 
 #include "geometry/error.h"
 #include "geometry/kinematics.h"
+#include "geometry/observation.h"
 #include "geometry/occupancy.h"
 #include "geometry/rng.h"
 #include "geometry/shapes.h"
@@ -412,6 +413,36 @@ TEST(CollisionSawyer, TwoThreadsAgreeWithOneThread) {
   }
   EXPECT_GT(hits, 50);   // both outcomes well represented
   EXPECT_LT(hits, 950);
+}
+
+
+// The occupancy as leaf boxes in the broadphase covers the same volume as fcl::OcTree: identical verdicts on
+// configurations near an observed env-6 scene (FK + world only; self-collision off so the map decides).
+TEST(CollisionSawyer, OccupancyAsLeafBoxesAgreesWithOcTree) {
+  const RobotModel model = ShippedAtBase("sawyer");
+  const Scene scene = GenerateScene(EnvSpec{.type = 6}, 2);
+  const Raycaster raycaster(scene);
+  ObserveOptions observe;
+  const Observation obs = Observe(raycaster, {HeadCamera(320, 240)}, observe, 3);
+  ASSERT_GT(obs.occupancy->getNumLeafNodes(), 100u);
+  const CollisionWorld octree = CollisionWorld::FromObservation({}, obs.occupancy.get());
+  const CollisionWorld boxes =
+      CollisionWorld::FromObservation({}, obs.occupancy.get(), CollisionWorld::Occupancy::LeafBoxes);
+  EXPECT_EQ(boxes.ObjectName(0), "octree");
+  CollisionOptions options;
+  options.self_collision = false;
+  RobotCollider a(model, octree, options), b(model, boxes, options);
+  RobotData data(model);
+  Rng rng(9);
+  int hits = 0, disagree = 0;
+  for (int i = 0; i < 400; ++i) {
+    ForwardKinematics(model, &data, RandomQ(model, rng));
+    const bool ha = a.InCollision(data), hb = b.InCollision(data);
+    hits += ha;
+    disagree += ha != hb;
+  }
+  EXPECT_GT(hits, 20);
+  EXPECT_EQ(disagree, 0);
 }
 
 }  // namespace
