@@ -26,6 +26,10 @@ endif()
 
 if(WTS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # Under ASan, Eigen 3.4 stops trusting malloc's alignment and switches to its own offset allocations;
+  # system libraries built without ASan (OMPL, FCL) then free our Eigen buffers with plain free(): bad-free.
+  # glibc's malloc is 16-byte aligned, which is what Eigen needs here, so keep the system's ABI.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -17,6 +17,9 @@
 #include <CGAL/convex_hull_3.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <sstream>
+#include <cstring>
 #include <array>
 #include <numeric>
 #include <cctype>
@@ -109,6 +112,54 @@ TriMesh FanTriangulate(const std::vector<CgalPoint>& points, const std::vector<P
   return mesh;
 }
 
+// CGAL's OFF, PLY and binary STL readers size their arrays from the counts in the file's header before
+// reading the body, so a corrupt count (e.g. 4e9 vertices) becomes a multi-gigabyte allocation. Reject counts
+// that the file cannot possibly hold: every vertex takes at least 3 bytes and every face at least 2 in any
+// encoding (50 bytes per triangle in binary STL).
+void CheckDeclaredCounts(const std::filesystem::path& file, MeshFormat format) {
+  const std::string name = file.string();
+  std::error_code ec;
+  const double bytes = static_cast<double>(std::filesystem::file_size(file, ec));
+  if (ec) return;  // the reader reports unreadable files
+  std::ifstream in(file, std::ios::in | std::ios::binary);
+  auto fail = [&](double declared, const char* what) {
+    throw InputError(name + ": header declares " + std::to_string(static_cast<long long>(declared)) + " " + what +
+                     ", more than a " + std::to_string(static_cast<long long>(bytes)) + "-byte file can hold");
+  };
+  if (format == MeshFormat::Off) {
+    std::string token;
+    double counts[2] = {0, 0};
+    int found = 0;
+    while (found < 2 && in >> token) {
+      if (token[0] == '#') {
+        std::string rest;
+        std::getline(in, rest);
+        continue;
+      }
+      char* end = nullptr;
+      const double v = std::strtod(token.c_str(), &end);
+      if (end != token.c_str() && *end == '\0') counts[found++] = v;
+    }
+    if (counts[0] * 3 > bytes) fail(counts[0], "vertices");
+    if (counts[1] * 2 > bytes) fail(counts[1], "faces");
+  } else if (format == MeshFormat::Ply) {
+    std::string line;
+    while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
+      std::istringstream words(line);
+      std::string keyword, element;
+      double count = 0;
+      if (words >> keyword >> element >> count && keyword == "element" && count * 2 > bytes) fail(count, element.c_str());
+    }
+  } else if (format == MeshFormat::Stl) {
+    char header[84];
+    if (in.read(header, 84) && std::string(header, 5) != "solid") {
+      uint32_t triangles = 0;
+      std::memcpy(&triangles, header + 80, 4);
+      if (84.0 + 50.0 * triangles > bytes + 2) fail(triangles, "triangles");
+    }
+  }
+}
+
 // Parses `file` as a polygon soup. Returns false when CGAL's reader rejects it.
 bool ReadSoup(const std::filesystem::path& file, MeshFormat format, std::vector<CgalPoint>* points,
               std::vector<Polygon>* polygons) {
@@ -191,6 +242,7 @@ TriMesh ReadMeshUnchecked(const std::filesystem::path& file, MeshFormat format) 
   const std::string name = file.string();
   std::vector<CgalPoint> points;
   std::vector<Polygon> polygons;
+  CheckDeclaredCounts(file, format);
   if (!ReadSoup(file, format, &points, &polygons)) {
     throw InputError(name + ": cannot parse as " + FormatName(format));
   }

@@ -341,6 +341,12 @@ TEST_F(MeshIoTest, MalformedFilesThrowInputErrorNamingTheFile) {
   ExpectReadError(Path("nan.obj"));
   WriteBytes(Path("huge.off"), "OFF\n2000000000 2000000000 0\n0 0 0\n");
   ExpectReadError(Path("huge.off"));
+  // Counts the file cannot hold must not turn into giant allocations (ASan caught CGAL sizing arrays from them).
+  WriteBytes(Path("huge.ply"), "ply\nformat ascii 1.0\nelement vertex 3000000000\nproperty float x\nproperty float y\n"
+                               "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n");
+  ExpectReadError(Path("huge.ply"));
+  WriteBytes(Path("huge.stl"), std::string(80, 'x') + std::string("\xff\xff\xff\x7f", 4) + std::string(50, '\0'));
+  ExpectReadError(Path("huge.stl"));
   WriteBytes(Path("mesh.xyz"), "v 0 0 0\n");
   ExpectReadError(Path("mesh.xyz"));
   ExpectReadError(dir_ / "folder.obj");  // missing
