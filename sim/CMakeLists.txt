@@ -6,3 +6,4 @@ add_library(wts::sim ALIAS wts_sim)
 target_include_directories(wts_sim PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_include_directories(wts_sim SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(wts_sim PUBLIC wts::planning wts::geometry PRIVATE ${BULLET_LIBRARIES} fcl wts_warnings)
+include(${CMAKE_CURRENT_SOURCE_DIR}/Hdf5.cmake)  # rollout datasets (sim/dataset.h): links HDF5 C into wts_sim
