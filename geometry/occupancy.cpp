@@ -65,10 +65,13 @@ std::unique_ptr<octomap::OcTree> BuildOccupancy(const std::vector<SensorView>& v
 
 void WriteOccupancy(const octomap::OcTree& tree, const std::string& file) {
   WriteAtomicWith(file, [&](const std::filesystem::path& temporary) {
-    // writeBinaryConst: the tree is not pruned first (writeBinary would modify it). Its file overload prints
-    // progress to std::cout, so write through our own stream.
+    // OctoMap's .bt format: a text header, then the node data. We write the header ourselves rather than call
+    // writeBinaryConst, because Debian's liboctomap prints " done." on stderr from it (our commands keep stderr
+    // for errors). The tree is not pruned first (writeBinary would modify it).
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out || !tree.writeBinaryConst(out) || !out.flush()) throw IoError(file + ": cannot write the octree");
+    out << "# Octomap OcTree binary file\n# (feel free to add / change comments, but leave the first line as it is!)\n#\n"
+        << "id " << tree.getTreeType() << "\nsize " << tree.size() << "\nres " << tree.getResolution() << "\ndata\n";
+    if (!out || !tree.writeBinaryData(out) || !out.flush()) throw IoError(file + ": cannot write the octree");
   });
 }
 
