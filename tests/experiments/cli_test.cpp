@@ -43,6 +43,7 @@ TEST(CliScene, WritesEveryFileForAllEnvTypes) {
     const RunResult r = RunWts("scene --env " + std::to_string(env) + " --seed 5 --out " + dir.string() +
                             " --width 160 --height 120");
     ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err, "") << "stderr is for errors only";  // OctoMap and others print progress if not muted
     for (const char* f : {"scene.json", "head_depth.png", "head_segments.png", "cloud.ply", "cuboids.json",
                           "occupancy.bt", "summary.json"})
       EXPECT_TRUE(fs::exists(dir / f)) << f;

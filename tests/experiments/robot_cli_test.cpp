@@ -84,6 +84,7 @@ TEST_F(RobotCli, ViewsThenPlanToOne) {
   for (const auto& x : views["configurations"][0]["q"]) goal += (goal.empty() ? "" : ",") + std::to_string(x.get<double>());
   const Output p = Wts("plan --scene " + dir_.string() + " --from home --to " + goal + " --timeout 2");
   ASSERT_EQ(p.code, 0) << p.err;
+  EXPECT_EQ(p.err, "") << "stderr is for errors only";
   const auto plan = nlohmann::json::parse(p.out);
   ASSERT_EQ(plan["status"], "solved") << p.out;
   EXPECT_TRUE(plan.contains("plan_ms"));
