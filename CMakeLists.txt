@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(wts VERSION 0.1.0 LANGUAGES CXX
+project(wts VERSION 0.1.0 LANGUAGES C CXX  # C only for FindHDF5's try-compile; no C sources
         DESCRIPTION "Where To Start? Transferring simple skills to complex environments")
 
 # ---- build settings -------------------------------------------------------------------------------
