@@ -153,32 +153,26 @@ TEST_F(PlannerTest, FreeSpaceIsTheStraightSegmentInterpolated) {
   EXPECT_NEAR((r.path[2] - (from + to) / 2).norm(), 0.0, 1e-12);
 }
 
-TEST_F(PlannerTest, StartInCollisionNamesTheLinkAndObject) {
+// A box on the tool at the start (or the goal): the status names the end, the link and the box.
+void ExpectEndpointInCollision(const RobotModel& model, bool at_start) {
   const WallProblem p = MakeWallProblem(model);
   RobotData data(model);
-  ForwardKinematics(model, &data, p.from);
+  ForwardKinematics(model, &data, at_start ? p.from : p.to);
+  const int segment = at_start ? 7 : 3;
   const CollisionWorld world = CollisionWorld::FromObservation(
-      {Box(At(ToolPose(model, data).translation()), Vec3(0.05, 0.05, 0.05), 7)}, nullptr);
+      {Box(At(ToolPose(model, data).translation()), Vec3(0.05, 0.05, 0.05), segment)}, nullptr);
   const PlanResult r = PlanPath(model, world, p.from, p.to);
-  EXPECT_EQ(r.status, PlanStatus::InvalidStart);
+  EXPECT_EQ(r.status, at_start ? PlanStatus::InvalidStart : PlanStatus::InvalidGoal);
   std::smatch m;
-  ASSERT_TRUE(std::regex_match(r.reason, m, std::regex("start in collision: (\\S+) with obstacle_7"))) << r.reason;
+  const std::string pattern = std::string(at_start ? "start" : "goal") + " in collision: (\\S+) with obstacle_" +
+                              std::to_string(segment);
+  ASSERT_TRUE(std::regex_match(r.reason, m, std::regex(pattern))) << r.reason;
   EXPECT_GE(model.FindLink(m[1].str()), 0) << r.reason;
   EXPECT_TRUE(r.path.empty());
 }
 
-TEST_F(PlannerTest, GoalInCollisionNamesTheLinkAndObject) {
-  const WallProblem p = MakeWallProblem(model);
-  RobotData data(model);
-  ForwardKinematics(model, &data, p.to);
-  const CollisionWorld world = CollisionWorld::FromObservation(
-      {Box(At(ToolPose(model, data).translation()), Vec3(0.05, 0.05, 0.05), 3)}, nullptr);
-  const PlanResult r = PlanPath(model, world, p.from, p.to);
-  EXPECT_EQ(r.status, PlanStatus::InvalidGoal);
-  std::smatch m;
-  ASSERT_TRUE(std::regex_match(r.reason, m, std::regex("goal in collision: (\\S+) with obstacle_3"))) << r.reason;
-  EXPECT_GE(model.FindLink(m[1].str()), 0) << r.reason;
-}
+TEST_F(PlannerTest, StartInCollisionNamesTheLinkAndObject) { ExpectEndpointInCollision(model, true); }
+TEST_F(PlannerTest, GoalInCollisionNamesTheLinkAndObject) { ExpectEndpointInCollision(model, false); }
 
 // Sawyer's own "neutral" pose (the hand low over the table), which the geometric set-ups below are built around.
 Eigen::VectorXd Neutral() { return (Eigen::VectorXd(7) << 0, -1.18, 0, 2.18, 0, 0.57, 3.3161).finished(); }
