@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!--
   Rethink Sawyer (7 DOF) + Robotiq 2F-85 + two Intel RealSense D435 mounts, for wts (RobotModel::Shipped("sawyer")).
-  Written from /work/shared/reference/robot-facts.md sections 1-3 (kinematics, limits, masses and COMs from
+  Written from the project's reference notes on the Sawyer (robot-facts.md) sections 1-3 (kinematics, limits, masses and COMs from
   RethinkRobotics/sawyer_robot sawyer_base.urdf.xacro; inertia tensors are approximate diagonals: wts uses only
   masses and centres of mass). Base frame B = right_arm_base_link (the root).
 
