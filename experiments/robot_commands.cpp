@@ -12,6 +12,7 @@
 #include "geometry/cloud_io.h"
 #include "geometry/collision.h"
 #include "geometry/error.h"
+#include "geometry/json_io.h"
 #include "geometry/kinematics.h"
 #include "geometry/observation_io.h"
 #include "geometry/robot_model.h"
@@ -21,7 +22,6 @@
 
 namespace wts::cli {
 namespace fs = std::filesystem;
-using Json = nlohmann::ordered_json;
 
 namespace {
 
@@ -63,14 +63,6 @@ Eigen::VectorXd ParseQ(const RobotModel& model, const std::string& text, const s
     throw InputError(option + ": " + e.what());
   }
   return q;
-}
-
-Json PoseJson(const Isometry3& X) {
-  const Vec3& t = X.translation();
-  const Mat3& R = X.linear();
-  Json rows = Json::array();
-  for (int i = 0; i < 3; ++i) rows.push_back({R(i, 0), R(i, 1), R(i, 2)});
-  return Json{{"xyz", {t.x(), t.y(), t.z()}}, {"rotation", rows}};
 }
 
 Json VectorJson(const Eigen::VectorXd& v) { return Json(std::vector<double>(v.data(), v.data() + v.size())); }

@@ -5,30 +5,18 @@
 #include <filesystem>
 #include <string>
 
-#include <nlohmann/json.hpp>
-
 #include "geometry/error.h"
 #include "geometry/file_io.h"
+#include "geometry/json_io.h"
 #include "geometry/mesh_io.h"
 #include "geometry/scene.h"
 
 namespace wts {
 namespace fs = std::filesystem;
-using Json = nlohmann::ordered_json;
 
 namespace {
 
 constexpr const char* kFormat = "wts-scene-1";
-
-// Rotation stored as its 3x3 matrix (row-major), not a quaternion: the round trip is then exact, so a loaded
-// scene saves to the same bytes.
-Json PoseJson(const Isometry3& X) {
-  const Vec3 t = X.translation();
-  const Mat3& R = X.linear();
-  Json rows = Json::array();
-  for (int i = 0; i < 3; ++i) rows.push_back({R(i, 0), R(i, 1), R(i, 2)});
-  return Json{{"xyz", {t.x(), t.y(), t.z()}}, {"rotation", rows}};
-}
 
 Json MeshJson(const TriMesh& m) {
   Json v = Json::array(), f = Json::array();
@@ -47,49 +35,8 @@ Json SupportJson(const Support& s) {
 
 std::string MeshFileName(const SceneObject& o) { return "meshes/" + o.name + ".off"; }
 
-// ---- validated reading: every accessor names the file and the JSON path ----------------------------
-struct Reader {
-  std::string file;
-  [[noreturn]] void Fail(const std::string& path, const std::string& what) const {
-    throw InputError(file + ": " + path + ": " + what);
-  }
-  const Json& At(const Json& j, const std::string& key, const std::string& path) const {
-    if (!j.is_object()) Fail(path, "expected an object");
-    auto it = j.find(key);
-    if (it == j.end()) Fail(path + "." + key, "missing");
-    return *it;
-  }
-  double Number(const Json& j, const std::string& path) const {
-    if (!j.is_number()) Fail(path, "expected a number");
-    const double x = j.get<double>();
-    if (!std::isfinite(x)) Fail(path, "not finite");
-    return x;
-  }
-  int Int(const Json& j, const std::string& path) const {
-    if (!j.is_number_integer()) Fail(path, "expected an integer");
-    return j.get<int>();
-  }
-  std::string String(const Json& j, const std::string& path) const {
-    if (!j.is_string()) Fail(path, "expected a string");
-    return j.get<std::string>();
-  }
-  Eigen::VectorXd Numbers(const Json& j, int n, const std::string& path) const {
-    if (!j.is_array() || static_cast<int>(j.size()) != n) Fail(path, "expected " + std::to_string(n) + " numbers");
-    Eigen::VectorXd out(n);
-    for (int i = 0; i < n; ++i) out[i] = Number(j[i], path + "[" + std::to_string(i) + "]");
-    return out;
-  }
-  Isometry3 Pose(const Json& j, const std::string& path) const {
-    const Eigen::VectorXd t = Numbers(At(j, "xyz", path), 3, path + ".xyz");
-    const Json& rows = At(j, "rotation", path);
-    if (!rows.is_array() || rows.size() != 3) Fail(path + ".rotation", "expected 3 rows of 3 numbers");
-    Mat3 R;
-    for (int i = 0; i < 3; ++i)
-      R.row(i) = Numbers(rows[i], 3, path + ".rotation[" + std::to_string(i) + "]").transpose();
-    if ((R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() < 0)
-      Fail(path + ".rotation", "not a rotation matrix");
-    return MakePose(t, R);
-  }
+// ---- validated reading (geometry/json_io.h) plus the scene's own structures ----------------------
+struct Reader : JsonReader {
   TriMesh Mesh(const Json& j, const std::string& path) const {
     const Json& v = At(j, "vertices", path);
     const Json& f = At(j, "faces", path);
@@ -122,11 +69,6 @@ struct Reader {
   }
 };
 
-Role ParseRole(const Reader& r, const std::string& name, const std::string& path) {
-  for (Role role : {Role::Table, Role::Target, Role::Obstacle, Role::Structure})
-    if (name == ToString(role)) return role;
-  r.Fail(path, "unknown role '" + name + "' (expected table, target, obstacle or structure)");
-}
 
 }  // namespace
 
@@ -175,7 +117,7 @@ void SaveScene(const Scene& scene, const fs::path& dir) {
 
 Scene LoadScene(const fs::path& dir) {
   const fs::path file = dir / "scene.json";
-  Reader r{file.string()};
+  Reader r{{file.string()}};
   Json doc;
   try {
     doc = Json::parse(ReadFile(file));
@@ -203,7 +145,7 @@ Scene LoadScene(const fs::path& dir) {
     const Json& jo = objects[i];
     SceneObject o;
     o.name = r.String(r.At(jo, "name", path), path + ".name");
-    o.role = ParseRole(r, r.String(r.At(jo, "role", path), path + ".role"), path + ".role");
+    o.role = r.RoleAt(r.At(jo, "role", path), path + ".role");
     o.kind = r.String(r.At(jo, "kind", path), path + ".kind");
     o.X_WO = r.Pose(r.At(jo, "pose", path), path + ".pose");
     o.model.mass = r.Number(r.At(jo, "mass", path), path + ".mass");
