@@ -24,6 +24,7 @@
 #include "geometry/observation_io.h"
 #include "geometry/raycaster.h"
 #include "geometry/rng.h"
+#include "geometry/stopwatch.h"
 #include "geometry/scene.h"
 
 namespace wts::cli {
@@ -44,9 +45,6 @@ struct SceneArgs {
   int threads = 0;
 };
 
-double MsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Creates DIR and proves it writable before any work is done, so a bad --out fails fast and cleanly.
 void PrepareOutput(const fs::path& dir) {

@@ -3,16 +3,9 @@
 #include <chrono>
 
 #include "geometry/rng.h"
+#include "geometry/stopwatch.h"
 
 namespace wts {
-namespace {
-
-double MsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
-}  // namespace
-
 Observation Observe(const Raycaster& raycaster, const std::vector<DepthCamera>& cameras,
                     const ObserveOptions& options, uint64_t key) {
   Observation obs;
@@ -37,11 +30,13 @@ Observation Observe(const Raycaster& raycaster, const std::vector<DepthCamera>& 
     sensor_views.push_back({view.cloud, view.camera.X_WC.translation()});
   }
   auto t0 = std::chrono::steady_clock::now();
-  std::vector<SegmentedCloud> clouds;
-  clouds.reserve(obs.views.size());
-  for (const CameraView& v : obs.views) clouds.push_back(v.cloud);
-  obs.cloud = Fuse(clouds);
-  if (options.voxel > 0) obs.cloud = VoxelDownsample(obs.cloud, options.voxel);
+  SegmentedCloud fused;  // appended in place: no intermediate copies of the full-resolution views
+  for (const CameraView& v : obs.views) fused.Append(v.cloud);
+  if (options.voxel > 0) {
+    VoxelDownsample(fused, options.voxel, &obs.cloud);
+  } else {
+    obs.cloud = std::move(fused);
+  }
   obs.cloud_ms += MsSince(t0);
 
   t0 = std::chrono::steady_clock::now();
