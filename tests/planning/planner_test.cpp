@@ -129,7 +129,6 @@ void ExpectWallAvoided(const RobotModel& model) {
   for (size_t i = 1; i < r.path.size(); ++i)
     EXPECT_LE((r.path[i] - r.path[i - 1]).cwiseAbs().maxCoeff(), options.max_step + 1e-12) << "segment " << i;
   EXPECT_GT(r.validity_checks, 0);
-  EXPECT_GE(r.plan_ms, 0.0);
 }
 
 TEST_F(PlannerTest, WallIsAvoidedAndPathIsValidWhenRechecked) { ExpectWallAvoided(model); }

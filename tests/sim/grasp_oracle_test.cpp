@@ -1,7 +1,6 @@
 // Privileged grasp and place oracles: antipodal grasps, arm feasibility, place poses, scene validation.
 #include "sim/grasp_oracle.h"
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -233,31 +232,6 @@ TEST(GraspOracle, PlaceOnANonContainerIsAStatus) {
   const PlacePlan p = PlacePose(scene, 1, Sawyer(), CollisionWorld::FromScene(scene), {}, {}, rng);
   EXPECT_FALSE(p.ok);
   EXPECT_EQ(p.reason, "not_a_container");
-}
-
-// Measurement, not a check: run with --gtest_also_run_disabled_tests.
-TEST(GraspOracle, DISABLED_FeasibilityRates) {
-  const RobotModel& model = Sawyer();
-  for (Task task : {Task::Grasp, Task::Place}) {
-    for (int env = 1; env <= 6; ++env) {
-      int feasible = 0;
-      double ms = 0;
-      std::string reasons;
-      for (uint64_t seed = 0; seed < 20; ++seed) {
-        const Scene scene = GenerateScene(EnvSpec{.type = env, .task = task}, seed);
-        const auto t0 = std::chrono::steady_clock::now();
-        const OracleResult r = ValidateScene(scene, model);
-        ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-        if (r.feasible) {
-          ++feasible;
-        } else {
-          reasons += " [" + r.reason + "]";
-        }
-      }
-      std::printf("%s env %d: %d/20 feasible, %.1f ms/scene;%s\n", ToString(task), env, feasible, ms / 20,
-                  reasons.c_str());
-    }
-  }
 }
 
 }  // namespace
