@@ -1,0 +1,357 @@
+// Episodes (observe, select, plan, execute, skill, judge) and training rollouts (see episode.h).
+#include "sim/episode.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "geometry/error.h"
+#include "geometry/kinematics.h"
+#include "geometry/rng.h"
+#include "geometry/stopwatch.h"
+
+namespace wts {
+namespace {
+
+constexpr uint64_t kPurposeTrainScene = 0x7A11u, kPurposeEvalScene = 0xE7A1u, kPurposeObserve = 0x0B5Eu,
+                   kPurposeView = 0x71E3u, kPurposeSelect = 0x5E1Eu, kPurposePlan = 0x91A2u,
+                   kPurposeSkill = 0x5C11u, kPurposeStarts = 0x57A2u, kPurposeAway = 0xA3A1u;
+constexpr uint64_t kBit63 = 1ull << 63;
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned char>(c));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string Num(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4f", v);
+  return buf;
+}
+
+// The held object's bounding box in the tool frame (place skill).
+Eigen::AlignedBox3d HeldBoundsT(const HeldObject& held) {
+  const Eigen::AlignedBox3d b = held.model.mesh.Bounds();
+  Eigen::AlignedBox3d out;
+  for (int k = 0; k < 8; ++k) out.extend(held.X_TH * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)));
+  return out;
+}
+
+// The robot as the task has it: fingers closed on the held object for place.
+RobotModel TaskModel(const RobotModel& model, Task task, const HeldObject& held) {
+  RobotModel m = model;
+  if (task == Task::Place) m.SetFingerOpening(std::min(held.width, m.max_finger_opening()));
+  return m;
+}
+
+std::unique_ptr<Skill> MakeSkill(const EpisodeOptions& options, const HeldObject& held) {
+  if (options.env.task == Task::Grasp) return MakeScriptedGraspSkill(options.skill);
+  ScriptedSkillOptions s = options.skill;
+  s.held_bounds_T = HeldBoundsT(held);
+  return MakeScriptedPlaceSkill(s);
+}
+
+std::vector<Eigen::Vector3f> PointsOf(const SegmentedCloud& cloud, std::initializer_list<Role> roles) {
+  std::vector<Eigen::Vector3f> out;
+  for (size_t i = 0; i < cloud.Size(); ++i)
+    if (std::find(roles.begin(), roles.end(), cloud.labels[i]) != roles.end()) out.push_back(cloud.points[i]);
+  return out;
+}
+
+Vec3 Centroid(const std::vector<Eigen::Vector3f>& points) {
+  Vec3 c = Vec3::Zero();
+  for (const auto& p : points) c += p.cast<double>();
+  return points.empty() ? c : Vec3(c / static_cast<double>(points.size()));
+}
+
+}  // namespace
+
+uint64_t TrainSceneSeed(uint64_t seed, int env, Task task, int scene_index) {
+  return StreamKey({seed, kPurposeTrainScene, static_cast<uint64_t>(env), static_cast<uint64_t>(task),
+                    static_cast<uint64_t>(scene_index)}) & ~kBit63;
+}
+
+uint64_t EvalSceneSeed(uint64_t seed, int env, Task task, int episode, int attempt) {
+  return StreamKey({seed, kPurposeEvalScene, static_cast<uint64_t>(env), static_cast<uint64_t>(task),
+                    static_cast<uint64_t>(episode), static_cast<uint64_t>(attempt)}) | kBit63;
+}
+
+bool EpisodeOptions::IsValid(std::string* why) const {
+  std::string k;
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!env.IsValid(&k)) return fail("env: " + k);
+  if (!execution.IsValid(&k)) return fail("execution: " + k);
+  if (!skill.IsValid(&k)) return fail("skill: " + k);
+  if (!viewing.IsValid(&k)) return fail("viewing: " + k);
+  if (!plan.IsValid(&k)) return fail("plan: " + k);
+  if (head_width < 8 || head_height < 8 || wrist_width < 8 || wrist_height < 8)
+    return fail("camera resolutions must be at least 8 x 8");
+  if (max_scene_attempts < 1) return fail("max_scene_attempts must be >= 1");
+  if (select_attempts < 1) return fail("select_attempts must be >= 1");
+  return true;
+}
+
+EpisodeOptions DefaultEpisodeOptions(int env, Task task) {
+  EpisodeOptions o;
+  o.env.type = env;
+  o.env.task = task;
+  o.observe.noise.model = NoiseModel::Kinect;
+  o.execution.noise.model = NoiseModel::Kinect;
+  o.observe.threads = 1;  // parallelism is over episodes
+  return o;
+}
+
+InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world, const EpisodeOptions& options,
+                                bool build_occupancy, uint64_t key) {
+  const auto t0 = std::chrono::steady_clock::now();
+  InitialObservation out;
+  const DepthCamera head = HeadCamera(options.head_width, options.head_height);
+  ObserveOptions first = options.observe;
+  first.build_occupancy = false;
+  const Observation head_only = Observe(world.raycaster(), {head}, first, StreamKey({key, 1}));
+  const std::vector<Eigen::Vector3f> target = head_only.cloud.Points(Role::Target);
+  if (!target.empty()) {
+    RobotCollider collider(model, world.collision());
+    Rng rng({key, kPurposeView});
+    ViewingOptions viewing = options.viewing;
+    viewing.wrist = D435Intrinsics(options.wrist_width, options.wrist_height);
+    const auto views = SampleViewingConfigurations(model, collider, target, 1, rng, viewing);
+    if (!views.empty()) out.q_view = views.front();
+  }
+  std::vector<DepthCamera> cameras = {head};
+  if (out.q_view.size() > 0) {
+    RobotData data(model);
+    ForwardKinematics(model, &data, out.q_view);
+    DepthCamera wrist;
+    wrist.name = "wrist";
+    wrist.K = D435Intrinsics(options.wrist_width, options.wrist_height);
+    wrist.X_WC = WristCameraPose(model, data);
+    cameras.push_back(wrist);
+  }
+  ObserveOptions observe = options.observe;
+  observe.build_occupancy = build_occupancy;
+  out.observation = Observe(world.raycaster(), cameras, observe, StreamKey({key, 2}));
+  const size_t seen = out.observation.cloud.Count(Role::Target);
+  out.ok = seen > 0;
+  if (!out.ok) out.reason = "target_not_visible";
+  out.ms = MsSince(t0);
+  return out;
+}
+
+StartChoice SelectNaive(const MethodInput& in) {
+  StartChoice choice;
+  const std::vector<Eigen::Vector3f> target = in.observation.cloud.Points(Role::Target);
+  if (target.empty()) {
+    choice.reason = "target_not_visible";
+    return choice;
+  }
+  CollisionOptions c;
+  c.margin = in.options.plan.margin;
+  RobotCollider collider(in.model, in.perceived, c);
+  Rng rng({in.key, kPurposeSelect});
+  const auto views = SampleViewingConfigurations(in.model, collider, target, 1, rng, in.options.viewing);
+  if (views.empty()) {
+    choice.reason = "no_start_found";
+    return choice;
+  }
+  choice.ok = true;
+  choice.q = views.front();
+  return choice;
+}
+
+std::string EpisodeResult::ToJson() const {
+  std::ostringstream s;
+  s << "{\"method\":\"" << Escape(method) << "\",\"env\":" << env << ",\"task\":\"" << ToString(task)
+    << "\",\"episode\":" << episode << ",\"scene_seed\":" << scene_seed << ",\"scene_attempts\":" << scene_attempts
+    << ",\"success\":" << (success ? "true" : "false") << ",\"reason\":\"" << Escape(reason) << "\",\"q_start\":[";
+  for (int i = 0; i < q_start.size(); ++i) s << (i ? "," : "") << Num(q_start[i]);
+  s << "],\"skill_steps\":" << skill_steps << ",\"path_waypoints\":" << path_waypoints << ",\"ms\":{\"validate\":"
+    << Num(validate_ms) << ",\"observe\":" << Num(observe_ms) << ",\"select\":" << Num(select_ms)
+    << ",\"plan\":" << Num(plan_ms) << ",\"path\":" << Num(path_ms) << ",\"skill\":" << Num(skill_ms)
+    << ",\"judge\":" << Num(judge_ms) << ",\"total\":" << Num(total_ms) << "}}";
+  return s.str();
+}
+
+EpisodeResult RunEpisode(const std::string& method, const StartSelector& select, const RobotModel& model,
+                         const EpisodeOptions& options, uint64_t seed, int episode) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("episode options: " + why);
+  if (episode < 0) throw InputError("episode index " + std::to_string(episode) + " is negative");
+  const auto t0 = std::chrono::steady_clock::now();
+  EpisodeResult r;
+  r.method = method;
+  r.env = options.env.type;
+  r.task = options.env.task;
+  r.episode = episode;
+  auto done = [&](bool ok, std::string reason) {
+    r.success = ok;
+    r.reason = std::move(reason);
+    r.total_ms = MsSince(t0);
+    return r;
+  };
+  const HeldObject held = DefaultHeld();
+  const RobotModel task_model = TaskModel(model, options.env.task, held);
+
+  // 1. An oracle-validated evaluation scene.
+  Scene scene;
+  bool valid = false;
+  const auto tv = std::chrono::steady_clock::now();
+  for (int attempt = 0; attempt < options.max_scene_attempts && !valid; ++attempt) {
+    r.scene_attempts = attempt + 1;
+    r.scene_seed = EvalSceneSeed(seed, options.env.type, options.env.task, episode, attempt);
+    scene = GenerateScene(options.env, r.scene_seed);
+    valid = !options.validate_scenes || ValidateScene(scene, model, options.oracle).feasible;
+  }
+  r.validate_ms = MsSince(tv);
+  if (!valid) return done(false, "no_valid_scene");
+  const uint64_t key = StreamKey({seed, static_cast<uint64_t>(options.env.type),
+                                  static_cast<uint64_t>(options.env.task), static_cast<uint64_t>(episode)});
+
+  // 2. Observe (head + wrist at an initial view), 3. choose where to start.
+  const TrueWorld world(scene);
+  const InitialObservation init = ObserveScene(model, world, options, true, StreamKey({key, kPurposeObserve}));
+  r.observe_ms = init.ms;
+  if (!init.ok) return done(false, init.reason);
+  const CollisionWorld perceived = CollisionWorld::FromObservation(
+      init.observation.cuboids, init.observation.occupancy.get(), CollisionWorld::Occupancy::LeafBoxes);
+  const Eigen::VectorXd q_home = model.Home();
+  const auto ts = std::chrono::steady_clock::now();
+  const StartChoice choice =
+      select(MethodInput{task_model, init.observation, perceived, q_home, options, StreamKey({key, kPurposeSelect})});
+  r.select_ms = MsSince(ts);
+  if (!choice.ok) return done(false, choice.reason.empty() ? "no_start_found" : choice.reason);
+  r.q_start = choice.q;
+
+  // 4. Plan home -> start in the perceived world.
+  PlanOptions plan = options.plan;
+  plan.seed = StreamKey({key, kPurposePlan});
+  const PlanResult planned = PlanPath(task_model, perceived, q_home, choice.q, plan);
+  r.plan_ms = planned.plan_ms + planned.simplify_ms;
+  if (planned.status != PlanStatus::Solved) return done(false, std::string("plan_failed:") + ToString(planned.status));
+  r.path_waypoints = static_cast<long>(planned.path.size());
+
+  // 5. Execute the path and 6. the skill on the true world; the judges decide.
+  Executor executor(task_model, world, options.env.task, options.env.task == Task::Place ? &held : nullptr,
+                    options.execution);
+  const StageResult path = executor.ExecutePath(planned.path);
+  r.path_ms = path.ms;
+  if (!path.ok) return done(false, path.reason);
+  const std::unique_ptr<Skill> skill = MakeSkill(options, held);
+  const StageResult run = executor.RunSkill(*skill, path.q_final, StreamKey({key, kPurposeSkill}));
+  r.skill_ms = run.ms - run.judge_ms;
+  r.judge_ms = run.judge_ms;
+  r.skill_steps = run.steps;
+  return done(run.ok, run.ok ? "success" : run.reason);
+}
+
+// ---- rollouts ------------------------------------------------------------------------------------------
+bool CollectOptions::IsValid(std::string* why) const {
+  if (!episode.IsValid(why)) return false;
+  auto fail = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (configs_per_scene < 0) return fail("configs_per_scene must be >= 0");
+  if (!(extra_negative_fraction >= 0 && extra_negative_fraction <= 10)) return fail("extra_negative_fraction must be in [0, 10]");
+  if (!(away_angle_deg > 0 && away_angle_deg < 180)) return fail("away_angle_deg must be in (0, 180)");
+  if (!(dataset_voxel >= 0)) return fail("dataset_voxel must be >= 0");
+  return true;
+}
+
+SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options, uint64_t seed, int scene_index) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("collect options: " + why);
+  if (scene_index < 0) throw InputError("scene index " + std::to_string(scene_index) + " is negative");
+  const EpisodeOptions& eo = options.episode;
+  const Task task = eo.env.task;
+  SceneRecord record;
+  record.env = eo.env.type;
+  record.task = task;
+  record.scene_seed = TrainSceneSeed(seed, eo.env.type, task, scene_index);
+  const Scene scene = GenerateScene(eo.env, record.scene_seed);
+  const TrueWorld world(scene);
+  const uint64_t key = StreamKey({record.scene_seed, kPurposeObserve});
+  const HeldObject held = DefaultHeld();
+  const RobotModel task_model = TaskModel(model, task, held);
+  const InitialObservation init = ObserveScene(task_model, world, eo, false, key);
+  SegmentedCloud stored;
+  VoxelDownsample(init.observation.cloud, options.dataset_voxel, &stored);
+  record.target_points = PointsOf(stored, {Role::Target});
+  record.obstacle_points = PointsOf(stored, {Role::Obstacle, Role::Structure});
+  record.cuboids = init.observation.cuboids;
+
+  // Rollouts from viewing configurations (collision-free in the true world), on the perceived target.
+  RobotCollider collider(task_model, world.collision());
+  Executor executor(task_model, world, task, task == Task::Place ? &held : nullptr, eo.execution);
+  const std::unique_ptr<Skill> skill = MakeSkill(eo, held);
+  if (init.ok && options.configs_per_scene > 0) {
+    Rng rng({key, kPurposeStarts});
+    const auto starts =
+        SampleViewingConfigurations(task_model, collider, init.observation.cloud.Points(Role::Target),
+                                    options.configs_per_scene, rng, eo.viewing);
+    for (size_t j = 0; j < starts.size(); ++j) {
+      const StageResult run = executor.RunSkill(*skill, starts[j], StreamKey({key, kPurposeSkill, j}));
+      record.samples.push_back(Sample{starts[j], run.ok ? 1 : 0, run.ok ? "" : run.reason});
+    }
+  }
+  // Extra negatives: collision-free configurations with the wrist camera facing away from the target.
+  const int extra = static_cast<int>(std::lround(options.extra_negative_fraction * options.configs_per_scene));
+  const Vec3 centroid = Centroid(record.target_points.empty() ? std::vector<Eigen::Vector3f>{} : record.target_points);
+  const bool have_target = !record.target_points.empty();
+  const Vec3 aim = have_target ? centroid : TargetRegionCentre();
+  Rng away({key, kPurposeAway});
+  RobotData data(task_model);
+  const double cos_away = std::cos(options.away_angle_deg * 3.14159265358979323846 / 180.0);
+  for (int n = 0, tries = 0; n < extra && tries < 400 * std::max(extra, 1); ++tries) {
+    Eigen::VectorXd q(task_model.nq());
+    for (int i = 0; i < q.size(); ++i) q[i] = away.Uniform(task_model.lower()[i], task_model.upper()[i]);
+    ForwardKinematics(task_model, &data, q);
+    const Isometry3 X_WC = WristCameraPose(task_model, data);
+    const Vec3 to = (aim - X_WC.translation()).normalized();
+    if (to.dot(X_WC.linear().col(2)) > cos_away) continue;  // not facing away enough
+    if (collider.InCollision(data)) continue;
+    record.samples.push_back(Sample{q, 0, "facing_away"});
+    ++n;
+  }
+  return record;
+}
+
+std::string CollectSettingsJson(const CollectOptions& o, uint64_t seed, int scenes) {
+  const EpisodeOptions& e = o.episode;
+  std::ostringstream s;
+  s << "{\"seed\":" << seed << ",\"env\":" << e.env.type << ",\"task\":\"" << ToString(e.env.task)
+    << "\",\"scenes\":" << scenes << ",\"configs_per_scene\":" << o.configs_per_scene
+    << ",\"extra_negative_fraction\":" << Num(o.extra_negative_fraction) << ",\"away_angle_deg\":"
+    << Num(o.away_angle_deg) << ",\"dataset_voxel\":" << Num(o.dataset_voxel) << ",\"noise\":"
+    << static_cast<int>(e.observe.noise.model) << ",\"skill_noise\":" << static_cast<int>(e.execution.noise.model)
+    << ",\"head\":[" << e.head_width << "," << e.head_height << "],\"wrist\":[" << e.wrist_width << ","
+    << e.wrist_height << "],\"skill_wrist\":[" << e.execution.wrist.width << "," << e.execution.wrist.height
+    << "],\"control_rate\":" << Num(e.execution.control_rate) << ",\"check_resolution\":"
+    << Num(e.execution.check_resolution) << ",\"min_obstacles\":" << e.env.min_obstacles << ",\"max_obstacles\":"
+    << e.env.max_obstacles << "}";
+  return s.str();
+}
+
+}  // namespace wts

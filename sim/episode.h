@@ -1,0 +1,136 @@
+#pragma once
+// Episodes and rollouts: the three-step deployment (observe, choose a start configuration, plan to it,
+// execute the path, run the skill, judge) and the training rollouts that label start configurations.
+//
+// Methods differ only in how they choose the start configuration (a StartSelector): Naive (here) takes a
+// random viewing configuration that is collision-free in the PERCEIVED world; the learned methods (later
+// issues) plug in the same way. Everything a method sees is the Observation (head + wrist clouds, cuboids,
+// OcTree); the true scene is used only to execute and judge.
+//
+// Seeds. Evaluation and training scenes are keyed from disjoint spaces: EvalSceneSeed sets bit 63,
+// TrainSceneSeed clears it, so no evaluation scene can be a training scene whatever the seeds. An episode's
+// every random draw is keyed by (seed, env, task, episode index, purpose): results do not depend on the thread
+// count or the split of the work.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "geometry/observation.h"
+#include "geometry/robot_model.h"
+#include "geometry/scene.h"
+#include "geometry/viewing.h"
+#include "planning/planner.h"
+#include "sim/dataset.h"
+#include "sim/execution.h"
+#include "sim/grasp_oracle.h"
+#include "sim/skill.h"
+
+namespace wts {
+
+uint64_t TrainSceneSeed(uint64_t seed, int env, Task task, int scene_index);             // bit 63 clear
+uint64_t EvalSceneSeed(uint64_t seed, int env, Task task, int episode, int attempt);     // bit 63 set
+
+struct EpisodeOptions {
+  EnvSpec env;                             // type and task (+ clutter ranges)
+  ExecutionOptions execution;
+  ScriptedSkillOptions skill;              // held_bounds_T is filled from the held object for place
+  ObserveOptions observe;                  // noise: the paper's (kinect) by default, see DefaultEpisodeOptions
+  int head_width = 424, head_height = 240;    // observation cameras (the skill's own stream is execution.wrist)
+  int wrist_width = 424, wrist_height = 240;
+  ViewingOptions viewing;                  // the start-configuration sampler (and the initial view)
+  PlanOptions plan;
+  ValidateOptions oracle;                  // evaluation scenes must pass ValidateScene
+  bool validate_scenes = true;             // evaluation only
+  int max_scene_attempts = 40;             // scenes generated per episode until one validates
+  int select_attempts = 4;                 // Naive: viewing configurations tried (each must also be free in
+                                           // the perceived world)
+  bool IsValid(std::string* why) const;
+};
+// Kinect-style depth noise with segmentation distortion (the paper's) on every camera, 1 cm OcTree.
+EpisodeOptions DefaultEpisodeOptions(int env, Task task);
+
+// The initial observation of a scene: the head camera plus the wrist camera at an initial viewing
+// configuration (sampled on the true world: the robot is put there, as in the paper's data collection),
+// fused, segmented, noisy. ok = false (with reason "target_not_visible") if the head camera sees no target
+// or no viewing configuration exists.
+struct InitialObservation {
+  bool ok = false;
+  std::string reason;
+  Observation observation;
+  Eigen::VectorXd q_view;                  // where the wrist camera looked from (empty if none)
+  double ms = 0.0;
+};
+InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world, const EpisodeOptions& options,
+                                bool build_occupancy, uint64_t key);
+
+// ---- methods ---------------------------------------------------------------------------------------------
+struct MethodInput {
+  const RobotModel& model;
+  const Observation& observation;
+  const CollisionWorld& perceived;         // cuboids + OcTree
+  const Eigen::VectorXd& q_home;
+  const EpisodeOptions& options;
+  uint64_t key;                            // the method's own random stream
+};
+struct StartChoice {
+  bool ok = false;
+  std::string reason;                      // e.g. "no_start_found"
+  Eigen::VectorXd q;
+};
+using StartSelector = std::function<StartChoice(const MethodInput&)>;
+// Naive (paper, Table 2): a random configuration with the wrist camera facing the perceived target, free in
+// the perceived world (planner margin included).
+StartChoice SelectNaive(const MethodInput& input);
+
+struct EpisodeResult {
+  std::string method;
+  int env = 1;
+  Task task = Task::Grasp;
+  int episode = 0;
+  uint64_t scene_seed = 0;
+  int scene_attempts = 0;                  // scenes generated until one validated
+  bool success = false;
+  std::string reason;                      // "success" or the failure: "no_valid_scene", "target_not_visible",
+                                           // "no_start_found", "plan_failed:<status>",
+                                           // "path_collision:<link>:<object>", "skill_collision:<link>:<object>",
+                                           // "grasp_slipped", "empty_grasp", "missed_container", ...
+  Eigen::VectorXd q_start;
+  int skill_steps = 0;
+  long path_waypoints = 0;
+  double validate_ms = 0, observe_ms = 0, select_ms = 0, plan_ms = 0, path_ms = 0, skill_ms = 0, judge_ms = 0,
+         total_ms = 0;
+  std::string ToJson() const;              // one line
+};
+
+// Generates scene attempts until the oracle validates one (or max_scene_attempts), observes it, selects,
+// plans from q_home = model.Home(), executes, runs the scripted skill, judges. model.X_WB must be
+// RobotBasePose(). Deterministic in (options, seed, episode).
+EpisodeResult RunEpisode(const std::string& method, const StartSelector& select, const RobotModel& model,
+                         const EpisodeOptions& options, uint64_t seed, int episode);
+
+// ---- rollouts ------------------------------------------------------------------------------------------
+struct CollectOptions {
+  EpisodeOptions episode;                  // env, skill, observation, viewing sampler, execution
+  int configs_per_scene = 10;              // paper: 10 per scene
+  // Extra negatives (paper, Appendix B.2): this fraction of each scene's samples are collision-free
+  // configurations whose wrist camera faces away from the target (optical axis > away_angle_deg off the
+  // direction to it), labelled 0 with reason "facing_away" without a rollout.
+  double extra_negative_fraction = 0.2;
+  double away_angle_deg = 60.0;
+  double dataset_voxel = 0.01;             // stored clouds down-sampled to this (m)
+  bool IsValid(std::string* why) const;
+};
+
+// One training scene: generate (TrainSceneSeed; no oracle filter), observe, sample configs_per_scene starts
+// (viewing configurations on the true world, the robot collision-free), roll the skill out from each, label.
+// Scenes where the head camera sees no target get an observation of what was seen and only extra negatives.
+// Deterministic in (options, seed, scene_index).
+SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options, uint64_t seed, int scene_index);
+
+// The collection settings as canonical JSON (the dataset header's settings_json).
+std::string CollectSettingsJson(const CollectOptions& options, uint64_t seed, int scenes);
+
+}  // namespace wts

@@ -1,0 +1,336 @@
+// Scripted a priori skills (see skill.h).
+#include "sim/skill.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <cstdio>
+#include <cstdlib>
+#include <tuple>
+#include <utility>
+
+#include <Eigen/Geometry>
+
+#include "geometry/error.h"
+
+namespace wts {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Rotation vector of R (axis * angle), angle in [0, pi].
+Vec3 RotationVector(const Mat3& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.axis() * aa.angle();
+}
+
+// Proportional pose servo with speed caps; the linear speed never drops below min(error * rate, floor) so the
+// final approach ends in finite time.
+Vec6 Servo(const Isometry3& X_WT, const Isometry3& X_WG, const ScriptedSkillOptions& o, double rate) {
+  Vec6 twist;
+  const Vec3 e = X_WG.translation() - X_WT.translation();
+  const double d = e.norm();
+  double speed = std::clamp(o.gain * d, std::min(d * rate, 0.03), o.max_speed);
+  twist.head<3>() = d > 1e-12 ? Vec3(e / d * speed) : Vec3::Zero();
+  const Vec3 r = RotationVector(X_WG.linear() * X_WT.linear().transpose());
+  const double a = r.norm();
+  const double w = std::clamp(o.gain * a, std::min(a * rate, 0.15), o.max_angular_speed);
+  twist.tail<3>() = a > 1e-12 ? Vec3(r / a * w) : Vec3::Zero();
+  return twist;
+}
+
+bool Reached(const Isometry3& X_WT, const Isometry3& X_WG, double pos_tol, double rot_tol) {
+  return (X_WG.translation() - X_WT.translation()).norm() <= pos_tol &&
+         RotationVector(X_WG.linear() * X_WT.linear().transpose()).norm() <= rot_tol;
+}
+
+// Of the rotations with columns (x, y, z) and (-x, -y, z), the one nearer to R.
+Mat3 NearerFlip(const Mat3& candidate, const Mat3& R) {
+  Mat3 flipped = candidate;
+  flipped.col(0) = -candidate.col(0);
+  flipped.col(1) = -candidate.col(1);
+  const double a = RotationVector(candidate * R.transpose()).norm();
+  const double b = RotationVector(flipped * R.transpose()).norm();
+  return a <= b ? candidate : flipped;
+}
+
+constexpr double kRate = 30.0;  // the skills' nominal control rate (for the final-approach speed floor)
+
+// Segmentation noise puts target labels on background pixels at the silhouette (far behind the target) and
+// depth noise scatters points: keep the points within `radius` of the coordinate-wise median.
+void RobustInliers(const std::vector<Eigen::Vector3f>& in, double radius, std::vector<Eigen::Vector3f>* out) {
+  out->clear();
+  if (in.empty()) return;
+  std::vector<float> c(in.size());
+  Eigen::Vector3f median;
+  for (int k = 0; k < 3; ++k) {
+    for (size_t i = 0; i < in.size(); ++i) c[i] = in[i][k];
+    std::nth_element(c.begin(), c.begin() + static_cast<long>(c.size() / 2), c.end());
+    median[k] = c[c.size() / 2];
+  }
+  const float r2 = static_cast<float>(radius * radius);
+  for (const auto& p : in)
+    if ((p - median).squaredNorm() <= r2) out->push_back(p);
+}
+
+double NearestFrom(const std::vector<Eigen::Vector3f>& pts, const Vec3& c) {
+  double best = std::numeric_limits<double>::infinity();
+  const Eigen::Vector3f cf = c.cast<float>();
+  for (const auto& p : pts) best = std::min(best, static_cast<double>((p - cf).squaredNorm()));
+  return std::sqrt(best);
+}
+
+// Robust extent of values: the [q, 1 - q] quantile range.
+std::pair<double, double> Extent(std::vector<double>* v, double q) {
+  const size_t n = v->size();
+  const size_t lo = static_cast<size_t>(q * (n - 1)), hi = static_cast<size_t>((1 - q) * (n - 1));
+  std::nth_element(v->begin(), v->begin() + static_cast<long>(lo), v->end());
+  const double a = (*v)[lo];
+  std::nth_element(v->begin(), v->begin() + static_cast<long>(hi), v->end());
+  return {a, (*v)[hi]};
+}
+
+// ---- grasp ------------------------------------------------------------------------------------------------
+class ScriptedGrasp final : public Skill {
+ public:
+  explicit ScriptedGrasp(const ScriptedSkillOptions& o) : o_(o) {}
+  std::string Name() const override { return "grasp"; }
+  void Reset() override {
+    seen_ = false;
+    at_pregrasp_ = false;
+    have_axis_ = false;
+    frozen_ = false;
+  }
+
+  SkillAction Act(const SkillObservation& obs) override {
+    SkillAction act;
+    const auto& pts = *obs.target_points_W;
+    // The estimate is frozen from the pre-grasp on: closer in, the camera's minimum range clips the near side
+    // of the target and the view would drag the goal deeper.
+    if (!frozen_ && static_cast<int>(pts.size()) >= o_.min_points) {
+      Estimate(pts, obs.X_WT);
+      if (seen_ && NearestFrom(pts, obs.X_WC.translation()) < o_.freeze_distance) frozen_ = true;
+    }
+    if (at_pregrasp_) frozen_ = true;
+    if (!seen_) {
+      if (obs.time >= o_.max_blind_time) {
+        act.give_up = true;
+        act.reason = "target_not_visible";
+      }
+      return act;
+    }
+    Isometry3 pre = goal_;
+    pre.translation() -= o_.pregrasp_distance * goal_.linear().col(2);
+    if (!at_pregrasp_ && Reached(obs.X_WT, pre, 0.01, 0.08)) {
+      if (too_wide_) {  // seen from close by, still wider than the stroke
+        act.give_up = true;
+        act.reason = "target_too_wide";
+        return act;
+      }
+      at_pregrasp_ = true;
+    }
+    const Isometry3& target = at_pregrasp_ ? goal_ : pre;
+    if (at_pregrasp_ && Reached(obs.X_WT, goal_, o_.position_tolerance, o_.rotation_tolerance)) {
+      act.gripper = GripperCommand::Close;
+      return act;
+    }
+    act.twist_W = Servo(obs.X_WT, target, o_, kRate);
+    if (std::getenv("WTS_DEBUG_SKILL")) {
+      const Vec3 p = obs.X_WT.translation(), g = target.translation();
+      std::fprintf(stderr, "t %.2f n %zu pre %d tcp %.3f %.3f %.3f goal %.3f %.3f %.3f z_T %.2f %.2f %.2f\n", obs.time, pts.size(), at_pregrasp_, p.x(), p.y(), p.z(), g.x(), g.y(), g.z(), obs.X_WT(0,2), obs.X_WT(1,2), obs.X_WT(2,2));
+    }
+    return act;
+  }
+
+ private:
+  void Estimate(const std::vector<Eigen::Vector3f>& raw, const Isometry3& X_WT) {
+    RobustInliers(raw, 0.15, &pts_);
+    const auto& pts = pts_;
+    if (static_cast<int>(pts.size()) < o_.min_points) return;
+    const double n = static_cast<double>(pts.size());
+    Vec3 centroid = Vec3::Zero();
+    for (const auto& p : pts) centroid += p.cast<double>();
+    centroid /= n;
+    if (!seen_) {  // the approach: the viewing direction the skill starts with, fixed from then on
+      const Vec3 to = centroid - X_WT.translation();
+      approach_ = to.norm() > 1e-6 ? Vec3(to.normalized()) : Vec3(X_WT.linear().col(2));
+      seen_ = true;
+    }
+    const Vec3 d = approach_;
+    auto extent = [&](const Vec3& axis) {
+      proj_.resize(pts.size());
+      for (size_t i = 0; i < pts.size(); ++i) proj_[i] = axis.dot(pts[i].cast<double>());
+      return Extent(&proj_, 0.02);
+    };
+    // Closing axis: in the plane normal to d, where the visible target is narrowest; horizontal preferred
+    // (a tilted axis puts a finger nearer the support), and near the previous choice (no flip-flopping).
+    const Vec3 helper = std::abs(d.z()) < 0.95 ? Vec3::UnitZ() : Vec3::UnitX();
+    const Vec3 u = d.cross(helper).normalized(), v = d.cross(u);
+    const double usable = o_.max_opening - 2.0 * o_.width_clearance;
+    double best_score = std::numeric_limits<double>::infinity(), best_width = 0;
+    Vec3 best_axis = u;
+    for (int k = 0; k < o_.closing_axis_samples; ++k) {
+      const double phi = kPi * k / o_.closing_axis_samples;
+      const Vec3 a = std::cos(phi) * u + std::sin(phi) * v;
+      const auto [lo, hi] = extent(a);
+      const double width = hi - lo;
+      double score = width + 0.03 * std::abs(a.z());
+      if (have_axis_) score += 0.01 * (1.0 - std::abs(a.dot(axis_)));
+      if (width > usable) score += 10.0;
+      if (score < best_score) {
+        best_score = score;
+        best_axis = a;
+        best_width = width;
+      }
+    }
+    if (std::getenv("WTS_DEBUG_SKILL")) std::fprintf(stderr, "grasp est: %zu raw %zu inliers width %.3f axis %.2f %.2f %.2f d %.2f %.2f %.2f\n", raw.size(), pts.size(), best_width, best_axis.x(), best_axis.y(), best_axis.z(), d.x(), d.y(), d.z());
+    axis_ = best_axis;
+    have_axis_ = true;
+    too_wide_ = best_width > usable;
+    const Vec3 a = axis_, b = a.cross(d);
+    // Centre: mid-extent across (a, b); along d the centroid, at most finger_reach past the visible front.
+    const auto [alo, ahi] = extent(a);
+    const auto [blo, bhi] = extent(b);
+    const auto [dmin, dmax] = extent(d);
+    (void)dmax;
+    const double along = std::min(d.dot(centroid), dmin + o_.finger_reach);
+    Vec3 g = 0.5 * (alo + ahi) * a + 0.5 * (blo + bhi) * b + along * d;
+    Mat3 R;
+    R.col(2) = d;
+    R.col(1) = a;
+    R.col(0) = a.cross(d);
+    R = NearerFlip(R, X_WT.linear());
+    // Keep the lowest gripper point (pads open, fingers' length along x) above the target's lowest point.
+    const auto [zlo, zhi] = extent(Vec3::UnitZ());
+    (void)zhi;
+    const double half_open = 0.5 * o_.max_opening + 0.01;
+    const double lowest = g.z() - o_.gripper_half_height * std::abs(R(2, 2)) -
+                          o_.gripper_half_length * std::abs(R(2, 0)) - half_open * std::abs(R(2, 1));
+    const double floor = zlo + o_.support_clearance;
+    if (lowest < floor) g.z() += floor - lowest;
+    goal_.linear() = R;
+    goal_.translation() = g;
+  }
+
+  ScriptedSkillOptions o_;
+  bool seen_ = false, at_pregrasp_ = false, have_axis_ = false, too_wide_ = false, frozen_ = false;
+  Vec3 approach_ = Vec3::UnitZ(), axis_ = Vec3::UnitY();
+  Isometry3 goal_ = Isometry3::Identity();
+  std::vector<Eigen::Vector3f> pts_;  // scratch: inliers
+  std::vector<double> proj_;          // scratch: projections
+};
+
+// ---- place ------------------------------------------------------------------------------------------------
+class ScriptedPlace final : public Skill {
+ public:
+  explicit ScriptedPlace(const ScriptedSkillOptions& o) : o_(o) {}
+  std::string Name() const override { return "place"; }
+  void Reset() override {
+    seen_ = false;
+    above_ = false;
+    frozen_ = false;
+  }
+
+  SkillAction Act(const SkillObservation& obs) override {
+    SkillAction act;
+    const auto& pts = *obs.target_points_W;
+    if (!frozen_ && static_cast<int>(pts.size()) >= o_.min_points) {
+      Estimate(pts, obs.X_WT);
+      if (seen_ && NearestFrom(pts, obs.X_WC.translation()) < o_.freeze_distance) frozen_ = true;
+    }
+    if (!seen_) {
+      if (obs.time >= o_.max_blind_time) {
+        act.give_up = true;
+        act.reason = "target_not_visible";
+      }
+      return act;
+    }
+    // Over the opening first (a hover point higher up), then down to the release height.
+    Isometry3 hover = goal_;
+    hover.translation().z() += 0.06;
+    if (!above_ && Reached(obs.X_WT, hover, 0.015, 0.1)) above_ = true;
+    if (above_ && Reached(obs.X_WT, goal_, o_.position_tolerance, o_.rotation_tolerance)) {
+      act.gripper = GripperCommand::Open;
+      return act;
+    }
+    act.twist_W = Servo(obs.X_WT, above_ ? goal_ : hover, o_, kRate);
+    return act;
+  }
+
+ private:
+  void Estimate(const std::vector<Eigen::Vector3f>& raw, const Isometry3& X_WT) {
+    RobustInliers(raw, 0.25, &pts_);
+    if (static_cast<int>(pts_.size()) < o_.min_points) return;
+    double lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) {
+      proj_.resize(pts_.size());
+      for (size_t i = 0; i < pts_.size(); ++i) proj_[i] = pts_[i][k];
+      std::tie(lo[k], hi[k]) = Extent(&proj_, 0.01);
+    }
+    const Eigen::AlignedBox3d box(Vec3(lo[0], lo[1], lo[2]), Vec3(hi[0], hi[1], hi[2]));
+    // The tool points down, its x axis the current one projected on the horizontal (the least turn).
+    if (!seen_) {
+      Vec3 x = X_WT.linear().col(0);
+      x.z() = 0;
+      if (x.norm() < 1e-3) {
+        x = X_WT.linear().col(1).cross(Vec3::UnitZ());
+        x.z() = 0;
+      }
+      x.normalize();
+      R_.col(2) = -Vec3::UnitZ();
+      R_.col(0) = x;
+      R_.col(1) = R_.col(2).cross(x);
+      seen_ = true;
+    }
+    // Held object's bottom (largest z in T, since z_T points down) drop_height over the rim, its centre over
+    // the visible container's horizontal box centre.
+    const Eigen::AlignedBox3d& h = o_.held_bounds_T;
+    const Vec3 c_T(0.5 * (h.min().x() + h.max().x()), 0.5 * (h.min().y() + h.max().y()), h.max().z());
+    const Vec3 c_W(0.5 * (box.min().x() + box.max().x()), 0.5 * (box.min().y() + box.max().y()),
+                   box.max().z() + o_.drop_height);
+    goal_.linear() = R_;
+    goal_.translation() = c_W - R_ * c_T;
+  }
+
+  ScriptedSkillOptions o_;
+  bool seen_ = false, above_ = false, frozen_ = false;
+  Mat3 R_ = Mat3::Identity();
+  Isometry3 goal_ = Isometry3::Identity();
+  std::vector<Eigen::Vector3f> pts_;
+  std::vector<double> proj_;
+};
+
+}  // namespace
+
+bool ScriptedSkillOptions::IsValid(std::string* why) const {
+  auto fail = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(max_speed > 0 && max_angular_speed > 0 && gain > 0)) return fail("speeds and gain must be positive");
+  if (!(position_tolerance > 0 && rotation_tolerance > 0)) return fail("tolerances must be positive");
+  if (min_points < 1) return fail("min_points must be >= 1");
+  if (!(max_blind_time >= 0)) return fail("max_blind_time must be >= 0");
+  if (!(max_opening > 2 * width_clearance && width_clearance >= 0)) return fail("max_opening must exceed 2 x width_clearance");
+  if (!(finger_reach >= 0 && support_clearance >= 0 && gripper_half_height >= 0 && gripper_half_length >= 0))
+    return fail("gripper extents and clearances must be >= 0");
+  if (!(pregrasp_distance >= 0)) return fail("pregrasp_distance must be >= 0");
+  if (closing_axis_samples < 1) return fail("closing_axis_samples must be >= 1");
+  if (!(drop_height >= 0)) return fail("drop_height must be >= 0");
+  return true;
+}
+
+std::unique_ptr<Skill> MakeScriptedGraspSkill(const ScriptedSkillOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("grasp skill options: " + why);
+  return std::make_unique<ScriptedGrasp>(options);
+}
+
+std::unique_ptr<Skill> MakeScriptedPlaceSkill(const ScriptedSkillOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("place skill options: " + why);
+  if (options.held_bounds_T.isEmpty()) throw InputError("place skill options: held_bounds_T is empty (no held object)");
+  return std::make_unique<ScriptedPlace>(options);
+}
+
+}  // namespace wts

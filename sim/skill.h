@@ -1,0 +1,85 @@
+#pragma once
+// A priori skills (paper: "skills acquired in an open, obstacle-free scene"): closed-loop controllers that see
+// only the wrist camera's segmented TARGET points and the robot's own state, and know nothing of obstacles.
+// They output a Cartesian twist of the tool frame at 30 Hz and, once, a gripper action (close / open) that
+// ends the closed loop (paper, Appendix A: "When the skill predicts a_grip, the closed-loop skill execution is
+// stopped, and the gripper closes or opens").
+//
+// Two scripted skills live here; behaviour-cloned ones (issue 7's BC policies) implement the same interface.
+//   * Grasp: approach along the viewing direction the skill starts with (from the tool centre point to the
+//     centroid of the visible target points), closing axis chosen in the plane normal to the approach where
+//     the visible target is narrowest (preferring a horizontal axis), tool centre point driven to a grasp
+//     depth limited by the fingers' length past the visible front and kept above the target's lowest visible
+//     point (the support the skill learned in open scenes); stop, close.
+//   * Place (the gripper holds an object): the release pose puts the held object upright, its bottom
+//     `drop_height` above the container's highest visible points, centred on the horizontal box of the
+//     visible container points; the tool turns to point down on the way; stop, open.
+// Both freeze their estimate once the target comes within freeze_distance of the camera (the D435 sees
+// nothing nearer than 17 cm, so the final approach is blind, as an LSTM skill's memory would be).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "geometry/transform.h"
+
+namespace wts {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+// What the skill sees at one control step.
+struct SkillObservation {
+  const std::vector<Eigen::Vector3f>* target_points_W = nullptr;  // wrist camera, segmented target, world frame
+  Isometry3 X_WC = Isometry3::Identity();  // wrist camera pose (the robot knows its own kinematics)
+  Isometry3 X_WT = Isometry3::Identity();  // tool (centre point) pose
+  double time = 0.0;                       // s since the skill started
+};
+
+enum class GripperCommand { None, Close, Open };
+
+struct SkillAction {
+  Vec6 twist_W = Vec6::Zero();             // (v; w) of the tool centre point in W, m/s and rad/s
+  GripperCommand gripper = GripperCommand::None;  // != None ends the closed loop
+  bool give_up = false;                    // the skill cannot proceed (e.g. it never saw the target)
+  std::string reason;                      // with give_up: "target_not_visible", "target_too_wide", ...
+};
+
+class Skill {
+ public:
+  virtual ~Skill() = default;
+  virtual std::string Name() const = 0;    // "grasp" | "place" (| "bc-grasp" ...)
+  virtual void Reset() = 0;                // before every rollout
+  virtual SkillAction Act(const SkillObservation& observation) = 0;
+};
+
+struct ScriptedSkillOptions {
+  double max_speed = 0.20;                 // m/s of the tool centre point
+  double max_angular_speed = 1.2;          // rad/s
+  double gain = 3.0;                       // 1/s: proportional gain on the pose error (before the caps)
+  double position_tolerance = 0.004;       // m: the gripper action fires within these of the goal
+  double rotation_tolerance = 0.05;        // rad
+  int min_points = 15;                     // fewer visible target points = not seen this step
+  double max_blind_time = 0.3;             // s without a first sighting -> give up ("target_not_visible")
+  double freeze_distance = 0.26;           // m: the estimate is frozen once a target point is this near the
+                                           // camera (closer in, its 17 cm minimum range clips the near side)
+  // Grasp
+  double max_opening = 0.085;              // gripper stroke (m)
+  double width_clearance = 0.004;          // visible width + 2 x this must fit in the stroke
+  double finger_reach = 0.028;             // m the tool centre point may pass the visible front of the target
+  double support_clearance = 0.012;        // m: lowest gripper point above the lowest visible target point
+  double gripper_half_height = 0.02;       // pad extent along the approach, half (m) (2F-85: 37.5 mm pads)
+  double gripper_half_length = 0.025;      // pad + finger extent along tool x, half (m)
+  double pregrasp_distance = 0.06;         // m: the tool reaches the approach line this far back first
+  int closing_axis_samples = 18;           // candidate closing axes over 180 degrees
+  // Place
+  double drop_height = 0.03;               // m: held object's bottom above the container's top
+  Eigen::AlignedBox3d held_bounds_T;       // held object's bounding box in the tool frame T (place only)
+  bool IsValid(std::string* why) const;
+};
+
+// Both throw InputError for invalid options (the place skill also for an empty held_bounds_T).
+std::unique_ptr<Skill> MakeScriptedGraspSkill(const ScriptedSkillOptions& options = {});
+std::unique_ptr<Skill> MakeScriptedPlaceSkill(const ScriptedSkillOptions& options);
+
+}  // namespace wts
