@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   runners["robot"] = wts::cli::AddRobotCommand(app);
   runners["plan"] = wts::cli::AddPlanCommand(app);
   runners["views"] = wts::cli::AddViewsCommand(app);
+  runners["collect"] = wts::cli::AddCollectCommand(app);
+  runners["eval"] = wts::cli::AddEvalCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/commands.h"
+#include "experiments/robot_args.h"
 #include "geometry/cloud_io.h"
 #include "geometry/collision.h"
 #include "geometry/error.h"
@@ -24,22 +25,6 @@ namespace wts::cli {
 namespace fs = std::filesystem;
 
 namespace {
-
-struct RobotArgs {
-  std::string urdf;              // empty = shipped
-  std::string robot = "sawyer";  // shipped robot name
-};
-
-void AddRobotOptions(CLI::App* cmd, RobotArgs* a) {
-  cmd->add_option("--urdf", a->urdf, "robot URDF file (default: the shipped robot)");
-  cmd->add_option("--robot", a->robot, "shipped robot when no --urdf: sawyer|panda")->capture_default_str();
-}
-
-RobotModel LoadRobot(const RobotArgs& a) {
-  RobotModel model = a.urdf.empty() ? RobotModel::Shipped(a.robot) : RobotModel::FromUrdfFile(a.urdf);
-  model.X_WB = RobotBasePose();
-  return model;
-}
 
 // "q0,q1,...", or "home".
 Eigen::VectorXd ParseQ(const RobotModel& model, const std::string& text, const std::string& option) {

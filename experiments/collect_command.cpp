@@ -1,0 +1,216 @@
+// wts collect --skill grasp|place --env N --scenes K --configs-per-scene M --seed S --out FILE.h5
+//             [--threads T --extra-negatives F --noise none|gaussian|stereo|kinect --robot NAME | --urdf FILE]
+// Training rollouts (sim/episode.h CollectScene) for scenes 0..K-1 into one HDF5 dataset (sim/dataset.h).
+// The run writes FILE.h5.partial, scene by scene (each flushed when written); a rerun with the same flags
+// resumes it, skipping the scenes already complete; Finish renames it to FILE.h5 once all K are in. A
+// finished FILE.h5 is never overwritten. The content depends only on the flags, not on --threads.
+// stderr: one progress line per scene; stdout: the summary JSON, one line, last.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "experiments/commands.h"
+#include "experiments/robot_args.h"
+#include "geometry/depth_noise.h"
+#include "geometry/error.h"
+#include "geometry/stopwatch.h"
+#include "sim/dataset.h"
+#include "sim/episode.h"
+
+namespace wts::cli {
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+struct CollectArgs {
+  RobotArgs robot;
+  std::string skill = "grasp";
+  int env = 1;
+  int scenes = 1;
+  int configs_per_scene = CollectOptions{}.configs_per_scene;
+  uint64_t seed = 0;
+  std::string out;
+  int threads = 0;
+  std::string extra_negatives;  // empty = the library default (CollectOptions)
+  std::string noise;            // empty = DefaultEpisodeOptions' (kinect)
+};
+
+// Label counts of some samples.
+struct Counts {
+  long samples = 0, positives = 0, negatives = 0, extra_negatives = 0;
+  std::map<std::string, long> reasons;  // over the negatives; "" is reported as "unknown"
+  void Add(const SceneRecord& record) {
+    for (const Sample& s : record.samples) {
+      ++samples;
+      if (s.label == 1) {
+        ++positives;
+      } else {
+        ++negatives;
+        if (s.reason == "facing_away") ++extra_negatives;
+        ++reasons[s.reason.empty() ? "unknown" : s.reason];
+      }
+    }
+  }
+  void Add(const Counts& c) {
+    samples += c.samples;
+    positives += c.positives;
+    negatives += c.negatives;
+    extra_negatives += c.extra_negatives;
+    for (const auto& [reason, n] : c.reasons) reasons[reason] += n;
+  }
+};
+
+double ParseFraction(const std::string& text, const std::string& option) {
+  double x = 0;
+  try {
+    size_t used = 0;
+    x = std::stod(text, &used);
+    if (used != text.size()) throw std::invalid_argument(text);
+  } catch (const std::exception&) {
+    throw InputError(option + " " + text + ": not a number");
+  }
+  if (!(x >= 0.0 && x <= 1.0)) throw InputError(option + " " + text + ": expected a fraction in [0, 1]");
+  return x;
+}
+
+Task ParseSkill(const std::string& skill) {
+  if (skill != "grasp" && skill != "place") throw InputError("--skill " + skill + ": expected grasp or place");
+  return ParseTask(skill);
+}
+
+CollectOptions MakeCollectOptions(const CollectArgs& a) {
+  const Task task = ParseSkill(a.skill);
+  if (a.env < 1 || a.env > 6) throw InputError("--env " + std::to_string(a.env) + ": expected an environment type 1..6");
+  if (a.scenes < 1) throw InputError("--scenes " + std::to_string(a.scenes) + ": expected at least 1");
+  if (a.configs_per_scene < 1 || a.configs_per_scene > 100000)
+    throw InputError("--configs-per-scene " + std::to_string(a.configs_per_scene) + ": expected 1..100000");
+  if (a.threads < 0 || a.threads > 1024)
+    throw InputError("--threads " + std::to_string(a.threads) + ": expected 0 (every core) .. 1024");
+  CollectOptions options;
+  options.episode = DefaultEpisodeOptions(a.env, task);
+  options.configs_per_scene = a.configs_per_scene;
+  if (!a.extra_negatives.empty()) options.extra_negative_fraction = ParseFraction(a.extra_negatives, "--extra-negatives");
+  if (!a.noise.empty()) {
+    NoiseModel model;
+    try {
+      model = ParseNoiseModel(a.noise);
+    } catch (const InputError&) {
+      throw InputError("--noise " + a.noise + ": expected none, gaussian, stereo or kinect");
+    }
+    options.episode.observe.noise.model = model;    // head + initial wrist observation
+    options.episode.execution.noise.model = model;  // the skill's wrist stream
+  }
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("collect options: " + why);
+  return options;
+}
+
+std::string Hex(uint64_t x) {
+  char buf[19];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
+  return buf;
+}
+
+Json CountsJson(const Counts& c, Json j) {
+  j["samples"] = c.samples;
+  j["positives"] = c.positives;
+  j["negatives"] = c.negatives;
+  j["extra_negatives"] = c.extra_negatives;
+  Json reasons = Json::object();
+  for (const auto& [reason, n] : c.reasons) reasons[reason] = n;
+  j["reasons"] = reasons;
+  return j;
+}
+
+void RunCollect(const CollectArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const fs::path out(a.out);
+  const CollectOptions options = MakeCollectOptions(a);  // flags first: each error names its flag
+  const int threads = ResolveThreads(a.threads);
+  if (a.out.empty()) throw InputError("--out: expected a file name");
+  if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
+  const RobotModel model = LoadRobot(a.robot);  // shared read-only by the workers (CollectScene takes const&)
+
+  DatasetHeader header;
+  header.skill = a.skill;
+  header.robot = model.name();
+  header.nq = model.nq();
+  header.joint_names = model.joint_names();
+  header.settings_json = CollectSettingsJson(options, a.seed, a.scenes);
+  DatasetWriter writer = DatasetWriter::Open(out, header);  // resumes a .partial with the same header
+
+  std::vector<int> todo, resumed;
+  for (int i = 0; i < a.scenes; ++i) (writer.HasScene(i) ? resumed : todo).push_back(i);
+  if (!resumed.empty() || writer.NumDropped() > 0)
+    std::fprintf(stderr, "wts collect: resuming %s: %zu of %d scenes complete, %d incomplete dropped\n",
+                 writer.partial_path().c_str(), resumed.size(), a.scenes, writer.NumDropped());
+
+  std::vector<Counts> counts(static_cast<size_t>(a.scenes));
+  std::mutex print_mutex;
+  int done = 0;
+  ParallelFor(todo, threads, [&](int i) {
+    const auto ts = std::chrono::steady_clock::now();
+    const SceneRecord record = CollectScene(model, options, a.seed, i);
+    writer.WriteScene(i, record);  // thread-safe (one process-wide HDF5 lock), flushed on return
+    Counts c;
+    c.Add(record);
+    counts[static_cast<size_t>(i)] = c;  // each worker writes its own scenes' slots
+    std::lock_guard<std::mutex> lock(print_mutex);
+    ++done;
+    std::fprintf(stderr, "wts collect: scene %d done (%zu/%d) in %.1f s: %ld samples, %ld positive, %ld negative (%ld facing away)\n",
+                 i, resumed.size() + done, a.scenes, MsSince(ts) / 1000.0, c.samples, c.positives, c.negatives,
+                 c.extra_negatives);
+    std::fflush(stderr);
+  });
+  writer.Finish();
+
+  // The summary covers the whole dataset: the resumed scenes are read back from the finished file.
+  if (!resumed.empty()) {
+    const DatasetReader reader(out);
+    for (int i : resumed) counts[static_cast<size_t>(i)].Add(reader.ReadScene(i));
+  }
+  Counts total;
+  for (const Counts& c : counts) total.Add(c);
+  Json summary{{"out", out.string()}, {"skill", a.skill}, {"env", a.env}, {"seed", a.seed}, {"scenes", a.scenes},
+               {"configs_per_scene", a.configs_per_scene}};
+  summary = CountsJson(total, summary);
+  summary["resumed_scenes"] = resumed.size();
+  summary["dropped_incomplete"] = writer.NumDropped();
+  summary["fingerprint"] = Hex(DatasetFingerprint(out));
+  summary["threads"] = threads;
+  summary["seconds"] = MsSince(t0) / 1000.0;
+  std::printf("%s\n", summary.dump().c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+Runner AddCollectCommand(CLI::App& app) {
+  auto a = std::make_shared<CollectArgs>();
+  CLI::App* cmd = app.add_subcommand("collect", "training rollouts in generated scenes -> an HDF5 dataset (resumable)");
+  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str();
+  cmd->add_option("--env", a->env, "environment type 1..6")->required();
+  cmd->add_option("--scenes", a->scenes, "scenes 0..K-1")->required();
+  cmd->add_option("--configs-per-scene", a->configs_per_scene, "start configurations rolled out per scene")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "collection seed (training scenes never coincide with evaluation ones)")->capture_default_str();
+  cmd->add_option("--out", a->out, "dataset file (.h5); written as <out>.partial until finished")->required();
+  cmd->add_option("--threads", a->threads, "worker threads, one scene each (0 = every core)")->capture_default_str();
+  char fraction[32];
+  std::snprintf(fraction, sizeof fraction, "%g", CollectOptions{}.extra_negative_fraction);
+  cmd->add_option("--extra-negatives", a->extra_negatives,
+                  std::string("fraction of each scene's samples that are facing-away negatives (default ") +
+                      fraction + ")");
+  cmd->add_option("--noise", a->noise, "depth noise of every camera: none|gaussian|stereo|kinect (default kinect)");
+  AddRobotOptions(cmd, &a->robot);
+  return [a] { RunCollect(*a); };
+}
+
+}  // namespace wts::cli

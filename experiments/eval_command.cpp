@@ -1,0 +1,327 @@
+// wts eval --method naive --skill grasp|place --env N --episodes K --seed S --out results.jsonl
+//          [--threads T --no-validate --robot NAME | --urdf FILE]
+// Evaluation episodes 0..K-1 (sim/episode.h RunEpisode) of one method, one JSON line each
+// (EpisodeResult::ToJson), in parallel over episodes; the results depend only on the flags, not on --threads.
+//
+// Resumable and atomic: results are appended to "<out>.partial" as they complete (flushed and synced per
+// line), after a first line {"eval_settings": {...}} naming the run. A rerun with the same flags reads the
+// .partial, skips the episodes it holds (a truncated last line, from a crash mid-write, is dropped) and runs
+// the rest; a .partial from other flags is refused. At the end every line, sorted by episode, is written to
+// "<out>.tmp", synced and renamed to <out>, and the .partial removed: <out> only ever holds a finished run,
+// and an existing <out> is never overwritten.
+// stderr: one progress line per episode; stdout: the summary JSON, one line, last.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "experiments/commands.h"
+#include "experiments/robot_args.h"
+#include "geometry/error.h"
+#include "geometry/file_io.h"
+#include "geometry/stopwatch.h"
+#include "sim/episode.h"
+
+namespace wts::cli {
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+struct EvalArgs {
+  RobotArgs robot;
+  std::string method = "naive";
+  std::string skill = "grasp";
+  int env = 1;
+  int episodes = 1;
+  uint64_t seed = 0;
+  std::string out;
+  int threads = 0;
+  bool no_validate = false;
+};
+
+const std::map<std::string, StartSelector>& Methods() {
+  static const std::map<std::string, StartSelector> methods{{"naive", SelectNaive}};
+  return methods;
+}
+
+// What the summary needs of one episode.
+struct Outcome {
+  bool success = false;
+  std::string reason;
+  double total_ms = -1;  // < 0: unknown
+};
+
+Outcome OutcomeOf(const nlohmann::json& j) {
+  Outcome o;
+  if (j.contains("success") && j["success"].is_boolean()) o.success = j["success"].get<bool>();
+  if (j.contains("reason") && j["reason"].is_string()) o.reason = j["reason"].get<std::string>();
+  if (j.contains("total_ms") && j["total_ms"].is_number()) o.total_ms = j["total_ms"].get<double>();
+  if (j.contains("ms") && j["ms"].is_object() && j["ms"].contains("total") && j["ms"]["total"].is_number())
+    o.total_ms = j["ms"]["total"].get<double>();  // ToJson nests the stage timings: "ms": {"total": ...}
+  return o;
+}
+
+// The .partial's first line: everything that determines the results (not --threads).
+std::string SettingsLine(const EvalArgs& a, const RobotModel& model) {
+  Json s{{"method", a.method}, {"skill", a.skill},       {"env", a.env},
+         {"seed", a.seed},     {"episodes", a.episodes}, {"validate_scenes", !a.no_validate},
+         {"robot", model.name()}, {"urdf", a.robot.urdf}};
+  return Json{{"eval_settings", s}}.dump();
+}
+
+// Syncs a file's contents (or a folder's entries) to disk; best effort for folders.
+void Sync(const fs::path& path, bool is_dir) {
+  const int fd = ::open(path.c_str(), is_dir ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
+  if (fd < 0) {
+    if (is_dir) return;
+    throw IoError(path.string() + ": cannot open to sync: " + std::strerror(errno));
+  }
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0 && !is_dir) throw IoError(path.string() + ": fsync failed: " + std::strerror(err));
+}
+
+// The results already in "<out>.partial": episode -> line. Drops a truncated last line (and rewrites the
+// file without it). Throws InputError for a .partial of another run (settings line, or a result's method,
+// env or task) or a corrupt line before the last.
+std::map<int, std::string> ReadPartial(const fs::path& partial, const std::string& settings, const EvalArgs& a) {
+  const int episodes = a.episodes;
+  const std::string text = ReadFile(partial);
+  std::vector<std::string> lines;
+  size_t begin = 0;
+  bool dropped = false;
+  while (begin < text.size()) {
+    const size_t end = text.find('\n', begin);
+    if (end == std::string::npos) {  // no newline: the write of this line never finished
+      dropped = true;
+      break;
+    }
+    lines.push_back(text.substr(begin, end - begin));
+    begin = end + 1;
+  }
+  std::map<int, std::string> results;
+  std::vector<std::string> kept;
+  const std::string name = partial.string();
+  for (size_t n = 0; n < lines.size(); ++n) {
+    const std::string where = name + ": line " + std::to_string(n + 1);
+    nlohmann::json j = nlohmann::json::parse(lines[n], nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded() || !j.is_object()) {
+      if (n + 1 == lines.size()) {  // a torn last line
+        dropped = true;
+        break;
+      }
+      throw InputError(where + ": not a JSON object: delete the file to start over");
+    }
+    if (j.contains("eval_settings")) {
+      if (n != 0) throw InputError(where + ": settings line after results: delete the file to start over");
+      if (lines[n] != settings)
+        throw InputError(name + ": written by a run with other flags (" + lines[n] + "): rerun with the same flags, or delete it to start over");
+      kept.push_back(lines[n]);
+      continue;
+    }
+    if (!j.contains("episode") || !j["episode"].is_number_integer())
+      throw InputError(where + ": no integer \"episode\": delete the file to start over");
+    for (const auto& [key, want] : {std::pair<std::string, nlohmann::json>{"method", a.method}, {"env", a.env}, {"task", a.skill}})
+      if (j.contains(key) && j[key] != want)
+        throw InputError(where + ": \"" + key + "\" is " + j[key].dump() + ", this run's is " + want.dump() +
+                         ": rerun with the same flags, or delete the file to start over");
+    const int e = j["episode"].get<int>();
+    if (e < 0 || e >= episodes)
+      throw InputError(where + ": episode " + std::to_string(e) + " outside 0.." + std::to_string(episodes - 1) +
+                       " (--episodes " + std::to_string(episodes) + "): delete the file to start over");
+    if (results.count(e)) throw InputError(where + ": episode " + std::to_string(e) + " appears twice: delete the file to start over");
+    results[e] = lines[n];
+    kept.push_back(lines[n]);
+  }
+  if (dropped) {
+    std::string rewritten;
+    for (const std::string& line : kept) rewritten += line + "\n";
+    WriteFileAtomic(partial, rewritten);
+  }
+  return results;
+}
+
+// Appends lines to the .partial, each flushed and synced before Append returns. Not thread-safe by itself.
+class PartialLog {
+ public:
+  explicit PartialLog(const fs::path& path) : path_(path) {
+    file_ = std::fopen(path.c_str(), "ab");
+    if (!file_) throw IoError(path.string() + ": cannot open for appending: " + std::strerror(errno));
+  }
+  ~PartialLog() {
+    if (file_) std::fclose(file_);
+  }
+  PartialLog(const PartialLog&) = delete;
+  PartialLog& operator=(const PartialLog&) = delete;
+  void Append(const std::string& line) {
+    const std::string bytes = line + "\n";
+    if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size() || std::fflush(file_) != 0)
+      throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
+    if (::fsync(::fileno(file_)) != 0) throw IoError(path_.string() + ": fsync failed: " + std::strerror(errno));
+  }
+  void Close() {
+    if (file_ && std::fclose(file_) != 0) {
+      file_ = nullptr;
+      throw IoError(path_.string() + ": close failed: " + std::strerror(errno));
+    }
+    file_ = nullptr;
+  }
+
+ private:
+  fs::path path_;
+  FILE* file_ = nullptr;
+};
+
+// Writes `bytes` to "<out>.tmp", syncs it and renames it to <out>.
+void WriteFinal(const fs::path& out, const std::string& bytes) {
+  const fs::path tmp = out.string() + ".tmp";
+  FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw IoError(tmp.string() + ": cannot open for writing: " + std::strerror(errno));
+  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() && std::fflush(f) == 0 &&
+                       ::fsync(::fileno(f)) == 0;
+  const int err = errno;
+  if (std::fclose(f) != 0 || !written) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw IoError(tmp.string() + ": write failed: " + std::strerror(written ? errno : err));
+  }
+  std::error_code ec;
+  fs::rename(tmp, out, ec);
+  if (ec) throw IoError(out.string() + ": cannot rename " + tmp.string() + " into place: " + ec.message());
+  Sync(out.has_parent_path() ? out.parent_path() : fs::path("."), /*is_dir=*/true);
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+void RunEval(const EvalArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto method = Methods().find(a.method);
+  if (method == Methods().end()) {
+    std::string names;
+    for (const auto& [name, selector] : Methods()) names += (names.empty() ? "" : ", ") + name;
+    throw InputError("--method " + a.method + ": expected one of: " + names);
+  }
+  if (a.skill != "grasp" && a.skill != "place") throw InputError("--skill " + a.skill + ": expected grasp or place");
+  const Task task = ParseTask(a.skill);
+  if (a.env < 1 || a.env > 6) throw InputError("--env " + std::to_string(a.env) + ": expected an environment type 1..6");
+  if (a.episodes < 1 || a.episodes > 10000000)
+    throw InputError("--episodes " + std::to_string(a.episodes) + ": expected 1..10000000");
+  if (a.threads < 0 || a.threads > 1024)
+    throw InputError("--threads " + std::to_string(a.threads) + ": expected 0 (every core) .. 1024");
+  if (a.out.empty()) throw InputError("--out: expected a file name");
+  EpisodeOptions options = DefaultEpisodeOptions(a.env, task);
+  options.validate_scenes = !a.no_validate;
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("episode options: " + why);
+  const int threads = ResolveThreads(a.threads);
+  const fs::path out(a.out);
+  if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
+  const RobotModel model = LoadRobot(a.robot);  // shared read-only by the workers
+
+  const fs::path partial = out.string() + ".partial";
+  const std::string settings = SettingsLine(a, model);
+  std::map<int, std::string> lines;
+  if (fs::exists(partial)) {
+    lines = ReadPartial(partial, settings, a);
+    std::fprintf(stderr, "wts eval: resuming %s: %zu of %d episodes complete\n", partial.c_str(), lines.size(), a.episodes);
+  } else {
+    WriteFileAtomic(partial, settings + "\n");
+  }
+  const size_t resumed = lines.size();
+  std::map<int, Outcome> outcomes;
+  for (const auto& [e, line] : lines) outcomes[e] = OutcomeOf(nlohmann::json::parse(line));
+  std::vector<int> todo;
+  for (int e = 0; e < a.episodes; ++e)
+    if (!lines.count(e)) todo.push_back(e);
+
+  PartialLog log(partial);
+  std::mutex mutex;  // guards log, lines, outcomes and stderr
+  const StartSelector& select = method->second;
+  ParallelFor(todo, threads, [&](int e) {
+    const EpisodeResult r = RunEpisode(a.method, select, model, options, a.seed, e);
+    const std::string line = r.ToJson();
+    std::lock_guard<std::mutex> lock(mutex);
+    log.Append(line);
+    lines[e] = line;
+    outcomes[e] = Outcome{r.success, r.reason, r.total_ms};
+    std::fprintf(stderr, "wts eval: episode %d done (%zu/%d) in %.1f s: %s\n", e, lines.size(), a.episodes,
+                 r.total_ms / 1000.0, r.success ? "success" : r.reason.c_str());
+    std::fflush(stderr);
+  });
+  log.Close();
+
+  std::string bytes;
+  for (const auto& [e, line] : lines) bytes += line + "\n";  // std::map: sorted by episode
+  WriteFinal(out, bytes);
+  std::error_code ec;
+  fs::remove(partial, ec);
+  if (ec) throw IoError(partial.string() + ": cannot remove: " + ec.message());
+
+  int successes = 0;
+  std::map<std::string, int> failures;
+  std::vector<double> ms;
+  for (const auto& [e, o] : outcomes) {
+    if (o.success) {
+      ++successes;
+    } else {
+      ++failures[o.reason.empty() ? "unknown" : o.reason];
+    }
+    if (o.total_ms >= 0) ms.push_back(o.total_ms);
+  }
+  Json failures_json = Json::object();
+  for (const auto& [reason, n] : failures) failures_json[reason] = n;
+  const Json summary{{"method", a.method},
+                     {"skill", a.skill},
+                     {"env", a.env},
+                     {"seed", a.seed},
+                     {"episodes", a.episodes},
+                     {"successes", successes},
+                     {"success_rate", static_cast<double>(successes) / a.episodes},
+                     {"failures", failures_json},
+                     {"episode_ms_median", Median(ms)},
+                     {"validate_scenes", !a.no_validate},
+                     {"resumed_episodes", resumed},
+                     {"out", out.string()},
+                     {"threads", threads},
+                     {"seconds", MsSince(t0) / 1000.0}};
+  std::printf("%s\n", summary.dump().c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+Runner AddEvalCommand(CLI::App& app) {
+  auto a = std::make_shared<EvalArgs>();
+  CLI::App* cmd = app.add_subcommand("eval", "evaluation episodes of a method -> one JSON line each (resumable)");
+  cmd->add_option("--method", a->method, "start-configuration method: naive")->capture_default_str();
+  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str();
+  cmd->add_option("--env", a->env, "environment type 1..6")->required();
+  cmd->add_option("--episodes", a->episodes, "episodes 0..K-1")->required();
+  cmd->add_option("--seed", a->seed, "evaluation seed (evaluation scenes never coincide with training ones)")->capture_default_str();
+  cmd->add_option("--out", a->out, "results file (.jsonl); written as <out>.partial until finished")->required();
+  cmd->add_option("--threads", a->threads, "worker threads, one episode each (0 = every core)")->capture_default_str();
+  cmd->add_flag("--no-validate", a->no_validate, "skip the oracle check of evaluation scenes (ValidateScene)");
+  AddRobotOptions(cmd, &a->robot);
+  return [a] { RunEval(*a); };
+}
+
+}  // namespace wts::cli
