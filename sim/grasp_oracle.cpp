@@ -195,21 +195,51 @@ Vec3 PerpendicularTo(const Vec3& a, const Vec3& preferred) {
   return u.normalized();
 }
 
-double ApproachScore(const Vec3& z, const Vec3& toward_W, double antipodal_cos, const GraspOracleOptions& o) {
-  return o.antipodal_weight * antipodal_cos + o.top_weight * (-z.z()) + o.side_weight * z.dot(toward_W);
+// The horizontal direction into the structure the target rests in (its frame's +x: from the open front toward
+// the back), or zero when the target does not rest in a structure.
+Vec3 StructureInward(const Scene& scene) {
+  const int s = scene.target_support.object;
+  if (s < 0 || s >= static_cast<int>(scene.objects.size()) || scene.objects[s].role != Role::Structure)
+    return Vec3::Zero();
+  Vec3 x = scene.objects[s].X_WO.linear().col(0);
+  x.z() = 0.0;
+  return x.norm() > 1e-9 ? Vec3(x.normalized()) : Vec3::Zero();
+}
+
+// Preferred approach directions (W): top-down, horizontal away from the robot, and, for a target inside a
+// structure, into the structure through its open front, horizontal and tilted down by each of
+// GraspOracleOptions::structure_tilts_deg.
+std::vector<Vec3> PreferredApproaches(const Vec3& toward_W, const Vec3& inward_W, const GraspOracleOptions& o) {
+  std::vector<Vec3> out = {-Vec3::UnitZ(), toward_W};
+  if (inward_W.squaredNorm() > 0.5) {
+    for (const double tilt_deg : o.structure_tilts_deg) {
+      const double a = tilt_deg * kPi / 180.0;
+      out.push_back((std::cos(a) * inward_W - std::sin(a) * Vec3::UnitZ()).normalized());
+    }
+  }
+  return out;
+}
+
+double ApproachScore(const Vec3& z, const Vec3& toward_W, const Vec3& inward_W, double antipodal_cos,
+                     const GraspOracleOptions& o) {
+  return o.antipodal_weight * antipodal_cos + o.top_weight * (-z.z()) + o.side_weight * z.dot(toward_W) +
+         o.inward_weight * z.dot(inward_W);
 }
 
 // Candidate tool frames for one antipodal pair (p, q in O, outward normals n1, n2; contact axis p -> q).
 class CandidateBuilder {
  public:
-  CandidateBuilder(const SceneObject& target, double max_width, const GraspOracleOptions& options)
+  CandidateBuilder(const SceneObject& target, const Vec3& inward_W, double max_width,
+                   const GraspOracleOptions& options)
       : target_(target), options_(options), max_width_(max_width),
-        cos_cone_(std::cos(options.friction_cone_deg * kPi / 180.0)) {
+        cos_cone_(std::cos(options.friction_cone_deg * kPi / 180.0)), inward_(inward_W) {
     toward_ = target.X_WO.translation() - RobotBasePose().translation();
     toward_.z() = 0.0;
     toward_ = toward_.norm() > 1e-9 ? toward_.normalized() : Vec3::UnitX();
+    preferred_ = PreferredApproaches(toward_, inward_, options);
   }
   const Vec3& toward_W() const { return toward_; }
+  const std::vector<Vec3>& preferred_W() const { return preferred_; }
 
   void Add(const Vec3& p, const Vec3& q, const Vec3& n1, const Vec3& n2) {
     const double width = (q - p).norm();
@@ -225,21 +255,32 @@ class CandidateBuilder {
     g.n_W_contact[0] = R_WO * n1;
     g.n_W_contact[1] = R_WO * n2;
     const Vec3 m_W = 0.5 * (g.p_W_contact[0] + g.p_W_contact[1]);
+    const double cos_preferred = std::cos(options_.preferred_match_deg * kPi / 180.0);
     // Both closing directions: the gripper is symmetric but its wrist camera (on +x_T) is not.
     for (const double sign : {1.0, -1.0}) {
       const Vec3 y = sign * (R_WO * a);
       const Vec3 u = PerpendicularTo(y, -Vec3::UnitZ());
       const Vec3 v = y.cross(u);
+      std::vector<Vec3> approaches;
       for (int k = 0; k < options_.num_approach_angles; ++k) {
         const double theta = 2.0 * kPi * k / options_.num_approach_angles;
-        const Vec3 z = std::cos(theta) * u + std::sin(theta) * v;
+        approaches.push_back(std::cos(theta) * u + std::sin(theta) * v);
+      }
+      // The approaches perpendicular to y nearest to the preferred ones (when within preferred_match_deg):
+      // the evenly spaced ones above miss e.g. a 15-degree tilt into a drawer.
+      for (const Vec3& d : preferred_) {
+        const Vec3 z = d - d.dot(y) * y;
+        if (z.norm() >= cos_preferred) approaches.push_back(z.normalized());
+      }
+      for (const Vec3& z : approaches) {
         Mat3 R;
         R.col(0) = y.cross(z);
         R.col(1) = y;
         R.col(2) = z;
         g.X_WT = MakePose(m_W, R);
         g.X_WT_pregrasp = g.X_WT * MakePose(Vec3(0, 0, -options_.pregrasp_distance));
-        g.score = ApproachScore(z, toward_, antipodal_cos, options_) + options_.camera_up_weight * R.col(0).z();
+        g.score = ApproachScore(z, toward_, inward_, antipodal_cos, options_) +
+                  options_.camera_up_weight * R.col(0).z();
         out_.push_back({g, static_cast<int>(out_.size())});
       }
     }
@@ -256,15 +297,30 @@ class CandidateBuilder {
   const SceneObject& target_;
   const GraspOracleOptions& options_;
   double max_width_, cos_cone_;
-  Vec3 toward_;
+  Vec3 toward_, inward_;
+  std::vector<Vec3> preferred_;
   std::vector<Candidate> out_;
 };
 
-std::vector<Candidate> AntipodalCandidates(const SceneObject& target, double max_width,
+// The last surface crossing of the line o + t d, t in [0, reach] (cast back from its far end): face and t.
+// False if the line misses the mesh.
+bool LastExit(const TriMesh& m, const Vec3& o, const Vec3& d, double reach, int* face, double* t) {
+  const Vec3 far = o + reach * d;
+  double back = 0.0;
+  *face = CastRay(m, far, -d, 0.0, &back);
+  *t = reach - back;
+  return *face >= 0;
+}
+
+std::vector<Candidate> AntipodalCandidates(const SceneObject& target, const Vec3& inward_W, double max_width,
                                            const GraspOracleOptions& options, Rng& rng) {
   const TriMesh& mesh = target.model.mesh;
-  CandidateBuilder builder(target, max_width, options);
-  // Surface samples, each with the opposite point along its inward normal.
+  CandidateBuilder builder(target, inward_W, max_width, options);
+  const Eigen::AlignedBox3d bounds = mesh.Bounds();
+  const double reach = bounds.diagonal().norm();
+  // Surface samples, each with the opposite point along its inward normal (the first surface crossed: across
+  // a wall of a hollow object) and, if different, the last one (across the whole object: the outside of a
+  // mug or cup, closing over its cavity).
   const SurfaceSampler sampler(mesh);
   for (int i = 0; i < options.num_samples; ++i) {
     int face = -1;
@@ -272,16 +328,20 @@ std::vector<Candidate> AntipodalCandidates(const SceneObject& target, double max
     const Vec3 n1 = FaceNormal(mesh, face);
     double t = 0.0;
     const int f2 = CastRay(mesh, p, -n1, 1e-6, &t);
-    if (f2 >= 0) builder.Add(p, p - t * n1, n1, FaceNormal(mesh, f2));
+    if (f2 < 0) continue;
+    builder.Add(p, p - t * n1, n1, FaceNormal(mesh, f2));
+    int f3 = -1;
+    double t3 = 0.0;
+    if (options.outer_pairs && LastExit(mesh, p, -n1, 2.0 * reach, &f3, &t3) && t3 > t + 1e-4)
+      builder.Add(p, p - t3 * n1, n1, FaceNormal(mesh, f3));
   }
-  // Directed samples: lines whose closing axis is perpendicular to a preferred approach (from above, or
-  // horizontally away from the robot), entry and exit points of the first solid segment they cross.
+  // Directed samples: lines whose closing axis is perpendicular to a preferred approach (in turn), entry and
+  // exit points of the first solid segment they cross and, if different, the entry and the last exit.
   const Mat3 R_OW = target.X_WO.linear().transpose();
-  const Vec3 preferred_O[2] = {R_OW * -Vec3::UnitZ(), R_OW * builder.toward_W()};
-  const Eigen::AlignedBox3d bounds = mesh.Bounds();
-  const double reach = bounds.diagonal().norm();
+  std::vector<Vec3> preferred_O;
+  for (const Vec3& d : builder.preferred_W()) preferred_O.push_back(R_OW * d);
   for (int i = 0; i < options.num_directed_samples; ++i) {
-    const Vec3& d = preferred_O[i % 2];
+    const Vec3& d = preferred_O[i % preferred_O.size()];
     const Vec3 e1 = d.unitOrthogonal(), e2 = d.cross(e1);
     const double phi = rng.Uniform() * kPi;
     const Vec3 y = std::cos(phi) * e1 + std::sin(phi) * e2;     // closing axis, perpendicular to d
@@ -294,6 +354,10 @@ std::vector<Candidate> AntipodalCandidates(const SceneObject& target, double max
     const int f2 = CastRay(mesh, o, y, t1 + 1e-6, &t2);
     if (f2 < 0) continue;
     builder.Add(o + t1 * y, o + t2 * y, FaceNormal(mesh, f1), FaceNormal(mesh, f2));
+    int f3 = -1;
+    double t3 = 0.0;
+    if (options.outer_pairs && LastExit(mesh, o, y, 2.0 * reach, &f3, &t3) && t3 > t2 + 1e-4)
+      builder.Add(o + t1 * y, o + t3 * y, FaceNormal(mesh, f1), FaceNormal(mesh, f3));
   }
   return builder.Sorted();
 }
@@ -327,32 +391,57 @@ std::string ContactReason(const Contact& c) {
 // Returns "" if q is acceptable, else why not.
 using ConfigCheck = std::function<std::string(const Eigen::VectorXd& q)>;
 
-// IK for the tool at X_WT whose solution passes `check`: the first attempt from `seed`, later ones alternately
-// from the home configuration perturbed and from uniform random configurations. On failure *reason is "ik_failed:<stage>" if no attempt converged, else the last check's.
+// The posture seeds for a tool target at p_W: each of options.posture_seeds with its first joint turned by
+// the azimuth of p_W about the base's z axis (those with the wrong size are skipped).
+std::vector<Eigen::VectorXd> PostureSeeds(const RobotModel& model, const Vec3& p_W, const ArmOracleOptions& options) {
+  std::vector<Eigen::VectorXd> out;
+  const Vec3 p_B = model.X_WB.inverse() * p_W;
+  const double azimuth = std::atan2(p_B.y(), p_B.x());
+  for (const std::vector<double>& s : options.posture_seeds) {
+    if (static_cast<int>(s.size()) != model.nq()) continue;
+    Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(s.data(), model.nq());
+    q[0] += azimuth;
+    if (q[0] > model.upper()[0]) q[0] -= 2.0 * kPi;
+    if (q[0] < model.lower()[0]) q[0] += 2.0 * kPi;
+    out.push_back(q.cwiseMax(model.lower()).cwiseMin(model.upper()));
+  }
+  return out;
+}
+
+// IK for the tool at X_WT whose solution passes `check`: the first attempt from `seed`, then one from each
+// posture seed (PostureSeeds), then ik_attempts - 1 more alternately from
+// the home configuration perturbed and from uniform random configurations. On failure *reason is
+// "ik_failed:<stage>" if no attempt converged, else the last check's.
 bool SolveToolIk(const RobotModel& model, RobotData* data, const Isometry3& X_WT, const Eigen::VectorXd& seed,
                  const ArmOracleOptions& options, const ConfigCheck& check, const std::string& stage, Rng& rng,
                  Eigen::VectorXd* q, std::string* reason) {
-  Eigen::VectorXd start = seed;
   *reason = "ik_failed:" + stage;
-  for (int attempt = 0; attempt < options.ik_attempts; ++attempt) {
+  const auto attempt_from = [&](const Eigen::VectorXd& start) {
     const IkResult r = SolveIk(model, data, model.tool_link(), Isometry3::Identity(), X_WT, start, rng, options.ik);
-    if (r.status == IkStatus::Converged && model.WithinLimits(r.q)) {
-      if (std::string why = check(r.q); why.empty()) {
-        *q = r.q;
-        reason->clear();
-        return true;
-      } else {
-        *reason = std::move(why);
-      }
+    if (r.status != IkStatus::Converged || !model.WithinLimits(r.q)) return false;
+    if (std::string why = check(r.q); !why.empty()) {
+      *reason = std::move(why);
+      return false;
     }
+    *q = r.q;
+    reason->clear();
+    return true;
+  };
+  if (options.ik_attempts < 1) return false;
+  if (attempt_from(seed)) return true;
+  for (const Eigen::VectorXd& s : PostureSeeds(model, X_WT.translation(), options))
+    if (attempt_from(s)) return true;
+  Eigen::VectorXd start = seed;
+  const Eigen::VectorXd home = model.Home();
+  for (int attempt = 0; attempt + 1 < options.ik_attempts; ++attempt) {
     // Next seed: alternately home perturbed (growing with the attempt) and uniform within the limits.
     const double spread = options.seed_spread * (attempt / 2 + 1);
-    const Eigen::VectorXd home = model.Home();
     for (int j = 0; j < model.nq(); ++j) {
       start[j] = attempt % 2 == 0
                      ? std::clamp(home[j] + spread * rng.Normal(), model.lower()[j], model.upper()[j])
                      : rng.Uniform(model.lower()[j], model.upper()[j]);
     }
+    if (attempt_from(start)) return true;
   }
   return false;
 }
@@ -364,6 +453,34 @@ std::string CollisionReason(RobotData* data, const Eigen::VectorXd& q, std::init
     if (c->InCollision(data, q, &contact)) return ContactReason(contact);
   }
   return "";
+}
+
+struct LiftCandidate {
+  Isometry3 X_WT;
+  LiftKind kind;
+};
+
+// The lifts tried after closing, in order: straight up lift_height; straight up by lower heights (steps of
+// lift_step down to min_lift_height) for a target under a drawer top or the next shelf board; then backing out
+// along the reverse approach (horizontal part) by retreat_distance while rising min_lift_height.
+std::vector<LiftCandidate> LiftCandidates(const Grasp& grasp, const ArmOracleOptions& o) {
+  std::vector<LiftCandidate> out;
+  out.push_back({MakePose(Vec3(0, 0, o.lift_height)) * grasp.X_WT, LiftKind::Up});
+  if (o.min_lift_height > 0 && o.min_lift_height < o.lift_height) {
+    if (o.lift_step > 0)
+      for (double h = o.lift_height - o.lift_step; h > o.min_lift_height + 1e-9; h -= o.lift_step)
+        out.push_back({MakePose(Vec3(0, 0, h)) * grasp.X_WT, LiftKind::ShortUp});
+    out.push_back({MakePose(Vec3(0, 0, o.min_lift_height)) * grasp.X_WT, LiftKind::ShortUp});
+  }
+  if (o.retreat_distance > 0) {
+    Vec3 back = -grasp.X_WT.linear().col(2);
+    back.z() = 0.0;
+    if (back.norm() > 0.2) {  // not for near-vertical approaches (the straight lift is the retreat)
+      const Vec3 d = o.retreat_distance * back.normalized() + Vec3(0, 0, std::max(o.min_lift_height, 0.0));
+      out.push_back({MakePose(d) * grasp.X_WT, LiftKind::Retreat});
+    }
+  }
+  return out;
 }
 
 std::vector<std::string> LinkNames(const RobotModel& model, const std::vector<int>& links) {
@@ -408,7 +525,8 @@ std::vector<Grasp> FindAntipodalGrasps(const Scene& scene, int target_index, con
   CheckOptions(options);
   const double max_open = model.max_finger_opening();
   const double max_width = max_open - 2.0 * options.clearance;
-  std::vector<Candidate> candidates = AntipodalCandidates(scene.objects[target_index], max_width, options, rng);
+  std::vector<Candidate> candidates =
+      AntipodalCandidates(scene.objects[target_index], StructureInward(scene), max_width, options, rng);
   FloatingGripper gripper(model, options);
   const WorldParts world(scene);
   std::vector<Grasp> kept;
@@ -437,10 +555,12 @@ std::vector<Grasp> FindAntipodalGrasps(const Scene& scene, int target_index, con
   return kept;
 }
 
-ArmGraspPlan PlanGraspWithArm(const Scene& scene, int target_index, const RobotModel& model,
-                              const CollisionWorld& world, const Grasp& grasp, const ArmOracleOptions& options,
-                              Rng& rng) {
-  CheckTargetIndex(scene, target_index);
+namespace {
+
+// PlanGraspWithArm for the grasp's own pre-grasp pose.
+ArmGraspPlan PlanGraspOnce(const Scene& scene, int target_index, const RobotModel& model,
+                           const CollisionWorld& world, const Grasp& grasp, const ArmOracleOptions& options,
+                           Rng& rng) {
   ArmGraspPlan plan;
   plan.grasp = grasp;
   const std::string& target_name = scene.objects[target_index].name;
@@ -460,22 +580,139 @@ ArmGraspPlan PlanGraspWithArm(const Scene& scene, int target_index, const RobotM
   const ConfigCheck free_holding = [&](const Eigen::VectorXd& q) {
     return CollisionReason(&data, q, {&no_target, &arm_only});
   };
-  // The grasp configuration and the joint-space segment to it from the pre-grasp one.
-  const ConfigCheck grasp_reached = [&](const Eigen::VectorXd& q) {
+  // Joint-space segment checks: interpolation_checks + 1 configurations from (excluding) q_from to q_to.
+  const auto segment_free = [&](const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_to,
+                                const ConfigCheck& check) {
     for (int k = 1; k <= options.interpolation_checks + 1; ++k) {
       const double s = static_cast<double>(k) / (options.interpolation_checks + 1);
-      if (std::string r = free_holding((1.0 - s) * plan.q_pregrasp + s * q); !r.empty()) return r;
+      if (std::string r = check((1.0 - s) * q_from + s * q_to); !r.empty()) return r;
     }
     return std::string();
   };
-  const Isometry3 X_WT_lift = MakePose(Vec3(0, 0, options.lift_height)) * grasp.X_WT;
-  plan.ok = SolveToolIk(model, &data, grasp.X_WT_pregrasp, model.Home(), options, free_of_all, "pregrasp", rng,
-                        &plan.q_pregrasp, &plan.reason) &&
-            SolveToolIk(model, &data, grasp.X_WT, plan.q_pregrasp, options, grasp_reached, "grasp", rng,
-                        &plan.q_grasp, &plan.reason) &&
-            SolveToolIk(model, &data, X_WT_lift, plan.q_grasp, options, free_holding, "lift", rng, &plan.q_lift,
-                        &plan.reason);
+  // A straight tool motion from q_from (at X_from) to X_to, orientation kept, in options.track_steps steps:
+  // each step's IK from the previous step's solution, without restarts (the same IK branch), each joint-space
+  // segment checked with `check`. Fills *path with the configurations (q_from first); false on failure.
+  IkOptions local_ik = options.ik;
+  local_ik.restarts = 0;
+  const auto track = [&](const Eigen::VectorXd& q_from, const Isometry3& X_from, const Isometry3& X_to,
+                         const ConfigCheck& check, std::vector<Eigen::VectorXd>* path, std::string* reason) {
+    path->assign(1, q_from);
+    const int steps = std::max(1, options.track_steps);
+    for (int k = 1; k <= steps; ++k) {
+      Isometry3 X = X_to;
+      X.translation() = X_from.translation() + (X_to.translation() - X_from.translation()) * k / steps;
+      const IkResult r = SolveIk(model, &data, model.tool_link(), Isometry3::Identity(), X, path->back(), rng, local_ik);
+      if (r.status != IkStatus::Converged || !model.WithinLimits(r.q)) {
+        *reason = "ik_failed:track";
+        return false;
+      }
+      if (std::string why = segment_free(path->back(), r.q, check); !why.empty()) {
+        *reason = std::move(why);
+        return false;
+      }
+      path->push_back(r.q);
+    }
+    return true;
+  };
+
+  plan.stage = "pregrasp";
+  if (!SolveToolIk(model, &data, grasp.X_WT_pregrasp, model.Home(), options, free_of_all, "pregrasp", rng,
+                   &plan.q_pregrasp, &plan.reason))
+    return plan;
+  // The approach: tracked along the straight line; else any grasp configuration whose joint-space segment
+  // from the pre-grasp one is free.
+  plan.stage = "grasp";
+  if (options.track_steps > 0 &&
+      track(plan.q_pregrasp, grasp.X_WT_pregrasp, grasp.X_WT, free_holding, &plan.approach_path, &plan.reason)) {
+    plan.q_grasp = plan.approach_path.back();
+  } else {
+    const ConfigCheck grasp_reached = [&](const Eigen::VectorXd& q) {
+      return segment_free(plan.q_pregrasp, q, free_holding);
+    };
+    if (!SolveToolIk(model, &data, grasp.X_WT, plan.q_pregrasp, options, grasp_reached, "grasp", rng,
+                     &plan.q_grasp, &plan.reason))
+      return plan;
+    plan.approach_path = {plan.q_pregrasp, plan.q_grasp};
+  }
+
+  // The lift, with the target carried rigidly by the tool: tried in LiftCandidates' order, each pre-checked
+  // cheaply (the floating gripper and the carried target at the end pose), then tracked (else IK from the
+  // grasp configuration), the arm checked along the joint-space segments, the carried target at the tool pose
+  // of each checked configuration.
+  plan.stage = "lift";
+  const SceneObject& target = scene.objects[target_index];
+  const Isometry3 X_TO = grasp.X_WT.inverse() * target.X_WO;
+  const WorldParts parts(scene);
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> held;
+  for (const ConvexPart& part : target.model.parts)
+    held.push_back(std::make_unique<fcl::CollisionObjectd>(MakeFclConvex(part.hull), Isometry3::Identity()));
+  const double z_grasp = grasp.X_WT.translation().z();
+  // The carried target at tool pose X_WT: the first other object it intersects ("" if none). Skipped while
+  // the tool has risen less than 5 mm (the target still touches its support).
+  const auto held_hit = [&](const Isometry3& X_WT) -> std::string {
+    if (!options.check_held || X_WT.translation().z() - z_grasp < 0.005) return "";
+    for (auto& h : held) {
+      h->setTransform(X_WT * X_TO);
+      h->computeAABB();
+    }
+    const int hit = parts.FirstHit(held, target_index);
+    return hit >= 0 ? "held_collision:" + scene.objects[hit].name : "";
+  };
+  const ConfigCheck carrying = [&](const Eigen::VectorXd& q) {
+    if (std::string r = free_holding(q); !r.empty()) return r;
+    ForwardKinematics(model, &data, q);
+    return held_hit(ToolPose(model, data));
+  };
+  const ConfigCheck lifted = [&](const Eigen::VectorXd& q) { return segment_free(plan.q_grasp, q, carrying); };
+  FloatingGripper gripper(model, GraspOracleOptions{});
+  std::string first_reason;
+  for (const LiftCandidate& c : LiftCandidates(grasp, options)) {
+    std::string reason;
+    bool ok = false;
+    if (const int hit = parts.FirstHit(gripper.At(c.X_WT, grasp.width), target_index); hit >= 0) {
+      reason = "gripper_collision:" + scene.objects[hit].name;
+    } else if (std::string h = held_hit(c.X_WT); !h.empty()) {
+      reason = std::move(h);
+    } else if (options.track_steps > 0 && track(plan.q_grasp, grasp.X_WT, c.X_WT, carrying, &plan.lift_path, &reason)) {
+      ok = true;
+      plan.q_lift = plan.lift_path.back();
+    } else if (SolveToolIk(model, &data, c.X_WT, plan.q_grasp, options, lifted, "lift", rng, &plan.q_lift,
+                           &reason)) {
+      ok = true;
+      plan.lift_path = {plan.q_grasp, plan.q_lift};
+    }
+    if (ok) {
+      plan.ok = true;
+      plan.reason.clear();
+      plan.stage.clear();
+      plan.lift = c.kind;
+      plan.X_WT_lift = c.X_WT;
+      return plan;
+    }
+    if (first_reason.empty()) first_reason = reason;  // the full straight lift's failure
+  }
+  plan.lift_path.clear();
+  plan.reason = first_reason.empty() ? "ik_failed:lift" : first_reason;
   return plan;
+}
+
+}  // namespace
+
+ArmGraspPlan PlanGraspWithArm(const Scene& scene, int target_index, const RobotModel& model,
+                              const CollisionWorld& world, const Grasp& grasp, const ArmOracleOptions& options,
+                              Rng& rng) {
+  CheckTargetIndex(scene, target_index);
+  ArmGraspPlan first = PlanGraspOnce(scene, target_index, model, world, grasp, options, rng);
+  const double distance = (grasp.X_WT.translation() - grasp.X_WT_pregrasp.translation()).norm();
+  if (first.ok || first.stage == "lift" || !(options.short_pregrasp_distance > 0) ||
+      options.short_pregrasp_distance >= distance - 1e-9)
+    return first;
+  // The pre-grasp pose or the approach failed with the arm: the shorter approach (a part of the one the
+  // floating gripper was checked along).
+  Grasp closer = grasp;
+  closer.X_WT_pregrasp = grasp.X_WT * MakePose(Vec3(0, 0, -options.short_pregrasp_distance));
+  ArmGraspPlan second = PlanGraspOnce(scene, target_index, model, world, closer, options, rng);
+  return second.ok ? second : first;
 }
 
 ObjectModel DefaultHeldObject() { return ObjectFromMesh(MakeBox(Vec3(0.05, 0.05, 0.08))); }
@@ -565,17 +802,27 @@ OracleResult ValidateScene(const Scene& scene, const RobotModel& model, const Va
     result.reason = "no_antipodal_grasp";
     return result;
   }
+  // The first plan found wins, unless its lift is a fallback (shorter or backing out): then up to
+  // full_lift_tries more grasps (within the first K) are tried for a plan with the full straight lift.
+  int extra_tries = -1;  // >= 0 once a fallback-lift plan is held
   for (const Grasp& g : grasps) {
-    if (result.grasps_tried >= options.max_grasps_tried) break;
+    if (result.grasps_tried >= options.max_grasps_tried || extra_tries >= options.full_lift_tries) break;
     ++result.grasps_tried;
+    if (extra_tries >= 0) ++extra_tries;
     ArmGraspPlan plan = PlanGraspWithArm(scene, scene.target, model, world, g, options.arm, rng);
     if (plan.ok) {
-      result.feasible = true;
-      result.reason.clear();
-      result.grasp_plan = std::move(plan);
-      return result;
+      const bool full = plan.lift == LiftKind::Up;
+      if (full || extra_tries < 0) {
+        result.feasible = true;
+        result.reason.clear();
+        result.grasp_plan = std::move(plan);
+      }
+      if (full) return result;
+      if (extra_tries < 0) extra_tries = 0;
+      continue;
     }
-    if (result.reason.empty()) result.reason = plan.reason;  // the best grasp's failure
+    result.failures.push_back(plan.stage + "/" + plan.reason);
+    if (result.reason.empty() && !result.feasible) result.reason = plan.reason;  // the best grasp's failure
   }
   return result;
 }

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "geometry/collision.h"
 #include "geometry/error.h"
 #include "geometry/kinematics.h"
 #include "geometry/objects.h"
@@ -192,6 +193,8 @@ void ExpectMostFeasible(Task task) {
         ForwardKinematics(model, &data, r.grasp_plan.q_grasp);
         EXPECT_LT((ToolPose(model, data).translation() - r.grasp_plan.grasp.X_WT.translation()).norm(), 1e-3);
         ForwardKinematics(model, &data, r.grasp_plan.q_lift);
+        EXPECT_LT((ToolPose(model, data).translation() - r.grasp_plan.X_WT_lift.translation()).norm(), 1e-3);
+        EXPECT_EQ(r.grasp_plan.lift, LiftKind::Up);  // nothing above an open table's target
         EXPECT_NEAR(ToolPose(model, data).translation().z() - r.grasp_plan.grasp.X_WT.translation().z(), 0.10, 1e-3);
       } else {
         ForwardKinematics(model, &data, r.place_plan.q);
@@ -223,6 +226,159 @@ TEST(GraspOracle, EnclosedTargetIsInfeasible) {
     EXPECT_FALSE(r.feasible) << ToString(task);
     EXPECT_FALSE(r.reason.empty());
     std::printf("enclosed %s: %s\n", ToString(task), r.reason.c_str());
+  }
+}
+
+// Independent re-check of a feasible grasp plan on the TRUE world, from the public API only: the tool poses
+// reached, the pre-grasp configuration free of everything, every configuration on (and between) the approach
+// and lift polylines free with the gripper allowed to touch only the target, and the carried target, moved
+// rigidly with the tool to the lift pose, clear of every other object.
+void ExpectPlanCollisionFree(const Scene& scene, const RobotModel& model, const ArmGraspPlan& p,
+                             const ArmOracleOptions& arm = {}) {
+  ASSERT_TRUE(p.ok);
+  ASSERT_GE(p.approach_path.size(), 2u);
+  ASSERT_GE(p.lift_path.size(), 2u);
+  EXPECT_TRUE(p.approach_path.front().isApprox(p.q_pregrasp));
+  EXPECT_TRUE(p.approach_path.back().isApprox(p.q_grasp));
+  EXPECT_TRUE(p.lift_path.front().isApprox(p.q_grasp));
+  EXPECT_TRUE(p.lift_path.back().isApprox(p.q_lift));
+  RobotData data(model);
+  const auto expect_at = [&](const Eigen::VectorXd& q, const Isometry3& X_WT, const char* what) {
+    ForwardKinematics(model, &data, q);
+    const Isometry3 X = ToolPose(model, data);
+    EXPECT_LT((X.translation() - X_WT.translation()).norm(), 1e-3) << what;
+    EXPECT_LT((X.linear() - X_WT.linear()).norm(), 1e-2) << what;
+  };
+  expect_at(p.q_pregrasp, p.grasp.X_WT_pregrasp, "pregrasp");
+  expect_at(p.q_grasp, p.grasp.X_WT, "grasp");
+  expect_at(p.q_lift, p.X_WT_lift, "lift");
+
+  const CollisionWorld world = CollisionWorld::FromScene(scene);
+  RobotCollider all(model, world);
+  CollisionOptions no_target_options;
+  no_target_options.ignore_objects = {scene.Target().name};
+  RobotCollider no_target(model, world, no_target_options);
+  CollisionOptions arm_only_options;  // the links not rigidly attached to the tool, the target included
+  arm_only_options.ignore_links = {"right_hand", "gripper_base", "left_finger", "right_finger", "wrist_camera"};
+  arm_only_options.self_collision = false;
+  RobotCollider arm_only(model, world, arm_only_options);
+  Contact c;
+  EXPECT_FALSE(all.InCollision(&data, p.q_pregrasp, &c)) << "pregrasp " << c.link << ":" << c.object;
+  for (const auto* path : {&p.approach_path, &p.lift_path}) {
+    for (size_t i = 0; i + 1 < path->size(); ++i) {
+      for (int k = 0; k <= arm.interpolation_checks + 1; ++k) {
+        const double s = static_cast<double>(k) / (arm.interpolation_checks + 1);
+        const Eigen::VectorXd q = (1.0 - s) * (*path)[i] + s * (*path)[i + 1];
+        EXPECT_FALSE(no_target.InCollision(&data, q, &c)) << c.link << ":" << c.object;
+        EXPECT_FALSE(arm_only.InCollision(&data, q, &c)) << c.link << ":" << c.object;
+      }
+    }
+  }
+  // The lift: its kind's displacement, the orientation kept.
+  const Vec3 d = p.X_WT_lift.translation() - p.grasp.X_WT.translation();
+  EXPECT_LT((p.X_WT_lift.linear() - p.grasp.X_WT.linear()).norm(), 1e-9);
+  switch (p.lift) {
+    case LiftKind::Up:
+      EXPECT_LT((d - Vec3(0, 0, arm.lift_height)).norm(), 1e-9);
+      break;
+    case LiftKind::ShortUp:
+      EXPECT_LT(d.head<2>().norm(), 1e-9);
+      EXPECT_GE(d.z(), arm.min_lift_height - 1e-9);
+      EXPECT_LT(d.z(), arm.lift_height);
+      break;
+    case LiftKind::Retreat: {
+      EXPECT_NEAR(d.z(), arm.min_lift_height, 1e-9);
+      EXPECT_NEAR(d.head<2>().norm(), arm.retreat_distance, 1e-9);
+      const Vec3 z = p.grasp.X_WT.linear().col(2);
+      EXPECT_LT(d.head<2>().dot(z.head<2>()), 0.0);  // backing out
+      break;
+    }
+  }
+  SceneObject carried = scene.Target();
+  carried.X_WO = p.X_WT_lift * p.grasp.X_WT.inverse() * carried.X_WO;
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    if (static_cast<int>(i) == scene.target) continue;
+    EXPECT_GT(ObjectDistance(carried, scene.objects[i]), 0.0) << "carried target vs " << scene.objects[i].name;
+  }
+}
+
+// Targets inside drawers and on shelf boards (env 3-6): most scenes are feasible, and every plan passes the
+// independent re-check (whichever lift it uses).
+TEST(GraspOracle, StructureScenesAreMostlyFeasibleAndPlansCollisionFree) {
+  const RobotModel& model = Sawyer();
+  int feasible = 0, scenes = 0;
+  for (int env = 3; env <= 6; ++env) {
+    for (uint64_t seed = 0; seed < 5; ++seed, ++scenes) {
+      SCOPED_TRACE("env " + std::to_string(env) + " seed " + std::to_string(seed));
+      const Scene scene = GenerateScene(EnvSpec{.type = env}, seed);
+      const OracleResult r = ValidateScene(scene, model);
+      if (!r.feasible) {
+        EXPECT_FALSE(r.reason.empty());
+        EXPECT_EQ(static_cast<int>(r.failures.size()), r.grasps_tried);
+        std::printf("env %d seed %d infeasible: %s\n", env, static_cast<int>(seed), r.reason.c_str());
+        continue;
+      }
+      ++feasible;
+      EXPECT_TRUE(r.reason.empty());
+      ExpectPlanCollisionFree(scene, model, r.grasp_plan);
+    }
+  }
+  EXPECT_GE(feasible, 12) << "of " << scenes;
+}
+
+// Without the lift fallbacks only the full straight lift is accepted, and never one that pushes the carried
+// target into a drawer top or the next shelf board (tall bottles in low compartments).
+TEST(GraspOracle, FullLiftNeverPushesTheTargetIntoABoard) {
+  const RobotModel& model = Sawyer();
+  ValidateOptions options;
+  options.arm.min_lift_height = 0.0;
+  options.arm.retreat_distance = 0.0;
+  for (int env : {3, 5}) {
+    for (uint64_t seed = 10; seed < 20; ++seed) {
+      SCOPED_TRACE("env " + std::to_string(env) + " seed " + std::to_string(seed));
+      const Scene scene = GenerateScene(EnvSpec{.type = env}, seed);
+      const OracleResult r = ValidateScene(scene, model, options);
+      if (!r.feasible) continue;
+      EXPECT_EQ(r.grasp_plan.lift, LiftKind::Up);
+      ExpectPlanCollisionFree(scene, model, r.grasp_plan, options.arm);
+    }
+  }
+}
+
+// A hollow cup: pairs across its whole body (closing over the cavity) exist only with outer_pairs; without,
+// the pairs are across its walls.
+TEST(GraspOracle, OuterPairsCloseOverTheCavity) {
+  const RobotModel& model = Sawyer();
+  Rng object_rng(21);
+  const Scene scene = SceneWithTarget(MakeObject(ObjectKind::Cup, object_rng), ObjectKind::Cup);
+  const Eigen::AlignedBox3d b = scene.Target().model.mesh.Bounds();
+  const double diameter = std::min(b.sizes().x(), b.sizes().y());
+  for (const bool outer : {true, false}) {
+    GraspOracleOptions options;
+    options.outer_pairs = outer;
+    Rng rng(22);
+    int across = 0;
+    for (const Grasp& g : FindAntipodalGrasps(scene, 1, model, options, rng)) across += g.width > 0.5 * diameter;
+    if (outer) {
+      EXPECT_GT(across, 0);
+    } else {
+      EXPECT_EQ(across, 0);
+    }
+  }
+}
+
+TEST(GraspOracle, DeterministicInAStructure) {
+  const RobotModel& model = Sawyer();
+  const Scene scene = GenerateScene(EnvSpec{.type = 4}, 3);
+  const OracleResult a = ValidateScene(scene, model), b = ValidateScene(scene, model);
+  ASSERT_EQ(a.feasible, b.feasible);
+  EXPECT_EQ(a.reason, b.reason);
+  EXPECT_EQ(a.failures, b.failures);
+  EXPECT_EQ(a.grasps_tried, b.grasps_tried);
+  if (a.feasible) {
+    EXPECT_TRUE(a.grasp_plan.q_grasp == b.grasp_plan.q_grasp);
+    EXPECT_TRUE(a.grasp_plan.q_lift == b.grasp_plan.q_lift);
+    EXPECT_EQ(a.grasp_plan.lift, b.grasp_plan.lift);
   }
 }
 
