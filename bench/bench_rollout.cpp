@@ -91,6 +91,13 @@ int main(int argc, char** argv) {
         per_rollout.push_back(wts::MsSince(t1));
         success += run.ok;
         ++outcomes[run.ok ? "success" : run.reason];
+        if (verbose && run.reason.rfind("self_collision", 0) == 0) {
+          std::printf("    q_start");
+          for (int i = 0; i < record.samples[j].q.size(); ++i) std::printf(" %.3f", record.samples[j].q[i]);
+          std::printf("\n    q_final");
+          for (int i = 0; i < run.q_final.size(); ++i) std::printf(" %.3f", run.q_final[i]);
+          std::printf("\n");
+        }
         if (verbose)
           std::printf("  scene %d (%s) start %zu: %s (%d steps, %.1f ms, judge %.1f ms)\n", scene_index, scene.objects[1].kind.c_str(), j,
                       run.ok ? "success" : run.reason.c_str(), run.steps, per_rollout.back(), run.judge_ms);

@@ -37,6 +37,7 @@ bool ViewingOptions::IsValid(std::string* why) const {
   if (!(min_in_image >= 0 && min_in_image <= 1)) return fail("min_in_image must be in [0, 1]");
   if (!(min_elevation_deg > -90 && min_elevation_deg < 89)) return fail("min_elevation_deg must be in (-90, 89)");
   if (max_attempts < 1) return fail("max_attempts must be >= 1");
+  if (home_seeds < 0 || !(home_seed_spread >= 0)) return fail("home_seeds and home_seed_spread must be >= 0");
   std::string k;
   if (!wrist.IsValid(&k)) return fail("wrist camera: " + k);
   return ik.IsValid(why);
@@ -100,8 +101,21 @@ std::vector<Eigen::VectorXd> SampleViewingConfigurations(const RobotModel& model
     // Optical axis at most half the allowed angle off the centroid direction, so IK slack stays inside.
     const Vec3 z_C = Tilt(-d, rng.Uniform(0.0, 0.5 * options.max_axis_angle_deg) * kDeg, rng.Uniform(-M_PI, M_PI));
     Isometry3 X_WF = LookAt(eye, eye + z_C, std::abs(z_C.z()) > 0.99 ? Vec3::UnitX() : Vec3::UnitZ());
-    const Eigen::VectorXd seed = out.empty() ? model.Home() : out.back();
-    const IkResult r = SolveIk(model, &data, link, X_LF, X_WF, seed, rng, ik);
+    // Posture bias: first from home plus a little noise without restarts (natural, elbow-up postures the
+    // planner reaches easily), then from the last solution with the random restarts.
+    IkResult r;
+    for (int k = 0; k < options.home_seeds && r.status != IkStatus::Converged; ++k) {
+      Eigen::VectorXd seed = model.Home();
+      for (int i = 0; i < seed.size(); ++i)
+        seed[i] = std::clamp(seed[i] + options.home_seed_spread * rng.Normal(), model.lower()[i], model.upper()[i]);
+      IkOptions local = ik;
+      local.restarts = 0;
+      r = SolveIk(model, &data, link, X_LF, X_WF, seed, rng, local);
+    }
+    if (r.status != IkStatus::Converged) {
+      const Eigen::VectorXd seed = out.empty() ? model.Home() : out.back();
+      r = SolveIk(model, &data, link, X_LF, X_WF, seed, rng, ik);
+    }
     if (r.status != IkStatus::Converged) continue;
     ForwardKinematics(model, &data, r.q);
     if (!EvaluateView(model, data, target_points_W, options).ok) continue;

@@ -21,6 +21,8 @@ struct ViewingOptions {
   double min_elevation_deg = 15.0;   // camera at least this far above the target's horizontal plane
   CameraIntrinsics wrist = D435Intrinsics(424, 240);
   int max_attempts = 60;             // camera poses tried per requested configuration
+  int home_seeds = 2;                // IK first from home + home_seed_spread N(0, 1) per joint (no restarts)
+  double home_seed_spread = 0.3;     // rad
   IkOptions ik;
   bool IsValid(std::string* why) const;
 };

@@ -144,7 +144,7 @@ struct Executor::Impl {
   Eigen::VectorXd lever;                   // (nq)
   Eigen::VectorXd posture;                 // the skill's start configuration
   Eigen::Matrix<double, 6, Eigen::Dynamic> J;
-  DepthImage image;
+  DepthImage image, crop;
   std::vector<Eigen::Vector3f> target_points;
   uint16_t target_segment = 0;
 
@@ -243,38 +243,75 @@ struct Executor::Impl {
     return true;
   }
 
-  // Wrist camera render -> noisy, distorted segmentation -> target points in W.
+  // Wrist camera render -> noisy, distorted segmentation -> target points in W. The noise models are local
+  // (a pixel's value depends on pixels within a few of it), so they run on the target's bounding window
+  // plus a margin wider than their reach (Kinect shift, boundary band): the target pixels come out as they
+  // would from the full image, at a fraction of the cost.
   void SeeTarget(const Isometry3& X_WC, uint64_t key) {
     DepthCamera cam;
     cam.name = "wrist";
     cam.K = options.wrist;
     cam.X_WC = X_WC;
     world.raycaster().Render(cam, &image, 1);
-    ApplyDepthNoise(options.noise, cam.K, key, &image);
-    DistortSegmentation(options.noise, Mix64(key ^ 0x5E6u), &image);
     target_points.clear();
     if (target_segment == 0) return;
+    int u0 = image.width, v0 = image.height, u1 = -1, v1 = -1;
     for (int v = 0; v < image.height; ++v)
-      for (int u = 0; u < image.width; ++u) {
-        const size_t i = image.Index(u, v);
-        const float z = image.depth[i];
-        if (image.segment[i] != target_segment || !(z > 0)) continue;
-        target_points.push_back((X_WC * (cam.RayC(u, v) * static_cast<double>(z))).cast<float>());
+      for (int u = 0; u < image.width; ++u)
+        if (image.segment[image.Index(u, v)] == target_segment) {
+          u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+        }
+    if (u1 < 0) return;
+    const int m = options.noise.boundary_px + 4 + static_cast<int>(std::ceil(4 * options.noise.kinect_shift_px));
+    u0 = std::max(0, u0 - m), v0 = std::max(0, v0 - m);
+    u1 = std::min(image.width - 1, u1 + m), v1 = std::min(image.height - 1, v1 + m);
+    crop.Resize(u1 - u0 + 1, v1 - v0 + 1);
+    for (int v = v0; v <= v1; ++v)
+      for (int u = u0; u <= u1; ++u) {
+        const size_t src = image.Index(u, v), dst = crop.Index(u - u0, v - v0);
+        crop.depth[dst] = image.depth[src];
+        crop.segment[dst] = image.segment[src];
+        crop.cos_incidence[dst] = image.cos_incidence[src];
+      }
+    ApplyDepthNoise(options.noise, cam.K, key, &crop);
+    DistortSegmentation(options.noise, Mix64(key ^ 0x5E6u), &crop);
+    for (int v = 0; v < crop.height; ++v)
+      for (int u = 0; u < crop.width; ++u) {
+        const size_t i = crop.Index(u, v);
+        const float z = crop.depth[i];
+        if (crop.segment[i] != target_segment || !(z > 0)) continue;
+        target_points.push_back((X_WC * (cam.RayC(u + u0, v + v0) * static_cast<double>(z))).cast<float>());
       }
   }
 
-  // Damped least squares joint velocity for a tool twist, capped at the velocity limits (direction kept).
   // The redundancy holds the posture the motion started from (null-space pull towards `posture`), so the
   // elbow does not wander into the robot's own base.
+  // Joints at a limit that the solution would push further are taken out (their Jacobian columns zeroed)
+  // and the rest re-solved, so the redundancy works around the limit instead of stalling on it.
   Eigen::VectorXd JointVelocity(const Vec6& twist, const Eigen::VectorXd& q) {
     PointJacobian(model, data, model.tool_link(), Vec3::Zero(), &J);
-    Eigen::Matrix<double, 6, 6> A = J * J.transpose();
-    A.diagonal().array() += options.damping * options.damping;
-    const auto ldlt = A.ldlt();
-    Eigen::VectorXd qd = J.transpose() * ldlt.solve(twist);
-    if (options.posture_gain > 0 && posture.size() == q.size()) {
-      const Eigen::VectorXd pull = options.posture_gain * (posture - q);
-      qd += pull - J.transpose() * ldlt.solve(J * pull);
+    const double dt = 1.0 / options.control_rate;
+    Eigen::VectorXd qd;
+    for (int pass = 0; pass < 3; ++pass) {
+      Eigen::Matrix<double, 6, 6> A = J * J.transpose();
+      A.diagonal().array() += options.damping * options.damping;
+      const auto ldlt = A.ldlt();
+      qd = J.transpose() * ldlt.solve(twist);
+      if (options.posture_gain > 0 && posture.size() == q.size()) {
+        Eigen::VectorXd pull = options.posture_gain * (posture - q);
+        for (int i = 0; i < q.size(); ++i)
+          if (J.col(i).isZero()) pull[i] = 0;
+        qd += pull - J.transpose() * ldlt.solve(J * pull);
+      }
+      bool changed = false;
+      for (int i = 0; i < q.size(); ++i) {
+        const double next = q[i] + qd[i] * dt;
+        if ((next > model.upper()[i] || next < model.lower()[i]) && !J.col(i).isZero()) {
+          J.col(i).setZero();
+          changed = true;
+        }
+      }
+      if (!changed) break;
     }
     double s = 1.0;
     for (int i = 0; i < qd.size(); ++i)

@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <cstdio>
-#include <cstdlib>
 #include <tuple>
 #include <utility>
 
@@ -54,6 +52,18 @@ Mat3 NearerFlip(const Mat3& candidate, const Mat3& R) {
   return a <= b ? candidate : flipped;
 }
 
+// Near the goal but no longer getting nearer (a joint at its limit, a singular wrist): a learned skill would
+// act there. Fires when, within stall_position / stall_rotation of the goal, the error has not shrunk by
+// 1 mm or 0.01 rad for stall_time.
+class StallDetector {
+ public:
+  void Reset() { best_pos_ = best_rot_ = std::numeric_limits<double>::infinity(), since_ = 0; }
+  bool Stalled(const Isometry3& X_WT, const Isometry3& X_WG, double time, const ScriptedSkillOptions& o);
+
+ private:
+  double best_pos_ = std::numeric_limits<double>::infinity(), best_rot_ = best_pos_, since_ = 0;
+};
+
 constexpr double kRate = 30.0;  // the skills' nominal control rate (for the final-approach speed floor)
 
 // Segmentation noise puts target labels on background pixels at the silhouette (far behind the target) and
@@ -90,6 +100,19 @@ std::pair<double, double> Extent(std::vector<double>* v, double q) {
   return {a, (*v)[hi]};
 }
 
+bool StallDetector::Stalled(const Isometry3& X_WT, const Isometry3& X_WG, double time,
+                            const ScriptedSkillOptions& o) {
+  const double pos = (X_WG.translation() - X_WT.translation()).norm();
+  const double rot = RotationVector(X_WG.linear() * X_WT.linear().transpose()).norm();
+  if (pos < best_pos_ - 0.001 || rot < best_rot_ - 0.01) {
+    best_pos_ = std::min(best_pos_, pos);
+    best_rot_ = std::min(best_rot_, rot);
+    since_ = time;
+    return false;
+  }
+  return pos <= o.stall_position && rot <= o.stall_rotation && time - since_ >= o.stall_time;
+}
+
 // ---- grasp ------------------------------------------------------------------------------------------------
 class ScriptedGrasp final : public Skill {
  public:
@@ -100,6 +123,7 @@ class ScriptedGrasp final : public Skill {
     at_pregrasp_ = false;
     have_axis_ = false;
     frozen_ = false;
+    stall_.Reset();
   }
 
   SkillAction Act(const SkillObservation& obs) override {
@@ -130,15 +154,12 @@ class ScriptedGrasp final : public Skill {
       at_pregrasp_ = true;
     }
     const Isometry3& target = at_pregrasp_ ? goal_ : pre;
-    if (at_pregrasp_ && Reached(obs.X_WT, goal_, o_.position_tolerance, o_.rotation_tolerance)) {
+    if (at_pregrasp_ && (Reached(obs.X_WT, goal_, o_.position_tolerance, o_.rotation_tolerance) ||
+                         stall_.Stalled(obs.X_WT, goal_, obs.time, o_))) {
       act.gripper = GripperCommand::Close;
       return act;
     }
     act.twist_W = Servo(obs.X_WT, target, o_, kRate);
-    if (std::getenv("WTS_DEBUG_SKILL")) {
-      const Vec3 p = obs.X_WT.translation(), g = target.translation();
-      std::fprintf(stderr, "t %.2f n %zu pre %d tcp %.3f %.3f %.3f goal %.3f %.3f %.3f z_T %.2f %.2f %.2f\n", obs.time, pts.size(), at_pregrasp_, p.x(), p.y(), p.z(), g.x(), g.y(), g.z(), obs.X_WT(0,2), obs.X_WT(1,2), obs.X_WT(2,2));
-    }
     return act;
   }
 
@@ -183,18 +204,29 @@ class ScriptedGrasp final : public Skill {
         best_width = width;
       }
     }
-    if (std::getenv("WTS_DEBUG_SKILL")) std::fprintf(stderr, "grasp est: %zu raw %zu inliers width %.3f axis %.2f %.2f %.2f d %.2f %.2f %.2f\n", raw.size(), pts.size(), best_width, best_axis.x(), best_axis.y(), best_axis.z(), d.x(), d.y(), d.z());
     axis_ = best_axis;
     have_axis_ = true;
     too_wide_ = best_width > usable;
     const Vec3 a = axis_, b = a.cross(d);
-    // Centre: mid-extent across (a, b); along d the centroid, at most finger_reach past the visible front.
+    // Lateral centre: mid-extent across a and b. Depth: where the pads' footprint around that line meets the
+    // visible surface (its near quantile), plus finger_reach, but not past the centroid.
     const auto [alo, ahi] = extent(a);
     const auto [blo, bhi] = extent(b);
-    const auto [dmin, dmax] = extent(d);
-    (void)dmax;
-    const double along = std::min(d.dot(centroid), dmin + o_.finger_reach);
-    Vec3 g = 0.5 * (alo + ahi) * a + 0.5 * (blo + bhi) * b + along * d;
+    const double ca = 0.5 * (alo + ahi), cb = 0.5 * (blo + bhi);
+    proj_.clear();
+    for (const auto& p : pts) {
+      const Vec3 q = p.cast<double>();
+      if (std::abs(a.dot(q) - ca) <= 0.5 * o_.max_opening && std::abs(b.dot(q) - cb) <= o_.gripper_half_length)
+        proj_.push_back(d.dot(q));
+    }
+    double front;
+    if (proj_.size() >= 5) {
+      front = Extent(&proj_, 0.05).first;
+    } else {
+      front = extent(d).first;
+    }
+    const double along = std::min(d.dot(centroid), front + o_.finger_reach);
+    Vec3 g = ca * a + cb * b + along * d;
     Mat3 R;
     R.col(2) = d;
     R.col(1) = a;
@@ -216,6 +248,7 @@ class ScriptedGrasp final : public Skill {
   bool seen_ = false, at_pregrasp_ = false, have_axis_ = false, too_wide_ = false, frozen_ = false;
   Vec3 approach_ = Vec3::UnitZ(), axis_ = Vec3::UnitY();
   Isometry3 goal_ = Isometry3::Identity();
+  StallDetector stall_;
   std::vector<Eigen::Vector3f> pts_;  // scratch: inliers
   std::vector<double> proj_;          // scratch: projections
 };
@@ -229,6 +262,7 @@ class ScriptedPlace final : public Skill {
     seen_ = false;
     above_ = false;
     frozen_ = false;
+    stall_.Reset();
   }
 
   SkillAction Act(const SkillObservation& obs) override {
@@ -249,7 +283,8 @@ class ScriptedPlace final : public Skill {
     Isometry3 hover = goal_;
     hover.translation().z() += 0.06;
     if (!above_ && Reached(obs.X_WT, hover, 0.015, 0.1)) above_ = true;
-    if (above_ && Reached(obs.X_WT, goal_, o_.position_tolerance, o_.rotation_tolerance)) {
+    if (above_ && (Reached(obs.X_WT, goal_, o_.position_tolerance, o_.rotation_tolerance) ||
+                   stall_.Stalled(obs.X_WT, goal_, obs.time, o_))) {
       act.gripper = GripperCommand::Open;
       return act;
     }
@@ -296,6 +331,7 @@ class ScriptedPlace final : public Skill {
   bool seen_ = false, above_ = false, frozen_ = false;
   Mat3 R_ = Mat3::Identity();
   Isometry3 goal_ = Isometry3::Identity();
+  StallDetector stall_;
   std::vector<Eigen::Vector3f> pts_;
   std::vector<double> proj_;
 };

@@ -59,14 +59,17 @@ struct ScriptedSkillOptions {
   double gain = 3.0;                       // 1/s: proportional gain on the pose error (before the caps)
   double position_tolerance = 0.004;       // m: the gripper action fires within these of the goal
   double rotation_tolerance = 0.05;        // rad
+  double stall_position = 0.012;           // m: ... or, this near the goal, no progress for stall_time
+  double stall_rotation = 0.15;            // rad
+  double stall_time = 0.4;                 // s
   int min_points = 15;                     // fewer visible target points = not seen this step
   double max_blind_time = 0.3;             // s without a first sighting -> give up ("target_not_visible")
   double freeze_distance = 0.26;           // m: the estimate is frozen once a target point is this near the
                                            // camera (closer in, its 17 cm minimum range clips the near side)
   // Grasp
   double max_opening = 0.085;              // gripper stroke (m)
-  double width_clearance = 0.004;          // visible width + 2 x this must fit in the stroke
-  double finger_reach = 0.028;             // m the tool centre point may pass the visible front of the target
+  double width_clearance = 0.002;          // visible width + 2 x this must fit in the stroke
+  double finger_reach = 0.036;             // m the tool centre point may pass the visible front of the target
   double support_clearance = 0.012;        // m: lowest gripper point above the lowest visible target point
   double gripper_half_height = 0.02;       // pad extent along the approach, half (m) (2F-85: 37.5 mm pads)
   double gripper_half_length = 0.025;      // pad + finger extent along tool x, half (m)
