@@ -164,6 +164,29 @@ class ScriptedGrasp final : public Skill {
   }
 
  private:
+  // Closing axis normal to d where the visible target is narrowest; horizontal preferred (a tilted axis puts
+  // a finger nearer the support), and near the previous choice (no flip-flopping). *width: its extent.
+  Vec3 BestAxis(const std::vector<Eigen::Vector3f>& pts, const Vec3& d, double usable, double* width_out) {
+    const Vec3 helper = std::abs(d.z()) < 0.95 ? Vec3::UnitZ() : Vec3::UnitX();
+    const Vec3 u = d.cross(helper).normalized(), v = d.cross(u);
+    double best_score = std::numeric_limits<double>::infinity(), best_width = 0;
+    Vec3 best_axis = u;
+    for (int k = 0; k < o_.closing_axis_samples; ++k) {
+      const double phi = kPi * k / o_.closing_axis_samples;
+      const Vec3 a = std::cos(phi) * u + std::sin(phi) * v;
+      proj_.resize(pts.size());
+      for (size_t i = 0; i < pts.size(); ++i) proj_[i] = a.dot(pts[i].cast<double>());
+      const auto [lo, hi] = Extent(&proj_, 0.04);
+      const double width = hi - lo;
+      double score = width + 0.03 * std::abs(a.z());
+      if (have_axis_) score += 0.01 * (1.0 - std::abs(a.dot(axis_)));
+      if (width > usable) score += 10.0;
+      if (score < best_score) best_score = score, best_axis = a, best_width = width;
+    }
+    *width_out = best_width;
+    return best_axis;
+  }
+
   void Estimate(const std::vector<Eigen::Vector3f>& raw, const Isometry3& X_WT) {
     RobustInliers(raw, 0.15, &pts_);
     const auto& pts = pts_;
@@ -172,41 +195,43 @@ class ScriptedGrasp final : public Skill {
     Vec3 centroid = Vec3::Zero();
     for (const auto& p : pts) centroid += p.cast<double>();
     centroid /= n;
-    if (!seen_) {  // the approach: the viewing direction the skill starts with, fixed from then on
+    const double usable = o_.max_opening - 2.0 * o_.width_clearance;
+    if (!seen_) {  // the approach: the viewing direction the skill starts with...
       const Vec3 to = centroid - X_WT.translation();
       approach_ = to.norm() > 1e-6 ? Vec3(to.normalized()) : Vec3(X_WT.linear().col(2));
+      view_ = approach_;
       seen_ = true;
     }
+    // ...tilted towards straight down (in approach_tilt_step steps, up to max_approach_tilt) while the
+    // target is wider than the stroke across every closing axis normal to it (a mug's handle, a box seen
+    // along its diagonal): the first tilt that fits wins, else the narrowest.
+    double width = 0;
+    Vec3 axis = BestAxis(pts, approach_, usable, &width);
+    if (width > usable) {
+      const double down = std::acos(std::clamp(-view_.z(), -1.0, 1.0));
+      double best = width;
+      Vec3 best_d = approach_, best_axis = axis;
+      for (double tilt = o_.approach_tilt_step; tilt <= o_.max_approach_tilt + 1e-9; tilt += o_.approach_tilt_step) {
+        const double t = std::min(tilt, down);
+        Vec3 rot_axis = view_.cross(-Vec3::UnitZ());
+        if (rot_axis.norm() < 1e-6) break;
+        const Vec3 d_t = Eigen::AngleAxisd(t, rot_axis.normalized()) * view_;
+        double w = 0;
+        const Vec3 a_t = BestAxis(pts, d_t, usable, &w);
+        if (w < best) best = w, best_d = d_t, best_axis = a_t;
+        if (w <= usable || t >= down) break;
+      }
+      approach_ = best_d, axis = best_axis, width = best;
+    }
     const Vec3 d = approach_;
-    auto extent = [&](const Vec3& axis) {
+    auto extent = [&](const Vec3& ax) {
       proj_.resize(pts.size());
-      for (size_t i = 0; i < pts.size(); ++i) proj_[i] = axis.dot(pts[i].cast<double>());
+      for (size_t i = 0; i < pts.size(); ++i) proj_[i] = ax.dot(pts[i].cast<double>());
       return Extent(&proj_, 0.02);
     };
-    // Closing axis: in the plane normal to d, where the visible target is narrowest; horizontal preferred
-    // (a tilted axis puts a finger nearer the support), and near the previous choice (no flip-flopping).
-    const Vec3 helper = std::abs(d.z()) < 0.95 ? Vec3::UnitZ() : Vec3::UnitX();
-    const Vec3 u = d.cross(helper).normalized(), v = d.cross(u);
-    const double usable = o_.max_opening - 2.0 * o_.width_clearance;
-    double best_score = std::numeric_limits<double>::infinity(), best_width = 0;
-    Vec3 best_axis = u;
-    for (int k = 0; k < o_.closing_axis_samples; ++k) {
-      const double phi = kPi * k / o_.closing_axis_samples;
-      const Vec3 a = std::cos(phi) * u + std::sin(phi) * v;
-      const auto [lo, hi] = extent(a);
-      const double width = hi - lo;
-      double score = width + 0.03 * std::abs(a.z());
-      if (have_axis_) score += 0.01 * (1.0 - std::abs(a.dot(axis_)));
-      if (width > usable) score += 10.0;
-      if (score < best_score) {
-        best_score = score;
-        best_axis = a;
-        best_width = width;
-      }
-    }
-    axis_ = best_axis;
+    axis_ = axis;
     have_axis_ = true;
-    too_wide_ = best_width > usable;
+    too_wide_ = width > usable;
     const Vec3 a = axis_, b = a.cross(d);
     // Lateral centre: mid-extent across a and b. Depth: where the pads' footprint around that line meets the
     // visible surface (its near quantile), plus finger_reach, but not past the centroid.
@@ -246,7 +271,7 @@ class ScriptedGrasp final : public Skill {
 
   ScriptedSkillOptions o_;
   bool seen_ = false, at_pregrasp_ = false, have_axis_ = false, too_wide_ = false, frozen_ = false;
-  Vec3 approach_ = Vec3::UnitZ(), axis_ = Vec3::UnitY();
+  Vec3 approach_ = Vec3::UnitZ(), axis_ = Vec3::UnitY(), view_ = Vec3::UnitZ();
   Isometry3 goal_ = Isometry3::Identity();
   StallDetector stall_;
   std::vector<Eigen::Vector3f> pts_;  // scratch: inliers

@@ -68,13 +68,15 @@ struct ScriptedSkillOptions {
                                            // camera (closer in, its 17 cm minimum range clips the near side)
   // Grasp
   double max_opening = 0.085;              // gripper stroke (m)
-  double width_clearance = 0.002;          // visible width + 2 x this must fit in the stroke
+  double width_clearance = 0.0;            // visible width + 2 x this must fit in the stroke
   double finger_reach = 0.036;             // m the tool centre point may pass the visible front of the target
   double support_clearance = 0.012;        // m: lowest gripper point above the lowest visible target point
   double gripper_half_height = 0.02;       // pad extent along the approach, half (m) (2F-85: 37.5 mm pads)
   double gripper_half_length = 0.025;      // pad + finger extent along tool x, half (m)
   double pregrasp_distance = 0.06;         // m: the tool reaches the approach line this far back first
   int closing_axis_samples = 18;           // candidate closing axes over 180 degrees
+  double approach_tilt_step = 0.26;        // rad (15 deg): approach tilts towards straight down tried ...
+  double max_approach_tilt = 1.05;         // rad (60 deg): ... up to this, when the target is too wide
   // Place
   double drop_height = 0.03;               // m: held object's bottom above the container's top
   Eigen::AlignedBox3d held_bounds_T;       // held object's bounding box in the tool frame T (place only)

@@ -1,0 +1,240 @@
+// Skills, execution and episodes: behaviour on small hand-checked situations.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "geometry/collision.h"
+#include "geometry/error.h"
+#include "geometry/kinematics.h"
+#include "geometry/objects.h"
+#include "geometry/rng.h"
+#include "geometry/scene.h"
+#include "geometry/shapes.h"
+#include "geometry/viewing.h"
+#include "sim/episode.h"
+#include "sim/execution.h"
+#include "sim/skill.h"
+
+namespace wts {
+namespace {
+
+RobotModel Sawyer() {
+  RobotModel model = RobotModel::Shipped("sawyer");
+  model.X_WB = RobotBasePose();
+  return model;
+}
+
+std::vector<Eigen::Vector3f> TargetVertices(const Scene& scene) {
+  std::vector<Eigen::Vector3f> out;
+  const SceneObject& t = scene.objects[1];
+  for (int i = 0; i < t.model.mesh.V.cols(); ++i) out.push_back((t.X_WO * Vec3(t.model.mesh.V.col(i))).cast<float>());
+  return out;
+}
+
+// A thin horizontal bar obstacle centred at p, long axis normal to `line` and horizontal.
+SceneObject Bar(const Vec3& p, const Vec3& line, double thickness) {
+  SceneObject bar;
+  bar.name = "bar";
+  bar.role = Role::Obstacle;
+  bar.kind = "box";
+  bar.model = ObjectFromMesh(MakeBox(Vec3(0.30, thickness, thickness)));
+  Vec3 x = line.cross(Vec3::UnitZ());
+  if (x.norm() < 1e-6) x = Vec3::UnitX();
+  x.normalize();
+  Mat3 R;
+  R.col(0) = x;
+  R.col(2) = Vec3::UnitZ();
+  R.col(1) = R.col(2).cross(x);
+  bar.X_WO.linear() = R;
+  bar.X_WO.translation() = p;
+  return bar;
+}
+
+// Open-table grasp scene and start configurations facing the target (true world, true target points).
+struct GraspSetup {
+  RobotModel model = Sawyer();
+  Scene scene;
+  std::vector<Eigen::VectorXd> starts;
+  explicit GraspSetup(uint64_t seed) {
+    scene = GenerateScene(EnvSpec{.type = 1, .task = Task::Grasp}, seed);
+    const CollisionWorld world = CollisionWorld::FromScene(scene);
+    RobotCollider collider(model, world);
+    Rng rng({seed, 77});
+    starts = SampleViewingConfigurations(model, collider, TargetVertices(scene), 6, rng);
+  }
+};
+
+TEST(GraspSkill, SucceedsFacingTheTargetAndCollidesWithABarAcrossItsApproach) {
+  // Find a (seed, start) from which the skill succeeds on the open table...
+  for (uint64_t seed = 0; seed < 6; ++seed) {
+    GraspSetup s(seed);
+    const TrueWorld world(s.scene);
+    Executor executor(s.model, world, Task::Grasp, nullptr);
+    const auto skill = MakeScriptedGraspSkill();
+    for (const Eigen::VectorXd& q : s.starts) {
+      const StageResult run = executor.RunSkill(*skill, q, 1);
+      if (!run.ok) continue;
+      EXPECT_EQ(run.reason, "success");
+      EXPECT_GT(run.steps, 3);
+      // ...then put a 1.5 cm bar across the line from the tool to the target, halfway: same skill, same start.
+      RobotData data(s.model);
+      ForwardKinematics(s.model, &data, q);
+      const Vec3 tcp = ToolPose(s.model, data).translation();
+      const Vec3 target = s.scene.objects[1].X_WO * s.scene.objects[1].model.mesh.Bounds().center();
+      Scene blocked = s.scene;
+      blocked.objects.push_back(Bar(0.5 * (tcp + target), target - tcp, 0.015));
+      const TrueWorld blocked_world(blocked);
+      Executor blocked_executor(s.model, blocked_world, Task::Grasp, nullptr);
+      if (!blocked_executor.Free(q, false)) continue;  // the bar touches the start pose itself: try another
+      const StageResult hit = blocked_executor.RunSkill(*skill, q, 1);
+      EXPECT_FALSE(hit.ok);
+      EXPECT_EQ(hit.reason.rfind("skill_collision:", 0), 0u) << hit.reason;
+      EXPECT_NE(hit.reason.find(":bar"), std::string::npos) << hit.reason;
+      return;
+    }
+  }
+  FAIL() << "no start on the open table from which the grasp skill succeeds (6 scenes x 6 starts)";
+}
+
+TEST(Executor, MotionCheckCatchesABoardThinnerThanTheResolutionStep) {
+  // Two free configurations whose straight motion sweeps the hand through a 5 mm board between them.
+  const RobotModel model = Sawyer();
+  Scene scene = GenerateScene(EnvSpec{.type = 1, .task = Task::Grasp}, 3);
+  Eigen::VectorXd a = model.Home(), b = model.Home();
+  a[0] -= 0.4;
+  b[0] += 0.4;
+  RobotData data(model);
+  ForwardKinematics(model, &data, model.Home());
+  // The gripper body's centre (the tool centre point itself lies in the gap between the open fingers).
+  const Vec3 hand = data.X_WL[model.LinkIndex("gripper_base")] * Vec3(0, 0, 0.0435);
+  SceneObject board;
+  board.name = "board";
+  board.role = Role::Obstacle;
+  board.kind = "box";
+  board.model = ObjectFromMesh(MakeBox(Vec3(0.005, 0.02, 0.02)));  // 5 mm thin, 2 cm square
+  // Put it on the hand's arc at home, normal to the motion (the arc about the base z axis).
+  const Vec3 radial = (hand - model.X_WB.translation()).normalized();
+  Mat3 R;
+  R.col(0) = Vec3::UnitZ().cross(radial).normalized();  // thin axis along the motion
+  R.col(2) = Vec3::UnitZ();
+  R.col(1) = R.col(2).cross(R.col(0));
+  board.X_WO.linear() = R;
+  board.X_WO.translation() = hand;
+  scene.objects.push_back(board);
+  const TrueWorld world(scene);
+  Executor executor(model, world, Task::Grasp, nullptr);
+  ASSERT_TRUE(executor.Free(a, false));
+  ASSERT_TRUE(executor.Free(b, false));
+  Contact contact;
+  EXPECT_FALSE(executor.MotionFree(a, b, false, &contact));
+  EXPECT_EQ(contact.object, "board");
+  // A coarse check (one step for the whole motion) steps straight over it: the subdivision is what finds it.
+  ExecutionOptions coarse;
+  coarse.check_resolution = 10.0;
+  Executor coarse_executor(model, world, Task::Grasp, nullptr, coarse);
+  EXPECT_TRUE(coarse_executor.MotionFree(a, b, false));
+  // The subdivision bound: every lever arm is positive and they shrink towards the wrist.
+  const Eigen::VectorXd& lever = executor.lever_arms();
+  ASSERT_EQ(lever.size(), model.nq());
+  for (int i = 0; i + 1 < lever.size(); ++i) EXPECT_GE(lever[i], lever[i + 1]);
+  EXPECT_GT(lever[lever.size() - 1], 0.1);
+}
+
+TEST(Executor, PathIntoTheTableIsAPathCollisionNamingIt) {
+  const RobotModel model = Sawyer();
+  const Scene scene = GenerateScene(EnvSpec{.type = 1, .task = Task::Grasp}, 2);
+  const TrueWorld world(scene);
+  Executor executor(model, world, Task::Grasp, nullptr);
+  ASSERT_TRUE(executor.Free(model.Home(), false));
+  // The shoulder swung down until the arm is in the table (or the robot in itself): the path must stop there.
+  Eigen::VectorXd down = model.Home();
+  Contact at_goal;
+  for (double delta : {1.2, -1.2, 1.6, -1.6}) {
+    down = model.Home();
+    down[1] = std::clamp(down[1] + delta, model.lower()[1], model.upper()[1]);
+    if (!executor.Free(down, false, &at_goal)) break;
+  }
+  ASSERT_FALSE(executor.Free(down, false));
+  const StageResult r = executor.ExecutePath({model.Home(), down});
+  EXPECT_FALSE(r.ok);
+  EXPECT_TRUE(r.reason.rfind("path_collision:", 0) == 0 || r.reason.rfind("self_collision:", 0) == 0) << r.reason;
+  EXPECT_NE(r.reason.find(":" + r.contact.object), std::string::npos) << r.reason;
+  EXPECT_THROW(executor.ExecutePath({}), InputError);
+  EXPECT_THROW(executor.RunSkill(*MakeScriptedGraspSkill(), Eigen::VectorXd::Zero(3), 0), InputError);
+}
+
+TEST(PlaceSkill, ReleasesInsideAnOpenTableContainerFromSomeStart) {
+  const RobotModel base = Sawyer();
+  const HeldObject held = DefaultHeld();
+  RobotModel model = base;
+  model.SetFingerOpening(held.width);
+  ScriptedSkillOptions options;
+  const Eigen::AlignedBox3d b = held.model.mesh.Bounds();
+  for (int k = 0; k < 8; ++k) options.held_bounds_T.extend(held.X_TH * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)));
+  const auto skill = MakeScriptedPlaceSkill(options);
+  int successes = 0, runs = 0;
+  for (uint64_t seed = 0; seed < 3; ++seed) {
+    const Scene scene = GenerateScene(EnvSpec{.type = 1, .task = Task::Place}, seed);
+    const TrueWorld world(scene);
+    RobotCollider collider(model, world.collision());
+    Rng rng({seed, 78});
+    Executor executor(model, world, Task::Place, &held);
+    for (const auto& q : SampleViewingConfigurations(model, collider, TargetVertices(scene), 3, rng)) {
+      const StageResult r = executor.RunSkill(*skill, q, seed);
+      ++runs;
+      successes += r.ok;
+      if (r.ok) EXPECT_EQ(r.reason, "success");
+    }
+  }
+  EXPECT_GE(successes, 1) << runs << " runs";
+  ScriptedSkillOptions no_held;
+  EXPECT_THROW(MakeScriptedPlaceSkill(no_held), InputError);
+}
+
+TEST(Episode, SeedSpacesAreDisjointAndEpisodesDeterministic) {
+  for (int i = 0; i < 50; ++i) {
+    EXPECT_EQ(TrainSceneSeed(1, 4, Task::Grasp, i) >> 63, 0u);
+    EXPECT_EQ(EvalSceneSeed(1, 4, Task::Grasp, i, 0) >> 63, 1u);
+  }
+  const RobotModel model = Sawyer();
+  EpisodeOptions options = DefaultEpisodeOptions(2, Task::Grasp);
+  const EpisodeResult a = RunEpisode("naive", SelectNaive, model, options, 5, 0);
+  const EpisodeResult b = RunEpisode("naive", SelectNaive, model, options, 5, 0);
+  EXPECT_EQ(a.reason, b.reason);
+  EXPECT_EQ(a.scene_seed, b.scene_seed);
+  EXPECT_EQ(a.q_start, b.q_start);
+  EXPECT_FALSE(a.reason.empty());
+  EXPECT_NE(a.ToJson().find("\"episode\":0"), std::string::npos);
+  options.max_scene_attempts = 0;
+  EXPECT_THROW(RunEpisode("naive", SelectNaive, model, options, 5, 0), InputError);
+}
+
+TEST(Collect, SceneRecordHasLabelledStartsAndFacingAwayNegatives) {
+  const RobotModel model = Sawyer();
+  CollectOptions options;
+  options.episode = DefaultEpisodeOptions(1, Task::Grasp);
+  options.configs_per_scene = 4;
+  options.extra_negative_fraction = 0.5;
+  const SceneRecord r = CollectScene(model, options, 3, 0);
+  std::string why;
+  EXPECT_TRUE(IsValidRecord(r, model.nq(), 0, &why)) << why;
+  EXPECT_FALSE(r.target_points.empty());
+  EXPECT_TRUE(r.obstacle_points.empty());  // env 1: nothing but the target on the table
+  int away = 0;
+  for (const Sample& s : r.samples) {
+    if (s.reason == "facing_away") {
+      ++away;
+      EXPECT_EQ(s.label, 0);
+    }
+    if (s.label == 1) EXPECT_EQ(s.reason, "");
+  }
+  EXPECT_EQ(away, 2);
+  EXPECT_EQ(static_cast<int>(r.samples.size()), 6);
+  EXPECT_EQ(Fingerprint(r), Fingerprint(CollectScene(model, options, 3, 0)));
+}
+
+}  // namespace
+}  // namespace wts
