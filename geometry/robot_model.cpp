@@ -404,6 +404,14 @@ RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string&
       }
     }
   }
+  for (const auto& [a, b] : options.allowed_pairs) {
+    const int i = m.FindLink(a), j = m.FindLink(b);
+    if (i < 0 || j < 0) Fail(source, "allowed pair names no link " + Quoted(i < 0 ? a : b));
+    const std::pair<int, int> pair(std::min(i, j), std::max(i, j));
+    if (pair.first != pair.second && std::find(m.allowed_.begin(), m.allowed_.end(), pair) == m.allowed_.end())
+      m.allowed_.push_back(pair);
+  }
+  std::sort(m.allowed_.begin(), m.allowed_.end());
   return m;
 }
 
@@ -419,6 +427,7 @@ RobotModel RobotModel::Shipped(const std::string& name, const RobotOptions& opti
       with_home.home = (Eigen::VectorXd(7) << 0, -0.785, 0, -2.356, 0, 1.571, 0.785).finished();  // "ready"
     }
   }
+  if (name == "sawyer" && with_home.allowed_pairs.empty()) with_home.allowed_pairs = {{"right_arm_base_link", "right_l1"}};
   return FromUrdfString(ShippedUrdf(name), name + ".urdf", with_home);
 }
 

@@ -67,6 +67,11 @@ struct RobotOptions {
   // Home configuration (nq values within the limits); empty = the limit midpoints. Shipped() fills it with
   // the robot's named pose (Sawyer "neutral", Panda "ready") unless given.
   Eigen::VectorXd home;
+  // Extra link pairs never checked for self-collision (as an SRDF's disable_collisions): pairs whose
+  // collision envelopes overlap in postures the real links cannot reach. Unknown names throw InputError.
+  // Shipped("sawyer") adds {right_arm_base_link, right_l1}: l1's estimated 14 cm envelope dips into the base
+  // cylinder at common shoulder angles, while the real shoulder sits on l0, above the base.
+  std::vector<std::pair<std::string, std::string>> allowed_pairs;
 };
 
 class RobotModel {

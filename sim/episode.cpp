@@ -120,6 +120,10 @@ EpisodeOptions DefaultEpisodeOptions(int env, Task task) {
   o.observe.noise.model = NoiseModel::Kinect;
   o.execution.noise.model = NoiseModel::Kinect;
   o.observe.threads = 1;  // parallelism is over episodes
+  if (task == Task::Place) {  // the held box reaches ~10 cm ahead of the fingers: view from further back
+    o.viewing.min_distance = 0.35;
+    o.viewing.max_distance = 0.55;
+  }
   return o;
 }
 
@@ -308,9 +312,14 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
   const std::unique_ptr<Skill> skill = MakeSkill(eo, held);
   if (init.ok && options.configs_per_scene > 0) {
     Rng rng({key, kPurposeStarts});
-    const auto starts =
+    // The sampler checks the robot; the held object (place) is checked here: starts where it collides are
+    // not starts (the robot would be in the scene), so twice as many are drawn and the first free ones kept.
+    const auto candidates =
         SampleViewingConfigurations(task_model, collider, init.observation.cloud.Points(Role::Target),
-                                    options.configs_per_scene, rng, eo.viewing);
+                                    2 * options.configs_per_scene, rng, eo.viewing);
+    std::vector<Eigen::VectorXd> starts;
+    for (const auto& q : candidates)
+      if (static_cast<int>(starts.size()) < options.configs_per_scene && executor.Free(q, false)) starts.push_back(q);
     for (size_t j = 0; j < starts.size(); ++j) {
       const StageResult run = executor.RunSkill(*skill, starts[j], StreamKey({key, kPurposeSkill, j}));
       record.samples.push_back(Sample{starts[j], run.ok ? 1 : 0, run.ok ? "" : run.reason});

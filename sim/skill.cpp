@@ -164,6 +164,12 @@ class ScriptedGrasp final : public Skill {
   }
 
  private:
+  std::pair<double, double> ExtentAlong(const std::vector<Eigen::Vector3f>& pts, const Vec3& ax) {
+    proj_.resize(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) proj_[i] = ax.dot(pts[i].cast<double>());
+    return Extent(&proj_, 0.04);
+  }
+
   // Closing axis normal to d where the visible target is narrowest; horizontal preferred (a tilted axis puts
   // a finger nearer the support), and near the previous choice (no flip-flopping). *width: its extent.
   Vec3 BestAxis(const std::vector<Eigen::Vector3f>& pts, const Vec3& d, double usable, double* width_out) {
@@ -196,26 +202,54 @@ class ScriptedGrasp final : public Skill {
     for (const auto& p : pts) centroid += p.cast<double>();
     centroid /= n;
     const double usable = o_.max_opening - 2.0 * o_.width_clearance;
-    if (!seen_) {  // the approach: the viewing direction the skill starts with...
+    if (!seen_) {  // the viewing direction the skill starts with: the approach is chosen around it
       const Vec3 to = centroid - X_WT.translation();
-      approach_ = to.norm() > 1e-6 ? Vec3(to.normalized()) : Vec3(X_WT.linear().col(2));
-      view_ = approach_;
+      view_ = to.norm() > 1e-6 ? Vec3(to.normalized()) : Vec3(X_WT.linear().col(2));
       seen_ = true;
     }
-    // ...tilted towards straight down (in approach_tilt_step steps, up to max_approach_tilt) while the
-    // target is wider than the stroke across every closing axis normal to it (a mug's handle, a box seen
-    // along its diagonal): the first tilt that fits wins, else the narrowest.
+    // Closing axis: horizontal, across the narrow side of the visible footprint's minimum-area rectangle (a
+    // box's face normal); for round footprints, across the view. The approach is the view turned about the
+    // vertical just enough to be normal to that axis; if nothing fits the stroke that way, tilted towards
+    // top-down (approach_tilt_step steps up to max_approach_tilt) with the closing axis searched normal to it.
     double width = 0;
-    Vec3 axis = BestAxis(pts, approach_, usable, &width);
+    Vec3 axis = Vec3::UnitY();
+    {
+      double best_area = std::numeric_limits<double>::infinity(), w1 = 0, w2 = 0;
+      Vec3 u1 = Vec3::UnitX(), u2 = Vec3::UnitY();
+      for (int k = 0; k < 30; ++k) {
+        const double th = 0.5 * kPi * k / 30;
+        const Vec3 e1(std::cos(th), std::sin(th), 0), e2(-std::sin(th), std::cos(th), 0);
+        const auto r1 = ExtentAlong(pts, e1), r2 = ExtentAlong(pts, e2);
+        const double a1 = r1.second - r1.first, a2 = r2.second - r2.first;
+        if (a1 * a2 < best_area) best_area = a1 * a2, w1 = a1, w2 = a2, u1 = e1, u2 = e2;
+      }
+      Vec3 h_view = Vec3(view_.x(), view_.y(), 0).cross(Vec3::UnitZ());
+      const bool vertical_view = h_view.norm() < 1e-3;
+      if (vertical_view) h_view = u1;
+      h_view.normalize();
+      struct Candidate { Vec3 h; double w; };
+      std::vector<Candidate> candidates;
+      const auto rv = ExtentAlong(pts, h_view);
+      if (std::max(w1, w2) < 1.15 * std::min(w1, w2)) candidates.push_back({h_view, rv.second - rv.first});
+      candidates.push_back({u1, w1});
+      candidates.push_back({u2, w2});
+      double best_cost = std::numeric_limits<double>::infinity();
+      for (const Candidate& c : candidates) {
+        Vec3 d = view_ - view_.dot(c.h) * c.h;
+        if (d.norm() < 1e-6) continue;
+        d.normalize();
+        const double cost = std::acos(std::clamp(d.dot(view_), -1.0, 1.0)) + (c.w > usable ? 10.0 : 0.0);
+        if (cost < best_cost) best_cost = cost, approach_ = d, axis = c.h, width = c.w;
+      }
+    }
     if (width > usable) {
       const double down = std::acos(std::clamp(-view_.z(), -1.0, 1.0));
-      double best = width;
+      double best = std::numeric_limits<double>::infinity();
       Vec3 best_d = approach_, best_axis = axis;
-      for (double tilt = o_.approach_tilt_step; tilt <= o_.max_approach_tilt + 1e-9; tilt += o_.approach_tilt_step) {
+      for (double tilt = 0; tilt <= o_.max_approach_tilt + 1e-9; tilt += o_.approach_tilt_step) {
         const double t = std::min(tilt, down);
-        Vec3 rot_axis = view_.cross(-Vec3::UnitZ());
-        if (rot_axis.norm() < 1e-6) break;
-        const Vec3 d_t = Eigen::AngleAxisd(t, rot_axis.normalized()) * view_;
+        const Vec3 rot_axis = view_.cross(-Vec3::UnitZ());
+        const Vec3 d_t = rot_axis.norm() < 1e-6 ? view_ : Vec3(Eigen::AngleAxisd(t, rot_axis.normalized()) * view_);
         double w = 0;
         const Vec3 a_t = BestAxis(pts, d_t, usable, &w);
         if (w < best) best = w, best_d = d_t, best_axis = a_t;
@@ -224,11 +258,7 @@ class ScriptedGrasp final : public Skill {
       approach_ = best_d, axis = best_axis, width = best;
     }
     const Vec3 d = approach_;
-    auto extent = [&](const Vec3& ax) {
-      proj_.resize(pts.size());
-      for (size_t i = 0; i < pts.size(); ++i) proj_[i] = ax.dot(pts[i].cast<double>());
-      return Extent(&proj_, 0.02);
-    };
+    auto extent = [&](const Vec3& ax) { return ExtentAlong(pts, ax); };
     axis_ = axis;
     have_axis_ = true;
     too_wide_ = width > usable;
@@ -306,7 +336,7 @@ class ScriptedPlace final : public Skill {
     }
     // Over the opening first (a hover point higher up), then down to the release height.
     Isometry3 hover = goal_;
-    hover.translation().z() += 0.06;
+    hover.translation().z() += o_.hover_height;
     if (!above_ && Reached(obs.X_WT, hover, 0.015, 0.1)) above_ = true;
     if (above_ && (Reached(obs.X_WT, goal_, o_.position_tolerance, o_.rotation_tolerance) ||
                    stall_.Stalled(obs.X_WT, goal_, obs.time, o_))) {

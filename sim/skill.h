@@ -79,6 +79,7 @@ struct ScriptedSkillOptions {
   double max_approach_tilt = 1.05;         // rad (60 deg): ... up to this, when the target is too wide
   // Place
   double drop_height = 0.03;               // m: held object's bottom above the container's top
+  double hover_height = 0.12;              // m: first to this far above the release pose, then down
   Eigen::AlignedBox3d held_bounds_T;       // held object's bounding box in the tool frame T (place only)
   bool IsValid(std::string* why) const;
 };
