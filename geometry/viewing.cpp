@@ -1,6 +1,7 @@
 #include "geometry/viewing.h"
 
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <string>
 
@@ -25,6 +26,49 @@ Vec3 Tilt(const Vec3& axis, double angle, double phi) {
   return std::cos(angle) * a + std::sin(angle) * (std::cos(phi) * u + std::sin(phi) * v);
 }
 
+// Does the segment a -> b cross the box (slab test in the box frame)?
+bool SegmentHitsBox(const Vec3& a_W, const Vec3& b_W, const Cuboid& box) {
+  const Isometry3 X_BW = box.X_WB.inverse();
+  const Vec3 a = X_BW * a_W, d = X_BW * b_W - a;
+  double t0 = 0, t1 = 1;
+  for (int k = 0; k < 3; ++k) {
+    const double h = box.half_extents[k];
+    if (std::abs(d[k]) < 1e-12) {
+      if (std::abs(a[k]) > h) return false;
+      continue;
+    }
+    double ta = (-h - a[k]) / d[k], tb = (h - a[k]) / d[k];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta), t1 = std::min(t1, tb);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+double VisibleFraction(const Vec3& eye, const std::vector<Eigen::Vector3f>& pts, const std::vector<Cuboid>& boxes) {
+  if (boxes.empty() || pts.empty()) return 1.0;
+  const size_t stride = std::max<size_t>(1, pts.size() / 24);
+  int seen = 0, checked = 0;
+  for (size_t i = 0; i < pts.size(); i += stride, ++checked) {
+    const Vec3 p = pts[i].cast<double>();
+    const Vec3 dir = p - eye;
+    const double len = dir.norm();
+    if (len < 0.02) continue;
+    const Vec3 end = eye + dir * ((len - 0.015) / len);
+    bool blocked = false;
+    for (const Cuboid& c : boxes) {
+      if (c.label == Role::Table || c.label == Role::Target) continue;
+      if (c.Contains(p, 0.01)) continue;  // a box around the point itself (coarse structure boxes) says nothing
+      if (SegmentHitsBox(eye, end, c)) {
+        blocked = true;
+        break;
+      }
+    }
+    seen += !blocked;
+  }
+  return checked ? static_cast<double>(seen) / checked : 1.0;
+}
+
 }  // namespace
 
 bool ViewingOptions::IsValid(std::string* why) const {
@@ -37,6 +81,7 @@ bool ViewingOptions::IsValid(std::string* why) const {
   if (!(min_in_image >= 0 && min_in_image <= 1)) return fail("min_in_image must be in [0, 1]");
   if (!(min_elevation_deg > -90 && min_elevation_deg < 89)) return fail("min_elevation_deg must be in (-90, 89)");
   if (max_attempts < 1) return fail("max_attempts must be >= 1");
+  if (!(min_visible >= 0 && min_visible <= 1)) return fail("min_visible must be in [0, 1]");
   if (home_seeds < 0 || !(home_seed_spread >= 0)) return fail("home_seeds and home_seed_spread must be >= 0");
   std::string k;
   if (!wrist.IsValid(&k)) return fail("wrist camera: " + k);
@@ -61,8 +106,10 @@ ViewQuality EvaluateView(const RobotModel& model, const RobotData& data,
     inside += u >= 0 && v >= 0 && u < K.width && v < K.height;
   }
   view.in_image = static_cast<double>(inside) / static_cast<double>(target_points_W.size());
+  view.visible = VisibleFraction(X_WC.translation(), target_points_W, options.occluders);
   view.ok = view.distance >= options.min_distance && view.distance <= options.max_distance &&
-            view.axis_angle_deg <= options.max_axis_angle_deg && view.in_image >= options.min_in_image;
+            view.axis_angle_deg <= options.max_axis_angle_deg && view.in_image >= options.min_in_image &&
+            view.visible >= options.min_visible;
   return view;
 }
 

@@ -141,6 +141,7 @@ InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world,
     Rng rng({key, kPurposeView});
     ViewingOptions viewing = options.viewing;
     viewing.wrist = D435Intrinsics(options.wrist_width, options.wrist_height);
+    viewing.occluders = head_only.cuboids;
     const auto views = SampleViewingConfigurations(model, collider, target, 1, rng, viewing);
     if (!views.empty()) out.q_view = views.front();
   }
@@ -175,7 +176,9 @@ StartChoice SelectNaive(const MethodInput& in) {
   c.margin = in.options.plan.margin;
   RobotCollider collider(in.model, in.perceived, c);
   Rng rng({in.key, kPurposeSelect});
-  const auto views = SampleViewingConfigurations(in.model, collider, target, 1, rng, in.options.viewing);
+  ViewingOptions viewing = in.options.viewing;
+  viewing.occluders = in.observation.cuboids;  // the camera must see the target past the known obstacles
+  const auto views = SampleViewingConfigurations(in.model, collider, target, 1, rng, viewing);
   if (views.empty()) {
     choice.reason = "no_start_found";
     return choice;
@@ -226,7 +229,16 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
     r.scene_attempts = attempt + 1;
     r.scene_seed = EvalSceneSeed(seed, options.env.type, options.env.task, episode, attempt);
     scene = GenerateScene(options.env, r.scene_seed);
-    valid = !options.validate_scenes || ValidateScene(scene, model, options.oracle).feasible;
+    if (!options.validate_scenes) {
+      valid = true;
+      break;
+    }
+    // The robot stands at home in the real scene: a scene whose furniture overlaps it cannot exist.
+    const CollisionWorld true_world = CollisionWorld::FromScene(scene);
+    RobotCollider home_check(task_model, true_world);
+    RobotData home_data(task_model);
+    if (home_check.InCollision(&home_data, model.Home())) continue;
+    valid = ValidateScene(scene, model, options.oracle).feasible;
   }
   r.validate_ms = MsSince(tv);
   if (!valid) return done(false, "no_valid_scene");
@@ -314,9 +326,11 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
     Rng rng({key, kPurposeStarts});
     // The sampler checks the robot; the held object (place) is checked here: starts where it collides are
     // not starts (the robot would be in the scene), so twice as many are drawn and the first free ones kept.
+    ViewingOptions viewing = eo.viewing;
+    viewing.occluders = init.observation.cuboids;
     const auto candidates =
         SampleViewingConfigurations(task_model, collider, init.observation.cloud.Points(Role::Target),
-                                    2 * options.configs_per_scene, rng, eo.viewing);
+                                    2 * options.configs_per_scene, rng, viewing);
     std::vector<Eigen::VectorXd> starts;
     for (const auto& q : candidates)
       if (static_cast<int>(starts.size()) < options.configs_per_scene && executor.Free(q, false)) starts.push_back(q);

@@ -105,7 +105,8 @@ struct EpisodeResult {
   std::string ToJson() const;              // one line
 };
 
-// Generates scene attempts until the oracle validates one (or max_scene_attempts), observes it, selects,
+// Generates scene attempts until one is valid: the robot's home configuration is collision-free in it and the
+// oracle validates it (or max_scene_attempts), observes it, selects,
 // plans from q_home = model.Home(), executes, runs the scripted skill, judges. model.X_WB must be
 // RobotBasePose(). Deterministic in (options, seed, episode).
 EpisodeResult RunEpisode(const std::string& method, const StartSelector& select, const RobotModel& model,

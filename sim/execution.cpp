@@ -3,8 +3,6 @@
 #include "sim/execution.h"
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -461,12 +459,6 @@ StageResult Executor::RunSkill(Skill& skill, const Eigen::VectorXd& q_start, uin
     LiftOptions lift = m.options.lift;
     lift.lift_height = m.options.lift_height;
     const LiftResult judged = LiftTest(m.world.scene(), m.world.target_index(), X_WT, m.options.gripper, lift);
-    if (std::getenv("WTS_DEBUG_GRASP")) {
-      const SceneObject& o = m.world.scene().objects[m.world.target_index()];
-      const Isometry3 X_OT = o.X_WO.inverse() * X_WT;
-      const Eigen::AlignedBox3d bb = o.model.mesh.Bounds();
-      std::fprintf(stderr, "GRASP %s %s size %.3f %.3f %.3f tcp_O %.3f %.3f %.3f y_O %.2f %.2f %.2f z_O %.2f %.2f %.2f gap %.3f L%d R%d\n", o.kind.c_str(), judged.reason.c_str(), bb.sizes().x(), bb.sizes().y(), bb.sizes().z(), X_OT.translation().x(), X_OT.translation().y(), X_OT.translation().z(), X_OT(0,1), X_OT(1,1), X_OT(2,1), X_OT(0,2), X_OT(1,2), X_OT(2,2), judged.final_gap, judged.touched_left, judged.touched_right);
-    }
     r.judge_ms = MsSince(tj);
     return finish(judged.held, judged.held ? "success" : judged.reason);
   }

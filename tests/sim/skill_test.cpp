@@ -186,7 +186,9 @@ TEST(PlaceSkill, ReleasesInsideAnOpenTableContainerFromSomeStart) {
       const StageResult r = executor.RunSkill(*skill, q, seed);
       ++runs;
       successes += r.ok;
-      if (r.ok) EXPECT_EQ(r.reason, "success");
+      if (r.ok) {
+        EXPECT_EQ(r.reason, "success");
+      }
     }
   }
   EXPECT_GE(successes, 1) << runs << " runs";
@@ -229,7 +231,9 @@ TEST(Collect, SceneRecordHasLabelledStartsAndFacingAwayNegatives) {
       ++away;
       EXPECT_EQ(s.label, 0);
     }
-    if (s.label == 1) EXPECT_EQ(s.reason, "");
+    if (s.label == 1) {
+      EXPECT_EQ(s.reason, "");
+    }
   }
   EXPECT_EQ(away, 2);
   EXPECT_EQ(static_cast<int>(r.samples.size()), 6);
