@@ -465,7 +465,41 @@ std::vector<Cuboid> EstimateCuboids(const SegmentedCloud& cloud, const CuboidOpt
       }
     }
     if (label == Role::Target || indices.size() < min_points) continue;
-    const YawBox box = FitYawBox(cloud, indices, &xy);
+    YawBox box = FitYawBox(cloud, indices, &xy);
+    if (options.trim_fraction > 0) {
+      // Segmentation bleeding (a band of the target's pixels labelled as the board behind it) puts a few
+      // points far off a thin board; the min-area box around them swallowed the target. Keep the points
+      // within the [q, 1 - q] quantile range per box axis, widened by max(5 mm, 10 % of the range), refit.
+      const double c = std::cos(box.rect.angle), sn = std::sin(box.rect.angle);
+      std::vector<double> coords[3];
+      for (const uint32_t i : indices) {
+        const Eigen::Vector3f& p = cloud.points[i];
+        coords[0].push_back(c * p.x() + sn * p.y());
+        coords[1].push_back(-sn * p.x() + c * p.y());
+        coords[2].push_back(p.z());
+      }
+      double lo[3], hi[3];
+      for (int k = 0; k < 3; ++k) {
+        std::vector<double> v = coords[k];
+        const size_t n = v.size();
+        const size_t a = static_cast<size_t>(options.trim_fraction * (n - 1));
+        const size_t b = static_cast<size_t>((1.0 - options.trim_fraction) * (n - 1));
+        std::nth_element(v.begin(), v.begin() + static_cast<long>(a), v.end());
+        lo[k] = v[a];
+        std::nth_element(v.begin(), v.begin() + static_cast<long>(b), v.end());
+        hi[k] = v[b];
+        const double widen = std::max(0.005, 0.1 * (hi[k] - lo[k]));
+        lo[k] -= widen;
+        hi[k] += widen;
+      }
+      std::vector<uint32_t> kept;
+      for (size_t j = 0; j < indices.size(); ++j) {
+        bool in = true;
+        for (int k = 0; k < 3; ++k) in = in && coords[k][j] >= lo[k] && coords[k][j] <= hi[k];
+        if (in) kept.push_back(indices[j]);
+      }
+      if (kept.size() >= min_points && kept.size() < indices.size()) box = FitYawBox(cloud, kept, &xy);
+    }
     cuboids.push_back(MakeCuboid(box.rect, box.z_min, box.z_max, options.padding, label, static_cast<int>(s)));
   }
   return cuboids;
