@@ -80,9 +80,7 @@ int main(int argc, char** argv) {
       if (task == wts::Task::Grasp) {
         skill = wts::MakeScriptedGraspSkill(so);
       } else {
-        const Eigen::AlignedBox3d b = held.model.mesh.Bounds();
-        for (int k = 0; k < 8; ++k)
-          so.held_bounds_T.extend(held.X_TH * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)));
+        so.held_bounds_T = wts::HeldBoundsT(held);
         skill = wts::MakeScriptedPlaceSkill(so);
       }
       for (size_t j = 0; j < record.samples.size() && done < rollouts; ++j, ++done) {

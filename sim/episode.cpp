@@ -48,14 +48,6 @@ std::string Num(double v) {
   return buf;
 }
 
-// The held object's bounding box in the tool frame (place skill).
-Eigen::AlignedBox3d HeldBoundsT(const HeldObject& held) {
-  const Eigen::AlignedBox3d b = held.model.mesh.Bounds();
-  Eigen::AlignedBox3d out;
-  for (int k = 0; k < 8; ++k) out.extend(held.X_TH * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)));
-  return out;
-}
-
 // The robot as the task has it: fingers closed on the held object for place.
 RobotModel TaskModel(const RobotModel& model, Task task, const HeldObject& held) {
   RobotModel m = model;
@@ -341,9 +333,7 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
   }
   // Extra negatives: collision-free configurations with the wrist camera facing away from the target.
   const int extra = static_cast<int>(std::lround(options.extra_negative_fraction * options.configs_per_scene));
-  const Vec3 centroid = Centroid(record.target_points.empty() ? std::vector<Eigen::Vector3f>{} : record.target_points);
-  const bool have_target = !record.target_points.empty();
-  const Vec3 aim = have_target ? centroid : TargetRegionCentre();
+  const Vec3 aim = record.target_points.empty() ? TargetRegionCentre() : Centroid(record.target_points);
   Rng away({key, kPurposeAway});
   RobotData data(task_model);
   const double cos_away = std::cos(options.away_angle_deg * 3.14159265358979323846 / 180.0);

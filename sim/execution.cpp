@@ -55,6 +55,13 @@ HeldObject DefaultHeld() {
   return held;
 }
 
+Eigen::AlignedBox3d HeldBoundsT(const HeldObject& held) {
+  const Eigen::AlignedBox3d b = held.model.mesh.Bounds();
+  Eigen::AlignedBox3d out;
+  for (int k = 0; k < 8; ++k) out.extend(held.X_TH * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)));
+  return out;
+}
+
 bool ExecutionOptions::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = m;
@@ -66,7 +73,6 @@ bool ExecutionOptions::IsValid(std::string* why) const {
   if (!(posture_gain >= 0)) return fail("posture_gain must be >= 0");
   if (!(velocity_scale > 0 && velocity_scale <= 1)) return fail("velocity_scale must be in (0, 1]");
   if (!(max_skill_time > 0)) return fail("max_skill_time must be > 0");
-  if (!(path_speed > 0 && path_speed <= 1)) return fail("path_speed must be in (0, 1]");
   if (!(lift_height >= 0)) return fail("lift_height must be >= 0");
   std::string k;
   if (!wrist.IsValid(&k)) return fail("wrist camera: " + k);

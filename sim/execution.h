@@ -66,6 +66,8 @@ struct HeldObject {
 };
 // sim/grasp_oracle.h's DefaultHeldObject (5 x 5 x 8 cm box) held from above (TopDownHoldPose).
 HeldObject DefaultHeld();
+// The held object's bounding box in the tool frame (what the place skill knows of it).
+Eigen::AlignedBox3d HeldBoundsT(const HeldObject& held);
 
 struct ExecutionOptions {
   double control_rate = 30.0;              // Hz (paper: 30 Hz)
@@ -74,7 +76,6 @@ struct ExecutionOptions {
   double posture_gain = 1.0;               // 1/s: null-space pull towards the start configuration
   double velocity_scale = 1.0;             // joint speeds capped at this x the URDF limits
   double max_skill_time = 10.0;            // s; past it: "skill_timeout"
-  double path_speed = 0.5;                 // path following at this x the velocity limits (timing only)
   CameraIntrinsics wrist = D435Intrinsics(212, 120);  // the skill's wrist stream (a quarter of 848 x 480)
   NoiseOptions noise;                      // depth noise + segmentation distortion of the wrist stream
   double lift_height = 0.10;               // m, arm lift after closing (grasp)

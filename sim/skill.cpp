@@ -113,36 +113,61 @@ bool StallDetector::Stalled(const Isometry3& X_WT, const Isometry3& X_WG, double
   return pos <= o.stall_position && rot <= o.stall_rotation && time - since_ >= o.stall_time;
 }
 
-// ---- grasp ------------------------------------------------------------------------------------------------
-class ScriptedGrasp final : public Skill {
- public:
-  explicit ScriptedGrasp(const ScriptedSkillOptions& o) : o_(o) {}
-  std::string Name() const override { return "grasp"; }
-  void Reset() override {
+// What both scripted skills share: the target estimate, updated from the wrist view until the target comes
+// within freeze_distance of the camera, and giving up when the target is never seen.
+class ScriptedSkill : public Skill {
+ protected:
+  explicit ScriptedSkill(const ScriptedSkillOptions& o) : o_(o) {}
+  virtual void Estimate(const std::vector<Eigen::Vector3f>& raw, const Isometry3& X_WT) = 0;
+
+  void ResetTracking() {
     seen_ = false;
-    at_pregrasp_ = false;
-    have_axis_ = false;
     frozen_ = false;
     stall_.Reset();
   }
-
-  SkillAction Act(const SkillObservation& obs) override {
-    SkillAction act;
+  // Updates the estimate; false (with *act set) while there is none yet to act on.
+  bool Track(const SkillObservation& obs, SkillAction* act) {
     const auto& pts = *obs.target_points_W;
-    // The estimate is frozen from the pre-grasp on: closer in, the camera's minimum range clips the near side
-    // of the target and the view would drag the goal deeper.
     if (!frozen_ && static_cast<int>(pts.size()) >= o_.min_points) {
       Estimate(pts, obs.X_WT);
       if (seen_ && NearestFrom(pts, obs.X_WC.translation()) < o_.freeze_distance) frozen_ = true;
     }
-    if (at_pregrasp_) frozen_ = true;
-    if (!seen_) {
-      if (obs.time >= o_.max_blind_time) {
-        act.give_up = true;
-        act.reason = "target_not_visible";
-      }
-      return act;
+    if (seen_) return true;
+    if (obs.time >= o_.max_blind_time) {
+      act->give_up = true;
+      act->reason = "target_not_visible";
     }
+    return false;
+  }
+  // Robust [q, 1 - q] extent of the points along an axis.
+  std::pair<double, double> ExtentAlong(const std::vector<Eigen::Vector3f>& pts, const Vec3& axis, double q) {
+    proj_.resize(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) proj_[i] = axis.dot(pts[i].cast<double>());
+    return Extent(&proj_, q);
+  }
+
+  ScriptedSkillOptions o_;
+  bool seen_ = false, frozen_ = false;
+  StallDetector stall_;
+  std::vector<Eigen::Vector3f> pts_;  // scratch: inliers
+  std::vector<double> proj_;          // scratch: projections
+};
+
+// ---- grasp ------------------------------------------------------------------------------------------------
+class ScriptedGrasp final : public ScriptedSkill {
+ public:
+  explicit ScriptedGrasp(const ScriptedSkillOptions& o) : ScriptedSkill(o) {}
+  std::string Name() const override { return "grasp"; }
+  void Reset() override {
+    ResetTracking();
+    at_pregrasp_ = false;
+    have_axis_ = false;
+  }
+
+  SkillAction Act(const SkillObservation& obs) override {
+    SkillAction act;
+    if (!Track(obs, &act)) return act;
+    if (at_pregrasp_) frozen_ = true;  // the final approach is blind (the goal is fixed from the pre-grasp on)
     Isometry3 pre = goal_;
     pre.translation() -= o_.pregrasp_distance * goal_.linear().col(2);
     if (!at_pregrasp_ && Reached(obs.X_WT, pre, 0.01, 0.08)) {
@@ -164,12 +189,6 @@ class ScriptedGrasp final : public Skill {
   }
 
  private:
-  std::pair<double, double> ExtentAlong(const std::vector<Eigen::Vector3f>& pts, const Vec3& ax) {
-    proj_.resize(pts.size());
-    for (size_t i = 0; i < pts.size(); ++i) proj_[i] = ax.dot(pts[i].cast<double>());
-    return Extent(&proj_, 0.04);
-  }
-
   // Closing axis normal to d where the visible target is narrowest; horizontal preferred (a tilted axis puts
   // a finger nearer the support), and near the previous choice (no flip-flopping). *width: its extent.
   Vec3 BestAxis(const std::vector<Eigen::Vector3f>& pts, const Vec3& d, double usable, double* width_out) {
@@ -180,9 +199,7 @@ class ScriptedGrasp final : public Skill {
     for (int k = 0; k < o_.closing_axis_samples; ++k) {
       const double phi = kPi * k / o_.closing_axis_samples;
       const Vec3 a = std::cos(phi) * u + std::sin(phi) * v;
-      proj_.resize(pts.size());
-      for (size_t i = 0; i < pts.size(); ++i) proj_[i] = a.dot(pts[i].cast<double>());
-      const auto [lo, hi] = Extent(&proj_, 0.04);
+      const auto [lo, hi] = ExtentAlong(pts, a, 0.04);
       const double width = hi - lo;
       double score = width + 0.03 * std::abs(a.z());
       if (have_axis_) score += 0.01 * (1.0 - std::abs(a.dot(axis_)));
@@ -193,7 +210,7 @@ class ScriptedGrasp final : public Skill {
     return best_axis;
   }
 
-  void Estimate(const std::vector<Eigen::Vector3f>& raw, const Isometry3& X_WT) {
+  void Estimate(const std::vector<Eigen::Vector3f>& raw, const Isometry3& X_WT) override {
     RobustInliers(raw, 0.15, &pts_);
     const auto& pts = pts_;
     if (static_cast<int>(pts.size()) < o_.min_points) return;
@@ -219,7 +236,7 @@ class ScriptedGrasp final : public Skill {
       for (int k = 0; k < 30; ++k) {
         const double th = 0.5 * kPi * k / 30;
         const Vec3 e1(std::cos(th), std::sin(th), 0), e2(-std::sin(th), std::cos(th), 0);
-        const auto r1 = ExtentAlong(pts, e1), r2 = ExtentAlong(pts, e2);
+        const auto r1 = ExtentAlong(pts, e1, 0.04), r2 = ExtentAlong(pts, e2, 0.04);
         const double a1 = r1.second - r1.first, a2 = r2.second - r2.first;
         if (a1 * a2 < best_area) best_area = a1 * a2, w1 = a1, w2 = a2, u1 = e1, u2 = e2;
       }
@@ -229,7 +246,7 @@ class ScriptedGrasp final : public Skill {
       h_view.normalize();
       struct Candidate { Vec3 h; double w; };
       std::vector<Candidate> candidates;
-      const auto rv = ExtentAlong(pts, h_view);
+      const auto rv = ExtentAlong(pts, h_view, 0.04);
       if (std::max(w1, w2) < 1.15 * std::min(w1, w2)) candidates.push_back({h_view, rv.second - rv.first});
       candidates.push_back({u1, w1});
       candidates.push_back({u2, w2});
@@ -258,7 +275,7 @@ class ScriptedGrasp final : public Skill {
       approach_ = best_d, axis = best_axis, width = best;
     }
     const Vec3 d = approach_;
-    auto extent = [&](const Vec3& ax) { return ExtentAlong(pts, ax); };
+    auto extent = [&](const Vec3& ax) { return ExtentAlong(pts, ax, 0.04); };
     axis_ = axis;
     have_axis_ = true;
     too_wide_ = width > usable;
@@ -299,41 +316,24 @@ class ScriptedGrasp final : public Skill {
     goal_.translation() = g;
   }
 
-  ScriptedSkillOptions o_;
-  bool seen_ = false, at_pregrasp_ = false, have_axis_ = false, too_wide_ = false, frozen_ = false;
+  bool at_pregrasp_ = false, have_axis_ = false, too_wide_ = false;
   Vec3 approach_ = Vec3::UnitZ(), axis_ = Vec3::UnitY(), view_ = Vec3::UnitZ();
   Isometry3 goal_ = Isometry3::Identity();
-  StallDetector stall_;
-  std::vector<Eigen::Vector3f> pts_;  // scratch: inliers
-  std::vector<double> proj_;          // scratch: projections
 };
 
 // ---- place ------------------------------------------------------------------------------------------------
-class ScriptedPlace final : public Skill {
+class ScriptedPlace final : public ScriptedSkill {
  public:
-  explicit ScriptedPlace(const ScriptedSkillOptions& o) : o_(o) {}
+  explicit ScriptedPlace(const ScriptedSkillOptions& o) : ScriptedSkill(o) {}
   std::string Name() const override { return "place"; }
   void Reset() override {
-    seen_ = false;
+    ResetTracking();
     above_ = false;
-    frozen_ = false;
-    stall_.Reset();
   }
 
   SkillAction Act(const SkillObservation& obs) override {
     SkillAction act;
-    const auto& pts = *obs.target_points_W;
-    if (!frozen_ && static_cast<int>(pts.size()) >= o_.min_points) {
-      Estimate(pts, obs.X_WT);
-      if (seen_ && NearestFrom(pts, obs.X_WC.translation()) < o_.freeze_distance) frozen_ = true;
-    }
-    if (!seen_) {
-      if (obs.time >= o_.max_blind_time) {
-        act.give_up = true;
-        act.reason = "target_not_visible";
-      }
-      return act;
-    }
+    if (!Track(obs, &act)) return act;
     // Over the opening first (a hover point higher up), then down to the release height.
     Isometry3 hover = goal_;
     hover.translation().z() += o_.hover_height;
@@ -348,15 +348,11 @@ class ScriptedPlace final : public Skill {
   }
 
  private:
-  void Estimate(const std::vector<Eigen::Vector3f>& raw, const Isometry3& X_WT) {
+  void Estimate(const std::vector<Eigen::Vector3f>& raw, const Isometry3& X_WT) override {
     RobustInliers(raw, 0.25, &pts_);
     if (static_cast<int>(pts_.size()) < o_.min_points) return;
     double lo[3], hi[3];
-    for (int k = 0; k < 3; ++k) {
-      proj_.resize(pts_.size());
-      for (size_t i = 0; i < pts_.size(); ++i) proj_[i] = pts_[i][k];
-      std::tie(lo[k], hi[k]) = Extent(&proj_, 0.01);
-    }
+    for (int k = 0; k < 3; ++k) std::tie(lo[k], hi[k]) = ExtentAlong(pts_, Vec3::Unit(k), 0.01);
     const Eigen::AlignedBox3d box(Vec3(lo[0], lo[1], lo[2]), Vec3(hi[0], hi[1], hi[2]));
     // The tool points down, its x axis the current one projected on the horizontal (the least turn).
     if (!seen_) {
@@ -382,13 +378,9 @@ class ScriptedPlace final : public Skill {
     goal_.translation() = c_W - R_ * c_T;
   }
 
-  ScriptedSkillOptions o_;
-  bool seen_ = false, above_ = false, frozen_ = false;
+  bool above_ = false;
   Mat3 R_ = Mat3::Identity();
   Isometry3 goal_ = Isometry3::Identity();
-  StallDetector stall_;
-  std::vector<Eigen::Vector3f> pts_;
-  std::vector<double> proj_;
 };
 
 }  // namespace

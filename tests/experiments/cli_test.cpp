@@ -11,25 +11,10 @@
 #include <nlohmann/json.hpp>
 
 #include "geometry/file_io.h"
+#include "wts_cli.h"
 
 namespace {
 namespace fs = std::filesystem;
-
-struct RunResult {
-  int code;
-  std::string err;
-};
-
-RunResult RunWts(const std::string& args) {
-  const fs::path err = fs::temp_directory_path() / ("wts_cli_err_" + std::to_string(::getpid()));
-  const std::string cmd = std::string(WTS_EXE) + " " + args + " >/dev/null 2>" + err.string();
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(err);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  fs::remove(err);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, ss.str()};
-}
 
 fs::path TempDir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("wts_cli_" + name + "_" + std::to_string(::getpid()));
@@ -40,7 +25,7 @@ fs::path TempDir(const std::string& name) {
 TEST(CliScene, WritesEveryFileForAllEnvTypes) {
   for (int env = 1; env <= 6; ++env) {
     const fs::path dir = TempDir("env" + std::to_string(env));
-    const RunResult r = RunWts("scene --env " + std::to_string(env) + " --seed 5 --out " + dir.string() +
+    const wts_test::Output r = wts_test::Wts("scene --env " + std::to_string(env) + " --seed 5 --out " + dir.string() +
                             " --width 160 --height 120");
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_EQ(r.err, "") << "stderr is for errors only";  // OctoMap and others print progress if not muted
@@ -65,7 +50,7 @@ TEST(CliScene, WritesEveryFileForAllEnvTypes) {
 }
 
 void ExpectOneLineError(const std::string& args, const std::string& needle) {
-  const RunResult r = RunWts(args);
+  const wts_test::Output r = wts_test::Wts(args);
   EXPECT_NE(r.code, 0) << args;
   EXPECT_NE(r.err.find(needle), std::string::npos) << args << " -> " << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;

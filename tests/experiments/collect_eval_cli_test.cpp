@@ -18,43 +18,20 @@
 #include "geometry/scene.h"
 #include "sim/dataset.h"
 #include "sim/episode.h"
+#include "wts_cli.h"
 
 namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-struct Output {
-  int code;
-  std::string out, err;
-};
-
-std::string Slurp(const fs::path& p) {
-  FILE* f = std::fopen(p.c_str(), "rb");
-  std::string s;
-  if (!f) return s;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, n);
-  std::fclose(f);
-  return s;
-}
+using wts_test::Output;
+using wts_test::Slurp;
+using wts_test::Wts;
 
 void WriteText(const fs::path& p, const std::string& text) {
   FILE* f = std::fopen(p.c_str(), "wb");
   ASSERT_NE(f, nullptr) << p;
   std::fwrite(text.data(), 1, text.size(), f);
   std::fclose(f);
-}
-
-Output Wts(const std::string& args) {
-  static std::atomic<int> counter{0};
-  const std::string tag = std::to_string(::getpid()) + "_" + std::to_string(counter++);
-  const fs::path out = fs::temp_directory_path() / ("wts_ce_out_" + tag), err = fs::temp_directory_path() / ("wts_ce_err_" + tag);
-  const int status = std::system((std::string(WTS_EXE) + " " + args + " >" + out.string() + " 2>" + err.string()).c_str());
-  Output o{WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(out), Slurp(err)};
-  fs::remove(out);
-  fs::remove(err);
-  return o;
 }
 
 std::vector<std::string> Lines(const std::string& text) {

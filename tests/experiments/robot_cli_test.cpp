@@ -7,34 +7,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "wts_cli.h"
+
 namespace {
 namespace fs = std::filesystem;
+using wts_test::Output;
+using wts_test::Wts;
 
-struct Output {
-  int code;
-  std::string out, err;
-};
-
-std::string Slurp(const fs::path& p) {
-  FILE* f = std::fopen(p.c_str(), "rb");
-  std::string s;
-  if (!f) return s;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, n);
-  std::fclose(f);
-  return s;
-}
-
-Output Wts(const std::string& args) {
-  const std::string tag = std::to_string(::getpid());
-  const fs::path out = fs::temp_directory_path() / ("wts_rc_out_" + tag), err = fs::temp_directory_path() / ("wts_rc_err_" + tag);
-  const int status = std::system((std::string(WTS_EXE) + " " + args + " >" + out.string() + " 2>" + err.string()).c_str());
-  Output o{WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(out), Slurp(err)};
-  fs::remove(out);
-  fs::remove(err);
-  return o;
-}
 
 class RobotCli : public ::testing::Test {
  protected:

@@ -172,8 +172,7 @@ TEST(PlaceSkill, ReleasesInsideAnOpenTableContainerFromSomeStart) {
   RobotModel model = base;
   model.SetFingerOpening(held.width);
   ScriptedSkillOptions options;
-  const Eigen::AlignedBox3d b = held.model.mesh.Bounds();
-  for (int k = 0; k < 8; ++k) options.held_bounds_T.extend(held.X_TH * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)));
+  options.held_bounds_T = HeldBoundsT(held);
   const auto skill = MakeScriptedPlaceSkill(options);
   int successes = 0, runs = 0;
   for (uint64_t seed = 0; seed < 3; ++seed) {
