@@ -41,7 +41,16 @@ add_library(wts_warnings INTERFACE)
 target_compile_options(wts_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
 
 add_subdirectory(geometry)
+# learning/ (issue 5, needs only Eigen) and optimize/ (issue 6) are added once they have sources.
+file(GLOB WTS_LEARNING_ANY ${PROJECT_SOURCE_DIR}/learning/*.cpp)
+if(WTS_LEARNING_ANY)
+  add_subdirectory(learning)
+endif()
 add_subdirectory(planning)
+file(GLOB WTS_OPTIMIZE_ANY ${PROJECT_SOURCE_DIR}/optimize/*.cpp)
+if(WTS_OPTIMIZE_ANY)
+  add_subdirectory(optimize)
+endif()
 # sim/ is being built up (issue 4): added once it has sources.
 file(GLOB WTS_SIM_ANY ${PROJECT_SOURCE_DIR}/sim/*.cpp)
 if(WTS_SIM_ANY)
