@@ -1,0 +1,118 @@
+// Training the affordance model (paper, Appendix B.2): BCE with logits, Adam at a constant learning rate,
+// a validation split BY SCENE, the best epoch (validation ROC AUC, then loss) kept as a checkpoint.
+//
+// Batches. A batch is batch_size consecutive samples of the epoch's stream: scenes in a shuffled order, each
+// scene's samples in a shuffled order. A batch therefore holds a few whole scenes (a scene is split only at
+// a batch boundary), and each of its scenes is encoded once (one ForwardBackward per scene: set abstraction
+// is the expensive part, so a scene costs about one encoding per epoch instead of one per sample). The loss
+// of a batch is the mean BCE over its samples.
+//
+// Threads and determinism. The scenes of a batch run on `threads` std::threads, each scene into its own
+// gradient buffer (one slot per scene of the batch, reused across batches), and the slots are summed in the
+// batch's scene order on the calling thread: the trained parameters are bit-identical for any thread count
+// (given a model whose ForwardBackward does not depend on its Workspace's history). Every random draw
+// (split, shuffles) comes from wts-style keyed streams of `seed` (no <random> distributions).
+//
+// pos_weight. The positives' weight in the BCE; <= 0 (the default) means negatives / positives of the
+// training split, so that both classes weigh the same in the loss. The validation loss uses the same weight.
+//
+// Errors: std::runtime_error, one line naming the option, the scene (TrainScene::name) or the file.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "learning/adam.h"
+#include "learning/model.h"
+
+namespace wts::learning {
+
+// One training scene: what the model sees and the labelled configurations rolled out in it.
+struct TrainScene {
+  std::string name;                        // for messages, e.g. "a.h5:/scenes/000003"
+  SceneClouds<float> clouds;               // target (N_t >= 1, 3), obstacle (N_o, 3), robot base frame
+  std::vector<RobotInput<float>> robots;   // (S)
+  std::vector<float> labels;               // (S), 0 or 1
+};
+
+struct TrainOptions {
+  int epochs = 10;
+  int batch_size = 64;                 // samples per batch (see the header comment for how scenes group)
+  uint64_t seed = 0;                   // split and shuffles
+  double validation_fraction = 0.2;    // of the scenes (rounded, at least 1 scene each side when > 0)
+  double pos_weight = 0.0;             // <= 0: negatives / positives of the training split
+  AdamOptions adam;                    // lr 1e-4 by default (paper)
+  int threads = 1;                     // scenes of a batch in parallel; results do not depend on it
+  bool progress = true;                // per-epoch line on stderr (+ a bar within the epoch on a terminal)
+  std::string checkpoint;              // best checkpoint path (SaveCheckpoint, atomic); empty = none
+  nlohmann::json checkpoint_extra = nlohmann::json::object();  // merged into the header's `extra`
+  bool IsValid(std::string* why) const;
+  nlohmann::json ToJson() const;       // the settings (not checkpoint_extra)
+};
+
+// One epoch's metrics. Validation fields are absent (nullopt) without a validation split; the AUC is also
+// absent when the validation split has only one class.
+struct EpochStats {
+  int epoch = 0;                       // 1-based
+  double train_loss = 0.0;             // mean weighted BCE over the epoch's training samples (running)
+  std::optional<double> val_loss;      // mean weighted BCE over the validation samples, after the epoch
+  std::optional<double> val_accuracy;  // at p = 0.5 (logit >= 0 predicts success)
+  std::optional<double> val_auc;       // exact ROC AUC, ties count 1/2
+  double seconds = 0.0;                // this epoch (training + validation)
+};
+
+struct TrainSummary {
+  std::vector<EpochStats> epochs;
+  int best_epoch = 0;                  // 1-based; 0 before the first epoch
+  double train_seconds = 0.0;          // all epochs
+  double time_to_best = 0.0;           // from the start of training to the end of the best epoch
+  double majority_accuracy = 0.0;      // of the validation split (of the training split without one)
+  double pos_weight = 1.0;             // the weight used
+  long train_samples = 0, val_samples = 0;
+  int train_scenes = 0, val_scenes = 0;
+  long train_positives = 0, val_positives = 0;
+
+  const EpochStats* best() const;      // nullptr before the first epoch
+  nlohmann::json ToJson() const;       // every field + per-epoch array; absent metrics are null
+  std::string BriefReport() const;     // one line
+};
+
+// Exact ROC AUC = P(score of a random positive > that of a random negative) + 1/2 P(equal), by average
+// ranks (Mann-Whitney U), O(n log n). nullopt when there is no positive or no negative. Throws on a size
+// mismatch, a label outside {0, 1} or a NaN score.
+std::optional<double> RocAuc(const std::vector<float>& scores, const std::vector<float>& labels);
+
+// Mean of BCEWithLogits(z, y, w) = -(w y log sigmoid(z) + (1 - y) log(1 - sigmoid(z))), computed stably.
+double MeanBce(const std::vector<float>& logits, const std::vector<float>& labels, double pos_weight);
+
+// The validation split: which scenes are validation scenes (true) for `num_scenes` scenes. A keyed shuffle
+// of the scene indices; the first round(fraction * num_scenes) (clamped to [1, num_scenes - 1] when
+// fraction > 0 and num_scenes >= 2; 0 scenes when fraction == 0) are validation scenes. Deterministic in
+// (seed, num_scenes).
+std::vector<bool> SplitByScene(int num_scenes, double fraction, uint64_t seed);
+
+// The batches of one epoch over `train` (indices into `scenes`): each batch is a list of (scene, sample
+// indices) parts, at most batch_size samples in all. Deterministic in (seed, epoch).
+struct BatchPart {
+  int scene = 0;
+  std::vector<int> samples;
+};
+std::vector<std::vector<BatchPart>> MakeBatches(const std::vector<TrainScene>& scenes, const std::vector<int>& train,
+                                                int batch_size, uint64_t seed, int epoch);
+
+// Logits of every sample of `scenes[i]` for i in `which` (Encode once per scene, Score per sample), on
+// `threads` threads; result[k] = logits of scenes[which[k]].
+std::vector<std::vector<float>> PredictScenes(const AffordanceModel<float>& model, const std::vector<TrainScene>& scenes,
+                                              const std::vector<int>& which, int threads);
+
+// Checks the scenes (non-empty target cloud, finite points, one label in {0, 1} per robot input, robot
+// inputs of the model's sizes), splits, trains for options.epochs, and leaves the model holding the best
+// epoch's parameters. The checkpoint (if any) is written after every new best epoch and once more at the
+// end (best parameters; header extra = checkpoint_extra + {"training": options, "summary": summary}).
+TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>& scenes, const TrainOptions& options);
+
+}  // namespace wts::learning
