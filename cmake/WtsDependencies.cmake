@@ -44,3 +44,8 @@ if(WTS_BUILD_TESTS OR WTS_BUILD_BENCH)
     add_library(wts::kdl_peer ALIAS wts_kdl_peer)
   endif()
 endif()
+
+# ---- start-configuration optimisation (optimize/) ------------------------------------------------------
+find_package(Ceres 2.1 REQUIRED)                   # -> Ceres::ceres (static libceres.a, pulls glog/gflags)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)  # -> PkgConfig::IPOPT (no CMake config; 3.11 needs -DHAVE_CSTDDEF, in its cflags)

@@ -1,0 +1,170 @@
+// Ceres penalty formulation of the start-configuration problem (see ceres_solver.h).
+#include "optimize/ceres_solver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include <ceres/problem.h>
+#include <ceres/solver.h>
+
+#include "geometry/error.h"
+
+namespace wts {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// softplus(x) = log(1 + e^x), stable for any x.
+double Softplus(double x) { return std::max(x, 0.0) + std::log1p(std::exp(-std::abs(x))); }
+// sigmoid(x) = 1 / (1 + e^-x), stable for any x.
+double Sigmoid(double x) {
+  if (x >= 0) return 1.0 / (1.0 + std::exp(-x));
+  const double e = std::exp(x);
+  return e / (1.0 + e);
+}
+
+}  // namespace
+
+bool CeresStartOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  if (!(max_time_s > 0 && std::isfinite(max_time_s))) return fail("max_time_s must be finite and > 0");
+  if (!(initial_weight > 0 && std::isfinite(initial_weight))) return fail("initial_weight must be finite and > 0");
+  if (!(weight_factor > 1 && std::isfinite(weight_factor))) return fail("weight_factor must be finite and > 1");
+  if (!(max_weight >= initial_weight && std::isfinite(max_weight))) return fail("max_weight must be finite and >= initial_weight");
+  if (!(function_tolerance >= 0 && gradient_tolerance >= 0 && parameter_tolerance >= 0))
+    return fail("function/gradient/parameter tolerances must be >= 0");
+  return true;
+}
+
+StartCostFunction::StartCostFunction(const StartProblem& problem, StartProblemData* data)
+    : problem_(problem), data_(data) {
+  set_num_residuals(1 + problem.num_constraints());
+  mutable_parameter_block_sizes()->push_back(problem.nq());
+}
+
+bool StartCostFunction::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const int nq = problem_.nq(), m = problem_.num_constraints();
+  data_->q = Eigen::Map<const Eigen::VectorXd>(parameters[0], nq);  // (nq), no allocation
+  const bool with_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
+  ++evaluations_;
+  const double s = problem_.Score(data_->q, with_jacobian, data_);
+  problem_.EvaluateConstraints(data_->q, with_jacobian, data_);
+  if (!std::isfinite(s) || !data_->c.allFinite() ||
+      (with_jacobian && (!data_->score_grad.allFinite() || !data_->dc_dq.allFinite()))) {
+    non_finite_ = true;
+    return false;
+  }
+  // r0 = sqrt(2 softplus(-s)) > 0; r0^2 = 2 softplus(-s)  =>  r0 dr0 = -sigmoid(-s) ds
+  //   =>  dr0/dq = -sigmoid(-s) / r0 * ds/dq  (0 once softplus underflows: s > ~745, nothing left to gain).
+  const double r0 = std::sqrt(2.0 * Softplus(-s));
+  residuals[0] = r0;
+  // r_i = sqrt(w) max(0, -c_i)  =>  dr_i/dq = -sqrt(w) dc_i/dq where c_i < 0, else 0.
+  for (int i = 0; i < m; ++i) residuals[1 + i] = sqrt_weight_ * std::max(0.0, -data_->c[i]);
+  if (!with_jacobian) return true;
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jacobians[0], 1 + m, nq);  // (1 + m, nq)
+  const double scale = r0 > 0.0 ? -Sigmoid(-s) / r0 : 0.0;
+  J.row(0) = scale * data_->score_grad.transpose();
+  for (int i = 0; i < m; ++i) {
+    if (data_->c[i] < 0.0) {
+      J.row(1 + i) = -sqrt_weight_ * data_->dc_dq.row(i);
+    } else {
+      J.row(1 + i).setZero();
+    }
+  }
+  return true;
+}
+
+CeresStartSolver::CeresStartSolver(const CeresStartOptions& options) : options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw InputError("ceres options: " + why);
+}
+
+StartResult CeresStartSolver::Solve(const StartProblem& problem, const Eigen::VectorXd& q_start,
+                                    StartProblemData* data) {
+  problem.CheckStart(q_start);
+  const Clock::time_point t0 = Clock::now();
+  Eigen::VectorXd q = problem.Clamp(q_start);  // (nq) the parameter block Ceres updates in place
+  StartCostFunction cost(problem, data);
+  ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem ceres_problem(problem_options);
+  ceres_problem.AddResidualBlock(&cost, nullptr, q.data());
+  for (int i = 0; i < problem.nq(); ++i) {
+    ceres_problem.SetParameterLowerBound(q.data(), i, problem.lower()[i]);
+    ceres_problem.SetParameterUpperBound(q.data(), i, problem.upper()[i]);
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+  solver_options.function_tolerance = options_.function_tolerance;
+  solver_options.gradient_tolerance = options_.gradient_tolerance;
+  solver_options.parameter_tolerance = options_.parameter_tolerance;
+
+  StartResult result;
+  const double tolerance = problem.options().feasibility_tolerance;
+  double w = options_.initial_weight;
+  int rounds = 0;
+  std::string termination;
+  for (;;) {
+    cost.set_weight(w);
+    solver_options.max_num_iterations = std::max(1, options_.max_iterations - result.iterations);
+    solver_options.max_solver_time_in_seconds = std::max(1e-3, options_.max_time_s - SecondsSince(t0));
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options, &ceres_problem, &summary);
+    ++rounds;
+    result.iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
+    termination = summary.message;
+    if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE) {
+      result.status = StartStatus::Error;
+      break;
+    }
+    problem.EvaluateConstraints(q, false, data);
+    const double violation = problem.MaxViolation(q, *data);
+    if (violation <= tolerance) {
+      result.status = summary.termination_type == ceres::NO_CONVERGENCE
+                          ? (SecondsSince(t0) >= options_.max_time_s ? StartStatus::TimeLimit : StartStatus::IterationLimit)
+                          : StartStatus::Converged;
+      break;
+    }
+    if (result.iterations >= options_.max_iterations) {
+      result.status = StartStatus::IterationLimit;
+      break;
+    }
+    if (SecondsSince(t0) >= options_.max_time_s) {
+      result.status = StartStatus::TimeLimit;
+      break;
+    }
+    if (w >= options_.max_weight) {
+      result.status = StartStatus::Infeasible;
+      break;
+    }
+    w = std::min(w * options_.weight_factor, options_.max_weight);
+  }
+  const StartStatus status = result.status;
+  std::ostringstream message;
+  message << "ceres: " << rounds << " penalty rounds, last weight " << w << ": " << termination;
+  if (cost.saw_non_finite()) message << "; objective or constraints not finite at some evaluated q";
+  result.message = message.str();
+  result.evaluations = cost.evaluations();
+  FinishStartResult(problem, q, data, &result);
+  if (!std::isfinite(result.score) || !std::isfinite(result.max_violation)) {
+    result.status = StartStatus::Error;  // FinishStartResult named the non-finite value
+  } else {
+    result.status = status;
+    if (status == StartStatus::Converged && !result.feasible) result.status = StartStatus::Infeasible;
+  }
+  result.ms = SecondsSince(t0) * 1e3;
+  return result;
+}
+
+}  // namespace wts

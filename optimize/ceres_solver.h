@@ -1,0 +1,60 @@
+#pragma once
+// Ceres (2.1) penalty formulation of the start-configuration problem:
+//     minimise_q  1/2 r0^2 + 1/2 sum_i r_i^2,   lower <= q <= upper (parameter bounds)
+//     r0  = sqrt(2 softplus(-s(q)))        so 1/2 r0^2 = softplus(-s): minimising it maximises s
+//     r_i = sqrt(w) max(0, -c_i(q))        one per constraint c_i >= 0 (margins folded into c_i)
+// with the weight on a schedule: solve, w *= weight_factor, re-solve from the last q, until the worst
+// violation is within the problem's feasibility_tolerance or w passes max_weight. Levenberg-Marquardt with
+// dense QR on analytic Jacobians (StartCostFunction, checked by ceres::GradientChecker in the tests).
+#include <string>
+
+#include <ceres/cost_function.h>
+
+#include "optimize/start_problem.h"
+#include "optimize/start_solver.h"
+
+namespace wts {
+
+struct CeresStartOptions {
+  int max_iterations = 200;       // Levenberg-Marquardt iterations, summed over the penalty rounds
+  double max_time_s = 0.5;        // wall-clock cap over all rounds
+  double initial_weight = 1e2;    // w of the first round (residual units: m or rad)
+  double weight_factor = 10.0;    // w *= this after a round that leaves a violation
+  double max_weight = 1e8;        // last round's w
+  double function_tolerance = 1e-10;   // Ceres' convergence tests (per round)
+  double gradient_tolerance = 1e-12;
+  double parameter_tolerance = 1e-10;
+  bool IsValid(std::string* why) const;
+};
+
+// Residuals (1 + m): r0 = sqrt(2 softplus(-s)), then sqrt(w) max(0, -c_i); one parameter block q (nq).
+// Evaluate returns false (Ceres then shrinks the step, or fails at the start) when s, ds/dq or a constraint
+// is not finite. Holds a pointer to `data`: one cost function per thread.
+class StartCostFunction final : public ceres::CostFunction {
+ public:
+  StartCostFunction(const StartProblem& problem, StartProblemData* data);
+  void set_weight(double w) { sqrt_weight_ = std::sqrt(w); }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  int evaluations() const { return evaluations_; }
+  bool saw_non_finite() const { return non_finite_; }
+
+ private:
+  const StartProblem& problem_;
+  StartProblemData* data_;
+  double sqrt_weight_ = 1.0;
+  mutable int evaluations_ = 0;
+  mutable bool non_finite_ = false;
+};
+
+class CeresStartSolver final : public StartSolver {
+ public:
+  // Throws InputError for invalid options (naming the field).
+  explicit CeresStartSolver(const CeresStartOptions& options = {});
+  const char* name() const override { return "ceres"; }
+  StartResult Solve(const StartProblem& problem, const Eigen::VectorXd& q_start, StartProblemData* data) override;
+
+ private:
+  CeresStartOptions options_;
+};
+
+}  // namespace wts

@@ -1,0 +1,276 @@
+// Ipopt TNLP for the start-configuration problem (see ipopt_solver.h).
+#include "optimize/ipopt_solver.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <IpIpoptApplication.hpp>
+#include <IpTNLP.hpp>
+
+#include "geometry/error.h"
+
+namespace wts {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Ipopt::Index;
+using Ipopt::Number;
+
+constexpr double kIpoptInfinity = 2e19;  // > nlp_upper_bound_inf (1e19): "no upper bound"
+
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+const char* IpoptStatusName(Ipopt::ApplicationReturnStatus s) {
+  switch (s) {
+    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed: return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
+    case Ipopt::Invalid_Option: return "Invalid_Option";
+    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
+    case Ipopt::Unrecoverable_Exception: return "Unrecoverable_Exception";
+    case Ipopt::NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
+    case Ipopt::Insufficient_Memory: return "Insufficient_Memory";
+    case Ipopt::Internal_Error: return "Internal_Error";
+  }
+  return "unknown";
+}
+
+// minimise f(q) = -s(q) s.t. lower <= q <= upper, 0 <= c(q) (< inf). Evaluations are cached per x: Ipopt
+// announces a new point with new_x, and asks for f, grad f, c and dc/dq at it in any order.
+class StartTnlp final : public Ipopt::TNLP {
+ public:
+  StartTnlp(const StartProblem& problem, StartProblemData* data, const Eigen::VectorXd& q0, Clock::time_point deadline)
+      : problem_(problem), data_(data), q0_(q0), x_(q0), best_x_(q0), deadline_(deadline) {}
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& index_style) override {
+    n = problem_.nq();
+    m = problem_.num_constraints();
+    nnz_jac_g = n * m;  // dense (m, nq), row-major
+    nnz_h_lag = 0;      // limited-memory Hessian
+    index_style = C_STYLE;
+    return true;
+  }
+
+  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
+    for (Index i = 0; i < n; ++i) x_l[i] = problem_.lower()[i], x_u[i] = problem_.upper()[i];
+    for (Index i = 0; i < m; ++i) g_l[i] = 0.0, g_u[i] = kIpoptInfinity;
+    return true;
+  }
+
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number*, Number*, Index, bool init_lambda,
+                          Number*) override {
+    if (!init_x || init_z || init_lambda) return false;  // only x is warm-started
+    for (Index i = 0; i < n; ++i) x[i] = q0_[i];
+    return true;
+  }
+
+  bool eval_f(Index n, const Number* x, bool new_x, Number& obj_value) override {
+    Update(n, x, new_x);
+    if (!score_ready_) {
+      score_ = problem_.Score(x_, false, data_);
+      ++evaluations_;
+      score_ready_ = true;
+    }
+    if (!std::isfinite(score_)) return Bad("objective");
+    obj_value = -score_;
+    return true;
+  }
+
+  bool eval_grad_f(Index n, const Number* x, bool new_x, Number* grad_f) override {
+    Update(n, x, new_x);
+    if (!grad_ready_) {
+      score_ = problem_.Score(x_, true, data_);  // d(-s)/dq = -ds/dq
+      ++evaluations_;
+      score_ready_ = grad_ready_ = true;
+    }
+    if (!std::isfinite(score_) || !data_->score_grad.allFinite()) return Bad("objective gradient");
+    for (Index i = 0; i < n; ++i) grad_f[i] = -data_->score_grad[i];
+    return true;
+  }
+
+  bool eval_g(Index n, const Number* x, bool new_x, Index m, Number* g) override {
+    Update(n, x, new_x);
+    if (!c_ready_) {
+      problem_.EvaluateConstraints(x_, false, data_);
+      c_ready_ = true;
+    }
+    if (!data_->c.allFinite()) return Bad("constraints");
+    for (Index i = 0; i < m; ++i) g[i] = data_->c[i];
+    return true;
+  }
+
+  bool eval_jac_g(Index n, const Number* x, bool new_x, Index m, Index, Index* iRow, Index* jCol,
+                  Number* values) override {
+    if (values == nullptr) {  // structure: dense, row-major
+      for (Index r = 0, k = 0; r < m; ++r)
+        for (Index col = 0; col < n; ++col, ++k) iRow[k] = r, jCol[k] = col;
+      return true;
+    }
+    Update(n, x, new_x);
+    if (!jac_ready_) {
+      problem_.EvaluateConstraints(x_, true, data_);
+      c_ready_ = jac_ready_ = true;
+    }
+    if (!data_->dc_dq.allFinite()) return Bad("constraint Jacobian");
+    for (Index r = 0, k = 0; r < m; ++r)
+      for (Index col = 0; col < n; ++col, ++k) values[k] = data_->dc_dq(r, col);
+    return true;
+  }
+
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*, Index,
+                         const Number*, const Number*, Number, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    best_x_ = Eigen::Map<const Eigen::VectorXd>(x, n);
+    finalized_ = true;
+  }
+
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number, Number, Number,
+                             Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
+    iterations_ = iter;
+    if (Clock::now() > deadline_) {
+      timed_out_ = true;
+      return false;  // -> User_Requested_Stop
+    }
+    return true;
+  }
+
+  const Eigen::VectorXd& result() const { return best_x_; }
+  bool finalized() const { return finalized_; }
+  bool timed_out() const { return timed_out_; }
+  int iterations() const { return iterations_; }
+  int evaluations() const { return evaluations_; }
+  const std::string& bad() const { return bad_; }
+
+ private:
+  void Update(Index n, const Number* x, bool new_x) {
+    if (!new_x && have_x_) return;
+    x_ = Eigen::Map<const Eigen::VectorXd>(x, n);  // same size: no allocation
+    have_x_ = true;
+    score_ready_ = grad_ready_ = c_ready_ = jac_ready_ = false;
+  }
+  bool Bad(const char* what) {
+    if (bad_.empty()) {
+      std::ostringstream s;
+      s << what << " not finite at q = [" << x_.transpose() << "]";
+      bad_ = s.str();
+    }
+    return false;  // Ipopt backtracks, or stops with Invalid_Number_Detected at the start
+  }
+
+  const StartProblem& problem_;
+  StartProblemData* data_;
+  Eigen::VectorXd q0_, x_, best_x_;
+  Clock::time_point deadline_;
+  bool have_x_ = false, score_ready_ = false, grad_ready_ = false, c_ready_ = false, jac_ready_ = false;
+  double score_ = 0.0;
+  bool finalized_ = false, timed_out_ = false;
+  int iterations_ = 0, evaluations_ = 0;
+  std::string bad_;
+};
+
+}  // namespace
+
+struct IpoptStartSolver::Impl {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+};
+
+bool IpoptStartOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  if (!(max_time_s > 0 && std::isfinite(max_time_s))) return fail("max_time_s must be finite and > 0");
+  if (!(tolerance > 0)) return fail("tolerance must be > 0");
+  if (!(acceptable_tolerance >= tolerance)) return fail("acceptable_tolerance must be >= tolerance");
+  if (lbfgs_history < 1) return fail("lbfgs_history must be >= 1");
+  if (!(constraint_tolerance > 0)) return fail("constraint_tolerance must be > 0");
+  return true;
+}
+
+IpoptStartSolver::IpoptStartSolver(const IpoptStartOptions& options) : options_(options), impl_(new Impl) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw InputError("ipopt options: " + why);
+  impl_->app = IpoptApplicationFactory();
+  Ipopt::OptionsList& o = *impl_->app->Options();
+  o.SetIntegerValue("print_level", 0);
+  o.SetStringValue("sb", "yes");  // no banner
+  o.SetStringValue("hessian_approximation", "limited-memory");
+  o.SetIntegerValue("limited_memory_max_history", options_.lbfgs_history);
+  o.SetIntegerValue("max_iter", options_.max_iterations);
+  o.SetNumericValue("max_cpu_time", options_.max_time_s);
+  o.SetNumericValue("tol", options_.tolerance);
+  o.SetNumericValue("acceptable_tol", options_.acceptable_tolerance);
+  o.SetNumericValue("constr_viol_tol", options_.constraint_tolerance);
+  o.SetNumericValue("acceptable_constr_viol_tol", options_.constraint_tolerance);
+  o.SetStringValue("mu_strategy", "adaptive");
+  o.SetIntegerValue("mumps_mem_percent", 5);  // MUMPS' default 1000 % workspace costs page faults here
+  const Ipopt::ApplicationReturnStatus status = impl_->app->Initialize();
+  if (status != Ipopt::Solve_Succeeded)
+    throw std::runtime_error(std::string("ipopt: Initialize failed: ") + IpoptStatusName(status));
+}
+
+IpoptStartSolver::~IpoptStartSolver() = default;
+
+StartResult IpoptStartSolver::Solve(const StartProblem& problem, const Eigen::VectorXd& q_start,
+                                    StartProblemData* data) {
+  problem.CheckStart(q_start);
+  const Clock::time_point t0 = Clock::now();
+  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.max_time_s));
+  Ipopt::SmartPtr<StartTnlp> nlp = new StartTnlp(problem, data, problem.Clamp(q_start), deadline);
+  const Ipopt::ApplicationReturnStatus status = impl_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+
+  StartResult result;
+  result.iterations = nlp->iterations();
+  result.evaluations = nlp->evaluations();
+  result.message = std::string("ipopt: ") + IpoptStatusName(status);
+  if (!nlp->bad().empty()) result.message += "; " + nlp->bad();
+  FinishStartResult(problem, nlp->finalized() ? nlp->result() : problem.Clamp(q_start), data, &result);
+  result.ms = MsSince(t0);
+  if (!std::isfinite(result.score) || !std::isfinite(result.max_violation)) {
+    result.status = StartStatus::Error;  // FinishStartResult said why; keep Ipopt's status too
+    return result;
+  }
+  switch (status) {
+    case Ipopt::Solve_Succeeded:
+    case Ipopt::Solved_To_Acceptable_Level:
+    case Ipopt::Search_Direction_Becomes_Too_Small:  // a stationary point Ipopt cannot improve
+    case Ipopt::Feasible_Point_Found:
+      result.status = result.feasible ? StartStatus::Converged : StartStatus::Infeasible;
+      break;
+    case Ipopt::Infeasible_Problem_Detected:
+    case Ipopt::Restoration_Failed:
+      result.status = StartStatus::Infeasible;
+      break;
+    case Ipopt::Maximum_Iterations_Exceeded:
+      result.status = StartStatus::IterationLimit;
+      break;
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      result.status = StartStatus::TimeLimit;
+      break;
+    case Ipopt::User_Requested_Stop:
+      result.status = nlp->timed_out() ? StartStatus::TimeLimit : StartStatus::Error;
+      break;
+    default:  // Invalid_Number_Detected, Error_In_Step_Computation, Diverging_Iterates, internal errors
+      result.status = StartStatus::Error;
+      break;
+  }
+  return result;
+}
+
+}  // namespace wts

@@ -1,0 +1,40 @@
+#pragma once
+// Ipopt (3.11, interior point) on the start-configuration problem: a TNLP with exact first derivatives
+// (objective gradient and the dense (m, nq) constraint Jacobian of StartProblem) and a limited-memory
+// (L-BFGS) Hessian of the Lagrangian; joint limits are variable bounds, every constraint c_i(q) >= 0.
+// Ipopt's banner and output are silenced (print_level 0, sb yes). Ipopt's headers stay in the .cpp.
+#include <memory>
+#include <string>
+
+#include "optimize/start_problem.h"
+#include "optimize/start_solver.h"
+
+namespace wts {
+
+struct IpoptStartOptions {
+  int max_iterations = 100;        // Ipopt max_iter
+  double max_time_s = 0.5;         // Ipopt max_cpu_time, and the same wall-clock cap checked every iteration
+  double tolerance = 1e-6;         // Ipopt tol (scaled NLP error)
+  double acceptable_tolerance = 1e-4;  // Ipopt acceptable_tol (after acceptable_iter = 5 such iterations)
+  int lbfgs_history = 6;           // limited_memory_max_history
+  // Constraint violation Ipopt accepts at convergence (constr_viol_tol); the problem's
+  // feasibility_tolerance decides feasible/infeasible afterwards.
+  double constraint_tolerance = 1e-5;
+  bool IsValid(std::string* why) const;
+};
+
+class IpoptStartSolver final : public StartSolver {
+ public:
+  // Throws InputError for invalid options (naming the field) or std::runtime_error if Ipopt fails to start.
+  explicit IpoptStartSolver(const IpoptStartOptions& options = {});
+  ~IpoptStartSolver() override;
+  const char* name() const override { return "ipopt"; }
+  StartResult Solve(const StartProblem& problem, const Eigen::VectorXd& q_start, StartProblemData* data) override;
+
+ private:
+  struct Impl;
+  IpoptStartOptions options_;
+  std::unique_ptr<Impl> impl_;  // the IpoptApplication, initialised once and reused across solves
+};
+
+}  // namespace wts

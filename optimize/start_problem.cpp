@@ -1,0 +1,239 @@
+// The start-configuration problem's constraints and their Jacobians (see start_problem.h).
+#include "optimize/start_problem.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "geometry/error.h"
+
+namespace wts {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+bool Finite(double v) { return std::isfinite(v); }
+
+}  // namespace
+
+const char* ToString(ClearanceAggregation aggregation) {
+  switch (aggregation) {
+    case ClearanceAggregation::PerPair: return "per_pair";
+    case ClearanceAggregation::PerCuboidSoftMin: return "per_cuboid_softmin";
+  }
+  return "unknown";
+}
+
+const char* ToString(ConstraintKind kind) {
+  switch (kind) {
+    case ConstraintKind::Clearance: return "clearance";
+    case ConstraintKind::CameraAngle: return "camera_angle";
+    case ConstraintKind::CameraMinDistance: return "camera_min_distance";
+    case ConstraintKind::CameraMaxDistance: return "camera_max_distance";
+  }
+  return "unknown";
+}
+
+StartProblemOptions StartProblemOptions::WithViewing(const ViewingOptions& viewing) {
+  StartProblemOptions options;
+  options.min_distance = viewing.min_distance;
+  options.max_distance = viewing.max_distance;
+  options.max_axis_angle_deg = viewing.max_axis_angle_deg;
+  return options;
+}
+
+bool StartProblemOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(joint_margin >= 0 && Finite(joint_margin))) return fail("joint_margin must be finite and >= 0");
+  if (!Finite(clearance_margin)) return fail("clearance_margin must be finite");
+  if (!(softmin_temperature > 0 && Finite(softmin_temperature))) return fail("softmin_temperature must be > 0");
+  if (!(sphere_overshoot > 0 && Finite(sphere_overshoot))) return fail("sphere_overshoot must be > 0");
+  if (!(min_distance >= 0 && max_distance >= min_distance && Finite(max_distance)))
+    return fail("camera distance range must be 0 <= min_distance <= max_distance");
+  if (!(max_axis_angle_deg >= 0 && max_axis_angle_deg < 90)) return fail("max_axis_angle_deg must be in [0, 90)");
+  if (!(feasibility_tolerance > 0 && Finite(feasibility_tolerance))) return fail("feasibility_tolerance must be > 0");
+  return true;
+}
+
+StartProblemData::StartProblemData(const StartProblem& problem)
+    : robot(problem.model()),
+      jacobian(6, problem.nq()),
+      c(problem.num_constraints()),
+      dc_dq(problem.num_constraints(), problem.nq()),
+      score_grad(problem.nq()),
+      softmin_weights(problem.spheres().links.size()),
+      q(problem.nq()) {
+  const int pairs = static_cast<int>(problem.spheres().links.size() * problem.cuboids().size());
+  clearance.g.resize(pairs);
+  clearance.sphere.resize(pairs);
+  clearance.dg_dq.resize(pairs, problem.nq());
+  c.setZero();
+  dc_dq.setZero();
+}
+
+StartProblem::StartProblem(const RobotModel& model, const StartObjective& objective, std::vector<Cuboid> cuboids,
+                           const Vec3& target_centroid_W, const StartProblemOptions& options)
+    : model_(&model), objective_(&objective), cuboids_(std::move(cuboids)), target_W_(target_centroid_W),
+      options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw InputError("start problem options: " + why);
+  if (!target_W_.allFinite()) throw InputError("start problem: the target centroid is not finite");
+  for (size_t j = 0; j < cuboids_.size(); ++j) {
+    const Cuboid& c = cuboids_[j];
+    if (!c.X_WB.matrix().allFinite() || !c.half_extents.allFinite() || (c.half_extents.array() < 0).any())
+      throw InputError("start problem: cuboid " + std::to_string(j) + " has a non-finite pose or bad half extents");
+  }
+  const int nq = model.nq();
+  lower_ = model.lower().array() + options_.joint_margin;
+  upper_ = model.upper().array() - options_.joint_margin;
+  for (int i = 0; i < nq; ++i) {
+    if (!(lower_[i] < upper_[i]))
+      throw InputError("start problem: joint " + model.joint_names()[i] + " range [" +
+                       std::to_string(model.lower()[i]) + ", " + std::to_string(model.upper()[i]) +
+                       "] is narrower than twice joint_margin " + std::to_string(options_.joint_margin));
+  }
+  spheres_ = ApproximateWithSpheres(model, options_.sphere_overshoot);
+  const int n_links = static_cast<int>(spheres_.links.size());
+  const int n_cuboids = static_cast<int>(cuboids_.size());
+  if (options_.aggregation == ClearanceAggregation::PerPair) {
+    for (int k = 0; k < n_links; ++k)
+      for (int j = 0; j < n_cuboids; ++j) info_.push_back({ConstraintKind::Clearance, spheres_.links[k], j});
+  } else {
+    for (int j = 0; j < n_cuboids; ++j) info_.push_back({ConstraintKind::Clearance, -1, j});
+  }
+  if (options_.camera_constraints) {
+    info_.push_back({ConstraintKind::CameraAngle, -1, -1});
+    info_.push_back({ConstraintKind::CameraMinDistance, -1, -1});
+    info_.push_back({ConstraintKind::CameraMaxDistance, -1, -1});
+  }
+  // The angle row is (cos(theta) - cos(theta_max)) / sin(theta_max) ~ theta_max - theta (rad) near the
+  // boundary; below 1 degree the scale is frozen so that a zero max angle stays well defined.
+  cos_max_ = std::cos(options_.max_axis_angle_deg * kDeg);
+  sin_max_ = std::sin(std::max(options_.max_axis_angle_deg, 1.0) * kDeg);
+}
+
+std::string StartProblem::ConstraintName(int i) const {
+  if (i < 0 || i >= num_constraints()) return "joint bounds";
+  const ConstraintInfo& info = info_[i];
+  switch (info.kind) {
+    case ConstraintKind::Clearance:
+      if (info.link >= 0) return "clearance " + model_->links()[info.link].name + " / cuboid " + std::to_string(info.cuboid);
+      return "clearance robot / cuboid " + std::to_string(info.cuboid);
+    case ConstraintKind::CameraAngle: return "camera angle";
+    case ConstraintKind::CameraMinDistance: return "camera min distance";
+    case ConstraintKind::CameraMaxDistance: return "camera max distance";
+  }
+  return "unknown";
+}
+
+double StartProblem::Score(const Eigen::VectorXd& q, bool with_gradient, StartProblemData* data) const {
+  return objective_->Evaluate(q, with_gradient ? &data->score_grad : nullptr);
+}
+
+void StartProblem::EvaluateConstraints(const Eigen::VectorXd& q, bool with_jacobian, StartProblemData* data) const {
+  ForwardKinematics(*model_, &data->robot, q);
+  const int n_links = static_cast<int>(spheres_.links.size());
+  const int n_cuboids = static_cast<int>(cuboids_.size());
+  int row = 0;
+  if (n_cuboids > 0) {
+    ComputeClearance(*model_, data->robot, spheres_, cuboids_, with_jacobian, &data->clearance, &data->jacobian);
+    const Eigen::VectorXd& g = data->clearance.g;  // (n_links * n_cuboids), entry k * n_cuboids + j
+    if (options_.aggregation == ClearanceAggregation::PerPair) {
+      for (int k = 0; k < n_links; ++k) {
+        for (int j = 0; j < n_cuboids; ++j, ++row) {
+          const int pair = k * n_cuboids + j;
+          data->c[row] = g[pair] - options_.clearance_margin;
+          if (with_jacobian) data->dc_dq.row(row) = data->clearance.dg_dq.row(pair);  // dc/dq = dg/dq
+        }
+      }
+    } else {
+      // softmin_k g_k = m - tau log sum_k exp(-(g_k - m) / tau), m = min_k g_k (stable form);
+      // d softmin / d g_k = w_k = exp(-(g_k - m) / tau) / sum (softmax weights of -g / tau), so
+      // d c_j / dq = sum_k w_k dg_kj/dq.
+      const double tau = options_.softmin_temperature;
+      for (int j = 0; j < n_cuboids; ++j, ++row) {
+        double m = std::numeric_limits<double>::infinity();
+        for (int k = 0; k < n_links; ++k) m = std::min(m, g[k * n_cuboids + j]);
+        double sum = 0.0;
+        for (int k = 0; k < n_links; ++k) {
+          data->softmin_weights[k] = std::exp(-(g[k * n_cuboids + j] - m) / tau);
+          sum += data->softmin_weights[k];
+        }
+        data->c[row] = m - tau * std::log(sum) - options_.clearance_margin;
+        if (!with_jacobian) continue;
+        data->dc_dq.row(row).setZero();
+        for (int k = 0; k < n_links; ++k)
+          data->dc_dq.row(row) += (data->softmin_weights[k] / sum) * data->clearance.dg_dq.row(k * n_cuboids + j);
+      }
+    }
+  }
+  if (options_.camera_constraints) AddCameraRows(q, with_jacobian, row, data);
+}
+
+void StartProblem::AddCameraRows(const Eigen::VectorXd& q, bool with_jacobian, int row, StartProblemData* data) const {
+  // Camera frame C from FK: p_WC its origin, z_W its optical axis (frame z, as in EvaluateView).
+  const int cam = model_->wrist_camera_link();
+  const Isometry3& X_WC = data->robot.X_WL[cam];
+  const Vec3 p_WC = X_WC.translation();
+  const Vec3 z_W = X_WC.linear().col(2);
+  const Vec3 v_W = target_W_ - p_WC;               // camera -> centroid
+  const double d = std::max(v_W.norm(), 1e-9);    // distance (m)
+  const double zv = z_W.dot(v_W);
+  const double cos_theta = zv / d;
+  data->c[row] = (cos_theta - cos_max_) / sin_max_;
+  data->c[row + 1] = d - options_.min_distance;
+  data->c[row + 2] = options_.max_distance - d;
+  if (!with_jacobian) return;
+  PointJacobian(*model_, data->robot, cam, Vec3::Zero(), &data->jacobian);
+  const auto Jv = data->jacobian.topRows<3>();     // (3, nq) d p_WC / dq
+  const auto Jw = data->jacobian.bottomRows<3>();  // (3, nq) angular velocity columns: d z_W / dq_i = w_i x z_W
+  // dv/dq = -Jv;  dd/dq = (v/d)^T dv/dq;
+  // d(z.v)/dq_i = (w_i x z).v + z.dv_i = w_i.(z x v) - z.Jv_i;
+  // d cos/dq = d(z.v)/dq / d - (z.v) / d^2 * dd/dq.
+  const Eigen::RowVectorXd dd = -(v_W / d).transpose() * Jv;          // (1, nq)
+  const Eigen::RowVectorXd dzv = z_W.cross(v_W).transpose() * Jw - z_W.transpose() * Jv;  // (1, nq)
+  data->dc_dq.row(row) = (dzv / d - (zv / (d * d)) * dd) / sin_max_;
+  data->dc_dq.row(row + 1) = dd;
+  data->dc_dq.row(row + 2) = -dd;
+  (void)q;
+}
+
+double StartProblem::MaxViolation(const Eigen::VectorXd& q, const StartProblemData& data, int* worst) const {
+  double v = 0.0;
+  int w = -1;
+  for (int i = 0; i < num_constraints(); ++i) {
+    if (!(data.c[i] >= -v)) {  // also catches NaN
+      v = std::isnan(data.c[i]) ? std::numeric_limits<double>::infinity() : -data.c[i];
+      w = i;
+    }
+  }
+  for (int i = 0; i < nq(); ++i) {
+    const double excess = std::max(lower_[i] - q[i], q[i] - upper_[i]);
+    if (excess > v || std::isnan(q[i])) {
+      v = std::isnan(q[i]) ? std::numeric_limits<double>::infinity() : excess;
+      w = -1;
+    }
+  }
+  if (worst) *worst = w;
+  return v;
+}
+
+Eigen::VectorXd StartProblem::Clamp(const Eigen::VectorXd& q) const { return q.cwiseMax(lower_).cwiseMin(upper_); }
+
+void StartProblem::CheckStart(const Eigen::VectorXd& q, const std::string& what) const {
+  if (q.size() != nq())
+    throw InputError(what + ": expected " + std::to_string(nq()) + " joint values, got " + std::to_string(q.size()));
+  for (int i = 0; i < q.size(); ++i) {
+    if (!std::isfinite(q[i])) {
+      std::ostringstream s;
+      s << what << ": joint " << model_->joint_names()[i] << " value is " << q[i];
+      throw InputError(s.str());
+    }
+  }
+}
+
+}  // namespace wts
