@@ -1,0 +1,11 @@
+# wts::learning: the affordance network on Eigen (parameter store, layers with explicit backward passes,
+# Adam, the four models behind model.h, checkpoints). Needs only Eigen, nlohmann_json and yaml-cpp.
+file(GLOB WTS_LEARNING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(wts_learning STATIC ${WTS_LEARNING_SOURCES})
+add_library(wts::learning ALIAS wts_learning)
+target_include_directories(wts_learning PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+target_link_libraries(wts_learning PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE yaml-cpp wts_warnings)
+# Portable speed-ups only (no -march=native: CI machines differ): let GCC vectorise the attention edge loops
+# with its normal cost model (the -O2 default "very-cheap" model skips loops that need an epilogue), and no
+# errno from math functions (std::exp/std::erf in the softmax and GELU loops).
+target_compile_options(wts_learning PRIVATE -fvect-cost-model=dynamic -fno-math-errno)

@@ -1,0 +1,230 @@
+#include "learning/gatv2.h"
+
+#include <cmath>
+
+namespace wts::learning {
+
+namespace {
+constexpr double kNegativeSlope = 0.2;  // GATv2's LeakyReLU
+constexpr double kSoftmaxEps = 1e-16;   // PyG softmax denominator guard
+
+template <typename T>
+using RowArray = Eigen::Map<const Eigen::Array<T, 1, Eigen::Dynamic>>;
+}  // namespace
+
+template <typename T>
+GatParams RegisterGat(ParameterStore<T>& store, const std::string& prefix, int c_src, int c_dst, int C) {
+  GatParams p;
+  p.c_src = c_src;
+  p.c_dst = c_dst;
+  p.C = C;
+  p.lin_l_weight = store.AddMatrix(prefix + ".lin_l.weight", C, c_src, ParameterInit::kGlorot);
+  p.lin_l_bias = store.AddVector(prefix + ".lin_l.bias", C, ParameterInit::kZeros);
+  p.lin_r_weight = store.AddMatrix(prefix + ".lin_r.weight", C, c_dst, ParameterInit::kGlorot);
+  p.lin_r_bias = store.AddVector(prefix + ".lin_r.bias", C, ParameterInit::kZeros);
+  p.lin_edge_weight = store.AddMatrix(prefix + ".lin_edge.weight", C, 3, ParameterInit::kGlorot);
+  p.att = store.AddVector(prefix + ".att", C, ParameterInit::kGlorot);
+  p.bias = store.AddVector(prefix + ".bias", C, ParameterInit::kZeros);
+  return p;
+}
+
+template <typename T>
+void GatSourceForward(const T* P, const GatParams& p, const MatrixRM<T>& x, const MatrixN3<T>& pos,
+                      MatrixRM<T>& XL, MatrixRM<T>& B) {
+  const auto Wl = p.lin_l_weight.Of(P);  // (C, c_src)
+  const auto We = p.lin_edge_weight.Of(P);  // (C, 3)
+  XL.resize(x.rows(), p.C);
+  XL.noalias() = x * Wl.transpose();
+  XL.rowwise() += p.lin_l_bias.Vec(P).transpose();
+  B.resize(x.rows(), p.C);
+  B = XL;
+  B.noalias() += pos * We.transpose();
+}
+
+template <typename T>
+void GatDestinationForward(const T* P, const GatParams& p, const MatrixRM<T>& x, const MatrixN3<T>& pos,
+                           MatrixRM<T>& A) {
+  const auto Wr = p.lin_r_weight.Of(P);
+  const auto We = p.lin_edge_weight.Of(P);
+  A.resize(x.rows(), p.C);
+  A.noalias() = x * Wr.transpose();
+  A.rowwise() += p.lin_r_bias.Vec(P).transpose();
+  A.noalias() -= pos * We.transpose();
+}
+
+template <typename T>
+void GatAttentionForward(const T* P, const GatParams& p, const MatrixRM<T>& A, const MatrixRM<T>& B,
+                         const MatrixRM<T>& XL, MatrixRM<T>& alpha, MatrixRM<T>& out) {
+  const Eigen::Index Nd = A.rows(), Ns = B.rows(), C = p.C;
+  const RowArray<T> att(p.att.Vec(P).data(), C);
+  const T slope = static_cast<T>(kNegativeSlope);
+  alpha.resize(Nd, Ns);
+  for (Eigen::Index i = 0; i < Nd; ++i) {
+    const RowArray<T> a(A.row(i).data(), C);
+    T* s = alpha.row(i).data();
+    T m = -std::numeric_limits<T>::infinity();
+    for (Eigen::Index j = 0; j < Ns; ++j) {
+      const RowArray<T> b(B.row(j).data(), C);
+      // s_ij = att . max(z, 0.2 z), z = A_i + B_j  (LeakyReLU with slope < 1)
+      s[j] = (att * (a + b).max(slope * (a + b))).sum();
+      m = std::max(m, s[j]);
+    }
+    T sum = 0;
+    for (Eigen::Index j = 0; j < Ns; ++j) {
+      s[j] = std::exp(s[j] - m);
+      sum += s[j];
+    }
+    const T inv = T(1) / (sum + static_cast<T>(kSoftmaxEps));
+    for (Eigen::Index j = 0; j < Ns; ++j) s[j] *= inv;
+  }
+  out.noalias() += alpha * XL;  // (Nd, Ns) (Ns, C)
+  out.rowwise() += p.bias.Vec(P).transpose();
+}
+
+template <typename T>
+void GatAttentionBackward(const T* P, const GatParams& p, const MatrixRM<T>& A, const MatrixRM<T>& B,
+                          const MatrixRM<T>& XL, const MatrixRM<T>& alpha, const MatrixRM<T>& d_out, T* G,
+                          MatrixRM<T>& dA, MatrixRM<T>& dB, MatrixRM<T>& dXL, GatScratch<T>& sc) {
+  const Eigen::Index Nd = A.rows(), Ns = B.rows(), C = p.C;
+  const T slope = static_cast<T>(kNegativeSlope);
+  const RowArray<T> att(p.att.Vec(P).data(), C);
+  if (G != nullptr) p.bias.Vec(G) += d_out.colwise().sum().transpose();
+  dXL.resize(Ns, C);
+  dXL.noalias() = alpha.transpose() * d_out;  // (Ns, Nd) (Nd, C)
+  sc.d_alpha.resize(Nd, Ns);
+  sc.d_alpha.noalias() = d_out * XL.transpose();  // (Nd, C) (C, Ns)
+  // softmax backward, in place: d_alpha -> d s
+  for (Eigen::Index i = 0; i < Nd; ++i) {
+    auto da = sc.d_alpha.row(i);
+    const T dot = da.dot(alpha.row(i));
+    da = (alpha.row(i).array() * (da.array() - dot)).matrix();
+  }
+  dA.setZero(Nd, C);
+  dB.setZero(Ns, C);
+  const bool want_att = G != nullptr;
+  if (want_att) sc.d_att.setZero(C);
+  for (Eigen::Index i = 0; i < Nd; ++i) {
+    const RowArray<T> a(A.row(i).data(), C);
+    Eigen::Map<Eigen::Array<T, 1, Eigen::Dynamic>> da(dA.row(i).data(), C);
+    const T* ds_row = sc.d_alpha.row(i).data();
+    for (Eigen::Index j = 0; j < Ns; ++j) {
+      const T ds = ds_row[j];
+      const RowArray<T> b(B.row(j).data(), C);
+      Eigen::Map<Eigen::Array<T, 1, Eigen::Dynamic>> db(dB.row(j).data(), C);
+      // d z_c = ds att_c (z_c > 0 ? 1 : 0.2)
+      const auto g = ((a + b) > T(0)).select(ds * att, (ds * slope) * att);
+      da += g;
+      db += g;
+      if (want_att) {
+        Eigen::Map<Eigen::Array<T, 1, Eigen::Dynamic>> dt(sc.d_att.data(), C);
+        dt += ds * (a + b).max(slope * (a + b));
+      }
+    }
+  }
+  if (want_att) p.att.Vec(G) += sc.d_att;
+}
+
+template <typename T>
+void GatSourceBackward(const T* P, const GatParams& p, const MatrixRM<T>& x, const MatrixN3<T>& pos,
+                       const MatrixRM<T>& dXL, const MatrixRM<T>& dB, T* G, MatrixRM<T>* dx, MatrixN3<T>* dpos,
+                       GatScratch<T>& sc) {
+  sc.tmp.resize(dXL.rows(), dXL.cols());
+  sc.tmp = dXL + dB;  // d XL_total (Ns, C): B = XL + pos W_e^T
+  if (G != nullptr) {
+    p.lin_l_weight.Of(G).noalias() += sc.tmp.transpose() * x;
+    p.lin_l_bias.Vec(G) += sc.tmp.colwise().sum().transpose();
+    p.lin_edge_weight.Of(G).noalias() += dB.transpose() * pos;
+  }
+  if (dx != nullptr) dx->noalias() += sc.tmp * p.lin_l_weight.Of(P);
+  if (dpos != nullptr) dpos->noalias() += dB * p.lin_edge_weight.Of(P);
+}
+
+template <typename T>
+void GatDestinationBackward(const T* P, const GatParams& p, const MatrixRM<T>& x, const MatrixN3<T>& pos,
+                            const MatrixRM<T>& dA, T* G, MatrixRM<T>* dx, MatrixN3<T>* dpos) {
+  if (G != nullptr) {
+    p.lin_r_weight.Of(G).noalias() += dA.transpose() * x;
+    p.lin_r_bias.Vec(G) += dA.colwise().sum().transpose();
+    p.lin_edge_weight.Of(G).noalias() -= dA.transpose() * pos;
+  }
+  if (dx != nullptr) dx->noalias() += dA * p.lin_r_weight.Of(P);
+  if (dpos != nullptr) dpos->noalias() -= dA * p.lin_edge_weight.Of(P);
+}
+
+template <typename T>
+HeteroGatParams RegisterHeteroGat(ParameterStore<T>& store, const std::string& prefix,
+                                  const std::array<int, kNumNodeTypes>& in_dims, int C) {
+  HeteroGatParams p;
+  p.C = C;
+  for (int s = 0; s < kNumNodeTypes; ++s) {
+    for (int d = 0; d < kNumNodeTypes; ++d) {
+      const std::string name = prefix + "." + kNodeTypeNames[s] + "__" + kNodeTypeNames[d];
+      p.rel[s][d] = RegisterGat(store, name, in_dims[s], in_dims[d], C);
+    }
+  }
+  return p;
+}
+
+template <typename T>
+void HeteroGatForward(const T* P, const HeteroGatParams& p, const HeteroGraphInput<T>& in, HeteroGatCache<T>& c) {
+  for (int d = 0; d < kNumNodeTypes; ++d) c.out[d].setZero(in.x[d]->rows(), p.C);
+  for (int s = 0; s < kNumNodeTypes; ++s) {
+    if (in.x[s]->rows() == 0) continue;
+    for (int d = 0; d < kNumNodeTypes; ++d) {
+      if (in.x[d]->rows() == 0) continue;
+      GatRelationCache<T>& r = c.rel[s][d];
+      const GatParams& g = p.rel[s][d];
+      GatSourceForward(P, g, *in.x[s], *in.pos[s], r.XL, r.B);
+      GatDestinationForward(P, g, *in.x[d], *in.pos[d], r.A);
+      GatAttentionForward(P, g, r.A, r.B, r.XL, r.alpha, c.out[d]);
+    }
+  }
+}
+
+template <typename T>
+void HeteroGatBackward(const T* P, const HeteroGatParams& p, const HeteroGraphInput<T>& in, HeteroGatCache<T>& c,
+                       const std::array<MatrixRM<T>, kNumNodeTypes>& d_out, T* G,
+                       const std::array<MatrixRM<T>*, kNumNodeTypes>& dx,
+                       const std::array<MatrixN3<T>*, kNumNodeTypes>& dpos) {
+  for (int s = 0; s < kNumNodeTypes; ++s) {
+    if (in.x[s]->rows() == 0) continue;
+    for (int d = 0; d < kNumNodeTypes; ++d) {
+      if (in.x[d]->rows() == 0) continue;
+      GatRelationCache<T>& r = c.rel[s][d];
+      const GatParams& g = p.rel[s][d];
+      GatAttentionBackward(P, g, r.A, r.B, r.XL, r.alpha, d_out[d], G, r.dA, r.dB, r.dXL, c.scratch);
+      GatSourceBackward(P, g, *in.x[s], *in.pos[s], r.dXL, r.dB, G, dx[s], dpos[s], c.scratch);
+      GatDestinationBackward(P, g, *in.x[d], *in.pos[d], r.dA, G, dx[d], dpos[d]);
+    }
+  }
+}
+
+#define WTS_INSTANTIATE(T)                                                                                    \
+  template GatParams RegisterGat<T>(ParameterStore<T>&, const std::string&, int, int, int);                   \
+  template void GatSourceForward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixN3<T>&,       \
+                                    MatrixRM<T>&, MatrixRM<T>&);                                              \
+  template void GatDestinationForward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixN3<T>&,  \
+                                         MatrixRM<T>&);                                                       \
+  template void GatAttentionForward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixRM<T>&,    \
+                                       const MatrixRM<T>&, MatrixRM<T>&, MatrixRM<T>&);                       \
+  template void GatAttentionBackward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixRM<T>&,   \
+                                        const MatrixRM<T>&, const MatrixRM<T>&, const MatrixRM<T>&, T*,       \
+                                        MatrixRM<T>&, MatrixRM<T>&, MatrixRM<T>&, GatScratch<T>&);            \
+  template void GatSourceBackward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixN3<T>&,      \
+                                     const MatrixRM<T>&, const MatrixRM<T>&, T*, MatrixRM<T>*, MatrixN3<T>*,  \
+                                     GatScratch<T>&);                                                         \
+  template void GatDestinationBackward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixN3<T>&, \
+                                          const MatrixRM<T>&, T*, MatrixRM<T>*, MatrixN3<T>*);                \
+  template HeteroGatParams RegisterHeteroGat<T>(ParameterStore<T>&, const std::string&,                       \
+                                                const std::array<int, kNumNodeTypes>&, int);                  \
+  template void HeteroGatForward<T>(const T*, const HeteroGatParams&, const HeteroGraphInput<T>&,             \
+                                    HeteroGatCache<T>&);                                                      \
+  template void HeteroGatBackward<T>(const T*, const HeteroGatParams&, const HeteroGraphInput<T>&,            \
+                                     HeteroGatCache<T>&, const std::array<MatrixRM<T>, kNumNodeTypes>&, T*,   \
+                                     const std::array<MatrixRM<T>*, kNumNodeTypes>&,                          \
+                                     const std::array<MatrixN3<T>*, kNumNodeTypes>&);
+WTS_INSTANTIATE(float)
+WTS_INSTANTIATE(double)
+#undef WTS_INSTANTIATE
+
+}  // namespace wts::learning

@@ -1,0 +1,210 @@
+// ModelConfig (JSON/YAML), MakeModel and checkpoints (model.h).
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+
+#include <yaml-cpp/yaml.h>
+
+#include "learning/graph_model.h"
+#include "learning/model.h"
+#include "learning/pointnet_model.h"
+
+namespace wts::learning {
+
+namespace {
+constexpr const char* kCheckpointFormat = "wts-checkpoint-1";
+
+nlohmann::json YamlToJson(const YAML::Node& n, const std::string& where) {
+  switch (n.Type()) {
+    case YAML::NodeType::Null:
+    case YAML::NodeType::Undefined:
+      return nullptr;
+    case YAML::NodeType::Scalar: {
+      const std::string s = n.Scalar();
+      if (n.Tag() == "!") return s;  // quoted
+      long long i = 0;
+      double d = 0;
+      bool b = false;
+      if (YAML::convert<long long>::decode(n, i)) return i;
+      if (YAML::convert<double>::decode(n, d)) return d;
+      if (YAML::convert<bool>::decode(n, b)) return b;
+      return s;
+    }
+    case YAML::NodeType::Sequence: {
+      nlohmann::json a = nlohmann::json::array();
+      for (std::size_t k = 0; k < n.size(); ++k) a.push_back(YamlToJson(n[k], where));
+      return a;
+    }
+    case YAML::NodeType::Map: {
+      nlohmann::json o = nlohmann::json::object();
+      for (const auto& kv : n) o[kv.first.as<std::string>()] = YamlToJson(kv.second, where);
+      return o;
+    }
+  }
+  throw std::runtime_error(where + ": unsupported YAML node");
+}
+}  // namespace
+
+nlohmann::json ModelConfig::ToJson() const {
+  return {{"architecture", architecture}, {"preset", preset},           {"dof", dof},
+          {"num_keypoints", num_keypoints}, {"robot_nodes", robot_nodes}, {"overrides", overrides}};
+}
+
+ModelConfig ModelConfig::FromJson(const nlohmann::json& j) {
+  if (!j.is_object()) throw std::runtime_error("model config: expected an object");
+  ModelConfig c;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string& k = it.key();
+    const nlohmann::json& v = it.value();
+    auto need = [&](bool ok, const char* what) {
+      if (!ok) throw std::runtime_error("model config: field " + k + " must be " + what + ", got " + v.dump());
+    };
+    if (k == "architecture") {
+      need(v.is_string(), "a string");
+      c.architecture = v.get<std::string>();
+    } else if (k == "preset") {
+      need(v.is_string(), "a string");
+      c.preset = v.get<std::string>();
+    } else if (k == "dof") {
+      need(v.is_number_integer(), "an integer");
+      c.dof = v.get<int>();
+    } else if (k == "num_keypoints") {
+      need(v.is_number_integer(), "an integer");
+      c.num_keypoints = v.get<int>();
+    } else if (k == "robot_nodes") {
+      need(v.is_array(), "an array of integers");
+      c.robot_nodes.clear();
+      for (const auto& e : v) {
+        need(e.is_number_integer(), "an array of integers");
+        c.robot_nodes.push_back(e.get<int>());
+      }
+    } else if (k == "overrides") {
+      need(v.is_object() || v.is_null(), "an object");
+      c.overrides = v.is_null() ? nlohmann::json::object() : v;
+    } else {
+      throw std::runtime_error("model config: unknown field \"" + k +
+                               "\" (expected architecture, preset, dof, num_keypoints, robot_nodes, overrides)");
+    }
+  }
+  ValidateConfig(c);
+  return c;
+}
+
+ModelConfig ModelConfig::FromYamlFile(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": cannot read model config: " + e.what());
+  }
+  try {
+    return FromJson(YamlToJson(root, path));
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+}
+
+template <typename T>
+std::unique_ptr<AffordanceModel<T>> MakeModel(const ModelConfig& config, unsigned long long seed) {
+  ValidateConfig(config);
+  if (config.architecture == "graph" || config.architecture == "graph-eef") {
+    return std::make_unique<GraphModel<T>>(config, seed);
+  }
+  return std::make_unique<PointNetModel<T>>(config, seed);
+}
+template std::unique_ptr<AffordanceModel<float>> MakeModel<float>(const ModelConfig&, unsigned long long);
+template std::unique_ptr<AffordanceModel<double>> MakeModel<double>(const ModelConfig&, unsigned long long);
+
+namespace {
+nlohmann::json ParameterTable(const ParameterStore<float>& store) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const ParameterSpec& s : store.specs()) {
+    nlohmann::json shape = s.vector ? nlohmann::json::array({s.rows}) : nlohmann::json::array({s.rows, s.cols});
+    a.push_back({{"name", s.name}, {"shape", shape}});
+  }
+  return a;
+}
+}  // namespace
+
+void SaveCheckpoint(const std::string& path, const AffordanceModel<float>& model, const nlohmann::json& extra) {
+  const auto* base = dynamic_cast<const ModelBase<float>*>(&model);
+  if (base == nullptr) throw std::runtime_error(path + ": cannot checkpoint a model not made by MakeModel");
+  const auto values = model.parameters();
+  if (!values.allFinite()) throw std::runtime_error(path + ": refusing to save non-finite parameters");
+  nlohmann::json header = {{"format", kCheckpointFormat},
+                           {"config", model.config().ToJson()},
+                           {"parameters", ParameterTable(base->store())},
+                           {"num_values", values.size()},
+                           {"dtype", "float32-le"},
+                           {"extra", extra}};
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(path + ": cannot write checkpoint (" + tmp + ")");
+    out << header.dump() << "\n";
+    out.write(reinterpret_cast<const char*>(values.data()),
+              static_cast<std::streamsize>(values.size() * sizeof(float)));
+    out.flush();
+    if (!out) throw std::runtime_error(path + ": checkpoint write failed");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot rename " + tmp + " to it");
+  }
+}
+
+std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path, nlohmann::json* header_out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open checkpoint");
+  std::string line;
+  if (!std::getline(in, line)) throw std::runtime_error(path + ": empty checkpoint");
+  nlohmann::json h;
+  try {
+    h = nlohmann::json::parse(line);
+  } catch (const std::exception&) {
+    throw std::runtime_error(path + ": not a wts checkpoint (the header line is not JSON)");
+  }
+  if (!h.is_object() || !h.contains("format") || h["format"] != kCheckpointFormat) {
+    throw std::runtime_error(path + ": not a wts checkpoint (format is not " + std::string(kCheckpointFormat) + ")");
+  }
+  ModelConfig config;
+  try {
+    config = ModelConfig::FromJson(h.at("config"));
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  auto model = MakeModel<float>(config, 0);
+  const auto& store = dynamic_cast<const ModelBase<float>&>(*model).store();
+  const nlohmann::json expected = ParameterTable(store);
+  const nlohmann::json& got = h.contains("parameters") ? h["parameters"] : nlohmann::json();
+  if (!got.is_array() || got.size() != expected.size()) {
+    throw std::runtime_error(path + ": header lists " + std::to_string(got.is_array() ? got.size() : 0) +
+                             " parameter tensors, the architecture has " + std::to_string(expected.size()));
+  }
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    if (got[i] != expected[i]) {
+      throw std::runtime_error(path + ": parameter " + std::to_string(i) + " is " + got[i].dump() +
+                               " in the header but " + expected[i].dump() + " in the architecture");
+    }
+  }
+  const auto n = model->parameters().size();
+  if (h.value("num_values", static_cast<long long>(-1)) != n) {
+    throw std::runtime_error(path + ": header num_values disagrees with the architecture (" + std::to_string(n) + ")");
+  }
+  std::vector<float> buf(static_cast<std::size_t>(n));
+  in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(float)));
+  if (in.gcount() != static_cast<std::streamsize>(buf.size() * sizeof(float))) {
+    throw std::runtime_error(path + ": truncated checkpoint (" + std::to_string(in.gcount()) + " of " +
+                             std::to_string(buf.size() * sizeof(float)) + " parameter bytes)");
+  }
+  if (in.peek() != std::char_traits<char>::eof()) throw std::runtime_error(path + ": trailing bytes after the parameters");
+  auto values = model->parameters();
+  for (Eigen::Index i = 0; i < n; ++i) values[i] = buf[static_cast<std::size_t>(i)];
+  if (!values.allFinite()) throw std::runtime_error(path + ": non-finite parameter values");
+  if (header_out != nullptr) *header_out = h;
+  return model;
+}
+
+}  // namespace wts::learning

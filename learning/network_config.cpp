@@ -1,0 +1,190 @@
+#include "learning/network_config.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <stdexcept>
+
+namespace wts::learning {
+
+nlohmann::json NetworkSizes::ToJson() const {
+  return {{"ratio1", ratio1}, {"max1", max1}, {"r1", r1}, {"K1", K1}, {"ratio2", ratio2}, {"max2", max2},
+          {"r2", r2},         {"K2", K2},     {"a", a},   {"b", b},   {"C", C},           {"G", G}};
+}
+
+namespace {
+NetworkSizes Preset(const std::string& name) {
+  NetworkSizes s;  // defaults = small
+  if (name == "small") return s;
+  if (name == "paper") {
+    s.max1 = 512;
+    s.K1 = 32;
+    s.max2 = 64;
+    s.K2 = 32;
+    s.a = 64;
+    s.b = 128;
+    s.C = 256;
+    s.G = 256;
+    return s;
+  }
+  throw std::runtime_error("model config: unknown preset \"" + name + "\" (expected small or paper)");
+}
+
+void ReadOverride(const nlohmann::json& v, const std::string& key, double* out) {
+  if (!v.is_number()) throw std::runtime_error("model config: overrides." + key + " must be a number");
+  *out = v.get<double>();
+}
+void ReadOverride(const nlohmann::json& v, const std::string& key, int* out) {
+  if (!v.is_number_integer()) throw std::runtime_error("model config: overrides." + key + " must be an integer");
+  *out = v.get<int>();
+}
+}  // namespace
+
+NetworkSizes ResolveSizes(const ModelConfig& c) {
+  NetworkSizes s = Preset(c.preset);
+  if (!c.overrides.is_object()) throw std::runtime_error("model config: overrides must be an object");
+  for (auto it = c.overrides.begin(); it != c.overrides.end(); ++it) {
+    const std::string& k = it.key();
+    const nlohmann::json& v = it.value();
+    if (k == "ratio1") ReadOverride(v, k, &s.ratio1);
+    else if (k == "max1") ReadOverride(v, k, &s.max1);
+    else if (k == "r1") ReadOverride(v, k, &s.r1);
+    else if (k == "K1") ReadOverride(v, k, &s.K1);
+    else if (k == "ratio2") ReadOverride(v, k, &s.ratio2);
+    else if (k == "max2") ReadOverride(v, k, &s.max2);
+    else if (k == "r2") ReadOverride(v, k, &s.r2);
+    else if (k == "K2") ReadOverride(v, k, &s.K2);
+    else if (k == "a") ReadOverride(v, k, &s.a);
+    else if (k == "b") ReadOverride(v, k, &s.b);
+    else if (k == "C") ReadOverride(v, k, &s.C);
+    else if (k == "G") ReadOverride(v, k, &s.G);
+    else {
+      throw std::runtime_error("model config: unknown override \"" + k +
+                               "\" (expected ratio1 max1 r1 K1 ratio2 max2 r2 K2 a b C G)");
+    }
+  }
+  auto positive_ratio = [](double r, const char* n) {
+    if (!(r > 0 && r <= 1)) throw std::runtime_error(std::string("model config: ") + n + " must be in (0, 1]");
+  };
+  positive_ratio(s.ratio1, "ratio1");
+  positive_ratio(s.ratio2, "ratio2");
+  if (!(s.r1 > 0) || !(s.r2 > 0)) throw std::runtime_error("model config: radii r1 and r2 must be > 0");
+  for (auto [v, n] : {std::pair{s.max1, "max1"}, {s.K1, "K1"}, {s.max2, "max2"}, {s.K2, "K2"}, {s.a, "a"},
+                      {s.b, "b"}, {s.C, "C"}, {s.G, "G"}}) {
+    if (v < 1) throw std::runtime_error(std::string("model config: ") + n + " must be >= 1, got " + std::to_string(v));
+  }
+  return s;
+}
+
+void ValidateConfig(const ModelConfig& c) {
+  static const std::set<std::string> kArchs = {"graph", "graph-eef", "pointnet-joint", "pointnet-cartesian"};
+  if (!kArchs.count(c.architecture)) {
+    throw std::runtime_error("model config: unknown architecture \"" + c.architecture +
+                             "\" (expected graph, graph-eef, pointnet-joint or pointnet-cartesian)");
+  }
+  ResolveSizes(c);
+  if (c.dof < 1) throw std::runtime_error("model config: dof must be >= 1, got " + std::to_string(c.dof));
+  if (c.num_keypoints < 1) {
+    throw std::runtime_error("model config: num_keypoints must be >= 1, got " + std::to_string(c.num_keypoints));
+  }
+  std::set<int> seen;
+  for (int k : c.robot_nodes) {
+    if (k < 0 || k >= c.num_keypoints) {
+      throw std::runtime_error("model config: robot_nodes entry " + std::to_string(k) + " outside [0, " +
+                               std::to_string(c.num_keypoints) + ")");
+    }
+    if (!seen.insert(k).second) throw std::runtime_error("model config: robot_nodes entry " + std::to_string(k) + " repeated");
+  }
+  if (c.architecture == "graph-eef" && c.robot_nodes.empty()) {
+    throw std::runtime_error("model config: graph-eef needs robot_nodes (the gripper's key point indices)");
+  }
+}
+
+std::vector<int> RobotNodes(const ModelConfig& c) {
+  if (!c.robot_nodes.empty()) return c.robot_nodes;
+  std::vector<int> all(static_cast<std::size_t>(c.num_keypoints));
+  for (int i = 0; i < c.num_keypoints; ++i) all[static_cast<std::size_t>(i)] = i;
+  return all;
+}
+
+int CentroidCount(double ratio, int n, int max_count) {
+  const long m = std::lround(ratio * n);
+  return static_cast<int>(std::clamp<long>(m, 1, std::min<long>(max_count, std::max(n, 1))));
+}
+
+template <typename T>
+CloudEncoderParams RegisterCloudEncoder(ParameterStore<T>& store, const NetworkSizes& s) {
+  CloudEncoderParams p;
+  const char* names[kNumClouds] = {"sa_target", "sa_obstacle"};
+  for (int c = 0; c < kNumClouds; ++c) {
+    const std::string n = names[c];
+    p.sa1[c] = RegisterSetAbstraction(store, n + ".1", 0, {s.a, s.a, s.b}, s.r1, s.K1);
+    p.sa2[c] = RegisterSetAbstraction(store, n + ".2", s.b, {s.b, s.b, s.C}, s.r2, s.K2);
+  }
+  return p;
+}
+
+template <typename T>
+void ValidateClouds(const SceneClouds<T>& clouds) {
+  if (clouds.target.rows() == 0) throw std::runtime_error("scene clouds: the target cloud is empty");
+  const char* names[kNumClouds] = {"target", "obstacle"};
+  const MatrixX3<T>* cl[kNumClouds] = {&clouds.target, &clouds.obstacle};
+  for (int c = 0; c < kNumClouds; ++c) {
+    if (!cl[c]->allFinite()) {
+      for (Eigen::Index i = 0; i < cl[c]->rows(); ++i) {
+        if (!cl[c]->row(i).allFinite()) {
+          throw std::runtime_error(std::string("scene clouds: ") + names[c] + " cloud point " + std::to_string(i) +
+                                   " is not finite");
+        }
+      }
+    }
+  }
+}
+
+template <typename T>
+void CloudEncoderForward(const T* P, const CloudEncoderParams& p, const NetworkSizes& s,
+                         const SceneClouds<T>& clouds, CloudEncoderCache<T>& c,
+                         std::array<MatrixN3<T>, kNumClouds>& pos, std::array<MatrixRM<T>, kNumClouds>& feat) {
+  ValidateClouds(clouds);
+  const MatrixX3<T>* cl[kNumClouds] = {&clouds.target, &clouds.obstacle};
+  for (int k = 0; k < kNumClouds; ++k) {
+    const int n = static_cast<int>(cl[k]->rows());
+    if (n == 0) {
+      pos[k].resize(0, 3);
+      feat[k].resize(0, s.C);
+      continue;
+    }
+    const int m1 = CentroidCount(s.ratio1, n, s.max1);
+    const int m2 = CentroidCount(s.ratio2, m1, s.max2);
+    SetAbstractionForward(P, p.sa1[k], *cl[k], static_cast<const MatrixRM<T>*>(nullptr), m1, c.sa1[k]);
+    SetAbstractionForward(P, p.sa2[k], c.sa1[k].centroid_pos, &c.sa1[k].out, m2, c.sa2[k]);
+    pos[k] = c.sa2[k].centroid_pos;
+    feat[k] = c.sa2[k].out;
+  }
+}
+
+template <typename T>
+void CloudEncoderBackward(const T* P, const CloudEncoderParams& p, CloudEncoderCache<T>& c,
+                          const std::array<MatrixRM<T>, kNumClouds>& d_feat, T* G) {
+  for (int k = 0; k < kNumClouds; ++k) {
+    if (d_feat[k].rows() == 0) continue;
+    c.d_sa1[k].setZero(c.sa1[k].out.rows(), c.sa1[k].out.cols());
+    SetAbstractionBackward(P, p.sa2[k], c.sa2[k], d_feat[k], G, &c.d_sa1[k]);
+    SetAbstractionBackward(P, p.sa1[k], c.sa1[k], c.d_sa1[k], G, static_cast<MatrixRM<T>*>(nullptr));
+  }
+}
+
+#define WTS_INSTANTIATE(T)                                                                                    \
+  template CloudEncoderParams RegisterCloudEncoder<T>(ParameterStore<T>&, const NetworkSizes&);               \
+  template void ValidateClouds<T>(const SceneClouds<T>&);                                                     \
+  template void CloudEncoderForward<T>(const T*, const CloudEncoderParams&, const NetworkSizes&,              \
+                                       const SceneClouds<T>&, CloudEncoderCache<T>&,                          \
+                                       std::array<MatrixN3<T>, kNumClouds>&,                                  \
+                                       std::array<MatrixRM<T>, kNumClouds>&);                                 \
+  template void CloudEncoderBackward<T>(const T*, const CloudEncoderParams&, CloudEncoderCache<T>&,           \
+                                        const std::array<MatrixRM<T>, kNumClouds>&, T*);
+WTS_INSTANTIATE(float)
+WTS_INSTANTIATE(double)
+#undef WTS_INSTANTIATE
+
+}  // namespace wts::learning
