@@ -1,0 +1,241 @@
+// Every tensor of the PyTorch reference (tests/learning/data/torch_reference.json, written by
+// make_torch_reference.py; format in docs/network.md) against our layers in double: parameters are loaded
+// by name into a ParameterStore, the same inputs and loss are run forward and backward, and every output
+// and gradient is compared by name (relative 1e-6 with a small absolute floor), centroid indices included.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "learning/attention_pooling.h"
+#include "learning/gatv2.h"
+#include "learning/set_abstraction.h"
+
+namespace wts::learning {
+namespace {
+
+using Mat = MatrixRM<double>;
+using Pts = MatrixN3<double>;
+
+constexpr double kRelTol = 1e-6;
+constexpr double kAbsFloor = 1e-10;
+
+const nlohmann::json& Fixture() {
+  static const nlohmann::json j = [] {
+    // beside this file (WTS_TEST_DATA_DIR is tests/data, which does not exist)
+    const std::string path =
+        (std::filesystem::path(__FILE__).parent_path() / "data" / "torch_reference.json").string();
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error(path + ": missing (run tests/learning/make_torch_reference.py)");
+    return nlohmann::json::parse(in);
+  }();
+  return j;
+}
+
+class Block {
+ public:
+  explicit Block(const std::string& name) : name_(name), b_(Fixture().at("blocks").at(name)) {}
+  const nlohmann::json& config() const { return b_.at("config"); }
+  bool Has(const std::string& key) const { return b_.at("tensors").contains(key); }
+  // A tensor as a (rows, cols) matrix; a vector [n] comes back as (n, 1).
+  Mat Get(const std::string& key) {
+    if (!Has(key)) throw std::runtime_error("fixture block " + name_ + " has no tensor " + key);
+    used_.insert(key);
+    const auto& t = b_.at("tensors").at(key);
+    const auto& shape = t.at("shape");
+    const int rows = shape.at(0).get<int>();
+    const int cols = shape.size() > 1 ? shape.at(1).get<int>() : 1;
+    const auto& data = t.at("data");
+    EXPECT_EQ(static_cast<int>(data.size()), rows * cols) << key;
+    Mat m(rows, cols);
+    for (int i = 0; i < rows * cols; ++i) m.data()[i] = data.at(static_cast<std::size_t>(i)).get<double>();
+    return m;
+  }
+  std::vector<int> Shape(const std::string& key) const {
+    return b_.at("tensors").at(key).at("shape").get<std::vector<int>>();
+  }
+  Pts GetPts(const std::string& key) {
+    const Mat m = Get(key);
+    EXPECT_EQ(m.cols(), 3) << key;
+    return m;
+  }
+  // Loads every registered parameter from param:<name> (shapes must agree) and checks that the block has
+  // no parameter we did not register.
+  void LoadParameters(ParameterStore<double>& store) {
+    int fixture_params = 0;
+    for (const auto& [k, v] : b_.at("tensors").items()) fixture_params += k.rfind("param:", 0) == 0 ? 1 : 0;
+    EXPECT_EQ(fixture_params, static_cast<int>(store.specs().size())) << name_ << ": parameter count";
+    for (const ParameterSpec& s : store.specs()) {
+      const std::string key = "param:" + s.name;
+      ASSERT_TRUE(Has(key)) << name_ << ": no " << key;
+      const std::vector<int> expected = s.vector ? std::vector<int>{s.rows} : std::vector<int>{s.rows, s.cols};
+      ASSERT_EQ(Shape(key), expected) << key;
+      s.ref.Of(store.data()) = Get(key);
+    }
+  }
+  // Compares ours with the fixture's tensor `key`.
+  void Expect(const std::string& key, const Mat& ours) {
+    const Mat ref = Get(key);
+    ASSERT_EQ(ours.rows(), ref.rows()) << name_ << " " << key;
+    ASSERT_EQ(ours.cols(), ref.cols()) << name_ << " " << key;
+    double worst = 0;
+    Eigen::Index at = 0;
+    for (Eigen::Index i = 0; i < ref.size(); ++i) {
+      const double err = std::abs(ours.data()[i] - ref.data()[i]) / (kRelTol * std::abs(ref.data()[i]) + kAbsFloor);
+      if (err > worst) {
+        worst = err;
+        at = i;
+      }
+    }
+    EXPECT_LE(worst, 1.0) << name_ << " " << key << ": entry " << at << " is " << ours.data()[at] << ", torch "
+                          << ref.data()[at];
+    ++compared_;
+  }
+  void ExpectParameterGradients(const ParameterStore<double>& store, const Eigen::VectorXd& grads) {
+    for (const ParameterSpec& s : store.specs()) {
+      Mat g = s.ref.Of(grads.data());
+      Expect("grad:" + s.name, g);
+    }
+  }
+  // Every output and gradient tensor of the block has been compared.
+  void ExpectAllCompared() const {
+    for (const auto& [k, v] : b_.at("tensors").items()) {
+      EXPECT_TRUE(used_.count(k)) << name_ << ": tensor " << k << " was not used";
+    }
+  }
+  int compared() const { return compared_; }
+
+ private:
+  std::string name_;
+  const nlohmann::json& b_;
+  std::set<std::string> used_;
+  int compared_ = 0;
+};
+
+TEST(TorchReference, Format) {
+  EXPECT_EQ(Fixture().at("format"), "wts-torch-reference-1");
+  EXPECT_TRUE(Fixture().at("blocks").contains("set_abstraction"));
+  EXPECT_TRUE(Fixture().at("blocks").contains("hetero_gatv2"));
+  EXPECT_TRUE(Fixture().at("blocks").contains("attention_pooling"));
+}
+
+TEST(TorchReference, SetAbstraction) {
+  Block b("set_abstraction");
+  const auto& cfg = b.config();
+  const std::vector<int> mlp = cfg.at("mlp").get<std::vector<int>>();
+  ParameterStore<double> store;
+  const SetAbstractionParams sa = RegisterSetAbstraction(store, cfg.at("prefix").get<std::string>(), mlp[0] - 3,
+                                                         std::vector<int>(mlp.begin() + 1, mlp.end()),
+                                                         cfg.at("r").get<double>(), cfg.at("K").get<int>());
+  b.LoadParameters(store);
+  const Pts pos = b.GetPts("input:pos");
+  const Mat feat = b.Get("input:feat");
+  SetAbstractionCache<double> cache;
+  SetAbstractionForward(store.data(), sa, pos, &feat, cfg.at("M").get<int>(), cache);
+  b.Expect("output:centroid_index", cache.centroid_index.cast<double>());
+  b.Expect("output:centroid_pos", cache.centroid_pos);
+  b.Expect("output:out", cache.out);
+  const Mat up = b.Get("upstream:out");
+  Eigen::VectorXd grads = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(store.size()));
+  Mat dfeat = Mat::Zero(feat.rows(), feat.cols());
+  SetAbstractionBackward(store.data(), sa, cache, up, grads.data(), &dfeat);
+  b.ExpectParameterGradients(store, grads);
+  b.Expect("grad_input:feat", dfeat);
+  b.ExpectAllCompared();
+}
+
+TEST(TorchReference, HeteroGatV2) {
+  Block b("hetero_gatv2");
+  const auto& cfg = b.config();
+  std::array<int, 3> in1{}, in2{};
+  for (int t = 0; t < 3; ++t) {
+    in1[t] = cfg.at("gat1").at("in").at(kNodeTypeNames[t]).get<int>();
+    in2[t] = cfg.at("gat2").at("in").at(kNodeTypeNames[t]).get<int>();
+  }
+  const int C1 = cfg.at("gat1").at("out").get<int>(), C2 = cfg.at("gat2").at("out").get<int>();
+  ParameterStore<double> store;
+  const HeteroGatParams gat1 = RegisterHeteroGat(store, "gat1", in1, C1);
+  const HeteroGatParams gat2 = RegisterHeteroGat(store, "gat2", in2, C2);
+  b.LoadParameters(store);
+  std::array<Mat, 3> x;
+  std::array<Pts, 3> pos;
+  HeteroGraphInput<double> g1;
+  for (int t = 0; t < 3; ++t) {
+    x[t] = b.Get(std::string("input:x_") + kNodeTypeNames[t]);
+    pos[t] = b.GetPts(std::string("input:pos_") + kNodeTypeNames[t]);
+    g1.x[t] = &x[t];
+    g1.pos[t] = &pos[t];
+  }
+  HeteroGatCache<double> c1, c2;
+  HeteroGatForward(store.data(), gat1, g1, c1);
+  std::array<Mat, 3> h;  // ReLU(gat1)
+  HeteroGraphInput<double> g2;
+  for (int t = 0; t < 3; ++t) {
+    h[t] = c1.out[t].cwiseMax(0.0);
+    g2.x[t] = &h[t];
+    g2.pos[t] = &pos[t];
+  }
+  HeteroGatForward(store.data(), gat2, g2, c2);
+  std::array<Mat, 3> up;
+  for (int t = 0; t < 3; ++t) {
+    b.Expect(std::string("output:out_") + kNodeTypeNames[t], c2.out[t]);
+    up[t] = b.Get(std::string("upstream:out_") + kNodeTypeNames[t]);
+  }
+  Eigen::VectorXd grads = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(store.size()));
+  std::array<Mat, 3> dh, dx;
+  std::array<Pts, 3> dpos;
+  for (int t = 0; t < 3; ++t) {
+    dh[t].setZero(h[t].rows(), h[t].cols());
+    dx[t].setZero(x[t].rows(), x[t].cols());
+    dpos[t].setZero(pos[t].rows(), 3);
+  }
+  HeteroGatBackward(store.data(), gat2, g2, c2, up, grads.data(), {&dh[0], &dh[1], &dh[2]},
+                    {&dpos[0], &dpos[1], &dpos[2]});
+  for (int t = 0; t < 3; ++t) dh[t] = (c1.out[t].array() > 0).select(dh[t].array(), 0.0);  // ReLU'
+  HeteroGatBackward(store.data(), gat1, g1, c1, dh, grads.data(), {&dx[0], &dx[1], &dx[2]},
+                    {&dpos[0], &dpos[1], &dpos[2]});
+  b.ExpectParameterGradients(store, grads);
+  for (int t = 0; t < 3; ++t) {
+    const std::string n = kNodeTypeNames[t];
+    if (b.Has("grad_input:x_" + n)) b.Expect("grad_input:x_" + n, dx[t]);
+    b.Expect("grad_input:pos_" + n, dpos[t]);
+  }
+  b.ExpectAllCompared();
+}
+
+TEST(TorchReference, AttentionPoolingAndHead) {
+  Block b("attention_pooling");
+  const auto& cfg = b.config();
+  const int C = cfg.at("C").get<int>();
+  ParameterStore<double> store;
+  const AttentionPoolingParams pool = RegisterAttentionPooling(store, "pool", C, C);
+  const LinearParams head = RegisterLinear(store, "head", C, 1);
+  b.LoadParameters(store);
+  std::array<Mat, 3> x;
+  for (int t = 0; t < 3; ++t) x[t] = b.Get(std::string("input:x_") + kNodeTypeNames[t]);
+  const std::array<const Mat*, 3> xp = {&x[0], &x[1], &x[2]};
+  AttentionPoolingCache<double> cache;
+  AttentionPoolingForward(store.data(), pool, xp, cache);
+  const double* P = store.data();
+  const double logit = head.weight.Of(P).row(0).dot(cache.r) + head.bias.Vec(P)[0];
+  double dlogit = 0;
+  const double loss = BceWithLogits(logit, cfg.at("label").get<double>(), cfg.at("pos_weight").get<double>(), &dlogit);
+  b.Expect("output:pooled", cache.r);
+  b.Expect("output:logit", Mat::Constant(1, 1, logit));
+  b.Expect("output:loss", Mat::Constant(1, 1, loss));
+  Eigen::VectorXd grads = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(store.size()));
+  head.weight.Of(grads.data()).row(0) += dlogit * cache.r.transpose();  // d logit / d w_h = r
+  head.bias.Vec(grads.data())[0] += dlogit;
+  const Eigen::VectorXd dr = dlogit * head.weight.Of(P).row(0).transpose();
+  std::array<Mat, 3> dx;
+  AttentionPoolingBackward(store.data(), pool, xp, cache, dr, grads.data(), {&dx[0], &dx[1], &dx[2]});
+  b.ExpectParameterGradients(store, grads);
+  for (int t = 0; t < 3; ++t) b.Expect(std::string("grad_input:x_") + kNodeTypeNames[t], dx[t]);
+  b.ExpectAllCompared();
+}
+
+}  // namespace
+}  // namespace wts::learning
