@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """PyTorch peer of the `graph` affordance model (docs/network.md), for bench/bench_learning.cpp.
 
-    /usr/bin/python3 bench/torch_graph_bench.py [--threads 1] [--preset paper] [--reps 50] [--scene FILE]
-                                                [--no-check]
+    /usr/bin/python3 bench/torch_graph_bench.py [--threads 1] [--preset paper] [--reps 50] [--warmup 5]
+        [--scene FILE] [--sub-batch 4] [--allocator tuned|glibc] [--no-check]
 
 Plain PyTorch (no PyG), float32, as efficient as eager PyTorch reasonably gets: dense batched tensors per
 relation (every relation is fully connected, so a relation is a (B, D, S, G) broadcast, never a loop over
@@ -16,7 +16,7 @@ posix_memalign path (torch's CPU allocator) does not reuse a just-freed chunk of
 every large tensor is fresh memory and eager PyTorch spends most of its time in page faults. Unless
 --allocator glibc, the script re-executes itself with MALLOC_MMAP_THRESHOLD_=32 MiB,
 MALLOC_TRIM_THRESHOLD_=16 GiB and MALLOC_TOP_PAD_=1 GiB, so that freed memory stays in the heap and is
-reused (about 2x faster here); the training batch is also run in sub-batches (--sub-batch, default 4
+reused (about 2.5x less CPU time per training step here); the training batch is also run in sub-batches (--sub-batch, default 4
 configurations) so that the largest tensor, (B, 64, 64, 256) float32, stays under the 32 MiB mmap limit.
 The BLAS is whatever Debian's torch is linked to (ATLAS on this machine; reported in the output).
 
@@ -43,7 +43,8 @@ formulas are in synthetic_scene and synthetic_keypoints below), for scene s = 0.
 
 Before timing, unless --no-check, the float64 version of this model is checked on a small scene against
 the straightforward reference blocks of tests/learning/make_torch_reference.py (the fixture generator):
-cached deployment logit and d logit / d K, and the training path's logits and one parameter gradient.
+cached deployment logit and d logit / d K for 3 configurations, and, through the training path, the
+gradients of three parameters (an SA weight, a gat1 att, a gat2 lin_edge); it fails above 1e-9.
 """
 
 import argparse
