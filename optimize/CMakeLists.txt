@@ -7,7 +7,8 @@ set(WTS_OPTIMIZE_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/start_solver.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/ipopt_solver.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/ceres_solver.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/multi_start.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/multi_start.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/synthetic_objectives.cpp)
 add_library(wts_optimize ${WTS_OPTIMIZE_SOURCES})
 add_library(wts::optimize ALIAS wts_optimize)
 target_include_directories(wts_optimize PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

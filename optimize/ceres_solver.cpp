@@ -103,6 +103,14 @@ StartResult CeresStartSolver::Solve(const StartProblem& problem, const Eigen::Ve
   }
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_QR;
+  // Levenberg damping (J^T J + mu I), not Marquardt's mu diag(J^T J), and no Jacobi column scaling: the
+  // objective is ONE residual, so J^T J has rank 1 away from active penalties, and Marquardt's diagonal
+  // then turns the step into delta_i ~ 1/J_i (each joint moved in inverse proportion to its gradient),
+  // which stalled on the toy quadratic (cost 29 -> 24 in 30 iterations). With I the step is along the
+  // gradient with the Gauss-Newton length r0 / |J0|: the quadratic is solved in one step.
+  solver_options.jacobi_scaling = false;
+  solver_options.min_lm_diagonal = 1.0;
+  solver_options.max_lm_diagonal = 1.0;
   solver_options.num_threads = 1;
   solver_options.logging_type = ceres::SILENT;
   solver_options.minimizer_progress_to_stdout = false;

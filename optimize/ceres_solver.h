@@ -16,9 +16,10 @@
 namespace wts {
 
 struct CeresStartOptions {
-  int max_iterations = 200;       // Levenberg-Marquardt iterations, summed over the penalty rounds
+  int max_iterations = 500;       // Levenberg-Marquardt iterations, summed over the penalty rounds
   double max_time_s = 0.5;        // wall-clock cap over all rounds
-  double initial_weight = 1e2;    // w of the first round (residual units: m or rad)
+  double initial_weight = 1e4;    // w of the first round (residual units: m or rad): 1 cm costs 0.5, like
+                                  //  the objective; 1e2 first let the arm sink in and end in a worse optimum
   double weight_factor = 10.0;    // w *= this after a round that leaves a violation
   double max_weight = 1e8;        // last round's w
   double function_tolerance = 1e-10;   // Ceres' convergence tests (per round)

@@ -200,6 +200,7 @@ bool IpoptStartOptions::IsValid(std::string* why) const {
   if (!(acceptable_tolerance >= tolerance)) return fail("acceptable_tolerance must be >= tolerance");
   if (lbfgs_history < 1) return fail("lbfgs_history must be >= 1");
   if (!(constraint_tolerance > 0)) return fail("constraint_tolerance must be > 0");
+  if (print_level < 0 || print_level > 12) return fail("print_level must be in [0, 12]");
   return true;
 }
 
@@ -208,7 +209,7 @@ IpoptStartSolver::IpoptStartSolver(const IpoptStartOptions& options) : options_(
   if (!options_.IsValid(&why)) throw InputError("ipopt options: " + why);
   impl_->app = IpoptApplicationFactory();
   Ipopt::OptionsList& o = *impl_->app->Options();
-  o.SetIntegerValue("print_level", 0);
+  o.SetIntegerValue("print_level", options_.print_level);
   o.SetStringValue("sb", "yes");  // no banner
   o.SetStringValue("hessian_approximation", "limited-memory");
   o.SetIntegerValue("limited_memory_max_history", options_.lbfgs_history);
@@ -218,7 +219,7 @@ IpoptStartSolver::IpoptStartSolver(const IpoptStartOptions& options) : options_(
   o.SetNumericValue("acceptable_tol", options_.acceptable_tolerance);
   o.SetNumericValue("constr_viol_tol", options_.constraint_tolerance);
   o.SetNumericValue("acceptable_constr_viol_tol", options_.constraint_tolerance);
-  o.SetStringValue("mu_strategy", "adaptive");
+  o.SetStringValue("mu_strategy", "monotone");  // adaptive mu stalled on the flat toy problems (docs/optimize.md)
   o.SetIntegerValue("mumps_mem_percent", 5);  // MUMPS' default 1000 % workspace costs page faults here
   const Ipopt::ApplicationReturnStatus status = impl_->app->Initialize();
   if (status != Ipopt::Solve_Succeeded)

@@ -20,6 +20,7 @@ struct IpoptStartOptions {
   // Constraint violation Ipopt accepts at convergence (constr_viol_tol); the problem's
   // feasibility_tolerance decides feasible/infeasible afterwards.
   double constraint_tolerance = 1e-5;
+  int print_level = 0;             // Ipopt's own log to stdout (0 = silent; 5 = per-iteration table, debugging)
   bool IsValid(std::string* why) const;
 };
 

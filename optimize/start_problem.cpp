@@ -65,7 +65,9 @@ StartProblemData::StartProblemData(const StartProblem& problem)
       c(problem.num_constraints()),
       dc_dq(problem.num_constraints(), problem.nq()),
       score_grad(problem.nq()),
-      softmin_weights(problem.spheres().links.size()),
+      sphere_distance(problem.spheres().spheres.size(), problem.cuboids().size()),
+      sphere_gradient(3, problem.spheres().spheres.size() * problem.cuboids().size()),
+      sphere_weight(problem.spheres().spheres.size(), problem.cuboids().size()),
       q(problem.nq()) {
   const int pairs = static_cast<int>(problem.spheres().links.size() * problem.cuboids().size());
   clearance.g.resize(pairs);
@@ -139,10 +141,10 @@ void StartProblem::EvaluateConstraints(const Eigen::VectorXd& q, bool with_jacob
   const int n_links = static_cast<int>(spheres_.links.size());
   const int n_cuboids = static_cast<int>(cuboids_.size());
   int row = 0;
-  if (n_cuboids > 0) {
+  if (n_cuboids > 0 && options_.aggregation == ClearanceAggregation::PerPair) {
     ComputeClearance(*model_, data->robot, spheres_, cuboids_, with_jacobian, &data->clearance, &data->jacobian);
     const Eigen::VectorXd& g = data->clearance.g;  // (n_links * n_cuboids), entry k * n_cuboids + j
-    if (options_.aggregation == ClearanceAggregation::PerPair) {
+    {
       for (int k = 0; k < n_links; ++k) {
         for (int j = 0; j < n_cuboids; ++j, ++row) {
           const int pair = k * n_cuboids + j;
@@ -150,24 +152,47 @@ void StartProblem::EvaluateConstraints(const Eigen::VectorXd& q, bool with_jacob
           if (with_jacobian) data->dc_dq.row(row) = data->clearance.dg_dq.row(pair);  // dc/dq = dg/dq
         }
       }
-    } else {
-      // softmin_k g_k = m - tau log sum_k exp(-(g_k - m) / tau), m = min_k g_k (stable form);
-      // d softmin / d g_k = w_k = exp(-(g_k - m) / tau) / sum (softmax weights of -g / tau), so
-      // d c_j / dq = sum_k w_k dg_kj/dq.
-      const double tau = options_.softmin_temperature;
-      for (int j = 0; j < n_cuboids; ++j, ++row) {
-        double m = std::numeric_limits<double>::infinity();
-        for (int k = 0; k < n_links; ++k) m = std::min(m, g[k * n_cuboids + j]);
-        double sum = 0.0;
-        for (int k = 0; k < n_links; ++k) {
-          data->softmin_weights[k] = std::exp(-(g[k * n_cuboids + j] - m) / tau);
-          sum += data->softmin_weights[k];
+    }
+  }
+  if (n_cuboids > 0 && options_.aggregation == ClearanceAggregation::PerCuboidSoftMin) {
+    // Over every sphere s of every moving link: d_sj = SDF_j(c_s(q)) - r_s, then per cuboid j
+    //   softmin_s d_sj = m - tau log sum_s exp(-(d_sj - m) / tau),  m = min_s d_sj (stable form);
+    //   d softmin / d d_sj = w_sj = exp(-(d_sj - m) / tau) / sum (softmax weights of -d / tau);
+    //   d d_sj / dq = grad SDF_j(c_s)^T J_p(c_s)   (J_p: linear rows of the sphere centre's point Jacobian),
+    // so d c_j / dq = sum_s w_sj grad SDF_j(c_s)^T J_p(c_s). Smooth wherever the spheres are outside the
+    // cuboids (the box SDF is C1 outside), unlike a hard min whose minimiser switches.
+    const std::vector<LinkSphere>& spheres = spheres_.spheres;
+    const int n_spheres = static_cast<int>(spheres.size());
+    const double tau = options_.softmin_temperature;
+    Eigen::MatrixXd& d = data->sphere_distance;     // (n_spheres, n_cuboids)
+    Eigen::Matrix3Xd& grad = data->sphere_gradient;  // (3, n_spheres * n_cuboids), column s * n_cuboids + j
+    Vec3 gradient;
+    for (int s = 0; s < n_spheres; ++s) {
+      const Vec3 c_W = data->robot.X_WL[spheres[s].link] * spheres[s].centre_L;
+      for (int j = 0; j < n_cuboids; ++j) {
+        d(s, j) = CuboidSignedDistance(cuboids_[j], c_W, &gradient) - spheres[s].radius;
+        grad.col(s * n_cuboids + j) = gradient;
+      }
+    }
+    Eigen::MatrixXd& w = data->sphere_weight;        // (n_spheres, n_cuboids) normalised softmin weights
+    for (int j = 0; j < n_cuboids; ++j, ++row) {
+      const double m = d.col(j).minCoeff();
+      w.col(j) = (-(d.col(j).array() - m) / tau).exp();
+      const double sum = w.col(j).sum();
+      w.col(j) /= sum;
+      data->c[row] = m - tau * std::log(sum) - options_.clearance_margin;
+    }
+    if (with_jacobian) {
+      const int first = row - n_cuboids;
+      data->dc_dq.middleRows(first, n_cuboids).setZero();
+      for (int s = 0; s < n_spheres; ++s) {
+        if (w.row(s).maxCoeff() == 0.0) continue;  // underflowed for every cuboid (d_sj - m > ~745 tau)
+        PointJacobian(*model_, data->robot, spheres[s].link, spheres[s].centre_L, &data->jacobian);
+        for (int j = 0; j < n_cuboids; ++j) {
+          if (w(s, j) == 0.0) continue;
+          data->dc_dq.row(first + j).noalias() +=
+              w(s, j) * (grad.col(s * n_cuboids + j).transpose() * data->jacobian.topRows<3>());
         }
-        data->c[row] = m - tau * std::log(sum) - options_.clearance_margin;
-        if (!with_jacobian) continue;
-        data->dc_dq.row(row).setZero();
-        for (int k = 0; k < n_links; ++k)
-          data->dc_dq.row(row) += (data->softmin_weights[k] / sum) * data->clearance.dg_dq.row(k * n_cuboids + j);
       }
     }
   }

@@ -42,8 +42,10 @@ class StartObjective {
 // How the link-cuboid clearances become constraints (see docs/optimize.md for the measurements).
 enum class ClearanceAggregation {
   PerPair,           // one constraint per (moving link, cuboid): g_lj - margin >= 0 (exact, ~n_links x more rows)
-  PerCuboidSoftMin,  // one per cuboid: softmin_l(g_lj) - margin >= 0, softmin = -tau log sum_l exp(-g_lj / tau)
-                     //  <= min_l g_lj, so it is conservative (by at most tau log n_links)
+  PerCuboidSoftMin,  // one per cuboid over ALL link spheres s: softmin_s(d_sj) - margin >= 0 with
+                     //  d_sj = SDF_j(c_s) - r_s and softmin = -tau log sum_s exp(-d_sj / tau) <= min_s d_sj:
+                     //  conservative (by at most tau log n_spheres, ~tau log k for k near-equidistant
+                     //  spheres) and smooth outside the cuboids, where a hard min switches spheres
 };
 const char* ToString(ClearanceAggregation aggregation);
 
@@ -86,7 +88,9 @@ struct StartProblemData {
   Eigen::VectorXd c;                                    // (m) constraint values, feasible when >= 0
   Eigen::MatrixXd dc_dq;                                // (m, nq) constraint Jacobian
   Eigen::VectorXd score_grad;                           // (nq) ds/dq
-  Eigen::VectorXd softmin_weights;                      // (n_links) scratch of PerCuboidSoftMin
+  Eigen::MatrixXd sphere_distance;                      // (n_spheres, n_cuboids) PerCuboidSoftMin: d_sj
+  Eigen::Matrix3Xd sphere_gradient;                     // (3, n_spheres * n_cuboids) grad SDF_j at sphere s
+  Eigen::MatrixXd sphere_weight;                        // (n_spheres, n_cuboids) softmin weights
   Eigen::VectorXd q;                                    // (nq) scratch for solver callbacks
 };
 
