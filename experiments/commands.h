@@ -22,6 +22,8 @@ Runner AddPlanCommand(CLI::App& app);
 Runner AddViewsCommand(CLI::App& app);
 Runner AddCollectCommand(CLI::App& app);  // wts collect: training rollouts -> HDF5 dataset
 Runner AddEvalCommand(CLI::App& app);     // wts eval: evaluation episodes -> JSON lines
+Runner AddTrainCommand(CLI::App& app);    // wts train: rollout datasets -> affordance model checkpoint
+Runner AddScoreCommand(CLI::App& app);    // wts score: one configuration in a scene folder -> logit, d logit / d q
 
 // --threads: 0 = every core (std::thread::hardware_concurrency(), at least 1).
 inline int ResolveThreads(int threads) {

@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   runners["views"] = wts::cli::AddViewsCommand(app);
   runners["collect"] = wts::cli::AddCollectCommand(app);
   runners["eval"] = wts::cli::AddEvalCommand(app);
+  runners["train"] = wts::cli::AddTrainCommand(app);
+  runners["score"] = wts::cli::AddScoreCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,200 @@
+// Rollout datasets and scenes -> model inputs (see learning_data.h).
+#include "experiments/learning_data.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "geometry/error.h"
+#include "geometry/point_cloud.h"
+#include "sim/dataset.h"
+#include "sim/episode.h"
+#include "sim/execution.h"
+
+namespace wts::cli {
+
+RobotModel LearningRobot(const std::string& name) {
+  RobotModel model = RobotModel::Shipped(name);  // InputError for an unknown name
+  model.X_WB = Isometry3::Identity();           // FK in the base frame B
+  return model;
+}
+
+learning::MatrixX3<float> WorldToBase(const std::vector<Eigen::Vector3f>& p_W) {
+  const Isometry3 X_BW = RobotBasePose().inverse();
+  const Eigen::Matrix3d R_BW = X_BW.linear();
+  const Eigen::Vector3d p_BW = X_BW.translation();
+  learning::MatrixX3<float> p_B(static_cast<Eigen::Index>(p_W.size()), 3);  // (N, 3)
+  for (size_t i = 0; i < p_W.size(); ++i)
+    p_B.row(static_cast<Eigen::Index>(i)) = (R_BW * p_W[i].cast<double>() + p_BW).cast<float>().transpose();
+  return p_B;
+}
+
+template <typename T>
+learning::RobotInput<T> MakeRobotInput(const RobotModel& model_B, RobotData* data, const Eigen::VectorXd& q) {
+  model_B.CheckConfiguration(q);  // InputError("expected 7 joint values, got 6") / non-finite
+  ForwardKinematics(model_B, data, q);
+  learning::RobotInput<T> in;
+  in.q = q.cast<T>();                                              // (nq)
+  in.keypoints = data->keypoints_W.transpose().template cast<T>();  // (R_all, 3), W = B here
+  return in;
+}
+template learning::RobotInput<float> MakeRobotInput<float>(const RobotModel&, RobotData*, const Eigen::VectorXd&);
+template learning::RobotInput<double> MakeRobotInput<double>(const RobotModel&, RobotData*, const Eigen::VectorXd&);
+
+std::vector<int> GripperKeypointIndices(const RobotModel& model) {
+  std::vector<int> indices;
+  const std::vector<KeyPoint>& all = model.keypoints();
+  for (const KeyPoint& g : model.GripperKeypoints())
+    for (size_t k = 0; k < all.size(); ++k)
+      if (all[k].link == g.link && all[k].p_L == g.p_L) indices.push_back(static_cast<int>(k));
+  std::sort(indices.begin(), indices.end());
+  indices.erase(std::unique(indices.begin(), indices.end()), indices.end());
+  if (indices.empty()) throw InputError(model.source() + ": the robot has no gripper key points (graph-eef)");
+  return indices;
+}
+
+namespace {
+std::string Hex(uint64_t x) {
+  char buf[19];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
+  return buf;
+}
+}  // namespace
+
+nlohmann::json LearningData::ToJson() const {
+  nlohmann::json datasets = nlohmann::json::array();
+  for (size_t i = 0; i < files.size(); ++i) datasets.push_back({{"file", files[i]}, {"fingerprint", Hex(fingerprints[i])}});
+  return {{"skill", skill},
+          {"robot", robot},
+          {"nq", nq},
+          {"num_keypoints", num_keypoints},
+          {"datasets", datasets},
+          {"scenes", scenes.size()},
+          {"samples", samples},
+          {"positives", positives},
+          {"skipped_scenes", skipped_scenes},
+          {"skipped_samples", skipped_samples}};
+}
+
+LearningData LoadLearningData(const std::vector<std::string>& files, const std::string& skill) {
+  if (files.empty()) throw InputError("--data: expected at least one dataset file");
+  LearningData data;
+  data.skill = skill;
+  RobotModel model_B;
+  std::unique_ptr<RobotData> robot_data;
+  for (const std::string& file : files) {
+    const DatasetReader reader(file);  // InputError: missing, not HDF5, wrong format, unfinished, truncated
+    const DatasetHeader& h = reader.header();
+    if (data.skill.empty()) data.skill = h.skill;
+    if (h.skill != data.skill)
+      throw InputError(file + ": a " + h.skill + " dataset, expected " + data.skill +
+                       (skill.empty() ? " (skills mixed across --data files)" : " (--skill)"));
+    if (data.robot.empty()) {
+      data.robot = h.robot;
+      model_B = LearningRobot(h.robot);
+      robot_data = std::make_unique<RobotData>(model_B);
+      data.nq = model_B.nq();
+      data.num_keypoints = static_cast<int>(model_B.keypoints().size());
+    } else if (h.robot != data.robot) {
+      throw InputError(file + ": robot " + h.robot + ", but " + files.front() + " has " + data.robot +
+                       " (robots mixed across --data files)");
+    }
+    if (h.nq != data.nq)
+      throw InputError(file + ": nq " + std::to_string(h.nq) + ", but robot " + data.robot + " has " +
+                       std::to_string(data.nq) + " joints");
+    if (reader.NumScenes() == 0) throw InputError(file + ": the dataset has no scenes");
+    for (int i = 0; i < reader.NumScenes(); ++i) {
+      const SceneRecord record = reader.ReadScene(i);  // validated: shapes, finite values, labels
+      const std::string name = file + ":" + SceneGroupPath(i);
+      auto finite = [&](const std::vector<Eigen::Vector3f>& points, const char* what) {
+        for (size_t k = 0; k < points.size(); ++k)
+          if (!points[k].allFinite())
+            throw InputError(name + "/" + what + ": non-finite value in point " + std::to_string(k));
+      };
+      finite(record.target_points, "target_points");
+      finite(record.obstacle_points, "obstacle_points");
+      if (record.target_points.empty()) {
+        ++data.skipped_scenes;
+        data.skipped_samples += static_cast<long>(record.samples.size());
+        continue;
+      }
+      if (record.samples.empty()) continue;  // nothing to learn from (counted nowhere: no samples)
+      learning::TrainScene scene;
+      scene.name = name;
+      scene.clouds.target = WorldToBase(record.target_points);
+      scene.clouds.obstacle = WorldToBase(record.obstacle_points);
+      scene.robots.reserve(record.samples.size());
+      scene.labels.reserve(record.samples.size());
+      for (size_t s = 0; s < record.samples.size(); ++s) {
+        try {
+          scene.robots.push_back(MakeRobotInput<float>(model_B, robot_data.get(), record.samples[s].q));
+        } catch (const InputError& e) {
+          throw InputError(name + "/q: row " + std::to_string(s) + ": " + e.what());
+        }
+        scene.labels.push_back(static_cast<float>(record.samples[s].label));
+        data.positives += record.samples[s].label == 1;
+      }
+      data.samples += static_cast<long>(record.samples.size());
+      data.scenes.push_back(std::move(scene));
+    }
+    data.files.push_back(file);
+    data.fingerprints.push_back(DatasetFingerprint(file));
+  }
+  if (data.samples == 0)
+    throw InputError("--data: no samples in scenes with target points (" + std::to_string(data.skipped_scenes) +
+                     " scenes skipped without target points)");
+  return data;
+}
+
+learning::SceneClouds<float> ObserveSceneClouds(const Scene& scene, const std::string& robot, uint64_t key) {
+  RobotModel model = RobotModel::Shipped(robot);
+  model.X_WB = RobotBasePose();  // as in every episode (sim/episode.h)
+  const EpisodeOptions options = DefaultEpisodeOptions(scene.spec.type, scene.spec.task);
+  // As CollectScene / RunEpisode: for place the fingers hold the default object (TaskModel in episode.cpp).
+  if (scene.spec.task == Task::Place) model.SetFingerOpening(std::min(DefaultHeld().width, model.max_finger_opening()));
+  const TrueWorld world(scene);
+  const InitialObservation init = ObserveScene(model, world, options, false, key);
+  if (!init.ok) throw InputError("the scene's target is not visible from the head camera (" + init.reason + ")");
+  SegmentedCloud stored;
+  VoxelDownsample(init.observation.cloud, CollectOptions{}.dataset_voxel, &stored);
+  std::vector<Eigen::Vector3f> target, obstacle;
+  for (size_t i = 0; i < stored.Size(); ++i) {
+    if (stored.labels[i] == Role::Target) target.push_back(stored.points[i]);
+    if (stored.labels[i] == Role::Obstacle || stored.labels[i] == Role::Structure) obstacle.push_back(stored.points[i]);
+  }
+  if (target.empty()) throw InputError("the scene's target has no points after down-sampling");
+  learning::SceneClouds<float> clouds;
+  clouds.target = WorldToBase(target);
+  clouds.obstacle = WorldToBase(obstacle);
+  return clouds;
+}
+
+template <typename T>
+T ScoreConfiguration(const learning::AffordanceModel<T>& model, const learning::SceneEncoding<T>& encoding,
+                     const RobotModel& model_B, RobotData* data, const Eigen::VectorXd& q, Eigen::VectorXd* dlogit_dq,
+                     learning::Workspace<T>& ws) {
+  const learning::RobotInput<T> robot = MakeRobotInput<T>(model_B, data, q);
+  learning::RobotGradient<T> grad;
+  const T logit = model.Score(encoding, robot, dlogit_dq ? &grad : nullptr, ws);
+  if (dlogit_dq) {
+    ComputeKeypointJacobians(model_B, data);  // (3R, nq), rows 3k..3k+2 = d p_k / d q
+    const int nq = model_B.nq();
+    const Eigen::Index R = robot.keypoints.rows();
+    // Chain rule: d logit / d q = sum_k (d p_k / d q)^T (d logit / d p_k) + the direct d logit / d q.
+    dlogit_dq->setZero(nq);
+    if (grad.dlogit_dq.size() == nq) *dlogit_dq += grad.dlogit_dq.template cast<double>();
+    if (grad.dlogit_dkeypoints.rows() == R)
+      for (Eigen::Index k = 0; k < R; ++k)
+        *dlogit_dq += data->keypoint_jacobians.middleRows(3 * k, 3).transpose() *
+                      grad.dlogit_dkeypoints.row(k).transpose().template cast<double>();
+  }
+  return logit;
+}
+template float ScoreConfiguration<float>(const learning::AffordanceModel<float>&, const learning::SceneEncoding<float>&,
+                                         const RobotModel&, RobotData*, const Eigen::VectorXd&, Eigen::VectorXd*,
+                                         learning::Workspace<float>&);
+template double ScoreConfiguration<double>(const learning::AffordanceModel<double>&,
+                                           const learning::SceneEncoding<double>&, const RobotModel&, RobotData*,
+                                           const Eigen::VectorXd&, Eigen::VectorXd*, learning::Workspace<double>&);
+
+}  // namespace wts::cli

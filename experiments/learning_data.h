@@ -1,0 +1,79 @@
+#pragma once
+// From rollout datasets and scenes to the affordance model's inputs (learning/model.h), for `wts train` and
+// `wts score`.
+//
+// Frames. Datasets store clouds in the world frame W (sim/dataset.h); the model's inputs are in the robot
+// base frame B (learning/model.h). The robot stands at X_WB = RobotBasePose() in every generated scene
+// (collect and eval place it there; it is not stored in the dataset), so p_B = X_WB^-1 p_W. Key points come
+// from geometry's forward kinematics of a model whose X_WB is the identity (LearningRobot), i.e. directly
+// in B. The graph models only see relative positions, but pointnet-cartesian reads the key points
+// themselves: B keeps them the same whatever the table's placement in W.
+//
+// Scenes without target points (the head camera saw no target; CollectScene then stores only facing-away
+// negatives) are SKIPPED, counted in LearningData::skipped_scenes / skipped_samples and reported by the
+// caller: the model needs N_t >= 1 and such a scene says nothing about where to start.
+//
+// Errors: InputError, one line naming the file and what is wrong (another skill than expected, skills or
+// robots mixed across files, an unknown robot, no scenes / no samples, a non-finite point, a truncated or
+// unfinished file via DatasetReader).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "geometry/kinematics.h"
+#include "geometry/robot_model.h"
+#include "geometry/scene.h"
+#include "learning/model.h"
+#include "learning/trainer.h"
+
+namespace wts::cli {
+
+// RobotModel::Shipped(name) with X_WB = identity: FK results are in the base frame B. Throws InputError for
+// an unknown name.
+RobotModel LearningRobot(const std::string& name);
+
+// p_B = X_WB^-1 p_W for X_WB = RobotBasePose(); (N, 3).
+learning::MatrixX3<float> WorldToBase(const std::vector<Eigen::Vector3f>& p_W);
+
+// q and the key points of q (R_all, 3) in B (model.X_WB must be the identity; data is scratch). Throws
+// InputError for a q of the wrong length or with a non-finite value.
+template <typename T>
+learning::RobotInput<T> MakeRobotInput(const RobotModel& model_B, RobotData* data, const Eigen::VectorXd& q);
+
+// Indices into model.keypoints() of the gripper's key points (RobotModel::GripperKeypoints()), for graph-eef.
+std::vector<int> GripperKeypointIndices(const RobotModel& model);
+
+struct LearningData {
+  std::string skill, robot;
+  int nq = 0;
+  int num_keypoints = 0;
+  std::vector<std::string> files;
+  std::vector<uint64_t> fingerprints;   // DatasetFingerprint of each file
+  std::vector<learning::TrainScene> scenes;
+  long samples = 0, positives = 0;      // over the kept scenes
+  int skipped_scenes = 0;               // without target points (see above)
+  long skipped_samples = 0;
+  nlohmann::json ToJson() const;        // files, fingerprints (16 hex digits), counts (not the scenes)
+};
+
+// Reads every scene of every file (in order: file, then scene index). `skill` must match every file's
+// header skill ("" = take the first file's, the others must agree).
+LearningData LoadLearningData(const std::vector<std::string>& files, const std::string& skill);
+
+// The model's clouds for a scene observed exactly as at the start of an episode (sim/episode.h ObserveScene
+// with DefaultEpisodeOptions(env, task): head + wrist views, kinect noise, segmentation distortion), voxel
+// down-sampled like a dataset (CollectOptions::dataset_voxel), target = target points, obstacle = obstacle +
+// structure points, in B. `key` seeds the noise and the wrist view. Throws InputError if no target is seen.
+learning::SceneClouds<float> ObserveSceneClouds(const Scene& scene, const std::string& robot, uint64_t key);
+
+// logit(q) for an encoded scene and d logit / d q = J_K(q)^T d logit / d K + the direct q term, with
+// J_K the key point Jacobians (geometry/kinematics.h). model_B.X_WB must be the identity.
+template <typename T>
+T ScoreConfiguration(const learning::AffordanceModel<T>& model, const learning::SceneEncoding<T>& encoding,
+                     const RobotModel& model_B, RobotData* data, const Eigen::VectorXd& q, Eigen::VectorXd* dlogit_dq,
+                     learning::Workspace<T>& ws);
+
+}  // namespace wts::cli

@@ -1,0 +1,159 @@
+// wts score --model M.wtsm --scene DIR --q q0,...,q6 [--q ... --seed S --double]
+// Scores start configurations in a scene written by `wts scene`: the scene is observed exactly as at the
+// start of an episode (head + wrist cameras, the paper's noise and segmentation distortion; sim/episode.h
+// ObserveScene with DefaultEpisodeOptions of the scene's env and task, noise keyed by --seed, default the
+// scene's seed), down-sampled like a training dataset, encoded once, and every --q scored (--q may be
+// repeated; write --q=-0.3,... when the first value is negative).
+// stdout, one line per --q in order: {"logit", "p", "dlogit_dq": [nq], "target_points", "obstacle_points",
+// "robot", "architecture"}, with d logit / d q = J_K(q)^T d logit / d K + the direct q term (geometry's key
+// point Jacobians). --double evaluates the checkpoint's (float32) parameters in double precision.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "experiments/commands.h"
+#include "experiments/learning_data.h"
+#include "geometry/error.h"
+#include "geometry/rng.h"
+#include "learning/model.h"
+
+namespace wts::cli {
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+struct ScoreArgs {
+  std::string model;
+  std::string scene;
+  std::vector<std::string> q;
+  std::string seed;  // empty = the scene's seed
+  bool use_double = false;
+};
+
+constexpr uint64_t kPurposeScoreObserve = 0x5C0BE;
+
+Eigen::VectorXd ParseQ(const std::string& text, int nq) {
+  std::vector<double> values;
+  size_t start = 0;
+  for (;;) {
+    const size_t comma = text.find(',', start);
+    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    double x = 0;
+    try {
+      size_t used = 0;
+      x = std::stod(item, &used);
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw InputError("--q " + text + ": '" + item + "' is not a number");
+    }
+    if (!std::isfinite(x)) throw InputError("--q " + text + ": '" + item + "' is not finite");
+    values.push_back(x);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (static_cast<int>(values.size()) != nq)
+    throw InputError("--q: expected " + std::to_string(nq) + " joint values, got " + std::to_string(values.size()));
+  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+// Encodes the scene once and prints one line per configuration.
+template <typename T>
+void ScoreAll(const learning::AffordanceModel<T>& model, const learning::SceneClouds<T>& clouds,
+              const RobotModel& model_B, const std::vector<Eigen::VectorXd>& qs, const ScoreArgs& a,
+              const std::string& robot) {
+  const std::unique_ptr<learning::Workspace<T>> ws = model.MakeWorkspace();
+  const std::unique_ptr<learning::SceneEncoding<T>> encoding = model.Encode(clouds, *ws);
+  RobotData data(model_B);
+  Eigen::VectorXd dlogit_dq;  // (nq)
+  for (const Eigen::VectorXd& q : qs) {
+    const double logit = ScoreConfiguration<T>(model, *encoding, model_B, &data, q, &dlogit_dq, *ws);
+    if (!std::isfinite(logit) || !dlogit_dq.allFinite())
+      throw std::runtime_error("non-finite logit or gradient from " + a.model);
+    Json j{{"logit", logit}, {"p", 1.0 / (1.0 + std::exp(-logit))}};
+    j["dlogit_dq"] = std::vector<double>(dlogit_dq.data(), dlogit_dq.data() + dlogit_dq.size());
+    j["target_points"] = clouds.target.rows();
+    j["obstacle_points"] = clouds.obstacle.rows();
+    j["robot"] = robot;
+    j["architecture"] = model.config().architecture;
+    std::printf("%s\n", j.dump().c_str());
+  }
+  std::fflush(stdout);
+}
+
+void RunScore(const ScoreArgs& a) {
+  if (!fs::is_regular_file(a.model)) throw InputError("--model " + a.model + ": no such file");
+  const fs::path dir(a.scene);
+  if (!fs::is_directory(dir)) throw InputError("--scene " + a.scene + ": no such folder");
+  nlohmann::json header;
+  std::unique_ptr<learning::AffordanceModel<float>> model;
+  try {
+    model = learning::LoadCheckpoint(a.model, &header);
+  } catch (const std::exception& e) {
+    throw InputError(std::string("--model: ") + e.what());
+  }
+  const nlohmann::json& extra = header.contains("extra") ? header["extra"] : header;
+  const std::string robot = extra.is_object() && extra.contains("robot") && extra["robot"].is_string()
+                                ? extra["robot"].get<std::string>()
+                                : std::string("sawyer");
+  const RobotModel model_B = LearningRobot(robot);
+  if (model->config().dof != model_B.nq() ||
+      model->config().num_keypoints != static_cast<int>(model_B.keypoints().size()))
+    throw InputError("--model " + a.model + ": made for " + std::to_string(model->config().dof) + " joints and " +
+                     std::to_string(model->config().num_keypoints) + " key points, robot " + robot + " has " +
+                     std::to_string(model_B.nq()) + " and " + std::to_string(model_B.keypoints().size()));
+  std::vector<Eigen::VectorXd> qs;
+  for (const std::string& text : a.q) qs.push_back(ParseQ(text, model_B.nq()));
+
+  const Scene scene = LoadScene(dir);  // InputError naming scene.json
+  uint64_t seed = scene.seed;
+  if (!a.seed.empty()) {
+    try {
+      size_t used = 0;
+      seed = std::stoull(a.seed, &used);
+      if (used != a.seed.size()) throw std::invalid_argument(a.seed);
+    } catch (const std::exception&) {
+      throw InputError("--seed " + a.seed + ": expected a non-negative integer");
+    }
+  }
+  learning::SceneClouds<float> clouds;
+  try {
+    clouds = ObserveSceneClouds(scene, robot, StreamKey({seed, kPurposeScoreObserve}));
+  } catch (const InputError& e) {
+    throw InputError("--scene " + a.scene + ": " + e.what());
+  }
+  if (a.use_double) {
+    const std::unique_ptr<learning::AffordanceModel<double>> model_d = learning::MakeModel<double>(model->config(), 0);
+    model_d->parameters() = model->parameters().cast<double>();
+    learning::SceneClouds<double> clouds_d;
+    clouds_d.target = clouds.target.cast<double>();
+    clouds_d.obstacle = clouds.obstacle.cast<double>();
+    ScoreAll<double>(*model_d, clouds_d, model_B, qs, a, robot);
+  } else {
+    ScoreAll<float>(*model, clouds, model_B, qs, a, robot);
+  }
+}
+
+}  // namespace
+
+Runner AddScoreCommand(CLI::App& app) {
+  auto a = std::make_shared<ScoreArgs>();
+  CLI::App* cmd = app.add_subcommand("score", "score a start configuration in a scene folder (wts scene) with a model");
+  cmd->add_option("--model", a->model, "checkpoint (wts train)")->required();
+  cmd->add_option("--scene", a->scene, "scene folder written by wts scene")->required();
+  cmd->add_option("--q", a->q, "joint values, comma-separated (rad); repeat for more configurations")
+      ->required()
+      ->take_all()
+      ->expected(1)
+      ->allow_extra_args(false);
+  cmd->add_option("--seed", a->seed, "observation noise seed (default: the scene's seed)");
+  cmd->add_flag("--double", a->use_double, "evaluate in double precision (the parameters are float32)");
+  return [a] { RunScore(*a); };
+}
+
+}  // namespace wts::cli

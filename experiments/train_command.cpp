@@ -1,0 +1,178 @@
+// wts train --data A.h5[,B.h5...] --model graph|graph-eef|pointnet-joint|pointnet-cartesian --out M.wtsm
+//           [--preset small|paper --config models/configs/x.yaml --skill grasp|place --epochs E --batch B
+//            --seed S --threads T --lr LR --val-fraction F --pos-weight W]
+// Trains the affordance model on rollout datasets (learning/trainer.h): a validation split by scene, Adam,
+// the best epoch by validation AUC (then loss) written to --out as a checkpoint whose header records the
+// architecture, the preset, the training options, the datasets' fingerprints and the summary.
+// stderr: one line per epoch (and a progress bar on a terminal); stdout: the summary JSON, one line, last.
+// The trained parameters depend only on the flags and the data, not on --threads.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "experiments/commands.h"
+#include "experiments/learning_data.h"
+#include "geometry/error.h"
+#include "learning/model.h"
+#include "learning/trainer.h"
+
+namespace wts::cli {
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+struct TrainArgs {
+  std::vector<std::string> data;
+  std::string skill;  // empty = the datasets' (they must agree)
+  std::string model;
+  std::string preset;  // empty = the config file's (default small)
+  std::string config;
+  int epochs = 10;
+  int batch = 64;
+  uint64_t seed = 0;
+  int threads = 0;
+  double lr = 1e-4;
+  double val_fraction = 0.2;
+  double pos_weight = 0.0;
+  std::string out;
+};
+
+bool KnownArchitecture(const std::string& a) {
+  return a == "graph" || a == "graph-eef" || a == "pointnet-joint" || a == "pointnet-cartesian";
+}
+
+// The architecture: --config (if any), then --model and --preset, then the robot's sizes from the data.
+learning::ModelConfig MakeConfig(const TrainArgs& a, const LearningData& data) {
+  learning::ModelConfig config;
+  if (!a.config.empty()) {
+    if (!fs::is_regular_file(a.config)) throw InputError("--config " + a.config + ": no such file");
+    try {
+      config = learning::ModelConfig::FromYamlFile(a.config);
+    } catch (const InputError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw InputError("--config " + a.config + ": " + e.what());
+    }
+  }
+  config.architecture = a.model;
+  if (!a.preset.empty()) config.preset = a.preset;
+  config.dof = data.nq;
+  config.num_keypoints = data.num_keypoints;
+  config.robot_nodes.clear();
+  if (a.model == "graph-eef") config.robot_nodes = GripperKeypointIndices(LearningRobot(data.robot));
+  return config;
+}
+
+void RunTrain(const TrainArgs& a) {
+  // Flags first: each error names its flag.
+  if (!KnownArchitecture(a.model))
+    throw InputError("--model " + a.model + ": expected graph, graph-eef, pointnet-joint or pointnet-cartesian");
+  if (!a.preset.empty() && a.preset != "small" && a.preset != "paper")
+    throw InputError("--preset " + a.preset + ": expected small or paper");
+  if (!a.skill.empty() && a.skill != "grasp" && a.skill != "place")
+    throw InputError("--skill " + a.skill + ": expected grasp or place");
+  if (a.epochs < 1 || a.epochs > 100000) throw InputError("--epochs " + std::to_string(a.epochs) + ": expected 1..100000");
+  if (a.batch < 1 || a.batch > 1000000) throw InputError("--batch " + std::to_string(a.batch) + ": expected 1..1000000");
+  if (a.threads < 0 || a.threads > 1024)
+    throw InputError("--threads " + std::to_string(a.threads) + ": expected 0 (every core) .. 1024");
+  if (!(a.lr > 0.0 && a.lr < 1.0)) throw InputError("--lr " + std::to_string(a.lr) + ": expected (0, 1)");
+  if (!(a.val_fraction >= 0.0 && a.val_fraction < 1.0))
+    throw InputError("--val-fraction " + std::to_string(a.val_fraction) + ": expected [0, 1)");
+  if (!(a.pos_weight >= 0.0 && std::isfinite(a.pos_weight)))
+    throw InputError("--pos-weight " + std::to_string(a.pos_weight) + ": expected >= 0 (0 = negatives / positives)");
+  if (a.out.empty()) throw InputError("--out: expected a file name");
+  const fs::path out(a.out);
+  if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
+  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent)) throw InputError("--out " + a.out + ": no folder " + parent.string());
+
+  const LearningData data = LoadLearningData(a.data, a.skill);
+  if (data.skipped_scenes > 0)
+    std::fprintf(stderr, "wts train: skipped %d scenes without target points (%ld samples)\n", data.skipped_scenes,
+                 data.skipped_samples);
+  const learning::ModelConfig config = MakeConfig(a, data);
+  std::unique_ptr<learning::AffordanceModel<float>> model;
+  try {
+    model = learning::MakeModel<float>(config, a.seed);
+  } catch (const std::exception& e) {
+    throw InputError(std::string(a.config.empty() ? "model settings" : "--config " + a.config) + ": " + e.what());
+  }
+
+  learning::TrainOptions options;
+  options.epochs = a.epochs;
+  options.batch_size = a.batch;
+  options.seed = a.seed;
+  options.validation_fraction = a.val_fraction;
+  options.pos_weight = a.pos_weight;
+  options.adam.lr = a.lr;
+  options.threads = ResolveThreads(a.threads);
+  options.progress = true;
+  options.checkpoint = a.out;
+  options.checkpoint_extra = {{"robot", data.robot},
+                              {"skill", data.skill},
+                              {"preset", config.preset},
+                              {"model_config", config.ToJson()},
+                              {"data", data.ToJson()}};
+  std::fprintf(stderr, "wts train: %s (%s), %zu parameters, %zu scenes, %ld samples (%ld positive), %d threads\n",
+               config.architecture.c_str(), config.preset.c_str(), static_cast<size_t>(model->parameters().size()),
+               data.scenes.size(), data.samples, data.positives, options.threads);
+  const learning::TrainSummary summary = learning::Train(*model, data.scenes, options);
+
+  const learning::EpochStats* best = summary.best();
+  auto opt = [](const std::optional<double>& x) { return x ? Json(*x) : Json(nullptr); };
+  Json j{{"out", a.out},
+         {"model", config.architecture},
+         {"preset", config.preset},
+         {"skill", data.skill},
+         {"parameters", model->parameters().size()},
+         {"best_epoch", summary.best_epoch},
+         {"epochs", a.epochs},
+         {"val_accuracy", best ? opt(best->val_accuracy) : Json(nullptr)},
+         {"val_auc", best ? opt(best->val_auc) : Json(nullptr)},
+         {"val_loss", best ? opt(best->val_loss) : Json(nullptr)},
+         {"majority_accuracy", summary.majority_accuracy},
+         {"pos_weight", summary.pos_weight},
+         {"train_seconds", summary.train_seconds},
+         {"time_to_best", summary.time_to_best},
+         {"samples", data.samples},
+         {"positives", data.positives},
+         {"scenes", data.scenes.size()},
+         {"train_scenes", summary.train_scenes},
+         {"val_scenes", summary.val_scenes},
+         {"train_samples", summary.train_samples},
+         {"val_samples", summary.val_samples},
+         {"skipped_scenes", data.skipped_scenes},
+         {"threads", options.threads}};
+  std::printf("%s\n", j.dump().c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+Runner AddTrainCommand(CLI::App& app) {
+  auto a = std::make_shared<TrainArgs>();
+  CLI::App* cmd = app.add_subcommand("train", "train the affordance model on rollout datasets -> a checkpoint");
+  cmd->add_option("--data", a->data, "rollout datasets (wts collect), comma-separated")->required()->delimiter(',');
+  cmd->add_option("--model", a->model, "graph | graph-eef | pointnet-joint | pointnet-cartesian")->required();
+  cmd->add_option("--preset", a->preset, "small | paper (default: the --config file's, else small)");
+  cmd->add_option("--config", a->config, "model settings file (YAML, models/configs/*.yaml)");
+  cmd->add_option("--skill", a->skill, "grasp | place: the datasets' skill (default: theirs, which must agree)");
+  cmd->add_option("--epochs", a->epochs, "training epochs")->capture_default_str();
+  cmd->add_option("--batch", a->batch, "samples per batch (whole scenes grouped)")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "initialisation, split and shuffles")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "scenes of a batch in parallel (0 = every core)")->capture_default_str();
+  cmd->add_option("--lr", a->lr, "Adam learning rate (paper: 1e-4, constant)")->capture_default_str();
+  cmd->add_option("--val-fraction", a->val_fraction, "validation scenes (split by scene)")->capture_default_str();
+  cmd->add_option("--pos-weight", a->pos_weight, "BCE weight of positives (0 = negatives / positives of the training split)")
+      ->capture_default_str();
+  cmd->add_option("--out", a->out, "checkpoint file (.wtsm); the best epoch, written atomically")->required();
+  return [a] { RunTrain(*a); };
+}
+
+}  // namespace wts::cli
