@@ -219,10 +219,13 @@ void StartProblem::AddCameraRows(const Eigen::VectorXd& q, bool with_jacobian, i
   // dv/dq = -Jv;  dd/dq = (v/d)^T dv/dq;
   // d(z.v)/dq_i = (w_i x z).v + z.dv_i = w_i.(z x v) - z.Jv_i;
   // d cos/dq = d(z.v)/dq / d - (z.v) / d^2 * dd/dq.
-  const Eigen::RowVectorXd dd = -(v_W / d).transpose() * Jv;          // (1, nq)
-  const Eigen::RowVectorXd dzv = z_W.cross(v_W).transpose() * Jw - z_W.transpose() * Jv;  // (1, nq)
-  data->dc_dq.row(row) = (dzv / d - (zv / (d * d)) * dd) / sin_max_;
-  data->dc_dq.row(row + 1) = dd;
+  // Written straight into the rows (no temporaries): row + 1 holds dd/dq, row the angle's derivative.
+  auto dd = data->dc_dq.row(row + 1);                                   // (1, nq)
+  auto dcos = data->dc_dq.row(row);                                     // (1, nq)
+  dd.noalias() = -(v_W / d).transpose() * Jv;
+  dcos.noalias() = z_W.cross(v_W).transpose() * Jw;                     // d(z.v)/dq, first term
+  dcos.noalias() -= z_W.transpose() * Jv;                               //           second term
+  dcos = (dcos / d - (zv / (d * d)) * dd) / sin_max_;                   // coefficient-wise: no aliasing
   data->dc_dq.row(row + 2) = -dd;
   (void)q;
 }

@@ -27,7 +27,9 @@ double PointGoalObjective::Evaluate(const Eigen::VectorXd& q, Eigen::VectorXd* g
     // s = -|e|^2 - lambda |q - q_home|^2;  ds/dq = -2 e^T de/dq - 2 lambda (q - q_home), de/dq = J_p (the
     // linear rows of the point Jacobian).
     PointJacobian(model_, data_, link_, p_L_, &J_);
-    *grad = -2.0 * J_.topRows<3>().transpose() * e - 2.0 * lambda_ * (q - q_home_);
+    grad->resize(q.size());
+    grad->noalias() = -2.0 * J_.topRows<3>().transpose() * e;  // product straight into grad: no temporary
+    *grad -= 2.0 * lambda_ * (q - q_home_);
   }
   return -e.squaredNorm() - lambda_ * (q - q_home_).squaredNorm();
 }
@@ -47,9 +49,8 @@ double KeypointFieldObjective::Evaluate(const Eigen::VectorXd& q, Eigen::VectorX
   const double wt = w_.target / target_.size();
   const double wo = obstacle_.empty() ? 0.0 : w_.obstacle / obstacle_.size();
   const int nq = model_.nq();
-  const Eigen::VectorXd e = q - q_home_;
-  double s = -w_.posture * e.squaredNorm() / nq;
-  if (grad) *grad = (-2.0 * w_.posture / nq) * e;
+  double s = -w_.posture * (q - q_home_).squaredNorm() / nq;
+  if (grad) *grad = (-2.0 * w_.posture / nq) * (q - q_home_);
   for (int k = 0; k < data_.keypoints_W.cols(); ++k) {
     const Vec3 K = data_.keypoints_W.col(k);
     Vec3 dK = Vec3::Zero();  // ds/dK_k (3)

@@ -1,0 +1,216 @@
+// Start-configuration optimisation: wall time of the 3-start problem (paper eq. 1) on real env-4 / env-6
+// observations, Ipopt vs Ceres, per clearance aggregation. A measurement, not a test.
+//   ./build/<dir>/bench/bench_optimize                         # env 4 and 6, 10 scenes each, field objective
+//   ./build/<dir>/bench/bench_optimize --scenes=20 --objective=graph --verbose
+// Per scene: the noisy segmented observation (head + wrist at an initial view, sim's ObserveScene), the
+// perceived cuboids as obstacles, 3 viewing configurations as starts (the sampler of the training rollouts),
+// and a smooth objective: `field` (KeypointFieldObjective over the observed target and obstacle points, exact
+// gradients) or `graph` (the small graph network with random weights through AffordanceObjective<float>;
+// only when optimize/ is built with wts::learning). Reported per (env, solver, aggregation): median and p90
+// wall time of StartOptimizer::Optimize over the scenes, feasible fraction, mean best score, mean solver
+// iterations per start, the number of constraints, and the cost of one objective / constraint evaluation.
+// Single thread.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "geometry/collision.h"
+#include "geometry/rng.h"
+#include "geometry/scene.h"
+#include "geometry/viewing.h"
+#include "optimize/multi_start.h"
+#include "optimize/synthetic_objectives.h"
+#include "sim/episode.h"
+#ifdef WTS_HAVE_LEARNING
+#include "optimize/affordance_objective.h"
+#endif
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5))];
+}
+
+double Ms(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+std::vector<wts::Vec3> ToVec3(const std::vector<Eigen::Vector3f>& points, size_t max_points) {
+  std::vector<wts::Vec3> out;
+  const size_t stride = std::max<size_t>(1, points.size() / std::max<size_t>(1, max_points));
+  for (size_t i = 0; i < points.size(); i += stride) out.push_back(points[i].cast<double>());
+  return out;
+}
+
+struct SceneCase {
+  int env = 0;
+  std::vector<wts::Cuboid> cuboids;
+  std::vector<Eigen::Vector3f> target, obstacle;  // W
+  wts::Vec3 centroid = wts::Vec3::Zero();
+  std::vector<Eigen::VectorXd> starts;
+};
+
+struct Row {
+  std::vector<double> ms, iterations;
+  int feasible = 0, runs = 0, constraints = 0;
+  double score_sum = 0, eval_objective_us = 0, eval_constraints_us = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int scenes = 10;
+  std::string objective_name = "field";
+  bool verbose = false;
+  std::vector<int> envs = {4, 6};
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--scenes=", 9) == 0) scenes = std::atoi(argv[i] + 9);
+    else if (std::strncmp(argv[i], "--objective=", 12) == 0) objective_name = argv[i] + 12;
+    else if (std::strncmp(argv[i], "--env=", 6) == 0) envs = {std::atoi(argv[i] + 6)};
+    else if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
+    else {
+      std::fprintf(stderr, "bench_optimize: unknown argument %s\n", argv[i]);
+      return 2;
+    }
+  }
+#ifndef WTS_HAVE_LEARNING
+  if (objective_name == "graph") {
+    std::fprintf(stderr, "bench_optimize: --objective=graph needs optimize/ built with wts::learning\n");
+    return 2;
+  }
+#endif
+  if (objective_name != "field" && objective_name != "graph") {
+    std::fprintf(stderr, "bench_optimize: --objective must be field or graph\n");
+    return 2;
+  }
+  wts::RobotModel model = wts::RobotModel::Shipped("sawyer");
+  model.X_WB = wts::RobotBasePose();
+
+  // ---- scenes: observation, cuboids, viewing starts ----
+  std::vector<SceneCase> cases;
+  for (int env : envs) {
+    int made = 0;
+    for (int s = 0; made < scenes && s < 4 * scenes; ++s) {
+      const uint64_t seed = wts::TrainSceneSeed(1, env, wts::Task::Grasp, s);
+      wts::Scene scene;
+      try {
+        scene = wts::GenerateScene(wts::EnvSpec{.type = env}, seed);
+      } catch (const std::exception&) {
+        continue;
+      }
+      const wts::TrueWorld world(scene);
+      const wts::EpisodeOptions eo = wts::DefaultEpisodeOptions(env, wts::Task::Grasp);
+      const wts::InitialObservation init = wts::ObserveScene(model, world, eo, false, wts::StreamKey({seed, 77}));
+      if (!init.ok) continue;
+      SceneCase c;
+      c.env = env;
+      c.cuboids = init.observation.cuboids;
+      c.target = init.observation.cloud.Points(wts::Role::Target);
+      c.obstacle = init.observation.cloud.Points(wts::Role::Obstacle);
+      const auto structure = init.observation.cloud.Points(wts::Role::Structure);
+      c.obstacle.insert(c.obstacle.end(), structure.begin(), structure.end());
+      for (const auto& p : c.target) c.centroid += p.cast<double>();
+      c.centroid /= static_cast<double>(c.target.size());
+      const wts::CollisionWorld perceived = wts::CollisionWorld::FromObservation(c.cuboids, nullptr);
+      wts::RobotCollider collider(model, perceived);
+      wts::ViewingOptions viewing = eo.viewing;
+      viewing.occluders = c.cuboids;
+      wts::Rng rng({seed, 78});
+      c.starts = wts::SampleViewingConfigurations(model, collider, c.target, 3, rng, viewing);
+      if (c.starts.empty()) continue;
+      cases.push_back(std::move(c));
+      ++made;
+    }
+  }
+  std::printf("objective %s, %zu scenes, 3 viewing starts each (fewer if the sampler found fewer), 1 thread\n",
+              objective_name.c_str(), cases.size());
+  std::printf("%-4s %-6s %-19s %5s %10s %9s %9s %8s %10s %8s %8s\n", "env", "solver", "aggregation", "m", "median_ms",
+              "p90_ms", "feasible", "score", "iters/st", "f_us", "c_us");
+
+  const wts::ViewingOptions viewing_defaults = wts::DefaultEpisodeOptions(4, wts::Task::Grasp).viewing;
+  for (int env : envs) {
+    for (const wts::StartSolverType solver : {wts::StartSolverType::Ipopt, wts::StartSolverType::Ceres}) {
+      for (const wts::ClearanceAggregation aggregation :
+           {wts::ClearanceAggregation::PerPair, wts::ClearanceAggregation::PerCuboidSoftMin}) {
+        Row row;
+        for (const SceneCase& c : cases) {
+          if (c.env != env) continue;
+          std::unique_ptr<wts::StartObjective> objective;
+#ifdef WTS_HAVE_LEARNING
+          std::unique_ptr<wts::learning::AffordanceModel<float>> network;
+          std::unique_ptr<wts::learning::Workspace<float>> ws;
+          std::unique_ptr<wts::learning::SceneEncoding<float>> encoding;
+          if (objective_name == "graph") {
+            wts::learning::ModelConfig config;
+            config.dof = model.nq();
+            config.num_keypoints = static_cast<int>(model.keypoints().size());
+            network = wts::learning::MakeModel<float>(config, 7);
+            ws = network->MakeWorkspace();
+            const wts::Isometry3 X_BW = model.X_WB.inverse();  // the network sees the base frame
+            wts::learning::SceneClouds<float> clouds;
+            clouds.target.resize(c.target.size(), 3);
+            for (size_t i = 0; i < c.target.size(); ++i)
+              clouds.target.row(i) = (X_BW * c.target[i].cast<double>()).cast<float>().transpose();
+            clouds.obstacle.resize(c.obstacle.size(), 3);
+            for (size_t i = 0; i < c.obstacle.size(); ++i)
+              clouds.obstacle.row(i) = (X_BW * c.obstacle[i].cast<double>()).cast<float>().transpose();
+            encoding = network->Encode(clouds, *ws);
+            objective = std::make_unique<wts::AffordanceObjective<float>>(model, *network, *encoding);
+          }
+#endif
+          if (!objective) {
+            objective = std::make_unique<wts::KeypointFieldObjective>(model, ToVec3(c.target, 256),
+                                                                      ToVec3(c.obstacle, 1024),
+                                                                      wts::KeypointFieldObjective::Weights{});
+          }
+          wts::StartProblemOptions options = wts::StartProblemOptions::WithViewing(viewing_defaults);
+          options.aggregation = aggregation;
+          const wts::StartProblem problem(model, *objective, c.cuboids, c.centroid, options);
+          row.constraints = std::max(row.constraints, problem.num_constraints());
+          {  // evaluation costs at the first start
+            wts::StartProblemData data(problem);
+            const int reps = 200;
+            auto t0 = Clock::now();
+            for (int k = 0; k < reps; ++k) problem.Score(c.starts[0], true, &data);
+            row.eval_objective_us += Ms(t0) * 1e3 / reps;
+            t0 = Clock::now();
+            for (int k = 0; k < reps; ++k) problem.EvaluateConstraints(c.starts[0], true, &data);
+            row.eval_constraints_us += Ms(t0) * 1e3 / reps;
+          }
+          wts::StartOptimizerOptions so;
+          so.solver = solver;
+          wts::StartOptimizer optimizer(problem, so);
+          wts::StartOptimizerSummary summary;
+          const auto t0 = Clock::now();
+          const wts::StartResult r = optimizer.Optimize(c.starts, &summary);
+          row.ms.push_back(Ms(t0));
+          ++row.runs;
+          if (summary.best >= 0) {
+            ++row.feasible;
+            row.score_sum += r.score;
+          }
+          double iterations = 0;
+          for (const auto& run : summary.runs) iterations += run.iterations;
+          row.iterations.push_back(iterations / std::max<size_t>(1, summary.runs.size()));
+          if (verbose) std::printf("  env %d %s %s: %s\n", env, wts::ToString(solver), wts::ToString(aggregation),
+                                   summary.BriefReport().c_str());
+        }
+        if (row.runs == 0) continue;
+        double it = 0;
+        for (double v : row.iterations) it += v;
+        std::printf("%-4d %-6s %-19s %5d %10.2f %9.2f %8.0f%% %8.3f %10.1f %8.1f %8.1f\n", env, wts::ToString(solver),
+                    wts::ToString(aggregation), row.constraints, Percentile(row.ms, 0.5), Percentile(row.ms, 0.9),
+                    100.0 * row.feasible / row.runs, row.feasible ? row.score_sum / row.feasible : 0.0,
+                    it / row.runs, row.eval_objective_us / row.runs, row.eval_constraints_us / row.runs);
+      }
+    }
+  }
+  return 0;
+}
