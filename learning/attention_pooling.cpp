@@ -49,20 +49,21 @@ void AttentionPoolingBackward(const T* P, const AttentionPoolingParams& p,
       if (dx[t] != nullptr) dx[t]->resize(0, x[t]->cols());
       continue;
     }
-    c.dh.resize(n, p.C);
-    c.dh.noalias() = c.a[t] * dr.transpose();  // (N, 1) (1, C)
-    c.dg.resize(n, 1);
-    c.dg.noalias() = c.h[t] * dr;  // da_n = h_n . dr
-    const T dot = (c.dg.array() * c.a[t].array()).sum();
-    c.dg = (c.a[t].array() * (c.dg.array() - dot)).matrix();
+    MatrixRM<T>& dh = c.dh[t];
+    MatrixRM<T>& dg = c.dg[t];
+    dh.resize(n, p.C);
+    dh.noalias() = c.a[t] * dr.transpose();  // (N, 1) (1, C)
+    dg.resize(n, 1);
+    dg.noalias() = c.h[t] * dr;  // da_n = h_n . dr
+    const T dot = (dg.array() * c.a[t].array()).sum();
+    dg = (c.a[t].array() * (dg.array() - dot)).matrix();
     if (dx[t] != nullptr) {
-      LinearBackward(P, p.theta[t], *x[t], c.dh, G, dx[t]);
-      MatrixRM<T>& tmp = c.dh;  // reuse: (N, C) input gradient through the gate
-      LinearBackward(P, p.gate[t], *x[t], c.dg, G, &tmp);
-      *dx[t] += tmp;
+      LinearBackward(P, p.theta[t], *x[t], dh, G, dx[t]);
+      LinearBackward(P, p.gate[t], *x[t], dg, G, &c.dx_gate[t]);  // (N, C) through the gate
+      *dx[t] += c.dx_gate[t];
     } else {
-      LinearBackward(P, p.theta[t], *x[t], c.dh, G, static_cast<MatrixRM<T>*>(nullptr));
-      LinearBackward(P, p.gate[t], *x[t], c.dg, G, static_cast<MatrixRM<T>*>(nullptr));
+      LinearBackward(P, p.theta[t], *x[t], dh, G, static_cast<MatrixRM<T>*>(nullptr));
+      LinearBackward(P, p.gate[t], *x[t], dg, G, static_cast<MatrixRM<T>*>(nullptr));
     }
   }
 }

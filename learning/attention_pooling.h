@@ -24,7 +24,7 @@ struct AttentionPoolingCache {
   std::array<MatrixRM<T>, kNumNodeTypes> g;  // (N_t, 1) gate logits
   std::array<MatrixRM<T>, kNumNodeTypes> a;  // (N_t, 1) softmax weights
   std::array<MatrixRM<T>, kNumNodeTypes> h;  // (N_t, C_out)
-  MatrixRM<T> dh, dg;                        // backward scratch
+  std::array<MatrixRM<T>, kNumNodeTypes> dh, dg, dx_gate;  // backward scratch, per type (fixed shapes)
   Eigen::Matrix<T, Eigen::Dynamic, 1> r;     // (C_out)
 };
 

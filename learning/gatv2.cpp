@@ -1,6 +1,8 @@
 #include "learning/gatv2.h"
 
 #include <cmath>
+#include <cstddef>
+#include <limits>
 
 namespace wts::learning {
 
@@ -10,6 +12,62 @@ constexpr double kSoftmaxEps = 1e-16;   // PyG softmax denominator guard
 
 template <typename T>
 using RowArray = Eigen::Map<const Eigen::Array<T, 1, Eigen::Dynamic>>;
+
+// The (N_dst x N_src x C) edge loops: plain loops over contiguous rows that the compiler vectorises
+// (-fopenmp-simd for the reductions), cloned for AVX2 with a run-time dispatch where the compiler can
+// (portable: the default clone runs anywhere).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define WTS_EDGE_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define WTS_EDGE_KERNEL
+#endif
+
+// s[j] = sum_c att_c lrelu(a_c + B_jc), j < Ns;  a (C), B (Ns, C) row-major.
+template <typename T>
+WTS_EDGE_KERNEL void ScoreRow(const T* __restrict a, const T* __restrict B, const T* __restrict att, int C, int Ns,
+                              T slope, T* __restrict s) {
+  for (int j = 0; j < Ns; ++j) {
+    const T* __restrict b = B + static_cast<std::ptrdiff_t>(j) * C;
+    T acc = 0;
+#pragma omp simd reduction(+ : acc)
+    for (int c = 0; c < C; ++c) {
+      const T z = a[c] + b[c];
+      acc += att[c] * std::max(z, slope * z);  // lrelu, slope < 1
+    }
+    s[j] = acc;
+  }
+}
+
+// For one destination row i: g_jc = ds_j att_c lrelu'(a_c + B_jc); dA_i += sum_j g_j, dB_j += g_j,
+// d_att += sum_j ds_j lrelu(a + B_j) (when d_att != nullptr).
+template <typename T>
+WTS_EDGE_KERNEL void BackwardRow(const T* __restrict a, const T* __restrict B, const T* __restrict att,
+                                 const T* __restrict ds, int C, int Ns, T slope, T* __restrict dA,
+                                 T* __restrict dB, T* __restrict d_att) {
+  for (int j = 0; j < Ns; ++j) {
+    const T* __restrict b = B + static_cast<std::ptrdiff_t>(j) * C;
+    T* __restrict db = dB + static_cast<std::ptrdiff_t>(j) * C;
+    const T d = ds[j];
+    if (d_att != nullptr) {
+#pragma omp simd
+      for (int c = 0; c < C; ++c) {
+        const T z = a[c] + b[c];
+        const T g = d * att[c] * (slope + (T(1) - slope) * static_cast<T>(z > T(0)));  // lrelu'
+        dA[c] += g;
+        db[c] += g;
+        d_att[c] += d * std::max(z, slope * z);
+      }
+    } else {
+#pragma omp simd
+      for (int c = 0; c < C; ++c) {
+        const T z = a[c] + b[c];
+        const T g = d * att[c] * (slope + (T(1) - slope) * static_cast<T>(z > T(0)));
+        dA[c] += g;
+        db[c] += g;
+      }
+    }
+  }
+}
 }  // namespace
 
 template <typename T>
@@ -60,15 +118,10 @@ void GatAttentionForward(const T* P, const GatParams& p, const MatrixRM<T>& A, c
   const T slope = static_cast<T>(kNegativeSlope);
   alpha.resize(Nd, Ns);
   for (Eigen::Index i = 0; i < Nd; ++i) {
-    const RowArray<T> a(A.row(i).data(), C);
     T* s = alpha.row(i).data();
+    ScoreRow(A.row(i).data(), B.data(), att.data(), static_cast<int>(C), static_cast<int>(Ns), slope, s);
     T m = -std::numeric_limits<T>::infinity();
-    for (Eigen::Index j = 0; j < Ns; ++j) {
-      const RowArray<T> b(B.row(j).data(), C);
-      // s_ij = att . max(z, 0.2 z), z = A_i + B_j  (LeakyReLU with slope < 1)
-      s[j] = (att * (a + b).max(slope * (a + b))).sum();
-      m = std::max(m, s[j]);
-    }
+    for (Eigen::Index j = 0; j < Ns; ++j) m = std::max(m, s[j]);
     T sum = 0;
     for (Eigen::Index j = 0; j < Ns; ++j) {
       s[j] = std::exp(s[j] - m);
@@ -104,22 +157,8 @@ void GatAttentionBackward(const T* P, const GatParams& p, const MatrixRM<T>& A, 
   const bool want_att = G != nullptr;
   if (want_att) sc.d_att.setZero(C);
   for (Eigen::Index i = 0; i < Nd; ++i) {
-    const RowArray<T> a(A.row(i).data(), C);
-    Eigen::Map<Eigen::Array<T, 1, Eigen::Dynamic>> da(dA.row(i).data(), C);
-    const T* ds_row = sc.d_alpha.row(i).data();
-    for (Eigen::Index j = 0; j < Ns; ++j) {
-      const T ds = ds_row[j];
-      const RowArray<T> b(B.row(j).data(), C);
-      Eigen::Map<Eigen::Array<T, 1, Eigen::Dynamic>> db(dB.row(j).data(), C);
-      // d z_c = ds att_c (z_c > 0 ? 1 : 0.2)
-      const auto g = ((a + b) > T(0)).select(ds * att, (ds * slope) * att);
-      da += g;
-      db += g;
-      if (want_att) {
-        Eigen::Map<Eigen::Array<T, 1, Eigen::Dynamic>> dt(sc.d_att.data(), C);
-        dt += ds * (a + b).max(slope * (a + b));
-      }
-    }
+    BackwardRow(A.row(i).data(), B.data(), att.data(), sc.d_alpha.row(i).data(), static_cast<int>(C),
+                static_cast<int>(Ns), slope, dA.row(i).data(), dB.data(), want_att ? sc.d_att.data() : nullptr);
   }
   if (want_att) p.att.Vec(G) += sc.d_att;
 }
@@ -192,8 +231,8 @@ void HeteroGatBackward(const T* P, const HeteroGatParams& p, const HeteroGraphIn
       if (in.x[d]->rows() == 0) continue;
       GatRelationCache<T>& r = c.rel[s][d];
       const GatParams& g = p.rel[s][d];
-      GatAttentionBackward(P, g, r.A, r.B, r.XL, r.alpha, d_out[d], G, r.dA, r.dB, r.dXL, c.scratch);
-      GatSourceBackward(P, g, *in.x[s], *in.pos[s], r.dXL, r.dB, G, dx[s], dpos[s], c.scratch);
+      GatAttentionBackward(P, g, r.A, r.B, r.XL, r.alpha, d_out[d], G, r.dA, r.dB, r.dXL, r.scratch);
+      GatSourceBackward(P, g, *in.x[s], *in.pos[s], r.dXL, r.dB, G, dx[s], dpos[s], r.scratch);
       GatDestinationBackward(P, g, *in.x[d], *in.pos[d], r.dA, G, dx[d], dpos[d]);
     }
   }

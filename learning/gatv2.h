@@ -85,13 +85,13 @@ template <typename T>
 struct GatRelationCache {
   MatrixRM<T> XL, B, A, alpha;  // (Ns, C), (Ns, C), (Nd, C), (Nd, Ns)
   MatrixRM<T> dXL, dB, dA;      // backward
+  GatScratch<T> scratch;        // per relation, so that its shapes never change between calls
 };
 
 template <typename T>
 struct HeteroGatCache {
   std::array<std::array<GatRelationCache<T>, kNumNodeTypes>, kNumNodeTypes> rel;
   std::array<MatrixRM<T>, kNumNodeTypes> out;  // (N_t, C); empty for a type without nodes
-  GatScratch<T> scratch;
 };
 
 template <typename T>

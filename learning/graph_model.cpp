@@ -20,7 +20,6 @@ struct GraphModel<T>::Work : Workspace<T> {
   std::array<MatrixN3<T>, kNumNodeTypes> pos2;      // gat2 positions
   HeteroGatCache<T> gat2;
   AttentionPoolingCache<T> pool;
-  GatScratch<T> scratch;
   // backward
   VectorX<T> dr;
   std::array<MatrixRM<T>, kNumNodeTypes> dx2, dx1;
@@ -188,9 +187,9 @@ void GraphModel<T>::RobotBackward(const GraphEncoding<T>& enc, T dlogit, Work& w
     if (enc.num_nodes(d) == 0) continue;
     GatRelationCache<T>& r = w.rel1[kR][d];
     GatAttentionBackward(P, gat1_.rel[kR][d], enc.rel[kR][d].A, r.B, r.XL, r.alpha, w.dx1[d], Gr, r.dA, r.dB,
-                         r.dXL, w.scratch);
+                         r.dXL, r.scratch);
     GatSourceBackward(P, gat1_.rel[kR][d], xr, pr, r.dXL, r.dB, Gr, static_cast<MatrixRM<T>*>(nullptr),
-                      &w.dpos_robot, w.scratch);
+                      &w.dpos_robot, r.scratch);
     if (acc) {
       w.dA_robot_src[d] += r.dA;
       w.d_out1_static[d] += w.dx1[d];
@@ -200,7 +199,7 @@ void GraphModel<T>::RobotBackward(const GraphEncoding<T>& enc, T dlogit, Work& w
     if (enc.num_nodes(s) == 0) continue;
     GatRelationCache<T>& r = w.rel1[s][kR];
     GatAttentionBackward(P, gat1_.rel[s][kR], r.A, enc.rel[s][kR].B, enc.rel[s][kR].XL, r.alpha, w.dx1[kR], Gr,
-                         r.dA, r.dB, r.dXL, w.scratch);
+                         r.dA, r.dB, r.dXL, r.scratch);
     GatDestinationBackward(P, gat1_.rel[s][kR], xr, pr, r.dA, Gr, static_cast<MatrixRM<T>*>(nullptr),
                            &w.dpos_robot);
     if (acc) {
@@ -211,9 +210,9 @@ void GraphModel<T>::RobotBackward(const GraphEncoding<T>& enc, T dlogit, Work& w
   {
     GatRelationCache<T>& r = w.rel1[kR][kR];
     GatAttentionBackward(P, gat1_.rel[kR][kR], r.A, r.B, r.XL, r.alpha, w.dx1[kR], Gr, r.dA, r.dB, r.dXL,
-                         w.scratch);
+                         r.scratch);
     GatSourceBackward(P, gat1_.rel[kR][kR], xr, pr, r.dXL, r.dB, Gr, static_cast<MatrixRM<T>*>(nullptr),
-                      &w.dpos_robot, w.scratch);
+                      &w.dpos_robot, r.scratch);
     GatDestinationBackward(P, gat1_.rel[kR][kR], xr, pr, r.dA, Gr, static_cast<MatrixRM<T>*>(nullptr),
                            &w.dpos_robot);
   }
@@ -231,7 +230,7 @@ void GraphModel<T>::StaticBackward(const GraphEncoding<T>& enc, Work& w, T* Gr) 
       const GatRelationCache<T>& r = enc.rel[s][d];
       GatRelationCache<T>& g = w.static_grad[s][d];
       GatAttentionBackward(P, gat1_.rel[s][d], r.A, r.B, r.XL, r.alpha, w.d_out1_static[d], Gr, g.dA, g.dB, g.dXL,
-                           w.scratch);
+                           g.scratch);
     }
   }
   // source sides of the cloud nodes (into every destination type)
@@ -242,7 +241,8 @@ void GraphModel<T>::StaticBackward(const GraphEncoding<T>& enc, Work& w, T* Gr) 
       const MatrixRM<T>& dXL = d == kR ? w.dXL_robot_dst[s] : w.static_grad[s][d].dXL;
       const MatrixRM<T>& dB = d == kR ? w.dB_robot_dst[s] : w.static_grad[s][d].dB;
       GatSourceBackward(P, gat1_.rel[s][d], enc.feat[s], enc.pos[s], dXL, dB, Gr, &w.d_feat[s],
-                        static_cast<MatrixN3<T>*>(nullptr), w.scratch);
+                        static_cast<MatrixN3<T>*>(nullptr),
+                        w.static_grad[s][d < kR ? d : 0].scratch);  // tmp is (N_s, G) for every d
     }
   }
   // destination sides of the cloud nodes (from every source type)

@@ -124,15 +124,16 @@ template <typename T>
 void MlpBackward(const T* params, const MlpParams& p, MlpCache<T>& c, const MatrixRM<T>& dy, T* grads,
                  MatrixRM<T>* dx) {
   const std::size_t k = p.layers.size();
-  // grad_a holds d/d pre[i] while walking down; grad_b receives d/d input of layer i.
-  c.grad_a = dy;
+  c.d_pre.resize(k);
+  c.d_post.resize(k);
   for (std::size_t ii = k; ii-- > 0;) {
     const MatrixRM<T>& x = ii == 0 ? c.input : c.post[ii - 1];
+    const MatrixRM<T>& d_out = ii + 1 == k ? dy : c.d_pre[ii];  // d pre[ii]
     if (ii == 0) {
-      LinearBackward(params, p.layers[ii], x, c.grad_a, grads, dx);
+      LinearBackward(params, p.layers[ii], x, d_out, grads, dx);
     } else {
-      LinearBackward(params, p.layers[ii], x, c.grad_a, grads, &c.grad_b);
-      ActivationBackward(p.act, c.pre[ii - 1], c.grad_b, c.grad_a);  // d pre[ii-1] = d post * act'(pre)
+      LinearBackward(params, p.layers[ii], x, d_out, grads, &c.d_post[ii - 1]);
+      ActivationBackward(p.act, c.pre[ii - 1], c.d_post[ii - 1], c.d_pre[ii - 1]);  // d pre = d post act'(pre)
     }
   }
 }

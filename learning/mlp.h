@@ -59,7 +59,8 @@ struct MlpCache {
   MatrixRM<T> input;                 // (N, c0): the caller writes the input here, then calls MlpForward
   std::vector<MatrixRM<T>> pre;      // pre[i] (N, c_{i+1}): layer i's output before the activation
   std::vector<MatrixRM<T>> post;     // post[i] (N, c_{i+1}): after the activation (i < k-1)
-  MatrixRM<T> grad_a, grad_b;        // backward scratch
+  std::vector<MatrixRM<T>> d_pre;    // d_pre[i] (N, c_{i+1}): backward scratch, one per layer (fixed shapes)
+  std::vector<MatrixRM<T>> d_post;   // d_post[i] (N, c_{i+1})
   const MatrixRM<T>& output() const { return pre.back(); }  // (N, ck)
 };
 
