@@ -62,6 +62,7 @@ template <typename T>
 void GraphModel<T>::EncodeInto(const SceneClouds<T>& clouds, Work& w, GraphEncoding<T>& enc) const {
   const T* P = this->store_.data();
   const int G = this->sizes_.G;
+  enc.owner = this;
   std::array<MatrixN3<T>, kNumClouds> pos;
   std::array<MatrixRM<T>, kNumClouds> feat;
   CloudEncoderForward(P, encoder_, this->sizes_, clouds, w.encoder, pos, feat);
@@ -262,7 +263,9 @@ template <typename T>
 T GraphModel<T>::Score(const SceneEncoding<T>& encoding, const RobotInput<T>& robot, RobotGradient<T>* grad,
                        Workspace<T>& ws) const {
   const auto* enc = dynamic_cast<const GraphEncoding<T>*>(&encoding);
-  if (enc == nullptr) throw std::runtime_error("graph model: the scene encoding was made by another model");
+  if (enc == nullptr || enc->owner != this) {
+    throw std::runtime_error("graph model: the scene encoding was made by another model");
+  }
   Work& w = AsWork(ws);
   RobotPositions(robot, w.pos_robot);
   const T logit = RobotForward(*enc, w);
@@ -281,14 +284,7 @@ template <typename T>
 T GraphModel<T>::ForwardBackward(const SceneClouds<T>& clouds, std::span<const RobotInput<T>> robots,
                                  std::span<const T> labels, T pos_weight, T loss_scale,
                                  Eigen::Ref<VectorX<T>> grad_accum, std::vector<T>* logits, Workspace<T>& ws) const {
-  if (labels.size() != robots.size()) {
-    throw std::runtime_error("forward/backward: " + std::to_string(robots.size()) + " robot inputs but " +
-                             std::to_string(labels.size()) + " labels");
-  }
-  if (grad_accum.size() != static_cast<Eigen::Index>(this->store_.size())) {
-    throw std::runtime_error("forward/backward: grad_accum has " + std::to_string(grad_accum.size()) +
-                             " entries, the model " + std::to_string(this->store_.size()));
-  }
+  ValidateTrainingBatch(robots.size(), labels, pos_weight, loss_scale, grad_accum.size(), this->store_.size());
   Work& w = AsWork(ws);
   GraphEncoding<T>& enc = w.train_encoding;
   EncodeInto(clouds, w, enc);

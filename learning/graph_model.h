@@ -17,6 +17,7 @@ namespace wts::learning {
 
 template <typename T>
 struct GraphEncoding : SceneEncoding<T> {
+  const void* owner = nullptr;  // the model that made it (Score checks)
   std::array<MatrixN3<T>, kNumNodeTypes> pos;   // node positions (N_t, 3); robot: unused
   std::array<MatrixRM<T>, kNumNodeTypes> feat;  // node features (N_t, C); robot: one-hot (R, R)
   // gat1 static parts: rel[s][d].XL/B for s in {target, obstacle}; rel[s][d].A for d in {target, obstacle};

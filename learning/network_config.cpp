@@ -142,6 +142,29 @@ void ValidateClouds(const SceneClouds<T>& clouds) {
 }
 
 template <typename T>
+void ValidateTrainingBatch(std::size_t num_robots, std::span<const T> labels, T pos_weight, T loss_scale,
+                           Eigen::Index grad_size, std::size_t num_parameters) {
+  if (labels.size() != num_robots) {
+    throw std::runtime_error("forward/backward: " + std::to_string(num_robots) + " robot inputs but " +
+                             std::to_string(labels.size()) + " labels");
+  }
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (!(labels[i] >= 0 && labels[i] <= 1)) {
+      throw std::runtime_error("forward/backward: label " + std::to_string(i) + " is " + std::to_string(labels[i]) +
+                               ", expected a value in [0, 1]");
+    }
+  }
+  if (!(pos_weight > 0) || !std::isfinite(pos_weight)) {
+    throw std::runtime_error("forward/backward: pos_weight must be > 0, got " + std::to_string(pos_weight));
+  }
+  if (!std::isfinite(loss_scale)) throw std::runtime_error("forward/backward: loss_scale is not finite");
+  if (grad_size != static_cast<Eigen::Index>(num_parameters)) {
+    throw std::runtime_error("forward/backward: grad_accum has " + std::to_string(grad_size) +
+                             " entries, the model " + std::to_string(num_parameters));
+  }
+}
+
+template <typename T>
 void CloudEncoderForward(const T* P, const CloudEncoderParams& p, const NetworkSizes& s,
                          const SceneClouds<T>& clouds, CloudEncoderCache<T>& c,
                          std::array<MatrixN3<T>, kNumClouds>& pos, std::array<MatrixRM<T>, kNumClouds>& feat) {
@@ -177,6 +200,7 @@ void CloudEncoderBackward(const T* P, const CloudEncoderParams& p, CloudEncoderC
 #define WTS_INSTANTIATE(T)                                                                                    \
   template CloudEncoderParams RegisterCloudEncoder<T>(ParameterStore<T>&, const NetworkSizes&);               \
   template void ValidateClouds<T>(const SceneClouds<T>&);                                                     \
+  template void ValidateTrainingBatch<T>(std::size_t, std::span<const T>, T, T, Eigen::Index, std::size_t);   \
   template void CloudEncoderForward<T>(const T*, const CloudEncoderParams&, const NetworkSizes&,              \
                                        const SceneClouds<T>&, CloudEncoderCache<T>&,                          \
                                        std::array<MatrixN3<T>, kNumClouds>&,                                  \

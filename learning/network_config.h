@@ -52,6 +52,12 @@ struct CloudEncoderCache {
 template <typename T>
 void ValidateClouds(const SceneClouds<T>& clouds);
 
+// ForwardBackward's arguments: one label in [0, 1] per robot input, pos_weight > 0, finite loss_scale,
+// grad_accum of the parameter count. Throws std::runtime_error naming the bad value.
+template <typename T>
+void ValidateTrainingBatch(std::size_t num_robots, std::span<const T> labels, T pos_weight, T loss_scale,
+                           Eigen::Index grad_size, std::size_t num_parameters);
+
 // Runs SA1 + SA2 on each non-empty cloud: node positions pos[c] (M2, 3) and features feat[c] (M2, C)
 // (empty (0, 3) / (0, C) for an empty cloud).
 template <typename T>

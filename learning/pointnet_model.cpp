@@ -43,6 +43,7 @@ static typename PointNetModel<T>::Work& AsPointNetWork(Workspace<T>& ws) {
 template <typename T>
 void PointNetModel<T>::EncodeInto(const SceneClouds<T>& clouds, Work& w, PointNetEncoding<T>& enc) const {
   const int C = this->sizes_.C;
+  enc.owner = this;
   CloudEncoderForward(this->store_.data(), encoder_, this->sizes_, clouds, w.encoder, w.pos, w.feat);
   enc.global.setZero(2 * C);
   for (int c = 0; c < kNumClouds; ++c) {
@@ -90,7 +91,9 @@ template <typename T>
 T PointNetModel<T>::Score(const SceneEncoding<T>& encoding, const RobotInput<T>& robot, RobotGradient<T>* grad,
                           Workspace<T>& ws) const {
   const auto* enc = dynamic_cast<const PointNetEncoding<T>*>(&encoding);
-  if (enc == nullptr) throw std::runtime_error("pointnet model: the scene encoding was made by another model");
+  if (enc == nullptr || enc->owner != this) {
+    throw std::runtime_error("pointnet model: the scene encoding was made by another model");
+  }
   Work& w = AsPointNetWork(ws);
   const T* P = this->store_.data();
   const Eigen::Index off = 2 * this->sizes_.C;
@@ -120,14 +123,7 @@ T PointNetModel<T>::ForwardBackward(const SceneClouds<T>& clouds, std::span<cons
                                     std::span<const T> labels, T pos_weight, T loss_scale,
                                     Eigen::Ref<VectorX<T>> grad_accum, std::vector<T>* logits,
                                     Workspace<T>& ws) const {
-  if (labels.size() != robots.size()) {
-    throw std::runtime_error("forward/backward: " + std::to_string(robots.size()) + " robot inputs but " +
-                             std::to_string(labels.size()) + " labels");
-  }
-  if (grad_accum.size() != static_cast<Eigen::Index>(this->store_.size())) {
-    throw std::runtime_error("forward/backward: grad_accum has " + std::to_string(grad_accum.size()) +
-                             " entries, the model " + std::to_string(this->store_.size()));
-  }
+  ValidateTrainingBatch(robots.size(), labels, pos_weight, loss_scale, grad_accum.size(), this->store_.size());
   Work& w = AsPointNetWork(ws);
   PointNetEncoding<T>& enc = w.train_encoding;
   EncodeInto(clouds, w, enc);

@@ -11,6 +11,7 @@ namespace wts::learning {
 
 template <typename T>
 struct PointNetEncoding : SceneEncoding<T> {
+  const void* owner = nullptr;  // the model that made it (Score checks)
   VectorX<T> global;                              // (2C) [f_target, f_obstacle]
   std::array<IndexVector, kNumClouds> argmax;     // (C) winning node per channel (-1: empty cloud)
 };

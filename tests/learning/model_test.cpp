@@ -243,6 +243,22 @@ TEST(Model, BadInputsAreClearErrors) {
             std::string::npos);
   EXPECT_NE(ErrorOf([&] { m->Score(*penc, Robot<double>(2), nullptr, *ws); }).find("another model"),
             std::string::npos);
+  // training batches
+  std::vector<RobotInput<double>> robots = {Robot<double>(3), Robot<double>(4)};
+  VectorXd g = VectorXd::Zero(m->parameters().size());
+  const std::vector<double> bad_label = {1.0, 2.0}, one_label = {1.0}, good = {1.0, 0.0};
+  EXPECT_NE(ErrorOf([&] { m->ForwardBackward(scene, robots, bad_label, 1.0, 1.0, g, nullptr, *ws); })
+                .find("label 1 is 2"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { m->ForwardBackward(scene, robots, one_label, 1.0, 1.0, g, nullptr, *ws); })
+                .find("2 robot inputs but 1 labels"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { m->ForwardBackward(scene, robots, good, -1.0, 1.0, g, nullptr, *ws); }).find("pos_weight"),
+            std::string::npos);
+  VectorXd short_g = VectorXd::Zero(5);
+  EXPECT_NE(ErrorOf([&] { m->ForwardBackward(scene, robots, good, 1.0, 1.0, short_g, nullptr, *ws); })
+                .find("grad_accum has 5 entries"),
+            std::string::npos);
 }
 
 TEST(ModelConfig, JsonAndYamlWithClearErrors) {
