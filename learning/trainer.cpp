@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <functional>
 #include <mutex>
 #include <numeric>
@@ -221,6 +222,48 @@ nlohmann::json TrainSummary::ToJson() const {
           {"epochs", per_epoch}};
 }
 
+TrainSummary TrainSummary::FromJson(const nlohmann::json& j) {
+  auto at = [](const nlohmann::json& o, const char* key) -> const nlohmann::json& {
+    if (!o.is_object() || !o.contains(key)) throw std::runtime_error(std::string("train summary: missing field ") + key);
+    return o.at(key);
+  };
+  auto opt = [&](const nlohmann::json& o, const char* key) -> std::optional<double> {
+    const nlohmann::json& v = at(o, key);
+    if (v.is_null()) return std::nullopt;
+    if (!v.is_number()) throw std::runtime_error(std::string("train summary: field ") + key + " is not a number");
+    return v.get<double>();
+  };
+  try {
+    TrainSummary s;
+    for (const nlohmann::json& e : at(j, "epochs")) {
+      EpochStats st;
+      st.epoch = at(e, "epoch").get<int>();
+      st.train_loss = at(e, "train_loss").get<double>();
+      st.val_loss = opt(e, "val_loss");
+      st.val_accuracy = opt(e, "val_accuracy");
+      st.val_auc = opt(e, "val_auc");
+      st.seconds = at(e, "seconds").get<double>();
+      s.epochs.push_back(st);
+    }
+    s.best_epoch = at(j, "best_epoch").get<int>();
+    s.train_seconds = at(j, "train_seconds").get<double>();
+    s.time_to_best = at(j, "time_to_best").get<double>();
+    s.majority_accuracy = at(j, "majority_accuracy").get<double>();
+    s.pos_weight = at(j, "pos_weight").get<double>();
+    s.train_samples = at(j, "train_samples").get<long>();
+    s.val_samples = at(j, "val_samples").get<long>();
+    s.train_scenes = at(j, "train_scenes").get<int>();
+    s.val_scenes = at(j, "val_scenes").get<int>();
+    s.train_positives = at(j, "train_positives").get<long>();
+    s.val_positives = at(j, "val_positives").get<long>();
+    if (s.best_epoch < 0 || s.best_epoch > static_cast<int>(s.epochs.size()))
+      throw std::runtime_error("train summary: best_epoch " + std::to_string(s.best_epoch) + " out of range");
+    return s;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(std::string("train summary: ") + e.what());
+  }
+}
+
 std::string TrainSummary::BriefReport() const {
   std::ostringstream s;
   const EpochStats* b = best();
@@ -404,10 +447,58 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     SaveCheckpoint(options.checkpoint, model, extra);
   };
 
-  const auto t_start = Clock::now();
+  // Resuming (TrainOptions::state): the settings that shape the result must be the state's.
+  const std::string best_path = options.state + ".best", adam_path = options.state + ".adam";
+  nlohmann::json settings = options.ToJson();
+  settings.erase("threads");
+  settings.erase("epochs");  // a resume may extend the training
+  settings["scenes"] = scenes.size();
+  settings["train_samples"] = summary.train_samples;
+  settings["val_samples"] = summary.val_samples;
+  settings["parameters"] = n_params;
+  settings["model"] = model.config().ToJson();
   std::optional<double> best_auc;
   double best_loss = 0.0;
-  for (int epoch = 1; epoch <= options.epochs; ++epoch) {
+  double seconds_before = 0.0;  // training time of the epochs before a resume
+  int first_epoch = 1;
+  if (!options.state.empty() && std::filesystem::exists(options.state)) {
+    nlohmann::json header;
+    const std::unique_ptr<AffordanceModel<float>> current = LoadCheckpoint(options.state, &header);
+    const nlohmann::json st = header.contains("extra") ? header["extra"].value("train_state", nlohmann::json()) : nlohmann::json();
+    if (!st.is_object() || !st.contains("settings") || !st.contains("epoch") || !st.contains("adam_step"))
+      throw std::runtime_error(options.state + ": not a training state (no extra.train_state)");
+    for (auto it = settings.begin(); it != settings.end(); ++it)
+      if (!st["settings"].contains(it.key()) || st["settings"][it.key()] != it.value())
+        throw std::runtime_error(options.state + ": cannot resume with other settings: " + it.key() + " was " +
+                                 st["settings"].value(it.key(), nlohmann::json()).dump() + ", now " + it.value().dump() +
+                                 " (delete the state files to start over)");
+    params = current->parameters();
+    best_params = LoadCheckpoint(best_path)->parameters();
+    adam.LoadState(adam_path);
+    if (adam.step_count() != st["adam_step"].get<std::int64_t>())
+      throw std::runtime_error(adam_path + ": Adam step " + std::to_string(adam.step_count()) + " but the state is at step " +
+                               st["adam_step"].dump() + " (interrupted while saving; delete the state files to start over)");
+    summary = TrainSummary::FromJson(st["summary"]);
+    first_epoch = st["epoch"].get<int>() + 1;
+    seconds_before = summary.train_seconds;
+    if (const EpochStats* b = summary.best()) {
+      best_auc = b->val_auc;
+      best_loss = b->val_loss.value_or(b->train_loss);
+    }
+    if (options.progress)
+      std::fprintf(stderr, "resuming %s after epoch %d of %d\n", options.state.c_str(), first_epoch - 1, options.epochs);
+  }
+  auto save_state = [&](int epoch, bool best) {
+    if (options.state.empty()) return;
+    if (best) SaveCheckpoint(best_path, model, nlohmann::json::object());  // the model holds the best here
+    adam.SaveState(adam_path);
+    nlohmann::json st = {{"epoch", epoch}, {"adam_step", adam.step_count()}, {"settings", settings},
+                         {"summary", summary.ToJson()}};
+    SaveCheckpoint(options.state, model, {{"train_state", st}});  // last: the commit point
+  };
+
+  const auto t_start = Clock::now();
+  for (int epoch = first_epoch; epoch <= options.epochs; ++epoch) {
     const auto t_epoch = Clock::now();
     const std::vector<std::vector<BatchPart>> batches = MakeBatches(scenes, train, options.batch_size, options.seed, epoch);
     ProgressBar bar(options.progress, epoch, options.epochs, static_cast<int>(batches.size()));
@@ -492,7 +583,7 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
       else if (!best_auc)
         better = loss < best_loss;
     }
-    summary.train_seconds = SecondsSince(t_start);
+    summary.train_seconds = seconds_before + SecondsSince(t_start);
     if (better) {
       summary.best_epoch = epoch;
       summary.time_to_best = summary.train_seconds;
@@ -501,6 +592,7 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
       best_params = params;
       save(epoch);
     }
+    save_state(epoch, better);
     if (options.progress) {
       std::fprintf(stderr, "epoch %d/%d: loss %.4f, val loss %s, acc %s, AUC %s, %.1f s%s\n", epoch, options.epochs,
                    stats.train_loss, OptFixed(stats.val_loss, 4).c_str(), OptFixed(stats.val_accuracy, 3).c_str(),
@@ -508,7 +600,7 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
       std::fflush(stderr);
     }
   }
-  summary.train_seconds = SecondsSince(t_start);
+  summary.train_seconds = seconds_before + SecondsSince(t_start);
   params = best_params;
   save(summary.best_epoch);
   return summary;

@@ -50,6 +50,15 @@ struct TrainOptions {
   bool progress = true;                // per-epoch line on stderr (+ a bar within the epoch on a terminal)
   std::string checkpoint;              // best checkpoint path (SaveCheckpoint, atomic); empty = none
   nlohmann::json checkpoint_extra = nlohmann::json::object();  // merged into the header's `extra`
+  // Resumable training: empty = off. Otherwise, after every epoch the training state is written to
+  // `state` (current parameters, a checkpoint whose header holds the epoch, the summary so far and the
+  // settings), `state`.best (the best epoch's parameters) and `state`.adam (Adam's step count and moments).
+  // If `state` exists when Train starts, training continues after its epoch (up to `epochs`, which may be
+  // larger than before: extending a finished run); the result is bit-identical to an uninterrupted run
+  // (shuffles are keyed by epoch). The other settings (except threads and progress), the model and the
+  // scene/sample counts must equal the state's (std::runtime_error naming the field otherwise). The state
+  // files are kept when training completes; delete them to start over.
+  std::string state;
   bool IsValid(std::string* why) const;
   nlohmann::json ToJson() const;       // the settings (not checkpoint_extra)
 };
@@ -78,6 +87,7 @@ struct TrainSummary {
 
   const EpochStats* best() const;      // nullptr before the first epoch
   nlohmann::json ToJson() const;       // every field + per-epoch array; absent metrics are null
+  static TrainSummary FromJson(const nlohmann::json& j);  // inverse of ToJson; throws naming a bad field
   std::string BriefReport() const;     // one line
 };
 

@@ -320,4 +320,37 @@ TEST(Train, BadScenesAndOptionsAreOneClearError) {
   expect_error({}, ok, "no training scenes");
 }
 
+TEST(Train, ResumesToTheSameParameters) {
+  const fs::path state = fs::temp_directory_path() / ("wts_trainer_state_" + std::to_string(::getpid()) + ".wtsm");
+  const std::vector<TrainScene> scenes = SeparableScenes(10, 4, 6);
+  const ModelConfig config = TinyConfig("graph");
+  const auto straight = MakeModel<float>(config, 4);
+  const TrainSummary a = Train(*straight, scenes, FastOptions(3, 1));
+
+  TrainOptions first = FastOptions(1, 1);
+  first.state = state.string();
+  const auto resumed = MakeModel<float>(config, 4);
+  Train(*resumed, scenes, first);  // "interrupted" after epoch 1: the state files stay
+  ASSERT_TRUE(fs::exists(state));
+  TrainOptions rest = FastOptions(3, 2);
+  rest.state = state.string();
+  const auto fresh = MakeModel<float>(config, 5);  // another initialisation: only the state can match
+  const TrainSummary b = Train(*fresh, scenes, rest);
+  EXPECT_TRUE(fresh->parameters() == straight->parameters()) << "resumed training equals the uninterrupted run";
+  ASSERT_EQ(b.epochs.size(), 3u);
+  for (size_t e = 0; e < 3; ++e) EXPECT_EQ(a.epochs[e].train_loss, b.epochs[e].train_loss) << e;
+  EXPECT_EQ(a.best_epoch, b.best_epoch);
+
+  // Other settings are refused, naming the field.
+  TrainOptions other = rest;
+  other.batch_size = 7;
+  try {
+    Train(*MakeModel<float>(config, 4), scenes, other);
+    ADD_FAILURE() << "resumed with another batch size";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("batch_size"), std::string::npos) << e.what();
+  }
+  for (const std::string suffix : {"", ".best", ".adam"}) fs::remove(state.string() + suffix);
+}
+
 }  // namespace
