@@ -2,6 +2,8 @@
 // observations, Ipopt vs Ceres, per clearance aggregation. A measurement, not a test.
 //   ./build/<dir>/bench/bench_optimize                         # env 4 and 6, 10 scenes each, field objective
 //   ./build/<dir>/bench/bench_optimize --scenes=20 --objective=graph --verbose
+//   ./build/<dir>/bench/bench_optimize --solver=ceres --aggregation=per_pair --ceres-w0=1e6 --ceres-iters=1000
+//   (also --env=N, --ceres-ftol=, --ipopt-iters=, --time=SECONDS for both solvers' time caps)
 // Per scene: the noisy segmented observation (head + wrist at an initial view, sim's ObserveScene), the
 // perceived cuboids as obstacles, 3 viewing configurations as starts (the sampler of the training rollouts),
 // and a smooth objective: `field` (KeypointFieldObjective over the observed target and obstacle points, exact
@@ -69,12 +71,22 @@ int main(int argc, char** argv) {
   int scenes = 10;
   std::string objective_name = "field";
   bool verbose = false;
+  std::string only_solver, only_aggregation;
   std::vector<int> envs = {4, 6};
+  wts::StartOptimizerOptions base;  // defaults, with a few solver settings overridable for tuning
   for (int i = 1; i < argc; ++i) {
     if (std::strncmp(argv[i], "--scenes=", 9) == 0) scenes = std::atoi(argv[i] + 9);
     else if (std::strncmp(argv[i], "--objective=", 12) == 0) objective_name = argv[i] + 12;
     else if (std::strncmp(argv[i], "--env=", 6) == 0) envs = {std::atoi(argv[i] + 6)};
     else if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
+    else if (std::strncmp(argv[i], "--ceres-w0=", 11) == 0) base.ceres.initial_weight = std::atof(argv[i] + 11);
+    else if (std::strncmp(argv[i], "--ceres-iters=", 14) == 0) base.ceres.max_iterations = std::atoi(argv[i] + 14);
+    else if (std::strncmp(argv[i], "--ceres-ftol=", 13) == 0) base.ceres.function_tolerance = std::atof(argv[i] + 13);
+    else if (std::strcmp(argv[i], "--ceres-dogleg") == 0) base.ceres.dogleg = true;
+    else if (std::strncmp(argv[i], "--ipopt-iters=", 14) == 0) base.ipopt.max_iterations = std::atoi(argv[i] + 14);
+    else if (std::strncmp(argv[i], "--time=", 7) == 0) base.ipopt.max_time_s = base.ceres.max_time_s = std::atof(argv[i] + 7);
+    else if (std::strncmp(argv[i], "--solver=", 9) == 0) only_solver = argv[i] + 9;
+    else if (std::strncmp(argv[i], "--aggregation=", 14) == 0) only_aggregation = argv[i] + 14;
     else {
       std::fprintf(stderr, "bench_optimize: unknown argument %s\n", argv[i]);
       return 2;
@@ -139,6 +151,8 @@ int main(int argc, char** argv) {
     for (const wts::StartSolverType solver : {wts::StartSolverType::Ipopt, wts::StartSolverType::Ceres}) {
       for (const wts::ClearanceAggregation aggregation :
            {wts::ClearanceAggregation::PerPair, wts::ClearanceAggregation::PerCuboidSoftMin}) {
+        if (!only_solver.empty() && only_solver != wts::ToString(solver)) continue;
+        if (!only_aggregation.empty() && only_aggregation != wts::ToString(aggregation)) continue;
         Row row;
         for (const SceneCase& c : cases) {
           if (c.env != env) continue;
@@ -184,7 +198,7 @@ int main(int argc, char** argv) {
             for (int k = 0; k < reps; ++k) problem.EvaluateConstraints(c.starts[0], true, &data);
             row.eval_constraints_us += Ms(t0) * 1e3 / reps;
           }
-          wts::StartOptimizerOptions so;
+          wts::StartOptimizerOptions so = base;
           so.solver = solver;
           wts::StartOptimizer optimizer(problem, so);
           wts::StartOptimizerSummary summary;

@@ -109,6 +109,7 @@ StartResult CeresStartSolver::Solve(const StartProblem& problem, const Eigen::Ve
   // which stalled on the toy quadratic (cost 29 -> 24 in 30 iterations). With I the step is along the
   // gradient with the Gauss-Newton length r0 / |J0|: the quadratic is solved in one step.
   solver_options.jacobi_scaling = false;
+  if (options_.dogleg) solver_options.trust_region_strategy_type = ceres::DOGLEG;
   solver_options.min_lm_diagonal = 1.0;
   solver_options.max_lm_diagonal = 1.0;
   solver_options.num_threads = 1;

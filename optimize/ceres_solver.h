@@ -22,9 +22,11 @@ struct CeresStartOptions {
                                   //  the objective; 1e2 first let the arm sink in and end in a worse optimum
   double weight_factor = 10.0;    // w *= this after a round that leaves a violation
   double max_weight = 1e8;        // last round's w
-  double function_tolerance = 1e-10;   // Ceres' convergence tests (per round)
+  double function_tolerance = 1e-7;    // Ceres' convergence tests (per round); 1e-10 ran out of iterations
+                                       //  in round 2 on real scenes (docs/optimize.md)
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
+  bool dogleg = false;            // Powell's dogleg instead of Levenberg-Marquardt (see docs/optimize.md)
   bool IsValid(std::string* why) const;
 };
 
