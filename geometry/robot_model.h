@@ -99,6 +99,7 @@ class RobotModel {
   int ParentLink(int link) const;                  // -1 for the root
   int root_link() const { return root_; }
   int tool_link() const { return tool_; }
+  const std::vector<int>& gripper_links() const { return gripper_links_; }  // see RobotOptions::gripper_links
   int wrist_camera_link() const { return wrist_camera_; }
   int head_camera_link() const { return head_camera_; }
 

@@ -55,9 +55,10 @@ RobotModel TaskModel(const RobotModel& model, Task task, const HeldObject& held)
   return m;
 }
 
-std::unique_ptr<Skill> MakeSkill(const EpisodeOptions& options, const HeldObject& held) {
-  if (options.env.task == Task::Grasp) return MakeScriptedGraspSkill(options.skill);
+std::unique_ptr<Skill> MakeSkill(const RobotModel& model, const EpisodeOptions& options, const HeldObject& held) {
   ScriptedSkillOptions s = options.skill;
+  if (s.gripper_points_T.empty()) s.gripper_points_T = GripperPointsT(model);
+  if (options.env.task == Task::Grasp) return MakeScriptedGraspSkill(s);
   s.held_bounds_T = HeldBoundsT(held);
   return MakeScriptedPlaceSkill(s);
 }
@@ -184,7 +185,7 @@ std::string EpisodeResult::ToJson() const {
   std::ostringstream s;
   s << "{\"method\":\"" << Escape(method) << "\",\"env\":" << env << ",\"task\":\"" << ToString(task)
     << "\",\"episode\":" << episode << ",\"scene_seed\":" << scene_seed << ",\"scene_attempts\":" << scene_attempts
-    << ",\"success\":" << (success ? "true" : "false") << ",\"reason\":\"" << Escape(reason) << "\",\"q_start\":[";
+    << ",\"target_kind\":\"" << Escape(target_kind) << "\",\"success\":" << (success ? "true" : "false") << ",\"reason\":\"" << Escape(reason) << "\",\"q_start\":[";
   for (int i = 0; i < q_start.size(); ++i) s << (i ? "," : "") << Num(q_start[i]);
   s << "],\"skill_steps\":" << skill_steps << ",\"path_waypoints\":" << path_waypoints << ",\"ms\":{\"validate\":"
     << Num(validate_ms) << ",\"observe\":" << Num(observe_ms) << ",\"select\":" << Num(select_ms)
@@ -233,6 +234,7 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
     valid = ValidateScene(scene, model, options.oracle).feasible;
   }
   r.validate_ms = MsSince(tv);
+  r.target_kind = scene.Target().kind;
   if (!valid) return done(false, "no_valid_scene");
   const uint64_t key = StreamKey({seed, static_cast<uint64_t>(options.env.type),
                                   static_cast<uint64_t>(options.env.task), static_cast<uint64_t>(episode)});
@@ -266,7 +268,7 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   const StageResult path = executor.ExecutePath(planned.path);
   r.path_ms = path.ms;
   if (!path.ok) return done(false, path.reason);
-  const std::unique_ptr<Skill> skill = MakeSkill(options, held);
+  const std::unique_ptr<Skill> skill = MakeSkill(model, options, held);
   const StageResult run = executor.RunSkill(*skill, path.q_final, StreamKey({key, kPurposeSkill}));
   r.skill_ms = run.ms - run.judge_ms;
   r.judge_ms = run.judge_ms;
@@ -313,7 +315,7 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
   // Rollouts from viewing configurations (collision-free in the true world), on the perceived target.
   RobotCollider collider(task_model, world.collision());
   Executor executor(task_model, world, task, task == Task::Place ? &held : nullptr, eo.execution);
-  const std::unique_ptr<Skill> skill = MakeSkill(eo, held);
+  const std::unique_ptr<Skill> skill = MakeSkill(model, eo, held);
   if (init.ok && options.configs_per_scene > 0) {
     Rng rng({key, kPurposeStarts});
     // The sampler checks the robot; the held object (place) is checked here: starts where it collides are

@@ -92,6 +92,7 @@ struct EpisodeResult {
   int episode = 0;
   uint64_t scene_seed = 0;
   int scene_attempts = 0;                  // scenes generated until one validated
+  std::string target_kind;                 // the target's ObjectKind name ("mug", "bowl", ...)
   bool success = false;
   std::string reason;                      // "success" or the failure: "no_valid_scene", "target_not_visible",
                                            // "no_start_found", "plan_failed:<status>",

@@ -55,6 +55,28 @@ HeldObject DefaultHeld() {
   return held;
 }
 
+std::vector<Vec3> GripperPointsT(const RobotModel& model) {
+  RobotData data(model);
+  ForwardKinematics(model, &data, model.Home());
+  const Isometry3 X_TW = ToolPose(model, data).inverse();
+  std::vector<Vec3> out;
+  for (int l : model.gripper_links()) {
+    for (const LinkShape& shape : model.links()[l].shapes) {
+      Vec3 half = Vec3::Zero();
+      switch (shape.type) {
+        case ShapeType::Sphere: half = Vec3::Constant(shape.size.x()); break;
+        case ShapeType::Cylinder: half = Vec3(shape.size.x(), shape.size.x(), 0.5 * shape.size.y()); break;
+        case ShapeType::Capsule: half = Vec3(shape.size.x(), shape.size.x(), 0.5 * shape.size.y() + shape.size.x()); break;
+        case ShapeType::Box: half = 0.5 * shape.size; break;
+      }
+      const Isometry3 X_TS = X_TW * data.X_WL[l] * shape.X_LS;
+      for (int k = 0; k < 8; ++k)
+        out.push_back(X_TS * Vec3((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(), (k & 4 ? 1 : -1) * half.z()));
+    }
+  }
+  return out;
+}
+
 Eigen::AlignedBox3d HeldBoundsT(const HeldObject& held) {
   const Eigen::AlignedBox3d b = held.model.mesh.Bounds();
   Eigen::AlignedBox3d out;

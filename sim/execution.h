@@ -68,6 +68,10 @@ struct HeldObject {
 HeldObject DefaultHeld();
 // The held object's bounding box in the tool frame (what the place skill knows of it).
 Eigen::AlignedBox3d HeldBoundsT(const HeldObject& held);
+// Corners of the bounding boxes of every collision shape of the gripper links (RobotModel::gripper_links:
+// body, fingers as the model holds them, wrist camera), in the tool frame T, at the model's home
+// configuration (the gripper is rigid in T). For ScriptedSkillOptions::gripper_points_T.
+std::vector<Vec3> GripperPointsT(const RobotModel& model);
 
 struct ExecutionOptions {
   double control_rate = 30.0;              // Hz (paper: 30 Hz)

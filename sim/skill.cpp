@@ -162,6 +162,7 @@ class ScriptedGrasp final : public ScriptedSkill {
     ResetTracking();
     at_pregrasp_ = false;
     have_axis_ = false;
+    pre_stall_.Reset();
   }
 
   SkillAction Act(const SkillObservation& obs) override {
@@ -170,7 +171,7 @@ class ScriptedGrasp final : public ScriptedSkill {
     if (at_pregrasp_) frozen_ = true;  // the final approach is blind (the goal is fixed from the pre-grasp on)
     Isometry3 pre = goal_;
     pre.translation() -= o_.pregrasp_distance * goal_.linear().col(2);
-    if (!at_pregrasp_ && Reached(obs.X_WT, pre, 0.01, 0.08)) {
+    if (!at_pregrasp_ && (Reached(obs.X_WT, pre, 0.01, 0.08) || pre_stall_.Stalled(obs.X_WT, pre, obs.time, o_))) {
       if (too_wide_) {  // seen from close by, still wider than the stroke
         act.give_up = true;
         act.reason = "target_too_wide";
@@ -222,6 +223,13 @@ class ScriptedGrasp final : public ScriptedSkill {
     if (!seen_) {  // the viewing direction the skill starts with: the approach is chosen around it
       const Vec3 to = centroid - X_WT.translation();
       view_ = to.norm() > 1e-6 ? Vec3(to.normalized()) : Vec3(X_WT.linear().col(2));
+      // Tall targets (bottles) seen steeply from above would be grasped by the neck and shoulder, where the
+      // pads meet a cone and squeeze the target out: approach them no steeper than max_tall_elevation.
+      const auto [zlo, zhi] = ExtentAlong(pts, Vec3::UnitZ(), 0.04);
+      const Vec3 h(view_.x(), view_.y(), 0);
+      const double elevation = std::asin(std::clamp(-view_.z(), -1.0, 1.0));
+      if (zhi - zlo > o_.tall_height && elevation > o_.max_tall_elevation && h.norm() > 1e-3)
+        view_ = std::cos(o_.max_tall_elevation) * h.normalized() - std::sin(o_.max_tall_elevation) * Vec3::UnitZ();
       seen_ = true;
     }
     // Closing axis: horizontal, across the narrow side of the visible footprint's minimum-area rectangle (a
@@ -280,11 +288,28 @@ class ScriptedGrasp final : public ScriptedSkill {
     have_axis_ = true;
     too_wide_ = width > usable;
     const Vec3 a = axis_, b = a.cross(d);
-    // Lateral centre: mid-extent across a and b. Depth: where the pads' footprint around that line meets the
-    // visible surface (its near quantile), plus finger_reach, but not past the centroid.
+    // Lateral centre: mid-extent across a; across b, where the target is widest along a. Depth: where the
+    // pads' footprint around that line meets the visible surface (its near quantile), plus finger_reach, as
+    // long as the palm stays clear of the surface ahead of it.
     const auto [alo, ahi] = extent(a);
     const auto [blo, bhi] = extent(b);
-    const double ca = 0.5 * (alo + ahi), cb = 0.5 * (blo + bhi);
+    const double ca = 0.5 * (alo + ahi);
+    // Along b (the pads' width), centre the pads on where the target is widest across a (the points nearest
+    // each extreme along a), so that each pad's face, not its edge, meets the target there.
+    double cb = 0.5 * (blo + bhi);
+    {
+      double sum[2] = {0, 0};
+      int count[2] = {0, 0};
+      for (const auto& p : pts) {
+        const Vec3 q = p.cast<double>();
+        const double s = a.dot(q);
+        const int side = s <= alo + o_.extreme_band ? 0 : (s >= ahi - o_.extreme_band ? 1 : -1);
+        if (side < 0) continue;
+        sum[side] += b.dot(q);
+        ++count[side];
+      }
+      if (count[0] > 0 && count[1] > 0) cb = std::clamp(0.5 * (sum[0] / count[0] + sum[1] / count[1]), blo, bhi);
+    }
     proj_.clear();
     for (const auto& p : pts) {
       const Vec3 q = p.cast<double>();
@@ -297,7 +322,15 @@ class ScriptedGrasp final : public ScriptedSkill {
     } else {
       front = extent(d).first;
     }
-    const double along = std::min(d.dot(centroid), front + o_.finger_reach);
+    // The palm (wider than the pads' footprint) stops palm_clearance short of the visible surface ahead of it.
+    double along = front + o_.finger_reach;
+    proj_.clear();
+    for (const auto& p : pts) {
+      const Vec3 q = p.cast<double>();
+      if (std::abs(a.dot(q) - ca) <= o_.palm_half_width && std::abs(b.dot(q) - cb) <= o_.palm_half_length)
+        proj_.push_back(d.dot(q));
+    }
+    if (proj_.size() >= 5) along = std::min(along, Extent(&proj_, 0.02).first + o_.palm_offset - o_.palm_clearance);
     Vec3 g = ca * a + cb * b + along * d;
     Mat3 R;
     R.col(2) = d;
@@ -307,15 +340,22 @@ class ScriptedGrasp final : public ScriptedSkill {
     // Keep the lowest gripper point (pads open, fingers' length along x) above the target's lowest point.
     const auto [zlo, zhi] = extent(Vec3::UnitZ());
     (void)zhi;
-    const double half_open = 0.5 * o_.max_opening + 0.01;
-    const double lowest = g.z() - o_.gripper_half_height * std::abs(R(2, 2)) -
-                          o_.gripper_half_length * std::abs(R(2, 0)) - half_open * std::abs(R(2, 1));
+    double lowest;
+    if (!o_.gripper_points_T.empty()) {
+      lowest = std::numeric_limits<double>::infinity();
+      for (const Vec3& p : o_.gripper_points_T) lowest = std::min(lowest, g.z() + R.row(2).dot(p));
+    } else {
+      const double half_open = 0.5 * o_.max_opening + 0.01;
+      lowest = g.z() - o_.gripper_half_height * std::abs(R(2, 2)) - o_.gripper_half_length * std::abs(R(2, 0)) -
+               half_open * std::abs(R(2, 1));
+    }
     const double floor = zlo + o_.support_clearance;
     if (lowest < floor) g.z() += floor - lowest;
     goal_.linear() = R;
     goal_.translation() = g;
   }
 
+  StallDetector pre_stall_;  // the pre-grasp pose may be as unreachable as the grasp: proceed from near it
   bool at_pregrasp_ = false, have_axis_ = false, too_wide_ = false;
   Vec3 approach_ = Vec3::UnitZ(), axis_ = Vec3::UnitY(), view_ = Vec3::UnitZ();
   Isometry3 goal_ = Isometry3::Identity();
@@ -400,6 +440,11 @@ bool ScriptedSkillOptions::IsValid(std::string* why) const {
   if (!(pregrasp_distance >= 0)) return fail("pregrasp_distance must be >= 0");
   if (closing_axis_samples < 1) return fail("closing_axis_samples must be >= 1");
   if (!(drop_height >= 0)) return fail("drop_height must be >= 0");
+  if (!(extreme_band > 0)) return fail("extreme_band must be > 0");
+  if (!(palm_half_width >= 0 && palm_half_length >= 0 && palm_offset >= 0 && palm_clearance >= 0))
+    return fail("palm extents, offset and clearance must be >= 0");
+  if (!(tall_height > 0 && max_tall_elevation > 0 && max_tall_elevation <= 0.5 * kPi))
+    return fail("tall_height must be > 0 and max_tall_elevation in (0, pi/2]");
   return true;
 }
 

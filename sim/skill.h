@@ -71,10 +71,23 @@ struct ScriptedSkillOptions {
   double width_clearance = 0.0;            // visible width + 2 x this must fit in the stroke
   double finger_reach = 0.036;             // m the tool centre point may pass the visible front of the target
   double support_clearance = 0.012;        // m: lowest gripper point above the lowest visible target point
+  // Points whose convex hull covers the open gripper (links, fingers, wrist camera), in the tool frame T:
+  // the grasp keeps the lowest of them support_clearance over the target's lowest visible point.
+  // GripperPointsT(model) (sim/execution.h) fills it from the robot's collision shapes; empty = the box
+  // approximation of the two fields below.
+  std::vector<Eigen::Vector3d> gripper_points_T;
   double gripper_half_height = 0.02;       // pad extent along the approach, half (m) (2F-85: 37.5 mm pads)
   double gripper_half_length = 0.025;      // pad + finger extent along tool x, half (m)
   double pregrasp_distance = 0.06;         // m: the tool reaches the approach line this far back first
   int closing_axis_samples = 18;           // candidate closing axes over 180 degrees
+  double palm_half_width = 0.0424;         // m: the gripper body's half extent along the closing axis, ...
+  double palm_half_length = 0.0375;        // ... and along tool x (2F-85 body envelope, robot-facts.md)
+  double palm_offset = 0.045;              // m from the body's front face to the tool centre point, along z
+  double palm_clearance = 0.006;           // m the body stops short of the visible surface ahead of it
+  double extreme_band = 0.006;             // m: points this near an extreme along the closing axis place the
+                                           // pads' centre across their width
+  double tall_height = 0.12;               // m: targets taller than this (visible extent) are approached ...
+  double max_tall_elevation = 0.61;        // rad (35 deg): ... no steeper than this below the horizontal
   double approach_tilt_step = 0.26;        // rad (15 deg): approach tilts towards straight down tried ...
   double max_approach_tilt = 1.05;         // rad (60 deg): ... up to this, when the target is too wide
   // Place
