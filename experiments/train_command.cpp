@@ -1,9 +1,12 @@
 // wts train --data A.h5[,B.h5...] --model graph|graph-eef|pointnet-joint|pointnet-cartesian --out M.wtsm
 //           [--preset small|paper --config models/configs/x.yaml --skill grasp|place --epochs E --batch B
-//            --seed S --threads T --lr LR --val-fraction F --pos-weight W]
+//            --seed S --threads T --lr LR --val-fraction F --pos-weight W --resume]
 // Trains the affordance model on rollout datasets (learning/trainer.h): a validation split by scene, Adam,
 // the best epoch by validation AUC (then loss) written to --out as a checkpoint whose header records the
 // architecture, the preset, the training options, the datasets' fingerprints and the summary.
+// --resume keeps a training state beside the checkpoint (M.wtsm.state, .state.best, .state.adam, written
+// after every epoch) and continues from it when it exists: rerun the same command after an interruption,
+// or with a larger --epochs to extend a finished run; the result equals an uninterrupted run.
 // stderr: one line per epoch (and a progress bar on a terminal); stdout: the summary JSON, one line, last.
 // The trained parameters depend only on the flags and the data, not on --threads.
 #include <cmath>
@@ -41,6 +44,7 @@ struct TrainArgs {
   double val_fraction = 0.2;
   double pos_weight = 0.0;
   std::string out;
+  bool resume = false;
 };
 
 bool KnownArchitecture(const std::string& a) {
@@ -88,7 +92,10 @@ void RunTrain(const TrainArgs& a) {
     throw InputError("--pos-weight " + std::to_string(a.pos_weight) + ": expected >= 0 (0 = negatives / positives)");
   if (a.out.empty()) throw InputError("--out: expected a file name");
   const fs::path out(a.out);
-  if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
+  const std::string state = a.out + ".state";
+  if (fs::exists(out) && !(a.resume && fs::exists(state)))
+    throw InputError("--out " + a.out + " exists: delete it or choose another --out" +
+                     (a.resume ? " (no training state " + state + " to resume)" : ""));
   const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
   if (!fs::is_directory(parent)) throw InputError("--out " + a.out + ": no folder " + parent.string());
 
@@ -114,6 +121,7 @@ void RunTrain(const TrainArgs& a) {
   options.threads = ResolveThreads(a.threads);
   options.progress = true;
   options.checkpoint = a.out;
+  if (a.resume) options.state = state;
   options.checkpoint_extra = {{"robot", data.robot},
                               {"skill", data.skill},
                               {"preset", config.preset},
@@ -122,7 +130,14 @@ void RunTrain(const TrainArgs& a) {
   std::fprintf(stderr, "wts train: %s (%s), %zu parameters, %zu scenes, %ld samples (%ld positive), %d threads\n",
                config.architecture.c_str(), config.preset.c_str(), static_cast<size_t>(model->parameters().size()),
                data.scenes.size(), data.samples, data.positives, options.threads);
-  const learning::TrainSummary summary = learning::Train(*model, data.scenes, options);
+  learning::TrainSummary summary;
+  try {
+    summary = learning::Train(*model, data.scenes, options);
+  } catch (const std::runtime_error& e) {
+    // A state of another run is bad input (the message names the field); anything else is a failure.
+    if (a.resume && std::string(e.what()).rfind(state, 0) == 0) throw InputError(e.what());
+    throw;
+  }
 
   const learning::EpochStats* best = summary.best();
   auto opt = [](const std::optional<double>& x) { return x ? Json(*x) : Json(nullptr); };
@@ -172,6 +187,7 @@ Runner AddTrainCommand(CLI::App& app) {
   cmd->add_option("--pos-weight", a->pos_weight, "BCE weight of positives (0 = negatives / positives of the training split)")
       ->capture_default_str();
   cmd->add_option("--out", a->out, "checkpoint file (.wtsm); the best epoch, written atomically")->required();
+  cmd->add_flag("--resume", a->resume, "keep a training state in <out>.state* and continue from it if it exists");
   return [a] { RunTrain(*a); };
 }
 

@@ -240,6 +240,33 @@ void ExpectOneLineError(const std::string& args, const std::string& needle, int 
   EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
 }
 
+TEST_F(TrainCli, ResumeContinuesToTheSameModel) {
+  const fs::path straight = dir_ / "straight.wtsm", resumed = dir_ / "resumed.wtsm";
+  ASSERT_EQ(Wts(TrainArgs("graph", straight, 2)).code, 0);
+  std::string args = TrainArgs("graph", resumed, 2) + " --resume";
+  const std::string one_epoch = args.replace(args.find("--epochs 2"), 10, "--epochs 1");
+  const Output a = Wts(one_epoch);
+  ASSERT_EQ(a.code, 0) << a.err;
+  ASSERT_TRUE(fs::exists(resumed.string() + ".state"));
+  ExpectOneLineError(TrainArgs("graph", resumed, 2), "exists");  // no --resume: never overwritten
+  const Output b = Wts(TrainArgs("graph", resumed, 1) + " --resume");
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_NE(b.err.find("resuming"), std::string::npos) << b.err;
+  const auto m1 = wts::learning::LoadCheckpoint(straight.string());
+  const auto m2 = wts::learning::LoadCheckpoint(resumed.string());
+  EXPECT_TRUE(m1->parameters() == m2->parameters()) << "1 epoch + resume to 2 == 2 epochs";
+  EXPECT_EQ(LastLine(b)["epochs"], 2);
+  // Resuming with other settings is one line naming the field.
+  // (found once training is set up, so after the "wts train: <model>" line: the error is the last line).
+  std::string other = TrainArgs("graph", resumed, 1) + " --resume";
+  const Output o = Wts(other.replace(other.find("--batch 5"), 9, "--batch 3"));
+  EXPECT_EQ(o.code, 2) << o.err;
+  const std::vector<std::string> lines = Lines(o.err);
+  ASSERT_FALSE(lines.empty());
+  EXPECT_EQ(lines.back().rfind("wts train: error: ", 0), 0u) << o.err;
+  EXPECT_NE(lines.back().find("batch_size was 5, now 3"), std::string::npos) << o.err;
+}
+
 TEST_F(TrainCli, BadTrainInputIsOneLineExitTwo) {
   const std::string out = (dir_ / "bad.wtsm").string(), data = data_.string(), cfg = config_.string();
   const std::string tail = " --config " + cfg + " --epochs 1 --out " + out;
