@@ -141,8 +141,8 @@ int main(int argc, char** argv) {
       ++made;
     }
   }
-  std::printf("objective %s, %zu scenes, 3 viewing starts each (fewer if the sampler found fewer), 1 thread\n",
-              objective_name.c_str(), cases.size());
+  std::printf("objective %s, %zu scenes over %zu env(s), 3 viewing starts each (fewer if the sampler found fewer), "
+              "1 thread\n", objective_name.c_str(), cases.size(), envs.size());
   std::printf("%-4s %-6s %-19s %5s %10s %9s %9s %8s %10s %8s %8s\n", "env", "solver", "aggregation", "m", "median_ms",
               "p90_ms", "feasible", "score", "iters/st", "f_us", "c_us");
 
