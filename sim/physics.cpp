@@ -319,6 +319,7 @@ bool DropOptions::IsValid(std::string* why) const {
   if (!NonNegative(rest_time) || rest_time > max_time) return Fail(why, "drop.rest_time must be in [0, max_time]");
   if (!Positive(rest_linear_speed) || !Positive(rest_angular_speed)) return Fail(why, "drop rest speeds must be > 0");
   if (!NonNegative(floor_tolerance)) return Fail(why, "drop.floor_tolerance must be >= 0");
+  if (!NonNegative(rim_tolerance)) return Fail(why, "drop.rim_tolerance must be >= 0");
   return true;
 }
 
@@ -451,7 +452,13 @@ PlaceResult DropTest(const Scene& scene, int container_index, const ObjectModel&
   const double hx = std::max(opening.half_extents.x(), 1e-9), hy = std::max(opening.half_extents.y(), 1e-9);
   const double x = result.p_CM.x() / hx, y = result.p_CM.y() / hy;
   const bool in_footprint = opening.round ? x * x + y * y <= 1.0 : std::abs(x) <= 1.0 && std::abs(y) <= 1.0;
-  const bool in_height = result.p_CM.z() <= opening.rim_height &&
+  // Sits in the opening: its lowest point below the rim (an object bridging the rim rests on it, at rim
+  // height) and its centre of mass not below the inner floor. A tall object standing in a shallow bowl is
+  // inside even though its centre of mass is above the rim.
+  const Isometry3 X_CO = container.X_WO.inverse() * result.X_WO_final;
+  result.bottom_z = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < held.mesh.V.cols(); ++i) result.bottom_z = std::min(result.bottom_z, (X_CO * Vec3(held.mesh.V.col(i))).z());
+  const bool in_height = result.bottom_z <= opening.rim_height - options.rim_tolerance &&
                          result.p_CM.z() >= opening.floor_height - options.floor_tolerance;
   result.inside = result.at_rest && in_footprint && in_height;
   if (!result.at_rest) {

@@ -86,6 +86,7 @@ struct DropOptions {
   double rest_linear_speed = 0.01;  // m/s
   double rest_angular_speed = 0.1;  // rad/s
   double floor_tolerance = 0.005;   // m below the container's inner floor still counts as inside
+  double rim_tolerance = 0.005;     // m: the object's lowest point must be this far below the rim
   bool IsValid(std::string* why) const;
 };
 
@@ -95,6 +96,7 @@ struct PlaceResult {
   bool at_rest = false;
   Isometry3 X_WO_final = Isometry3::Identity();  // the held object's final pose (frame O)
   Vec3 p_CM = Vec3::Zero();         // its final centre of mass in the container's frame O
+  double bottom_z = 0.0;            // its final lowest point, z in the container's frame O
   double sim_time = 0.0;
   int steps = 0;
 };

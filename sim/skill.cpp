@@ -369,6 +369,7 @@ class ScriptedPlace final : public ScriptedSkill {
   void Reset() override {
     ResetTracking();
     above_ = false;
+    hover_stall_.Reset();
   }
 
   SkillAction Act(const SkillObservation& obs) override {
@@ -377,7 +378,8 @@ class ScriptedPlace final : public ScriptedSkill {
     // Over the opening first (a hover point higher up), then down to the release height.
     Isometry3 hover = goal_;
     hover.translation().z() += o_.hover_height;
-    if (!above_ && Reached(obs.X_WT, hover, 0.015, 0.1)) above_ = true;
+    if (!above_ && (Reached(obs.X_WT, hover, 0.015, 0.1) || hover_stall_.Stalled(obs.X_WT, hover, obs.time, o_)))
+      above_ = true;
     if (above_ && (Reached(obs.X_WT, goal_, o_.position_tolerance, o_.rotation_tolerance) ||
                    stall_.Stalled(obs.X_WT, goal_, obs.time, o_))) {
       act.gripper = GripperCommand::Open;
@@ -409,15 +411,74 @@ class ScriptedPlace final : public ScriptedSkill {
       seen_ = true;
     }
     // Held object's bottom (largest z in T, since z_T points down) drop_height over the rim, its centre over
-    // the visible container's horizontal box centre.
+    // the centre of the rim's circle (RimCentre), else over the visible container's horizontal box centre.
     const Eigen::AlignedBox3d& h = o_.held_bounds_T;
     const Vec3 c_T(0.5 * (h.min().x() + h.max().x()), 0.5 * (h.min().y() + h.max().y()), h.max().z());
-    const Vec3 c_W(0.5 * (box.min().x() + box.max().x()), 0.5 * (box.min().y() + box.max().y()),
-                   box.max().z() + o_.drop_height);
+    Vec3 c_W(0.5 * (box.min().x() + box.max().x()), 0.5 * (box.min().y() + box.max().y()),
+             box.max().z() + o_.drop_height);
+    Vec3 rim;
+    if (RimCentre(box.max().z(), &rim) && box.contains(Vec3(rim.x(), rim.y(), box.center().z())))
+      c_W.x() = rim.x(), c_W.y() = rim.y();
     goal_.linear() = R_;
     goal_.translation() = c_W - R_ * c_T;
   }
 
+  // The opening's horizontal centre: a circle fitted to the rim (the visible points within rim_band of the
+  // top) by RANSAC over point triples (a pan's handle, flush with the rim, is outvoted), refined by a
+  // least-squares (Kasa) fit to its inliers. False when no circle of plausible radius explains at least half
+  // of the rim points (a rectangular bin): the caller keeps the box centre.
+  bool RimCentre(double top, Vec3* centre) {
+    rim_.clear();
+    for (const auto& p : pts_)
+      if (p.z() >= top - o_.rim_band) rim_.emplace_back(p.x(), p.y(), 0.0);
+    const size_t n = rim_.size();
+    if (n < 10) return false;
+    auto circle = [](const Vec3& a, const Vec3& b, const Vec3& c, double* cx, double* cy, double* r) {
+      const double d = 2 * (a.x() * (b.y() - c.y()) + b.x() * (c.y() - a.y()) + c.x() * (a.y() - b.y()));
+      if (std::abs(d) < 1e-12) return false;
+      const double a2 = a.squaredNorm(), b2 = b.squaredNorm(), c2 = c.squaredNorm();
+      *cx = (a2 * (b.y() - c.y()) + b2 * (c.y() - a.y()) + c2 * (a.y() - b.y())) / d;
+      *cy = (a2 * (c.x() - b.x()) + b2 * (a.x() - c.x()) + c2 * (b.x() - a.x())) / d;
+      *r = std::hypot(a.x() - *cx, a.y() - *cy);
+      return true;
+    };
+    const double tol = 0.006;
+    size_t best_inliers = 0;
+    double bx = 0, by = 0, br = 0;
+    uint64_t state = 0x9E3779B97F4A7C15ull;  // fixed: the estimate is a deterministic function of the points
+    auto next = [&]() {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      return static_cast<size_t>((state >> 33) % n);
+    };
+    for (int it = 0; it < o_.rim_ransac_iterations; ++it) {
+      double cx, cy, r;
+      if (!circle(rim_[next()], rim_[next()], rim_[next()], &cx, &cy, &r)) continue;
+      if (r < 0.02 || r > o_.max_rim_radius) continue;
+      size_t inliers = 0;
+      for (const Vec3& p : rim_) inliers += std::abs(std::hypot(p.x() - cx, p.y() - cy) - r) <= tol;
+      if (inliers > best_inliers) best_inliers = inliers, bx = cx, by = cy, br = r;
+    }
+    if (2 * best_inliers < n) return false;
+    // Kasa refinement on the inliers: x^2 + y^2 = 2 cx x + 2 cy y + c, centred for conditioning.
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Vec3 rhs = Vec3::Zero();
+    for (const Vec3& p : rim_) {
+      if (std::abs(std::hypot(p.x() - bx, p.y() - by) - br) > tol) continue;
+      const double x = p.x() - bx, y = p.y() - by;
+      const Vec3 row(2 * x, 2 * y, 1);
+      A += row * row.transpose();
+      rhs += row * (x * x + y * y);
+    }
+    const Vec3 sol = A.ldlt().solve(rhs);
+    const double r2 = sol.z() + sol.x() * sol.x() + sol.y() * sol.y();
+    if (sol.allFinite() && r2 > 0 && std::sqrt(r2) >= 0.02 && std::sqrt(r2) <= o_.max_rim_radius)
+      bx += sol.x(), by += sol.y();
+    *centre = Vec3(bx, by, top);
+    return true;
+  }
+
+  StallDetector hover_stall_;  // straight down may be out of reach over the container: go on from near it
+  std::vector<Vec3> rim_;      // scratch
   bool above_ = false;
   Mat3 R_ = Mat3::Identity();
   Isometry3 goal_ = Isometry3::Identity();
@@ -441,6 +502,8 @@ bool ScriptedSkillOptions::IsValid(std::string* why) const {
   if (closing_axis_samples < 1) return fail("closing_axis_samples must be >= 1");
   if (!(drop_height >= 0)) return fail("drop_height must be >= 0");
   if (!(extreme_band > 0)) return fail("extreme_band must be > 0");
+  if (!(rim_band > 0 && max_rim_radius > 0.02)) return fail("rim_band must be > 0 and max_rim_radius > 0.02");
+  if (rim_ransac_iterations < 0) return fail("rim_ransac_iterations must be >= 0");
   if (!(palm_half_width >= 0 && palm_half_length >= 0 && palm_offset >= 0 && palm_clearance >= 0))
     return fail("palm extents, offset and clearance must be >= 0");
   if (!(tall_height > 0 && max_tall_elevation > 0 && max_tall_elevation <= 0.5 * kPi))

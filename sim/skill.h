@@ -92,6 +92,9 @@ struct ScriptedSkillOptions {
   double max_approach_tilt = 1.05;         // rad (60 deg): ... up to this, when the target is too wide
   // Place
   double drop_height = 0.03;               // m: held object's bottom above the container's top
+  double rim_band = 0.015;                 // m: visible container points this near the top are the rim
+  double max_rim_radius = 0.3;             // m: a larger fitted rim circle is implausible (box centre used)
+  int rim_ransac_iterations = 200;         // point triples tried for the rim circle (0: box centre only)
   double hover_height = 0.12;              // m: first to this far above the release pose, then down
   Eigen::AlignedBox3d held_bounds_T;       // held object's bounding box in the tool frame T (place only)
   bool IsValid(std::string* why) const;

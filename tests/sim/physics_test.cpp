@@ -331,6 +331,27 @@ TEST(DropTest, IntoARoundBowl) {
   EXPECT_EQ(out.reason, "missed_container") << out.p_CM.transpose();
 }
 
+// A tall item standing on the floor of a shallow bowl is inside although its centre of mass is above the
+// rim; a bar lying across the rim is not (its lowest point rests on the rim).
+TEST(DropTest, TallItemInAShallowBowlAndABarAcrossIt) {
+  Rng rng(11);
+  const ObjectModel bowl = MakeObject(ObjectKind::Bowl, rng);
+  ASSERT_TRUE(bowl.opening.has_value());
+  const Scene scene = SceneWith(bowl, YawPose(-0.1, 0.0, 0, 0));
+  const double rim = bowl.opening->rim_height, floor = bowl.opening->floor_height;
+  const double tall = 2.0 * (rim - floor) + 0.02;  // its centre of mass 1 cm above the rim
+  const ObjectModel item = BoxModel(Vec3(0.05, 0.05, tall));
+  const PlaceResult in = DropTest(scene, 1, item, YawPose(-0.1, 0.0, floor + 0.01, 0.3));
+  EXPECT_EQ(in.reason, "inside") << in.p_CM.transpose();
+  EXPECT_GT(in.p_CM.z(), rim);
+  EXPECT_LT(in.bottom_z, floor + 0.01);
+  const double across = 2.0 * bowl.opening->half_extents.x() + 0.10;
+  const ObjectModel bar = BoxModel(Vec3(across, 0.03, 0.02));
+  const PlaceResult on = DropTest(scene, 1, bar, YawPose(-0.1, 0.0, rim + 0.01, 0.0));
+  EXPECT_EQ(on.reason, "missed_container") << on.p_CM.transpose() << " bottom " << on.bottom_z;
+  EXPECT_GT(on.bottom_z, rim - 0.01);
+}
+
 // Not a timing assertion: prints the cost of one call of each judge for the logs.
 TEST_F(DropTestFixture, ReportsTimePerCall) {
   const Scene lift_scene = SceneWith(BoxModel(Vec3::Constant(kBox)), Isometry3::Identity());
