@@ -16,7 +16,7 @@ posix_memalign path (torch's CPU allocator) does not reuse a just-freed chunk of
 every large tensor is fresh memory and eager PyTorch spends most of its time in page faults. Unless
 --allocator glibc, the script re-executes itself with MALLOC_MMAP_THRESHOLD_=32 MiB,
 MALLOC_TRIM_THRESHOLD_=16 GiB and MALLOC_TOP_PAD_=1 GiB, so that freed memory stays in the heap and is
-reused (about 2.5x less CPU time per training step here); the training batch is also run in sub-batches (--sub-batch, default 4
+reused (about 2.5x less CPU time per training step here), and with OMP_WAIT_POLICY=PASSIVE; the training batch is also run in sub-batches (--sub-batch, default 4
 configurations) so that the largest tensor, (B, 64, 64, 256) float32, stays under the 32 MiB mmap limit.
 The BLAS is whatever Debian's torch is linked to (ATLAS on this machine; reported in the output).
 
@@ -522,7 +522,10 @@ class Timer:
 
 
 ALLOCATOR_ENV = {"MALLOC_MMAP_THRESHOLD_": str(32 << 20), "MALLOC_TRIM_THRESHOLD_": str(16 << 30),
-                 "MALLOC_TOP_PAD_": str(1 << 30)}
+                 "MALLOC_TOP_PAD_": str(1 << 30),
+                 # OpenMP workers that spin while waiting starve each other on a shared 2-core machine
+                 # (--threads 2: 10 s instead of 1.7 s CPU per training step)
+                 "OMP_WAIT_POLICY": "PASSIVE"}
 
 
 def blas_info():
