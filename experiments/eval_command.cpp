@@ -1,5 +1,6 @@
-// wts eval --method naive --skill grasp|place --env N --episodes K --seed S --out results.jsonl
+// wts eval --method naive|ours --skill grasp|place --env N --episodes K --seed S --out results.jsonl
 //          [--threads T --no-validate --robot NAME | --urdf FILE]
+//          ours: --model M.wtsm [--solver ipopt|ceres --starts N --max-time SECONDS]
 // Evaluation episodes 0..K-1 (sim/episode.h RunEpisode) of one method, one JSON line each
 // (EpisodeResult::ToJson), in parallel over episodes; the results depend only on the flags, not on --threads.
 //
@@ -10,6 +11,11 @@
 // "<out>.tmp", synced and renamed to <out>, and the .partial removed: <out> only ever holds a finished run,
 // and an existing <out> is never overwritten.
 // stderr: one progress line per episode; stdout: the summary JSON, one line, last.
+//
+// --method ours (sim/ours.h): the paper's method with the affordance checkpoint --model (from `wts train`),
+// which must be of this --skill (its header's "skill") and robot (its "robot"); the solver's time limit
+// --max-time applies to each of the --starts local solves. These flags are in the settings line (resume)
+// and the summary; Naive's lines are unchanged.
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -20,6 +26,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <utility>
@@ -32,7 +39,9 @@
 #include "geometry/error.h"
 #include "geometry/file_io.h"
 #include "geometry/stopwatch.h"
+#include "learning/model.h"
 #include "sim/episode.h"
+#include "sim/ours.h"
 
 namespace wts::cli {
 namespace fs = std::filesystem;
@@ -50,11 +59,60 @@ struct EvalArgs {
   std::string out;
   int threads = 0;
   bool no_validate = false;
+  // --method ours
+  std::string model;
+  std::string solver = "ipopt";
+  int starts = 3;
+  double max_time = 0.5;  // s per start
 };
 
-const std::map<std::string, StartSelector>& Methods() {
-  static const std::map<std::string, StartSelector> methods{{"naive", SelectNaive}};
-  return methods;
+const std::vector<std::string>& MethodNames() {
+  static const std::vector<std::string> names{"naive", "ours"};
+  return names;
+}
+
+// The affordance checkpoint of --method ours, checked against the run: its skill and robot (header "extra",
+// written by `wts train`) and its dof / key point count against the robot's.
+std::shared_ptr<const learning::AffordanceModel<float>> LoadOursModel(const EvalArgs& a, const RobotModel& robot) {
+  if (a.model.empty()) throw InputError("--model: --method ours needs an affordance checkpoint (from wts train)");
+  if (!fs::is_regular_file(a.model)) throw InputError("--model " + a.model + ": no such file");
+  nlohmann::json header;
+  std::unique_ptr<learning::AffordanceModel<float>> model;
+  try {
+    model = learning::LoadCheckpoint(a.model, &header);
+  } catch (const std::exception& e) {
+    throw InputError(std::string("--model: ") + e.what());
+  }
+  const nlohmann::json& extra = header.contains("extra") ? header["extra"] : header;
+  auto field = [&](const char* key) {
+    return extra.is_object() && extra.contains(key) && extra[key].is_string() ? extra[key].get<std::string>()
+                                                                              : std::string();
+  };
+  const std::string skill = field("skill"), robot_name = field("robot");
+  if (!skill.empty() && skill != a.skill)
+    throw InputError("--model " + a.model + ": trained for skill " + skill + ", this run's --skill is " + a.skill);
+  if (!robot_name.empty() && robot_name != robot.name())
+    throw InputError("--model " + a.model + ": trained for robot " + robot_name + ", this run's robot is " + robot.name());
+  if (model->config().dof != robot.nq() ||
+      model->config().num_keypoints != static_cast<int>(robot.keypoints().size()))
+    throw InputError("--model " + a.model + ": made for " + std::to_string(model->config().dof) + " joints and " +
+                     std::to_string(model->config().num_keypoints) + " key points, robot " + robot.name() +
+                     " has " + std::to_string(robot.nq()) + " and " + std::to_string(robot.keypoints().size()));
+  return model;
+}
+
+OursOptions OursOptionsOf(const EvalArgs& a) {
+  OursOptions o;
+  o.optimizer.solver = ParseStartSolverType(a.solver);  // InputError naming the value
+  if (a.starts < 1 || a.starts > 100) throw InputError("--starts " + std::to_string(a.starts) + ": expected 1..100");
+  if (!(a.max_time > 0 && a.max_time <= 3600))
+    throw InputError("--max-time " + std::to_string(a.max_time) + ": expected seconds in (0, 3600]");
+  o.starts = a.starts;
+  o.optimizer.ipopt.max_time_s = a.max_time;
+  o.optimizer.ceres.max_time_s = a.max_time;
+  std::string why;
+  if (!o.IsValid(&why)) throw InputError("--method ours: " + why);
+  return o;
 }
 
 // What the summary needs of one episode.
@@ -79,6 +137,12 @@ std::string SettingsLine(const EvalArgs& a, const RobotModel& model) {
   Json s{{"method", a.method}, {"skill", a.skill},       {"env", a.env},
          {"seed", a.seed},     {"episodes", a.episodes}, {"validate_scenes", !a.no_validate},
          {"robot", model.name()}, {"urdf", a.robot.urdf}};
+  if (a.method == "ours") {
+    s["model"] = a.model;
+    s["solver"] = a.solver;
+    s["starts"] = a.starts;
+    s["max_time"] = a.max_time;
+  }
   return Json{{"eval_settings", s}}.dump();
 }
 
@@ -214,12 +278,12 @@ double Median(std::vector<double> v) {
 
 void RunEval(const EvalArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
-  const auto method = Methods().find(a.method);
-  if (method == Methods().end()) {
+  if (std::find(MethodNames().begin(), MethodNames().end(), a.method) == MethodNames().end()) {
     std::string names;
-    for (const auto& [name, selector] : Methods()) names += (names.empty() ? "" : ", ") + name;
+    for (const std::string& name : MethodNames()) names += (names.empty() ? "" : ", ") + name;
     throw InputError("--method " + a.method + ": expected one of: " + names);
   }
+  if (a.method != "ours" && !a.model.empty()) throw InputError("--model: only --method ours reads a model");
   if (a.skill != "grasp" && a.skill != "place") throw InputError("--skill " + a.skill + ": expected grasp or place");
   const Task task = ParseTask(a.skill);
   if (a.env < 1 || a.env > 6) throw InputError("--env " + std::to_string(a.env) + ": expected an environment type 1..6");
@@ -236,6 +300,8 @@ void RunEval(const EvalArgs& a) {
   const fs::path out(a.out);
   if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
   const RobotModel model = LoadRobot(a.robot);  // shared read-only by the workers
+  StartSelector select = SelectNaive;
+  if (a.method == "ours") select = SelectOurs(LoadOursModel(a, model), OursOptionsOf(a));
 
   const fs::path partial = out.string() + ".partial";
   const std::string settings = SettingsLine(a, model);
@@ -255,7 +321,6 @@ void RunEval(const EvalArgs& a) {
 
   PartialLog log(partial);
   std::mutex mutex;  // guards log, lines, outcomes and stderr
-  const StartSelector& select = method->second;
   ParallelFor(todo, threads, [&](int e) {
     const EpisodeResult r = RunEpisode(a.method, select, model, options, a.seed, e);
     const std::string line = r.ToJson();
@@ -303,7 +368,14 @@ void RunEval(const EvalArgs& a) {
                      {"out", out.string()},
                      {"threads", threads},
                      {"seconds", MsSince(t0) / 1000.0}};
-  std::printf("%s\n", summary.dump().c_str());
+  Json line = summary;
+  if (a.method == "ours") {
+    line["model"] = a.model;
+    line["solver"] = a.solver;
+    line["starts"] = a.starts;
+    line["max_time"] = a.max_time;
+  }
+  std::printf("%s\n", line.dump().c_str());
   std::fflush(stdout);
 }
 
@@ -312,7 +384,12 @@ void RunEval(const EvalArgs& a) {
 Runner AddEvalCommand(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand("eval", "evaluation episodes of a method -> one JSON line each (resumable)");
-  cmd->add_option("--method", a->method, "start-configuration method: naive")->capture_default_str();
+  cmd->add_option("--method", a->method, "start-configuration method: naive | ours (the learned affordance, --model)")
+      ->capture_default_str();
+  cmd->add_option("--model", a->model, "ours: affordance checkpoint (.wtsm from wts train) of this skill and robot");
+  cmd->add_option("--solver", a->solver, "ours: ipopt (the paper's) | ceres")->capture_default_str();
+  cmd->add_option("--starts", a->starts, "ours: viewing configurations optimised from")->capture_default_str();
+  cmd->add_option("--max-time", a->max_time, "ours: solver time limit per start (s)")->capture_default_str();
   cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str();
   cmd->add_option("--env", a->env, "environment type 1..6")->required();
   cmd->add_option("--episodes", a->episodes, "episodes 0..K-1")->required();

@@ -6,4 +6,6 @@ add_library(wts::sim ALIAS wts_sim)
 target_include_directories(wts_sim PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_include_directories(wts_sim SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(wts_sim PUBLIC wts::planning wts::geometry PRIVATE ${BULLET_LIBRARIES} fcl wts_warnings)
+# The paper's method (sim/ours.*): the learned affordance (wts::learning) maximised by optimize/'s solvers.
+target_link_libraries(wts_sim PUBLIC wts::optimize wts::learning)
 include(${CMAKE_CURRENT_SOURCE_DIR}/Hdf5.cmake)  # rollout datasets (sim/dataset.h): links HDF5 C into wts_sim

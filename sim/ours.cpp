@@ -1,0 +1,171 @@
+#include "sim/ours.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <utility>
+#include <vector>
+
+#include "geometry/collision.h"
+#include "geometry/error.h"
+#include "geometry/kinematics.h"
+#include "geometry/point_cloud.h"
+#include "geometry/rng.h"
+#include "geometry/stopwatch.h"
+#include "geometry/viewing.h"
+#include "optimize/affordance_objective.h"
+#include "optimize/start_problem.h"
+
+namespace wts {
+namespace {
+
+constexpr uint64_t kPurposeOursStarts = 0x0525u;  // sub-stream of MethodInput::key for the starts
+
+// p_B = X_WB^-1 p_W for the points of `roles` in `cloud`; (N, 3). As experiments/learning_data.cpp
+// WorldToBase (the training data's conversion), with X_WB the robot's own base pose (RobotBasePose() in
+// every episode).
+learning::MatrixX3<float> BaseFramePoints(const SegmentedCloud& cloud, std::initializer_list<Role> roles,
+                                          const Isometry3& X_WB) {
+  const Isometry3 X_BW = X_WB.inverse();
+  const Eigen::Matrix3d R_BW = X_BW.linear();
+  const Eigen::Vector3d p_BW = X_BW.translation();
+  Eigen::Index n = 0;
+  for (size_t i = 0; i < cloud.Size(); ++i)
+    for (Role r : roles) n += cloud.labels[i] == r ? 1 : 0;
+  learning::MatrixX3<float> p_B(n, 3);  // (N, 3)
+  Eigen::Index row = 0;
+  for (size_t i = 0; i < cloud.Size(); ++i) {
+    bool take = false;
+    for (Role r : roles) take = take || cloud.labels[i] == r;
+    if (!take) continue;
+    const Eigen::Vector3f& p = cloud.points[i];
+    if (!p.allFinite()) throw InputError("ours: observation point " + std::to_string(i) + " is not finite");
+    p_B.row(row++) = (R_BW * p.cast<double>() + p_BW).cast<float>().transpose();
+  }
+  return p_B;
+}
+
+Vec3 Centroid(const std::vector<Eigen::Vector3f>& points) {  // (3) mean of (N, 3), N >= 1
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& p : points) sum += p.cast<double>();
+  return sum / static_cast<double>(points.size());
+}
+
+// Ipopt's linear solver (MUMPS, sequential build) keeps Fortran module state: one Ipopt solve at a time in
+// this process. Each solve depends only on its inputs, so results stay independent of the thread count.
+std::mutex& IpoptMutex() {
+  static std::mutex m;
+  return m;
+}
+
+}  // namespace
+
+bool OursOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& s) {
+    if (why) *why = s;
+    return false;
+  };
+  if (starts < 1 || starts > 1000) return fail("starts must be in 1..1000, got " + std::to_string(starts));
+  StartOptimizerOptions o = optimizer;
+  o.max_starts = starts;
+  std::string inner;
+  if (!o.IsValid(&inner)) return fail("optimizer: " + inner);
+  return true;
+}
+
+OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceModel<float>& model,
+                              const OursOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("ours options: " + why);
+  OursDetail d;
+  d.start_logit = std::numeric_limits<double>::quiet_NaN();
+  StartChoice& choice = d.choice;
+  const std::vector<Eigen::Vector3f> target_W = in.observation.cloud.Points(Role::Target);
+  if (target_W.empty()) {
+    choice.reason = "target_not_visible";
+    return d;
+  }
+
+  // 1. The model's view of the scene, as in the training data (CollectScene): down-sampled, base frame.
+  const auto te = std::chrono::steady_clock::now();
+  SegmentedCloud stored;
+  VoxelDownsample(in.observation.cloud, CollectOptions{}.dataset_voxel, &stored);
+  learning::SceneClouds<float> clouds;
+  clouds.target = BaseFramePoints(stored, {Role::Target}, in.model.X_WB);                     // (N_t, 3)
+  clouds.obstacle = BaseFramePoints(stored, {Role::Obstacle, Role::Structure}, in.model.X_WB);  // (N_o, 3)
+  if (clouds.target.rows() == 0) {
+    choice.reason = "target_not_visible";
+    return d;
+  }
+  const std::unique_ptr<learning::Workspace<float>> ws = model.MakeWorkspace();
+  const std::unique_ptr<learning::SceneEncoding<float>> encoding = model.Encode(clouds, *ws);
+  d.encode_ms = MsSince(te);
+
+  // 2. Starts: viewing configurations free in the perceived world (planner margin), as Naive draws them.
+  CollisionOptions c;
+  c.margin = in.options.plan.margin;
+  RobotCollider collider(in.model, in.perceived, c);
+  Rng rng({in.key, kPurposeOursStarts});
+  ViewingOptions viewing = in.options.viewing;
+  viewing.occluders = in.observation.cuboids;  // the camera must see the target past the known obstacles
+  const std::vector<Eigen::VectorXd> starts =
+      SampleViewingConfigurations(in.model, collider, target_W, options.starts, rng, viewing);
+  d.starts_drawn = static_cast<int>(starts.size());
+  if (starts.empty()) {
+    choice.reason = "no_start_found";
+    return d;
+  }
+
+  // 3. Maximise the logit from each start (the objective throws InputError for a model of another robot).
+  const AffordanceObjective<float> objective(in.model, model, *encoding);
+  const StartProblem problem(in.model, objective, in.observation.cuboids, Centroid(target_W),
+                             StartProblemOptions::WithViewing(in.options.viewing));
+  StartOptimizerOptions so = options.optimizer;
+  so.max_starts = options.starts;
+  StartOptimizer optimizer(problem, so);
+  {
+    std::unique_lock<std::mutex> lock(IpoptMutex(), std::defer_lock);
+    if (so.solver == StartSolverType::Ipopt) lock.lock();
+    optimizer.Optimize(starts, &d.summary);
+  }
+  if (d.summary.best < 0) {
+    choice.reason = std::string("optimizer:") + ToString(d.summary.status);
+    return d;
+  }
+
+  // 4. The feasible optima, best logit first (ties: the earlier start), checked against the perceived world
+  //    (OcTree, self-collision, planner margin) and the view (occlusion, in-image), which the problem omits.
+  std::vector<int> order;
+  for (int i = 0; i < static_cast<int>(d.summary.runs.size()); ++i)
+    if (d.summary.runs[i].feasible) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return d.summary.runs[a].score > d.summary.runs[b].score; });
+  RobotData data(in.model);
+  bool any_free = false;
+  for (int i : order) {
+    const Eigen::VectorXd& q = d.summary.runs[i].q;
+    if (collider.InCollision(&data, q)) continue;  // runs ForwardKinematics at q
+    any_free = true;
+    if (!EvaluateView(in.model, data, target_W, viewing).ok) continue;
+    d.chosen_run = i;
+    choice.ok = true;
+    choice.q = q;
+    d.start_logit = objective.Evaluate(starts[static_cast<size_t>(i)], nullptr);
+    return d;
+  }
+  choice.reason = any_free ? "optimizer:target_not_in_view" : "optimizer:perceived_collision";
+  return d;
+}
+
+StartSelector SelectOurs(std::shared_ptr<const learning::AffordanceModel<float>> model, const OursOptions& options) {
+  if (!model) throw InputError("ours: no affordance model given");
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("ours options: " + why);
+  return [model = std::move(model), options](const MethodInput& in) {
+    return SelectOursDetailed(in, *model, options).choice;
+  };
+}
+
+}  // namespace wts

@@ -1,0 +1,58 @@
+#pragma once
+// The paper's method ("ours", Section 4 and Appendix B.3): choose the start configuration by maximising the
+// learned affordance logit s(q) subject to joint limits, clearance to the perceived cuboids and the wrist
+// camera viewing the target (optimize/start_problem.h), from N viewing configurations (the sampler of
+// geometry/viewing.h, as Naive draws them: in distribution for the model) as starts.
+//
+// Per episode: observe (RunEpisode) -> the observation's target and obstacle + structure clouds, voxel
+// down-sampled like a rollout dataset (CollectOptions::dataset_voxel) and moved into the robot BASE frame
+// (p_B = X_WB^-1 p_W, learning/model.h), encoded once -> N viewing configurations, free in the perceived
+// world, from the method's own random stream (MethodInput::key) -> StartOptimizer (Ipopt or Ceres) ->
+// the feasible results, best logit first, are checked against what the optimiser does not model (the
+// OcTree of the perceived world and self-collision with the planner's margin, occlusion of the target by
+// the perceived cuboids and the in-image fraction, EvaluateView): the first that passes is the start.
+//
+// Failures are values (StartChoice ok = false): "target_not_visible", "no_start_found" (the sampler found
+// no viewing configuration to start from), "optimizer:<status>" (no start converged to a feasible point;
+// status = ToString(StartStatus), e.g. "optimizer:infeasible"), "optimizer:perceived_collision" /
+// "optimizer:target_not_in_view" (feasible optima, none passing the check above).
+// Deterministic for a given MethodInput (the optimiser's time limits aside, see optimize/multi_start.h),
+// whatever the thread count.
+#include <memory>
+#include <string>
+
+#include "learning/model.h"
+#include "optimize/multi_start.h"
+#include "sim/episode.h"
+
+namespace wts {
+
+struct OursOptions {
+  StartOptimizerOptions optimizer;  // solver (Ipopt, the paper's, or Ceres), its limits; max_starts is set
+                                    //  to `starts`
+  int starts = 3;                   // viewing configurations drawn and optimised from (paper: 3)
+  bool IsValid(std::string* why) const;
+};
+
+// Everything one selection did, for result rows (the episode JSON has no place for it yet).
+struct OursDetail {
+  StartChoice choice;
+  int starts_drawn = 0;             // viewing configurations the sampler returned (<= options.starts)
+  StartOptimizerSummary summary;    // per-start runs, status, reason
+  int chosen_run = -1;              // index into summary.runs of the chosen start, -1 if none
+  double encode_ms = 0.0;           // clouds -> SceneEncoding
+  double start_logit = 0.0;         // the logit at the chosen run's start configuration (NaN if none)
+};
+
+// One selection, with its detail. Throws InputError when the model's dof or key point count differs from
+// the robot's, or for invalid options.
+OursDetail SelectOursDetailed(const MethodInput& input, const learning::AffordanceModel<float>& model,
+                              const OursOptions& options);
+
+// A StartSelector for RunEpisode: SelectOursDetailed(...).choice. The model is shared read-only by the
+// episodes' threads (each selection has its own Workspace). Throws InputError for a null model, invalid
+// options or a model whose dof / key point count differs from the shipped robot it is used with (at
+// selection).
+StartSelector SelectOurs(std::shared_ptr<const learning::AffordanceModel<float>> model, const OursOptions& options);
+
+}  // namespace wts
