@@ -1,0 +1,184 @@
+// The paper's method (sim/ours.h) on a real env-2 observation with an untrained (freshly initialised, tiny)
+// affordance model that went through a checkpoint file: the start is within the joint limits, free in the
+// perceived world, and the wrist camera sees the target from it; the same input gives the same start, and
+// misuse is an InputError.
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "geometry/collision.h"
+#include "geometry/error.h"
+#include "geometry/kinematics.h"
+#include "geometry/rng.h"
+#include "geometry/scene.h"
+#include "geometry/viewing.h"
+#include "learning/model.h"
+#include "sim/episode.h"
+#include "sim/ours.h"
+
+namespace wts {
+namespace {
+namespace fs = std::filesystem;
+
+learning::ModelConfig TinyConfig(const RobotModel& robot) {
+  learning::ModelConfig c;
+  c.architecture = "graph";
+  c.preset = "small";
+  c.dof = robot.nq();
+  c.num_keypoints = static_cast<int>(robot.keypoints().size());
+  c.overrides = {{"a", 4}, {"b", 5}, {"C", 6}, {"G", 5}, {"max1", 10}, {"max2", 4},
+                 {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
+  return c;
+}
+
+// One observed env-2 grasp scene, its perceived world and a checkpointed tiny model, shared by the tests.
+class OursTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    robot_ = new RobotModel(RobotModel::Shipped("sawyer"));
+    robot_->X_WB = RobotBasePose();
+    options_ = new EpisodeOptions(DefaultEpisodeOptions(2, Task::Grasp));
+    const Scene scene = GenerateScene(options_->env, EvalSceneSeed(1, 2, Task::Grasp, 0, 0));
+    const TrueWorld world(scene);
+    init_ = new InitialObservation(ObserveScene(*robot_, world, *options_, true, StreamKey({1, 2, 0})));
+    perceived_ = new CollisionWorld(CollisionWorld::FromObservation(
+        init_->observation.cuboids, init_->observation.occupancy.get(), CollisionWorld::Occupancy::LeafBoxes));
+    const fs::path dir = fs::temp_directory_path() / ("wts_ours_test_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    const std::string path = (dir / "tiny.wtsm").string();
+    const auto fresh = learning::MakeModel<float>(TinyConfig(*robot_), 7);
+    learning::SaveCheckpoint(path, *fresh, {{"skill", "grasp"}, {"robot", "sawyer"}});
+    model_ = learning::LoadCheckpoint(path).release();
+    fs::remove_all(dir);
+  }
+  static void TearDownTestSuite() {
+    delete model_;
+    delete perceived_;
+    delete init_;
+    delete options_;
+    delete robot_;
+  }
+  static MethodInput Input(uint64_t key) {
+    static const Eigen::VectorXd home = robot_->Home();
+    return MethodInput{*robot_, init_->observation, *perceived_, home, *options_, key};
+  }
+  static OursOptions Options(StartSolverType solver) {
+    OursOptions o;
+    o.optimizer.solver = solver;
+    o.starts = 3;
+    // Iteration caps, not the time caps, bound the solves here: the outcome must not depend on the load.
+    o.optimizer.ipopt.max_iterations = 40;
+    o.optimizer.ipopt.max_time_s = 60;
+    o.optimizer.ceres.max_iterations = 100;
+    o.optimizer.ceres.max_time_s = 60;
+    return o;
+  }
+  // The start is a real one: inside the limits, free in the perceived world (planner margin, self-collision
+  // included) and viewing the target past the perceived obstacles.
+  static void ExpectUsableStart(const OursDetail& d) {
+    ASSERT_TRUE(d.choice.ok) << d.choice.reason << " / " << d.summary.BriefReport();
+    const Eigen::VectorXd& q = d.choice.q;
+    ASSERT_EQ(q.size(), robot_->nq());
+    EXPECT_TRUE(q.allFinite());
+    for (int j = 0; j < q.size(); ++j) {
+      EXPECT_GE(q[j], robot_->lower()[j]) << "joint " << j;
+      EXPECT_LE(q[j], robot_->upper()[j]) << "joint " << j;
+    }
+    CollisionOptions c;
+    c.margin = options_->plan.margin;
+    RobotCollider collider(*robot_, *perceived_, c);
+    RobotData data(*robot_);
+    Contact contact;
+    EXPECT_FALSE(collider.InCollision(&data, q, &contact));
+    ViewingOptions viewing = options_->viewing;
+    viewing.occluders = init_->observation.cuboids;
+    const ViewQuality view = EvaluateView(*robot_, data, init_->observation.cloud.Points(Role::Target), viewing);
+    EXPECT_TRUE(view.ok) << "distance " << view.distance << " angle " << view.axis_angle_deg << " in image "
+                         << view.in_image << " visible " << view.visible;
+    // The chosen run is the feasible one reported, and its logit is the model's at q.
+    ASSERT_GE(d.chosen_run, 0);
+    ASSERT_LT(d.chosen_run, static_cast<int>(d.summary.runs.size()));
+    EXPECT_TRUE(d.summary.runs[d.chosen_run].feasible);
+    EXPECT_TRUE(std::isfinite(d.summary.runs[d.chosen_run].score));
+    EXPECT_TRUE(std::isfinite(d.start_logit));
+    EXPECT_EQ(d.summary.runs.size(), static_cast<size_t>(d.starts_drawn));
+    EXPECT_LE(d.starts_drawn, 3);
+  }
+
+  static RobotModel* robot_;
+  static EpisodeOptions* options_;
+  static InitialObservation* init_;
+  static CollisionWorld* perceived_;
+  static learning::AffordanceModel<float>* model_;
+};
+RobotModel* OursTest::robot_ = nullptr;
+EpisodeOptions* OursTest::options_ = nullptr;
+InitialObservation* OursTest::init_ = nullptr;
+CollisionWorld* OursTest::perceived_ = nullptr;
+learning::AffordanceModel<float>* OursTest::model_ = nullptr;
+
+TEST_F(OursTest, SceneIsObserved) {
+  ASSERT_TRUE(init_->ok) << init_->reason;
+  EXPECT_GT(init_->observation.cloud.Count(Role::Target), 0u);
+  EXPECT_GE(init_->observation.cuboids.size(), 2u);  // the table and the obstacles
+}
+
+TEST_F(OursTest, IpoptStartIsFreeAndViewsTheTarget) {
+  ASSERT_TRUE(init_->ok) << init_->reason;
+  const OursDetail d = SelectOursDetailed(Input(11), *model_, Options(StartSolverType::Ipopt));
+  ExpectUsableStart(d);
+  EXPECT_GT(d.starts_drawn, 0);
+}
+
+TEST_F(OursTest, CeresStartIsFreeAndViewsTheTarget) {
+  ASSERT_TRUE(init_->ok) << init_->reason;
+  const OursDetail d = SelectOursDetailed(Input(11), *model_, Options(StartSolverType::Ceres));
+  ExpectUsableStart(d);
+}
+
+TEST_F(OursTest, DeterministicForAKeyAndTheSelectorAgrees) {
+  ASSERT_TRUE(init_->ok) << init_->reason;
+  const OursOptions o = Options(StartSolverType::Ipopt);
+  const OursDetail a = SelectOursDetailed(Input(23), *model_, o);
+  const OursDetail b = SelectOursDetailed(Input(23), *model_, o);
+  ASSERT_TRUE(a.choice.ok) << a.choice.reason;
+  ASSERT_TRUE(b.choice.ok) << b.choice.reason;
+  EXPECT_EQ(a.choice.q, b.choice.q);  // bit for bit
+  EXPECT_EQ(a.chosen_run, b.chosen_run);
+  // The selector for RunEpisode is the same function of its input (the model shared, not copied).
+  const std::shared_ptr<const learning::AffordanceModel<float>> shared(model_, [](auto*) {});
+  const StartSelector select = SelectOurs(shared, o);
+  const StartChoice c = select(Input(23));
+  ASSERT_TRUE(c.ok) << c.reason;
+  EXPECT_EQ(c.q, a.choice.q);
+  // Another key draws other starts, hence (almost surely) another optimum.
+  const OursDetail other = SelectOursDetailed(Input(24), *model_, o);
+  ASSERT_TRUE(other.choice.ok) << other.choice.reason;
+  EXPECT_NE(other.choice.q, a.choice.q);
+}
+
+TEST_F(OursTest, MisuseIsAnInputError) {
+  EXPECT_THROW(SelectOurs(nullptr, OursOptions{}), InputError);
+  OursOptions none;
+  none.starts = 0;
+  const std::shared_ptr<const learning::AffordanceModel<float>> shared(model_, [](auto*) {});
+  EXPECT_THROW(SelectOurs(shared, none), InputError);
+  ASSERT_TRUE(init_->ok) << init_->reason;
+  learning::ModelConfig six = TinyConfig(*robot_);
+  six.dof = 6;
+  const auto wrong = learning::MakeModel<float>(six, 1);
+  try {
+    SelectOursDetailed(Input(11), *wrong, Options(StartSolverType::Ipopt));
+    ADD_FAILURE() << "a model for 6 joints was used on a 7-joint robot";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("dof 6"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace wts
