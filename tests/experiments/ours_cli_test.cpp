@@ -1,0 +1,123 @@
+// wts eval --method ours end to end, with an untrained tiny affordance model written by SaveCheckpoint (as
+// `wts train` writes them: header extra "skill" and "robot"): one JSON line per episode and the summary
+// naming the method and its settings; a missing --model, a model of another skill and bad solver flags are
+// one line, exit 2, and create no .partial. CI-sized: 2 env-2 episodes.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "geometry/robot_model.h"
+#include "learning/model.h"
+#include "wts_cli.h"
+
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using wts_test::Output;
+using wts_test::Slurp;
+using wts_test::Wts;
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::stringstream ss(text);
+  std::string line;
+  while (std::getline(ss, line))
+    if (!line.empty()) lines.push_back(line);
+  return lines;
+}
+
+json Summary(const Output& o) {  // the last line on stdout
+  const std::vector<std::string> lines = Lines(o.out);
+  return lines.empty() ? json() : json::parse(lines.back());
+}
+
+// A freshly initialised graph model (small preset, tiny overrides) for the shipped sawyer.
+void WriteTinyModel(const fs::path& path, const std::string& skill) {
+  const wts::RobotModel robot = wts::RobotModel::Shipped("sawyer");
+  wts::learning::ModelConfig c;
+  c.architecture = "graph";
+  c.preset = "small";
+  c.dof = robot.nq();
+  c.num_keypoints = static_cast<int>(robot.keypoints().size());
+  c.overrides = {{"a", 4}, {"b", 5}, {"C", 6}, {"G", 5}, {"max1", 10}, {"max2", 4},
+                 {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
+  const auto model = wts::learning::MakeModel<float>(c, 3);
+  wts::learning::SaveCheckpoint(path.string(), *model, {{"skill", skill}, {"robot", "sawyer"}, {"preset", "small"}});
+}
+
+class OursCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / ("wts_ours_cli_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    WriteTinyModel(dir_ / "tmp.wtsm", "grasp");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(OursCli, EvalWritesOneLinePerEpisodeAndTheSummary) {
+  const fs::path out = dir_ / "ours.jsonl";
+  const Output o = Wts("eval --method ours --model " + (dir_ / "tmp.wtsm").string() +
+                       " --skill grasp --env 2 --episodes 2 --seed 1 --threads 2 --out " + out.string());
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_FALSE(fs::exists(out.string() + ".partial"));
+  const std::vector<std::string> lines = Lines(Slurp(out));
+  ASSERT_EQ(lines.size(), 2u);
+  for (int e = 0; e < 2; ++e) {
+    const json j = json::parse(lines[e]);
+    EXPECT_EQ(j["method"], "ours");
+    EXPECT_EQ(j["episode"], e);
+    EXPECT_EQ(j["env"], 2);
+    ASSERT_TRUE(j["reason"].is_string());
+    // A start was chosen (q_start filled) unless the episode failed before or at selection.
+    const std::string reason = j["reason"];
+    if (j["success"].get<bool>() || reason.rfind("plan_failed", 0) == 0 || reason.rfind("path_collision", 0) == 0 ||
+        reason.rfind("skill_collision", 0) == 0) {
+      EXPECT_EQ(j["q_start"].size(), 7u) << lines[e];
+    }
+  }
+  const json s = Summary(o);
+  EXPECT_EQ(s["method"], "ours") << o.out;
+  EXPECT_EQ(s["episodes"], 2);
+  EXPECT_EQ(s["solver"], "ipopt");
+  EXPECT_EQ(s["starts"], 3);
+  int failed = 0;
+  for (const auto& [reason, n] : s["failures"].items()) failed += n.get<int>();
+  EXPECT_EQ(failed + s["successes"].get<int>(), 2);
+}
+
+void ExpectOneLineError(const std::string& args, const std::string& needle) {
+  const Output o = Wts(args);
+  EXPECT_EQ(o.code, 2) << args << " -> " << o.err;
+  EXPECT_NE(o.err.find(needle), std::string::npos) << args << " -> " << o.err;
+  EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+}
+
+TEST_F(OursCli, BadInputIsOneLineExitTwo) {
+  const std::string out = (dir_ / "x.jsonl").string(), model = (dir_ / "tmp.wtsm").string();
+  const std::string base = "eval --method ours --skill grasp --env 2 --episodes 1 --seed 1 --out " + out;
+  ExpectOneLineError(base, "--model");
+  ExpectOneLineError(base + " --model " + (dir_ / "none.wtsm").string(), "no such file");
+  WriteTinyModel(dir_ / "place.wtsm", "place");
+  ExpectOneLineError(base + " --model " + (dir_ / "place.wtsm").string(), "skill place");
+  ExpectOneLineError(base + " --model " + model + " --solver snopt", "snopt");
+  ExpectOneLineError(base + " --model " + model + " --starts 0", "--starts 0");
+  ExpectOneLineError(base + " --model " + model + " --max-time 0", "--max-time");
+  ExpectOneLineError("eval --method naive --skill grasp --env 2 --episodes 1 --model " + model + " --out " + out,
+                     "--model");
+  EXPECT_FALSE(fs::exists(out + ".partial"));
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
