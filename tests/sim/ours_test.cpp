@@ -108,6 +108,9 @@ class OursTest : public ::testing::Test {
     EXPECT_TRUE(std::isfinite(d.start_logit));
     EXPECT_EQ(d.summary.runs.size(), static_cast<size_t>(d.starts_drawn));
     EXPECT_LE(d.starts_drawn, 3);
+    // The optimiser climbs: the chosen optimum scores at least its start's logit (measured here: Ipopt
+    // 0.071 -> 0.289, Ceres 0.146 -> 0.174).
+    EXPECT_GE(d.summary.runs[d.chosen_run].score, d.start_logit - 1e-6) << d.summary.BriefReport();
   }
 
   static RobotModel* robot_;
