@@ -1,10 +1,11 @@
 #include "sim/ours.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <mutex>
-#include <numeric>
 #include <utility>
 #include <vector>
 
@@ -157,6 +158,61 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
   }
   choice.reason = any_free ? "optimizer:target_not_in_view" : "optimizer:perceived_collision";
   return d;
+}
+
+namespace {
+
+std::string JsonNumber(double x) {  // shortest round-trip form; null for a non-finite value
+  if (!std::isfinite(x)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+std::string JsonString(const std::string& s) {
+  std::string out = "\"";
+  for (char ch : s) {
+    const unsigned char c = static_cast<unsigned char>(ch);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+std::string OursDetail::ToJson(StartSolverType solver) const {
+  // The run to report: the chosen one, else the optimizer's pick (the least violating), else none.
+  int shown = chosen_run >= 0 ? chosen_run : summary.best;
+  if (shown < 0 && !summary.runs.empty()) {
+    shown = 0;
+    for (int i = 1; i < static_cast<int>(summary.runs.size()); ++i)
+      if (summary.runs[i].max_violation < summary.runs[shown].max_violation) shown = i;
+  }
+  const StartResult* run = shown >= 0 ? &summary.runs[static_cast<size_t>(shown)] : nullptr;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  int iterations_total = 0;
+  for (const StartResult& r : summary.runs) iterations_total += r.iterations;
+  std::string s = "{\"solver\":" + JsonString(wts::ToString(solver));
+  s += ",\"status\":" + JsonString(summary.runs.empty() && starts_drawn == 0 ? "no_start" : wts::ToString(summary.status));
+  s += ",\"reason\":" + JsonString(choice.ok ? summary.reason : choice.reason);
+  s += ",\"starts\":" + std::to_string(starts_drawn) + ",\"feasible_runs\":" + std::to_string(summary.feasible_runs);
+  s += ",\"chosen_run\":" + std::to_string(chosen_run);
+  s += ",\"logit\":" + JsonNumber(run ? run->score : nan) + ",\"start_logit\":" + JsonNumber(start_logit);
+  s += ",\"max_violation\":" + JsonNumber(run ? run->max_violation : nan);
+  s += ",\"worst_constraint\":" + JsonString(run ? run->worst_constraint : "");
+  s += ",\"iterations\":" + std::to_string(run ? run->iterations : 0);
+  s += ",\"iterations_total\":" + std::to_string(iterations_total);
+  s += ",\"solve_ms\":" + JsonNumber(summary.ms) + ",\"encode_ms\":" + JsonNumber(encode_ms) + "}";
+  return s;
 }
 
 StartSelector SelectOurs(std::shared_ptr<const learning::AffordanceModel<float>> model, const OursOptions& options) {

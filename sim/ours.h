@@ -42,6 +42,12 @@ struct OursDetail {
   int chosen_run = -1;              // index into summary.runs of the chosen start, -1 if none
   double encode_ms = 0.0;           // clouds -> SceneEncoding
   double start_logit = 0.0;         // the logit at the chosen run's start configuration (NaN if none)
+  // One JSON object, one line, for the episode row (once EpisodeResult has a place for it):
+  // {"solver":"ipopt","status":"converged","reason":"...","starts":3,"feasible_runs":3,"chosen_run":0,
+  //  "logit":0.29,"start_logit":0.07,"max_violation":0,"worst_constraint":"","iterations":40,
+  //  "iterations_total":120,"solve_ms":218.6,"encode_ms":3.1}; logit, start_logit, max_violation and
+  // iterations are the chosen run's (the least-violating run's without one; null when there is no run).
+  std::string ToJson(StartSolverType solver) const;
 };
 
 // One selection, with its detail. Throws InputError when the model's dof or key point count differs from

@@ -10,6 +10,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "geometry/collision.h"
 #include "geometry/error.h"
@@ -136,6 +137,17 @@ TEST_F(OursTest, IpoptStartIsFreeAndViewsTheTarget) {
   const OursDetail d = SelectOursDetailed(Input(11), *model_, Options(StartSolverType::Ipopt));
   ExpectUsableStart(d);
   EXPECT_GT(d.starts_drawn, 0);
+  // The row for the episode JSON names the chosen run's numbers.
+  const nlohmann::json j = nlohmann::json::parse(d.ToJson(StartSolverType::Ipopt));
+  EXPECT_EQ(j["solver"], "ipopt");
+  EXPECT_EQ(j["status"], ToString(d.summary.status));
+  EXPECT_EQ(j["chosen_run"], d.chosen_run);
+  EXPECT_EQ(j["starts"], d.starts_drawn);
+  EXPECT_EQ(j["logit"].get<double>(), d.summary.runs[d.chosen_run].score);
+  EXPECT_EQ(j["iterations"], d.summary.runs[d.chosen_run].iterations);
+  EXPECT_GE(j["iterations_total"].get<int>(), j["iterations"].get<int>());
+  EXPECT_EQ(j["max_violation"].get<double>(), d.summary.runs[d.chosen_run].max_violation);
+  EXPECT_GT(j["solve_ms"].get<double>(), 0.0);
 }
 
 TEST_F(OursTest, CeresStartIsFreeAndViewsTheTarget) {
