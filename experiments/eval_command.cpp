@@ -74,7 +74,7 @@ const std::vector<std::string>& MethodNames() {
 // The affordance checkpoint of --method ours, checked against the run: its skill and robot (header "extra",
 // written by `wts train`) and its dof / key point count against the robot's.
 std::shared_ptr<const learning::AffordanceModel<float>> LoadOursModel(const EvalArgs& a, const RobotModel& robot) {
-  if (a.model.empty()) throw InputError("--model: --method ours needs an affordance checkpoint (from wts train)");
+  if (a.model.empty()) throw InputError("--model: --method ours needs an affordance checkpoint (from wts train; --method naive needs none)");
   if (!fs::is_regular_file(a.model)) throw InputError("--model " + a.model + ": no such file");
   nlohmann::json header;
   std::unique_ptr<learning::AffordanceModel<float>> model;
