@@ -187,7 +187,9 @@ std::string EpisodeResult::ToJson() const {
     << "\",\"episode\":" << episode << ",\"scene_seed\":" << scene_seed << ",\"scene_attempts\":" << scene_attempts
     << ",\"target_kind\":\"" << Escape(target_kind) << "\",\"success\":" << (success ? "true" : "false") << ",\"reason\":\"" << Escape(reason) << "\",\"q_start\":[";
   for (int i = 0; i < q_start.size(); ++i) s << (i ? "," : "") << Num(q_start[i]);
-  s << "],\"skill_steps\":" << skill_steps << ",\"path_waypoints\":" << path_waypoints << ",\"ms\":{\"validate\":"
+  s << "]";
+  if (!method_detail.empty()) s << ",\"method_detail\":" << method_detail;
+  s << ",\"skill_steps\":" << skill_steps << ",\"path_waypoints\":" << path_waypoints << ",\"ms\":{\"validate\":"
     << Num(validate_ms) << ",\"observe\":" << Num(observe_ms) << ",\"select\":" << Num(select_ms)
     << ",\"plan\":" << Num(plan_ms) << ",\"path\":" << Num(path_ms) << ",\"skill\":" << Num(skill_ms)
     << ",\"judge\":" << Num(judge_ms) << ",\"total\":" << Num(total_ms) << "}}";
@@ -251,6 +253,7 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   const StartChoice choice =
       select(MethodInput{task_model, init.observation, perceived, q_home, options, StreamKey({key, kPurposeSelect})});
   r.select_ms = MsSince(ts);
+  r.method_detail = choice.detail_json;
   if (!choice.ok) return done(false, choice.reason.empty() ? "no_start_found" : choice.reason);
   r.q_start = choice.q;
 

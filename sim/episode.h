@@ -79,6 +79,8 @@ struct StartChoice {
   bool ok = false;
   std::string reason;                      // e.g. "no_start_found"
   Eigen::VectorXd q;
+  std::string detail_json;                 // "" or one JSON object: what the method did (e.g. Ours' solver
+                                           // status, logit, constraint violation), copied into the episode
 };
 using StartSelector = std::function<StartChoice(const MethodInput&)>;
 // Naive (paper, Table 2): a random configuration with the wrist camera facing the perceived target, free in
@@ -99,6 +101,7 @@ struct EpisodeResult {
                                            // "path_collision:<link>:<object>", "skill_collision:<link>:<object>",
                                            // "grasp_slipped", "empty_grasp", "missed_container", ...
   Eigen::VectorXd q_start;
+  std::string method_detail;               // StartChoice::detail_json ("" for Naive: its lines are unchanged)
   int skill_steps = 0;
   long path_waypoints = 0;
   double validate_ms = 0, observe_ms = 0, select_ms = 0, plan_ms = 0, path_ms = 0, skill_ms = 0, judge_ms = 0,

@@ -220,7 +220,9 @@ StartSelector SelectOurs(std::shared_ptr<const learning::AffordanceModel<float>>
   std::string why;
   if (!options.IsValid(&why)) throw InputError("ours options: " + why);
   return [model = std::move(model), options](const MethodInput& in) {
-    return SelectOursDetailed(in, *model, options).choice;
+    OursDetail detail = SelectOursDetailed(in, *model, options);
+    detail.choice.detail_json = detail.ToJson(options.optimizer.solver);
+    return detail.choice;
   };
 }
 

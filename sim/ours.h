@@ -34,7 +34,8 @@ struct OursOptions {
   bool IsValid(std::string* why) const;
 };
 
-// Everything one selection did, for result rows (the episode JSON has no place for it yet).
+// Everything one selection did, for result rows (SelectOurs puts ToJson into StartChoice::detail_json, which
+// the episode JSON carries as "method_detail").
 struct OursDetail {
   StartChoice choice;
   int starts_drawn = 0;             // viewing configurations the sampler returned (<= options.starts)
@@ -42,7 +43,7 @@ struct OursDetail {
   int chosen_run = -1;              // index into summary.runs of the chosen start, -1 if none
   double encode_ms = 0.0;           // clouds -> SceneEncoding
   double start_logit = 0.0;         // the logit at the chosen run's start configuration (NaN if none)
-  // One JSON object, one line, for the episode row (once EpisodeResult has a place for it):
+  // One JSON object, one line, for the episode row:
   // {"solver":"ipopt","status":"converged","reason":"...","starts":3,"feasible_runs":3,"chosen_run":0,
   //  "logit":0.29,"start_logit":0.07,"max_violation":0,"worst_constraint":"","iterations":40,
   //  "iterations_total":120,"solve_ms":218.6,"encode_ms":3.1}; logit, start_logit, max_violation and
@@ -55,7 +56,7 @@ struct OursDetail {
 OursDetail SelectOursDetailed(const MethodInput& input, const learning::AffordanceModel<float>& model,
                               const OursOptions& options);
 
-// A StartSelector for RunEpisode: SelectOursDetailed(...).choice. The model is shared read-only by the
+// A StartSelector for RunEpisode: SelectOursDetailed(...).choice with detail_json = its ToJson. The model is shared read-only by the
 // episodes' threads (each selection has its own Workspace). Throws InputError for a null model, invalid
 // options or a model whose dof / key point count differs from the shipped robot it is used with (at
 // selection).

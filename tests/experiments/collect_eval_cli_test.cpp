@@ -200,8 +200,8 @@ TEST_F(CollectEvalCli, BadInputIsOneLineExitTwo) {
   ExpectOneLineError("collect --env 1 --scenes 1 --threads -1 --out " + out, "--threads -1");
   ExpectOneLineError("collect --env 1 --scenes 1 --extra-negatives 2 --out " + out, "--extra-negatives 2");
   ExpectOneLineError("collect --env 1 --scenes 1 --noise fancy --out " + out, "fancy");
-  ExpectOneLineError("eval --method ours --env 1 --episodes 1 --out " + res, "--method ours");
-  ExpectOneLineError("eval --method ours --env 1 --episodes 1 --out " + res, "naive");
+  ExpectOneLineError("eval --method pour --env 1 --episodes 1 --out " + res, "--method pour");
+  ExpectOneLineError("eval --method ours --env 1 --episodes 1 --out " + res, "--model");  // ours needs a model
   ExpectOneLineError("eval --skill pour --env 1 --episodes 1 --out " + res, "--skill pour");
   ExpectOneLineError("eval --env 7 --episodes 1 --out " + res, "--env 7");
   ExpectOneLineError("eval --env 1 --episodes 0 --out " + res, "--episodes 0");
