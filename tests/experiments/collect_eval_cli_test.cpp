@@ -26,35 +26,11 @@ using nlohmann::json;
 using wts_test::Output;
 using wts_test::Slurp;
 using wts_test::Wts;
-
-void WriteText(const fs::path& p, const std::string& text) {
-  FILE* f = std::fopen(p.c_str(), "wb");
-  ASSERT_NE(f, nullptr) << p;
-  std::fwrite(text.data(), 1, text.size(), f);
-  std::fclose(f);
-}
-
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::stringstream ss(text);
-  std::string line;
-  while (std::getline(ss, line))
-    if (!line.empty()) lines.push_back(line);
-  return lines;
-}
-
-// The summary: the last line on stdout.
-json Summary(const Output& o) {
-  const std::vector<std::string> lines = Lines(o.out);
-  if (lines.empty()) return json();
-  return json::parse(lines.back());
-}
-
-std::string Hex(uint64_t x) {
-  char buf[19];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
-  return buf;
-}
+using wts_test::ExpectOneLineError;
+using wts_test::Hex;
+using wts_test::LastLine;
+using wts_test::Lines;
+using wts_test::WriteText;
 
 class CollectEvalCli : public ::testing::Test {
  protected:
@@ -81,7 +57,7 @@ TEST_F(CollectEvalCli, CollectDatasetDoesNotDependOnThreads) {
   const uint64_t f1 = wts::DatasetFingerprint(one), f2 = wts::DatasetFingerprint(two);
   EXPECT_EQ(f1, f2) << "the dataset must not depend on --threads";
 
-  const json s = Summary(b);
+  const json s = LastLine(b);
   for (const char* key : {"out", "scenes", "samples", "positives", "negatives", "extra_negatives", "resumed_scenes",
                           "reasons", "seconds"})
     EXPECT_TRUE(s.contains(key)) << key << " in " << s.dump();
@@ -93,8 +69,8 @@ TEST_F(CollectEvalCli, CollectDatasetDoesNotDependOnThreads) {
   long reasons = 0;
   for (const auto& [reason, n] : s["reasons"].items()) reasons += n.get<long>();
   EXPECT_EQ(reasons, s["negatives"].get<long>());
-  EXPECT_EQ(Summary(a)["samples"], s["samples"]);
-  EXPECT_EQ(Summary(a)["reasons"], s["reasons"]);
+  EXPECT_EQ(LastLine(a)["samples"], s["samples"]);
+  EXPECT_EQ(LastLine(a)["reasons"], s["reasons"]);
 
   const wts::DatasetReader reader(two);
   EXPECT_EQ(reader.NumScenes(), 2);
@@ -125,13 +101,13 @@ TEST_F(CollectEvalCli, InterruptedCollectResumesToTheSameDataset) {
 
   const Output r = Wts(kCollectArgs + " --threads 2 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(Summary(r)["resumed_scenes"], 1) << r.out;
+  EXPECT_EQ(LastLine(r)["resumed_scenes"], 1) << r.out;
   EXPECT_FALSE(fs::exists(out.string() + ".partial"));
   const Output f = Wts(kCollectArgs + " --threads 2 --out " + fresh.string());
   ASSERT_EQ(f.code, 0) << f.err;
   EXPECT_EQ(wts::DatasetFingerprint(out), wts::DatasetFingerprint(fresh));
-  EXPECT_EQ(Summary(r)["samples"], Summary(f)["samples"]) << "the summary covers the resumed scenes too";
-  EXPECT_EQ(Summary(r)["reasons"], Summary(f)["reasons"]);
+  EXPECT_EQ(LastLine(r)["samples"], LastLine(f)["samples"]) << "the summary covers the resumed scenes too";
+  EXPECT_EQ(LastLine(r)["reasons"], LastLine(f)["reasons"]);
 
   // A .partial of other settings is refused, not mixed in.
   const fs::path other = dir_ / "other.h5";
@@ -156,7 +132,7 @@ TEST_F(CollectEvalCli, EvalWritesOneLinePerEpisodeAndResumes) {
     const json j = json::parse(lines[e]);
     EXPECT_EQ(j["episode"], e) << "sorted by episode";
   }
-  const json s = Summary(o);
+  const json s = LastLine(o);
   for (const char* key : {"method", "skill", "env", "seed", "episodes", "success_rate", "failures", "episode_ms_median"})
     EXPECT_TRUE(s.contains(key)) << key << " in " << s.dump();
   EXPECT_EQ(s["episodes"], 3);
@@ -173,22 +149,15 @@ TEST_F(CollectEvalCli, EvalWritesOneLinePerEpisodeAndResumes) {
   WriteText(again.string() + ".partial", lines[0] + "\n" + lines[2] + "\n" + lines[1].substr(0, lines[1].size() / 2));
   const Output r = Wts(args + " --out " + again.string());
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(Summary(r)["resumed_episodes"], 2) << r.out;
+  EXPECT_EQ(LastLine(r)["resumed_episodes"], 2) << r.out;
   const std::vector<std::string> resumed = Lines(Slurp(again));
   ASSERT_EQ(resumed.size(), 3u);
   EXPECT_EQ(resumed[0], lines[0]);
   EXPECT_EQ(resumed[2], lines[2]);
   const json a = json::parse(lines[1]), b = json::parse(resumed[1]);
   for (const char* key : {"episode", "scene_seed", "success", "reason"}) EXPECT_EQ(a[key], b[key]) << key;
-  EXPECT_EQ(Summary(r)["success_rate"], s["success_rate"]);
+  EXPECT_EQ(LastLine(r)["success_rate"], s["success_rate"]);
   EXPECT_FALSE(fs::exists(again.string() + ".partial"));
-}
-
-void ExpectOneLineError(const std::string& args, const std::string& needle, int code = 2) {
-  const Output o = Wts(args);
-  EXPECT_EQ(o.code, code) << args << " -> " << o.err;
-  EXPECT_NE(o.err.find(needle), std::string::npos) << args << " -> " << o.err;
-  EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
 }
 
 TEST_F(CollectEvalCli, BadInputIsOneLineExitTwo) {

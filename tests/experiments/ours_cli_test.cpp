@@ -24,20 +24,11 @@ using nlohmann::json;
 using wts_test::Output;
 using wts_test::Slurp;
 using wts_test::Wts;
-
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::stringstream ss(text);
-  std::string line;
-  while (std::getline(ss, line))
-    if (!line.empty()) lines.push_back(line);
-  return lines;
-}
-
-json Summary(const Output& o) {  // the last line on stdout
-  const std::vector<std::string> lines = Lines(o.out);
-  return lines.empty() ? json() : json::parse(lines.back());
-}
+using wts_test::ExpectOneLineError;
+using wts_test::Hex;
+using wts_test::LastLine;
+using wts_test::Lines;
+using wts_test::WriteText;
 
 // A freshly initialised graph model (small preset, tiny overrides) for the shipped sawyer.
 void WriteTinyModel(const fs::path& path, const std::string& skill) {
@@ -87,7 +78,7 @@ TEST_F(OursCli, EvalWritesOneLinePerEpisodeAndTheSummary) {
       EXPECT_EQ(j["q_start"].size(), 7u) << lines[e];
     }
   }
-  const json s = Summary(o);
+  const json s = LastLine(o);
   EXPECT_EQ(s["method"], "ours") << o.out;
   EXPECT_EQ(s["episodes"], 2);
   EXPECT_EQ(s["solver"], "ipopt");
@@ -95,13 +86,6 @@ TEST_F(OursCli, EvalWritesOneLinePerEpisodeAndTheSummary) {
   int failed = 0;
   for (const auto& [reason, n] : s["failures"].items()) failed += n.get<int>();
   EXPECT_EQ(failed + s["successes"].get<int>(), 2);
-}
-
-void ExpectOneLineError(const std::string& args, const std::string& needle) {
-  const Output o = Wts(args);
-  EXPECT_EQ(o.code, 2) << args << " -> " << o.err;
-  EXPECT_NE(o.err.find(needle), std::string::npos) << args << " -> " << o.err;
-  EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
 }
 
 TEST_F(OursCli, BadInputIsOneLineExitTwo) {

@@ -26,33 +26,11 @@ using nlohmann::json;
 using wts_test::Output;
 using wts_test::Slurp;
 using wts_test::Wts;
-
-void WriteText(const fs::path& p, const std::string& text) {
-  FILE* f = std::fopen(p.c_str(), "wb");
-  ASSERT_NE(f, nullptr) << p;
-  std::fwrite(text.data(), 1, text.size(), f);
-  std::fclose(f);
-}
-
-std::vector<std::string> Lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::stringstream ss(text);
-  std::string line;
-  while (std::getline(ss, line))
-    if (!line.empty()) lines.push_back(line);
-  return lines;
-}
-
-json LastLine(const Output& o) {
-  const std::vector<std::string> lines = Lines(o.out);
-  return lines.empty() ? json() : json::parse(lines.back());
-}
-
-std::string Hex(uint64_t x) {
-  char buf[19];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
-  return buf;
-}
+using wts_test::ExpectOneLineError;
+using wts_test::Hex;
+using wts_test::LastLine;
+using wts_test::Lines;
+using wts_test::WriteText;
 
 std::string QArg(const std::vector<double>& q) {
   std::string s = "--q=";
@@ -231,13 +209,6 @@ TEST_F(TrainCli, ScorePrintsLogitAndAGradientThatMatchesFiniteDifferences) {
   const Output f = Wts("score --model " + model.string() + " --scene " + scene.string() + " " + QArg(q0));
   ASSERT_EQ(f.code, 0) << f.err;
   EXPECT_NEAR(LastLine(f)["logit"].get<double>(), logit, 1e-4 * std::max(1.0, std::abs(logit)));
-}
-
-void ExpectOneLineError(const std::string& args, const std::string& needle, int code = 2) {
-  const Output o = Wts(args);
-  EXPECT_EQ(o.code, code) << args << " -> " << o.err;
-  EXPECT_NE(o.err.find(needle), std::string::npos) << args << " -> " << o.err;
-  EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
 }
 
 TEST_F(TrainCli, ResumeContinuesToTheSameModel) {

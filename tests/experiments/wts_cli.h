@@ -2,11 +2,18 @@
 // Running the built `wts` program (WTS_EXE) from the CLI tests: exit code, stdout and stderr.
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <sstream>
 #include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 namespace wts_test {
 
@@ -37,6 +44,43 @@ inline Output Wts(const std::string& args) {
   std::filesystem::remove(out);
   std::filesystem::remove(err);
   return o;
+}
+
+inline void WriteText(const std::filesystem::path& p, const std::string& text) {
+  FILE* f = std::fopen(p.c_str(), "wb");
+  ASSERT_NE(f, nullptr) << p;
+  std::fwrite(text.data(), 1, text.size(), f);
+  std::fclose(f);
+}
+
+// The non-empty lines of a text.
+inline std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::stringstream ss(text);
+  std::string line;
+  while (std::getline(ss, line))
+    if (!line.empty()) lines.push_back(line);
+  return lines;
+}
+
+// The last stdout line as JSON (the commands' summary); null when there is none.
+inline nlohmann::json LastLine(const Output& o) {
+  const std::vector<std::string> lines = Lines(o.out);
+  return lines.empty() ? nlohmann::json() : nlohmann::json::parse(lines.back());
+}
+
+inline std::string Hex(uint64_t x) {
+  char buf[19];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
+  return buf;
+}
+
+// `wts <args>` fails with exit code `code` and exactly one line on stderr that contains `needle`.
+inline void ExpectOneLineError(const std::string& args, const std::string& needle, int code = 2) {
+  const Output o = Wts(args);
+  EXPECT_EQ(o.code, code) << args << " -> " << o.err;
+  EXPECT_NE(o.err.find(needle), std::string::npos) << args << " -> " << o.err;
+  EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
 }
 
 }  // namespace wts_test
