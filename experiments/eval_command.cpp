@@ -35,6 +35,7 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/commands.h"
+#include "experiments/learning_data.h"
 #include "experiments/robot_args.h"
 #include "geometry/error.h"
 #include "geometry/file_io.h"
@@ -75,30 +76,14 @@ const std::vector<std::string>& MethodNames() {
 // written by `wts train`) and its dof / key point count against the robot's.
 std::shared_ptr<const learning::AffordanceModel<float>> LoadOursModel(const EvalArgs& a, const RobotModel& robot) {
   if (a.model.empty()) throw InputError("--model: --method ours needs an affordance checkpoint (from wts train; --method naive needs none)");
-  if (!fs::is_regular_file(a.model)) throw InputError("--model " + a.model + ": no such file");
-  nlohmann::json header;
-  std::unique_ptr<learning::AffordanceModel<float>> model;
-  try {
-    model = learning::LoadCheckpoint(a.model, &header);
-  } catch (const std::exception& e) {
-    throw InputError(std::string("--model: ") + e.what());
-  }
-  const nlohmann::json& extra = header.contains("extra") ? header["extra"] : header;
-  auto field = [&](const char* key) {
-    return extra.is_object() && extra.contains(key) && extra[key].is_string() ? extra[key].get<std::string>()
-                                                                              : std::string();
-  };
-  const std::string skill = field("skill"), robot_name = field("robot");
+  ModelFile file = LoadModelFile(a.model);
+  const std::string skill = file.Field("skill"), robot_name = file.Field("robot");
   if (!skill.empty() && skill != a.skill)
     throw InputError("--model " + a.model + ": trained for skill " + skill + ", this run's --skill is " + a.skill);
   if (!robot_name.empty() && robot_name != robot.name())
     throw InputError("--model " + a.model + ": trained for robot " + robot_name + ", this run's robot is " + robot.name());
-  if (model->config().dof != robot.nq() ||
-      model->config().num_keypoints != static_cast<int>(robot.keypoints().size()))
-    throw InputError("--model " + a.model + ": made for " + std::to_string(model->config().dof) + " joints and " +
-                     std::to_string(model->config().num_keypoints) + " key points, robot " + robot.name() +
-                     " has " + std::to_string(robot.nq()) + " and " + std::to_string(robot.keypoints().size()));
-  return model;
+  CheckModelFitsRobot(a.model, *file.model, robot);
+  return std::move(file.model);
 }
 
 OursOptions OursOptionsOf(const EvalArgs& a) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 #include "geometry/error.h"
 #include "geometry/point_cloud.h"
@@ -17,6 +18,32 @@ RobotModel LearningRobot(const std::string& name) {
   RobotModel model = RobotModel::Shipped(name);  // InputError for an unknown name
   model.X_WB = Isometry3::Identity();           // FK in the base frame B
   return model;
+}
+
+std::string ModelFile::Field(const char* key) const {
+  return extra.is_object() && extra.contains(key) && extra[key].is_string() ? extra[key].get<std::string>()
+                                                                            : std::string();
+}
+
+ModelFile LoadModelFile(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throw InputError("--model " + path + ": no such file");
+  ModelFile f;
+  nlohmann::json header;
+  try {
+    f.model = learning::LoadCheckpoint(path, &header);
+  } catch (const std::exception& e) {
+    throw InputError(std::string("--model: ") + e.what());
+  }
+  if (header.contains("extra")) f.extra = header["extra"];
+  return f;
+}
+
+void CheckModelFitsRobot(const std::string& path, const learning::AffordanceModel<float>& model,
+                         const RobotModel& robot) {
+  if (model.config().dof != robot.nq() || model.config().num_keypoints != static_cast<int>(robot.keypoints().size()))
+    throw InputError("--model " + path + ": made for " + std::to_string(model.config().dof) + " joints and " +
+                     std::to_string(model.config().num_keypoints) + " key points, robot " + robot.name() + " has " +
+                     std::to_string(robot.nq()) + " and " + std::to_string(robot.keypoints().size()));
 }
 
 learning::MatrixX3<float> WorldToBase(const std::vector<Eigen::Vector3f>& p_W) {

@@ -17,6 +17,7 @@
 // robots mixed across files, an unknown robot, no scenes / no samples, a non-finite point, a truncated or
 // unfinished file via DatasetReader).
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,18 @@ namespace wts::cli {
 // RobotModel::Shipped(name) with X_WB = identity: FK results are in the base frame B. Throws InputError for
 // an unknown name.
 RobotModel LearningRobot(const std::string& name);
+
+// A checkpoint named by --model: the model and its header's "extra" (what `wts train` recorded).
+struct ModelFile {
+  std::unique_ptr<learning::AffordanceModel<float>> model;
+  nlohmann::json extra = nlohmann::json::object();
+  std::string Field(const char* key) const;  // a string field of extra, "" when absent
+};
+// InputError "--model PATH: no such file" or "--model: <why>" for a file that is not a checkpoint.
+ModelFile LoadModelFile(const std::string& path);
+// InputError naming the file unless the model reads robot's joints and key points.
+void CheckModelFitsRobot(const std::string& path, const learning::AffordanceModel<float>& model,
+                         const RobotModel& robot);
 
 // p_B = X_WB^-1 p_W for X_WB = RobotBasePose(); (N, 3).
 learning::MatrixX3<float> WorldToBase(const std::vector<Eigen::Vector3f>& p_W);

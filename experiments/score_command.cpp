@@ -87,26 +87,13 @@ void ScoreAll(const learning::AffordanceModel<T>& model, const learning::SceneCl
 }
 
 void RunScore(const ScoreArgs& a) {
-  if (!fs::is_regular_file(a.model)) throw InputError("--model " + a.model + ": no such file");
+  ModelFile file = LoadModelFile(a.model);
   const fs::path dir(a.scene);
   if (!fs::is_directory(dir)) throw InputError("--scene " + a.scene + ": no such folder");
-  nlohmann::json header;
-  std::unique_ptr<learning::AffordanceModel<float>> model;
-  try {
-    model = learning::LoadCheckpoint(a.model, &header);
-  } catch (const std::exception& e) {
-    throw InputError(std::string("--model: ") + e.what());
-  }
-  const nlohmann::json& extra = header.contains("extra") ? header["extra"] : header;
-  const std::string robot = extra.is_object() && extra.contains("robot") && extra["robot"].is_string()
-                                ? extra["robot"].get<std::string>()
-                                : std::string("sawyer");
+  const std::unique_ptr<learning::AffordanceModel<float>> model = std::move(file.model);
+  const std::string robot = file.Field("robot").empty() ? std::string("sawyer") : file.Field("robot");
   const RobotModel model_B = LearningRobot(robot);
-  if (model->config().dof != model_B.nq() ||
-      model->config().num_keypoints != static_cast<int>(model_B.keypoints().size()))
-    throw InputError("--model " + a.model + ": made for " + std::to_string(model->config().dof) + " joints and " +
-                     std::to_string(model->config().num_keypoints) + " key points, robot " + robot + " has " +
-                     std::to_string(model_B.nq()) + " and " + std::to_string(model_B.keypoints().size()));
+  CheckModelFitsRobot(a.model, *model, model_B);
   std::vector<Eigen::VectorXd> qs;
   for (const std::string& text : a.q) qs.push_back(ParseQ(text, model_B.nq()));
 

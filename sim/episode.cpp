@@ -158,6 +158,17 @@ InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world,
   return out;
 }
 
+std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in, const std::vector<Eigen::Vector3f>& target_W,
+                                                 int count, uint64_t purpose) {
+  CollisionOptions c;
+  c.margin = in.options.plan.margin;
+  RobotCollider collider(in.model, in.perceived, c);
+  Rng rng({in.key, purpose});
+  ViewingOptions viewing = in.options.viewing;
+  viewing.occluders = in.observation.cuboids;  // the camera must see the target past the known obstacles
+  return SampleViewingConfigurations(in.model, collider, target_W, count, rng, viewing);
+}
+
 StartChoice SelectNaive(const MethodInput& in) {
   StartChoice choice;
   const std::vector<Eigen::Vector3f> target = in.observation.cloud.Points(Role::Target);
@@ -165,13 +176,7 @@ StartChoice SelectNaive(const MethodInput& in) {
     choice.reason = "target_not_visible";
     return choice;
   }
-  CollisionOptions c;
-  c.margin = in.options.plan.margin;
-  RobotCollider collider(in.model, in.perceived, c);
-  Rng rng({in.key, kPurposeSelect});
-  ViewingOptions viewing = in.options.viewing;
-  viewing.occluders = in.observation.cuboids;  // the camera must see the target past the known obstacles
-  const auto views = SampleViewingConfigurations(in.model, collider, target, 1, rng, viewing);
+  const auto views = SampleViewingStarts(in, target, 1, kPurposeSelect);
   if (views.empty()) {
     choice.reason = "no_start_found";
     return choice;

@@ -83,6 +83,10 @@ struct StartChoice {
                                            // status, logit, constraint violation), copied into the episode
 };
 using StartSelector = std::function<StartChoice(const MethodInput&)>;
+// `count` configurations whose wrist camera sees target_W past the observation's cuboids, free in the
+// perceived world with the planner's margin (the viewing sampler, drawn from the stream (in.key, purpose)).
+std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in, const std::vector<Eigen::Vector3f>& target_W,
+                                                 int count, uint64_t purpose);
 // Naive (paper, Table 2): a random configuration with the wrist camera facing the perceived target, free in
 // the perceived world (planner margin included).
 StartChoice SelectNaive(const MethodInput& input);

@@ -105,14 +105,7 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
   d.encode_ms = MsSince(te);
 
   // 2. Starts: viewing configurations free in the perceived world (planner margin), as Naive draws them.
-  CollisionOptions c;
-  c.margin = in.options.plan.margin;
-  RobotCollider collider(in.model, in.perceived, c);
-  Rng rng({in.key, kPurposeOursStarts});
-  ViewingOptions viewing = in.options.viewing;
-  viewing.occluders = in.observation.cuboids;  // the camera must see the target past the known obstacles
-  const std::vector<Eigen::VectorXd> starts =
-      SampleViewingConfigurations(in.model, collider, target_W, options.starts, rng, viewing);
+  const std::vector<Eigen::VectorXd> starts = SampleViewingStarts(in, target_W, options.starts, kPurposeOursStarts);
   d.starts_drawn = static_cast<int>(starts.size());
   if (starts.empty()) {
     choice.reason = "no_start_found";
@@ -143,6 +136,11 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
     if (d.summary.runs[i].feasible) order.push_back(i);
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return d.summary.runs[a].score > d.summary.runs[b].score; });
+  CollisionOptions c;
+  c.margin = in.options.plan.margin;
+  RobotCollider collider(in.model, in.perceived, c);
+  ViewingOptions viewing = in.options.viewing;
+  viewing.occluders = in.observation.cuboids;
   RobotData data(in.model);
   bool any_free = false;
   for (int i : order) {
