@@ -1,10 +1,17 @@
 // wts collect --skill grasp|place --env N --scenes K --configs-per-scene M --seed S --out FILE.h5
-//             [--threads T --extra-negatives F --noise none|gaussian|stereo|kinect --robot NAME | --urdf FILE]
+//             [--threads T --extra-negatives F --noise none|gaussian|stereo|kinect --shard i/N
+//              --robot NAME | --urdf FILE]
 // Training rollouts (sim/episode.h CollectScene) for scenes 0..K-1 into one HDF5 dataset (sim/dataset.h).
 // The run writes FILE.h5.partial, scene by scene (each flushed when written); a rerun with the same flags
 // resumes it, skipping the scenes already complete; Finish renames it to FILE.h5 once all K are in. A
 // finished FILE.h5 is never overwritten. The content depends only on the flags, not on --threads.
 // stderr: one progress line per scene; stdout: the summary JSON, one line, last.
+//
+// --shard i/N: only the scenes k with k % N == i (each scene's streams depend only on the flags and k, so its
+// record is the unsharded run's). The shard's dataset is a complete dataset of its own: its scene j is scene
+// k = i + j * N of the run, and its header's settings_json is the unsharded one with "shard": "i/N" added
+// (a .partial of another shard is refused like one of other flags). `wts merge` joins the shards into the
+// unsharded run's dataset.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -41,31 +48,7 @@ struct CollectArgs {
   int threads = 0;
   std::string extra_negatives;  // empty = the library default (CollectOptions)
   std::string noise;            // empty = DefaultEpisodeOptions' (kinect)
-};
-
-// Label counts of some samples.
-struct Counts {
-  long samples = 0, positives = 0, negatives = 0, extra_negatives = 0;
-  std::map<std::string, long> reasons;  // over the negatives; "" is reported as "unknown"
-  void Add(const SceneRecord& record) {
-    for (const Sample& s : record.samples) {
-      ++samples;
-      if (s.label == 1) {
-        ++positives;
-      } else {
-        ++negatives;
-        if (s.reason == "facing_away") ++extra_negatives;
-        ++reasons[s.reason.empty() ? "unknown" : s.reason];
-      }
-    }
-  }
-  void Add(const Counts& c) {
-    samples += c.samples;
-    positives += c.positives;
-    negatives += c.negatives;
-    extra_negatives += c.extra_negatives;
-    for (const auto& [reason, n] : c.reasons) reasons[reason] += n;
-  }
+  std::string shard;            // "" or "i/N"
 };
 
 double ParseFraction(const std::string& text, const std::string& option) {
@@ -119,23 +102,14 @@ std::string Hex(uint64_t x) {
   return buf;
 }
 
-Json CountsJson(const Counts& c, Json j) {
-  j["samples"] = c.samples;
-  j["positives"] = c.positives;
-  j["negatives"] = c.negatives;
-  j["extra_negatives"] = c.extra_negatives;
-  Json reasons = Json::object();
-  for (const auto& [reason, n] : c.reasons) reasons[reason] = n;
-  j["reasons"] = reasons;
-  return j;
-}
-
 void RunCollect(const CollectArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   const fs::path out(a.out);
   const CollectOptions options = MakeCollectOptions(a);  // flags first: each error names its flag
   const int threads = ResolveThreads(a.threads);
   if (a.out.empty()) throw InputError("--out: expected a file name");
+  const Shard shard = a.shard.empty() ? Shard{} : ParseShard(a.shard);
+  CheckShardNotEmpty(shard, a.scenes, "--scenes");
   if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
   const RobotModel model = LoadRobot(a.robot);  // shared read-only by the workers (CollectScene takes const&)
 
@@ -145,28 +119,32 @@ void RunCollect(const CollectArgs& a) {
   header.nq = model.nq();
   header.joint_names = model.joint_names();
   header.settings_json = CollectSettingsJson(options, a.seed, a.scenes);
+  if (shard.active()) header.settings_json = ShardSettingsJson(header.settings_json, shard);
   DatasetWriter writer = DatasetWriter::Open(out, header);  // resumes a .partial with the same header
 
+  // This run's scenes are j = 0..n-1 in the file, scene k = j * step + first of the collection.
+  const int n = shard.Size(a.scenes), first = shard.index, step = shard.active() ? shard.count : 1;
   std::vector<int> todo, resumed;
-  for (int i = 0; i < a.scenes; ++i) (writer.HasScene(i) ? resumed : todo).push_back(i);
+  for (int j = 0; j < n; ++j) (writer.HasScene(j) ? resumed : todo).push_back(j);
   if (!resumed.empty() || writer.NumDropped() > 0)
     std::fprintf(stderr, "wts collect: resuming %s: %zu of %d scenes complete, %d incomplete dropped\n",
-                 writer.partial_path().c_str(), resumed.size(), a.scenes, writer.NumDropped());
+                 writer.partial_path().c_str(), resumed.size(), n, writer.NumDropped());
 
-  std::vector<Counts> counts(static_cast<size_t>(a.scenes));
+  std::vector<CollectCounts> counts(static_cast<size_t>(n));
   std::mutex print_mutex;
   int done = 0;
-  ParallelFor(todo, threads, [&](int i) {
+  ParallelFor(todo, threads, [&](int j) {
     const auto ts = std::chrono::steady_clock::now();
+    const int i = first + j * step;  // the scene's index in the collection: its streams
     const SceneRecord record = CollectScene(model, options, a.seed, i);
-    writer.WriteScene(i, record);  // thread-safe (one process-wide HDF5 lock), flushed on return
-    Counts c;
+    writer.WriteScene(j, record);  // thread-safe (one process-wide HDF5 lock), flushed on return
+    CollectCounts c;
     c.Add(record);
-    counts[static_cast<size_t>(i)] = c;  // each worker writes its own scenes' slots
+    counts[static_cast<size_t>(j)] = c;  // each worker writes its own scenes' slots
     std::lock_guard<std::mutex> lock(print_mutex);
     ++done;
     std::fprintf(stderr, "wts collect: scene %d done (%zu/%d) in %.1f s: %ld samples, %ld positive, %ld negative (%ld facing away)\n",
-                 i, resumed.size() + done, a.scenes, MsSince(ts) / 1000.0, c.samples, c.positives, c.negatives,
+                 i, resumed.size() + done, n, MsSince(ts) / 1000.0, c.samples, c.positives, c.negatives,
                  c.extra_negatives);
     std::fflush(stderr);
   });
@@ -175,23 +153,63 @@ void RunCollect(const CollectArgs& a) {
   // The summary covers the whole dataset: the resumed scenes are read back from the finished file.
   if (!resumed.empty()) {
     const DatasetReader reader(out);
-    for (int i : resumed) counts[static_cast<size_t>(i)].Add(reader.ReadScene(i));
+    for (int j : resumed) counts[static_cast<size_t>(j)].Add(reader.ReadScene(j));
   }
-  Counts total;
-  for (const Counts& c : counts) total.Add(c);
-  Json summary{{"out", out.string()}, {"skill", a.skill}, {"env", a.env}, {"seed", a.seed}, {"scenes", a.scenes},
-               {"configs_per_scene", a.configs_per_scene}};
-  summary = CountsJson(total, summary);
-  summary["resumed_scenes"] = resumed.size();
-  summary["dropped_incomplete"] = writer.NumDropped();
-  summary["fingerprint"] = Hex(DatasetFingerprint(out));
-  summary["threads"] = threads;
-  summary["seconds"] = MsSince(t0) / 1000.0;
-  std::printf("%s\n", summary.dump().c_str());
+  CollectCounts total;
+  for (const CollectCounts& c : counts) total.Add(c);
+  const std::string summary = CollectSummaryLine(
+      out, a.skill, header.settings_json, total,
+      CollectRunFacts{resumed.size(), writer.NumDropped(), threads, MsSince(t0) / 1000.0});
+  std::printf("%s\n", summary.c_str());
   std::fflush(stdout);
 }
 
 }  // namespace
+
+void CollectCounts::Add(const SceneRecord& record) {
+  for (const Sample& s : record.samples) {
+    ++samples;
+    if (s.label == 1) {
+      ++positives;
+    } else {
+      ++negatives;
+      if (s.reason == "facing_away") ++extra_negatives;
+      ++reasons[s.reason.empty() ? "unknown" : s.reason];
+    }
+  }
+}
+
+void CollectCounts::Add(const CollectCounts& c) {
+  samples += c.samples;
+  positives += c.positives;
+  negatives += c.negatives;
+  extra_negatives += c.extra_negatives;
+  for (const auto& [reason, n] : c.reasons) reasons[reason] += n;
+}
+
+std::string CollectSummaryLine(const fs::path& out, const std::string& skill, const std::string& settings_json,
+                               const CollectCounts& counts, const CollectRunFacts& facts) {
+  const Json s = Json::parse(settings_json);
+  Json j{{"out", out.string()}, {"skill", skill}, {"env", s.at("env")}, {"seed", s.at("seed")},
+         {"scenes", s.at("scenes")}, {"configs_per_scene", s.at("configs_per_scene")}};
+  if (s.contains("shard")) {
+    j["shard"] = s["shard"];
+    j["shard_scenes"] = ParseShard(s["shard"].get<std::string>()).Size(s.at("scenes").get<int>());
+  }
+  j["samples"] = counts.samples;
+  j["positives"] = counts.positives;
+  j["negatives"] = counts.negatives;
+  j["extra_negatives"] = counts.extra_negatives;
+  Json reasons = Json::object();
+  for (const auto& [reason, n] : counts.reasons) reasons[reason] = n;
+  j["reasons"] = reasons;
+  j["resumed_scenes"] = facts.resumed_scenes;
+  j["dropped_incomplete"] = facts.dropped_incomplete;
+  j["fingerprint"] = Hex(DatasetFingerprint(out));
+  j["threads"] = facts.threads;
+  j["seconds"] = facts.seconds;
+  return j.dump();
+}
 
 Runner AddCollectCommand(CLI::App& app) {
   auto a = std::make_shared<CollectArgs>();
@@ -209,6 +227,7 @@ Runner AddCollectCommand(CLI::App& app) {
                   std::string("fraction of each scene's samples that are facing-away negatives (default ") +
                       fraction + ")");
   cmd->add_option("--noise", a->noise, "depth noise of every camera: none|gaussian|stereo|kinect (default kinect)");
+  cmd->add_option("--shard", a->shard, "i/N: only the scenes k with k % N == i (join the shards with wts merge)");
   AddRobotOptions(cmd, &a->robot);
   return [a] { RunCollect(*a); };
 }

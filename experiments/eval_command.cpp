@@ -1,5 +1,5 @@
 // wts eval --method naive|ours --skill grasp|place --env N --episodes K --seed S --out results.jsonl
-//          [--threads T --no-validate --robot NAME | --urdf FILE]
+//          [--threads T --no-validate --shard i/N --robot NAME | --urdf FILE]
 //          ours: --model M.wtsm [--solver ipopt|ceres --starts N --max-time SECONDS]
 // Evaluation episodes 0..K-1 (sim/episode.h RunEpisode) of one method, one JSON line each
 // (EpisodeResult::ToJson), in parallel over episodes; the results depend only on the flags, not on --threads.
@@ -16,6 +16,12 @@
 // which must be of this --skill (its header's "skill") and robot (its "robot"); the solver's time limit
 // --max-time applies to each of the --starts local solves. These flags are in the settings line (resume)
 // and the summary; Naive's lines are unchanged.
+//
+// --shard i/N: only the episodes k with k % N == i (each episode's streams depend only on the flags and k, so
+// its line is the unsharded run's). The settings line carries "shard": "i/N" (a .partial of another shard is
+// refused like one of other flags), and a sharded <out> keeps the settings line as its first line, so that
+// `wts merge` can check the shards belong together; the merged file is then the unsharded run's <out>. The
+// summary's success_rate is over the shard's episodes ("shard_episodes").
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -65,6 +71,7 @@ struct EvalArgs {
   std::string solver = "ipopt";
   int starts = 3;
   double max_time = 0.5;  // s per start
+  std::string shard;      // "" or "i/N"
 };
 
 const std::vector<std::string>& MethodNames() {
@@ -100,25 +107,8 @@ OursOptions OursOptionsOf(const EvalArgs& a) {
   return o;
 }
 
-// What the summary needs of one episode.
-struct Outcome {
-  bool success = false;
-  std::string reason;
-  double total_ms = -1;  // < 0: unknown
-};
-
-Outcome OutcomeOf(const nlohmann::json& j) {
-  Outcome o;
-  if (j.contains("success") && j["success"].is_boolean()) o.success = j["success"].get<bool>();
-  if (j.contains("reason") && j["reason"].is_string()) o.reason = j["reason"].get<std::string>();
-  if (j.contains("total_ms") && j["total_ms"].is_number()) o.total_ms = j["total_ms"].get<double>();
-  if (j.contains("ms") && j["ms"].is_object() && j["ms"].contains("total") && j["ms"]["total"].is_number())
-    o.total_ms = j["ms"]["total"].get<double>();  // ToJson nests the stage timings: "ms": {"total": ...}
-  return o;
-}
-
-// The .partial's first line: everything that determines the results (not --threads).
-std::string SettingsLine(const EvalArgs& a, const RobotModel& model) {
+// The .partial's first line is {"eval_settings": <this>}: everything that determines the results (not --threads).
+Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
   Json s{{"method", a.method}, {"skill", a.skill},       {"env", a.env},
          {"seed", a.seed},     {"episodes", a.episodes}, {"validate_scenes", !a.no_validate},
          {"robot", model.name()}, {"urdf", a.robot.urdf}};
@@ -128,7 +118,8 @@ std::string SettingsLine(const EvalArgs& a, const RobotModel& model) {
     s["starts"] = a.starts;
     s["max_time"] = a.max_time;
   }
-  return Json{{"eval_settings", s}}.dump();
+  if (shard.active()) s["shard"] = shard.ToString();  // last: wts merge erases it to get the unsharded settings
+  return s;
 }
 
 // Syncs a file's contents (or a folder's entries) to disk; best effort for folders.
@@ -147,7 +138,8 @@ void Sync(const fs::path& path, bool is_dir) {
 // The results already in "<out>.partial": episode -> line. Drops a truncated last line (and rewrites the
 // file without it). Throws InputError for a .partial of another run (settings line, or a result's method,
 // env or task) or a corrupt line before the last.
-std::map<int, std::string> ReadPartial(const fs::path& partial, const std::string& settings, const EvalArgs& a) {
+std::map<int, std::string> ReadPartial(const fs::path& partial, const std::string& settings, const EvalArgs& a,
+                                       const Shard& shard) {
   const int episodes = a.episodes;
   const std::string text = ReadFile(partial);
   std::vector<std::string> lines;
@@ -192,6 +184,9 @@ std::map<int, std::string> ReadPartial(const fs::path& partial, const std::strin
     if (e < 0 || e >= episodes)
       throw InputError(where + ": episode " + std::to_string(e) + " outside 0.." + std::to_string(episodes - 1) +
                        " (--episodes " + std::to_string(episodes) + "): delete the file to start over");
+    if (!shard.Has(e))
+      throw InputError(where + ": episode " + std::to_string(e) + " is not in --shard " + shard.ToString() +
+                       ": delete the file to start over");
     if (results.count(e)) throw InputError(where + ": episode " + std::to_string(e) + " appears twice: delete the file to start over");
     results[e] = lines[n];
     kept.push_back(lines[n]);
@@ -235,25 +230,6 @@ class PartialLog {
   FILE* file_ = nullptr;
 };
 
-// Writes `bytes` to "<out>.tmp", syncs it and renames it to <out>.
-void WriteFinal(const fs::path& out, const std::string& bytes) {
-  const fs::path tmp = out.string() + ".tmp";
-  FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw IoError(tmp.string() + ": cannot open for writing: " + std::strerror(errno));
-  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() && std::fflush(f) == 0 &&
-                       ::fsync(::fileno(f)) == 0;
-  const int err = errno;
-  if (std::fclose(f) != 0 || !written) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw IoError(tmp.string() + ": write failed: " + std::strerror(written ? errno : err));
-  }
-  std::error_code ec;
-  fs::rename(tmp, out, ec);
-  if (ec) throw IoError(out.string() + ": cannot rename " + tmp.string() + " into place: " + ec.message());
-  Sync(out.has_parent_path() ? out.parent_path() : fs::path("."), /*is_dir=*/true);
-}
-
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -277,6 +253,8 @@ void RunEval(const EvalArgs& a) {
   if (a.threads < 0 || a.threads > 1024)
     throw InputError("--threads " + std::to_string(a.threads) + ": expected 0 (every core) .. 1024");
   if (a.out.empty()) throw InputError("--out: expected a file name");
+  const Shard shard = a.shard.empty() ? Shard{} : ParseShard(a.shard);
+  CheckShardNotEmpty(shard, a.episodes, "--episodes");
   EpisodeOptions options = DefaultEpisodeOptions(a.env, task);
   options.validate_scenes = !a.no_validate;
   std::string why;
@@ -289,20 +267,22 @@ void RunEval(const EvalArgs& a) {
   if (a.method == "ours") select = SelectOurs(LoadOursModel(a, model), OursOptionsOf(a));
 
   const fs::path partial = out.string() + ".partial";
-  const std::string settings = SettingsLine(a, model);
+  const Json settings_object = Settings(a, shard, model);
+  const std::string settings = Json{{"eval_settings", settings_object}}.dump();
+  const int todo_total = shard.Size(a.episodes);  // this run's episodes
   std::map<int, std::string> lines;
   if (fs::exists(partial)) {
-    lines = ReadPartial(partial, settings, a);
-    std::fprintf(stderr, "wts eval: resuming %s: %zu of %d episodes complete\n", partial.c_str(), lines.size(), a.episodes);
+    lines = ReadPartial(partial, settings, a, shard);
+    std::fprintf(stderr, "wts eval: resuming %s: %zu of %d episodes complete\n", partial.c_str(), lines.size(), todo_total);
   } else {
     WriteFileAtomic(partial, settings + "\n");
   }
   const size_t resumed = lines.size();
-  std::map<int, Outcome> outcomes;
-  for (const auto& [e, line] : lines) outcomes[e] = OutcomeOf(nlohmann::json::parse(line));
+  std::map<int, EvalOutcome> outcomes;
+  for (const auto& [e, line] : lines) outcomes[e] = EvalOutcomeOf(line);
   std::vector<int> todo;
   for (int e = 0; e < a.episodes; ++e)
-    if (!lines.count(e)) todo.push_back(e);
+    if (shard.Has(e) && !lines.count(e)) todo.push_back(e);
 
   PartialLog log(partial);
   std::mutex mutex;  // guards log, lines, outcomes and stderr
@@ -312,20 +292,62 @@ void RunEval(const EvalArgs& a) {
     std::lock_guard<std::mutex> lock(mutex);
     log.Append(line);
     lines[e] = line;
-    outcomes[e] = Outcome{r.success, r.reason, r.total_ms};
-    std::fprintf(stderr, "wts eval: episode %d done (%zu/%d) in %.1f s: %s\n", e, lines.size(), a.episodes,
+    outcomes[e] = EvalOutcome{r.success, r.reason, r.total_ms};
+    std::fprintf(stderr, "wts eval: episode %d done (%zu/%d) in %.1f s: %s\n", e, lines.size(), todo_total,
                  r.total_ms / 1000.0, r.success ? "success" : r.reason.c_str());
     std::fflush(stderr);
   });
   log.Close();
 
-  std::string bytes;
+  std::string bytes = shard.active() ? settings + "\n" : "";  // a shard's record, for wts merge
   for (const auto& [e, line] : lines) bytes += line + "\n";  // std::map: sorted by episode
   WriteFinal(out, bytes);
   std::error_code ec;
   fs::remove(partial, ec);
   if (ec) throw IoError(partial.string() + ": cannot remove: " + ec.message());
 
+  const std::string line =
+      EvalSummaryLine(settings_object.dump(), outcomes, EvalRunFacts{resumed, out.string(), threads, MsSince(t0) / 1000.0});
+  std::printf("%s\n", line.c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+// Writes `bytes` to "<out>.tmp", syncs it and renames it to <out>.
+void WriteFinal(const fs::path& out, const std::string& bytes) {
+  const fs::path tmp = out.string() + ".tmp";
+  FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw IoError(tmp.string() + ": cannot open for writing: " + std::strerror(errno));
+  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() && std::fflush(f) == 0 &&
+                       ::fsync(::fileno(f)) == 0;
+  const int err = errno;
+  if (std::fclose(f) != 0 || !written) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw IoError(tmp.string() + ": write failed: " + std::strerror(written ? errno : err));
+  }
+  std::error_code ec;
+  fs::rename(tmp, out, ec);
+  if (ec) throw IoError(out.string() + ": cannot rename " + tmp.string() + " into place: " + ec.message());
+  Sync(out.has_parent_path() ? out.parent_path() : fs::path("."), /*is_dir=*/true);
+}
+
+EvalOutcome EvalOutcomeOf(const std::string& episode_line) {
+  const nlohmann::json j = nlohmann::json::parse(episode_line, nullptr, /*allow_exceptions=*/false);
+  EvalOutcome o;
+  if (!j.is_object()) return o;
+  if (j.contains("success") && j["success"].is_boolean()) o.success = j["success"].get<bool>();
+  if (j.contains("reason") && j["reason"].is_string()) o.reason = j["reason"].get<std::string>();
+  if (j.contains("total_ms") && j["total_ms"].is_number()) o.total_ms = j["total_ms"].get<double>();
+  if (j.contains("ms") && j["ms"].is_object() && j["ms"].contains("total") && j["ms"]["total"].is_number())
+    o.total_ms = j["ms"]["total"].get<double>();  // ToJson nests the stage timings: "ms": {"total": ...}
+  return o;
+}
+
+std::string EvalSummaryLine(const std::string& settings_json, const std::map<int, EvalOutcome>& outcomes,
+                            const EvalRunFacts& facts) {
+  const Json s = Json::parse(settings_json);
   int successes = 0;
   std::map<std::string, int> failures;
   std::vector<double> ms;
@@ -339,32 +361,25 @@ void RunEval(const EvalArgs& a) {
   }
   Json failures_json = Json::object();
   for (const auto& [reason, n] : failures) failures_json[reason] = n;
-  const Json summary{{"method", a.method},
-                     {"skill", a.skill},
-                     {"env", a.env},
-                     {"seed", a.seed},
-                     {"episodes", a.episodes},
-                     {"successes", successes},
-                     {"success_rate", static_cast<double>(successes) / a.episodes},
-                     {"failures", failures_json},
-                     {"episode_ms_median", Median(ms)},
-                     {"validate_scenes", !a.no_validate},
-                     {"resumed_episodes", resumed},
-                     {"out", out.string()},
-                     {"threads", threads},
-                     {"seconds", MsSince(t0) / 1000.0}};
-  Json line = summary;
-  if (a.method == "ours") {
-    line["model"] = a.model;
-    line["solver"] = a.solver;
-    line["starts"] = a.starts;
-    line["max_time"] = a.max_time;
+  Json line{{"method", s.at("method")}, {"skill", s.at("skill")}, {"env", s.at("env")}, {"seed", s.at("seed")},
+            {"episodes", s.at("episodes")}};
+  if (s.contains("shard")) {
+    line["shard"] = s["shard"];
+    line["shard_episodes"] = outcomes.size();
   }
-  std::printf("%s\n", line.dump().c_str());
-  std::fflush(stdout);
+  line["successes"] = successes;
+  line["success_rate"] = outcomes.empty() ? 0.0 : static_cast<double>(successes) / static_cast<double>(outcomes.size());
+  line["failures"] = failures_json;
+  line["episode_ms_median"] = Median(ms);
+  line["validate_scenes"] = s.at("validate_scenes");
+  line["resumed_episodes"] = facts.resumed_episodes;
+  line["out"] = facts.out;
+  line["threads"] = facts.threads;
+  line["seconds"] = facts.seconds;
+  for (const char* key : {"model", "solver", "starts", "max_time"})  // --method ours
+    if (s.contains(key)) line[key] = s[key];
+  return line.dump();
 }
-
-}  // namespace
 
 Runner AddEvalCommand(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
@@ -382,6 +397,7 @@ Runner AddEvalCommand(CLI::App& app) {
   cmd->add_option("--out", a->out, "results file (.jsonl); written as <out>.partial until finished")->required();
   cmd->add_option("--threads", a->threads, "worker threads, one episode each (0 = every core)")->capture_default_str();
   cmd->add_flag("--no-validate", a->no_validate, "skip the oracle check of evaluation scenes (ValidateScene)");
+  cmd->add_option("--shard", a->shard, "i/N: only the episodes k with k % N == i (join the shards with wts merge)");
   AddRobotOptions(cmd, &a->robot);
   return [a] { RunEval(*a); };
 }

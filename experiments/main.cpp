@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   runners["eval"] = wts::cli::AddEvalCommand(app);
   runners["train"] = wts::cli::AddTrainCommand(app);
   runners["score"] = wts::cli::AddScoreCommand(app);
+  runners["merge"] = wts::cli::AddMergeCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

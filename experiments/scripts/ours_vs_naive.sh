@@ -1,0 +1,110 @@
+#!/usr/bin/env bash
+# Ours vs Naive (paper, Table 2 rows "Naive" and "Ours"): for each skill, env type and seed, collect SCENES x
+# CONFIGS rollouts with that seed, train graph (small preset) on them, and evaluate `--method ours` with the
+# model and `--method naive` on the same evaluation episodes (evaluation seed = the seed; evaluation scenes never
+# coincide with training ones); then OUT/table.md (success %, mean +- std over the seeds, the paper's layout:
+# one row per method, a grasp and a place column per env type) and OUT/table.csv (one row per method, skill,
+# env, with every seed's value).
+#   experiments/scripts/ours_vs_naive.sh [SCENES=50] [CONFIGS=10] [EPOCHS=20] [EPISODES=50] [OUT=out/ours_vs_naive]
+#     environment: SKILLS="grasp place" ENVS="1 2 3 4 5 6" SEEDS="1 2 3" WTS=build/default/experiments/wts
+#                  DATA_DIR=folder of existing <skill>_env<N>_seed<S>.h5 / .wtsm to reuse (default OUT)
+#                  PAPER_SCALE=1: 500 episodes and seeds 1..6 (the paper's); THREADS=0 (every core)
+# Resumable: a finished dataset, model or evaluation is never rebuilt (collect and eval resume their .partial,
+# train --resume its state); re-run with the same arguments to continue after an interruption.
+set -euo pipefail
+SCENES=${1:-50}
+CONFIGS=${2:-10}
+EPOCHS=${3:-20}
+EPISODES=${4:-50}
+OUT=${5:-out/ours_vs_naive}
+SKILLS=${SKILLS:-"grasp place"}
+ENVS=${ENVS:-"1 2 3 4 5 6"}
+SEEDS=${SEEDS:-"1 2 3"}
+WTS=${WTS:-build/default/experiments/wts}
+THREADS=${THREADS:-0}
+if [[ "${PAPER_SCALE:-0}" == 1 ]]; then
+  EPISODES=500
+  SEEDS="1 2 3 4 5 6"
+fi
+DATA_DIR=${DATA_DIR:-$OUT}
+mkdir -p "$OUT" "$DATA_DIR"
+
+# run NAME.summary.json CMD...: runs CMD (stdout's last line -> the summary), unless the summary exists.
+run() {
+  local summary=$1
+  shift
+  if [[ ! -s "$summary" ]]; then
+    "$@" 2> "${summary%.summary.json}.log" | tail -n 1 > "$summary.tmp"
+    mv "$summary.tmp" "$summary"
+  fi
+}
+
+for skill in $SKILLS; do
+  for env in $ENVS; do
+    for seed in $SEEDS; do
+      name="${skill}_env${env}_seed${seed}"
+      data="$DATA_DIR/$name.h5"
+      model="$DATA_DIR/${name}_graph_small.wtsm"
+      if [[ ! -f "$data" ]]; then
+        "$WTS" collect --skill "$skill" --env "$env" --scenes "$SCENES" --configs-per-scene "$CONFIGS" \
+          --seed "$seed" --threads "$THREADS" --out "$data" 2> "$OUT/$name.collect.log" | tail -n 1 > "$OUT/$name.collect.json"
+      fi
+      # Trained: its summary is here, or a model without a training state (made elsewhere, e.g. in DATA_DIR).
+      # A model beside a state may be an interrupted run's best epoch so far: train --resume continues it.
+      if [[ ! -s "$OUT/$name.train.json" ]] && { [[ ! -f "$model" ]] || [[ -f "$model.state" ]]; }; then
+        "$WTS" train --data "$data" --model graph --preset small --epochs "$EPOCHS" --batch 32 --seed "$seed" \
+          --lr 1e-4 --out "$model" --resume --threads "$THREADS" 2> "$OUT/$name.train.log" | tail -n 1 > "$OUT/$name.train.json.tmp"
+        mv "$OUT/$name.train.json.tmp" "$OUT/$name.train.json"
+      fi
+      run "$OUT/${name}_ours.summary.json" "$WTS" eval --method ours --model "$model" --skill "$skill" --env "$env" \
+        --episodes "$EPISODES" --seed "$seed" --threads "$THREADS" --out "$OUT/${name}_ours.jsonl"
+      run "$OUT/${name}_naive.summary.json" "$WTS" eval --method naive --skill "$skill" --env "$env" \
+        --episodes "$EPISODES" --seed "$seed" --threads "$THREADS" --out "$OUT/${name}_naive.jsonl"
+    done
+  done
+done
+
+/usr/bin/python3 - "$OUT" "$SKILLS" "$ENVS" "$SEEDS" <<'PY'
+import csv, json, pathlib, statistics, sys
+out = pathlib.Path(sys.argv[1])
+skills, envs, seeds = sys.argv[2].split(), [int(e) for e in sys.argv[3].split()], sys.argv[4].split()
+methods = [("naive", "Naive"), ("ours", "Ours")]
+rates, episodes = {}, {}  # (method, skill, env) -> [success % per seed]
+for method, _ in methods:
+    for skill in skills:
+        for env in envs:
+            for seed in seeds:
+                p = out / f"{skill}_env{env}_seed{seed}_{method}.summary.json"
+                if p.exists() and p.read_text().strip():
+                    s = json.loads(p.read_text())
+                    rates.setdefault((method, skill, env), []).append(100.0 * s["success_rate"])
+                    episodes[(method, skill, env)] = s["episodes"]
+def mean_std(v):
+    return statistics.mean(v), (statistics.stdev(v) if len(v) > 1 else 0.0)
+header = "| Method | " + " | ".join(f"Env {e} {skill}" for e in envs for skill in skills) + " |"
+lines = [header, "|---" * (1 + len(envs) * len(skills)) + "|"]
+for method, label in methods:
+    cells = []
+    for e in envs:
+        for skill in skills:
+            v = rates.get((method, skill, e))
+            cells.append(f"{mean_std(v)[0]:.1f} ± {mean_std(v)[1]:.1f}" if v else "-")
+    lines.append(f"| {label} | " + " | ".join(cells) + " |")
+n_eps = sorted(set(episodes.values()))
+lines += ["", f"Success %, mean ± std over seeds {' '.join(seeds)} (sample std; 0 for one seed); "
+          f"{'/'.join(map(str, n_eps)) or '-'} evaluation episodes per seed and cell."]
+text = "\n".join(lines) + "\n"
+(out / "table.md").write_text(text)
+with open(out / "table.csv", "w", newline="") as f:
+    w = csv.writer(f)
+    w.writerow(["method", "skill", "env", "seeds", "episodes", "mean_success_pct", "std_success_pct", "per_seed_pct"])
+    for method, _ in methods:
+        for skill in skills:
+            for e in envs:
+                v = rates.get((method, skill, e))
+                if v:
+                    m, s = mean_std(v)
+                    w.writerow([method, skill, e, len(v), episodes[(method, skill, e)], f"{m:.2f}", f"{s:.2f}",
+                                " ".join(f"{x:.2f}" for x in v)])
+print(text, end="")
+PY
