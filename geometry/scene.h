@@ -25,9 +25,9 @@ Task ParseTask(const std::string& name);  // throws InputError
 struct EnvSpec {
   int type = 1;                 // 1 target only; 2 +obstacles; 3 drawer; 4 drawer+obstacles; 5 shelf; 6 shelf+obstacles
   Task task = Task::Grasp;
-  int min_obstacles = 4;        // env 2, 4, 6 (inclusive range, drawn uniformly)
-  int max_obstacles = 9;
-  double near_radius = 0.30;    // obstacles are placed within this distance of the target (m)
+  int min_obstacles = 6;        // env 2, 4, 6 (inclusive range, drawn uniformly)
+  int max_obstacles = 12;
+  double near_radius = 0.25;    // obstacles are placed within this distance of the target (m)
   bool IsValid(std::string* why) const;
   bool HasObstacles() const { return type == 2 || type == 4 || type == 6; }
   bool HasDrawer() const { return type == 3 || type == 4; }

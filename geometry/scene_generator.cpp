@@ -34,8 +34,14 @@ constexpr double kTableWidth = 1.4;    // y, m
 constexpr double kTableThickness = 0.04;
 constexpr double kTableMargin = 0.03;  // keep objects this far inside the table edges
 constexpr double kTargetGap = 0.025;   // obstacles keep this far from the target (the gripper needs room)
-constexpr double kStructureHeadroom = 0.08;       // room above a target inside a structure (grasp)
-constexpr double kStructureHeadroomPlace = 0.16;  // room above a container inside a structure (place)
+constexpr double kStructureHeadroom = 0.08;       // room above a target on a shelf board (grasp)
+constexpr double kStructureHeadroomPlace = 0.30;  // room above a container on a shelf board (place)
+constexpr double kMinTargetVisibility = 0.4;  // of the target's sample points seen by the head camera
+constexpr double kAdjacentFraction = 0.5;  // obstacles on the target's support drawn just around it ...
+constexpr double kAdjacentBand = 0.08;     // ... within this of kTargetGap from its footprint (m)
+constexpr double kDrawerCoveredReach = 0.2;   // the target may stand this far (fraction) into the covered part
+constexpr double kDrawerSideRoom = 0.16;          // drawer width beyond the target's diameter (grasp)
+constexpr double kDrawerSideRoomPlace = 0.30;     // ... beyond the container's (place: obstacles beside it)
 constexpr uint64_t kPurposeScene = 0x5C3E;
 
 // Sawyer right_j1 (shoulder) axis position in the base frame (robot-facts.md: j0 at z 0.08; j1 at
@@ -320,7 +326,8 @@ bool PlaceTargetAndStructure(Builder& b, Rng& rng) {
 
   // A structure that faces the robot (+-23 degrees), placed so that the target point p lies inside it.
   const double headroom = spec.task == Task::Grasp ? kStructureHeadroom : kStructureHeadroomPlace;
-  StructureModel s = spec.HasDrawer() ? MakeDrawer(rng, radius, height, headroom)
+  const double side_room = spec.task == Task::Grasp ? kDrawerSideRoom : kDrawerSideRoomPlace;
+  StructureModel s = spec.HasDrawer() ? MakeDrawer(rng, radius, side_room, kDrawerCoveredReach)
                                       : MakeShelf(rng, radius, height, headroom);
   const Vec3 shoulder = ShoulderW();
   const double facing = std::atan2(p.y() - shoulder.y(), p.x() - shoulder.x());  // +x_D points away
@@ -398,6 +405,7 @@ void PlaceObstacles(Builder& b, Rng& rng) {
   double total_weight = 0;
   for (const auto& c : choices) total_weight += c.weight;
   const Vec3 target_W = b.scene.Target().X_WO.translation();
+  const double target_radius = FootprintRadius(b.scene.Target().model);
   const double min_visibility = 0.7 * b.TargetVisibility();
   int placed = 0;
   for (int n = 0; n < count; ++n) {
@@ -411,9 +419,17 @@ void PlaceObstacles(Builder& b, Rng& rng) {
       while (c + 1 < choices.size() && pick > choices[c].weight) pick -= choices[c++].weight;
       const Support& s = b.scene.supports[choices[c].index];
       if (height > s.clear_height - 0.01) continue;
-      const Vec3 p_S(rng.Uniform(-s.half_extents.x(), s.half_extents.x()),
-                     rng.Uniform(-s.half_extents.y(), s.half_extents.y()), 0.0);
-      const Vec3 p_W = s.X_WS * p_S;
+      Vec3 p_W;
+      if (choices[c].near_target && rng.Uniform(0.0, 1.0) < kAdjacentFraction) {
+        // Surrounding the target: just outside its footprint, kTargetGap..+kAdjacentBand from it.
+        const double phi = rng.Uniform(-kPi, kPi);
+        const double d = target_radius + radius + rng.Uniform(kTargetGap, kTargetGap + kAdjacentBand);
+        p_W = Vec3(target_W.x() + d * std::cos(phi), target_W.y() + d * std::sin(phi), s.X_WS.translation().z());
+      } else {
+        const Vec3 p_S(rng.Uniform(-s.half_extents.x(), s.half_extents.x()),
+                       rng.Uniform(-s.half_extents.y(), s.half_extents.y()), 0.0);
+        p_W = s.X_WS * p_S;
+      }
       const double reach = choices[c].near_target ? spec.near_radius : spec.near_radius + 0.20;
       if ((p_W - target_W).head<2>().norm() > reach) continue;
       if (!FootprintInside(s, p_W.head<2>(), radius)) continue;
@@ -455,7 +471,7 @@ Scene GenerateScene(const EnvSpec& spec, uint64_t seed, const GenerateOptions& o
     if (!PlaceTargetAndStructure(b, rng)) continue;
     if (ReachDistance(b.scene.Target().X_WO.translation()) > kMaxReach) continue;
     b.SampleTarget();
-    if (options.check_visibility && b.TargetVisibility() < 0.25) continue;
+    if (options.check_visibility && b.TargetVisibility() < kMinTargetVisibility) continue;
     if (spec.HasObstacles()) PlaceObstacles(b, rng);
     return std::move(b.scene);
   }

@@ -1,6 +1,6 @@
 #pragma once
-// The two structures of the paper's environments 3-6: a drawer-like cabinet (an open-fronted box around the
-// target) and a shelf unit (boards, the target on one of them). Each is one SceneObject of Role::Structure
+// The two structures of the paper's environments 3-6: an open drawer pulled out of a cabinet (the target on
+// its floor) and a shelf unit (boards, the target on one of them). Each is one SceneObject of Role::Structure
 // whose convex parts are its boards (one box each), plus the support surfaces it offers.
 //
 // Structure frame D: origin at the centre of the footprint on the surface it stands on, z up, x pointing from
@@ -19,9 +19,11 @@ struct StructureModel {
   Eigen::Vector2d footprint_half{0, 0};  // outer half size (x, y) in D
 };
 
-// Interior sizes are drawn so an object with footprint radius `fit_radius` and height `fit_height` fits
-// inside with room for a gripper (`headroom` above it).
-StructureModel MakeDrawer(Rng& rng, double fit_radius, double fit_height, double headroom);
+// Interior sizes are drawn so an object with footprint radius `fit_radius` fits: in the open drawer with
+// `side_room` of width beside it (and standing up to covered_reach, a fraction, into the part still in the
+// cabinet), on a shelf board with room for a gripper (`headroom` above it, fit_height
+// being its height).
+StructureModel MakeDrawer(Rng& rng, double fit_radius, double side_room, double covered_reach);
 StructureModel MakeShelf(Rng& rng, double fit_radius, double fit_height, double headroom);
 
 }  // namespace wts

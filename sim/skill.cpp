@@ -376,8 +376,8 @@ class ScriptedPlace final : public ScriptedSkill {
     SkillAction act;
     if (!Track(obs, &act)) return act;
     // Over the opening first (a hover point higher up), then down to the release height.
-    Isometry3 hover = goal_;
-    hover.translation().z() += o_.hover_height;
+    Isometry3 hover = goal_;  // back along the approach (straight up for a vertical one)
+    hover.translation() -= o_.hover_height * goal_.linear().col(2);
     if (!above_ && (Reached(obs.X_WT, hover, 0.015, 0.1) || hover_stall_.Stalled(obs.X_WT, hover, obs.time, o_)))
       above_ = true;
     if (above_ && (Reached(obs.X_WT, goal_, o_.position_tolerance, o_.rotation_tolerance) ||
@@ -396,31 +396,37 @@ class ScriptedPlace final : public ScriptedSkill {
     double lo[3], hi[3];
     for (int k = 0; k < 3; ++k) std::tie(lo[k], hi[k]) = ExtentAlong(pts_, Vec3::Unit(k), 0.01);
     const Eigen::AlignedBox3d box(Vec3(lo[0], lo[1], lo[2]), Vec3(hi[0], hi[1], hi[2]));
-    // The tool points down, its x axis the current one projected on the horizontal (the least turn).
+    // The release approach follows the viewing direction the skill starts with (tool to the container's
+    // centre), no shallower than min_release_elevation below the horizontal: straight down when started
+    // from above, tilted when started from the side (a shelf compartment has no room above). The tool's x
+    // axis is the current one made normal to the approach (the least turn).
     if (!seen_) {
-      Vec3 x = X_WT.linear().col(0);
-      x.z() = 0;
-      if (x.norm() < 1e-3) {
-        x = X_WT.linear().col(1).cross(Vec3::UnitZ());
-        x.z() = 0;
-      }
+      const Vec3 d = box.center() - X_WT.translation();
+      const double horizontal = d.head<2>().norm();
+      double elevation = horizontal < 1e-6 ? 0.5 * kPi : std::atan2(-d.z(), horizontal);
+      elevation = std::clamp(elevation, o_.min_release_elevation, 0.5 * kPi);
+      const Eigen::Vector2d u = horizontal < 1e-6 ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(d.head<2>() / horizontal);
+      const Vec3 z(std::cos(elevation) * u.x(), std::cos(elevation) * u.y(), -std::sin(elevation));
+      Vec3 x = X_WT.linear().col(0) - X_WT.linear().col(0).dot(z) * z;
+      if (x.norm() < 1e-3) x = X_WT.linear().col(1).cross(z);
       x.normalize();
-      R_.col(2) = -Vec3::UnitZ();
+      R_.col(2) = z;
       R_.col(0) = x;
-      R_.col(1) = R_.col(2).cross(x);
+      R_.col(1) = z.cross(x);
       seen_ = true;
     }
-    // Held object's bottom (largest z in T, since z_T points down) drop_height over the rim, its centre over
-    // the centre of the rim's circle (RimCentre), else over the visible container's horizontal box centre.
+    // The held object's lowest corner drop_height over the rim, its box centre over the centre of the rim's
+    // circle (RimCentre), else over the visible container's horizontal box centre.
     const Eigen::AlignedBox3d& h = o_.held_bounds_T;
-    const Vec3 c_T(0.5 * (h.min().x() + h.max().x()), 0.5 * (h.min().y() + h.max().y()), h.max().z());
-    Vec3 c_W(0.5 * (box.min().x() + box.max().x()), 0.5 * (box.min().y() + box.max().y()),
-             box.max().z() + o_.drop_height);
+    double lowest = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 8; ++k) lowest = std::min(lowest, (R_ * h.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k))).z());
+    const Vec3 c_R = R_ * h.center();
+    Vec3 c_W(0.5 * (box.min().x() + box.max().x()), 0.5 * (box.min().y() + box.max().y()), 0.0);
     Vec3 rim;
     if (RimCentre(box.max().z(), &rim) && box.contains(Vec3(rim.x(), rim.y(), box.center().z())))
       c_W.x() = rim.x(), c_W.y() = rim.y();
     goal_.linear() = R_;
-    goal_.translation() = c_W - R_ * c_T;
+    goal_.translation() = Vec3(c_W.x() - c_R.x(), c_W.y() - c_R.y(), box.max().z() + o_.drop_height - lowest);
   }
 
   // The opening's horizontal centre: a circle fitted to the rim (the visible points within rim_band of the
@@ -501,6 +507,8 @@ bool ScriptedSkillOptions::IsValid(std::string* why) const {
   if (!(pregrasp_distance >= 0)) return fail("pregrasp_distance must be >= 0");
   if (closing_axis_samples < 1) return fail("closing_axis_samples must be >= 1");
   if (!(drop_height >= 0)) return fail("drop_height must be >= 0");
+  if (!(min_release_elevation >= 0 && min_release_elevation <= 0.5 * kPi))
+    return fail("min_release_elevation must be in [0, pi/2]");
   if (!(extreme_band > 0)) return fail("extreme_band must be > 0");
   if (!(rim_band > 0 && max_rim_radius > 0.02)) return fail("rim_band must be > 0 and max_rim_radius > 0.02");
   if (rim_ransac_iterations < 0) return fail("rim_ransac_iterations must be >= 0");

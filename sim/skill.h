@@ -11,9 +11,10 @@
 //     the visible target is narrowest (preferring a horizontal axis), tool centre point driven to a grasp
 //     depth limited by the fingers' length past the visible front and kept above the target's lowest visible
 //     point (the support the skill learned in open scenes); stop, close.
-//   * Place (the gripper holds an object): the release pose puts the held object upright, its bottom
-//     `drop_height` above the container's highest visible points, centred on the horizontal box of the
-//     visible container points; the tool turns to point down on the way; stop, open.
+//   * Place (the gripper holds an object): the tool approaches along the starting viewing direction (no
+//     shallower than min_release_elevation); the release pose puts the held object's lowest corner
+//     `drop_height` above the container's highest visible points, its centre over the rim circle's centre
+//     (else the visible box's); hover back along the approach first, then in; stop, open.
 // Both freeze their estimate once the target comes within freeze_distance of the camera (the D435 sees
 // nothing nearer than 17 cm, so the final approach is blind, as an LSTM skill's memory would be).
 #include <memory>
@@ -95,7 +96,9 @@ struct ScriptedSkillOptions {
   double rim_band = 0.015;                 // m: visible container points this near the top are the rim
   double max_rim_radius = 0.3;             // m: a larger fitted rim circle is implausible (box centre used)
   int rim_ransac_iterations = 200;         // point triples tried for the rim circle (0: box centre only)
-  double hover_height = 0.12;              // m: first to this far above the release pose, then down
+  double hover_height = 0.12;              // m: first to this far back along the approach, then in
+  double min_release_elevation = 0.61;    // rad (35 deg): the release approach (the starting view
+                                           // direction) no shallower than this below the horizontal
   Eigen::AlignedBox3d held_bounds_T;       // held object's bounding box in the tool frame T (place only)
   bool IsValid(std::string* why) const;
 };

@@ -75,7 +75,7 @@ class OursTest : public ::testing::Test {
     // Iteration caps, not the time caps, bound the solves here: the outcome must not depend on the load.
     o.optimizer.ipopt.max_iterations = 40;
     o.optimizer.ipopt.max_time_s = 60;
-    o.optimizer.ceres.max_iterations = 100;
+    o.optimizer.ceres.max_iterations = 400;
     o.optimizer.ceres.max_time_s = 60;
     return o;
   }

@@ -195,6 +195,73 @@ TEST(PlaceSkill, ReleasesInsideAnOpenTableContainerFromSomeStart) {
   EXPECT_THROW(MakeScriptedPlaceSkill(no_held), InputError);
 }
 
+// The place skill on its own, its twist integrated on a free tool (no arm): a container rim (a ring of points)
+// seen from above is released into straight down; seen from the side, along the starting view direction,
+// clamped to min_release_elevation. Either way the held box's lowest corner ends drop_height over the rim,
+// its centre over the rim's centre.
+Isometry3 RunPlaceOnAFreeTool(const ScriptedSkillOptions& options, const Vec3& start, const Vec3& rim_centre,
+                              double rim_z, int* steps) {
+  std::vector<Eigen::Vector3f> ring;
+  for (int k = 0; k < 90; ++k)
+    for (double dz : {0.0, -0.01}) {
+      const double phi = k * 2.0 * 3.14159265358979323846 / 90;
+      const Vec3 p(rim_centre.x() + 0.08 * std::cos(phi), rim_centre.y() + 0.08 * std::sin(phi), rim_z + dz);
+      ring.push_back(p.cast<float>());
+    }
+  const auto skill = MakeScriptedPlaceSkill(options);
+  skill->Reset();
+  Isometry3 X_WT = Isometry3::Identity();
+  const Vec3 z = (rim_centre - start).normalized();  // the tool (and camera) look at the container
+  Vec3 x = z.cross(Vec3::UnitZ()).normalized();
+  X_WT.linear() << x, z.cross(x), z;
+  X_WT.translation() = start;
+  const double dt = 1.0 / 30.0;
+  for (*steps = 0; *steps < 600; ++*steps) {
+    SkillObservation obs;
+    obs.target_points_W = &ring;
+    obs.X_WT = X_WT;
+    obs.X_WC = X_WT;
+    obs.time = *steps * dt;
+    const SkillAction a = skill->Act(obs);
+    EXPECT_FALSE(a.give_up) << a.reason;
+    if (a.gripper == GripperCommand::Open || a.give_up) break;
+    X_WT.translation() += dt * a.twist_W.head<3>();
+    const Vec3 w = dt * a.twist_W.tail<3>();
+    if (w.norm() > 0) X_WT.linear() = (Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * X_WT.linear()).eval();
+  }
+  return X_WT;
+}
+
+TEST(PlaceSkill, ReleaseApproachFollowsTheStartingViewClampedAndDropsOverTheRim) {
+  ScriptedSkillOptions options;
+  options.held_bounds_T = HeldBoundsT(DefaultHeld());
+  options.freeze_distance = 0.0;  // the synthetic rim stays visible all the way
+  const Vec3 rim_centre(0.7, 0.1, 0.06);
+  const double rim_z = 0.10;
+  auto check_drop = [&](const Isometry3& X_WT) {
+    double lowest = 1e9;
+    for (int k = 0; k < 8; ++k)
+      lowest = std::min(lowest, (X_WT * options.held_bounds_T.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k))).z());
+    EXPECT_NEAR(lowest, rim_z + options.drop_height, 0.015);
+    const Vec3 c = X_WT * options.held_bounds_T.center();
+    EXPECT_LT((c - rim_centre).head<2>().norm(), 0.015);
+  };
+  int steps = 0;
+  // From straight above: the tool ends pointing down.
+  const Isometry3 above = RunPlaceOnAFreeTool(options, rim_centre + Vec3(0.01, 0, 0.45), rim_centre, rim_z, &steps);
+  EXPECT_LT(steps, 600);
+  EXPECT_GT(-above.linear().col(2).z(), std::cos(0.1));
+  check_drop(above);
+  // From the side, 15 degrees above the container: the approach is tilted, clamped at 35 degrees.
+  const Vec3 side = rim_centre + Vec3(-0.4 * std::cos(0.26), 0.0, 0.4 * std::sin(0.26));
+  const Isometry3 tilted = RunPlaceOnAFreeTool(options, side, rim_centre, rim_z, &steps);
+  EXPECT_LT(steps, 600);
+  const Vec3 z = tilted.linear().col(2);
+  EXPECT_NEAR(std::atan2(-z.z(), z.head<2>().norm()), options.min_release_elevation, 0.06);
+  EXPECT_GT(z.x(), 0.5);  // still pointing away from where it started, toward the container
+  check_drop(tilted);
+}
+
 TEST(Episode, SeedSpacesAreDisjointAndEpisodesDeterministic) {
   for (int i = 0; i < 50; ++i) {
     EXPECT_EQ(TrainSceneSeed(1, 4, Task::Grasp, i) >> 63, 0u);
