@@ -119,8 +119,10 @@ TEST_F(ShardCli, MergedEvalShardsEqualTheUnshardedRun) {
   for (const auto& [k, v] : a.items()) keys_a.push_back(k);
   for (const auto& [k, v] : b.items()) keys_b.push_back(k);
   EXPECT_EQ(keys_a, keys_b);
-  for (const auto& [k, v] : a.items())
-    if (k != "out" && k != "seconds" && k != "threads" && k != "episode_ms_median") EXPECT_EQ(b[k], v) << k;
+  for (const auto& [k, v] : a.items()) {
+    if (k == "out" || k == "seconds" || k == "threads" || k == "episode_ms_median") continue;
+    EXPECT_EQ(b[k], v) << k;
+  }
   EXPECT_EQ(b["out"], merged);
 }
 
