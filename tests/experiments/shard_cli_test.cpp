@@ -126,6 +126,38 @@ TEST_F(ShardCli, MergedEvalShardsEqualTheUnshardedRun) {
   EXPECT_EQ(b["out"], merged);
 }
 
+TEST_F(ShardCli, EvalShardResumesItsOwnPartial) {
+  const std::string out = P("resumed_s1.jsonl");
+  const std::vector<std::string> s1 = Lines(Slurp(P("s1.jsonl")));  // settings, episodes 1 and 3
+  WriteText(out + ".partial", s1[0] + "\n" + s1[2] + "\n");
+  const Output r = Wts(kEval + " --seed 1 --threads 1 --shard 1/2 --out " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(LastLine(r)["resumed_episodes"], 1);
+  const std::vector<std::string> lines = Lines(Slurp(out));
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[0], s1[0]);
+  EXPECT_EQ(WithoutTimings(lines[1]), WithoutTimings(s1[1]));
+  EXPECT_EQ(lines[2], s1[2]) << "the resumed line is kept as it was";
+  // A .partial of this shard holding an episode of another one is refused.
+  const std::string bad = P("bad_s1.jsonl");
+  WriteText(bad + ".partial", s1[0] + "\n" + Lines(Slurp(P("s0.jsonl")))[1] + "\n");
+  ExpectOneLineError(kEval + " --seed 1 --shard 1/2 --out " + bad, "not in --shard 1/2");
+}
+
+TEST_F(ShardCli, CollectShardResumesItsOwnPartial) {
+  const std::string out = P("resumed_s0.h5");
+  const wts::DatasetReader s0(P("s0.h5"));
+  {
+    wts::DatasetWriter writer = wts::DatasetWriter::Create(out, s0.header());
+    writer.WriteScene(1, s0.ReadScene(1));  // the shard's scene 1 (scene 2 of the run), then a "crash"
+  }
+  const Output r = Wts(kCollect + " --seed 3 --threads 1 --shard 0/2 --out " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(LastLine(r)["resumed_scenes"], 1);
+  EXPECT_EQ(wts::DatasetFingerprint(out), wts::DatasetFingerprint(P("s0.h5")));
+  EXPECT_EQ(LastLine(r)["samples"], LastLine(Run(5))["samples"]);
+}
+
 TEST_F(ShardCli, EvalRefusesAPartialOfAnotherShard) {
   const std::string out = P("other_shard.jsonl");
   const std::string settings0 = Lines(Slurp(P("s0.jsonl")))[0];
