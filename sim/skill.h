@@ -97,8 +97,8 @@ struct ScriptedSkillOptions {
   double max_rim_radius = 0.3;             // m: a larger fitted rim circle is implausible (box centre used)
   int rim_ransac_iterations = 200;         // point triples tried for the rim circle (0: box centre only)
   double hover_height = 0.12;              // m: first to this far back along the approach, then in
-  double min_release_elevation = 0.61;    // rad (35 deg): the release approach (the starting view
-                                           // direction) no shallower than this below the horizontal
+  double min_release_elevation = 0.26;     // rad (15 deg, the viewing sampler's lowest): the release
+                                           // approach (the starting view direction) no shallower than this
   Eigen::AlignedBox3d held_bounds_T;       // held object's bounding box in the tool frame T (place only)
   bool IsValid(std::string* why) const;
 };

@@ -3,18 +3,23 @@
 # skill and env type, collect SCENES x CONFIGS rollouts (paper: 50 x 10), train graph (small; and paper with
 # PAPER=1) and the three ablations on the same data, and write OUT/table.md with the majority-class accuracy
 # beside them.
-#   experiments/scripts/affordance_table.sh [SCENES=50] [CONFIGS=10] [EPOCHS=20] [SEED=1] [OUT=out/affordance]
-#     environment: SKILLS="grasp place" ENVS="1 2 3 4 5 6" PAPER=0|1 WTS=build/default/experiments/wts
+#   experiments/scripts/affordance_table.sh [SCENES=50] [CONFIGS=10] [EPOCHS=40] [SEED=1] [OUT=out/affordance]
+#     environment: SKILLS="grasp place" ENVS="1 2 3 4 5 6" PAPER=0|1 LR=1e-3 THREADS=0
+#                  WTS=build/default/experiments/wts
+# LR: Adam's learning rate. The paper's 1e-4 learns too slowly on 480 training samples in 40 epochs (graph
+# small, grasp env 2: validation AUC 0.775 at epoch 42 against 0.834 at epoch 38 with 1e-3; docs/results.md).
 # Resumable: finished datasets and models are kept; re-running continues (collect resumes its .partial).
 set -euo pipefail
 SCENES=${1:-50}
 CONFIGS=${2:-10}
-EPOCHS=${3:-20}
+EPOCHS=${3:-40}
 SEED=${4:-1}
 OUT=${5:-out/affordance}
 SKILLS=${SKILLS:-"grasp place"}
 ENVS=${ENVS:-"1 2 3 4 5 6"}
 WTS=${WTS:-build/default/experiments/wts}
+LR=${LR:-1e-3}
+THREADS=${THREADS:-0}
 MODELS="graph:small graph-eef:small pointnet-joint:small pointnet-cartesian:small"
 if [[ "${PAPER:-0}" == 1 ]]; then MODELS="$MODELS graph:paper"; fi
 mkdir -p "$OUT"
@@ -31,7 +36,7 @@ for skill in $SKILLS; do
       name="$OUT/${skill}_env${env}_${model}_${preset}"
       if [[ ! -f "$name.summary.json" ]]; then
         "$WTS" train --data "$data" --model "$model" --preset "$preset" --epochs "$EPOCHS" --batch 32 \
-          --seed "$SEED" --lr 1e-4 --out "$name.wtsm" --resume 2> "$name.log" | tail -n 1 > "$name.summary.json.tmp"
+          --seed "$SEED" --lr "$LR" --threads "$THREADS" --out "$name.wtsm" --resume 2> "$name.log" | tail -n 1 > "$name.summary.json.tmp"
         mv "$name.summary.json.tmp" "$name.summary.json"
       fi
     done

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# The shipped affordance models (issue 6, "the main job"): for each skill, graph (small preset) trained on
+# rollouts from all six env types, written to models/<skill>_small.wtsm (the default of `wts demo`).
+#   experiments/scripts/ship_models.sh [SCENES=50] [CONFIGS=10] [EPOCHS=40] [SEED=1] [DATA=out/affordance]
+#     environment: SKILLS="grasp place" LR=1e-3 THREADS=0 WTS=build/default/experiments/wts MODELS=models
+# Datasets are DATA/<skill>_env<N>.h5, named and collected exactly as experiments/scripts/affordance_table.sh
+# does (an existing one is reused, so running that script first costs nothing here). Training splits by
+# scene (0.2 validation) and keeps the best epoch by validation AUC. Resumable; a finished model is kept
+# unless it is deleted.
+set -euo pipefail
+SCENES=${1:-50}
+CONFIGS=${2:-10}
+EPOCHS=${3:-40}
+SEED=${4:-1}
+DATA=${5:-out/affordance}
+SKILLS=${SKILLS:-"grasp place"}
+LR=${LR:-1e-3}
+THREADS=${THREADS:-0}
+WTS=${WTS:-build/default/experiments/wts}
+MODELS=${MODELS:-models}
+mkdir -p "$DATA" "$MODELS"
+for skill in $SKILLS; do
+  sets=()
+  for env in 1 2 3 4 5 6; do
+    data="$DATA/${skill}_env${env}.h5"
+    if [[ ! -f "$data" ]]; then
+      "$WTS" collect --skill "$skill" --env "$env" --scenes "$SCENES" --configs-per-scene "$CONFIGS" \
+        --seed "$SEED" --out "$data" 2>/dev/null | tail -n 1 > "$DATA/${skill}_env${env}.collect.json"
+    fi
+    sets+=("$data")
+  done
+  out="$MODELS/${skill}_small.wtsm"
+  work="$DATA/${skill}_all_graph_small"
+  if [[ ! -f "$work.summary.json" ]]; then
+    "$WTS" train --data "$(IFS=,; echo "${sets[*]}")" --model graph --preset small --epochs "$EPOCHS" \
+      --batch 32 --seed "$SEED" --lr "$LR" --threads "$THREADS" --out "$work.wtsm" --resume 2> "$work.log" \
+      | tail -n 1 > "$work.summary.json.tmp"
+    mv "$work.summary.json.tmp" "$work.summary.json"
+  fi
+  cp "$work.wtsm" "$out.tmp" && mv "$out.tmp" "$out"
+  echo "$out: $(cat "$work.summary.json")"
+done
