@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   runners["train"] = wts::cli::AddTrainCommand(app);
   runners["score"] = wts::cli::AddScoreCommand(app);
   runners["merge"] = wts::cli::AddMergeCommand(app);
+  runners["demo"] = wts::cli::AddDemoCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -202,7 +202,7 @@ std::string EpisodeResult::ToJson() const {
 }
 
 EpisodeResult RunEpisode(const std::string& method, const StartSelector& select, const RobotModel& model,
-                         const EpisodeOptions& options, uint64_t seed, int episode) {
+                         const EpisodeOptions& options, uint64_t seed, int episode, EpisodeTrace* trace) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("episode options: " + why);
   if (episode < 0) throw InputError("episode index " + std::to_string(episode) + " is negative");
@@ -242,6 +242,10 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   }
   r.validate_ms = MsSince(tv);
   r.target_kind = scene.Target().kind;
+  if (trace) {
+    trace->has_scene = true;
+    trace->scene = scene;
+  }
   if (!valid) return done(false, "no_valid_scene");
   const uint64_t key = StreamKey({seed, static_cast<uint64_t>(options.env.type),
                                   static_cast<uint64_t>(options.env.task), static_cast<uint64_t>(episode)});
@@ -250,6 +254,14 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   const TrueWorld world(scene);
   const InitialObservation init = ObserveScene(model, world, options, true, StreamKey({key, kPurposeObserve}));
   r.observe_ms = init.ms;
+  if (trace) {
+    trace->segments = world.raycaster().Segments();
+    trace->observed = true;
+    trace->views = init.observation.views;
+    trace->cloud = init.observation.cloud;
+    trace->cuboids = init.observation.cuboids;
+    trace->q_view = init.q_view;
+  }
   if (!init.ok) return done(false, init.reason);
   const CollisionWorld perceived = CollisionWorld::FromObservation(
       init.observation.cuboids, init.observation.occupancy.get(), CollisionWorld::Occupancy::LeafBoxes);
@@ -267,6 +279,11 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   plan.seed = StreamKey({key, kPurposePlan});
   const PlanResult planned = PlanPath(task_model, perceived, q_home, choice.q, plan);
   r.plan_ms = planned.plan_ms + planned.simplify_ms;
+  if (trace) {
+    trace->q_home = q_home;
+    trace->planned = true;
+    trace->plan = planned;
+  }
   if (planned.status != PlanStatus::Solved) return done(false, std::string("plan_failed:") + ToString(planned.status));
   r.path_waypoints = static_cast<long>(planned.path.size());
 

@@ -113,12 +113,29 @@ struct EpisodeResult {
   std::string ToJson() const;              // one line
 };
 
+// What one episode saw and did that its EpisodeResult does not carry (for `wts demo`: images, cloud, path),
+// filled by RunEpisode as far as the episode got when a trace is given. Only copies: the episode is the same
+// with or without it.
+struct EpisodeTrace {
+  bool has_scene = false;            // scene and segments: the validated scene (the last attempt's if none)
+  Scene scene;
+  std::vector<SegmentInfo> segments; // its segment table: segment id s (> 0) is segments[s - 1]
+  bool observed = false;             // the initial observation (also when it failed: target not visible)
+  std::vector<CameraView> views;     // head first, then the wrist at q_view when there was one
+  SegmentedCloud cloud;              // fused, down-sampled: what the method saw
+  std::vector<Cuboid> cuboids;
+  Eigen::VectorXd q_view;            // the initial wrist view (empty if none)
+  Eigen::VectorXd q_home;            // (nq) where the plan starts
+  bool planned = false;              // plan: home -> the chosen start, in the perceived world
+  PlanResult plan;
+};
+
 // Generates scene attempts until one is valid: the robot's home configuration is collision-free in it and the
 // oracle validates it (or max_scene_attempts), observes it, selects,
 // plans from q_home = model.Home(), executes, runs the scripted skill, judges. model.X_WB must be
 // RobotBasePose(). Deterministic in (options, seed, episode).
 EpisodeResult RunEpisode(const std::string& method, const StartSelector& select, const RobotModel& model,
-                         const EpisodeOptions& options, uint64_t seed, int episode);
+                         const EpisodeOptions& options, uint64_t seed, int episode, EpisodeTrace* trace = nullptr);
 
 // ---- rollouts ------------------------------------------------------------------------------------------
 struct CollectOptions {

@@ -1,0 +1,363 @@
+// wts demo [--model M.wtsm] [--env N=4] [--skill grasp|place] [--seed S=0] [--episode K=0]
+//          [--solver ipopt|ceres] [--out DIR=out/demo] [--no-validate] [--robot NAME | --urdf FILE]
+// One episode of the paper's method (sim/ours.h SelectOursDetailed) in the harness of `wts eval --method
+// ours` (sim/episode.h RunEpisode: evaluation seed space, oracle-validated scene, same starts / max-time
+// as eval's defaults), and its files in DIR, each written atomically (an existing DIR's files are replaced
+// one by one; a file this run cannot produce, e.g. the images of an episode without a valid scene, is
+// removed so that nothing stale is left to be read as this run's):
+//   head_depth.png, head_segments.png, head_segments_color.png   the initial head observation (as wts scene)
+//   cloud.ply, cuboids.json        the fused segmented cloud and the known obstacles the method saw
+//   start.json                     q*, its logit and p = sigmoid(logit), the solver summary
+//                                  (OursDetail::ToJson), every run: the viewing start it was optimised from
+//                                  with its logit, and the result
+//   path.json                      the planned path home -> q* (waypoints as joint vectors)
+//   result.json                    the episode line (EpisodeResult::ToJson) with its timing breakdown
+//   scene.json + meshes/           the true scene (LoadScene reads it back)
+// and a short report on stdout. Everything comes from the one RunEpisode call (its EpisodeTrace and a
+// selector that keeps the OursDetail), not from a re-run.
+//
+// --model: default models/<skill>_small.wtsm, looked up relative to the current folder, then to the
+// build's ../../models/ (the binary lives in build/<preset>/experiments/, so that is <exe folder>/../../../
+// models: the repository's models/); not found: one error line naming both paths, exit 2.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "experiments/commands.h"
+#include "experiments/learning_data.h"
+#include "experiments/robot_args.h"
+#include "geometry/cloud_io.h"
+#include "geometry/error.h"
+#include "geometry/file_io.h"
+#include "geometry/observation_io.h"
+#include "geometry/point_cloud.h"
+#include "geometry/rng.h"
+#include "geometry/stopwatch.h"
+#include "learning/model.h"
+#include "optimize/affordance_objective.h"
+#include "sim/episode.h"
+#include "sim/ours.h"
+
+namespace wts::cli {
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+struct DemoArgs {
+  RobotArgs robot;
+  std::string model;  // "" = models/<skill>_small.wtsm
+  int env = 4;
+  std::string skill = "grasp";
+  uint64_t seed = 0;
+  int episode = 0;
+  std::string solver = "ipopt";
+  std::string out = "out/demo";
+  bool no_validate = false;
+};
+
+// As `wts eval --method ours` by default (eval_command.cpp): 3 starts, 0.5 s per local solve.
+constexpr int kStarts = 3;
+constexpr double kMaxTimeS = 0.5;
+// sim/ours.cpp kPurposeOursStarts: the sub-stream of MethodInput::key its viewing starts are drawn from.
+constexpr uint64_t kPurposeOursStarts = 0x0525u;
+
+// The checkpoint: --model as given, or the shipped default looked up in ./models/ then <exe>/../../models/.
+std::string ResolveModel(const DemoArgs& a) {
+  if (!a.model.empty()) {
+    if (!fs::is_regular_file(a.model)) throw InputError("--model " + a.model + ": no such file");
+    return a.model;
+  }
+  const fs::path name = fs::path("models") / (a.skill + "_small.wtsm");
+  std::vector<fs::path> tried = {name};
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  // <exe folder> = build/<preset>/experiments: the repository's models/ is three levels up.
+  if (!ec && !exe.empty()) tried.push_back((exe.parent_path() / ".." / ".." / ".." / name).lexically_normal());
+  for (const fs::path& p : tried)
+    if (fs::is_regular_file(p)) return p.string();
+  std::string list;
+  for (const fs::path& p : tried) list += (list.empty() ? "" : ", ") + p.string();
+  throw InputError("--model: no " + name.string() + " found (tried " + list +
+                   "): pass --model M.wtsm (a checkpoint from wts train)");
+}
+
+// As eval's check of an ours checkpoint: the header's skill and robot, and the dof / key point count.
+std::unique_ptr<learning::AffordanceModel<float>> LoadDemoModel(const std::string& path, const std::string& skill,
+                                                               const RobotModel& robot) {
+  ModelFile file = LoadModelFile(path);
+  const std::string trained_skill = file.Field("skill"), robot_name = file.Field("robot");
+  if (!trained_skill.empty() && trained_skill != skill)
+    throw InputError("--model " + path + ": trained for skill " + trained_skill + ", this run's --skill is " + skill);
+  if (!robot_name.empty() && robot_name != robot.name())
+    throw InputError("--model " + path + ": trained for robot " + robot_name + ", this run's robot is " + robot.name());
+  CheckModelFitsRobot(path, *file.model, robot);
+  return std::move(file.model);
+}
+
+// What the demo keeps of the one selection RunEpisode makes.
+struct SelectionRecord {
+  bool called = false;
+  OursDetail detail;
+  // The viewing starts the optimiser ran from, (nq) each, and s(q) at each. OursDetail does not carry them:
+  // they are drawn again from the SAME MethodInput inside the same selector call (SampleViewingStarts on
+  // the stream (key, kPurposeOursStarts) and the model's clouds built as sim/ours.cpp builds them, both
+  // deterministic), and checked against the detail: consistent = same count as the runs and the chosen
+  // run's start logit equal to OursDetail::start_logit.
+  std::vector<Eigen::VectorXd> starts;
+  std::vector<double> start_logits;
+  bool consistent = false;
+  double record_ms = 0.0;  // RecordStarts' share of the episode's select time
+};
+
+// p_B = X_WB^-1 p_W of the points of `roles`; (N, 3). As sim/ours.cpp (the model's input frame).
+learning::MatrixX3<float> BasePoints(const SegmentedCloud& cloud, std::initializer_list<Role> roles, const Isometry3& X_WB) {
+  const Isometry3 X_BW = X_WB.inverse();
+  std::vector<Eigen::Vector3f> kept;
+  for (size_t i = 0; i < cloud.Size(); ++i)
+    if (std::find(roles.begin(), roles.end(), cloud.labels[i]) != roles.end()) kept.push_back(cloud.points[i]);
+  learning::MatrixX3<float> p_B(static_cast<Eigen::Index>(kept.size()), 3);  // (N, 3)
+  for (size_t i = 0; i < kept.size(); ++i)
+    p_B.row(static_cast<Eigen::Index>(i)) =
+        (X_BW.linear() * kept[i].cast<double>() + X_BW.translation()).cast<float>().transpose();
+  return p_B;
+}
+
+void RecordStarts(const MethodInput& in, const learning::AffordanceModel<float>& model, SelectionRecord* rec) {
+  const std::vector<Eigen::Vector3f> target_W = in.observation.cloud.Points(Role::Target);
+  if (target_W.empty()) return;
+  rec->starts = SampleViewingStarts(in, target_W, kStarts, kPurposeOursStarts);
+  SegmentedCloud stored;
+  VoxelDownsample(in.observation.cloud, CollectOptions{}.dataset_voxel, &stored);
+  learning::SceneClouds<float> clouds;
+  clouds.target = BasePoints(stored, {Role::Target}, in.model.X_WB);                     // (N_t, 3)
+  clouds.obstacle = BasePoints(stored, {Role::Obstacle, Role::Structure}, in.model.X_WB);  // (N_o, 3)
+  if (clouds.target.rows() == 0) return;
+  const std::unique_ptr<learning::Workspace<float>> ws = model.MakeWorkspace();
+  const std::unique_ptr<learning::SceneEncoding<float>> encoding = model.Encode(clouds, *ws);
+  const AffordanceObjective<float> objective(in.model, model, *encoding);
+  for (const Eigen::VectorXd& q : rec->starts) rec->start_logits.push_back(objective.Evaluate(q, nullptr));
+  const OursDetail& d = rec->detail;
+  rec->consistent = rec->starts.size() == d.summary.runs.size() && static_cast<int>(rec->starts.size()) == d.starts_drawn;
+  if (rec->consistent && d.chosen_run >= 0)
+    rec->consistent = rec->start_logits[static_cast<size_t>(d.chosen_run)] == d.start_logit;
+}
+
+double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+
+Json Vector(const Eigen::VectorXd& v) {
+  Json a = Json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(std::isfinite(v[i]) ? Json(v[i]) : Json(nullptr));
+  return a;
+}
+Json Number(double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); }
+
+// The same colouring as `wts scene` (scene_command.cpp ColourSegments, in that file's anonymous namespace):
+// table grey, target green, structure brown, obstacles in varying blues. TODO(lead): move ColourSegments
+// to a shared header (e.g. geometry/observation_io.h) and call it from both commands.
+std::vector<uint8_t> ColourSegments(const DepthImage& image, const std::vector<SegmentInfo>& segments) {
+  std::vector<uint8_t> rgb(image.segment.size() * 3, 0);  // (H * W * 3)
+  for (size_t i = 0; i < image.segment.size(); ++i) {
+    const uint16_t s = image.segment[i];
+    if (s == 0 || s > segments.size()) continue;
+    uint8_t c[3] = {0, 0, 0};
+    switch (segments[s - 1].role) {
+      case Role::Table: c[0] = c[1] = c[2] = 150; break;
+      case Role::Target: c[0] = 40; c[1] = 200; c[2] = 60; break;
+      case Role::Structure: c[0] = 150; c[1] = 100; c[2] = 50 + 20 * (segments[s - 1].part % 5); break;
+      case Role::Obstacle: {
+        const uint64_t h = Mix64(static_cast<uint64_t>(s));
+        c[0] = 30 + h % 60; c[1] = 60 + (h >> 8) % 100; c[2] = 160 + (h >> 16) % 90;
+        break;
+      }
+    }
+    for (int k = 0; k < 3; ++k) rgb[3 * i + k] = c[k];
+  }
+  return rgb;
+}
+
+void RemoveStale(const fs::path& file) {
+  std::error_code ec;
+  fs::remove(file, ec);
+  if (ec) throw IoError(file.string() + ": cannot remove the previous run's file: " + ec.message());
+}
+
+void RunDemo(const DemoArgs& a) {
+  if (a.skill != "grasp" && a.skill != "place") throw InputError("--skill " + a.skill + ": expected grasp or place");
+  const Task task = ParseTask(a.skill);
+  if (a.env < 1 || a.env > 6) throw InputError("--env " + std::to_string(a.env) + ": expected an environment type 1..6");
+  if (a.episode < 0 || a.episode > 10000000)
+    throw InputError("--episode " + std::to_string(a.episode) + ": expected 0..10000000");
+  if (a.out.empty()) throw InputError("--out: expected a folder name");
+  OursOptions ours;
+  ours.optimizer.solver = ParseStartSolverType(a.solver);  // InputError naming the value
+  ours.starts = kStarts;
+  ours.optimizer.ipopt.max_time_s = kMaxTimeS;
+  ours.optimizer.ceres.max_time_s = kMaxTimeS;
+  EpisodeOptions options = DefaultEpisodeOptions(a.env, task);
+  options.validate_scenes = !a.no_validate;
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("episode options: " + why);
+  const RobotModel robot = LoadRobot(a.robot);
+  const std::string model_path = ResolveModel(a);
+  const std::unique_ptr<learning::AffordanceModel<float>> model = LoadDemoModel(model_path, a.skill, robot);
+
+  const fs::path dir(a.out);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw IoError("--out " + dir.string() + ": cannot create folder" + (ec ? ": " + ec.message() : ""));
+
+  // The one episode. The selector is SelectOurs' (SelectOursDetailed + ToJson) keeping what it did.
+  SelectionRecord rec;
+  const StartSelector select = [&](const MethodInput& in) {
+    rec.called = true;
+    rec.detail = SelectOursDetailed(in, *model, ours);
+    rec.detail.choice.detail_json = rec.detail.ToJson(ours.optimizer.solver);
+    const auto tr = std::chrono::steady_clock::now();
+    RecordStarts(in, *model, &rec);
+    rec.record_ms = MsSince(tr);  // inside the episode's select time: reported apart
+    return rec.detail.choice;
+  };
+  EpisodeTrace trace;
+  const EpisodeResult r = RunEpisode("ours", select, robot, options, a.seed, a.episode, &trace);
+
+  // ---- files ----
+  if (trace.has_scene) SaveScene(trace.scene, dir);
+  if (trace.observed && !trace.views.empty()) {
+    const DepthImage& image = trace.views.front().image;  // the head camera
+    std::vector<uint16_t> depth_mm(image.depth.size());    // (H * W) millimetres, 0 = no return
+    for (size_t i = 0; i < depth_mm.size(); ++i)
+      depth_mm[i] = static_cast<uint16_t>(std::lround(std::min(65.535f, std::max(0.0f, image.depth[i])) * 1000.0f));
+    WritePng16(dir / "head_depth.png", image.width, image.height, depth_mm);
+    WritePng16(dir / "head_segments.png", image.width, image.height, image.segment);
+    WritePngRgb(dir / "head_segments_color.png", image.width, image.height, ColourSegments(image, trace.segments));
+    WriteCloudPly(trace.cloud, dir / "cloud.ply");
+    WriteFileAtomic(dir / "cuboids.json", CuboidsJson(trace.cuboids));
+  } else {
+    for (const char* f : {"head_depth.png", "head_segments.png", "head_segments_color.png", "cloud.ply", "cuboids.json"})
+      RemoveStale(dir / f);
+  }
+
+  const OursDetail& d = rec.detail;
+  const StartResult* chosen =
+      d.chosen_run >= 0 ? &d.summary.runs[static_cast<size_t>(d.chosen_run)] : nullptr;
+  const double logit = chosen ? chosen->score : std::numeric_limits<double>::quiet_NaN();
+  Json start{{"ok", rec.called && d.choice.ok},
+             {"reason", rec.called ? (d.choice.ok ? "" : d.choice.reason) : "not_selected:" + r.reason},
+             {"q", chosen ? Vector(chosen->q) : Json(nullptr)},
+             {"logit", Number(logit)},
+             {"p", Number(chosen ? Sigmoid(logit) : std::numeric_limits<double>::quiet_NaN())},
+             {"chosen_run", d.chosen_run},
+             {"start_logit", Number(d.start_logit)},
+             {"solver", rec.called ? Json::parse(d.ToJson(ours.optimizer.solver)) : Json(nullptr)},
+             {"solver_brief", rec.called ? d.summary.BriefReport() : ""},
+             {"starts_consistent", rec.consistent},
+             {"record_ms", rec.record_ms}};
+  Json runs = Json::array();
+  for (size_t i = 0; i < rec.starts.size(); ++i) {
+    Json run{{"start", Vector(rec.starts[i])}, {"start_logit", Number(rec.start_logits[i])},
+             {"start_p", Number(Sigmoid(rec.start_logits[i]))}};
+    if (i < d.summary.runs.size()) {
+      const StartResult& s = d.summary.runs[i];
+      run["q"] = Vector(s.q);
+      run["logit"] = Number(s.score);
+      run["status"] = ToString(s.status);
+      run["message"] = s.message;
+      run["feasible"] = s.feasible;
+      run["max_violation"] = Number(s.max_violation);
+      run["worst_constraint"] = s.worst_constraint;
+      run["iterations"] = s.iterations;
+      run["ms"] = Number(s.ms);
+    }
+    runs.push_back(run);
+  }
+  start["runs"] = runs;
+  start["q_view"] = Vector(trace.q_view);
+  start["model"] = model_path;
+  WriteFileAtomic(dir / "start.json", start.dump(1) + "\n");
+
+  Json waypoints = Json::array();
+  for (const Eigen::VectorXd& q : trace.plan.path) waypoints.push_back(Vector(q));
+  Json path{{"planned", trace.planned},
+            {"status", trace.planned ? ToString(trace.plan.status) : "not_planned"},
+            {"reason", trace.plan.reason},
+            {"from", Vector(trace.q_home)},
+            {"to", Vector(r.q_start)},
+            {"plan_ms", Number(trace.plan.plan_ms)},
+            {"simplify_ms", Number(trace.plan.simplify_ms)},
+            {"waypoints", waypoints}};
+  WriteFileAtomic(dir / "path.json", path.dump(1) + "\n");
+  const std::string result_line = r.ToJson();
+  WriteFileAtomic(dir / "result.json", result_line + "\n");
+
+  // ---- report ----
+  int obstacles = 0, structures = 0;
+  for (const SceneObject& o : trace.scene.objects) {
+    obstacles += o.role == Role::Obstacle ? 1 : 0;
+    structures += o.role == Role::Structure ? 1 : 0;
+  }
+  std::printf("wts demo: env %d, skill %s, seed %llu, episode %d, model %s\n", a.env, a.skill.c_str(),
+              static_cast<unsigned long long>(a.seed), a.episode, model_path.c_str());
+  std::printf("scene:    seed %llu after %d attempt(s)%s; target %s, %d obstacles, %d structure objects\n",
+              static_cast<unsigned long long>(r.scene_seed), r.scene_attempts,
+              options.validate_scenes ? " (oracle-validated)" : " (not validated)", r.target_kind.c_str(), obstacles,
+              structures);
+  if (trace.observed)
+    std::printf("observed: %zu points (%zu target), %zu cuboids, wrist view %s\n", trace.cloud.Size(),
+                trace.cloud.Count(Role::Target), trace.cuboids.size(), trace.q_view.size() > 0 ? "yes" : "no");
+  if (rec.called) {
+    std::printf("solver:   %s %s, %d/%d starts feasible, %.1f ms (encode %.1f ms; demo's start logits %.1f ms)\n",
+                ToString(ours.optimizer.solver), ToString(d.summary.status), d.summary.feasible_runs, d.starts_drawn,
+                d.summary.ms, d.encode_ms, rec.record_ms);
+    for (size_t i = 0; i < rec.starts.size() && i < d.summary.runs.size(); ++i)
+      std::printf("  run %zu:  start logit %+.3f -> logit %+.3f (%s, %d iterations)%s\n", i, rec.start_logits[i],
+                  d.summary.runs[i].score, d.summary.runs[i].feasible ? "feasible" : "infeasible",
+                  d.summary.runs[i].iterations, static_cast<int>(i) == d.chosen_run ? "  <- chosen" : "");
+    if (chosen)
+      std::printf("start:    q* logit %+.3f, p = %.3f\n", logit, Sigmoid(logit));
+    else
+      std::printf("start:    none (%s)\n", d.choice.reason.c_str());
+  }
+  if (trace.planned)
+    std::printf("plan:     %s, %zu waypoints, %.1f ms\n", ToString(trace.plan.status), trace.plan.path.size(),
+                trace.plan.plan_ms + trace.plan.simplify_ms);
+  std::printf("skill:    %d steps\n", r.skill_steps);
+  std::printf("result:   %s\n", r.success ? "success" : ("failed: " + r.reason).c_str());
+  std::printf("time ms:  validate %.0f, observe %.0f, select %.0f, plan %.0f, path %.0f, skill %.0f, judge %.0f, total %.0f\n",
+              r.validate_ms, r.observe_ms, r.select_ms, r.plan_ms, r.path_ms, r.skill_ms, r.judge_ms, r.total_ms);
+  std::printf("wrote:    %s\n", dir.c_str());
+  if (rec.called && !rec.consistent)
+    std::fprintf(stderr, "wts demo: warning: the recorded starts do not match the optimiser's runs (start.json starts_consistent false)\n");
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+Runner AddDemoCommand(CLI::App& app) {
+  auto a = std::make_shared<DemoArgs>();
+  CLI::App* cmd = app.add_subcommand("demo", "one episode of the paper's method with its images, start, path and result");
+  cmd->add_option("--model", a->model, "affordance checkpoint (default models/<skill>_small.wtsm, from . or the build's ../../models)");
+  cmd->add_option("--env", a->env, "environment type 1..6")->capture_default_str();
+  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "evaluation seed (as wts eval)")->capture_default_str();
+  cmd->add_option("--episode", a->episode, "episode index (as wts eval)")->capture_default_str();
+  cmd->add_option("--solver", a->solver, "ipopt (the paper's) | ceres")->capture_default_str();
+  cmd->add_option("--out", a->out, "output folder (its files are replaced one by one)")->capture_default_str();
+  cmd->add_flag("--no-validate", a->no_validate, "skip the oracle check of the scene (ValidateScene)");
+  AddRobotOptions(cmd, &a->robot);
+  return [a] { RunDemo(*a); };
+}
+
+}  // namespace wts::cli
