@@ -1,0 +1,146 @@
+// wts demo end to end with a tiny affordance checkpoint written in the test (as ours_cli_test.cpp writes
+// them: a freshly initialised small graph model with `wts train`'s header extra): exit 0, every file of the
+// demo's folder, result.json naming a reason, start.json's q* within the joint limits with p = sigmoid(logit)
+// and the starts it was optimised from, path.json from home to q*, the report naming the env; a missing
+// model (the paths tried named) and a bad --env are one line, exit 2. CI-sized: one env-1 episode, no oracle.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "geometry/file_io.h"
+#include "geometry/robot_model.h"
+#include "learning/model.h"
+#include "wts_cli.h"
+
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using wts_test::ExpectOneLineError;
+using wts_test::Output;
+using wts_test::Slurp;
+using wts_test::Wts;
+
+void WriteTinyModel(const fs::path& path, const std::string& skill) {
+  const wts::RobotModel robot = wts::RobotModel::Shipped("sawyer");
+  wts::learning::ModelConfig c;
+  c.architecture = "graph";
+  c.preset = "small";
+  c.dof = robot.nq();
+  c.num_keypoints = static_cast<int>(robot.keypoints().size());
+  c.overrides = {{"a", 4}, {"b", 5}, {"C", 6}, {"G", 5}, {"max1", 10}, {"max2", 4},
+                 {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
+  const auto model = wts::learning::MakeModel<float>(c, 3);
+  wts::learning::SaveCheckpoint(path.string(), *model, {{"skill", skill}, {"robot", "sawyer"}, {"preset", "small"}});
+}
+
+class DemoCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / ("wts_demo_cli_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    WriteTinyModel(dir_ / "tiny.wtsm", "grasp");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(DemoCli, OneEpisodeWritesEveryFileAndAReport) {
+  const fs::path out = dir_ / "demo";
+  // A stale file of an earlier run in the folder is replaced.
+  fs::create_directories(out);
+  wts_test::WriteText(out / "result.json", "stale\n");
+  // The untrained model's optimum can fail the demo's own checks (e.g. optimizer:perceived_collision, a
+  // value, not an error): the first of a few seeds whose episode chose a start is inspected (deterministic,
+  // so always the same seed for a given model).
+  Output o{};
+  json start;
+  for (int seed = 3; seed <= 6; ++seed) {
+    o = Wts("demo --model " + (dir_ / "tiny.wtsm").string() + " --env 1 --seed " + std::to_string(seed) +
+            " --no-validate --out " + out.string());
+    ASSERT_EQ(o.code, 0) << o.err;
+    start = json::parse(Slurp(out / "start.json"));
+    if (start["ok"].get<bool>()) break;
+  }
+  for (const char* f : {"head_depth.png", "head_segments.png", "head_segments_color.png", "cloud.ply", "cuboids.json",
+                        "start.json", "path.json", "result.json", "scene.json"})
+    EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
+  EXPECT_TRUE(fs::is_directory(out / "meshes"));
+  int width = 0, height = 0;
+  const std::vector<uint16_t> depth = wts::ReadPng16(out / "head_depth.png", &width, &height);
+  EXPECT_EQ(depth.size(), static_cast<size_t>(width) * height);
+  EXPECT_GT(width, 0);
+  EXPECT_GT(std::count_if(depth.begin(), depth.end(), [](uint16_t d) { return d > 0; }), 0);
+
+  const json result = json::parse(Slurp(out / "result.json"));
+  EXPECT_EQ(result["method"], "ours");
+  EXPECT_EQ(result["env"], 1);
+  ASSERT_TRUE(result["reason"].is_string());
+  EXPECT_FALSE(result["reason"].get<std::string>().empty());
+  EXPECT_TRUE(result["ms"].contains("select"));
+
+  ASSERT_TRUE(start["ok"].get<bool>()) << start.dump();
+  const wts::RobotModel robot = wts::RobotModel::Shipped("sawyer");
+  ASSERT_EQ(start["q"].size(), 7u);
+  for (int i = 0; i < 7; ++i) {
+    ASSERT_TRUE(start["q"][i].is_number()) << i;
+    const double q = start["q"][i];
+    EXPECT_TRUE(std::isfinite(q));
+    EXPECT_GE(q, robot.lower()[i] - 1e-9) << i;
+    EXPECT_LE(q, robot.upper()[i] + 1e-9) << i;
+  }
+  const double logit = start["logit"], p = start["p"];
+  EXPECT_NEAR(p, 1.0 / (1.0 + std::exp(-logit)), 1e-12);
+  ASSERT_EQ(result["q_start"].size(), 7u);  // the episode's q* (4 decimals in the line)
+  for (int i = 0; i < 7; ++i) EXPECT_NEAR(result["q_start"][i].get<double>(), start["q"][i].get<double>(), 1e-4) << i;
+  EXPECT_TRUE(start["starts_consistent"].get<bool>());
+  ASSERT_GE(start["runs"].size(), 1u);
+  for (const json& run : start["runs"]) {
+    EXPECT_EQ(run["start"].size(), 7u);
+    EXPECT_TRUE(run["start_logit"].is_number());
+  }
+  EXPECT_EQ(start["solver"]["solver"], "ipopt");
+  EXPECT_EQ(start["solver"]["chosen_run"], start["chosen_run"]);
+
+  const json path = json::parse(Slurp(out / "path.json"));
+  if (path["planned"].get<bool>() && path["status"] == "solved") {
+    ASSERT_GE(path["waypoints"].size(), 2u);
+    EXPECT_EQ(path["waypoints"].back().size(), 7u);
+    for (int i = 0; i < 7; ++i) EXPECT_NEAR(path["waypoints"].back()[i].get<double>(), start["q"][i].get<double>(), 1e-9);
+    EXPECT_EQ(result["path_waypoints"], path["waypoints"].size());
+  }
+  EXPECT_NE(o.out.find("env 1"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("result:"), std::string::npos) << o.out;
+}
+
+TEST_F(DemoCli, BadInputIsOneLineExitTwo) {
+  const std::string out = (dir_ / "bad").string();
+  // No --model and no models/ here (the test runs in a temporary folder whose ../../models/ is not the
+  // executable's): the default path and the paths tried are named.
+  // Skipped once a shipped models/place_small.wtsm exists next to the build (it would then run an episode).
+  if (!fs::exists(fs::path(WTS_EXE).parent_path() / ".." / ".." / ".." / "models" / "place_small.wtsm")) {
+    const fs::path cwd = fs::current_path();
+    fs::current_path(dir_);
+    const Output o = Wts("demo --skill place --out " + out);
+    fs::current_path(cwd);
+    EXPECT_EQ(o.code, 2) << o.err;
+    EXPECT_NE(o.err.find("models/place_small.wtsm"), std::string::npos) << o.err;
+    EXPECT_NE(o.err.find("tried"), std::string::npos) << o.err;
+    EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+  }
+  ExpectOneLineError("demo --model " + (dir_ / "none.wtsm").string() + " --out " + out, "none.wtsm");
+  ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --env 9 --out " + out, "--env 9");
+  ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --skill place --out " + out, "skill grasp");
+  ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --solver snopt --out " + out, "snopt");
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
