@@ -296,9 +296,14 @@ void RunDemo(const DemoArgs& a) {
             {"from", Vector(trace.q_home)},
             {"to", Vector(r.q_start)},
             {"plan_ms", Number(trace.plan.plan_ms)},
-            {"simplify_ms", Number(trace.plan.simplify_ms)},
-            {"waypoints", waypoints}};
-  WriteFileAtomic(dir / "path.json", path.dump(1) + "\n");
+            {"simplify_ms", Number(trace.plan.simplify_ms)}};
+  // One waypoint per line (a path has tens to hundreds of them).
+  std::string path_text = "{\n";
+  for (const auto& [key, value] : path.items()) path_text += " " + Json(key).dump() + ": " + value.dump() + ",\n";
+  path_text += " \"waypoints\": [";
+  for (size_t i = 0; i < waypoints.size(); ++i) path_text += (i ? ",\n  " : "\n  ") + waypoints[i].dump();
+  path_text += waypoints.empty() ? "]\n}\n" : "\n ]\n}\n";
+  WriteFileAtomic(dir / "path.json", path_text);
   const std::string result_line = r.ToJson();
   WriteFileAtomic(dir / "result.json", result_line + "\n");
 
