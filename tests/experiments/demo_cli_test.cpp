@@ -17,6 +17,7 @@
 #include "geometry/file_io.h"
 #include "geometry/robot_model.h"
 #include "learning/model.h"
+#include "sim/episode.h"
 #include "wts_cli.h"
 
 namespace {
@@ -141,6 +142,35 @@ TEST_F(DemoCli, BadInputIsOneLineExitTwo) {
   ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --skill place --out " + out, "skill grasp");
   ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --solver snopt --out " + out, "snopt");
   EXPECT_FALSE(fs::exists(out));
+}
+
+// The trace is additive: an episode with one is the episode without one, and the trace holds what the
+// demo writes (head image, cloud, the plan ending at the episode's start).
+TEST(EpisodeTrace, IsFilledAndLeavesTheEpisodeUnchanged) {
+  wts::RobotModel model = wts::RobotModel::Shipped("sawyer");
+  model.X_WB = wts::RobotBasePose();
+  wts::EpisodeOptions options = wts::DefaultEpisodeOptions(1, wts::Task::Grasp);
+  options.validate_scenes = false;
+  wts::EpisodeTrace trace;
+  const wts::EpisodeResult with = wts::RunEpisode("naive", wts::SelectNaive, model, options, 3, 0, &trace);
+  const wts::EpisodeResult without = wts::RunEpisode("naive", wts::SelectNaive, model, options, 3, 0);
+  EXPECT_EQ(with.reason, without.reason);
+  EXPECT_EQ(with.scene_seed, without.scene_seed);
+  EXPECT_EQ(with.q_start, without.q_start);
+  EXPECT_EQ(with.path_waypoints, without.path_waypoints);
+  EXPECT_EQ(with.skill_steps, without.skill_steps);
+  ASSERT_TRUE(trace.has_scene);
+  EXPECT_EQ(trace.scene.seed, with.scene_seed);
+  ASSERT_TRUE(trace.observed);
+  ASSERT_GE(trace.views.size(), 1u);
+  EXPECT_EQ(trace.views[0].image.width, options.head_width);
+  EXPECT_EQ(trace.views[0].image.height, options.head_height);
+  EXPECT_GT(trace.cloud.Count(wts::Role::Target), 0u);
+  EXPECT_FALSE(trace.segments.empty());
+  ASSERT_TRUE(trace.planned) << with.reason;
+  ASSERT_EQ(static_cast<long>(trace.plan.path.size()), with.path_waypoints);
+  EXPECT_EQ(trace.plan.path.front(), model.Home());
+  EXPECT_EQ(trace.plan.path.back(), with.q_start);
 }
 
 }  // namespace
