@@ -4,6 +4,11 @@
 //   ./build/<dir>/bench/bench_optimize --scenes=20 --objective=graph --verbose
 //   ./build/<dir>/bench/bench_optimize --solver=ceres --aggregation=per_pair --ceres-w0=1e6 --ceres-iters=1000
 //   (also --env=N, --ceres-ftol=, --ipopt-iters=, --time=SECONDS for both solvers' time caps)
+//   --variant=both (default) | baseline | fast: per scene, back to back in the same process (the machine's
+//   load cancels in the ratio), `baseline` = value-only objective evaluations and no stall stop (the solvers
+//   before the speed-up), `fast` = sim's OursOptimizerDefaults() (the gradient computed with every value
+//   and kept, Ipopt's stall stop); with both, a `ratio` row gives the median per-scene time ratio fast /
+//   baseline and the mean score difference.
 // Per scene: the noisy segmented observation (head + wrist at an initial view, sim's ObserveScene), the
 // perceived cuboids as obstacles, 3 viewing configurations as starts (the sampler of the training rollouts),
 // and a smooth objective: `field` (KeypointFieldObjective over the observed target and obstacle points, exact
@@ -14,6 +19,7 @@
 // Single thread.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -28,6 +34,7 @@
 #include "optimize/multi_start.h"
 #include "optimize/synthetic_objectives.h"
 #include "sim/episode.h"
+#include "sim/ours.h"
 #ifdef WTS_HAVE_LEARNING
 #include "optimize/affordance_objective.h"
 #endif
@@ -60,10 +67,27 @@ struct SceneCase {
 };
 
 struct Row {
-  std::vector<double> ms, iterations;
+  std::vector<double> ms, iterations, scores;  // per scene; scores NaN where no start was feasible
   int feasible = 0, runs = 0, constraints = 0;
-  double score_sum = 0, eval_objective_us = 0, eval_constraints_us = 0;
+  double score_sum = 0, evaluations = 0, gradient_evaluations = 0;  // evaluations: summed per start
+  double eval_value_us = 0, eval_objective_us = 0, eval_constraints_us = 0;
 };
+
+// The solvers before the speed-up (value-only evaluations, no stall stop) and sim's defaults.
+wts::StartOptimizerOptions BaselineOptions(wts::StartOptimizerOptions o) {
+  o.ipopt.gradient_with_value = false;
+  o.ipopt.stall_iterations = 0;
+  o.ceres.gradient_with_value = false;
+  return o;
+}
+wts::StartOptimizerOptions FastOptions(wts::StartOptimizerOptions o) {
+  const wts::StartOptimizerOptions ours = wts::OursOptimizerDefaults();
+  o.ipopt.gradient_with_value = ours.ipopt.gradient_with_value;
+  o.ipopt.stall_iterations = ours.ipopt.stall_iterations;
+  o.ipopt.stall_tolerance = ours.ipopt.stall_tolerance;
+  o.ceres.gradient_with_value = ours.ceres.gradient_with_value;
+  return o;
+}
 
 }  // namespace
 
@@ -71,7 +95,7 @@ int main(int argc, char** argv) {
   int scenes = 10;
   std::string objective_name = "field";
   bool verbose = false;
-  std::string only_solver, only_aggregation;
+  std::string only_solver, only_aggregation, variant = "both";
   std::vector<int> envs = {4, 6};
   wts::StartOptimizerOptions base;  // defaults, with a few solver settings overridable for tuning
   for (int i = 1; i < argc; ++i) {
@@ -86,6 +110,7 @@ int main(int argc, char** argv) {
     else if (std::strncmp(argv[i], "--ipopt-iters=", 14) == 0) base.ipopt.max_iterations = std::atoi(argv[i] + 14);
     else if (std::strncmp(argv[i], "--time=", 7) == 0) base.ipopt.max_time_s = base.ceres.max_time_s = std::atof(argv[i] + 7);
     else if (std::strncmp(argv[i], "--solver=", 9) == 0) only_solver = argv[i] + 9;
+    else if (std::strncmp(argv[i], "--variant=", 10) == 0) variant = argv[i] + 10;
     else if (std::strncmp(argv[i], "--aggregation=", 14) == 0) only_aggregation = argv[i] + 14;
     else {
       std::fprintf(stderr, "bench_optimize: unknown argument %s\n", argv[i]);
@@ -98,6 +123,13 @@ int main(int argc, char** argv) {
     return 2;
   }
 #endif
+  if (variant != "both" && variant != "baseline" && variant != "fast") {
+    std::fprintf(stderr, "bench_optimize: --variant must be both, baseline or fast\n");
+    return 2;
+  }
+  std::vector<std::string> variants;
+  if (variant != "fast") variants.push_back("baseline");
+  if (variant != "baseline") variants.push_back("fast");
   if (objective_name != "field" && objective_name != "graph") {
     std::fprintf(stderr, "bench_optimize: --objective must be field or graph\n");
     return 2;
@@ -143,8 +175,9 @@ int main(int argc, char** argv) {
   }
   std::printf("objective %s, %zu scenes over %zu env(s), 3 viewing starts each (fewer if the sampler found fewer), "
               "1 thread\n", objective_name.c_str(), cases.size(), envs.size());
-  std::printf("%-4s %-6s %-19s %5s %10s %9s %9s %8s %10s %8s %8s\n", "env", "solver", "aggregation", "m", "median_ms",
-              "p90_ms", "feasible", "score", "iters/st", "f_us", "c_us");
+  std::printf("%-4s %-6s %-19s %-8s %5s %10s %9s %9s %8s %8s %8s %8s %8s %8s %8s\n", "env", "solver", "aggregation",
+              "variant", "m", "median_ms", "p90_ms", "feasible", "score", "iters/st", "evals/st", "grads/st",
+              "fv_us", "f_us", "c_us");
 
   const wts::ViewingOptions viewing_defaults = wts::DefaultEpisodeOptions(4, wts::Task::Grasp).viewing;
   for (int env : envs) {
@@ -153,7 +186,7 @@ int main(int argc, char** argv) {
            {wts::ClearanceAggregation::PerPair, wts::ClearanceAggregation::PerCuboidSoftMin}) {
         if (!only_solver.empty() && only_solver != wts::ToString(solver)) continue;
         if (!only_aggregation.empty() && only_aggregation != wts::ToString(aggregation)) continue;
-        Row row;
+        std::vector<Row> rows(variants.size());
         for (const SceneCase& c : cases) {
           if (c.env != env) continue;
           std::unique_ptr<wts::StartObjective> objective;
@@ -187,42 +220,83 @@ int main(int argc, char** argv) {
           wts::StartProblemOptions options = wts::StartProblemOptions::WithViewing(viewing_defaults);
           options.aggregation = aggregation;
           const wts::StartProblem problem(model, *objective, c.cuboids, c.centroid, options);
-          row.constraints = std::max(row.constraints, problem.num_constraints());
-          {  // evaluation costs at the first start
+          {  // evaluation costs at the first start (value only, with gradient, constraints with Jacobian)
             wts::StartProblemData data(problem);
-            const int reps = 200;
+            const int reps = objective_name == "graph" ? 20 : 200;
             auto t0 = Clock::now();
+            for (int k = 0; k < reps; ++k) problem.Score(c.starts[0], false, &data);
+            const double value_us = Ms(t0) * 1e3 / reps;
+            t0 = Clock::now();
             for (int k = 0; k < reps; ++k) problem.Score(c.starts[0], true, &data);
-            row.eval_objective_us += Ms(t0) * 1e3 / reps;
+            const double objective_us = Ms(t0) * 1e3 / reps;
             t0 = Clock::now();
             for (int k = 0; k < reps; ++k) problem.EvaluateConstraints(c.starts[0], true, &data);
-            row.eval_constraints_us += Ms(t0) * 1e3 / reps;
+            const double constraints_us = Ms(t0) * 1e3 / reps;
+            for (Row& row : rows) {
+              row.eval_value_us += value_us;
+              row.eval_objective_us += objective_us;
+              row.eval_constraints_us += constraints_us;
+            }
           }
-          wts::StartOptimizerOptions so = base;
-          so.solver = solver;
-          wts::StartOptimizer optimizer(problem, so);
-          wts::StartOptimizerSummary summary;
-          const auto t0 = Clock::now();
-          const wts::StartResult r = optimizer.Optimize(c.starts, &summary);
-          row.ms.push_back(Ms(t0));
-          ++row.runs;
-          if (summary.best >= 0) {
-            ++row.feasible;
-            row.score_sum += r.score;
+          for (size_t v = 0; v < variants.size(); ++v) {
+            Row& row = rows[v];
+            row.constraints = std::max(row.constraints, problem.num_constraints());
+            wts::StartOptimizerOptions so = variants[v] == "fast" ? FastOptions(base) : BaselineOptions(base);
+            so.solver = solver;
+            wts::StartOptimizer optimizer(problem, so);
+            wts::StartOptimizerSummary summary;
+            const auto t0 = Clock::now();
+            const wts::StartResult r = optimizer.Optimize(c.starts, &summary);
+            row.ms.push_back(Ms(t0));
+            ++row.runs;
+            row.scores.push_back(summary.best >= 0 ? r.score : std::nan(""));
+            if (summary.best >= 0) {
+              ++row.feasible;
+              row.score_sum += r.score;
+            }
+            double iterations = 0, evaluations = 0, gradients = 0;
+            for (const auto& run : summary.runs) {
+              iterations += run.iterations;
+              evaluations += run.evaluations;
+              gradients += run.gradient_evaluations;
+            }
+            const double n_runs = static_cast<double>(std::max<size_t>(1, summary.runs.size()));
+            row.iterations.push_back(iterations / n_runs);
+            row.evaluations += evaluations / n_runs;
+            row.gradient_evaluations += gradients / n_runs;
+            if (verbose)
+              std::printf("  env %d %s %s %s: %s\n", env, wts::ToString(solver), wts::ToString(aggregation),
+                          variants[v].c_str(), summary.BriefReport().c_str());
           }
-          double iterations = 0;
-          for (const auto& run : summary.runs) iterations += run.iterations;
-          row.iterations.push_back(iterations / std::max<size_t>(1, summary.runs.size()));
-          if (verbose) std::printf("  env %d %s %s: %s\n", env, wts::ToString(solver), wts::ToString(aggregation),
-                                   summary.BriefReport().c_str());
         }
-        if (row.runs == 0) continue;
-        double it = 0;
-        for (double v : row.iterations) it += v;
-        std::printf("%-4d %-6s %-19s %5d %10.2f %9.2f %8.0f%% %8.3f %10.1f %8.1f %8.1f\n", env, wts::ToString(solver),
-                    wts::ToString(aggregation), row.constraints, Percentile(row.ms, 0.5), Percentile(row.ms, 0.9),
-                    100.0 * row.feasible / row.runs, row.feasible ? row.score_sum / row.feasible : 0.0,
-                    it / row.runs, row.eval_objective_us / row.runs, row.eval_constraints_us / row.runs);
+        for (size_t v = 0; v < variants.size(); ++v) {
+          const Row& row = rows[v];
+          if (row.runs == 0) continue;
+          double it = 0;
+          for (double x : row.iterations) it += x;
+          std::printf("%-4d %-6s %-19s %-8s %5d %10.2f %9.2f %8.0f%% %8.3f %8.1f %8.1f %8.1f %8.1f %8.1f %8.1f\n", env,
+                      wts::ToString(solver), wts::ToString(aggregation), variants[v].c_str(), row.constraints,
+                      Percentile(row.ms, 0.5), Percentile(row.ms, 0.9), 100.0 * row.feasible / row.runs,
+                      row.feasible ? row.score_sum / row.feasible : 0.0, it / row.runs, row.evaluations / row.runs,
+                      row.gradient_evaluations / row.runs, row.eval_value_us / row.runs,
+                      row.eval_objective_us / row.runs, row.eval_constraints_us / row.runs);
+        }
+        if (variants.size() == 2 && rows[0].runs > 0) {  // paired per scene: fast / baseline
+          std::vector<double> ratio;
+          double score_diff = 0;
+          int both = 0;
+          for (size_t k = 0; k < rows[0].ms.size(); ++k) {
+            ratio.push_back(rows[1].ms[k] / rows[0].ms[k]);
+            if (std::isfinite(rows[0].scores[k]) && std::isfinite(rows[1].scores[k])) {
+              score_diff += rows[1].scores[k] - rows[0].scores[k];
+              ++both;
+            }
+          }
+          std::printf("%-4d %-6s %-19s ratio    time fast/baseline median %.3f p90 %.3f; score fast - baseline "
+                      "mean %+.4f over %d scenes feasible in both\n", env, wts::ToString(solver),
+                      wts::ToString(aggregation), Percentile(ratio, 0.5), Percentile(ratio, 0.9),
+                      both ? score_diff / both : 0.0, both);
+        }
       }
     }
   }

@@ -44,37 +44,60 @@ bool CeresStartOptions::IsValid(std::string* why) const {
   return true;
 }
 
-StartCostFunction::StartCostFunction(const StartProblem& problem, StartProblemData* data)
-    : problem_(problem), data_(data) {
+StartCostFunction::StartCostFunction(const StartProblem& problem, StartProblemData* data, bool gradient_with_value)
+    : problem_(problem), data_(data), gradient_with_value_(gradient_with_value),
+      cache_q_(problem.nq()), cache_grad_(problem.nq()), cache_c_(problem.num_constraints()),
+      cache_dc_dq_(problem.num_constraints(), problem.nq()) {
   set_num_residuals(1 + problem.num_constraints());
   mutable_parameter_block_sizes()->push_back(problem.nq());
 }
 
 bool StartCostFunction::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const int nq = problem_.nq(), m = problem_.num_constraints();
-  data_->q = Eigen::Map<const Eigen::VectorXd>(parameters[0], nq);  // (nq), no allocation
-  const bool with_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
-  ++evaluations_;
-  const double s = problem_.Score(data_->q, with_jacobian, data_);
-  problem_.EvaluateConstraints(data_->q, with_jacobian, data_);
-  if (!std::isfinite(s) || !data_->c.allFinite() ||
-      (with_jacobian && (!data_->score_grad.allFinite() || !data_->dc_dq.allFinite()))) {
-    non_finite_ = true;
-    return false;
+  const Eigen::Map<const Eigen::VectorXd> q(parameters[0], nq);  // (nq)
+  const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
+  // Served from the cache: Jacobians asked for at exactly the last point evaluated with them.
+  const bool hit = want_jacobian && cache_valid_ && q == cache_q_;
+  double s = cache_s_;
+  const Eigen::VectorXd* c = &cache_c_;          // (m)
+  const Eigen::VectorXd* grad = &cache_grad_;    // (nq)
+  const Eigen::MatrixXd* dc_dq = &cache_dc_dq_;  // (m, nq)
+  if (hit) {
+    ++reused_;
+  } else {
+    const bool with_jacobian = want_jacobian || gradient_with_value_;
+    data_->q = q;  // (nq), no allocation
+    ++evaluations_;
+    s = problem_.Score(data_->q, with_jacobian, data_);
+    problem_.EvaluateConstraints(data_->q, with_jacobian, data_);
+    if (!std::isfinite(s) || !data_->c.allFinite() ||
+        (with_jacobian && (!data_->score_grad.allFinite() || !data_->dc_dq.allFinite()))) {
+      non_finite_ = true;
+      cache_valid_ = false;
+      return false;
+    }
+    c = &data_->c, grad = &data_->score_grad, dc_dq = &data_->dc_dq;
+    if (with_jacobian) {
+      ++gradient_evaluations_;
+      if (gradient_with_value_) {  // keep it for the Jacobian call at this point (copies: no allocation)
+        cache_q_ = q, cache_s_ = s, cache_grad_ = data_->score_grad, cache_c_ = data_->c, cache_dc_dq_ = data_->dc_dq;
+        cache_valid_ = true;
+      }
+    }
   }
   // r0 = sqrt(2 softplus(-s)) > 0; r0^2 = 2 softplus(-s)  =>  r0 dr0 = -sigmoid(-s) ds
   //   =>  dr0/dq = -sigmoid(-s) / r0 * ds/dq  (0 once softplus underflows: s > ~745, nothing left to gain).
   const double r0 = std::sqrt(2.0 * Softplus(-s));
   residuals[0] = r0;
   // r_i = sqrt(w) max(0, -c_i)  =>  dr_i/dq = -sqrt(w) dc_i/dq where c_i < 0, else 0.
-  for (int i = 0; i < m; ++i) residuals[1 + i] = sqrt_weight_ * std::max(0.0, -data_->c[i]);
-  if (!with_jacobian) return true;
+  for (int i = 0; i < m; ++i) residuals[1 + i] = sqrt_weight_ * std::max(0.0, -(*c)[i]);
+  if (!want_jacobian) return true;
   Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jacobians[0], 1 + m, nq);  // (1 + m, nq)
   const double scale = r0 > 0.0 ? -Sigmoid(-s) / r0 : 0.0;
-  J.row(0) = scale * data_->score_grad.transpose();
+  J.row(0) = scale * grad->transpose();
   for (int i = 0; i < m; ++i) {
-    if (data_->c[i] < 0.0) {
-      J.row(1 + i) = -sqrt_weight_ * data_->dc_dq.row(i);
+    if ((*c)[i] < 0.0) {
+      J.row(1 + i) = -sqrt_weight_ * dc_dq->row(i);
     } else {
       J.row(1 + i).setZero();
     }
@@ -92,7 +115,7 @@ StartResult CeresStartSolver::Solve(const StartProblem& problem, const Eigen::Ve
   problem.CheckStart(q_start);
   const Clock::time_point t0 = Clock::now();
   Eigen::VectorXd q = problem.Clamp(q_start);  // (nq) the parameter block Ceres updates in place
-  StartCostFunction cost(problem, data);
+  StartCostFunction cost(problem, data, options_.gradient_with_value);
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem ceres_problem(problem_options);
@@ -165,6 +188,7 @@ StartResult CeresStartSolver::Solve(const StartProblem& problem, const Eigen::Ve
   if (cost.saw_non_finite()) message << "; objective or constraints not finite at some evaluated q";
   result.message = message.str();
   result.evaluations = cost.evaluations();
+  result.gradient_evaluations = cost.gradient_evaluations();
   FinishStartResult(problem, q, data, &result);
   if (!std::isfinite(result.score) || !std::isfinite(result.max_violation)) {
     result.status = StartStatus::Error;  // FinishStartResult named the non-finite value

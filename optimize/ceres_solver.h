@@ -27,6 +27,9 @@ struct CeresStartOptions {
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
   bool dogleg = false;            // Powell's dogleg instead of Levenberg-Marquardt (see docs/optimize.md)
+  // A residual-only evaluation (Ceres' trial point) also computes the Jacobians and keeps them: Ceres asks
+  // for the Jacobian at an accepted trial point next, which is then free instead of a second forward pass.
+  bool gradient_with_value = true;
   bool IsValid(std::string* why) const;
 };
 
@@ -35,17 +38,27 @@ struct CeresStartOptions {
 // is not finite. Holds a pointer to `data`: one cost function per thread.
 class StartCostFunction final : public ceres::CostFunction {
  public:
-  StartCostFunction(const StartProblem& problem, StartProblemData* data);
+  // gradient_with_value: see CeresStartOptions (the Jacobian of the last point is kept and reused when
+  // Ceres asks for it at exactly that point).
+  StartCostFunction(const StartProblem& problem, StartProblemData* data, bool gradient_with_value = false);
   void set_weight(double w) { sqrt_weight_ = std::sqrt(w); }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
-  int evaluations() const { return evaluations_; }
+  int evaluations() const { return evaluations_; }                    // calls that evaluated the problem
+  int gradient_evaluations() const { return gradient_evaluations_; }  // of those, with Jacobians
+  int reused() const { return reused_; }                              // Jacobian calls served from the cache
   bool saw_non_finite() const { return non_finite_; }
 
  private:
   const StartProblem& problem_;
   StartProblemData* data_;
+  bool gradient_with_value_ = false;
   double sqrt_weight_ = 1.0;
-  mutable int evaluations_ = 0;
+  // The last evaluation with Jacobians (sized once): q (nq), s, ds/dq (nq), c (m), dc/dq (m, nq).
+  mutable bool cache_valid_ = false;
+  mutable Eigen::VectorXd cache_q_, cache_grad_, cache_c_;
+  mutable Eigen::MatrixXd cache_dc_dq_;
+  mutable double cache_s_ = 0.0;
+  mutable int evaluations_ = 0, gradient_evaluations_ = 0, reused_ = 0;
   mutable bool non_finite_ = false;
 };
 

@@ -1,10 +1,12 @@
 // Ipopt TNLP for the start-configuration problem (see ipopt_solver.h).
 #include "optimize/ipopt_solver.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
@@ -53,8 +55,10 @@ const char* IpoptStatusName(Ipopt::ApplicationReturnStatus s) {
 // announces a new point with new_x, and asks for f, grad f, c and dc/dq at it in any order.
 class StartTnlp final : public Ipopt::TNLP {
  public:
-  StartTnlp(const StartProblem& problem, StartProblemData* data, const Eigen::VectorXd& q0, Clock::time_point deadline)
-      : problem_(problem), data_(data), q0_(q0), x_(q0), best_x_(q0), deadline_(deadline) {}
+  StartTnlp(const StartProblem& problem, StartProblemData* data, const Eigen::VectorXd& q0, Clock::time_point deadline,
+            const IpoptStartOptions& options)
+      : problem_(problem), data_(data), q0_(q0), x_(q0), best_x_(q0), deadline_(deadline), options_(options),
+        history_(static_cast<size_t>(std::max(0, options.stall_iterations)) + 1, 0.0) {}
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& index_style) override {
     n = problem_.nq();
@@ -81,9 +85,12 @@ class StartTnlp final : public Ipopt::TNLP {
   bool eval_f(Index n, const Number* x, bool new_x, Number& obj_value) override {
     Update(n, x, new_x);
     if (!score_ready_) {
-      score_ = problem_.Score(x_, false, data_);
+      // With gradient_with_value the gradient comes along (kept for eval_grad_f at this x).
+      score_ = problem_.Score(x_, options_.gradient_with_value, data_);
       ++evaluations_;
       score_ready_ = true;
+      grad_ready_ = options_.gradient_with_value;
+      if (grad_ready_) ++gradient_evaluations_;
     }
     if (!std::isfinite(score_)) return Bad("objective");
     obj_value = -score_;
@@ -95,6 +102,7 @@ class StartTnlp final : public Ipopt::TNLP {
     if (!grad_ready_) {
       score_ = problem_.Score(x_, true, data_);  // d(-s)/dq = -ds/dq
       ++evaluations_;
+      ++gradient_evaluations_;
       score_ready_ = grad_ready_ = true;
     }
     if (!std::isfinite(score_) || !data_->score_grad.allFinite()) return Bad("objective gradient");
@@ -106,6 +114,7 @@ class StartTnlp final : public Ipopt::TNLP {
     Update(n, x, new_x);
     if (!c_ready_) {
       problem_.EvaluateConstraints(x_, false, data_);
+      ++constraint_evaluations_;
       c_ready_ = true;
     }
     if (!data_->c.allFinite()) return Bad("constraints");
@@ -123,6 +132,7 @@ class StartTnlp final : public Ipopt::TNLP {
     Update(n, x, new_x);
     if (!jac_ready_) {
       problem_.EvaluateConstraints(x_, true, data_);
+      ++constraint_evaluations_;
       c_ready_ = jac_ready_ = true;
     }
     if (!data_->dc_dq.allFinite()) return Bad("constraint Jacobian");
@@ -138,13 +148,29 @@ class StartTnlp final : public Ipopt::TNLP {
     finalized_ = true;
   }
 
-  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number, Number, Number,
-                             Number, Number, Index, const Ipopt::IpoptData*,
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number obj_value, Number inf_pr, Number,
+                             Number, Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
     if (Clock::now() > deadline_) {
       timed_out_ = true;
       return false;  // -> User_Requested_Stop
+    }
+    // Stall test on the accepted iterates of the regular mode: history_ is a ring of the last K + 1
+    // objectives (-s); the run of consecutive feasible iterates must cover K steps.
+    const int k = options_.stall_iterations;
+    if (k <= 0) return true;
+    if (mode != Ipopt::RegularMode || !(inf_pr <= options_.constraint_tolerance) || !std::isfinite(obj_value)) {
+      feasible_run_ = 0;
+      return true;
+    }
+    history_[static_cast<size_t>(feasible_run_ % (k + 1))] = obj_value;
+    ++feasible_run_;
+    if (feasible_run_ <= k) return true;
+    const double oldest = history_[static_cast<size_t>(feasible_run_ % (k + 1))];  // k iterations ago
+    if (oldest - obj_value < options_.stall_tolerance) {  // logit gain s_now - s_then = oldest - obj_value
+      stalled_ = true;
+      return false;  // -> User_Requested_Stop at this (feasible) iterate
     }
     return true;
   }
@@ -152,8 +178,11 @@ class StartTnlp final : public Ipopt::TNLP {
   const Eigen::VectorXd& result() const { return best_x_; }
   bool finalized() const { return finalized_; }
   bool timed_out() const { return timed_out_; }
+  bool stalled() const { return stalled_; }
   int iterations() const { return iterations_; }
   int evaluations() const { return evaluations_; }
+  int gradient_evaluations() const { return gradient_evaluations_; }
+  int constraint_evaluations() const { return constraint_evaluations_; }
   const std::string& bad() const { return bad_; }
 
  private:
@@ -176,10 +205,13 @@ class StartTnlp final : public Ipopt::TNLP {
   StartProblemData* data_;
   Eigen::VectorXd q0_, x_, best_x_;
   Clock::time_point deadline_;
+  const IpoptStartOptions& options_;
+  std::vector<double> history_;  // (stall_iterations + 1) ring of accepted objectives, sized once
+  int feasible_run_ = 0;         // consecutive feasible accepted iterates
   bool have_x_ = false, score_ready_ = false, grad_ready_ = false, c_ready_ = false, jac_ready_ = false;
   double score_ = 0.0;
-  bool finalized_ = false, timed_out_ = false;
-  int iterations_ = 0, evaluations_ = 0;
+  bool finalized_ = false, timed_out_ = false, stalled_ = false;
+  int iterations_ = 0, evaluations_ = 0, gradient_evaluations_ = 0, constraint_evaluations_ = 0;
   std::string bad_;
 };
 
@@ -199,6 +231,8 @@ bool IpoptStartOptions::IsValid(std::string* why) const {
   if (!(tolerance > 0)) return fail("tolerance must be > 0");
   if (!(acceptable_tolerance >= tolerance)) return fail("acceptable_tolerance must be >= tolerance");
   if (lbfgs_history < 1) return fail("lbfgs_history must be >= 1");
+  if (stall_iterations < 0) return fail("stall_iterations must be >= 0");
+  if (!(stall_tolerance >= 0 && std::isfinite(stall_tolerance))) return fail("stall_tolerance must be finite and >= 0");
   if (!(constraint_tolerance > 0)) return fail("constraint_tolerance must be > 0");
   if (print_level < 0 || print_level > 12) return fail("print_level must be in [0, 12]");
   return true;
@@ -233,13 +267,15 @@ StartResult IpoptStartSolver::Solve(const StartProblem& problem, const Eigen::Ve
   problem.CheckStart(q_start);
   const Clock::time_point t0 = Clock::now();
   const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.max_time_s));
-  Ipopt::SmartPtr<StartTnlp> nlp = new StartTnlp(problem, data, problem.Clamp(q_start), deadline);
+  Ipopt::SmartPtr<StartTnlp> nlp = new StartTnlp(problem, data, problem.Clamp(q_start), deadline, options_);
   const Ipopt::ApplicationReturnStatus status = impl_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
 
   StartResult result;
   result.iterations = nlp->iterations();
   result.evaluations = nlp->evaluations();
-  result.message = std::string("ipopt: ") + IpoptStatusName(status);
+  result.gradient_evaluations = nlp->gradient_evaluations();
+  result.constraint_evaluations = nlp->constraint_evaluations();
+  result.message = std::string("ipopt: ") + (nlp->stalled() ? "stalled (logit gain below stall_tolerance)" : IpoptStatusName(status));
   if (!nlp->bad().empty()) result.message += "; " + nlp->bad();
   FinishStartResult(problem, nlp->finalized() ? nlp->result() : problem.Clamp(q_start), data, &result);
   result.ms = MsSince(t0);
@@ -265,7 +301,11 @@ StartResult IpoptStartSolver::Solve(const StartProblem& problem, const Eigen::Ve
       result.status = StartStatus::TimeLimit;
       break;
     case Ipopt::User_Requested_Stop:
-      result.status = nlp->timed_out() ? StartStatus::TimeLimit : StartStatus::Error;
+      if (nlp->stalled()) {
+        result.status = result.feasible ? StartStatus::Converged : StartStatus::Infeasible;
+      } else {
+        result.status = nlp->timed_out() ? StartStatus::TimeLimit : StartStatus::Error;
+      }
       break;
     default:  // Invalid_Number_Detected, Error_In_Step_Computation, Diverging_Iterates, internal errors
       result.status = StartStatus::Error;

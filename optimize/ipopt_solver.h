@@ -21,6 +21,18 @@ struct IpoptStartOptions {
   // feasibility_tolerance decides feasible/infeasible afterwards.
   double constraint_tolerance = 1e-5;
   int print_level = 0;             // Ipopt's own log to stdout (0 = silent; 5 = per-iteration table, debugging)
+  // eval_f also computes ds/dq (one forward + backward of the network) and keeps it for eval_grad_f at the
+  // same x: Ipopt accepts most trial points and then asks for the gradient there, which otherwise costs a
+  // second forward pass. false: value-only eval_f (cheaper when many trial points are rejected).
+  bool gradient_with_value = true;
+  // Stall stop: end the solve (status Converged, message "stalled") once the iterate is feasible (Ipopt's
+  // primal infeasibility <= constraint_tolerance) and the logit has risen by less than stall_tolerance over
+  // the last stall_iterations iterations. The learned logit is flat in the arm's null space, so Ipopt's own
+  // tests (tol on the scaled KKT error) rarely fire before the iteration or time cap. The tolerance is in
+  // the objective's units, so it is the caller's to choose: off by default (0), on in sim's OursOptions
+  // (5 iterations, 1e-3 logit: 1e-3 logit moves the success probability by < 3e-4).
+  int stall_iterations = 0;
+  double stall_tolerance = 1e-3;   // objective units (logit for the affordance)
   bool IsValid(std::string* why) const;
 };
 

@@ -30,7 +30,9 @@ struct StartResult {
   double max_violation = 0.0;   // max over constraints of max(0, -c_i) and the bound excess
   std::string worst_constraint; // name of the most violated constraint ("" when none is violated)
   int iterations = 0;           // solver iterations (Ceres: summed over the penalty rounds)
-  int evaluations = 0;          // objective evaluations
+  int evaluations = 0;          // objective evaluations (value, with or without the gradient)
+  int gradient_evaluations = 0; // of those, with the gradient ds/dq
+  int constraint_evaluations = 0;  // constraint evaluations (values, with or without the Jacobian)
   double ms = 0.0;              // wall time of the solve
   bool feasible = false;        // max_violation <= the problem's feasibility tolerance and q finite
   std::string BriefReport() const;  // one line

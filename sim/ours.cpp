@@ -63,6 +63,13 @@ std::mutex& IpoptMutex() {
 
 }  // namespace
 
+StartOptimizerOptions OursOptimizerDefaults() {
+  StartOptimizerOptions o;
+  o.ipopt.stall_iterations = 5;
+  o.ipopt.stall_tolerance = 1e-3;  // logit
+  return o;
+}
+
 bool OursOptions::IsValid(std::string* why) const {
   auto fail = [&](const std::string& s) {
     if (why) *why = s;

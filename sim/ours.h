@@ -27,9 +27,13 @@
 
 namespace wts {
 
+// The optimiser's defaults for the learned logit: StartOptimizerOptions' defaults plus Ipopt's stall stop
+// (5 feasible iterations gaining < 1e-3 logit end a start; see optimize/ipopt_solver.h, docs/optimize.md).
+StartOptimizerOptions OursOptimizerDefaults();
+
 struct OursOptions {
-  StartOptimizerOptions optimizer;  // solver (Ipopt, the paper's, or Ceres), its limits; max_starts is set
-                                    //  to `starts`
+  StartOptimizerOptions optimizer = OursOptimizerDefaults();  // solver (Ipopt, the paper's, or Ceres), its
+                                    //  limits; max_starts is set to `starts`
   int starts = 3;                   // viewing configurations drawn and optimised from (paper: 3)
   bool IsValid(std::string* why) const;
 };
