@@ -79,10 +79,10 @@ bool StartCostFunction::Evaluate(double const* const* parameters, double* residu
     c = &data_->c, grad = &data_->score_grad, dc_dq = &data_->dc_dq;
     if (with_jacobian) {
       ++gradient_evaluations_;
-      if (gradient_with_value_) {  // keep it for the Jacobian call at this point (copies: no allocation)
-        cache_q_ = q, cache_s_ = s, cache_grad_ = data_->score_grad, cache_c_ = data_->c, cache_dc_dq_ = data_->dc_dq;
-        cache_valid_ = true;
-      }
+      // Kept for a Jacobian call at this point (Ceres asks again at an accepted trial point, and at the
+      // start of each penalty round); copies into buffers sized once: no allocation.
+      cache_q_ = q, cache_s_ = s, cache_grad_ = data_->score_grad, cache_c_ = data_->c, cache_dc_dq_ = data_->dc_dq;
+      cache_valid_ = true;
     }
   }
   // r0 = sqrt(2 softplus(-s)) > 0; r0^2 = 2 softplus(-s)  =>  r0 dr0 = -sigmoid(-s) ds

@@ -27,9 +27,10 @@ struct CeresStartOptions {
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
   bool dogleg = false;            // Powell's dogleg instead of Levenberg-Marquardt (see docs/optimize.md)
-  // A residual-only evaluation (Ceres' trial point) also computes the Jacobians and keeps them: Ceres asks
-  // for the Jacobian at an accepted trial point next, which is then free instead of a second forward pass.
-  bool gradient_with_value = true;
+  // A residual-only evaluation (Ceres' trial point) also computes the Jacobians and keeps them for a
+  // Jacobian request at that point. Off: measured, Ceres 2.1 (bounded LM) never asks for the Jacobian at a
+  // point it evaluated residual-only, so this only adds backward passes (bench_optimize: x1.09-1.16 time).
+  bool gradient_with_value = false;
   bool IsValid(std::string* why) const;
 };
 
@@ -38,8 +39,8 @@ struct CeresStartOptions {
 // is not finite. Holds a pointer to `data`: one cost function per thread.
 class StartCostFunction final : public ceres::CostFunction {
  public:
-  // gradient_with_value: see CeresStartOptions (the Jacobian of the last point is kept and reused when
-  // Ceres asks for it at exactly that point).
+  // The Jacobians of the last point evaluated with them are kept and reused when Ceres asks for them at
+  // exactly that point again; gradient_with_value: see CeresStartOptions.
   StartCostFunction(const StartProblem& problem, StartProblemData* data, bool gradient_with_value = false);
   void set_weight(double w) { sqrt_weight_ = std::sqrt(w); }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;

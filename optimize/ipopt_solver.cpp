@@ -58,7 +58,7 @@ class StartTnlp final : public Ipopt::TNLP {
   StartTnlp(const StartProblem& problem, StartProblemData* data, const Eigen::VectorXd& q0, Clock::time_point deadline,
             const IpoptStartOptions& options)
       : problem_(problem), data_(data), q0_(q0), x_(q0), best_x_(q0), deadline_(deadline), options_(options),
-        history_(static_cast<size_t>(std::max(0, options.stall_iterations)) + 1, 0.0) {}
+        best_feasible_x_(q0) {}
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& index_style) override {
     n = problem_.nq();
@@ -148,7 +148,7 @@ class StartTnlp final : public Ipopt::TNLP {
     finalized_ = true;
   }
 
-  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number obj_value, Number inf_pr, Number,
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number, Number, Number,
                              Number, Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
@@ -156,26 +156,40 @@ class StartTnlp final : public Ipopt::TNLP {
       timed_out_ = true;
       return false;  // -> User_Requested_Stop
     }
-    // Stall test on the accepted iterates of the regular mode: history_ is a ring of the last K + 1
-    // objectives (-s); the run of consecutive feasible iterates must cover K steps.
+    // Stall test on the accepted iterates of the regular mode. At this callback Ipopt has evaluated f, c and
+    // their derivatives at the current iterate (its convergence test needs them), so the cached x_, score_
+    // and data_->c are the iterate's; feasibility is judged as FinishStartResult will judge it (Ipopt's
+    // inf_pr measures |c - slack|, which shrinks only with full steps, so it is not used). The best feasible
+    // iterate is kept; the run stops once it has not improved by stall_tolerance for stall_iterations
+    // iterations (infeasible iterates in between count: they improve nothing).
     const int k = options_.stall_iterations;
     if (k <= 0) return true;
-    if (mode != Ipopt::RegularMode || !(inf_pr <= options_.constraint_tolerance) || !std::isfinite(obj_value)) {
-      feasible_run_ = 0;
-      return true;
+    const bool feasible = mode == Ipopt::RegularMode && have_x_ && score_ready_ &&
+                          (c_ready_ || problem_.num_constraints() == 0) &&  // m = 0: Ipopt never calls eval_g
+                          std::isfinite(score_) &&
+                          problem_.MaxViolation(x_, *data_) <= problem_.options().feasibility_tolerance;
+    if (feasible && (!have_feasible_ || score_ > best_feasible_score_)) {
+      if (!have_feasible_ || score_ >= anchor_score_ + options_.stall_tolerance) {
+        anchor_score_ = score_;  // a significant gain restarts the stall count
+        anchor_iter_ = iter;
+      }
+      have_feasible_ = true;
+      best_feasible_score_ = score_;
+      best_feasible_x_ = x_;  // same size: no allocation
     }
-    history_[static_cast<size_t>(feasible_run_ % (k + 1))] = obj_value;
-    ++feasible_run_;
-    if (feasible_run_ <= k) return true;
-    const double oldest = history_[static_cast<size_t>(feasible_run_ % (k + 1))];  // k iterations ago
-    if (oldest - obj_value < options_.stall_tolerance) {  // logit gain s_now - s_then = oldest - obj_value
+    if (have_feasible_ && iter - anchor_iter_ >= k) {
       stalled_ = true;
-      return false;  // -> User_Requested_Stop at this (feasible) iterate
+      return false;  // -> User_Requested_Stop; the result is the best feasible iterate
     }
     return true;
   }
 
-  const Eigen::VectorXd& result() const { return best_x_; }
+  // Ipopt's final iterate, or, when the stall stop or a limit ended the run, the best feasible iterate
+  // seen (if any): Ipopt's last iterate may be a worse or infeasible one.
+  const Eigen::VectorXd& result() const {
+    return have_feasible_ && (stalled_ || timed_out_ || limit_) ? best_feasible_x_ : best_x_;
+  }
+  void set_limit_reached() { limit_ = true; }
   bool finalized() const { return finalized_; }
   bool timed_out() const { return timed_out_; }
   bool stalled() const { return stalled_; }
@@ -206,11 +220,15 @@ class StartTnlp final : public Ipopt::TNLP {
   Eigen::VectorXd q0_, x_, best_x_;
   Clock::time_point deadline_;
   const IpoptStartOptions& options_;
-  std::vector<double> history_;  // (stall_iterations + 1) ring of accepted objectives, sized once
-  int feasible_run_ = 0;         // consecutive feasible accepted iterates
+  // Stall stop: the best feasible iterate (nq) and its score; the score and iteration of the last gain of
+  // at least stall_tolerance.
+  Eigen::VectorXd best_feasible_x_;
+  bool have_feasible_ = false;
+  double best_feasible_score_ = 0.0, anchor_score_ = 0.0;
+  int anchor_iter_ = 0;
   bool have_x_ = false, score_ready_ = false, grad_ready_ = false, c_ready_ = false, jac_ready_ = false;
   double score_ = 0.0;
-  bool finalized_ = false, timed_out_ = false, stalled_ = false;
+  bool finalized_ = false, timed_out_ = false, stalled_ = false, limit_ = false;
   int iterations_ = 0, evaluations_ = 0, gradient_evaluations_ = 0, constraint_evaluations_ = 0;
   std::string bad_;
 };
@@ -271,6 +289,8 @@ StartResult IpoptStartSolver::Solve(const StartProblem& problem, const Eigen::Ve
   const Ipopt::ApplicationReturnStatus status = impl_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
 
   StartResult result;
+  if (status == Ipopt::Maximum_Iterations_Exceeded || status == Ipopt::Maximum_CpuTime_Exceeded)
+    nlp->set_limit_reached();
   result.iterations = nlp->iterations();
   result.evaluations = nlp->evaluations();
   result.gradient_evaluations = nlp->gradient_evaluations();

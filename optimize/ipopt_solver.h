@@ -25,9 +25,10 @@ struct IpoptStartOptions {
   // same x: Ipopt accepts most trial points and then asks for the gradient there, which otherwise costs a
   // second forward pass. false: value-only eval_f (cheaper when many trial points are rejected).
   bool gradient_with_value = true;
-  // Stall stop: end the solve (status Converged, message "stalled") once the iterate is feasible (Ipopt's
-  // primal infeasibility <= constraint_tolerance) and the logit has risen by less than stall_tolerance over
-  // the last stall_iterations iterations. The learned logit is flat in the arm's null space, so Ipopt's own
+  // Stall stop: end the solve (status Converged, message "stalled") once a feasible iterate has been seen
+  // (every c_i >= -feasibility_tolerance, as FinishStartResult judges) and the best feasible score has not
+  // risen by stall_tolerance for stall_iterations iterations; the result is then the best feasible iterate
+  // (also after an iteration or time limit). The learned logit is flat in the arm's null space, so Ipopt's own
   // tests (tol on the scaled KKT error) rarely fire before the iteration or time cap. The tolerance is in
   // the objective's units, so it is the caller's to choose: off by default (0), on in sim's OursOptions
   // (5 iterations, 1e-3 logit: 1e-3 logit moves the success probability by < 3e-4).
