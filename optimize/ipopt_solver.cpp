@@ -160,24 +160,28 @@ class StartTnlp final : public Ipopt::TNLP {
     // their derivatives at the current iterate (its convergence test needs them), so the cached x_, score_
     // and data_->c are the iterate's; feasibility is judged as FinishStartResult will judge it (Ipopt's
     // inf_pr measures |c - slack|, which shrinks only with full steps, so it is not used). The best feasible
-    // iterate is kept; the run stops once it has not improved by stall_tolerance for stall_iterations
-    // iterations (infeasible iterates in between count: they improve nothing).
+    // iterate is kept; the run stops after stall_iterations feasible iterates none of which gained
+    // stall_tolerance over the last significant gain (infeasible iterates in between do not count: an
+    // interior-point path through infeasible iterates is often where the gain is).
     const int k = options_.stall_iterations;
     if (k <= 0) return true;
     const bool feasible = mode == Ipopt::RegularMode && have_x_ && score_ready_ &&
                           (c_ready_ || problem_.num_constraints() == 0) &&  // m = 0: Ipopt never calls eval_g
                           std::isfinite(score_) &&
                           problem_.MaxViolation(x_, *data_) <= problem_.options().feasibility_tolerance;
-    if (feasible && (!have_feasible_ || score_ > best_feasible_score_)) {
-      if (!have_feasible_ || score_ >= anchor_score_ + options_.stall_tolerance) {
-        anchor_score_ = score_;  // a significant gain restarts the stall count
-        anchor_iter_ = iter;
-      }
+    if (!feasible) return true;  // infeasible iterates neither count towards the stall nor reset it
+    if (!have_feasible_ || score_ >= anchor_score_ + options_.stall_tolerance) {
+      anchor_score_ = score_;  // a significant gain restarts the stall count
+      stall_count_ = 0;
+    } else {
+      ++stall_count_;
+    }
+    if (!have_feasible_ || score_ > best_feasible_score_) {
       have_feasible_ = true;
       best_feasible_score_ = score_;
       best_feasible_x_ = x_;  // same size: no allocation
     }
-    if (have_feasible_ && iter - anchor_iter_ >= k) {
+    if (stall_count_ >= k) {
       stalled_ = true;
       return false;  // -> User_Requested_Stop; the result is the best feasible iterate
     }
@@ -225,7 +229,7 @@ class StartTnlp final : public Ipopt::TNLP {
   Eigen::VectorXd best_feasible_x_;
   bool have_feasible_ = false;
   double best_feasible_score_ = 0.0, anchor_score_ = 0.0;
-  int anchor_iter_ = 0;
+  int stall_count_ = 0;  // feasible iterates since the last gain of stall_tolerance
   bool have_x_ = false, score_ready_ = false, grad_ready_ = false, c_ready_ = false, jac_ready_ = false;
   double score_ = 0.0;
   bool finalized_ = false, timed_out_ = false, stalled_ = false, limit_ = false;

@@ -26,8 +26,8 @@ struct IpoptStartOptions {
   // second forward pass. false: value-only eval_f (cheaper when many trial points are rejected).
   bool gradient_with_value = true;
   // Stall stop: end the solve (status Converged, message "stalled") once a feasible iterate has been seen
-  // (every c_i >= -feasibility_tolerance, as FinishStartResult judges) and the best feasible score has not
-  // risen by stall_tolerance for stall_iterations iterations; the result is then the best feasible iterate
+  // (every c_i >= -feasibility_tolerance, as FinishStartResult judges) and stall_iterations feasible
+  // iterates in a row (infeasible ones skipped) gained < stall_tolerance; the result is the best feasible iterate
   // (also after an iteration or time limit). The learned logit is flat in the arm's null space, so Ipopt's own
   // tests (tol on the scaled KKT error) rarely fire before the iteration or time cap. The tolerance is in
   // the objective's units, so it is the caller's to choose: off by default (0), on in sim's OursOptions
