@@ -163,29 +163,6 @@ Json Vector(const Eigen::VectorXd& v) {
 }
 Json Number(double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); }
 
-// The same colouring as `wts scene` (scene_command.cpp ColourSegments, in that file's anonymous namespace):
-// table grey, target green, structure brown, obstacles in varying blues. TODO(lead): move ColourSegments
-// to a shared header (e.g. geometry/observation_io.h) and call it from both commands.
-std::vector<uint8_t> ColourSegments(const DepthImage& image, const std::vector<SegmentInfo>& segments) {
-  std::vector<uint8_t> rgb(image.segment.size() * 3, 0);  // (H * W * 3)
-  for (size_t i = 0; i < image.segment.size(); ++i) {
-    const uint16_t s = image.segment[i];
-    if (s == 0 || s > segments.size()) continue;
-    uint8_t c[3] = {0, 0, 0};
-    switch (segments[s - 1].role) {
-      case Role::Table: c[0] = c[1] = c[2] = 150; break;
-      case Role::Target: c[0] = 40; c[1] = 200; c[2] = 60; break;
-      case Role::Structure: c[0] = 150; c[1] = 100; c[2] = 50 + 20 * (segments[s - 1].part % 5); break;
-      case Role::Obstacle: {
-        const uint64_t h = Mix64(static_cast<uint64_t>(s));
-        c[0] = 30 + h % 60; c[1] = 60 + (h >> 8) % 100; c[2] = 160 + (h >> 16) % 90;
-        break;
-      }
-    }
-    for (int k = 0; k < 3; ++k) rgb[3 * i + k] = c[k];
-  }
-  return rgb;
-}
 
 void RemoveStale(const fs::path& file) {
   std::error_code ec;
@@ -237,12 +214,7 @@ void RunDemo(const DemoArgs& a) {
   if (trace.has_scene) SaveScene(trace.scene, dir);
   if (trace.observed && !trace.views.empty()) {
     const DepthImage& image = trace.views.front().image;  // the head camera
-    std::vector<uint16_t> depth_mm(image.depth.size());    // (H * W) millimetres, 0 = no return
-    for (size_t i = 0; i < depth_mm.size(); ++i)
-      depth_mm[i] = static_cast<uint16_t>(std::lround(std::min(65.535f, std::max(0.0f, image.depth[i])) * 1000.0f));
-    WritePng16(dir / "head_depth.png", image.width, image.height, depth_mm);
-    WritePng16(dir / "head_segments.png", image.width, image.height, image.segment);
-    WritePngRgb(dir / "head_segments_color.png", image.width, image.height, ColourSegments(image, trace.segments));
+    WriteHeadImages(dir, image, trace.segments);
     WriteCloudPly(trace.cloud, dir / "cloud.ply");
     WriteFileAtomic(dir / "cuboids.json", CuboidsJson(trace.cuboids));
   } else {

@@ -55,28 +55,6 @@ void PrepareOutput(const fs::path& dir) {
   fs::remove(dir / ".write_test", ec);
 }
 
-// Colours by role (table grey, target green, structure brown, obstacles in varying blues) for people.
-std::vector<uint8_t> ColourSegments(const DepthImage& image, const std::vector<SegmentInfo>& segments) {
-  std::vector<uint8_t> rgb(image.segment.size() * 3, 0);
-  for (size_t i = 0; i < image.segment.size(); ++i) {
-    const uint16_t s = image.segment[i];
-    if (s == 0 || s > segments.size()) continue;
-    uint8_t c[3] = {0, 0, 0};
-    switch (segments[s - 1].role) {
-      case Role::Table: c[0] = c[1] = c[2] = 150; break;
-      case Role::Target: c[0] = 40; c[1] = 200; c[2] = 60; break;
-      case Role::Structure: c[0] = 150; c[1] = 100; c[2] = 50 + 20 * (segments[s - 1].part % 5); break;
-      case Role::Obstacle: {
-        const uint64_t h = Mix64(static_cast<uint64_t>(s));
-        c[0] = 30 + h % 60; c[1] = 60 + (h >> 8) % 100; c[2] = 160 + (h >> 16) % 90;
-        break;
-      }
-    }
-    for (int k = 0; k < 3; ++k) rgb[3 * i + k] = c[k];
-  }
-  return rgb;
-}
-
 void RunScene(const SceneArgs& a) {
   EnvSpec spec;
   spec.type = a.env;
@@ -108,12 +86,7 @@ void RunScene(const SceneArgs& a) {
   const Observation obs = Observe(raycaster, {head}, options, StreamKey({a.seed, 0x0B5E, static_cast<uint64_t>(a.env)}));
   const DepthImage& image = obs.views[0].image;
 
-  std::vector<uint16_t> depth_mm(image.depth.size());
-  for (size_t i = 0; i < depth_mm.size(); ++i)
-    depth_mm[i] = static_cast<uint16_t>(std::lround(std::min(65.535f, std::max(0.0f, image.depth[i])) * 1000.0f));
-  WritePng16(dir / "head_depth.png", image.width, image.height, depth_mm);
-  WritePng16(dir / "head_segments.png", image.width, image.height, image.segment);
-  WritePngRgb(dir / "head_segments_color.png", image.width, image.height, ColourSegments(image, raycaster.Segments()));
+  WriteHeadImages(dir, image, raycaster.Segments());
   WriteCloudPly(obs.cloud, dir / "cloud.ply");
 
   WriteFileAtomic(dir / "cuboids.json", CuboidsJson(obs.cuboids));

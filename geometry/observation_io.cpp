@@ -1,5 +1,6 @@
 #include "geometry/observation_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -7,6 +8,7 @@
 #include "geometry/error.h"
 #include "geometry/file_io.h"
 #include "geometry/json_io.h"
+#include "geometry/rng.h"
 
 namespace wts {
 
@@ -56,6 +58,37 @@ std::unique_ptr<octomap::OcTree> ReadOccupancy(const std::filesystem::path& path
   std::cerr.rdbuf(saved);
   if (!ok) throw InputError(path.string() + ": not an OctoMap binary (.bt) file");
   return tree;
+}
+
+std::vector<uint8_t> ColourSegments(const DepthImage& image, const std::vector<SegmentInfo>& segments) {
+  std::vector<uint8_t> rgb(image.segment.size() * 3, 0);  // (H * W * 3)
+  for (size_t i = 0; i < image.segment.size(); ++i) {
+    const uint16_t s = image.segment[i];
+    if (s == 0 || s > segments.size()) continue;
+    uint8_t c[3] = {0, 0, 0};
+    switch (segments[s - 1].role) {
+      case Role::Table: c[0] = c[1] = c[2] = 150; break;
+      case Role::Target: c[0] = 40; c[1] = 200; c[2] = 60; break;
+      case Role::Structure: c[0] = 150; c[1] = 100; c[2] = 50 + 20 * (segments[s - 1].part % 5); break;
+      case Role::Obstacle: {
+        const uint64_t h = Mix64(static_cast<uint64_t>(s));
+        c[0] = 30 + h % 60; c[1] = 60 + (h >> 8) % 100; c[2] = 160 + (h >> 16) % 90;
+        break;
+      }
+    }
+    for (int k = 0; k < 3; ++k) rgb[3 * i + k] = c[k];
+  }
+  return rgb;
+}
+
+void WriteHeadImages(const std::filesystem::path& dir, const DepthImage& image,
+                     const std::vector<SegmentInfo>& segments) {
+  std::vector<uint16_t> depth_mm(image.depth.size());  // (H * W) millimetres, 0 = no return
+  for (size_t i = 0; i < depth_mm.size(); ++i)
+    depth_mm[i] = static_cast<uint16_t>(std::lround(std::min(65.535f, std::max(0.0f, image.depth[i])) * 1000.0f));
+  WritePng16(dir / "head_depth.png", image.width, image.height, depth_mm);
+  WritePng16(dir / "head_segments.png", image.width, image.height, image.segment);
+  WritePngRgb(dir / "head_segments_color.png", image.width, image.height, ColourSegments(image, segments));
 }
 
 }  // namespace wts
