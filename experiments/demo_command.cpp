@@ -70,8 +70,6 @@ struct DemoArgs {
 // As `wts eval --method ours` by default (eval_command.cpp): 3 starts, 0.5 s per local solve.
 constexpr int kStarts = 3;
 constexpr double kMaxTimeS = 0.5;
-// sim/ours.cpp kPurposeOursStarts: the sub-stream of MethodInput::key its viewing starts are drawn from.
-constexpr uint64_t kPurposeOursStarts = 0x0525u;
 
 // The checkpoint: --model as given, or the shipped default looked up in ./models/ then <exe>/../../models/.
 std::string ResolveModel(const DemoArgs& a) {
@@ -93,66 +91,11 @@ std::string ResolveModel(const DemoArgs& a) {
                    "): pass --model M.wtsm (a checkpoint from wts train)");
 }
 
-// As eval's check of an ours checkpoint: the header's skill and robot, and the dof / key point count.
-std::unique_ptr<learning::AffordanceModel<float>> LoadDemoModel(const std::string& path, const std::string& skill,
-                                                               const RobotModel& robot) {
-  ModelFile file = LoadModelFile(path);
-  const std::string trained_skill = file.Field("skill"), robot_name = file.Field("robot");
-  if (!trained_skill.empty() && trained_skill != skill)
-    throw InputError("--model " + path + ": trained for skill " + trained_skill + ", this run's --skill is " + skill);
-  if (!robot_name.empty() && robot_name != robot.name())
-    throw InputError("--model " + path + ": trained for robot " + robot_name + ", this run's robot is " + robot.name());
-  CheckModelFitsRobot(path, *file.model, robot);
-  return std::move(file.model);
-}
-
-// What the demo keeps of the one selection RunEpisode makes.
+// What the demo keeps of the one selection RunEpisode makes (its starts and their logits are in the detail).
 struct SelectionRecord {
   bool called = false;
   OursDetail detail;
-  // The viewing starts the optimiser ran from, (nq) each, and s(q) at each. OursDetail does not carry them:
-  // they are drawn again from the SAME MethodInput inside the same selector call (SampleViewingStarts on
-  // the stream (key, kPurposeOursStarts) and the model's clouds built as sim/ours.cpp builds them, both
-  // deterministic), and checked against the detail: consistent = same count as the runs and the chosen
-  // run's start logit equal to OursDetail::start_logit.
-  std::vector<Eigen::VectorXd> starts;
-  std::vector<double> start_logits;
-  bool consistent = false;
-  double record_ms = 0.0;  // RecordStarts' share of the episode's select time
 };
-
-// p_B = X_WB^-1 p_W of the points of `roles`; (N, 3). As sim/ours.cpp (the model's input frame).
-learning::MatrixX3<float> BasePoints(const SegmentedCloud& cloud, std::initializer_list<Role> roles, const Isometry3& X_WB) {
-  const Isometry3 X_BW = X_WB.inverse();
-  std::vector<Eigen::Vector3f> kept;
-  for (size_t i = 0; i < cloud.Size(); ++i)
-    if (std::find(roles.begin(), roles.end(), cloud.labels[i]) != roles.end()) kept.push_back(cloud.points[i]);
-  learning::MatrixX3<float> p_B(static_cast<Eigen::Index>(kept.size()), 3);  // (N, 3)
-  for (size_t i = 0; i < kept.size(); ++i)
-    p_B.row(static_cast<Eigen::Index>(i)) =
-        (X_BW.linear() * kept[i].cast<double>() + X_BW.translation()).cast<float>().transpose();
-  return p_B;
-}
-
-void RecordStarts(const MethodInput& in, const learning::AffordanceModel<float>& model, SelectionRecord* rec) {
-  const std::vector<Eigen::Vector3f> target_W = in.observation.cloud.Points(Role::Target);
-  if (target_W.empty()) return;
-  rec->starts = SampleViewingStarts(in, target_W, kStarts, kPurposeOursStarts);
-  SegmentedCloud stored;
-  VoxelDownsample(in.observation.cloud, CollectOptions{}.dataset_voxel, &stored);
-  learning::SceneClouds<float> clouds;
-  clouds.target = BasePoints(stored, {Role::Target}, in.model.X_WB);                     // (N_t, 3)
-  clouds.obstacle = BasePoints(stored, {Role::Obstacle, Role::Structure}, in.model.X_WB);  // (N_o, 3)
-  if (clouds.target.rows() == 0) return;
-  const std::unique_ptr<learning::Workspace<float>> ws = model.MakeWorkspace();
-  const std::unique_ptr<learning::SceneEncoding<float>> encoding = model.Encode(clouds, *ws);
-  const AffordanceObjective<float> objective(in.model, model, *encoding);
-  for (const Eigen::VectorXd& q : rec->starts) rec->start_logits.push_back(objective.Evaluate(q, nullptr));
-  const OursDetail& d = rec->detail;
-  rec->consistent = rec->starts.size() == d.summary.runs.size() && static_cast<int>(rec->starts.size()) == d.starts_drawn;
-  if (rec->consistent && d.chosen_run >= 0)
-    rec->consistent = rec->start_logits[static_cast<size_t>(d.chosen_run)] == d.start_logit;
-}
 
 double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 
@@ -188,7 +131,7 @@ void RunDemo(const DemoArgs& a) {
   if (!options.IsValid(&why)) throw InputError("episode options: " + why);
   const RobotModel robot = LoadRobot(a.robot);
   const std::string model_path = ResolveModel(a);
-  const std::unique_ptr<learning::AffordanceModel<float>> model = LoadDemoModel(model_path, a.skill, robot);
+  const std::unique_ptr<learning::AffordanceModel<float>> model = LoadMethodModel(model_path, a.skill, robot);
 
   const fs::path dir(a.out);
   std::error_code ec;
@@ -202,9 +145,6 @@ void RunDemo(const DemoArgs& a) {
     rec.called = true;
     rec.detail = SelectOursDetailed(in, *model, ours);
     rec.detail.choice.detail_json = rec.detail.ToJson(ours.optimizer.solver);
-    const auto tr = std::chrono::steady_clock::now();
-    RecordStarts(in, *model, &rec);
-    rec.record_ms = MsSince(tr);  // inside the episode's select time: reported apart
     return rec.detail.choice;
   };
   EpisodeTrace trace;
@@ -225,22 +165,23 @@ void RunDemo(const DemoArgs& a) {
   const OursDetail& d = rec.detail;
   const StartResult* chosen =
       d.chosen_run >= 0 ? &d.summary.runs[static_cast<size_t>(d.chosen_run)] : nullptr;
-  const double logit = chosen ? chosen->score : std::numeric_limits<double>::quiet_NaN();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double logit = chosen ? chosen->score : (d.fallback ? d.start_logit : nan);  // of the chosen q
+  const bool has_q = rec.called && d.choice.ok;
   Json start{{"ok", rec.called && d.choice.ok},
              {"reason", rec.called ? (d.choice.ok ? "" : d.choice.reason) : "not_selected:" + r.reason},
-             {"q", chosen ? Vector(chosen->q) : Json(nullptr)},
+             {"q", has_q ? Vector(d.choice.q) : Json(nullptr)},
              {"logit", Number(logit)},
-             {"p", Number(chosen ? Sigmoid(logit) : std::numeric_limits<double>::quiet_NaN())},
+             {"p", Number(has_q ? Sigmoid(logit) : nan)},
              {"chosen_run", d.chosen_run},
+             {"fallback", d.fallback},
              {"start_logit", Number(d.start_logit)},
              {"solver", rec.called ? Json::parse(d.ToJson(ours.optimizer.solver)) : Json(nullptr)},
-             {"solver_brief", rec.called ? d.summary.BriefReport() : ""},
-             {"starts_consistent", rec.consistent},
-             {"record_ms", rec.record_ms}};
+             {"solver_brief", rec.called ? d.summary.BriefReport() : ""}};
   Json runs = Json::array();
-  for (size_t i = 0; i < rec.starts.size(); ++i) {
-    Json run{{"start", Vector(rec.starts[i])}, {"start_logit", Number(rec.start_logits[i])},
-             {"start_p", Number(Sigmoid(rec.start_logits[i]))}};
+  for (size_t i = 0; i < d.starts.size(); ++i) {
+    Json run{{"start", Vector(d.starts[i])}, {"start_logit", Number(d.start_logits[i])},
+             {"start_p", Number(Sigmoid(d.start_logits[i]))}};
     if (i < d.summary.runs.size()) {
       const StartResult& s = d.summary.runs[i];
       run["q"] = Vector(s.q);
@@ -295,15 +236,16 @@ void RunDemo(const DemoArgs& a) {
     std::printf("observed: %zu points (%zu target), %zu cuboids, wrist view %s\n", trace.cloud.Size(),
                 trace.cloud.Count(Role::Target), trace.cuboids.size(), trace.q_view.size() > 0 ? "yes" : "no");
   if (rec.called) {
-    std::printf("solver:   %s %s, %d/%d starts feasible, %.1f ms (encode %.1f ms; demo's start logits %.1f ms)\n",
+    std::printf("solver:   %s %s, %d/%d starts feasible (best of %d drawn), %.1f ms (encode %.1f ms)\n",
                 ToString(ours.optimizer.solver), ToString(d.summary.status), d.summary.feasible_runs, d.starts_drawn,
-                d.summary.ms, d.encode_ms, rec.record_ms);
-    for (size_t i = 0; i < rec.starts.size() && i < d.summary.runs.size(); ++i)
-      std::printf("  run %zu:  start logit %+.3f -> logit %+.3f (%s, %d iterations)%s\n", i, rec.start_logits[i],
+                d.candidates_drawn, d.summary.ms, d.encode_ms);
+    for (size_t i = 0; i < d.starts.size() && i < d.summary.runs.size(); ++i)
+      std::printf("  run %zu:  start logit %+.3f -> logit %+.3f (%s, %d iterations)%s\n", i, d.start_logits[i],
                   d.summary.runs[i].score, d.summary.runs[i].feasible ? "feasible" : "infeasible",
                   d.summary.runs[i].iterations, static_cast<int>(i) == d.chosen_run ? "  <- chosen" : "");
-    if (chosen)
-      std::printf("start:    q* logit %+.3f, p = %.3f\n", logit, Sigmoid(logit));
+    if (has_q)
+      std::printf("start:    q* logit %+.3f, p = %.3f%s\n", logit, Sigmoid(logit),
+                  d.fallback ? (" (the best drawn start itself: " + d.fallback_reason + ")").c_str() : "");
     else
       std::printf("start:    none (%s)\n", d.choice.reason.c_str());
   }
@@ -315,8 +257,6 @@ void RunDemo(const DemoArgs& a) {
   std::printf("time ms:  validate %.0f, observe %.0f, select %.0f, plan %.0f, path %.0f, skill %.0f, judge %.0f, total %.0f\n",
               r.validate_ms, r.observe_ms, r.select_ms, r.plan_ms, r.path_ms, r.skill_ms, r.judge_ms, r.total_ms);
   std::printf("wrote:    %s\n", dir.c_str());
-  if (rec.called && !rec.consistent)
-    std::fprintf(stderr, "wts demo: warning: the recorded starts do not match the optimiser's runs (start.json starts_consistent false)\n");
   std::fflush(stdout);
 }
 

@@ -1,6 +1,6 @@
 // wts eval --method naive|ours --skill grasp|place --env N --episodes K --seed S --out results.jsonl
 //          [--threads T --no-validate --shard i/N --robot NAME | --urdf FILE]
-//          ours: --model M.wtsm [--solver ipopt|ceres --starts N --max-time SECONDS]
+//          ours: --model M.wtsm [--solver ipopt|ceres --starts N --candidates C --no-fallback --max-time SECONDS]
 // Evaluation episodes 0..K-1 (sim/episode.h RunEpisode) of one method, one JSON line each
 // (EpisodeResult::ToJson), in parallel over episodes; the results depend only on the flags, not on --threads.
 //
@@ -70,6 +70,8 @@ struct EvalArgs {
   std::string model;
   std::string solver = "ipopt";
   int starts = 3;
+  int candidates = 16;
+  bool no_fallback = false;
   double max_time = 0.5;  // s per start
   std::string shard;      // "" or "i/N"
 };
@@ -83,14 +85,7 @@ const std::vector<std::string>& MethodNames() {
 // written by `wts train`) and its dof / key point count against the robot's.
 std::shared_ptr<const learning::AffordanceModel<float>> LoadOursModel(const EvalArgs& a, const RobotModel& robot) {
   if (a.model.empty()) throw InputError("--model: --method ours needs an affordance checkpoint (from wts train; --method naive needs none)");
-  ModelFile file = LoadModelFile(a.model);
-  const std::string skill = file.Field("skill"), robot_name = file.Field("robot");
-  if (!skill.empty() && skill != a.skill)
-    throw InputError("--model " + a.model + ": trained for skill " + skill + ", this run's --skill is " + a.skill);
-  if (!robot_name.empty() && robot_name != robot.name())
-    throw InputError("--model " + a.model + ": trained for robot " + robot_name + ", this run's robot is " + robot.name());
-  CheckModelFitsRobot(a.model, *file.model, robot);
-  return std::move(file.model);
+  return LoadMethodModel(a.model, a.skill, robot);
 }
 
 OursOptions OursOptionsOf(const EvalArgs& a) {
@@ -99,7 +94,11 @@ OursOptions OursOptionsOf(const EvalArgs& a) {
   if (a.starts < 1 || a.starts > 100) throw InputError("--starts " + std::to_string(a.starts) + ": expected 1..100");
   if (!(a.max_time > 0 && a.max_time <= 3600))
     throw InputError("--max-time " + std::to_string(a.max_time) + ": expected seconds in (0, 3600]");
+  if (a.candidates < a.starts || a.candidates > 1000)
+    throw InputError("--candidates " + std::to_string(a.candidates) + ": expected --starts (" + std::to_string(a.starts) + ")..1000");
   o.starts = a.starts;
+  o.candidates = a.candidates;
+  o.fallback_to_start = !a.no_fallback;
   o.optimizer.ipopt.max_time_s = a.max_time;
   o.optimizer.ceres.max_time_s = a.max_time;
   std::string why;
@@ -116,6 +115,8 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
     s["model"] = a.model;
     s["solver"] = a.solver;
     s["starts"] = a.starts;
+    s["candidates"] = a.candidates;
+    s["fallback"] = !a.no_fallback;
     s["max_time"] = a.max_time;
   }
   if (shard.active()) s["shard"] = shard.ToString();  // last: wts merge erases it to get the unsharded settings
@@ -376,7 +377,7 @@ std::string EvalSummaryLine(const std::string& settings_json, const std::map<int
   line["out"] = facts.out;
   line["threads"] = facts.threads;
   line["seconds"] = facts.seconds;
-  for (const char* key : {"model", "solver", "starts", "max_time"})  // --method ours
+  for (const char* key : {"model", "solver", "starts", "candidates", "fallback", "max_time"})  // --method ours
     if (s.contains(key)) line[key] = s[key];
   return line.dump();
 }
@@ -389,6 +390,11 @@ Runner AddEvalCommand(CLI::App& app) {
   cmd->add_option("--model", a->model, "ours: affordance checkpoint (.wtsm from wts train) of this skill and robot");
   cmd->add_option("--solver", a->solver, "ours: ipopt (the paper's) | ceres")->capture_default_str();
   cmd->add_option("--starts", a->starts, "ours: viewing configurations optimised from")->capture_default_str();
+  cmd->add_option("--candidates", a->candidates,
+                  "ours: viewing configurations drawn and scored; the --starts best are optimised (= --starts: the paper's)")
+      ->capture_default_str();
+  cmd->add_flag("--no-fallback", a->no_fallback,
+                "ours: no optimised start usable = a failed episode (default: the best-scoring drawn start)");
   cmd->add_option("--max-time", a->max_time, "ours: solver time limit per start (s)")->capture_default_str();
   cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str();
   cmd->add_option("--env", a->env, "environment type 1..6")->required();

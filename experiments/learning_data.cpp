@@ -46,6 +46,18 @@ void CheckModelFitsRobot(const std::string& path, const learning::AffordanceMode
                      std::to_string(robot.nq()) + " and " + std::to_string(robot.keypoints().size()));
 }
 
+std::unique_ptr<learning::AffordanceModel<float>> LoadMethodModel(const std::string& path, const std::string& skill,
+                                                                 const RobotModel& robot) {
+  ModelFile file = LoadModelFile(path);
+  const std::string trained_skill = file.Field("skill"), robot_name = file.Field("robot");
+  if (!trained_skill.empty() && trained_skill != skill)
+    throw InputError("--model " + path + ": trained for skill " + trained_skill + ", this run's --skill is " + skill);
+  if (!robot_name.empty() && robot_name != robot.name())
+    throw InputError("--model " + path + ": trained for robot " + robot_name + ", this run's robot is " + robot.name());
+  CheckModelFitsRobot(path, *file.model, robot);
+  return std::move(file.model);
+}
+
 learning::MatrixX3<float> WorldToBase(const std::vector<Eigen::Vector3f>& p_W) {
   const Isometry3 X_BW = RobotBasePose().inverse();
   const Eigen::Matrix3d R_BW = X_BW.linear();

@@ -47,6 +47,10 @@ ModelFile LoadModelFile(const std::string& path);
 // InputError naming the file unless the model reads robot's joints and key points.
 void CheckModelFitsRobot(const std::string& path, const learning::AffordanceModel<float>& model,
                          const RobotModel& robot);
+// The checkpoint a method runs with (eval --method ours, demo): LoadModelFile, then its header's skill and
+// robot (when recorded) must be `skill` and robot.name(), and CheckModelFitsRobot. InputError otherwise.
+std::unique_ptr<learning::AffordanceModel<float>> LoadMethodModel(const std::string& path, const std::string& skill,
+                                                                 const RobotModel& robot);
 
 // p_B = X_WB^-1 p_W for X_WB = RobotBasePose(); (N, 3).
 learning::MatrixX3<float> WorldToBase(const std::vector<Eigen::Vector3f>& p_W);

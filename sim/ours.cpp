@@ -76,6 +76,8 @@ bool OursOptions::IsValid(std::string* why) const {
     return false;
   };
   if (starts < 1 || starts > 1000) return fail("starts must be in 1..1000, got " + std::to_string(starts));
+  if (candidates < starts || candidates > 10000)
+    return fail("candidates must be in starts.." + std::to_string(10000) + ", got " + std::to_string(candidates));
   StartOptimizerOptions o = optimizer;
   o.max_starts = starts;
   std::string inner;
@@ -111,16 +113,41 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
   const std::unique_ptr<learning::SceneEncoding<float>> encoding = model.Encode(clouds, *ws);
   d.encode_ms = MsSince(te);
 
-  // 2. Starts: viewing configurations free in the perceived world (planner margin), as Naive draws them.
-  const std::vector<Eigen::VectorXd> starts = SampleViewingStarts(in, target_W, options.starts, kPurposeOursStarts);
-  d.starts_drawn = static_cast<int>(starts.size());
-  if (starts.empty()) {
+  // 2. Starts: viewing configurations free in the perceived world (planner margin), as Naive draws them;
+  //    the `starts` best-scoring of `candidates` (ties: the earlier drawn) are optimised from.
+  const AffordanceObjective<float> objective(in.model, model, *encoding);
+  std::vector<Eigen::VectorXd> drawn = SampleViewingStarts(in, target_W, options.candidates, kPurposeOursStarts);
+  d.candidates_drawn = static_cast<int>(drawn.size());
+  if (drawn.empty()) {
     choice.reason = "no_start_found";
     return d;
   }
+  std::vector<double> drawn_logits(drawn.size());
+  for (size_t i = 0; i < drawn.size(); ++i) drawn_logits[i] = objective.Evaluate(drawn[i], nullptr);
+  std::vector<int> rank(drawn.size());
+  for (size_t i = 0; i < rank.size(); ++i) rank[i] = static_cast<int>(i);
+  std::stable_sort(rank.begin(), rank.end(), [&](int a, int b) { return drawn_logits[a] > drawn_logits[b]; });
+  const size_t kept = std::min(drawn.size(), static_cast<size_t>(options.starts));
+  for (size_t i = 0; i < kept; ++i) {
+    d.starts.push_back(drawn[static_cast<size_t>(rank[i])]);
+    d.start_logits.push_back(drawn_logits[static_cast<size_t>(rank[i])]);
+  }
+  const std::vector<Eigen::VectorXd>& starts = d.starts;
+  d.starts_drawn = static_cast<int>(starts.size());
+  // The best drawn start itself, when no optimised one is usable.
+  auto fall_back = [&](const std::string& reason) {
+    if (!options.fallback_to_start) {
+      choice.reason = reason;
+      return;
+    }
+    d.fallback = true;
+    d.fallback_reason = reason;
+    choice.ok = true;
+    choice.q = starts.front();
+    d.start_logit = d.start_logits.front();
+  };
 
   // 3. Maximise the logit from each start (the objective throws InputError for a model of another robot).
-  const AffordanceObjective<float> objective(in.model, model, *encoding);
   const StartProblem problem(in.model, objective, in.observation.cuboids, Centroid(target_W),
                              StartProblemOptions::WithViewing(in.options.viewing));
   StartOptimizerOptions so = options.optimizer;
@@ -132,7 +159,7 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
     optimizer.Optimize(starts, &d.summary);
   }
   if (d.summary.best < 0) {
-    choice.reason = std::string("optimizer:") + ToString(d.summary.status);
+    fall_back(std::string("optimizer:") + ToString(d.summary.status));
     return d;
   }
 
@@ -158,10 +185,10 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
     d.chosen_run = i;
     choice.ok = true;
     choice.q = q;
-    d.start_logit = objective.Evaluate(starts[static_cast<size_t>(i)], nullptr);
+    d.start_logit = d.start_logits[static_cast<size_t>(i)];
     return d;
   }
-  choice.reason = any_free ? "optimizer:target_not_in_view" : "optimizer:perceived_collision";
+  fall_back(any_free ? "optimizer:target_not_in_view" : "optimizer:perceived_collision");
   return d;
 }
 
@@ -216,7 +243,9 @@ std::string OursDetail::ToJson(StartSolverType solver) const {
   s += ",\"worst_constraint\":" + JsonString(run ? run->worst_constraint : "");
   s += ",\"iterations\":" + std::to_string(run ? run->iterations : 0);
   s += ",\"iterations_total\":" + std::to_string(iterations_total);
-  s += ",\"solve_ms\":" + JsonNumber(summary.ms) + ",\"encode_ms\":" + JsonNumber(encode_ms) + "}";
+  s += ",\"solve_ms\":" + JsonNumber(summary.ms) + ",\"encode_ms\":" + JsonNumber(encode_ms);
+  s += ",\"candidates\":" + std::to_string(candidates_drawn) + ",\"fallback\":" + (fallback ? "true" : "false");
+  s += ",\"fallback_reason\":" + JsonString(fallback_reason) + "}";
   return s;
 }
 

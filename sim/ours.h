@@ -34,7 +34,10 @@ StartOptimizerOptions OursOptimizerDefaults();
 struct OursOptions {
   StartOptimizerOptions optimizer = OursOptimizerDefaults();  // solver (Ipopt, the paper's, or Ceres), its
                                     //  limits; max_starts is set to `starts`
-  int starts = 3;                   // viewing configurations drawn and optimised from (paper: 3)
+  int starts = 3;                   // viewing configurations optimised from (paper: 3) ...
+  int candidates = 16;              // ... the best-scoring of this many drawn (= starts: the paper's, no ranking)
+  bool fallback_to_start = true;    // no optimised start usable: take the best-scoring drawn start itself
+                                    // (free in the perceived world and viewing the target by construction)
   bool IsValid(std::string* why) const;
 };
 
@@ -42,7 +45,12 @@ struct OursOptions {
 // the episode JSON carries as "method_detail").
 struct OursDetail {
   StartChoice choice;
-  int starts_drawn = 0;             // viewing configurations the sampler returned (<= options.starts)
+  int candidates_drawn = 0;         // viewing configurations the sampler returned (<= options.candidates)
+  int starts_drawn = 0;             // of them optimised from: the best-scoring (<= options.starts)
+  std::vector<Eigen::VectorXd> starts;  // those starts, in run order (summary.runs[i] began at starts[i])
+  std::vector<double> start_logits;     // their logits
+  bool fallback = false;            // the choice is starts[0] itself (no optimised start was usable) ...
+  std::string fallback_reason;      // ... because of this ("optimizer:infeasible", ...)
   StartOptimizerSummary summary;    // per-start runs, status, reason
   int chosen_run = -1;              // index into summary.runs of the chosen start, -1 if none
   double encode_ms = 0.0;           // clouds -> SceneEncoding
@@ -50,7 +58,8 @@ struct OursDetail {
   // One JSON object, one line, for the episode row:
   // {"solver":"ipopt","status":"converged","reason":"...","starts":3,"feasible_runs":3,"chosen_run":0,
   //  "logit":0.29,"start_logit":0.07,"max_violation":0,"worst_constraint":"","iterations":40,
-  //  "iterations_total":120,"solve_ms":218.6,"encode_ms":3.1}; logit, start_logit, max_violation and
+  //  "iterations_total":120,"solve_ms":218.6,"encode_ms":3.1,"candidates":16,"fallback":false}; logit,
+  //  start_logit, max_violation and
   // iterations are the chosen run's (the least-violating run's without one; null when there is no run).
   std::string ToJson(StartSolverType solver) const;
 };

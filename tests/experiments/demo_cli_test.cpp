@@ -102,8 +102,17 @@ TEST_F(DemoCli, OneEpisodeWritesEveryFileAndAReport) {
   EXPECT_NEAR(p, 1.0 / (1.0 + std::exp(-logit)), 1e-12);
   ASSERT_EQ(result["q_start"].size(), 7u);  // the episode's q* (4 decimals in the line)
   for (int i = 0; i < 7; ++i) EXPECT_NEAR(result["q_start"][i].get<double>(), start["q"][i].get<double>(), 1e-4) << i;
-  EXPECT_TRUE(start["starts_consistent"].get<bool>());
   ASSERT_GE(start["runs"].size(), 1u);
+  // The chosen run's start logit is the detail's start_logit (or, falling back, the best start is q*).
+  if (start["fallback"].get<bool>()) {
+    EXPECT_EQ(start["chosen_run"], -1);
+    for (int i = 0; i < 7; ++i) EXPECT_EQ(start["q"][i], start["runs"][0]["start"][i]) << i;
+  } else {
+    EXPECT_EQ(start["runs"][start["chosen_run"].get<int>()]["start_logit"], start["start_logit"]);
+  }
+  // Runs are optimised from the best-scoring drawn starts, best first.
+  for (size_t i = 1; i < start["runs"].size(); ++i)
+    EXPECT_GE(start["runs"][i - 1]["start_logit"].get<double>(), start["runs"][i]["start_logit"].get<double>());
   for (const json& run : start["runs"]) {
     EXPECT_EQ(run["start"].size(), 7u);
     EXPECT_TRUE(run["start_logit"].is_number());

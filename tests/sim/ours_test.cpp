@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -175,6 +176,31 @@ TEST_F(OursTest, DeterministicForAKeyAndTheSelectorAgrees) {
   const OursDetail other = SelectOursDetailed(Input(24), *model_, o);
   ASSERT_TRUE(other.choice.ok) << other.choice.reason;
   EXPECT_NE(other.choice.q, a.choice.q);
+}
+
+// The optimised starts are the best-scoring of the drawn candidates, best first, with their logits; and when
+// no optimised start is usable the best drawn start itself is taken.
+TEST_F(OursTest, StartsAreTheBestScoringCandidatesAndTheBestIsTheFallback) {
+  ASSERT_TRUE(init_->ok) << init_->reason;
+  OursOptions o = Options(StartSolverType::Ipopt);
+  o.candidates = 8;
+  const OursDetail d = SelectOursDetailed(Input(11), *model_, o);
+  ASSERT_GE(d.candidates_drawn, d.starts_drawn);
+  ASSERT_EQ(static_cast<int>(d.starts.size()), d.starts_drawn);
+  ASSERT_EQ(d.start_logits.size(), d.starts.size());
+  for (size_t i = 1; i < d.start_logits.size(); ++i) EXPECT_GE(d.start_logits[i - 1], d.start_logits[i]);
+  // Ranking cannot pick a worse best start than the paper's first 3 draws (the same stream's prefix).
+  OursOptions paper = Options(StartSolverType::Ipopt);
+  paper.candidates = paper.starts;
+  const OursDetail p = SelectOursDetailed(Input(11), *model_, paper);
+  ASSERT_FALSE(p.start_logits.empty());
+  EXPECT_GE(d.start_logits.front(), *std::max_element(p.start_logits.begin(), p.start_logits.end()));
+  // The fallback flag means exactly: no optimised run chosen, the best drawn start taken.
+  EXPECT_EQ(d.fallback, d.chosen_run < 0 && d.choice.ok);
+  if (d.fallback) EXPECT_EQ(d.choice.q, d.starts.front());
+  OursOptions bad = o;
+  bad.candidates = 2;  // fewer than starts
+  EXPECT_THROW(SelectOursDetailed(Input(11), *model_, bad), InputError);
 }
 
 TEST_F(OursTest, MisuseIsAnInputError) {
