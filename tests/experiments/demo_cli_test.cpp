@@ -27,19 +27,8 @@ using wts_test::ExpectOneLineError;
 using wts_test::Output;
 using wts_test::Slurp;
 using wts_test::Wts;
+using wts_test::WriteTinyModel;
 
-void WriteTinyModel(const fs::path& path, const std::string& skill) {
-  const wts::RobotModel robot = wts::RobotModel::Shipped("sawyer");
-  wts::learning::ModelConfig c;
-  c.architecture = "graph";
-  c.preset = "small";
-  c.dof = robot.nq();
-  c.num_keypoints = static_cast<int>(robot.keypoints().size());
-  c.overrides = {{"a", 4}, {"b", 5}, {"C", 6}, {"G", 5}, {"max1", 10}, {"max2", 4},
-                 {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
-  const auto model = wts::learning::MakeModel<float>(c, 3);
-  wts::learning::SaveCheckpoint(path.string(), *model, {{"skill", skill}, {"robot", "sawyer"}, {"preset", "small"}});
-}
 
 class DemoCli : public ::testing::Test {
  protected:

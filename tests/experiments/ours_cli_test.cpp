@@ -24,25 +24,13 @@ using nlohmann::json;
 using wts_test::Output;
 using wts_test::Slurp;
 using wts_test::Wts;
+using wts_test::WriteTinyModel;
 using wts_test::ExpectOneLineError;
 using wts_test::Hex;
 using wts_test::LastLine;
 using wts_test::Lines;
 using wts_test::WriteText;
 
-// A freshly initialised graph model (small preset, tiny overrides) for the shipped sawyer.
-void WriteTinyModel(const fs::path& path, const std::string& skill) {
-  const wts::RobotModel robot = wts::RobotModel::Shipped("sawyer");
-  wts::learning::ModelConfig c;
-  c.architecture = "graph";
-  c.preset = "small";
-  c.dof = robot.nq();
-  c.num_keypoints = static_cast<int>(robot.keypoints().size());
-  c.overrides = {{"a", 4}, {"b", 5}, {"C", 6}, {"G", 5}, {"max1", 10}, {"max2", 4},
-                 {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
-  const auto model = wts::learning::MakeModel<float>(c, 3);
-  wts::learning::SaveCheckpoint(path.string(), *model, {{"skill", skill}, {"robot", "sawyer"}, {"preset", "small"}});
-}
 
 class OursCli : public ::testing::Test {
  protected:

@@ -15,6 +15,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "geometry/robot_model.h"
+#include "learning/model.h"
+
 namespace wts_test {
 
 struct Output {
@@ -73,6 +76,21 @@ inline std::string Hex(uint64_t x) {
   char buf[19];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
   return buf;
+}
+
+// A freshly initialised graph model (small preset, tiny overrides) for the shipped sawyer, checkpointed with
+// the header fields `wts train` writes (skill, robot, preset).
+inline void WriteTinyModel(const std::filesystem::path& path, const std::string& skill) {
+  const wts::RobotModel robot = wts::RobotModel::Shipped("sawyer");
+  wts::learning::ModelConfig c;
+  c.architecture = "graph";
+  c.preset = "small";
+  c.dof = robot.nq();
+  c.num_keypoints = static_cast<int>(robot.keypoints().size());
+  c.overrides = {{"a", 4}, {"b", 5}, {"C", 6}, {"G", 5}, {"max1", 10}, {"max2", 4},
+                 {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
+  const auto model = wts::learning::MakeModel<float>(c, 3);
+  wts::learning::SaveCheckpoint(path.string(), *model, {{"skill", skill}, {"robot", "sawyer"}, {"preset", "small"}});
 }
 
 // `wts <args>` fails with exit code `code` and exactly one line on stderr that contains `needle`.

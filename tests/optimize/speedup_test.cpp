@@ -11,23 +11,13 @@
 #include "optimize/ceres_solver.h"
 #include "optimize/ipopt_solver.h"
 #include "optimize/synthetic_objectives.h"
+#include "fixtures.h"
 
 namespace wts {
 namespace {
 
-RobotModel Sawyer() {
-  RobotModel model = RobotModel::Shipped("sawyer");
-  model.X_WB = RobotBasePose();
-  return model;
-}
-
-Cuboid Box(const Vec3& centre, const Vec3& half, PointLabel label = Role::Obstacle) {
-  Cuboid c;
-  c.X_WB = MakePose(centre);
-  c.half_extents = half;
-  c.label = label;
-  return c;
-}
+using optimize_test::Box;
+using optimize_test::Sawyer;
 
 // The tool pulled into a box on a table, no camera rows: clearance rows active at the optimum.
 struct BoxPull {

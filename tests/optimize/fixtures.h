@@ -1,0 +1,23 @@
+#pragma once
+// Shared by the optimize tests: the shipped Sawyer at the scene's base pose, and axis-aligned cuboids.
+#include "geometry/point_cloud.h"
+#include "geometry/robot_model.h"
+#include "geometry/scene.h"
+
+namespace wts::optimize_test {
+
+inline RobotModel Sawyer() {
+  RobotModel model = RobotModel::Shipped("sawyer");
+  model.X_WB = RobotBasePose();
+  return model;
+}
+
+inline Cuboid Box(const Vec3& centre, const Vec3& half, PointLabel label = Role::Obstacle) {
+  Cuboid c;
+  c.X_WB = MakePose(centre);
+  c.half_extents = half;
+  c.label = label;
+  return c;
+}
+
+}  // namespace wts::optimize_test
