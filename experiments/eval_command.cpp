@@ -1,6 +1,6 @@
 // wts eval --method naive|ours --skill grasp|place --env N --episodes K --seed S --out results.jsonl
 //          [--threads T --no-validate --shard i/N --robot NAME | --urdf FILE]
-//          ours: --model M.wtsm [--solver ipopt|ceres --starts N --candidates C --no-fallback --max-time SECONDS]
+//          ours: --model M.wtsm [--solver ipopt|ceres|none --starts N --candidates C --no-fallback --max-time SECONDS]
 // Evaluation episodes 0..K-1 (sim/episode.h RunEpisode) of one method, one JSON line each
 // (EpisodeResult::ToJson), in parallel over episodes; the results depend only on the flags, not on --threads.
 //
@@ -73,6 +73,7 @@ struct EvalArgs {
   int candidates = 16;
   bool no_fallback = false;
   double max_time = 0.5;  // s per start
+  double start_radius = 0.2;  // rad, 0 = no trust region (OursOptions)
   std::string shard;      // "" or "i/N"
 };
 
@@ -90,7 +91,10 @@ std::shared_ptr<const learning::AffordanceModel<float>> LoadOursModel(const Eval
 
 OursOptions OursOptionsOf(const EvalArgs& a) {
   OursOptions o;
-  o.optimizer.solver = ParseStartSolverType(a.solver);  // InputError naming the value
+  if (a.solver == "none")
+    o.optimize = false;  // ranking only: the best-scoring drawn start
+  else
+    o.optimizer.solver = ParseStartSolverType(a.solver);  // InputError naming the value
   if (a.starts < 1 || a.starts > 100) throw InputError("--starts " + std::to_string(a.starts) + ": expected 1..100");
   if (!(a.max_time > 0 && a.max_time <= 3600))
     throw InputError("--max-time " + std::to_string(a.max_time) + ": expected seconds in (0, 3600]");
@@ -98,6 +102,9 @@ OursOptions OursOptionsOf(const EvalArgs& a) {
     throw InputError("--candidates " + std::to_string(a.candidates) + ": expected --starts (" + std::to_string(a.starts) + ")..1000");
   o.starts = a.starts;
   o.candidates = a.candidates;
+  if (!(a.start_radius >= 0 && a.start_radius <= 10))
+    throw InputError("--start-radius " + std::to_string(a.start_radius) + ": expected rad in [0, 10] (0 = no trust region)");
+  o.start_radius = a.start_radius;
   o.fallback_to_start = !a.no_fallback;
   o.optimizer.ipopt.max_time_s = a.max_time;
   o.optimizer.ceres.max_time_s = a.max_time;
@@ -118,6 +125,7 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
     s["candidates"] = a.candidates;
     s["fallback"] = !a.no_fallback;
     s["max_time"] = a.max_time;
+    s["start_radius"] = a.start_radius;
   }
   if (shard.active()) s["shard"] = shard.ToString();  // last: wts merge erases it to get the unsharded settings
   return s;
@@ -377,7 +385,7 @@ std::string EvalSummaryLine(const std::string& settings_json, const std::map<int
   line["out"] = facts.out;
   line["threads"] = facts.threads;
   line["seconds"] = facts.seconds;
-  for (const char* key : {"model", "solver", "starts", "candidates", "fallback", "max_time"})  // --method ours
+  for (const char* key : {"model", "solver", "starts", "candidates", "fallback", "max_time", "start_radius"})  // --method ours
     if (s.contains(key)) line[key] = s[key];
   return line.dump();
 }
@@ -388,7 +396,7 @@ Runner AddEvalCommand(CLI::App& app) {
   cmd->add_option("--method", a->method, "start-configuration method: naive | ours (the learned affordance, --model)")
       ->capture_default_str();
   cmd->add_option("--model", a->model, "ours: affordance checkpoint (.wtsm from wts train) of this skill and robot");
-  cmd->add_option("--solver", a->solver, "ours: ipopt (the paper's) | ceres")->capture_default_str();
+  cmd->add_option("--solver", a->solver, "ours: ipopt (the paper's) | ceres | none (no optimisation: the best-scoring of --candidates drawn starts)")->capture_default_str();
   cmd->add_option("--starts", a->starts, "ours: viewing configurations optimised from")->capture_default_str();
   cmd->add_option("--candidates", a->candidates,
                   "ours: viewing configurations drawn and scored; the --starts best are optimised (= --starts: the paper's)")
@@ -396,6 +404,9 @@ Runner AddEvalCommand(CLI::App& app) {
   cmd->add_flag("--no-fallback", a->no_fallback,
                 "ours: no optimised start usable = a failed episode (default: the best-scoring drawn start)");
   cmd->add_option("--max-time", a->max_time, "ours: solver time limit per start (s)")->capture_default_str();
+  cmd->add_option("--start-radius", a->start_radius,
+                  "ours: trust region, rad: each joint stays within this of its start (0 = none)")
+      ->capture_default_str();
   cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str();
   cmd->add_option("--env", a->env, "environment type 1..6")->required();
   cmd->add_option("--episodes", a->episodes, "episodes 0..K-1")->required();

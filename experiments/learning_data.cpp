@@ -171,6 +171,7 @@ LearningData LoadLearningData(const std::vector<std::string>& files, const std::
           throw InputError(name + "/q: row " + std::to_string(s) + ": " + e.what());
         }
         scene.labels.push_back(static_cast<float>(record.samples[s].label));
+        scene.extra.push_back(record.samples[s].reason == "facing_away");
         data.positives += record.samples[s].label == 1;
       }
       data.samples += static_cast<long>(record.samples.size());

@@ -114,6 +114,8 @@ void CheckScenes(const AffordanceModel<float>& model, const std::vector<TrainSce
     if (!AllFinite(s.clouds.obstacle)) fail("non-finite value in the obstacle cloud");
     if (s.robots.size() != s.labels.size())
       fail(std::to_string(s.robots.size()) + " robot inputs but " + std::to_string(s.labels.size()) + " labels");
+    if (!s.extra.empty() && s.extra.size() != s.labels.size())
+      fail(std::to_string(s.extra.size()) + " extra flags but " + std::to_string(s.labels.size()) + " labels");
     for (size_t i = 0; i < s.robots.size(); ++i) {
       const RobotInput<float>& r = s.robots[i];
       const std::string which = "sample " + std::to_string(i) + ": ";
@@ -202,11 +204,18 @@ nlohmann::json TrainSummary::ToJson() const {
                          {"val_loss", OptJson(e.val_loss)},
                          {"val_accuracy", OptJson(e.val_accuracy)},
                          {"val_auc", OptJson(e.val_auc)},
+                         {"val_scene_auc", OptJson(e.val_scene_auc)},
+                         {"val_ranked_scenes", e.val_ranked_scenes},
+                         {"val_top1", OptJson(e.val_top1)},
+                         {"val_top1_chance", OptJson(e.val_top1_chance)},
                          {"seconds", e.seconds}});
   const EpochStats* b = best();
   return {{"best_epoch", best_epoch},
           {"val_accuracy", b ? OptJson(b->val_accuracy) : nlohmann::json(nullptr)},
           {"val_auc", b ? OptJson(b->val_auc) : nlohmann::json(nullptr)},
+          {"val_scene_auc", b ? OptJson(b->val_scene_auc) : nlohmann::json(nullptr)},
+          {"val_top1", b ? OptJson(b->val_top1) : nlohmann::json(nullptr)},
+          {"val_top1_chance", b ? OptJson(b->val_top1_chance) : nlohmann::json(nullptr)},
           {"val_loss", b ? OptJson(b->val_loss) : nlohmann::json(nullptr)},
           {"train_loss", b ? nlohmann::json(b->train_loss) : nlohmann::json(nullptr)},
           {"majority_accuracy", majority_accuracy},
@@ -242,6 +251,13 @@ TrainSummary TrainSummary::FromJson(const nlohmann::json& j) {
       st.val_loss = opt(e, "val_loss");
       st.val_accuracy = opt(e, "val_accuracy");
       st.val_auc = opt(e, "val_auc");
+      // Within-scene metrics: absent in summaries written before they existed.
+      if (e.contains("val_scene_auc")) {
+        st.val_scene_auc = opt(e, "val_scene_auc");
+        st.val_ranked_scenes = at(e, "val_ranked_scenes").get<int>();
+        st.val_top1 = opt(e, "val_top1");
+        st.val_top1_chance = opt(e, "val_top1_chance");
+      }
       st.seconds = at(e, "seconds").get<double>();
       s.epochs.push_back(st);
     }
@@ -268,8 +284,10 @@ std::string TrainSummary::BriefReport() const {
   std::ostringstream s;
   const EpochStats* b = best();
   s << "best epoch " << best_epoch << " of " << epochs.size();
-  if (b) s << ": val accuracy " << OptFixed(b->val_accuracy, 3) << ", AUC " << OptFixed(b->val_auc, 3) << ", val loss "
-           << OptFixed(b->val_loss, 4);
+  if (b) s << ": val accuracy " << OptFixed(b->val_accuracy, 3) << ", AUC " << OptFixed(b->val_auc, 3)
+           << ", within-scene AUC " << OptFixed(b->val_scene_auc, 3) << " (" << b->val_ranked_scenes
+           << " scenes), top-1 " << OptFixed(b->val_top1, 3) << " vs chance " << OptFixed(b->val_top1_chance, 3)
+           << ", val loss " << OptFixed(b->val_loss, 4);
   s << "; majority " << Fixed(majority_accuracy, 3) << "; " << train_scenes << " + " << val_scenes << " scenes, "
     << train_samples << " + " << val_samples << " samples; " << Fixed(train_seconds, 1) << " s (best after "
     << Fixed(time_to_best, 1) << " s)";
@@ -316,6 +334,47 @@ double MeanBce(const std::vector<float>& logits, const std::vector<float>& label
   double sum = 0.0;
   for (size_t i = 0; i < logits.size(); ++i) sum += Bce(logits[i], labels[i], pos_weight);
   return sum / static_cast<double>(logits.size());
+}
+
+void SceneRankingMetrics(const std::vector<TrainScene>& scenes, const std::vector<int>& which,
+                         const std::vector<std::vector<float>>& logits, EpochStats& stats) {
+  if (logits.size() != which.size())
+    throw std::runtime_error("SceneRankingMetrics: " + std::to_string(logits.size()) + " logit lists for " +
+                             std::to_string(which.size()) + " scenes");
+  double auc_sum = 0.0, top1_sum = 0.0, chance_sum = 0.0;
+  int auc_scenes = 0, top1_scenes = 0;
+  std::vector<float> z, y;
+  for (size_t k = 0; k < which.size(); ++k) {
+    const TrainScene& s = scenes[static_cast<size_t>(which[k])];
+    if (logits[k].size() != s.labels.size())
+      throw std::runtime_error("SceneRankingMetrics: " + s.name + ": " + std::to_string(logits[k].size()) +
+                               " logits but " + std::to_string(s.labels.size()) + " labels");
+    z.clear();
+    y.clear();
+    for (size_t i = 0; i < s.labels.size(); ++i) {
+      if (!s.extra.empty() && s.extra[i]) continue;
+      z.push_back(logits[k][i]);
+      y.push_back(s.labels[i]);
+    }
+    if (z.empty()) continue;
+    size_t best = 0;
+    double positives = 0.0;
+    for (size_t i = 0; i < z.size(); ++i) {
+      if (z[i] > z[best]) best = i;
+      positives += y[i];
+    }
+    top1_sum += y[best];
+    chance_sum += positives / static_cast<double>(z.size());
+    ++top1_scenes;
+    if (const std::optional<double> auc = RocAuc(z, y)) {
+      auc_sum += *auc;
+      ++auc_scenes;
+    }
+  }
+  stats.val_ranked_scenes = auc_scenes;
+  stats.val_scene_auc = auc_scenes > 0 ? std::optional<double>(auc_sum / auc_scenes) : std::nullopt;
+  stats.val_top1 = top1_scenes > 0 ? std::optional<double>(top1_sum / top1_scenes) : std::nullopt;
+  stats.val_top1_chance = top1_scenes > 0 ? std::optional<double>(chance_sum / top1_scenes) : std::nullopt;
 }
 
 // ---- split and batches ------------------------------------------------------------------------------
@@ -568,6 +627,7 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
       for (size_t i = 0; i < logits.size(); ++i) correct += (logits[i] >= 0.0f) == (val_labels[i] == 1.0f);
       stats.val_accuracy = static_cast<double>(correct) / static_cast<double>(logits.size());
       stats.val_auc = RocAuc(logits, val_labels);
+      SceneRankingMetrics(scenes, val, per_scene, stats);
     }
     stats.seconds = SecondsSince(t_epoch);
     summary.epochs.push_back(stats);
@@ -594,9 +654,11 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     }
     save_state(epoch, better);
     if (options.progress) {
-      std::fprintf(stderr, "epoch %d/%d: loss %.4f, val loss %s, acc %s, AUC %s, %.1f s%s\n", epoch, options.epochs,
-                   stats.train_loss, OptFixed(stats.val_loss, 4).c_str(), OptFixed(stats.val_accuracy, 3).c_str(),
-                   OptFixed(stats.val_auc, 3).c_str(), stats.seconds, better ? " (best)" : "");
+      std::fprintf(stderr, "epoch %d/%d: loss %.4f, val loss %s, acc %s, AUC %s, scene AUC %s, top-1 %s/%s, %.1f s%s\n",
+                   epoch, options.epochs, stats.train_loss, OptFixed(stats.val_loss, 4).c_str(),
+                   OptFixed(stats.val_accuracy, 3).c_str(), OptFixed(stats.val_auc, 3).c_str(),
+                   OptFixed(stats.val_scene_auc, 3).c_str(), OptFixed(stats.val_top1, 2).c_str(),
+                   OptFixed(stats.val_top1_chance, 2).c_str(), stats.seconds, better ? " (best)" : "");
       std::fflush(stderr);
     }
   }

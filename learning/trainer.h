@@ -37,6 +37,10 @@ struct TrainScene {
   SceneClouds<float> clouds;               // target (N_t >= 1, 3), obstacle (N_o, 3), robot base frame
   std::vector<RobotInput<float>> robots;   // (S)
   std::vector<float> labels;               // (S), 0 or 1
+  // (S) or empty (= all false): true for a sample not drawn from the viewing sampler (the dataset's extra
+  // facing-away negatives). Such samples train as any other; the within-scene ranking metrics leave them out,
+  // since at deployment the candidates all come from the viewing sampler.
+  std::vector<bool> extra;
 };
 
 struct TrainOptions {
@@ -71,6 +75,12 @@ struct EpochStats {
   std::optional<double> val_loss;      // mean weighted BCE over the validation samples, after the epoch
   std::optional<double> val_accuracy;  // at p = 0.5 (logit >= 0 predicts success)
   std::optional<double> val_auc;       // exact ROC AUC, ties count 1/2
+  // Within-scene ranking over the validation scenes' viewing samples (TrainScene::extra left out): what
+  // choosing a start by the model can gain over a random start in the same scene.
+  std::optional<double> val_scene_auc;  // mean per-scene ROC AUC over the scenes with both labels
+  int val_ranked_scenes = 0;            // how many scenes that mean is over
+  std::optional<double> val_top1;       // fraction of scenes whose best-scored sample succeeded
+  std::optional<double> val_top1_chance;  // the same scenes' mean success fraction (a random pick)
   double seconds = 0.0;                // this epoch (training + validation)
 };
 
@@ -95,6 +105,12 @@ struct TrainSummary {
 // ranks (Mann-Whitney U), O(n log n). nullopt when there is no positive or no negative. Throws on a size
 // mismatch, a label outside {0, 1} or a NaN score.
 std::optional<double> RocAuc(const std::vector<float>& scores, const std::vector<float>& labels);
+
+// The within-scene ranking metrics of EpochStats (val_scene_auc, val_ranked_scenes, val_top1,
+// val_top1_chance) from per-scene logits (logits[k] for scenes[which[k]]); a top-1 tie goes to the first
+// sample. Throws on a size mismatch.
+void SceneRankingMetrics(const std::vector<TrainScene>& scenes, const std::vector<int>& which,
+                         const std::vector<std::vector<float>>& logits, EpochStats& stats);
 
 // Mean of BCEWithLogits(z, y, w) = -(w y log sigmoid(z) + (1 - y) log(1 - sigmoid(z))), computed stably.
 double MeanBce(const std::vector<float>& logits, const std::vector<float>& labels, double pos_weight);

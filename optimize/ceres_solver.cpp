@@ -120,9 +120,11 @@ StartResult CeresStartSolver::Solve(const StartProblem& problem, const Eigen::Ve
   problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem ceres_problem(problem_options);
   ceres_problem.AddResidualBlock(&cost, nullptr, q.data());
+  Eigen::VectorXd lower, upper;  // (nq)
+  problem.StartBounds(q, &lower, &upper);
   for (int i = 0; i < problem.nq(); ++i) {
-    ceres_problem.SetParameterLowerBound(q.data(), i, problem.lower()[i]);
-    ceres_problem.SetParameterUpperBound(q.data(), i, problem.upper()[i]);
+    ceres_problem.SetParameterLowerBound(q.data(), i, lower[i]);
+    ceres_problem.SetParameterUpperBound(q.data(), i, upper[i]);
   }
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_QR;

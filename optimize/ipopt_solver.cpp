@@ -58,7 +58,9 @@ class StartTnlp final : public Ipopt::TNLP {
   StartTnlp(const StartProblem& problem, StartProblemData* data, const Eigen::VectorXd& q0, Clock::time_point deadline,
             const IpoptStartOptions& options)
       : problem_(problem), data_(data), q0_(q0), x_(q0), best_x_(q0), deadline_(deadline), options_(options),
-        best_feasible_x_(q0) {}
+        best_feasible_x_(q0) {
+    problem_.StartBounds(q0_, &lower_, &upper_);
+  }
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& index_style) override {
     n = problem_.nq();
@@ -70,7 +72,7 @@ class StartTnlp final : public Ipopt::TNLP {
   }
 
   bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
-    for (Index i = 0; i < n; ++i) x_l[i] = problem_.lower()[i], x_u[i] = problem_.upper()[i];
+    for (Index i = 0; i < n; ++i) x_l[i] = lower_[i], x_u[i] = upper_[i];
     for (Index i = 0; i < m; ++i) g_l[i] = 0.0, g_u[i] = kIpoptInfinity;
     return true;
   }
@@ -222,6 +224,7 @@ class StartTnlp final : public Ipopt::TNLP {
   const StartProblem& problem_;
   StartProblemData* data_;
   Eigen::VectorXd q0_, x_, best_x_;
+  Eigen::VectorXd lower_, upper_;  // (nq) the run's variable bounds (StartProblem::StartBounds)
   Clock::time_point deadline_;
   const IpoptStartOptions& options_;
   // Stall stop: the best feasible iterate (nq) and its score; the score and iteration of the last gain of

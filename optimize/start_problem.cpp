@@ -56,6 +56,7 @@ bool StartProblemOptions::IsValid(std::string* why) const {
     return fail("camera distance range must be 0 <= min_distance <= max_distance");
   if (!(max_axis_angle_deg >= 0 && max_axis_angle_deg < 90)) return fail("max_axis_angle_deg must be in [0, 90)");
   if (!(feasibility_tolerance > 0 && Finite(feasibility_tolerance))) return fail("feasibility_tolerance must be > 0");
+  if (!(start_radius >= 0 && Finite(start_radius))) return fail("start_radius must be finite and >= 0");
   return true;
 }
 
@@ -251,6 +252,16 @@ double StartProblem::MaxViolation(const Eigen::VectorXd& q, const StartProblemDa
 }
 
 Eigen::VectorXd StartProblem::Clamp(const Eigen::VectorXd& q) const { return q.cwiseMax(lower_).cwiseMin(upper_); }
+
+void StartProblem::StartBounds(const Eigen::VectorXd& q_start, Eigen::VectorXd* lower, Eigen::VectorXd* upper) const {
+  *lower = lower_;
+  *upper = upper_;
+  const double r = options_.start_radius;
+  if (r <= 0) return;
+  const Eigen::VectorXd q = Clamp(q_start);
+  *lower = lower->cwiseMax((q.array() - r).matrix());
+  *upper = upper->cwiseMin((q.array() + r).matrix());
+}
 
 void StartProblem::CheckStart(const Eigen::VectorXd& q, const std::string& what) const {
   if (q.size() != nq())

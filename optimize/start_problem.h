@@ -63,6 +63,10 @@ struct StartProblemOptions {
   double max_axis_angle_deg = ViewingOptions().max_axis_angle_deg;  // deg, optical axis vs centroid direction
   // A result is feasible when every c_i >= -feasibility_tolerance and q is within the margin-shrunk bounds.
   double feasibility_tolerance = 1e-4;  // m (rad for the camera angle)
+  // Trust region: > 0 keeps every joint within start_radius (rad, m for prismatic) of the run's start, as
+  // extra variable bounds (StartBounds); 0: none. The model was trained on the viewing sampler's
+  // configurations only, and far from them its gradient leads where it was never taught (docs/optimize.md).
+  double start_radius = 0.0;
 
   static StartProblemOptions WithViewing(const ViewingOptions& viewing);
   bool IsValid(std::string* why) const;
@@ -126,6 +130,9 @@ class StartProblem {
   double MaxViolation(const Eigen::VectorXd& q, const StartProblemData& data, int* worst = nullptr) const;
   // q clamped into [lower(), upper()].
   Eigen::VectorXd Clamp(const Eigen::VectorXd& q) const;
+  // The variable bounds of a run from q_start (clamped first): [lower(), upper()] intersected with
+  // Clamp(q_start) +- options().start_radius when that is > 0. Always contains Clamp(q_start).
+  void StartBounds(const Eigen::VectorXd& q_start, Eigen::VectorXd* lower, Eigen::VectorXd* upper) const;
   // Throws InputError("start configuration: expected 7 joint values, got 6" / "... value 2 is nan").
   void CheckStart(const Eigen::VectorXd& q, const std::string& what = "start configuration") const;
 

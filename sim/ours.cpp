@@ -76,6 +76,8 @@ bool OursOptions::IsValid(std::string* why) const {
     return false;
   };
   if (starts < 1 || starts > 1000) return fail("starts must be in 1..1000, got " + std::to_string(starts));
+  if (!(start_radius >= 0 && std::isfinite(start_radius)))
+    return fail("start_radius must be finite and >= 0, got " + std::to_string(start_radius));
   if (candidates < starts || candidates > 10000)
     return fail("candidates must be in starts.." + std::to_string(10000) + ", got " + std::to_string(candidates));
   StartOptimizerOptions o = optimizer;
@@ -147,9 +149,18 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
     d.start_logit = d.start_logits.front();
   };
 
+  if (!options.optimize) {  // ranking only: the best-scoring drawn start
+    d.optimized = false;
+    choice.ok = true;
+    choice.q = starts.front();
+    d.start_logit = d.start_logits.front();
+    return d;
+  }
+
   // 3. Maximise the logit from each start (the objective throws InputError for a model of another robot).
-  const StartProblem problem(in.model, objective, in.observation.cuboids, Centroid(target_W),
-                             StartProblemOptions::WithViewing(in.options.viewing));
+  StartProblemOptions po = StartProblemOptions::WithViewing(in.options.viewing);
+  po.start_radius = options.start_radius;
+  const StartProblem problem(in.model, objective, in.observation.cuboids, Centroid(target_W), po);
   StartOptimizerOptions so = options.optimizer;
   so.max_starts = options.starts;
   StartOptimizer optimizer(problem, so);
@@ -233,12 +244,14 @@ std::string OursDetail::ToJson(StartSolverType solver) const {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   int iterations_total = 0;
   for (const StartResult& r : summary.runs) iterations_total += r.iterations;
-  std::string s = "{\"solver\":" + JsonString(wts::ToString(solver));
-  s += ",\"status\":" + JsonString(summary.runs.empty() && starts_drawn == 0 ? "no_start" : wts::ToString(summary.status));
+  std::string s = "{\"solver\":" + JsonString(optimized ? wts::ToString(solver) : "none");
+  s += ",\"status\":" + JsonString(starts_drawn == 0 ? "no_start" : !optimized ? "not_optimized"
+                                                                                 : wts::ToString(summary.status));
   s += ",\"reason\":" + JsonString(choice.ok ? summary.reason : choice.reason);
   s += ",\"starts\":" + std::to_string(starts_drawn) + ",\"feasible_runs\":" + std::to_string(summary.feasible_runs);
   s += ",\"chosen_run\":" + std::to_string(chosen_run);
-  s += ",\"logit\":" + JsonNumber(run ? run->score : nan) + ",\"start_logit\":" + JsonNumber(start_logit);
+  s += ",\"logit\":" + JsonNumber(run ? run->score : !optimized ? start_logit : nan) +
+       ",\"start_logit\":" + JsonNumber(start_logit);
   s += ",\"max_violation\":" + JsonNumber(run ? run->max_violation : nan);
   s += ",\"worst_constraint\":" + JsonString(run ? run->worst_constraint : "");
   s += ",\"iterations\":" + std::to_string(run ? run->iterations : 0);

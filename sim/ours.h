@@ -38,6 +38,10 @@ struct OursOptions {
   int candidates = 16;              // ... the best-scoring of this many drawn (= starts: the paper's, no ranking)
   bool fallback_to_start = true;    // no optimised start usable: take the best-scoring drawn start itself
                                     // (free in the perceived world and viewing the target by construction)
+  double start_radius = 0.2;        // rad, > 0: each joint stays within this of its start (StartProblemOptions;
+                                    // 0: none, the paper's; docs/results.md "Ours vs Naive" for why 0.2)
+  bool optimize = true;             // false: the best-scoring drawn start itself, no optimisation (the
+                                    // ranking-only ablation; `wts eval --solver none`)
   bool IsValid(std::string* why) const;
 };
 
@@ -49,6 +53,7 @@ struct OursDetail {
   int starts_drawn = 0;             // of them optimised from: the best-scoring (<= options.starts)
   std::vector<Eigen::VectorXd> starts;  // those starts, in run order (summary.runs[i] began at starts[i])
   std::vector<double> start_logits;     // their logits
+  bool optimized = true;            // false: options.optimize was off (ranking only; solver "none" in JSON)
   bool fallback = false;            // the choice is starts[0] itself (no optimised start was usable) ...
   std::string fallback_reason;      // ... because of this ("optimizer:infeasible", ...)
   StartOptimizerSummary summary;    // per-start runs, status, reason

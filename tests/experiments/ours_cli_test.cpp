@@ -71,6 +71,7 @@ TEST_F(OursCli, EvalWritesOneLinePerEpisodeAndTheSummary) {
   EXPECT_EQ(s["episodes"], 2);
   EXPECT_EQ(s["solver"], "ipopt");
   EXPECT_EQ(s["starts"], 3);
+  EXPECT_EQ(s["start_radius"], 0.2);
   int failed = 0;
   for (const auto& [reason, n] : s["failures"].items()) failed += n.get<int>();
   EXPECT_EQ(failed + s["successes"].get<int>(), 2);
@@ -86,6 +87,7 @@ TEST_F(OursCli, BadInputIsOneLineExitTwo) {
   ExpectOneLineError(base + " --model " + model + " --solver snopt", "snopt");
   ExpectOneLineError(base + " --model " + model + " --starts 0", "--starts 0");
   ExpectOneLineError(base + " --model " + model + " --max-time 0", "--max-time");
+  ExpectOneLineError(base + " --model " + model + " --start-radius -0.1", "--start-radius");
   ExpectOneLineError("eval --method naive --skill grasp --env 2 --episodes 1 --model " + model + " --out " + out,
                      "--model");
   EXPECT_FALSE(fs::exists(out + ".partial"));

@@ -65,6 +65,32 @@ TEST(RocAuc, UndefinedAndBadInput) {
   EXPECT_THROW(RocAuc({NAN, 0.2f}, {0, 1}), std::runtime_error);
 }
 
+// Hand-computed: scene 0 ranks its one positive first; scene 1 ranks its two positives below its negative, and
+// its extra (facing-away) negative, scored lowest, is left out; scene 2 has no positive (top-1 and chance only).
+TEST(SceneRankingMetrics, HandComputedValuesLeaveExtraSamplesOut) {
+  std::vector<TrainScene> scenes(4);
+  scenes[0].labels = {1, 0, 0};
+  scenes[1].labels = {1, 0, 1, 0};
+  scenes[1].extra = {false, false, false, true};
+  scenes[2].labels = {0, 0};
+  scenes[3].labels = {1};  // not in `which`
+  const std::vector<int> which = {0, 1, 2};
+  const std::vector<std::vector<float>> logits = {{3, 1, 2}, {0, 5, 1, -9}, {1, 2}};
+  EpochStats st;
+  SceneRankingMetrics(scenes, which, logits, st);
+  EXPECT_EQ(st.val_ranked_scenes, 2);
+  ASSERT_TRUE(st.val_scene_auc && st.val_top1 && st.val_top1_chance);
+  EXPECT_NEAR(*st.val_scene_auc, 0.5, 1e-12);  // (1 + 0) / 2
+  EXPECT_NEAR(*st.val_top1, 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(*st.val_top1_chance, (1.0 / 3.0 + 2.0 / 3.0 + 0.0) / 3.0, 1e-12);
+  // Counted, the extra negative would lift scene 1's AUC to 2/4.
+  scenes[1].extra.clear();
+  EpochStats with_extra;
+  SceneRankingMetrics(scenes, which, logits, with_extra);
+  EXPECT_NEAR(*with_extra.val_scene_auc, (1.0 + 0.5) / 2.0, 1e-12);
+  EXPECT_THROW(SceneRankingMetrics(scenes, {0, 1}, logits, st), std::runtime_error);  // 3 logit lists, 2 scenes
+}
+
 TEST(MeanBce, WeightedAndStable) {
   const double ln2 = std::log(2.0);
   EXPECT_NEAR(MeanBce({0.0f}, {1}, 2.5), 2.5 * ln2, 1e-12);  // -w log sigmoid(0)

@@ -1,6 +1,7 @@
 // Both solvers (Ipopt TNLP and Ceres penalty) on toy problems with known answers: the unconstrained optimum,
 // an active joint bound, an active clearance constraint, the camera constraints, infeasible problems, NaN.
 // Plus ceres::GradientChecker on the Ceres cost function (and the checker failing on a wrong Jacobian).
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -89,6 +90,35 @@ TEST_P(Solvers, StopAtAnActiveJointBound) {
     if (i != 1) {
       EXPECT_NEAR(r.q[i], q_star[i], 1e-3) << "joint " << i;
     }
+}
+
+// The trust region (StartProblemOptions::start_radius): a joint whose optimum is within the radius of the start
+// reaches it; one whose optimum is farther stops on the radius. Separable objective: the answer is the clamp.
+TEST_P(Solvers, StayWithinTheStartRadius) {
+  const Eigen::VectorXd q0 = Inside(model, 0.5);
+  Eigen::VectorXd q_star = q0;
+  const double offsets[] = {0.05, -0.15, 0.13, -0.02, 0.12, 0.0, -0.04};  // 3 beyond the radius, by 2-5 cm
+  for (int i = 0; i < model.nq(); ++i) q_star[i] += offsets[i];
+  const QuadraticObjective objective(q_star);
+  StartProblemOptions options = NoCamera();
+  options.start_radius = 0.1;
+  const StartProblem problem(model, objective, {}, kTarget, options);
+  Eigen::VectorXd lower, upper;
+  problem.StartBounds(q0, &lower, &upper);
+  EXPECT_LT((lower - (q0.array() - 0.1).matrix()).norm(), 1e-12);  // q0 is far from the joint limits
+  EXPECT_LT((upper - (q0.array() + 0.1).matrix()).norm(), 1e-12);
+  StartProblemData data(problem);
+  const StartResult r = solver->Solve(problem, q0, &data);
+  EXPECT_EQ(r.status, StartStatus::Converged) << r.BriefReport();
+  EXPECT_TRUE(r.feasible);
+  for (int i = 0; i < model.nq(); ++i) {
+    EXPECT_NEAR(r.q[i], std::clamp(q_star[i], q0[i] - 0.1, q0[i] + 0.1), 1e-3) << "joint " << i << ": " << r.BriefReport();
+    EXPECT_LE(std::abs(r.q[i] - q0[i]), 0.1 + 1e-6) << "joint " << i;
+  }
+  // Without a radius the same solver reaches q_star: the radius, not the solver, stopped it.
+  const StartProblem free_problem(model, objective, {}, kTarget, NoCamera());
+  StartProblemData free_data(free_problem);
+  EXPECT_LT((solver->Solve(free_problem, q0, &free_data).q - q_star).norm(), 1e-3);
 }
 
 TEST_P(Solvers, KeepTheClearanceMarginWhenPulledIntoABox) {

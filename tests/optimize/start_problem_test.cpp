@@ -236,6 +236,11 @@ TEST(StartProblem, BadInputIsAClearError) {
   options = {};
   options.joint_margin = 10.0;
   expect_message(options, {}, kTarget, "narrower than twice joint_margin");
+  options = {};
+  options.start_radius = -0.1;
+  expect_message(options, {}, kTarget, "start_radius");
+  options.start_radius = std::nan("");
+  expect_message(options, {}, kTarget, "start_radius");
   expect_message({}, {}, Vec3(0, std::nan(""), 0), "target centroid");
   expect_message({}, {Box(Vec3(0, 0, 0), Vec3(-1, 1, 1))}, kTarget, "cuboid 0");
 

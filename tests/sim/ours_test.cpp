@@ -203,6 +203,45 @@ TEST_F(OursTest, StartsAreTheBestScoringCandidatesAndTheBestIsTheFallback) {
   EXPECT_THROW(SelectOursDetailed(Input(11), *model_, bad), InputError);
 }
 
+// The trust region: each joint of the chosen optimum is within start_radius of the start it was optimised from.
+TEST_F(OursTest, TheOptimumStaysWithinTheStartRadius) {
+  ASSERT_TRUE(init_->ok) << init_->reason;
+  for (const double radius : {0.05, 0.2}) {
+    OursOptions o = Options(StartSolverType::Ipopt);
+    o.start_radius = radius;
+    const OursDetail d = SelectOursDetailed(Input(11), *model_, o);
+    ASSERT_TRUE(d.choice.ok) << d.choice.reason;
+    ASSERT_GE(d.chosen_run, 0) << "fell back: " << d.fallback_reason;
+    const Eigen::VectorXd step = d.choice.q - d.starts[static_cast<size_t>(d.chosen_run)];
+    EXPECT_LE(step.cwiseAbs().maxCoeff(), radius + 1e-6) << "radius " << radius;
+  }
+  OursOptions bad = Options(StartSolverType::Ipopt);
+  bad.start_radius = -1;
+  EXPECT_THROW(SelectOursDetailed(Input(11), *model_, bad), InputError);
+}
+
+// Ranking only (wts eval --solver none): the best-scoring drawn start itself, no solver run.
+TEST_F(OursTest, RankingOnlyTakesTheBestDrawnStart) {
+  ASSERT_TRUE(init_->ok) << init_->reason;
+  OursOptions o = Options(StartSolverType::Ipopt);
+  o.optimize = false;
+  const OursDetail d = SelectOursDetailed(Input(11), *model_, o);
+  ASSERT_TRUE(d.choice.ok) << d.choice.reason;
+  ASSERT_FALSE(d.starts.empty());
+  EXPECT_EQ(d.choice.q, d.starts.front());
+  EXPECT_TRUE(d.summary.runs.empty());
+  EXPECT_FALSE(d.fallback);
+  EXPECT_EQ(d.start_logit, d.start_logits.front());
+  // The same draws as with optimisation: the best of them is the first start there too.
+  const OursDetail optimized = SelectOursDetailed(Input(11), *model_, Options(StartSolverType::Ipopt));
+  ASSERT_FALSE(optimized.starts.empty());
+  EXPECT_EQ(optimized.starts.front(), d.choice.q);
+  const nlohmann::json j = nlohmann::json::parse(d.ToJson(StartSolverType::Ipopt));
+  EXPECT_EQ(j["solver"], "none");
+  EXPECT_EQ(j["status"], "not_optimized");
+  EXPECT_EQ(j["logit"].get<double>(), d.start_logit);
+}
+
 TEST_F(OursTest, MisuseIsAnInputError) {
   EXPECT_THROW(SelectOurs(nullptr, OursOptions{}), InputError);
   OursOptions none;
