@@ -11,6 +11,7 @@
 #include "sim/dataset.h"
 #include "sim/episode.h"
 #include "sim/execution.h"
+#include "sim/ours.h"
 
 namespace wts::cli {
 
@@ -59,13 +60,7 @@ std::unique_ptr<learning::AffordanceModel<float>> LoadMethodModel(const std::str
 }
 
 learning::MatrixX3<float> WorldToBase(const std::vector<Eigen::Vector3f>& p_W) {
-  const Isometry3 X_BW = RobotBasePose().inverse();
-  const Eigen::Matrix3d R_BW = X_BW.linear();
-  const Eigen::Vector3d p_BW = X_BW.translation();
-  learning::MatrixX3<float> p_B(static_cast<Eigen::Index>(p_W.size()), 3);  // (N, 3)
-  for (size_t i = 0; i < p_W.size(); ++i)
-    p_B.row(static_cast<Eigen::Index>(i)) = (R_BW * p_W[i].cast<double>() + p_BW).cast<float>().transpose();
-  return p_B;
+  return ToBaseFrame(p_W, RobotBasePose());
 }
 
 template <typename T>

@@ -63,6 +63,8 @@ std::unique_ptr<Skill> MakeSkill(const RobotModel& model, const EpisodeOptions& 
   return MakeScriptedPlaceSkill(s);
 }
 
+}  // namespace
+
 std::vector<Eigen::Vector3f> PointsOf(const SegmentedCloud& cloud, std::initializer_list<Role> roles) {
   std::vector<Eigen::Vector3f> out;
   for (size_t i = 0; i < cloud.Size(); ++i)
@@ -75,8 +77,6 @@ Vec3 Centroid(const std::vector<Eigen::Vector3f>& points) {
   for (const auto& p : points) c += p.cast<double>();
   return points.empty() ? c : Vec3(c / static_cast<double>(points.size()));
 }
-
-}  // namespace
 
 uint64_t TrainSceneSeed(uint64_t seed, int env, Task task, int scene_index) {
   return StreamKey({seed, kPurposeTrainScene, static_cast<uint64_t>(env), static_cast<uint64_t>(task),

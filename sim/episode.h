@@ -13,6 +13,7 @@
 // count or the split of the work.
 #include <cstdint>
 #include <functional>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,11 @@ struct InitialObservation {
 };
 InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world, const EpisodeOptions& options,
                                 bool build_occupancy, uint64_t key);
+
+// The points of `cloud` whose label is one of `roles`, in cloud order.
+std::vector<Eigen::Vector3f> PointsOf(const SegmentedCloud& cloud, std::initializer_list<Role> roles);
+// The mean of `points` (3); the zero vector for none.
+Vec3 Centroid(const std::vector<Eigen::Vector3f>& points);
 
 // ---- methods ---------------------------------------------------------------------------------------------
 struct MethodInput {

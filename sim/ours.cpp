@@ -24,36 +24,6 @@ namespace {
 
 constexpr uint64_t kPurposeOursStarts = 0x0525u;  // sub-stream of MethodInput::key for the starts
 
-// p_B = X_WB^-1 p_W for the points of `roles` in `cloud`; (N, 3). As experiments/learning_data.cpp
-// WorldToBase (the training data's conversion), with X_WB the robot's own base pose (RobotBasePose() in
-// every episode).
-learning::MatrixX3<float> BaseFramePoints(const SegmentedCloud& cloud, std::initializer_list<Role> roles,
-                                          const Isometry3& X_WB) {
-  const Isometry3 X_BW = X_WB.inverse();
-  const Eigen::Matrix3d R_BW = X_BW.linear();
-  const Eigen::Vector3d p_BW = X_BW.translation();
-  Eigen::Index n = 0;
-  for (size_t i = 0; i < cloud.Size(); ++i)
-    for (Role r : roles) n += cloud.labels[i] == r ? 1 : 0;
-  learning::MatrixX3<float> p_B(n, 3);  // (N, 3)
-  Eigen::Index row = 0;
-  for (size_t i = 0; i < cloud.Size(); ++i) {
-    bool take = false;
-    for (Role r : roles) take = take || cloud.labels[i] == r;
-    if (!take) continue;
-    const Eigen::Vector3f& p = cloud.points[i];
-    if (!p.allFinite()) throw InputError("ours: observation point " + std::to_string(i) + " is not finite");
-    p_B.row(row++) = (R_BW * p.cast<double>() + p_BW).cast<float>().transpose();
-  }
-  return p_B;
-}
-
-Vec3 Centroid(const std::vector<Eigen::Vector3f>& points) {  // (3) mean of (N, 3), N >= 1
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3f& p : points) sum += p.cast<double>();
-  return sum / static_cast<double>(points.size());
-}
-
 // Ipopt's linear solver (MUMPS, sequential build) keeps Fortran module state: one Ipopt solve at a time in
 // this process. Each solve depends only on its inputs, so results stay independent of the thread count.
 std::mutex& IpoptMutex() {
@@ -62,6 +32,18 @@ std::mutex& IpoptMutex() {
 }
 
 }  // namespace
+
+learning::MatrixX3<float> ToBaseFrame(const std::vector<Eigen::Vector3f>& p_W, const Isometry3& X_WB) {
+  const Isometry3 X_BW = X_WB.inverse();
+  const Eigen::Matrix3d R_BW = X_BW.linear();
+  const Eigen::Vector3d p_BW = X_BW.translation();
+  learning::MatrixX3<float> p_B(static_cast<Eigen::Index>(p_W.size()), 3);  // (N, 3)
+  for (size_t i = 0; i < p_W.size(); ++i) {
+    if (!p_W[i].allFinite()) throw InputError("point " + std::to_string(i) + " of the cloud is not finite");
+    p_B.row(static_cast<Eigen::Index>(i)) = (R_BW * p_W[i].cast<double>() + p_BW).cast<float>().transpose();
+  }
+  return p_B;
+}
 
 StartOptimizerOptions OursOptimizerDefaults() {
   StartOptimizerOptions o;
@@ -105,8 +87,8 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
   SegmentedCloud stored;
   VoxelDownsample(in.observation.cloud, CollectOptions{}.dataset_voxel, &stored);
   learning::SceneClouds<float> clouds;
-  clouds.target = BaseFramePoints(stored, {Role::Target}, in.model.X_WB);                     // (N_t, 3)
-  clouds.obstacle = BaseFramePoints(stored, {Role::Obstacle, Role::Structure}, in.model.X_WB);  // (N_o, 3)
+  clouds.target = ToBaseFrame(PointsOf(stored, {Role::Target}), in.model.X_WB);                     // (N_t, 3)
+  clouds.obstacle = ToBaseFrame(PointsOf(stored, {Role::Obstacle, Role::Structure}), in.model.X_WB);  // (N_o, 3)
   if (clouds.target.rows() == 0) {
     choice.reason = "target_not_visible";
     return d;

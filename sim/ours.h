@@ -27,6 +27,11 @@
 
 namespace wts {
 
+// p_B = X_WB^-1 p_W as (N, 3) floats: the clouds as the affordance model sees them (in the robot base frame,
+// learning/model.h); the training data's conversion too (experiments/learning_data.h WorldToBase). Throws
+// InputError naming a non-finite point.
+learning::MatrixX3<float> ToBaseFrame(const std::vector<Eigen::Vector3f>& p_W, const Isometry3& X_WB);
+
 // The optimiser's defaults for the learned logit: StartOptimizerOptions' defaults plus Ipopt's stall stop
 // (5 feasible iterations gaining < 1e-3 logit end a start; see optimize/ipopt_solver.h, docs/optimize.md).
 StartOptimizerOptions OursOptimizerDefaults();
