@@ -1,6 +1,6 @@
 // wts train --data A.h5[,B.h5...] --model graph|graph-eef|pointnet-joint|pointnet-cartesian --out M.wtsm
 //           [--preset small|paper --config models/configs/x.yaml --skill grasp|place --epochs E --batch B
-//            --seed S --threads T --lr LR --val-fraction F --pos-weight W --resume]
+//            --seed S --threads T --lr LR --clip-grad-norm C --weight-decay D --val-fraction F --pos-weight W --resume]
 // Trains the affordance model on rollout datasets (learning/trainer.h): a validation split by scene, Adam,
 // the best epoch by validation AUC (then loss) written to --out as a checkpoint whose header records the
 // architecture, the preset, the training options, the datasets' fingerprints and the summary.
@@ -43,6 +43,8 @@ struct TrainArgs {
   double lr = 1e-4;
   double val_fraction = 0.2;
   double pos_weight = 0.0;
+  double clip_grad_norm = 0.0;  // 0 = off
+  double weight_decay = 0.0;
   std::string out;
   bool resume = false;
 };
@@ -88,6 +90,10 @@ void RunTrain(const TrainArgs& a) {
   if (!(a.lr > 0.0 && a.lr < 1.0)) throw InputError("--lr " + std::to_string(a.lr) + ": expected (0, 1)");
   if (!(a.val_fraction >= 0.0 && a.val_fraction < 1.0))
     throw InputError("--val-fraction " + std::to_string(a.val_fraction) + ": expected [0, 1)");
+  if (!(a.clip_grad_norm >= 0.0 && std::isfinite(a.clip_grad_norm)))
+    throw InputError("--clip-grad-norm " + std::to_string(a.clip_grad_norm) + ": expected >= 0 (0 = off)");
+  if (!(a.weight_decay >= 0.0 && a.weight_decay < 1.0))
+    throw InputError("--weight-decay " + std::to_string(a.weight_decay) + ": expected [0, 1)");
   if (!(a.pos_weight >= 0.0 && std::isfinite(a.pos_weight)))
     throw InputError("--pos-weight " + std::to_string(a.pos_weight) + ": expected >= 0 (0 = negatives / positives)");
   if (a.out.empty()) throw InputError("--out: expected a file name");
@@ -118,6 +124,8 @@ void RunTrain(const TrainArgs& a) {
   options.validation_fraction = a.val_fraction;
   options.pos_weight = a.pos_weight;
   options.adam.lr = a.lr;
+  options.adam.clip_grad_norm = a.clip_grad_norm;
+  options.adam.weight_decay = a.weight_decay;
   options.threads = ResolveThreads(a.threads);
   options.progress = true;
   options.checkpoint = a.out;
@@ -186,6 +194,9 @@ Runner AddTrainCommand(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "initialisation, split and shuffles")->capture_default_str();
   cmd->add_option("--threads", a->threads, "scenes of a batch in parallel (0 = every core)")->capture_default_str();
   cmd->add_option("--lr", a->lr, "Adam learning rate (paper: 1e-4, constant)")->capture_default_str();
+  cmd->add_option("--clip-grad-norm", a->clip_grad_norm, "Adam: clip each batch's gradient to this L2 norm (0 = off)")
+      ->capture_default_str();
+  cmd->add_option("--weight-decay", a->weight_decay, "Adam: decoupled (AdamW) weight decay (0 = off)")->capture_default_str();
   cmd->add_option("--val-fraction", a->val_fraction, "validation scenes (split by scene)")->capture_default_str();
   cmd->add_option("--pos-weight", a->pos_weight, "BCE weight of positives (0 = negatives / positives of the training split)")
       ->capture_default_str();

@@ -117,7 +117,8 @@ TEST_F(TrainCli, TrainsRecordsEverythingAndDoesNotDependOnThreads) {
   EXPECT_NE(a.err.find("epoch 2/2: loss"), std::string::npos) << a.err;
 
   const json s = LastLine(b);
-  for (const char* key : {"best_epoch", "val_accuracy", "val_auc", "majority_accuracy", "train_seconds", "time_to_best",
+  for (const char* key : {"best_epoch", "val_accuracy", "val_auc", "val_scene_auc", "val_top1", "val_top1_chance",
+                          "majority_accuracy", "train_seconds", "time_to_best",
                           "samples", "scenes", "train_scenes", "val_scenes", "pos_weight", "parameters"})
     EXPECT_TRUE(s.contains(key)) << key << " in " << s.dump();
   const wts::DatasetReader reader(data_);
@@ -246,6 +247,8 @@ TEST_F(TrainCli, BadTrainInputIsOneLineExitTwo) {
   ExpectOneLineError("train --data " + data + " --model graph --epochs 0 --out " + out, "--epochs 0");
   ExpectOneLineError("train --data " + data + " --model graph --batch 0" + tail, "--batch 0");
   ExpectOneLineError("train --data " + data + " --model graph --threads -1" + tail, "--threads -1");
+  ExpectOneLineError("train --data " + data + " --model graph --clip-grad-norm -1" + tail, "--clip-grad-norm");
+  ExpectOneLineError("train --data " + data + " --model graph --weight-decay 2" + tail, "--weight-decay");
   ExpectOneLineError("train --data " + (dir_ / "missing.h5").string() + " --model graph" + tail, "missing.h5");
   ExpectOneLineError("train --data " + data + " --skill place --model graph" + tail, "a grasp dataset, expected place");
 
