@@ -7,8 +7,8 @@
 #   trust0.2    the same with the trust region |q - q_start| <= 0.2 rad per joint
 #   trust0.05   ... 0.05 rad
 #   rank        the best-scoring of the 16 drawn starts itself, no optimisation (--solver none)
-# and write OUT/table.md (success %, mean +- std over the seeds, one row per variant and Naive from
-# DATA_DIR's *_naive.summary.json when present) and OUT/table.csv.
+# and write OUT/table.md (success %, mean +- std over the seeds, one row per variant, plus Naive and the
+# default Ours from DATA_DIR's *_naive / *_ours.summary.json when present) and OUT/table.csv.
 #   experiments/scripts/selection_ablation.sh [EPISODES=50] [DATA_DIR=out/ours_vs_naive] [OUT=out/selection_ablation]
 #     environment: SKILLS="grasp place" ENVS="1 2 3 4 5 6" SEEDS="1 2 3" VARIANTS="paper unbounded trust0.2
 #                  trust0.05 rank" WTS=build/default/experiments/wts THREADS=0
@@ -61,7 +61,7 @@ done
 import csv, json, pathlib, statistics, sys
 out, data = pathlib.Path(sys.argv[1]), pathlib.Path(sys.argv[2])
 skills, envs, seeds, variants = (a.split() for a in sys.argv[3:7])
-rows = [("naive", data, "naive")] + [(v, out, v) for v in variants]
+rows = [("naive", data, "naive"), ("ours (default: trust0.2)", data, "ours")] + [(v, out, v) for v in variants]
 rates, episodes = {}, {}
 for label, folder, suffix in rows:
     for skill in skills:
