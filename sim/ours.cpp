@@ -58,8 +58,10 @@ bool OursOptions::IsValid(std::string* why) const {
     return false;
   };
   if (starts < 1 || starts > 1000) return fail("starts must be in 1..1000, got " + std::to_string(starts));
-  if (!(start_radius >= 0 && std::isfinite(start_radius)))
-    return fail("start_radius must be finite and >= 0, got " + std::to_string(start_radius));
+  StartProblemOptions problem;  // start_radius is the problem's option: its rule
+  problem.start_radius = start_radius;
+  std::string problem_why;
+  if (!problem.IsValid(&problem_why)) return fail(problem_why + ", got " + std::to_string(start_radius));
   if (candidates < starts || candidates > 10000)
     return fail("candidates must be in starts.." + std::to_string(10000) + ", got " + std::to_string(candidates));
   StartOptimizerOptions o = optimizer;
@@ -118,7 +120,12 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
   }
   const std::vector<Eigen::VectorXd>& starts = d.starts;
   d.starts_drawn = static_cast<int>(starts.size());
-  // The best drawn start itself, when no optimised one is usable.
+  // The best drawn start itself: without optimisation, or when no optimised start is usable.
+  auto take_best_drawn = [&] {
+    choice.ok = true;
+    choice.q = starts.front();
+    d.start_logit = d.start_logits.front();
+  };
   auto fall_back = [&](const std::string& reason) {
     if (!options.fallback_to_start) {
       choice.reason = reason;
@@ -126,16 +133,12 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
     }
     d.fallback = true;
     d.fallback_reason = reason;
-    choice.ok = true;
-    choice.q = starts.front();
-    d.start_logit = d.start_logits.front();
+    take_best_drawn();
   };
 
-  if (!options.optimize) {  // ranking only: the best-scoring drawn start
+  if (!options.optimize) {  // ranking only
     d.optimized = false;
-    choice.ok = true;
-    choice.q = starts.front();
-    d.start_logit = d.start_logits.front();
+    take_best_drawn();
     return d;
   }
 

@@ -97,7 +97,7 @@ TEST_P(Solvers, StopAtAnActiveJointBound) {
 TEST_P(Solvers, StayWithinTheStartRadius) {
   const Eigen::VectorXd q0 = Inside(model, 0.5);
   Eigen::VectorXd q_star = q0;
-  const double offsets[] = {0.05, -0.15, 0.13, -0.02, 0.12, 0.0, -0.04};  // 3 beyond the radius, by 2-5 cm
+  const double offsets[] = {0.05, -0.15, 0.13, -0.02, 0.12, 0.0, -0.04};  // 3 beyond the radius, by 0.02-0.05 rad
   for (int i = 0; i < model.nq(); ++i) q_star[i] += offsets[i];
   const QuadraticObjective objective(q_star);
   StartProblemOptions options = NoCamera();
