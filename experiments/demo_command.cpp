@@ -129,9 +129,11 @@ void RunDemo(const DemoArgs& a) {
   options.validate_scenes = !a.no_validate;
   std::string why;
   if (!options.IsValid(&why)) throw InputError("episode options: " + why);
-  const RobotModel robot = LoadRobot(a.robot);
   const std::string model_path = ResolveModel(a);
-  const std::unique_ptr<learning::AffordanceModel<float>> model = LoadMethodModel(model_path, a.skill, robot);
+  ModelFile model_file = LoadModelFile(model_path);
+  const RobotModel robot = LoadRobot(a.robot, KeypointSetOptions(model_file.Keypoints(), "--model " + model_path + ": keypoints"));
+  const std::unique_ptr<learning::AffordanceModel<float>> model =
+      LoadMethodModel(model_path, std::move(model_file), a.skill, robot);
 
   const fs::path dir(a.out);
   std::error_code ec;

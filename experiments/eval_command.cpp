@@ -84,9 +84,10 @@ const std::vector<std::string>& MethodNames() {
 
 // The affordance checkpoint of --method ours, checked against the run: its skill and robot (header "extra",
 // written by `wts train`) and its dof / key point count against the robot's.
-std::shared_ptr<const learning::AffordanceModel<float>> LoadOursModel(const EvalArgs& a, const RobotModel& robot) {
+// The robot is built with the checkpoint's key points (its header's "keypoints").
+ModelFile LoadOursModelFile(const EvalArgs& a) {
   if (a.model.empty()) throw InputError("--model: --method ours needs an affordance checkpoint (from wts train; --method naive needs none)");
-  return LoadMethodModel(a.model, a.skill, robot);
+  return LoadModelFile(a.model);
 }
 
 OursOptions OursOptionsOf(const EvalArgs& a) {
@@ -271,9 +272,15 @@ void RunEval(const EvalArgs& a) {
   const int threads = ResolveThreads(a.threads);
   const fs::path out(a.out);
   if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
-  const RobotModel model = LoadRobot(a.robot);  // shared read-only by the workers
-  StartSelector select = SelectNaive;
-  if (a.method == "ours") select = SelectOurs(LoadOursModel(a, model), OursOptionsOf(a));
+  ModelFile ours_file;
+  if (a.method == "ours") ours_file = LoadOursModelFile(a);
+  const std::string keypoints = a.method == "ours" ? ours_file.Keypoints() : std::string(kDefaultKeypoints);
+  const RobotModel model = LoadRobot(a.robot, KeypointSetOptions(keypoints, "--model " + a.model + ": keypoints"));
+  StartSelector select = SelectNaive;  // the robot above is shared read-only by the workers
+  if (a.method == "ours") {
+    const OursOptions ours = OursOptionsOf(a);
+    select = SelectOurs(LoadMethodModel(a.model, std::move(ours_file), a.skill, model), ours);
+  }
 
   const fs::path partial = out.string() + ".partial";
   const Json settings_object = Settings(a, shard, model);

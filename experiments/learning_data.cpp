@@ -15,15 +15,32 @@
 
 namespace wts::cli {
 
-RobotModel LearningRobot(const std::string& name) {
-  RobotModel model = RobotModel::Shipped(name);  // InputError for an unknown name
-  model.X_WB = Isometry3::Identity();           // FK in the base frame B
+const std::vector<std::string>& KeypointSetNames() {
+  static const std::vector<std::string> names{"links", "links+gripper"};
+  return names;
+}
+
+RobotOptions KeypointSetOptions(const std::string& set, const std::string& what) {
+  if (set != "links" && set != "links+gripper") throw InputError(what + " " + set + ": expected links or links+gripper");
+  RobotOptions options;
+  options.gripper_keypoints = set == "links+gripper";
+  return options;
+}
+
+RobotModel LearningRobot(const std::string& name, const std::string& keypoints) {
+  RobotModel model = RobotModel::Shipped(name, KeypointSetOptions(keypoints));  // InputError for an unknown name
+  model.X_WB = Isometry3::Identity();  // FK in the base frame B
   return model;
 }
 
 std::string ModelFile::Field(const char* key) const {
   return extra.is_object() && extra.contains(key) && extra[key].is_string() ? extra[key].get<std::string>()
                                                                             : std::string();
+}
+
+std::string ModelFile::Keypoints() const {
+  const std::string k = Field("keypoints");
+  return k.empty() ? std::string(kDefaultKeypoints) : k;
 }
 
 ModelFile LoadModelFile(const std::string& path) {
@@ -47,9 +64,8 @@ void CheckModelFitsRobot(const std::string& path, const learning::AffordanceMode
                      std::to_string(robot.nq()) + " and " + std::to_string(robot.keypoints().size()));
 }
 
-std::unique_ptr<learning::AffordanceModel<float>> LoadMethodModel(const std::string& path, const std::string& skill,
-                                                                 const RobotModel& robot) {
-  ModelFile file = LoadModelFile(path);
+std::unique_ptr<learning::AffordanceModel<float>> LoadMethodModel(const std::string& path, ModelFile file,
+                                                                 const std::string& skill, const RobotModel& robot) {
   const std::string trained_skill = file.Field("skill"), robot_name = file.Field("robot");
   if (!trained_skill.empty() && trained_skill != skill)
     throw InputError("--model " + path + ": trained for skill " + trained_skill + ", this run's --skill is " + skill);
@@ -102,6 +118,7 @@ nlohmann::json LearningData::ToJson() const {
           {"robot", robot},
           {"nq", nq},
           {"num_keypoints", num_keypoints},
+          {"keypoints", keypoints},
           {"datasets", datasets},
           {"scenes", scenes.size()},
           {"samples", samples},
@@ -110,10 +127,13 @@ nlohmann::json LearningData::ToJson() const {
           {"skipped_samples", skipped_samples}};
 }
 
-LearningData LoadLearningData(const std::vector<std::string>& files, const std::string& skill) {
+LearningData LoadLearningData(const std::vector<std::string>& files, const std::string& skill,
+                              const std::string& keypoints) {
   if (files.empty()) throw InputError("--data: expected at least one dataset file");
+  KeypointSetOptions(keypoints);  // InputError naming --keypoints
   LearningData data;
   data.skill = skill;
+  data.keypoints = keypoints;
   RobotModel model_B;
   std::unique_ptr<RobotData> robot_data;
   for (const std::string& file : files) {
@@ -125,7 +145,7 @@ LearningData LoadLearningData(const std::vector<std::string>& files, const std::
                        (skill.empty() ? " (skills mixed across --data files)" : " (--skill)"));
     if (data.robot.empty()) {
       data.robot = h.robot;
-      model_B = LearningRobot(h.robot);
+      model_B = LearningRobot(h.robot, keypoints);
       robot_data = std::make_unique<RobotData>(model_B);
       data.nq = model_B.nq();
       data.num_keypoints = static_cast<int>(model_B.keypoints().size());

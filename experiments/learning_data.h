@@ -32,25 +32,35 @@
 
 namespace wts::cli {
 
-// RobotModel::Shipped(name) with X_WB = identity: FK results are in the base frame B. Throws InputError for
-// an unknown name.
-RobotModel LearningRobot(const std::string& name);
+// The robot key point sets a model can be trained with (`wts train --keypoints`, recorded in the checkpoint
+// header's extra "keypoints"): "links", the links' centres of mass (the paper's 8), and "links+gripper", those
+// and the three of RobotOptions::gripper_keypoints (tool point, open fingertips; docs/network.md).
+inline constexpr const char* kDefaultKeypoints = "links";
+const std::vector<std::string>& KeypointSetNames();
+// The robot options that give `set`'s key points. InputError "<what> <set>: expected links or links+gripper".
+RobotOptions KeypointSetOptions(const std::string& set, const std::string& what = "--keypoints");
+
+// RobotModel::Shipped(name) with the key points of `keypoints` and X_WB = identity: FK results are in the base
+// frame B. Throws InputError for an unknown name or set.
+RobotModel LearningRobot(const std::string& name, const std::string& keypoints = kDefaultKeypoints);
 
 // A checkpoint named by --model: the model and its header's "extra" (what `wts train` recorded).
 struct ModelFile {
   std::unique_ptr<learning::AffordanceModel<float>> model;
   nlohmann::json extra = nlohmann::json::object();
   std::string Field(const char* key) const;  // a string field of extra, "" when absent
+  std::string Keypoints() const;             // extra "keypoints"; kDefaultKeypoints when absent (older models)
 };
 // InputError "--model PATH: no such file" or "--model: <why>" for a file that is not a checkpoint.
 ModelFile LoadModelFile(const std::string& path);
 // InputError naming the file unless the model reads robot's joints and key points.
 void CheckModelFitsRobot(const std::string& path, const learning::AffordanceModel<float>& model,
                          const RobotModel& robot);
-// The checkpoint a method runs with (eval --method ours, demo): LoadModelFile, then its header's skill and
-// robot (when recorded) must be `skill` and robot.name(), and CheckModelFitsRobot. InputError otherwise.
-std::unique_ptr<learning::AffordanceModel<float>> LoadMethodModel(const std::string& path, const std::string& skill,
-                                                                 const RobotModel& robot);
+// The checkpoint a method runs with (eval --method ours, demo), loaded by LoadModelFile: its header's skill
+// and robot (when recorded) must be `skill` and robot.name(), and CheckModelFitsRobot (build the robot with
+// KeypointSetOptions(file.Keypoints())). InputError otherwise.
+std::unique_ptr<learning::AffordanceModel<float>> LoadMethodModel(const std::string& path, ModelFile file,
+                                                                 const std::string& skill, const RobotModel& robot);
 
 // p_B = X_WB^-1 p_W for X_WB = RobotBasePose(); (N, 3).
 learning::MatrixX3<float> WorldToBase(const std::vector<Eigen::Vector3f>& p_W);
@@ -67,6 +77,7 @@ struct LearningData {
   std::string skill, robot;
   int nq = 0;
   int num_keypoints = 0;
+  std::string keypoints = kDefaultKeypoints;  // the key point set
   std::vector<std::string> files;
   std::vector<uint64_t> fingerprints;   // DatasetFingerprint of each file
   std::vector<learning::TrainScene> scenes;
@@ -78,7 +89,9 @@ struct LearningData {
 
 // Reads every scene of every file (in order: file, then scene index). `skill` must match every file's
 // header skill ("" = take the first file's, the others must agree).
-LearningData LoadLearningData(const std::vector<std::string>& files, const std::string& skill);
+// `keypoints`: the key point set (KeypointSetNames) the robot inputs are computed with.
+LearningData LoadLearningData(const std::vector<std::string>& files, const std::string& skill,
+                              const std::string& keypoints = kDefaultKeypoints);
 
 // The model's clouds for a scene observed exactly as at the start of an episode (sim/episode.h ObserveScene
 // with DefaultEpisodeOptions(env, task): head + wrist views, kinect noise, segmentation distortion), voxel

@@ -20,9 +20,10 @@ inline void AddRobotOptions(CLI::App* cmd, RobotArgs* a) {
   cmd->add_option("--robot", a->robot, "shipped robot when no --urdf: sawyer|panda")->capture_default_str();
 }
 
-// Throws InputError naming the file (malformed URDF) or the unknown shipped name.
-inline RobotModel LoadRobot(const RobotArgs& a) {
-  RobotModel model = a.urdf.empty() ? RobotModel::Shipped(a.robot) : RobotModel::FromUrdfFile(a.urdf);
+// Throws InputError naming the file (malformed URDF) or the unknown shipped name. `options` as for
+// RobotModel::Shipped / FromUrdfFile (e.g. a model's key points: learning_data.h KeypointSetOptions).
+inline RobotModel LoadRobot(const RobotArgs& a, const RobotOptions& options = {}) {
+  RobotModel model = a.urdf.empty() ? RobotModel::Shipped(a.robot, options) : RobotModel::FromUrdfFile(a.urdf, options);
   model.X_WB = RobotBasePose();
   return model;
 }

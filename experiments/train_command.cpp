@@ -1,6 +1,7 @@
 // wts train --data A.h5[,B.h5...] --model graph|graph-eef|pointnet-joint|pointnet-cartesian --out M.wtsm
 //           [--preset small|paper --config models/configs/x.yaml --skill grasp|place --epochs E --batch B
-//            --seed S --threads T --lr LR --clip-grad-norm C --weight-decay D --val-fraction F --pos-weight W --resume]
+//            --seed S --threads T --lr LR --clip-grad-norm C --weight-decay D --val-fraction F --pos-weight W
+//            --keypoints links|links+gripper --pos-scale U --resume]
 // Trains the affordance model on rollout datasets (learning/trainer.h): a validation split by scene, Adam,
 // the best epoch by validation AUC (then loss) written to --out as a checkpoint whose header records the
 // architecture, the preset, the training options, the datasets' fingerprints and the summary.
@@ -36,6 +37,8 @@ struct TrainArgs {
   std::string model;
   std::string preset;  // empty = the config file's (default small)
   std::string config;
+  std::string keypoints = kDefaultKeypoints;
+  double pos_scale = 0.0;  // 0 = the config's (default 1: metres)
   int epochs = 10;
   int batch = 64;
   uint64_t seed = 0;
@@ -68,10 +71,11 @@ learning::ModelConfig MakeConfig(const TrainArgs& a, const LearningData& data) {
   }
   config.architecture = a.model;
   if (!a.preset.empty()) config.preset = a.preset;
+  if (a.pos_scale > 0) config.overrides["pos_scale"] = a.pos_scale;
   config.dof = data.nq;
   config.num_keypoints = data.num_keypoints;
   config.robot_nodes.clear();
-  if (a.model == "graph-eef") config.robot_nodes = GripperKeypointIndices(LearningRobot(data.robot));
+  if (a.model == "graph-eef") config.robot_nodes = GripperKeypointIndices(LearningRobot(data.robot, data.keypoints));
   return config;
 }
 
@@ -96,6 +100,9 @@ void RunTrain(const TrainArgs& a) {
     throw InputError("--weight-decay " + std::to_string(a.weight_decay) + ": expected [0, 1)");
   if (!(a.pos_weight >= 0.0 && std::isfinite(a.pos_weight)))
     throw InputError("--pos-weight " + std::to_string(a.pos_weight) + ": expected >= 0 (0 = negatives / positives)");
+  KeypointSetOptions(a.keypoints);  // InputError naming --keypoints
+  if (!(a.pos_scale >= 0 && a.pos_scale <= 1e4))
+    throw InputError("--pos-scale " + std::to_string(a.pos_scale) + ": expected units per metre in (0, 1e4] (0 = the config's)");
   if (a.out.empty()) throw InputError("--out: expected a file name");
   const fs::path out(a.out);
   const std::string state = a.out + ".state";
@@ -105,7 +112,7 @@ void RunTrain(const TrainArgs& a) {
   const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
   if (!fs::is_directory(parent)) throw InputError("--out " + a.out + ": no folder " + parent.string());
 
-  const LearningData data = LoadLearningData(a.data, a.skill);
+  const LearningData data = LoadLearningData(a.data, a.skill, a.keypoints);
   if (data.skipped_scenes > 0)
     std::fprintf(stderr, "wts train: skipped %d scenes without target points (%ld samples)\n", data.skipped_scenes,
                  data.skipped_samples);
@@ -132,6 +139,7 @@ void RunTrain(const TrainArgs& a) {
   if (a.resume) options.state = state;
   options.checkpoint_extra = {{"robot", data.robot},
                               {"skill", data.skill},
+                              {"keypoints", data.keypoints},
                               {"preset", config.preset},
                               {"model_config", config.ToJson()},
                               {"data", data.ToJson()}};
@@ -153,6 +161,7 @@ void RunTrain(const TrainArgs& a) {
          {"model", config.architecture},
          {"preset", config.preset},
          {"skill", data.skill},
+         {"keypoints", data.keypoints},
          {"parameters", model->parameters().size()},
          {"best_epoch", summary.best_epoch},
          {"epochs", a.epochs},
@@ -189,6 +198,13 @@ Runner AddTrainCommand(CLI::App& app) {
   cmd->add_option("--preset", a->preset, "small | paper (default: the --config file's, else small)");
   cmd->add_option("--config", a->config, "model settings file (YAML, models/configs/*.yaml)");
   cmd->add_option("--skill", a->skill, "grasp | place: the datasets' skill (default: theirs, which must agree)");
+  cmd->add_option("--keypoints", a->keypoints,
+                  "robot key points: links (the links' centres of mass, the paper's) | links+gripper (and the tool "
+                  "point and open fingertips)")
+      ->capture_default_str();
+  cmd->add_option("--pos-scale", a->pos_scale,
+                  "network length unit, per metre (1 = metres, 10 = decimetres; 0 = the --config's, default 1)")
+      ->capture_default_str();
   cmd->add_option("--epochs", a->epochs, "training epochs")->capture_default_str();
   cmd->add_option("--batch", a->batch, "samples per batch (whole scenes grouped)")->capture_default_str();
   cmd->add_option("--seed", a->seed, "initialisation, split and shuffles")->capture_default_str();

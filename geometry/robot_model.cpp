@@ -387,6 +387,18 @@ RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string&
     m.finger_opening_ = m.max_opening_;
   }
 
+  // Gripper-pose key points (RobotOptions::gripper_keypoints), all on the tool frame's link.
+  if (options.gripper_keypoints) {
+    const Isometry3 X_TW = data.X_WL[m.tool_].inverse();
+    m.keypoints_.push_back(KeyPoint{m.links_[m.tool_].name, m.tool_, Vec3::Zero()});
+    for (size_t f = 0; f < m.finger_links_.size(); ++f) {
+      const int link = m.finger_links_[f];
+      const Vec3 tip_W = data.X_WL[m.tool_].translation() +
+                         0.5 * m.max_opening_ * (data.X_WL[link].linear() * m.finger_outward_L_[f]);
+      m.keypoints_.push_back(KeyPoint{m.links_[link].name + "_tip", m.tool_, X_TW * tip_W});
+    }
+  }
+
   // Allowed self-collision pairs.
   std::vector<int> rigid_group(m.links_.size());
   for (size_t l = 0; l < m.links_.size(); ++l) {

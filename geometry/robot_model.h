@@ -56,6 +56,11 @@ struct RobotOptions {
   // panda_hand (Panda). Massless links (fingers, frames) and lighter gripper attachments (the camera housing)
   // are not key points by default.
   std::vector<std::string> keypoint_links;
+  // Also three key points that fix the gripper's pose, after the ones above: the tool frame's origin and, with
+  // two finger links, each open fingertip (the tool point moved half the maximal opening along the finger's
+  // outward direction), named "<tool frame>", "<finger link>_tip". The links' centres of mass leave the roll
+  // about the approach axis out and the axis itself nearly so (docs/network.md "Robot key points").
+  bool gripper_keypoints = false;
   std::string tool_frame = "tool_center_point";       // the grasp point between the fingertips
   std::string wrist_camera_frame = "wrist_camera_optical";
   std::string head_camera_frame = "head_camera_optical";
@@ -100,6 +105,7 @@ class RobotModel {
   int root_link() const { return root_; }
   int tool_link() const { return tool_; }
   const std::vector<int>& gripper_links() const { return gripper_links_; }  // see RobotOptions::gripper_links
+  const std::vector<int>& finger_links() const { return finger_links_; }    // RobotOptions::finger_links
   int wrist_camera_link() const { return wrist_camera_; }
   int head_camera_link() const { return head_camera_; }
 

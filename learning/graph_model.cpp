@@ -110,7 +110,7 @@ void GraphModel<T>::RobotPositions(const RobotInput<T>& robot, MatrixN3<T>& pos)
   if (!robot.keypoints.allFinite()) throw std::runtime_error("robot input: non-finite key point");
   pos.resize(static_cast<Eigen::Index>(robot_nodes_.size()), 3);
   for (std::size_t i = 0; i < robot_nodes_.size(); ++i) {
-    pos.row(static_cast<Eigen::Index>(i)) = robot.keypoints.row(robot_nodes_[i]);
+    pos.row(static_cast<Eigen::Index>(i)) = robot.keypoints.row(robot_nodes_[i]) * static_cast<T>(this->sizes_.pos_scale);
   }
 }
 
@@ -274,7 +274,8 @@ T GraphModel<T>::Score(const SceneEncoding<T>& encoding, const RobotInput<T>& ro
     grad->dlogit_dq.setZero(this->config_.dof);
     grad->dlogit_dkeypoints.setZero(this->config_.num_keypoints, 3);
     for (std::size_t i = 0; i < robot_nodes_.size(); ++i) {
-      grad->dlogit_dkeypoints.row(robot_nodes_[i]) += w.dpos_robot.row(static_cast<Eigen::Index>(i));
+      grad->dlogit_dkeypoints.row(robot_nodes_[i]) +=
+          w.dpos_robot.row(static_cast<Eigen::Index>(i)) * static_cast<T>(this->sizes_.pos_scale);
     }
   }
   return logit;

@@ -9,7 +9,8 @@ namespace wts::learning {
 
 nlohmann::json NetworkSizes::ToJson() const {
   return {{"ratio1", ratio1}, {"max1", max1}, {"r1", r1}, {"K1", K1}, {"ratio2", ratio2}, {"max2", max2},
-          {"r2", r2},         {"K2", K2},     {"a", a},   {"b", b},   {"C", C},           {"G", G}};
+          {"r2", r2},         {"K2", K2},     {"a", a},   {"b", b},   {"C", C},           {"G", G},
+          {"pos_scale", pos_scale}};
 }
 
 namespace {
@@ -58,9 +59,10 @@ NetworkSizes ResolveSizes(const ModelConfig& c) {
     else if (k == "b") ReadOverride(v, k, &s.b);
     else if (k == "C") ReadOverride(v, k, &s.C);
     else if (k == "G") ReadOverride(v, k, &s.G);
+    else if (k == "pos_scale") ReadOverride(v, k, &s.pos_scale);
     else {
       throw std::runtime_error("model config: unknown override \"" + k +
-                               "\" (expected ratio1 max1 r1 K1 ratio2 max2 r2 K2 a b C G)");
+                               "\" (expected ratio1 max1 r1 K1 ratio2 max2 r2 K2 a b C G pos_scale)");
     }
   }
   auto positive_ratio = [](double r, const char* n) {
@@ -69,6 +71,8 @@ NetworkSizes ResolveSizes(const ModelConfig& c) {
   positive_ratio(s.ratio1, "ratio1");
   positive_ratio(s.ratio2, "ratio2");
   if (!(s.r1 > 0) || !(s.r2 > 0)) throw std::runtime_error("model config: radii r1 and r2 must be > 0");
+  if (!(s.pos_scale > 0 && s.pos_scale <= 1e4))
+    throw std::runtime_error("model config: pos_scale must be in (0, 1e4] (units per metre)");
   for (auto [v, n] : {std::pair{s.max1, "max1"}, {s.K1, "K1"}, {s.max2, "max2"}, {s.K2, "K2"}, {s.a, "a"},
                       {s.b, "b"}, {s.C, "C"}, {s.G, "G"}}) {
     if (v < 1) throw std::runtime_error(std::string("model config: ") + n + " must be >= 1, got " + std::to_string(v));
@@ -118,8 +122,8 @@ CloudEncoderParams RegisterCloudEncoder(ParameterStore<T>& store, const NetworkS
   const char* names[kNumClouds] = {"sa_target", "sa_obstacle"};
   for (int c = 0; c < kNumClouds; ++c) {
     const std::string n = names[c];
-    p.sa1[c] = RegisterSetAbstraction(store, n + ".1", 0, {s.a, s.a, s.b}, s.r1, s.K1);
-    p.sa2[c] = RegisterSetAbstraction(store, n + ".2", s.b, {s.b, s.b, s.C}, s.r2, s.K2);
+    p.sa1[c] = RegisterSetAbstraction(store, n + ".1", 0, {s.a, s.a, s.b}, s.r1 * s.pos_scale, s.K1);
+    p.sa2[c] = RegisterSetAbstraction(store, n + ".2", s.b, {s.b, s.b, s.C}, s.r2 * s.pos_scale, s.K2);
   }
   return p;
 }
@@ -170,6 +174,12 @@ void CloudEncoderForward(const T* P, const CloudEncoderParams& p, const NetworkS
                          std::array<MatrixN3<T>, kNumClouds>& pos, std::array<MatrixRM<T>, kNumClouds>& feat) {
   ValidateClouds(clouds);
   const MatrixX3<T>* cl[kNumClouds] = {&clouds.target, &clouds.obstacle};
+  if (s.pos_scale != 1.0) {
+    for (int k = 0; k < kNumClouds; ++k) {
+      c.scaled[k] = *cl[k] * static_cast<T>(s.pos_scale);
+      cl[k] = &c.scaled[k];
+    }
+  }
   for (int k = 0; k < kNumClouds; ++k) {
     const int n = static_cast<int>(cl[k]->rows());
     if (n == 0) {

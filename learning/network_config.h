@@ -21,6 +21,12 @@ struct NetworkSizes {
   int K2 = 16;
   int a = 32, b = 64, C = 128;  // SA MLP widths: MLP(3, a, a, b), MLP(3 + b, b, b, C)
   int G = 128;                  // graph width (GATs, pooling), pointnet head width
+  // Length unit of the network's inputs, in units per metre: clouds and key points are multiplied by it (and
+  // the radii r1, r2, which stay in metres, with them) before the first layer, and d logit / d K by it on the
+  // way out. 1 = metres (the presets'); 10 = decimetres, which keeps the set abstractions' local offsets
+  // (|p_j - c_i| < r1 = 4 cm) from being too small beside Adam's fixed-size bias steps (docs/network.md
+  // "Input unit").
+  double pos_scale = 1.0;
   nlohmann::json ToJson() const;
 };
 
@@ -44,6 +50,7 @@ CloudEncoderParams RegisterCloudEncoder(ParameterStore<T>& store, const NetworkS
 
 template <typename T>
 struct CloudEncoderCache {
+  std::array<MatrixX3<T>, kNumClouds> scaled;  // the clouds times pos_scale (when it is not 1)
   std::array<SetAbstractionCache<T>, kNumClouds> sa1, sa2;
   std::array<MatrixRM<T>, kNumClouds> d_sa1;  // (M1, b) backward scratch
 };
@@ -58,8 +65,8 @@ template <typename T>
 void ValidateTrainingBatch(std::size_t num_robots, std::span<const T> labels, T pos_weight, T loss_scale,
                            Eigen::Index grad_size, std::size_t num_parameters);
 
-// Runs SA1 + SA2 on each non-empty cloud: node positions pos[c] (M2, 3) and features feat[c] (M2, C)
-// (empty (0, 3) / (0, C) for an empty cloud).
+// Runs SA1 + SA2 on each non-empty cloud (times s.pos_scale): node positions pos[c] (M2, 3, in the network's
+// unit) and features feat[c] (M2, C) (empty (0, 3) / (0, C) for an empty cloud).
 template <typename T>
 void CloudEncoderForward(const T* params, const CloudEncoderParams& p, const NetworkSizes& s,
                          const SceneClouds<T>& clouds, CloudEncoderCache<T>& cache,

@@ -83,7 +83,8 @@ void PointNetModel<T>::RobotFeature(const RobotInput<T>& robot, MatrixRM<T>& inp
   }
   if (!robot.keypoints.allFinite()) throw std::runtime_error("robot input: non-finite key point");
   for (std::size_t i = 0; i < robot_nodes_.size(); ++i) {
-    input.block(row, off + 3 * static_cast<Eigen::Index>(i), 1, 3) = robot.keypoints.row(robot_nodes_[i]);
+    input.block(row, off + 3 * static_cast<Eigen::Index>(i), 1, 3) =
+        robot.keypoints.row(robot_nodes_[i]) * static_cast<T>(this->sizes_.pos_scale);
   }
 }
 
@@ -111,7 +112,8 @@ T PointNetModel<T>::Score(const SceneEncoding<T>& encoding, const RobotInput<T>&
       grad->dlogit_dq = w.dx.block(0, off, 1, robot_dim_).transpose();
     } else {
       for (std::size_t i = 0; i < robot_nodes_.size(); ++i) {
-        grad->dlogit_dkeypoints.row(robot_nodes_[i]) += w.dx.block(0, off + 3 * static_cast<Eigen::Index>(i), 1, 3);
+        grad->dlogit_dkeypoints.row(robot_nodes_[i]) +=
+            w.dx.block(0, off + 3 * static_cast<Eigen::Index>(i), 1, 3) * static_cast<T>(this->sizes_.pos_scale);
       }
     }
   }

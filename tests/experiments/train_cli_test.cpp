@@ -168,6 +168,35 @@ TEST_F(TrainCli, GraphEefUsesTheGripperKeyPoints) {
   EXPECT_EQ(model->config().robot_nodes, std::vector<int>{7}) << "the Sawyer's gripper_base key point only";
 }
 
+// --keypoints links+gripper: 11 key points (the 8 links' + tool point + fingertips), recorded in the header;
+// graph-eef then has 4 gripper nodes; score and eval --method ours build the robot with the model's set.
+TEST_F(TrainCli, GripperKeyPointsAreRecordedAndUsedByScoreAndEval) {
+  const fs::path out = dir_ / "kg.wtsm", eef = dir_ / "kg_eef.wtsm", scene = dir_ / "kg_scene";
+  const Output o = Wts(TrainArgs("graph", out, 2) + " --keypoints links+gripper");
+  ASSERT_EQ(o.code, 0) << o.err;
+  EXPECT_EQ(LastLine(o)["keypoints"], "links+gripper");
+  json header;
+  const auto model = wts::learning::LoadCheckpoint(out.string(), &header);
+  EXPECT_EQ(model->config().num_keypoints, 11);
+  EXPECT_EQ(header["extra"]["keypoints"], "links+gripper");
+  const Output e = Wts(TrainArgs("graph-eef", eef, 2) + " --keypoints links+gripper");
+  ASSERT_EQ(e.code, 0) << e.err;
+  EXPECT_EQ(wts::learning::LoadCheckpoint(eef.string())->config().robot_nodes, (std::vector<int>{7, 8, 9, 10}));
+
+  ASSERT_EQ(Wts("scene --env 2 --seed 5 --width 160 --height 120 --out " + scene.string()).code, 0);
+  const Output sc = Wts("score --model " + out.string() + " --scene " + scene.string() +
+                        " --q=0.1,-0.9,0.05,1.6,-0.1,0.85,3.3");
+  ASSERT_EQ(sc.code, 0) << sc.err;
+  EXPECT_EQ(LastLine(sc)["dlogit_dq"].size(), 7u);
+  const fs::path res = dir_ / "kg_eval.jsonl";
+  const Output ev = Wts("eval --method ours --model " + out.string() + " --skill grasp --env 1 --episodes 1 --seed 2 --out " +
+                        res.string());
+  ASSERT_EQ(ev.code, 0) << ev.err;
+  EXPECT_EQ(LastLine(ev)["episodes"], 1);
+
+  ExpectOneLineError(TrainArgs("graph", dir_ / "kg_bad.wtsm", 1) + " --keypoints wrist", "--keypoints wrist");
+}
+
 TEST_F(TrainCli, ScorePrintsLogitAndAGradientThatMatchesFiniteDifferences) {
   const fs::path model = dir_ / "score.wtsm", scene = dir_ / "scene";
   ASSERT_EQ(Wts(TrainArgs("graph", model, 2)).code, 0);

@@ -120,7 +120,10 @@ TEST(KinematicsTest, PointJacobianMatchesFiniteDifferences) {
 
 TEST(KinematicsTest, KeypointJacobiansMatchFiniteDifferences) {
   for (const char* name : kRobots) {
-    const RobotModel model = RobotModel::Shipped(name);
+   for (const bool gripper : {false, true}) {  // with the gripper-pose key points too (tool link, offset)
+    RobotOptions options;
+    options.gripper_keypoints = gripper;
+    const RobotModel model = RobotModel::Shipped(name, options);
     RobotData data(model);
     Rng rng({7, 2});
     const auto keypoints = [&](const Eigen::VectorXd& q) {
@@ -132,9 +135,10 @@ TEST(KinematicsTest, KeypointJacobiansMatchFiniteDifferences) {
       const Eigen::VectorXd q = RandomQ(model, rng);
       ForwardKinematics(model, &data, q);
       ComputeKeypointJacobians(model, &data);
-      ASSERT_EQ(data.keypoint_jacobians.rows(), 24);
-      EXPECT_LT(JacobianError(data.keypoint_jacobians, keypoints, q), 1e-6) << name;
+      ASSERT_EQ(data.keypoint_jacobians.rows(), gripper ? 33 : 24);
+      EXPECT_LT(JacobianError(data.keypoint_jacobians, keypoints, q), 1e-6) << name << " gripper " << gripper;
     }
+   }
   }
 }
 

@@ -138,6 +138,45 @@ TEST(RobotModelTest, ContinuousJointGetsTwoTurns) {
   EXPECT_DOUBLE_EQ(model.Home()[0], 0.0);
 }
 
+// The gripper-pose key points: appended after the 8 links' ones, the tool point and the two open fingertips,
+// which sit symmetrically about the tool point, max_opening apart, and follow the gripper's roll.
+TEST(RobotModelTest, GripperKeypointsFixTheGrippersPose) {
+  for (const char* name : {"sawyer", "panda"}) {
+    RobotOptions options;
+    options.gripper_keypoints = true;
+    const RobotModel plain = RobotModel::Shipped(name), model = RobotModel::Shipped(name, options);
+    ASSERT_EQ(model.keypoints().size(), plain.keypoints().size() + 3) << name;
+    for (size_t k = 0; k < plain.keypoints().size(); ++k) EXPECT_EQ(model.keypoints()[k].name, plain.keypoints()[k].name);
+    const std::vector<KeyPoint>& kp = model.keypoints();
+    const size_t t = plain.keypoints().size();
+    EXPECT_EQ(kp[t].name, "tool_center_point");
+    EXPECT_EQ(kp[t + 1].name, model.links()[model.finger_links()[0]].name + "_tip");
+    EXPECT_EQ(kp[t + 2].name, model.links()[model.finger_links()[1]].name + "_tip");
+    EXPECT_EQ(model.GripperKeypoints().size(), plain.GripperKeypoints().size() + 3) << name;
+    RobotData data(model);
+    Eigen::VectorXd q = model.Home();
+    for (const double roll : {0.0, 0.7}) {
+      q[model.nq() - 1] = model.Home()[model.nq() - 1] + roll;
+      ForwardKinematics(model, &data, q);
+      const Vec3 tool = data.X_WL[model.tool_link()].translation();
+      const Vec3 a = data.keypoints_W.col(static_cast<Eigen::Index>(t + 1)), b = data.keypoints_W.col(static_cast<Eigen::Index>(t + 2));
+      EXPECT_LT((Vec3(data.keypoints_W.col(static_cast<Eigen::Index>(t))) - tool).norm(), 1e-12) << name;
+      EXPECT_LT((0.5 * (a + b) - tool).norm(), 1e-9) << name;
+      EXPECT_NEAR((a - b).norm(), model.max_finger_opening(), 1e-9) << name;
+      // The fingertips lie across the approach axis (the tool frame's z).
+      EXPECT_NEAR((a - b).dot(data.X_WL[model.tool_link()].linear().col(2)), 0.0, 1e-9) << name;
+    }
+    // Turning the last joint turns the line between the fingertips.
+    q = model.Home();
+    ForwardKinematics(model, &data, q);
+    const Vec3 d0 = data.keypoints_W.col(static_cast<Eigen::Index>(t + 1)) - data.keypoints_W.col(static_cast<Eigen::Index>(t + 2));
+    q[model.nq() - 1] += 0.7;
+    ForwardKinematics(model, &data, q);
+    const Vec3 d1 = data.keypoints_W.col(static_cast<Eigen::Index>(t + 1)) - data.keypoints_W.col(static_cast<Eigen::Index>(t + 2));
+    EXPECT_NEAR(std::acos(std::clamp(d0.normalized().dot(d1.normalized()), -1.0, 1.0)), 0.7, 1e-6) << name;
+  }
+}
+
 TEST(RobotModelTest, UnknownFramesAndKeypointLinks) {
   RobotOptions options;
   options.tool_frame = "no_such_tool";

@@ -77,7 +77,10 @@ class EveryArchitecture : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EveryArchitecture, ScoreGradientMatchesFiniteDifferences) {
   const std::string arch = GetParam();
-  auto model = MakeModel<double>(Tiny(arch), 1);
+ for (const double pos_scale : {1.0, 10.0}) {  // metres, decimetres (NetworkSizes::pos_scale)
+  ModelConfig config = Tiny(arch);
+  config.overrides["pos_scale"] = pos_scale;
+  auto model = MakeModel<double>(config, 1);
   Randomise(*model, 2);
   auto ws = model->MakeWorkspace();
   for (int n_obstacle : {25, 0}) {
@@ -89,7 +92,8 @@ TEST_P(EveryArchitecture, ScoreGradientMatchesFiniteDifferences) {
     EXPECT_TRUE(std::isfinite(logit));
     EXPECT_EQ(model->Score(*enc, robot, nullptr, *ws), logit);
     auto f = [&] { return model->Score(*enc, robot, nullptr, *ws); };
-    const std::string tag = arch + " with " + std::to_string(n_obstacle) + " obstacle points";
+    const std::string tag = arch + " with " + std::to_string(n_obstacle) + " obstacle points, pos_scale " +
+                            std::to_string(pos_scale);
     Eigen::Map<VectorXd> k(robot.keypoints.data(), robot.keypoints.size());
     const VectorXd dk = Eigen::Map<const VectorXd>(grad.dlogit_dkeypoints.data(), grad.dlogit_dkeypoints.size());
     const GradientCheckResult rk = CheckGradient(f, k, dk, 1e-4);
@@ -110,6 +114,35 @@ TEST_P(EveryArchitecture, ScoreGradientMatchesFiniteDifferences) {
       EXPECT_GT(grad.dlogit_dkeypoints.row(3).norm(), 0.0);
     }
   }
+ }
+}
+
+// pos_scale s is a change of unit: the model with s on inputs x equals the model with 1 (same parameters) on
+// inputs s x with radii s r; its d logit / d K is s times the other's.
+TEST_P(EveryArchitecture, PosScaleIsAChangeOfUnit) {
+  const std::string arch = GetParam();
+  const double s = 10.0;
+  ModelConfig scaled = Tiny(arch), plain = Tiny(arch);
+  scaled.overrides["pos_scale"] = s;
+  plain.overrides["r1"] = s * TinyOverrides()["r1"].get<double>();
+  plain.overrides["r2"] = s * TinyOverrides()["r2"].get<double>();
+  auto ms = MakeModel<double>(scaled, 1), mp = MakeModel<double>(plain, 1);
+  Randomise(*ms, 2);
+  mp->parameters() = ms->parameters();
+  auto ws = ms->MakeWorkspace(), wp = mp->MakeWorkspace();
+  const SceneClouds<double> scene = Scene<double>(40, 25, 3);
+  SceneClouds<double> scene_s;
+  scene_s.target = scene.target * s;
+  scene_s.obstacle = scene.obstacle * s;
+  const RobotInput<double> robot = Robot<double>(4);
+  RobotInput<double> robot_s = robot;
+  robot_s.keypoints *= s;
+  RobotGradient<double> gs, gp;
+  const double ls = ms->Score(*ms->Encode(scene, *ws), robot, &gs, *ws);
+  const double lp = mp->Score(*mp->Encode(scene_s, *wp), robot_s, &gp, *wp);
+  EXPECT_NEAR(ls, lp, 1e-9 * std::max(1.0, std::abs(lp))) << arch;
+  EXPECT_LT((gs.dlogit_dkeypoints - s * gp.dlogit_dkeypoints).norm(), 1e-9 * std::max(1.0, gs.dlogit_dkeypoints.norm())) << arch;
+  EXPECT_LT((gs.dlogit_dq - gp.dlogit_dq).norm(), 1e-9 * std::max(1.0, gs.dlogit_dq.norm())) << arch;
 }
 
 TEST_P(EveryArchitecture, ForwardBackwardMatchesFiniteDifferencesAndScore) {
