@@ -38,7 +38,7 @@ struct TrainArgs {
   std::string preset;  // empty = the config file's (default small)
   std::string config;
   std::string keypoints = kDefaultKeypoints;
-  double pos_scale = 0.0;  // 0 = the config's (default 1: metres)
+  double pos_scale = 0.0;  // 0 = the --config's pos_scale, else kDefaultPosScale
   int epochs = 10;
   int batch = 64;
   uint64_t seed = 0;
@@ -51,6 +51,10 @@ struct TrainArgs {
   std::string out;
   bool resume = false;
 };
+
+// The length unit wts train gives the network unless told (NetworkSizes::pos_scale): decimetres. In metres
+// the graph model fell to a constant predictor on 2400 samples (docs/network.md "Input unit").
+constexpr double kDefaultPosScale = 10.0;
 
 bool KnownArchitecture(const std::string& a) {
   return a == "graph" || a == "graph-eef" || a == "pointnet-joint" || a == "pointnet-cartesian";
@@ -72,6 +76,7 @@ learning::ModelConfig MakeConfig(const TrainArgs& a, const LearningData& data) {
   config.architecture = a.model;
   if (!a.preset.empty()) config.preset = a.preset;
   if (a.pos_scale > 0) config.overrides["pos_scale"] = a.pos_scale;
+  else if (!config.overrides.contains("pos_scale")) config.overrides["pos_scale"] = kDefaultPosScale;
   config.dof = data.nq;
   config.num_keypoints = data.num_keypoints;
   config.robot_nodes.clear();
@@ -203,7 +208,8 @@ Runner AddTrainCommand(CLI::App& app) {
                   "point and open fingertips)")
       ->capture_default_str();
   cmd->add_option("--pos-scale", a->pos_scale,
-                  "network length unit, per metre (1 = metres, 10 = decimetres; 0 = the --config's, default 1)")
+                  "network length unit, per metre (10 = decimetres; 1 = metres, the presets' and models before "
+                  "it; 0 = the --config's pos_scale, else 10)")
       ->capture_default_str();
   cmd->add_option("--epochs", a->epochs, "training epochs")->capture_default_str();
   cmd->add_option("--batch", a->batch, "samples per batch (whole scenes grouped)")->capture_default_str();

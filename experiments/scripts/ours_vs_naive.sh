@@ -9,7 +9,8 @@
 #     environment: SKILLS="grasp place" ENVS="1 2 3 4 5 6" SEEDS="1 2 3" WTS=build/default/experiments/wts
 #                  DATA_DIR=folder of existing <skill>_env<N>_seed<S>.h5 / .wtsm to reuse (default OUT)
 #                  PAPER_SCALE=1: 500 episodes and seeds 1..6 (the paper's); THREADS=0 (every core); LR=1e-3;
-#                  CLIP=0 (wts train --clip-grad-norm)
+#                  CLIP=0 (wts train --clip-grad-norm); KEYPOINTS=links (--keypoints); POS_SCALE=0 (--pos-scale,
+#                  0 = wts train's default)
 # Resumable: a finished dataset, model or evaluation is never rebuilt (collect and eval resume their .partial,
 # train --resume its state); re-run with the same arguments to continue after an interruption.
 set -euo pipefail
@@ -25,6 +26,8 @@ WTS=${WTS:-build/default/experiments/wts}
 THREADS=${THREADS:-0}
 LR=${LR:-1e-3}  # Adam; the paper's 1e-4 is too slow for 40 epochs on 480 samples (affordance_table.sh)
 CLIP=${CLIP:-0}  # Adam's gradient-norm clip (0 = off, as for docs/results.md's table; 1 for larger datasets)
+KEYPOINTS=${KEYPOINTS:-links}
+POS_SCALE=${POS_SCALE:-0}
 if [[ "${PAPER_SCALE:-0}" == 1 ]]; then
   EPISODES=500
   SEEDS="1 2 3 4 5 6"
@@ -56,7 +59,7 @@ for skill in $SKILLS; do
       # A model beside a state may be an interrupted run's best epoch so far: train --resume continues it.
       if [[ ! -s "$OUT/$name.train.json" ]] && { [[ ! -f "$model" ]] || [[ -f "$model.state" ]]; }; then
         "$WTS" train --data "$data" --model graph --preset small --epochs "$EPOCHS" --batch 32 --seed "$seed" \
-          --lr "$LR" --clip-grad-norm "$CLIP" --out "$model" --resume --threads "$THREADS" 2> "$OUT/$name.train.log" | tail -n 1 > "$OUT/$name.train.json.tmp"
+          --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" --out "$model" --resume --threads "$THREADS" 2> "$OUT/$name.train.log" | tail -n 1 > "$OUT/$name.train.json.tmp"
         mv "$OUT/$name.train.json.tmp" "$OUT/$name.train.json"
       fi
       run "$OUT/${name}_ours.summary.json" "$WTS" eval --method ours --model "$model" --skill "$skill" --env "$env" \
