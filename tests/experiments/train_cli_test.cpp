@@ -197,6 +197,16 @@ TEST_F(TrainCli, GripperKeyPointsAreRecordedAndUsedByScoreAndEval) {
   ExpectOneLineError(TrainArgs("graph", dir_ / "kg_bad.wtsm", 1) + " --keypoints wrist", "--keypoints wrist");
 }
 
+// The network's unit: decimetres unless --pos-scale (or the --config) says otherwise; recorded in the model.
+TEST_F(TrainCli, PosScaleIsDecimetresByDefaultAndRecorded) {
+  const fs::path dm = dir_ / "ps_default.wtsm", m = dir_ / "ps_1.wtsm";
+  ASSERT_EQ(Wts(TrainArgs("graph", dm, 2)).code, 0);
+  EXPECT_EQ(wts::learning::LoadCheckpoint(dm.string())->config().overrides["pos_scale"], 10.0);
+  ASSERT_EQ(Wts(TrainArgs("graph", m, 2) + " --pos-scale 1").code, 0);
+  EXPECT_EQ(wts::learning::LoadCheckpoint(m.string())->config().overrides["pos_scale"], 1.0);
+  ExpectOneLineError(TrainArgs("graph", dir_ / "ps_bad.wtsm", 1) + " --pos-scale -1", "--pos-scale");
+}
+
 TEST_F(TrainCli, ScorePrintsLogitAndAGradientThatMatchesFiniteDifferences) {
   const fs::path model = dir_ / "score.wtsm", scene = dir_ / "scene";
   ASSERT_EQ(Wts(TrainArgs("graph", model, 2)).code, 0);
