@@ -130,10 +130,9 @@ void RunDemo(const DemoArgs& a) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("episode options: " + why);
   const std::string model_path = ResolveModel(a);
-  ModelFile model_file = LoadModelFile(model_path);
-  const RobotModel robot = LoadRobot(a.robot, KeypointSetOptions(model_file.Keypoints(), "--model " + model_path + ": keypoints"));
-  const std::unique_ptr<learning::AffordanceModel<float>> model =
-      LoadMethodModel(model_path, std::move(model_file), a.skill, robot);
+  MethodModel method = LoadMethodModel(model_path, a.skill, a.robot);
+  const RobotModel& robot = method.robot;
+  const std::unique_ptr<learning::AffordanceModel<float>> model = std::move(method.model);
 
   const fs::path dir(a.out);
   std::error_code ec;

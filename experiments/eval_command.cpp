@@ -82,12 +82,11 @@ const std::vector<std::string>& MethodNames() {
   return names;
 }
 
-// The affordance checkpoint of --method ours, checked against the run: its skill and robot (header "extra",
-// written by `wts train`) and its dof / key point count against the robot's.
-// The robot is built with the checkpoint's key points (its header's "keypoints").
-ModelFile LoadOursModelFile(const EvalArgs& a) {
+// The affordance checkpoint of --method ours and the robot with its key points, checked against the run: its
+// skill and robot (header "extra", written by `wts train`) and its dof / key point count against the robot's.
+MethodModel LoadOursModel(const EvalArgs& a) {
   if (a.model.empty()) throw InputError("--model: --method ours needs an affordance checkpoint (from wts train; --method naive needs none)");
-  return LoadModelFile(a.model);
+  return LoadMethodModel(a.model, a.skill, a.robot);
 }
 
 OursOptions OursOptionsOf(const EvalArgs& a) {
@@ -272,15 +271,12 @@ void RunEval(const EvalArgs& a) {
   const int threads = ResolveThreads(a.threads);
   const fs::path out(a.out);
   if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
-  ModelFile ours_file;
-  if (a.method == "ours") ours_file = LoadOursModelFile(a);
-  const std::string keypoints = a.method == "ours" ? ours_file.Keypoints() : std::string(kDefaultKeypoints);
-  const RobotModel model = LoadRobot(a.robot, KeypointSetOptions(keypoints, "--model " + a.model + ": keypoints"));
-  StartSelector select = SelectNaive;  // the robot above is shared read-only by the workers
-  if (a.method == "ours") {
-    const OursOptions ours = OursOptionsOf(a);
-    select = SelectOurs(LoadMethodModel(a.model, std::move(ours_file), a.skill, model), ours);
-  }
+  MethodModel ours;
+  if (a.method == "ours") ours = LoadOursModel(a);
+  // The robot, shared read-only by the workers; for Ours, with the model's key points.
+  const RobotModel model = a.method == "ours" ? std::move(ours.robot) : LoadRobot(a.robot);
+  StartSelector select = SelectNaive;
+  if (a.method == "ours") select = SelectOurs(std::move(ours.model), OursOptionsOf(a));
 
   const fs::path partial = out.string() + ".partial";
   const Json settings_object = Settings(a, shard, model);

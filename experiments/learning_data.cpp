@@ -15,11 +15,6 @@
 
 namespace wts::cli {
 
-const std::vector<std::string>& KeypointSetNames() {
-  static const std::vector<std::string> names{"links", "links+gripper"};
-  return names;
-}
-
 RobotOptions KeypointSetOptions(const std::string& set, const std::string& what) {
   if (set != "links" && set != "links+gripper") throw InputError(what + " " + set + ": expected links or links+gripper");
   RobotOptions options;
@@ -27,8 +22,8 @@ RobotOptions KeypointSetOptions(const std::string& set, const std::string& what)
   return options;
 }
 
-RobotModel LearningRobot(const std::string& name, const std::string& keypoints) {
-  RobotModel model = RobotModel::Shipped(name, KeypointSetOptions(keypoints));  // InputError for an unknown name
+RobotModel LearningRobot(const std::string& name, const RobotOptions& options) {
+  RobotModel model = RobotModel::Shipped(name, options);  // InputError for an unknown name
   model.X_WB = Isometry3::Identity();  // FK in the base frame B
   return model;
 }
@@ -38,14 +33,15 @@ std::string ModelFile::Field(const char* key) const {
                                                                             : std::string();
 }
 
-std::string ModelFile::Keypoints() const {
-  const std::string k = Field("keypoints");
-  return k.empty() ? std::string(kDefaultKeypoints) : k;
+RobotOptions ModelFile::KeypointOptions() const {
+  const std::string set = Field("keypoints");
+  return KeypointSetOptions(set.empty() ? std::string(kDefaultKeypoints) : set, "--model " + path + ": keypoints");
 }
 
 ModelFile LoadModelFile(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) throw InputError("--model " + path + ": no such file");
   ModelFile f;
+  f.path = path;
   nlohmann::json header;
   try {
     f.model = learning::LoadCheckpoint(path, &header);
@@ -64,15 +60,18 @@ void CheckModelFitsRobot(const std::string& path, const learning::AffordanceMode
                      std::to_string(robot.nq()) + " and " + std::to_string(robot.keypoints().size()));
 }
 
-std::unique_ptr<learning::AffordanceModel<float>> LoadMethodModel(const std::string& path, ModelFile file,
-                                                                 const std::string& skill, const RobotModel& robot) {
+MethodModel LoadMethodModel(const std::string& path, const std::string& skill, const RobotArgs& robot_args) {
+  ModelFile file = LoadModelFile(path);
+  MethodModel m{LoadRobot(robot_args, file.KeypointOptions()), nullptr};
+  const RobotModel& robot = m.robot;
   const std::string trained_skill = file.Field("skill"), robot_name = file.Field("robot");
   if (!trained_skill.empty() && trained_skill != skill)
     throw InputError("--model " + path + ": trained for skill " + trained_skill + ", this run's --skill is " + skill);
   if (!robot_name.empty() && robot_name != robot.name())
     throw InputError("--model " + path + ": trained for robot " + robot_name + ", this run's robot is " + robot.name());
   CheckModelFitsRobot(path, *file.model, robot);
-  return std::move(file.model);
+  m.model = std::move(file.model);
+  return m;
 }
 
 learning::MatrixX3<float> WorldToBase(const std::vector<Eigen::Vector3f>& p_W) {
@@ -130,7 +129,7 @@ nlohmann::json LearningData::ToJson() const {
 LearningData LoadLearningData(const std::vector<std::string>& files, const std::string& skill,
                               const std::string& keypoints) {
   if (files.empty()) throw InputError("--data: expected at least one dataset file");
-  KeypointSetOptions(keypoints);  // InputError naming --keypoints
+  const RobotOptions robot_options = KeypointSetOptions(keypoints);  // InputError naming --keypoints
   LearningData data;
   data.skill = skill;
   data.keypoints = keypoints;
@@ -145,7 +144,7 @@ LearningData LoadLearningData(const std::vector<std::string>& files, const std::
                        (skill.empty() ? " (skills mixed across --data files)" : " (--skill)"));
     if (data.robot.empty()) {
       data.robot = h.robot;
-      model_B = LearningRobot(h.robot, keypoints);
+      model_B = LearningRobot(h.robot, robot_options);
       robot_data = std::make_unique<RobotData>(model_B);
       data.nq = model_B.nq();
       data.num_keypoints = static_cast<int>(model_B.keypoints().size());

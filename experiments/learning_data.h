@@ -26,6 +26,7 @@
 
 #include "geometry/kinematics.h"
 #include "geometry/robot_model.h"
+#include "experiments/robot_args.h"
 #include "geometry/scene.h"
 #include "learning/model.h"
 #include "learning/trainer.h"
@@ -36,31 +37,36 @@ namespace wts::cli {
 // header's extra "keypoints"): "links", the links' centres of mass (the paper's 8), and "links+gripper", those
 // and the three of RobotOptions::gripper_keypoints (tool point, open fingertips; docs/network.md).
 inline constexpr const char* kDefaultKeypoints = "links";
-const std::vector<std::string>& KeypointSetNames();
 // The robot options that give `set`'s key points. InputError "<what> <set>: expected links or links+gripper".
 RobotOptions KeypointSetOptions(const std::string& set, const std::string& what = "--keypoints");
 
-// RobotModel::Shipped(name) with the key points of `keypoints` and X_WB = identity: FK results are in the base
-// frame B. Throws InputError for an unknown name or set.
-RobotModel LearningRobot(const std::string& name, const std::string& keypoints = kDefaultKeypoints);
+// RobotModel::Shipped(name, options) with X_WB = identity: FK results are in the base frame B. Throws
+// InputError for an unknown name.
+RobotModel LearningRobot(const std::string& name, const RobotOptions& options = {});
 
 // A checkpoint named by --model: the model and its header's "extra" (what `wts train` recorded).
 struct ModelFile {
+  std::string path;
   std::unique_ptr<learning::AffordanceModel<float>> model;
   nlohmann::json extra = nlohmann::json::object();
   std::string Field(const char* key) const;  // a string field of extra, "" when absent
-  std::string Keypoints() const;             // extra "keypoints"; kDefaultKeypoints when absent (older models)
+  // The robot options of the key points it was trained with (extra "keypoints"; "links" when absent, as in
+  // older models). InputError "--model PATH: keypoints <set>: expected ..." for an unknown set.
+  RobotOptions KeypointOptions() const;
 };
 // InputError "--model PATH: no such file" or "--model: <why>" for a file that is not a checkpoint.
 ModelFile LoadModelFile(const std::string& path);
 // InputError naming the file unless the model reads robot's joints and key points.
 void CheckModelFitsRobot(const std::string& path, const learning::AffordanceModel<float>& model,
                          const RobotModel& robot);
-// The checkpoint a method runs with (eval --method ours, demo), loaded by LoadModelFile: its header's skill
-// and robot (when recorded) must be `skill` and robot.name(), and CheckModelFitsRobot (build the robot with
-// KeypointSetOptions(file.Keypoints())). InputError otherwise.
-std::unique_ptr<learning::AffordanceModel<float>> LoadMethodModel(const std::string& path, ModelFile file,
-                                                                 const std::string& skill, const RobotModel& robot);
+// The checkpoint a method runs with (eval --method ours, demo) and the robot it runs on: LoadModelFile, the
+// robot LoadRobot(robot, file.KeypointOptions()), then the header's skill and robot (when recorded) must be
+// `skill` and the robot's name, and CheckModelFitsRobot. InputError otherwise.
+struct MethodModel {
+  RobotModel robot;
+  std::unique_ptr<learning::AffordanceModel<float>> model;
+};
+MethodModel LoadMethodModel(const std::string& path, const std::string& skill, const RobotArgs& robot);
 
 // p_B = X_WB^-1 p_W for X_WB = RobotBasePose(); (N, 3).
 learning::MatrixX3<float> WorldToBase(const std::vector<Eigen::Vector3f>& p_W);
@@ -89,7 +95,7 @@ struct LearningData {
 
 // Reads every scene of every file (in order: file, then scene index). `skill` must match every file's
 // header skill ("" = take the first file's, the others must agree).
-// `keypoints`: the key point set (KeypointSetNames) the robot inputs are computed with.
+// `keypoints`: the key point set (KeypointSetOptions) the robot inputs are computed with.
 LearningData LoadLearningData(const std::vector<std::string>& files, const std::string& skill,
                               const std::string& keypoints = kDefaultKeypoints);
 

@@ -92,7 +92,7 @@ void RunScore(const ScoreArgs& a) {
   if (!fs::is_directory(dir)) throw InputError("--scene " + a.scene + ": no such folder");
   const std::unique_ptr<learning::AffordanceModel<float>> model = std::move(file.model);
   const std::string robot = file.Field("robot").empty() ? std::string("sawyer") : file.Field("robot");
-  const RobotModel model_B = LearningRobot(robot, file.Keypoints());
+  const RobotModel model_B = LearningRobot(robot, file.KeypointOptions());
   CheckModelFitsRobot(a.model, *model, model_B);
   std::vector<Eigen::VectorXd> qs;
   for (const std::string& text : a.q) qs.push_back(ParseQ(text, model_B.nq()));

@@ -80,7 +80,8 @@ learning::ModelConfig MakeConfig(const TrainArgs& a, const LearningData& data) {
   config.dof = data.nq;
   config.num_keypoints = data.num_keypoints;
   config.robot_nodes.clear();
-  if (a.model == "graph-eef") config.robot_nodes = GripperKeypointIndices(LearningRobot(data.robot, data.keypoints));
+  if (a.model == "graph-eef")
+    config.robot_nodes = GripperKeypointIndices(LearningRobot(data.robot, KeypointSetOptions(data.keypoints)));
   return config;
 }
 
@@ -106,8 +107,13 @@ void RunTrain(const TrainArgs& a) {
   if (!(a.pos_weight >= 0.0 && std::isfinite(a.pos_weight)))
     throw InputError("--pos-weight " + std::to_string(a.pos_weight) + ": expected >= 0 (0 = negatives / positives)");
   KeypointSetOptions(a.keypoints);  // InputError naming --keypoints
-  if (!(a.pos_scale >= 0 && a.pos_scale <= 1e4))
-    throw InputError("--pos-scale " + std::to_string(a.pos_scale) + ": expected units per metre in (0, 1e4] (0 = the config's)");
+  if (a.pos_scale != 0) {  // the model config's rule, named by the flag (0 = the --config's or the default)
+    try {
+      learning::ModelConfig::FromJson({{"overrides", {{"pos_scale", a.pos_scale}}}});
+    } catch (const std::exception& e) {
+      throw InputError("--pos-scale " + std::to_string(a.pos_scale) + ": " + e.what());
+    }
+  }
   if (a.out.empty()) throw InputError("--out: expected a file name");
   const fs::path out(a.out);
   const std::string state = a.out + ".state";
