@@ -33,6 +33,8 @@ if(WTS_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(cmake/WtsArch.cmake)
+
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 include(cmake/WtsDependencies.cmake)
 

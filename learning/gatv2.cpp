@@ -4,6 +4,8 @@
 #include <cstddef>
 #include <limits>
 
+#include "learning/dense.h"
+
 namespace wts::learning {
 
 namespace {
@@ -14,9 +16,10 @@ template <typename T>
 using RowArray = Eigen::Map<const Eigen::Array<T, 1, Eigen::Dynamic>>;
 
 // The (N_dst x N_src x C) edge loops: plain loops over contiguous rows that the compiler vectorises
-// (-fopenmp-simd for the reductions), cloned for AVX2 with a run-time dispatch where the compiler can
-// (portable: the default clone runs anywhere).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// (-fopenmp-simd for the reductions). A build for the compiler's default target (WTS_ARCH=none) clones them
+// for AVX2 with a run-time dispatch (the default clone runs anywhere); a build for AVX2 or above
+// (cmake/WtsArch.cmake) compiles them once for its own target.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__AVX2__)
 #define WTS_EDGE_KERNEL __attribute__((target_clones("avx2", "default")))
 #else
 #define WTS_EDGE_KERNEL
@@ -92,7 +95,7 @@ void GatSourceForward(const T* P, const GatParams& p, const MatrixRM<T>& x, cons
   const auto Wl = p.lin_l_weight.Of(P);  // (C, c_src)
   const auto We = p.lin_edge_weight.Of(P);  // (C, 3)
   XL.resize(x.rows(), p.C);
-  XL.noalias() = x * Wl.transpose();
+  Gemm<T>(false, true, x, Wl, T(0), XL);  // x Wl^T
   XL.rowwise() += p.lin_l_bias.Vec(P).transpose();
   B.resize(x.rows(), p.C);
   B = XL;
@@ -105,7 +108,7 @@ void GatDestinationForward(const T* P, const GatParams& p, const MatrixRM<T>& x,
   const auto Wr = p.lin_r_weight.Of(P);
   const auto We = p.lin_edge_weight.Of(P);
   A.resize(x.rows(), p.C);
-  A.noalias() = x * Wr.transpose();
+  Gemm<T>(false, true, x, Wr, T(0), A);  // x Wr^T
   A.rowwise() += p.lin_r_bias.Vec(P).transpose();
   A.noalias() -= pos * We.transpose();
 }
@@ -130,7 +133,7 @@ void GatAttentionForward(const T* P, const GatParams& p, const MatrixRM<T>& A, c
     const T inv = T(1) / (sum + static_cast<T>(kSoftmaxEps));
     for (Eigen::Index j = 0; j < Ns; ++j) s[j] *= inv;
   }
-  out.noalias() += alpha * XL;  // (Nd, Ns) (Ns, C)
+  Gemm<T>(false, false, alpha, XL, T(1), out);  // += (Nd, Ns) (Ns, C)
   out.rowwise() += p.bias.Vec(P).transpose();
 }
 
@@ -143,9 +146,9 @@ void GatAttentionBackward(const T* P, const GatParams& p, const MatrixRM<T>& A, 
   const RowArray<T> att(p.att.Vec(P).data(), C);
   if (G != nullptr) p.bias.Vec(G) += d_out.colwise().sum().transpose();
   dXL.resize(Ns, C);
-  dXL.noalias() = alpha.transpose() * d_out;  // (Ns, Nd) (Nd, C)
+  Gemm<T>(true, false, alpha, d_out, T(0), dXL);  // (Ns, Nd) (Nd, C)
   sc.d_alpha.resize(Nd, Ns);
-  sc.d_alpha.noalias() = d_out * XL.transpose();  // (Nd, C) (C, Ns)
+  Gemm<T>(false, true, d_out, XL, T(0), sc.d_alpha);  // (Nd, C) (C, Ns)
   // softmax backward, in place: d_alpha -> d s
   for (Eigen::Index i = 0; i < Nd; ++i) {
     auto da = sc.d_alpha.row(i);
@@ -170,11 +173,11 @@ void GatSourceBackward(const T* P, const GatParams& p, const MatrixRM<T>& x, con
   sc.tmp.resize(dXL.rows(), dXL.cols());
   sc.tmp = dXL + dB;  // d XL_total (Ns, C): B = XL + pos W_e^T
   if (G != nullptr) {
-    p.lin_l_weight.Of(G).noalias() += sc.tmp.transpose() * x;
+    Gemm<T>(true, false, sc.tmp, x, T(1), p.lin_l_weight.Of(G));  // += tmp^T x
     p.lin_l_bias.Vec(G) += sc.tmp.colwise().sum().transpose();
     p.lin_edge_weight.Of(G).noalias() += dB.transpose() * pos;
   }
-  if (dx != nullptr) dx->noalias() += sc.tmp * p.lin_l_weight.Of(P);
+  if (dx != nullptr) Gemm<T>(false, false, sc.tmp, p.lin_l_weight.Of(P), T(1), *dx);
   if (dpos != nullptr) dpos->noalias() += dB * p.lin_edge_weight.Of(P);
 }
 
@@ -182,11 +185,11 @@ template <typename T>
 void GatDestinationBackward(const T* P, const GatParams& p, const MatrixRM<T>& x, const MatrixN3<T>& pos,
                             const MatrixRM<T>& dA, T* G, MatrixRM<T>* dx, MatrixN3<T>* dpos) {
   if (G != nullptr) {
-    p.lin_r_weight.Of(G).noalias() += dA.transpose() * x;
+    Gemm<T>(true, false, dA, x, T(1), p.lin_r_weight.Of(G));  // += dA^T x
     p.lin_r_bias.Vec(G) += dA.colwise().sum().transpose();
     p.lin_edge_weight.Of(G).noalias() -= dA.transpose() * pos;
   }
-  if (dx != nullptr) dx->noalias() += dA * p.lin_r_weight.Of(P);
+  if (dx != nullptr) Gemm<T>(false, false, dA, p.lin_r_weight.Of(P), T(1), *dx);
   if (dpos != nullptr) dpos->noalias() -= dA * p.lin_edge_weight.Of(P);
 }
 

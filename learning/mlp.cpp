@@ -3,6 +3,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "learning/dense.h"
+
 namespace wts::learning {
 
 template <typename T>
@@ -79,7 +81,7 @@ void LinearForward(const T* params, const LinearParams& p, const MatrixRM<T>& x,
   const auto W = p.weight.Of(params);  // (out, in)
   const auto b = p.bias.Vec(params);   // (out)
   y.resize(x.rows(), p.out);
-  y.noalias() = x * W.transpose();
+  Gemm<T>(false, true, x, W, T(0), y);  // x W^T
   y.rowwise() += b.transpose();
 }
 
@@ -88,12 +90,12 @@ void LinearBackward(const T* params, const LinearParams& p, const MatrixRM<T>& x
                     const MatrixRM<T>& dy, T* grads, MatrixRM<T>* dx) {
   if (grads != nullptr) {
     auto dW = p.weight.Of(grads);  // (out, in) += dy^T (out, N) x (N, in)
-    dW.noalias() += dy.transpose() * x;
+    Gemm<T>(true, false, dy, x, T(1), dW);
     p.bias.Vec(grads) += dy.colwise().sum().transpose();
   }
   if (dx != nullptr) {
     dx->resize(x.rows(), p.in);
-    dx->noalias() = dy * p.weight.Of(params);  // (N, out) (out, in)
+    Gemm<T>(false, false, dy, p.weight.Of(params), T(0), *dx);  // (N, out) (out, in)
   }
 }
 

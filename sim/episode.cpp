@@ -194,6 +194,7 @@ std::string EpisodeResult::ToJson() const {
   for (int i = 0; i < q_start.size(); ++i) s << (i ? "," : "") << Num(q_start[i]);
   s << "]";
   if (!method_detail.empty()) s << ",\"method_detail\":" << method_detail;
+  if (!judge_detail.empty()) s << ",\"judge\":" << judge_detail;
   s << ",\"skill_steps\":" << skill_steps << ",\"path_waypoints\":" << path_waypoints << ",\"ms\":{\"validate\":"
     << Num(validate_ms) << ",\"observe\":" << Num(observe_ms) << ",\"select\":" << Num(select_ms)
     << ",\"plan\":" << Num(plan_ms) << ",\"path\":" << Num(path_ms) << ",\"skill\":" << Num(skill_ms)
@@ -297,6 +298,7 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   const StageResult run = executor.RunSkill(*skill, path.q_final, StreamKey({key, kPurposeSkill}));
   r.skill_ms = run.ms - run.judge_ms;
   r.judge_ms = run.judge_ms;
+  r.judge_detail = run.judge_detail;
   r.skill_steps = run.steps;
   return done(run.ok, run.ok ? "success" : run.reason);
 }

@@ -488,6 +488,7 @@ StageResult Executor::RunSkill(Skill& skill, const Eigen::VectorXd& q_start, uin
     lift.lift_height = m.options.lift_height;
     const LiftResult judged = LiftTest(m.world.scene(), m.world.target_index(), X_WT, m.options.gripper, lift);
     r.judge_ms = MsSince(tj);
+    r.judge_detail = ToJson(judged);
     return finish(judged.held, judged.held ? "success" : judged.reason);
   }
   if (action.gripper != GripperCommand::Open) return finish(false, "wrong_gripper_action");
@@ -495,6 +496,7 @@ StageResult Executor::RunSkill(Skill& skill, const Eigen::VectorXd& q_start, uin
   const PlaceResult judged =
       DropTest(m.world.scene(), m.world.target_index(), m.held_object.model, X_WT * m.held_object.X_TH, m.options.drop);
   r.judge_ms = MsSince(tj);
+  r.judge_detail = ToJson(judged);
   return finish(judged.inside, judged.inside ? "success" : judged.reason);
 }
 

@@ -98,6 +98,7 @@ struct StageResult {
   int steps = 0;                           // control steps (skill)
   double ms = 0.0;                         // wall time of the stage
   double judge_ms = 0.0;                   // of which Bullet (skill)
+  std::string judge_detail;                // the judge's final state, a JSON object ("" when no judge ran)
   Eigen::VectorXd q_final;                 // where the stage ended
   Isometry3 X_WT_final = Isometry3::Identity();
 };

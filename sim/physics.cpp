@@ -3,8 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -417,6 +419,26 @@ LiftResult LiftTest(const Scene& scene, int object_index, const Isometry3& X_WT,
   return result;
 }
 
+namespace {
+std::string JsonNumber(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.5g", v);
+  return buf;
+}
+}  // namespace
+
+std::string ToJson(const LiftResult& r) {
+  return "{\"reason\":\"" + r.reason + "\",\"lift_distance\":" + JsonNumber(r.lift_distance) +
+         ",\"final_gap\":" + JsonNumber(r.final_gap) + ",\"sim_time\":" + JsonNumber(r.sim_time) + "}";
+}
+
+std::string ToJson(const PlaceResult& r) {
+  return "{\"reason\":\"" + r.reason + "\",\"in_opening\":" + (r.in_opening ? "true" : "false") +
+         ",\"final_speed\":" + JsonNumber(r.final_speed) + ",\"final_angular_speed\":" +
+         JsonNumber(r.final_angular_speed) + ",\"sim_time\":" + JsonNumber(r.sim_time) + "}";
+}
+
 PlaceResult DropTest(const Scene& scene, int container_index, const ObjectModel& held, const Isometry3& X_WO_release,
                      const DropOptions& options) {
   CheckIndex(scene, container_index, "DropTest");
@@ -460,7 +482,10 @@ PlaceResult DropTest(const Scene& scene, int container_index, const ObjectModel&
   for (int i = 0; i < held.mesh.V.cols(); ++i) result.bottom_z = std::min(result.bottom_z, (X_CO * Vec3(held.mesh.V.col(i))).z());
   const bool in_height = result.bottom_z <= opening.rim_height - options.rim_tolerance &&
                          result.p_CM.z() >= opening.floor_height - options.floor_tolerance;
-  result.inside = result.at_rest && in_footprint && in_height;
+  result.in_opening = in_footprint && in_height;
+  result.final_speed = body->getLinearVelocity().length();
+  result.final_angular_speed = body->getAngularVelocity().length();
+  result.inside = result.at_rest && result.in_opening;
   if (!result.at_rest) {
     result.reason = "not_at_rest";
   } else {

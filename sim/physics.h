@@ -97,9 +97,17 @@ struct PlaceResult {
   Isometry3 X_WO_final = Isometry3::Identity();  // the held object's final pose (frame O)
   Vec3 p_CM = Vec3::Zero();         // its final centre of mass in the container's frame O
   double bottom_z = 0.0;            // its final lowest point, z in the container's frame O
+  bool in_opening = false;          // its final pose is inside the opening (what `inside` needs besides at_rest)
+  double final_speed = 0.0;         // m/s, its centre of mass at the last step
+  double final_angular_speed = 0.0; // rad/s
   double sim_time = 0.0;
   int steps = 0;
 };
+
+// The judges' final state as one JSON object, for the episode lines: lift {"reason", "lift_distance",
+// "final_gap", "sim_time"}; drop {"reason", "in_opening", "final_speed", "final_angular_speed", "sim_time"}.
+std::string ToJson(const LiftResult& r);
+std::string ToJson(const PlaceResult& r);
 
 // `held` is released (zero velocity) at X_WO_release into the static scene. Throws InputError for a bad index,
 // a container without an opening, invalid options or an object without convex geometry.

@@ -11,6 +11,9 @@
 #                  PAPER_SCALE=1: 500 episodes and seeds 1..6 (the paper's); THREADS=0 (every core); LR=1e-3;
 #                  CLIP=0 (wts train --clip-grad-norm); KEYPOINTS=links (--keypoints); POS_SCALE=0 (--pos-scale,
 #                  0 = wts train's default)
+#                  TRAIN_SEED=S: one dataset and model per skill and env type, collected and trained with seed S,
+#                  evaluated on every seed of SEEDS (the spread is then over evaluation scenes only); default:
+#                  each seed trains its own
 # Resumable: a finished dataset, model or evaluation is never rebuilt (collect and eval resume their .partial,
 # train --resume its state); re-run with the same arguments to continue after an interruption.
 set -euo pipefail
@@ -49,18 +52,21 @@ for skill in $SKILLS; do
   for env in $ENVS; do
     for seed in $SEEDS; do
       name="${skill}_env${env}_seed${seed}"
-      data="$DATA_DIR/$name.h5"
-      model="$DATA_DIR/${name}_graph_small.wtsm"
+      train_seed=${TRAIN_SEED:-$seed}
+      train_name=$name
+      if [[ -n "${TRAIN_SEED:-}" ]]; then train_name="${skill}_env${env}_train${TRAIN_SEED}"; fi
+      data="$DATA_DIR/$train_name.h5"
+      model="$DATA_DIR/${train_name}_graph_small.wtsm"
       if [[ ! -f "$data" ]]; then
         "$WTS" collect --skill "$skill" --env "$env" --scenes "$SCENES" --configs-per-scene "$CONFIGS" \
-          --seed "$seed" --threads "$THREADS" --out "$data" 2> "$OUT/$name.collect.log" | tail -n 1 > "$OUT/$name.collect.json"
+          --seed "$train_seed" --threads "$THREADS" --out "$data" 2> "$OUT/$train_name.collect.log" | tail -n 1 > "$OUT/$train_name.collect.json"
       fi
       # Trained: its summary is here, or a model without a training state (made elsewhere, e.g. in DATA_DIR).
       # A model beside a state may be an interrupted run's best epoch so far: train --resume continues it.
-      if [[ ! -s "$OUT/$name.train.json" ]] && { [[ ! -f "$model" ]] || [[ -f "$model.state" ]]; }; then
-        "$WTS" train --data "$data" --model graph --preset small --epochs "$EPOCHS" --batch 32 --seed "$seed" \
-          --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" --out "$model" --resume --threads "$THREADS" 2> "$OUT/$name.train.log" | tail -n 1 > "$OUT/$name.train.json.tmp"
-        mv "$OUT/$name.train.json.tmp" "$OUT/$name.train.json"
+      if [[ ! -s "$OUT/$train_name.train.json" ]] && { [[ ! -f "$model" ]] || [[ -f "$model.state" ]]; }; then
+        "$WTS" train --data "$data" --model graph --preset small --epochs "$EPOCHS" --batch 32 --seed "$train_seed" \
+          --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" --out "$model" --resume --threads "$THREADS" 2> "$OUT/$train_name.train.log" | tail -n 1 > "$OUT/$train_name.train.json.tmp"
+        mv "$OUT/$train_name.train.json.tmp" "$OUT/$train_name.train.json"
       fi
       run "$OUT/${name}_ours.summary.json" "$WTS" eval --method ours --model "$model" --skill "$skill" --env "$env" \
         --episodes "$EPISODES" --seed "$seed" --threads "$THREADS" --out "$OUT/${name}_ours.jsonl"

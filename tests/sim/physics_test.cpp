@@ -281,6 +281,9 @@ TEST_F(DropTestFixture, LandsInside) {
   EXPECT_TRUE(r.at_rest);
   // Resting on the inner floor: centre 1.5 cm above it.
   EXPECT_NEAR(r.p_CM.z(), bin_.opening->floor_height + 0.015, 0.004);
+  EXPECT_TRUE(r.in_opening);
+  EXPECT_LT(r.final_speed, DropOptions{}.rest_linear_speed);
+  EXPECT_EQ(ToJson(r).rfind("{\"reason\":\"inside\",\"in_opening\":true,\"final_speed\":", 0), 0u) << ToJson(r);
 }
 
 TEST_F(DropTestFixture, MissesToTheSide) {
@@ -297,6 +300,11 @@ TEST_F(DropTestFixture, NotAtRestWithinAShortCap) {
   const PlaceResult r = DropTest(scene_, 1, item_, Above(0, 0.05), quick);
   EXPECT_FALSE(r.inside);
   EXPECT_EQ(r.reason, "not_at_rest");
+  // Still falling when the cap stops it: the detail says how fast, and that it is still above the opening's
+  // rim (not yet in the opening).
+  EXPECT_GT(r.final_speed, DropOptions{}.rest_linear_speed);
+  EXPECT_FALSE(r.in_opening);
+  EXPECT_NE(ToJson(r).find("\"reason\":\"not_at_rest\",\"in_opening\":false"), std::string::npos) << ToJson(r);
 }
 
 TEST_F(DropTestFixture, Deterministic) {

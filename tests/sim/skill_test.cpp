@@ -276,6 +276,11 @@ TEST(Episode, SeedSpacesAreDisjointAndEpisodesDeterministic) {
   EXPECT_EQ(a.q_start, b.q_start);
   EXPECT_FALSE(a.reason.empty());
   EXPECT_NE(a.ToJson().find("\"episode\":0"), std::string::npos);
+  EXPECT_EQ(a.judge_detail, b.judge_detail);
+  // The Bullet judge's final state is in the line exactly when it ran (the skill ended with the gripper action).
+  const bool judged = a.reason == "success" || a.reason == "grasp_slipped" || a.reason == "empty_grasp";
+  EXPECT_EQ(!a.judge_detail.empty(), judged) << a.reason;
+  EXPECT_EQ(a.ToJson().find("\"judge\":{\"reason\":") != std::string::npos, judged) << a.ToJson();
   options.max_scene_attempts = 0;
   EXPECT_THROW(RunEpisode("naive", SelectNaive, model, options, 5, 0), InputError);
 }

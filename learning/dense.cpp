@@ -1,0 +1,52 @@
+#include "learning/dense.h"
+
+#include <stdexcept>
+#include <string>
+
+#include "learning/kernels/sgemm.h"
+
+namespace wts::learning {
+namespace {
+void CheckSizes(bool trans_a, bool trans_b, Eigen::Index ar, Eigen::Index ac, Eigen::Index br, Eigen::Index bc,
+                Eigen::Index cr, Eigen::Index cc) {
+  const Eigen::Index m = trans_a ? ac : ar, ka = trans_a ? ar : ac;
+  const Eigen::Index kb = trans_b ? bc : br, n = trans_b ? br : bc;
+  if (m != cr || n != cc || ka != kb)
+    throw std::invalid_argument("Gemm: op(A) " + std::to_string(m) + "x" + std::to_string(ka) + ", op(B) " +
+                                std::to_string(kb) + "x" + std::to_string(n) + ", C " + std::to_string(cr) + "x" +
+                                std::to_string(cc));
+}
+}  // namespace
+
+template <>
+void Gemm<float>(bool trans_a, bool trans_b, const Eigen::Ref<const MatrixRM<float>>& A,
+                 const Eigen::Ref<const MatrixRM<float>>& B, float beta, Eigen::Ref<MatrixRM<float>> C) {
+  CheckSizes(trans_a, trans_b, A.rows(), A.cols(), B.rows(), B.cols(), C.rows(), C.cols());
+  const int k = static_cast<int>(trans_a ? A.rows() : A.cols());
+  wts_sgemm(trans_a ? 1 : 0, trans_b ? 1 : 0, static_cast<int>(C.rows()), static_cast<int>(C.cols()), k, A.data(),
+            static_cast<int>(A.outerStride()), B.data(), static_cast<int>(B.outerStride()), beta, C.data(),
+            static_cast<int>(C.outerStride()));
+}
+
+template <>
+void Gemm<double>(bool trans_a, bool trans_b, const Eigen::Ref<const MatrixRM<double>>& A,
+                  const Eigen::Ref<const MatrixRM<double>>& B, double beta, Eigen::Ref<MatrixRM<double>> C) {
+  CheckSizes(trans_a, trans_b, A.rows(), A.cols(), B.rows(), B.cols(), C.rows(), C.cols());
+  if (beta == 0.0) {
+    C.setZero();
+  } else if (beta != 1.0) {
+    C *= beta;
+  }
+  if (C.size() == 0 || (trans_a ? A.rows() : A.cols()) == 0) return;
+  if (!trans_a && !trans_b) {
+    C.noalias() += A * B;
+  } else if (!trans_a) {
+    C.noalias() += A * B.transpose();
+  } else if (!trans_b) {
+    C.noalias() += A.transpose() * B;
+  } else {
+    C.noalias() += A.transpose() * B.transpose();
+  }
+}
+
+}  // namespace wts::learning

@@ -1,0 +1,41 @@
+#include "learning/kernels/sgemm.h"
+
+#include <Eigen/Core>
+
+#ifndef WTS_SGEMM_TARGET
+#define WTS_SGEMM_TARGET ""
+#endif
+
+namespace {
+using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using ConstView = Eigen::Map<const Matrix, Eigen::Unaligned, Eigen::OuterStride<>>;
+using View = Eigen::Map<Matrix, Eigen::Unaligned, Eigen::OuterStride<>>;
+}  // namespace
+
+extern "C" __attribute__((visibility("default"))) void wts_sgemm(int trans_a, int trans_b, int m, int n, int k,
+                                                                 const float* A, int lda, const float* B, int ldb,
+                                                                 float beta, float* C, int ldc) {
+  if (m <= 0 || n <= 0) return;
+  View c(C, m, n, Eigen::OuterStride<>(ldc));
+  if (beta == 0.0f) {
+    c.setZero();
+  } else if (beta != 1.0f) {
+    c *= beta;
+  }
+  if (k <= 0) return;
+  const ConstView a(A, trans_a ? k : m, trans_a ? m : k, Eigen::OuterStride<>(lda));
+  const ConstView b(B, trans_b ? n : k, trans_b ? k : n, Eigen::OuterStride<>(ldb));
+  // Eigen's blocked product (GEMM), or its matrix-vector kernel when m or n is 1; both read unaligned
+  // packets from these maps and keep their sums in an order set by the sizes only.
+  if (!trans_a && !trans_b) {
+    c.noalias() += a * b;
+  } else if (!trans_a) {
+    c.noalias() += a * b.transpose();
+  } else if (!trans_b) {
+    c.noalias() += a.transpose() * b;
+  } else {
+    c.noalias() += a.transpose() * b.transpose();
+  }
+}
+
+extern "C" __attribute__((visibility("default"))) const char* wts_sgemm_target() { return WTS_SGEMM_TARGET; }
