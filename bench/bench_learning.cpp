@@ -38,6 +38,7 @@
 #include <nlohmann/json.hpp>
 
 #include "learning/adam.h"
+#include "learning/kernels/sgemm.h"
 #include "learning/model.h"
 
 namespace wts::learning {
@@ -271,6 +272,7 @@ int Run(const Options& opt) {
       {"threads", threads},
       {"preset", opt.preset},
       {"dtype", "float32"},
+      {"products_target", std::string(wts_sgemm_target())},  // the -march of the float products ("" = default)
       {"parameters", P},
       {"scene",
        {{"target_points", scenes[0].target.rows()},

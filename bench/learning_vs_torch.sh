@@ -47,7 +47,8 @@ import json, sys
 ours, torch = json.loads(sys.argv[1]), json.loads(sys.argv[2])
 print(f"graph model, preset {ours['preset']}, {ours['threads']} thread(s) (torch {torch['threads']}), "
       f"scene {ours['scene']['target_points']} target + {ours['scene']['obstacle_points']} obstacle points, "
-      f"torch {torch['torch_version']}")
+      f"torch {torch['torch_version']}; our float products built for "
+      f"{ours.get('products_target') or 'the compiler default'} (cmake/WtsArch.cmake)")
 for key, what in (("deploy_ms", "(a) deploy: Score + d logit/dK, encoding cached"),
                   ("train_ms", "(b) train step: 32 samples (4 scenes x 8), fwd + bwd + Adam")):
     o, t = ours[key], torch[key]

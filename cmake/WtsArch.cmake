@@ -9,12 +9,13 @@
 # Only the network's dense float products (learning/kernels/sgemm.cpp) are built for it, in their own shared
 # library with hidden symbols, through the `wts_arch` interface target: the products run 2-3x faster with
 # AVX2 + FMA or AVX-512 (bench/learning_vs_torch.sh). Building more of the project for it does not work:
-# - the whole project on x86-64-v3: Bullet's drop test left a box in a bin "not_at_rest" and
-#   ceres::GradientChecker crashed (the prebuilt Debian libraries share inline code and layouts with us);
+# - the whole project on x86-64-v3: ceres::GradientChecker crashed (the heap-block mismatch below, against
+#   Debian's prebuilt Ceres, which frees with free());
 # - all of learning/ on x86-64-v4 (EIGEN_MAX_ALIGN_BYTES 16 to keep Eigen's object layout): Eigen then
-#   allocates 64-byte aligned blocks its own way while the other units use malloc ("double free or
-#   corruption"), and with plain malloc its vectorised loops peel by the run-time address, so training gave
-#   different bits for 1 and 3 threads.
+#   allocates 64-byte aligned heap blocks with its own offset scheme (EIGEN_DEFAULT_ALIGN_BYTES 64) while the
+#   other units use malloc/free, which breaks the heap when a block crosses; with
+#   EIGEN_MALLOC_ALREADY_ALIGNED=1 (plain malloc) its vectorised loops peel by the run-time address, and
+#   training gave different bits for 1 and 3 threads (Train.ParametersDoNotDependOnThreadCount).
 # The kernel library shares no Eigen object with the rest (plain pointers only) and its results do not
 # depend on alignment (tests/learning/dense_test.cpp).
 set(WTS_ARCH "auto" CACHE STRING "Instruction set: auto, none, or a -march value (e.g. native, x86-64-v3)")
