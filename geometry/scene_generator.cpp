@@ -104,7 +104,7 @@ struct Builder {
   Scene scene;
   std::vector<std::vector<PartGeometry>> geometry;  // parallel to scene.objects
   DepthCamera head = HeadCamera(160, 96);
-  std::vector<Vec3> target_samples;  // frame O of the target
+  std::vector<Vec3> target_samples{};  // frame O of the target
 
   void Add(SceneObject object) {
     geometry.push_back(BuildGeometry(object));

@@ -197,7 +197,9 @@ TEST_F(OursTest, StartsAreTheBestScoringCandidatesAndTheBestIsTheFallback) {
   EXPECT_GE(d.start_logits.front(), *std::max_element(p.start_logits.begin(), p.start_logits.end()));
   // The fallback flag means exactly: no optimised run chosen, the best drawn start taken.
   EXPECT_EQ(d.fallback, d.chosen_run < 0 && d.choice.ok);
-  if (d.fallback) EXPECT_EQ(d.choice.q, d.starts.front());
+  if (d.fallback) {
+    EXPECT_EQ(d.choice.q, d.starts.front());
+  }
   OursOptions bad = o;
   bad.candidates = 2;  // fewer than starts
   EXPECT_THROW(SelectOursDetailed(Input(11), *model_, bad), InputError);
