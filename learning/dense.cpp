@@ -3,6 +3,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "learning/kernels/add_product.h"
 #include "learning/kernels/sgemm.h"
 
 namespace wts::learning {
@@ -38,15 +39,7 @@ void Gemm<double>(bool trans_a, bool trans_b, const Eigen::Ref<const MatrixRM<do
     C *= beta;
   }
   if (C.size() == 0 || (trans_a ? A.rows() : A.cols()) == 0) return;
-  if (!trans_a && !trans_b) {
-    C.noalias() += A * B;
-  } else if (!trans_a) {
-    C.noalias() += A * B.transpose();
-  } else if (!trans_b) {
-    C.noalias() += A.transpose() * B;
-  } else {
-    C.noalias() += A.transpose() * B.transpose();
-  }
+  AddProduct(trans_a, trans_b, A, B, C);
 }
 
 }  // namespace wts::learning

@@ -2,6 +2,8 @@
 
 #include <Eigen/Core>
 
+#include "learning/kernels/add_product.h"
+
 #ifndef WTS_SGEMM_TARGET
 #define WTS_SGEMM_TARGET ""
 #endif
@@ -27,15 +29,7 @@ extern "C" __attribute__((visibility("default"))) void wts_sgemm(int trans_a, in
   const ConstView b(B, trans_b ? n : k, trans_b ? k : n, Eigen::OuterStride<>(ldb));
   // Eigen's blocked product (GEMM), or its matrix-vector kernel when m or n is 1; both read unaligned
   // packets from these maps and keep their sums in an order set by the sizes only.
-  if (!trans_a && !trans_b) {
-    c.noalias() += a * b;
-  } else if (!trans_a) {
-    c.noalias() += a * b.transpose();
-  } else if (!trans_b) {
-    c.noalias() += a.transpose() * b;
-  } else {
-    c.noalias() += a.transpose() * b.transpose();
-  }
+  wts::learning::AddProduct(trans_a != 0, trans_b != 0, a, b, c);
 }
 
 extern "C" __attribute__((visibility("default"))) const char* wts_sgemm_target() { return WTS_SGEMM_TARGET; }

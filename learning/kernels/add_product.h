@@ -1,0 +1,21 @@
+// c += op(a) op(b) for Eigen operands, op = identity or transpose: the one dispatch both sides of the
+// kernel boundary use (learning/dense.cpp for double, learning/kernels/sgemm.cpp for float). Each side
+// instantiates it for its own operand types, so nothing compiled for one instruction set is shared.
+#pragma once
+
+namespace wts::learning {
+
+template <typename A, typename B, typename C>
+inline void AddProduct(bool trans_a, bool trans_b, const A& a, const B& b, C& c) {
+  if (!trans_a && !trans_b) {
+    c.noalias() += a * b;
+  } else if (!trans_a) {
+    c.noalias() += a * b.transpose();
+  } else if (!trans_b) {
+    c.noalias() += a.transpose() * b;
+  } else {
+    c.noalias() += a.transpose() * b.transpose();
+  }
+}
+
+}  // namespace wts::learning
