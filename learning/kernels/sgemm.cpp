@@ -1,5 +1,10 @@
 #include "learning/kernels/sgemm.h"
 
+// Eigen's heap blocks made in here (GEMM packing beyond the stack limit) are freed in here, so they may use
+// Eigen's own aligned scheme whatever the rest of the project uses: with a 64-byte packet target, plain malloc
+// (EIGEN_MALLOC_ALREADY_ALIGNED=1, set project-wide by the sanitizer build) would give under-aligned blocks.
+#undef EIGEN_MALLOC_ALREADY_ALIGNED
+#define EIGEN_MALLOC_ALREADY_ALIGNED 0
 #include <Eigen/Core>
 
 #include "learning/kernels/add_product.h"
