@@ -33,13 +33,7 @@ template <>
 void Gemm<double>(bool trans_a, bool trans_b, const Eigen::Ref<const MatrixRM<double>>& A,
                   const Eigen::Ref<const MatrixRM<double>>& B, double beta, Eigen::Ref<MatrixRM<double>> C) {
   CheckSizes(trans_a, trans_b, A.rows(), A.cols(), B.rows(), B.cols(), C.rows(), C.cols());
-  if (beta == 0.0) {
-    C.setZero();
-  } else if (beta != 1.0) {
-    C *= beta;
-  }
-  if (C.size() == 0 || (trans_a ? A.rows() : A.cols()) == 0) return;
-  AddProduct(trans_a, trans_b, A, B, C);
+  ScaleAddProduct(trans_a, trans_b, A, B, beta, C);
 }
 
 }  // namespace wts::learning

@@ -16,9 +16,9 @@ template <typename T>
 using RowArray = Eigen::Map<const Eigen::Array<T, 1, Eigen::Dynamic>>;
 
 // The (N_dst x N_src x C) edge loops: plain loops over contiguous rows that the compiler vectorises
-// (-fopenmp-simd for the reductions). A build for the compiler's default target (WTS_ARCH=none) clones them
-// for AVX2 with a run-time dispatch (the default clone runs anywhere); a build for AVX2 or above
-// (cmake/WtsArch.cmake) compiles them once for its own target.
+// (-fopenmp-simd for the reductions), cloned for AVX2 with a run-time dispatch (learning/ is built for the
+// compiler's default target, cmake/WtsArch.cmake; the default clone runs anywhere). Flags that already enable
+// AVX2 compile them once.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__AVX2__)
 #define WTS_EDGE_KERNEL __attribute__((target_clones("avx2", "default")))
 #else

@@ -24,17 +24,12 @@ extern "C" __attribute__((visibility("default"))) void wts_sgemm(int trans_a, in
                                                                  float beta, float* C, int ldc) {
   if (m <= 0 || n <= 0) return;
   View c(C, m, n, Eigen::OuterStride<>(ldc));
-  if (beta == 0.0f) {
-    c.setZero();
-  } else if (beta != 1.0f) {
-    c *= beta;
-  }
-  if (k <= 0) return;
+  if (k < 0) k = 0;
   const ConstView a(A, trans_a ? k : m, trans_a ? m : k, Eigen::OuterStride<>(lda));
   const ConstView b(B, trans_b ? n : k, trans_b ? k : n, Eigen::OuterStride<>(ldb));
   // Eigen's blocked product (GEMM), or its matrix-vector kernel when m or n is 1; both read unaligned
   // packets from these maps and keep their sums in an order set by the sizes only.
-  wts::learning::AddProduct(trans_a != 0, trans_b != 0, a, b, c);
+  wts::learning::ScaleAddProduct(trans_a != 0, trans_b != 0, a, b, beta, c);
 }
 
 extern "C" __attribute__((visibility("default"))) const char* wts_sgemm_target() { return WTS_SGEMM_TARGET; }
