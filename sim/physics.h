@@ -87,6 +87,12 @@ struct DropOptions {
   double rest_angular_speed = 0.1;  // rad/s
   double floor_tolerance = 0.005;   // m below the container's inner floor still counts as inside
   double rim_tolerance = 0.005;     // m: the object's lowest point must be this far below the rim
+  // Rolling and spinning resistance of the released object (Bullet's torque-limited rolling and spinning
+  // friction; Bullet combines them with the other body's friction: combined = r_obj * mu_other). Bullet has
+  // none by default, and without it a box in a bowl (a compound of flat convex sectors) keeps rocking and
+  // spinning for seconds after it has landed. m (lever arm); 0 turns it off.
+  double rolling_friction = 0.005;
+  double spinning_friction = 0.005;
   bool IsValid(std::string* why) const;
 };
 

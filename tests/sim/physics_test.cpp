@@ -360,6 +360,52 @@ TEST(DropTest, TallItemInAShallowBowlAndABarAcrossIt) {
   EXPECT_GT(on.bottom_z, rim - 0.01);
 }
 
+// 5 x 5 x 8 cm boxes released tilted 3-8 cm above random bowls (compounds of flat convex sector pieces):
+// without rolling and spinning resistance a good share are still rocking or spinning, inside the opening,
+// when the 3 s cap ends the test (Bullet has no such resistance by default); with the default resistance
+// nearly all come to rest inside. (Here: 11 of 80 against 4 of 80. A sweep of 240 such drops into bowls, bins, baskets and pans gave
+// not_at_rest 28 without, 4 with.)
+TEST(DropTest, BoxesRockingInBowlsComeToRestWithRollingResistance) {
+  DropOptions none;
+  none.rolling_friction = 0.0;
+  none.spinning_friction = 0.0;
+  int rocking = 0, settled = 0, rocking_inside = 0;
+  const int n = 80;
+  for (int trial = 0; trial < n; ++trial) {
+    Rng rng(500 + trial);
+    const ObjectModel bowl = MakeObject(ObjectKind::Bowl, rng);
+    const Scene scene = SceneWith(bowl, Isometry3::Identity());
+    const ObjectModel item = BoxModel(Vec3(0.05, 0.05, 0.08));
+    const double r = 0.6 * bowl.opening->half_extents.x();
+    const Vec3 axis = Vec3(rng.Uniform(-1, 1), rng.Uniform(-1, 1), 0.2).normalized();
+    const Isometry3 X =
+        MakePose(Vec3(rng.Uniform(-r, r), rng.Uniform(-r, r), bowl.opening->rim_height + rng.Uniform(0.03, 0.08) + 0.04),
+                 Eigen::AngleAxisd(rng.Uniform(-1.2, 1.2), axis).toRotationMatrix()) *
+        MakePose(Vec3(0, 0, -0.04));  // tilted about the box's centre
+    const PlaceResult a = DropTest(scene, 1, item, X, none);
+    const PlaceResult b = DropTest(scene, 1, item, X);
+    rocking += a.reason == "not_at_rest";
+    rocking_inside += a.reason == "not_at_rest" && a.in_opening;
+    settled += b.reason == "inside";
+    EXPECT_NE(b.reason, "missed_container") << "trial " << trial;
+  }
+  std::printf("without resistance not_at_rest %d of %d (%d in the opening); with it inside %d\n", rocking, n,
+              rocking_inside, settled);
+  EXPECT_GE(rocking, 8);                // measured: 11 of 80
+  EXPECT_EQ(rocking_inside, rocking);
+  EXPECT_GE(settled, n - 5);            // measured: 76 of 80
+  EXPECT_LT(2 * (n - settled), rocking);
+}
+
+TEST_F(DropTestFixture, RollingResistanceOutOfRangeThrows) {
+  DropOptions bad;
+  bad.rolling_friction = -0.001;
+  EXPECT_THROW(DropTest(scene_, 1, item_, Above(0, 0.05), bad), InputError);
+  bad.rolling_friction = 0.0;
+  bad.spinning_friction = 0.5;
+  EXPECT_THROW(DropTest(scene_, 1, item_, Above(0, 0.05), bad), InputError);
+}
+
 // Not a timing assertion: prints the cost of one call of each judge for the logs.
 TEST_F(DropTestFixture, ReportsTimePerCall) {
   const Scene lift_scene = SceneWith(BoxModel(Vec3::Constant(kBox)), Isometry3::Identity());
@@ -375,3 +421,4 @@ TEST_F(DropTestFixture, ReportsTimePerCall) {
 
 }  // namespace
 }  // namespace wts
+
