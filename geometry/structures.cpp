@@ -42,10 +42,12 @@ StructureModel Begin(ObjectKind kind_for_mass_only) {
 // open-topped box (floor, front, back and two side walls 0.10-0.16 m high; interior depth 0.26-0.36 m, width
 // 0.32-0.46 m, boards 12-20 mm), pulled 50-80 % of its length out toward the robot from a cabinet carcass
 // 0.30-0.50 m tall (two side panels, back, top and a front panel over the drawer's slot, standing for the
-// closed drawers above). The target stands on the drawer floor, mostly in the exposed part, reached from
+// closed drawers above; with an overhang, its top reaches forward over part of the pulled-out drawer, as a
+// desk top over an open drawer). The target stands on the drawer floor, mostly in the exposed part, reached from
 // above and in front past the drawer's walls, the cabinet's front overhanging the part still inside. Widths are widened
 // if needed so the target (radius fit_radius) fits; fit_height and headroom do not bound an open drawer.
-StructureModel MakeDrawer(Rng& rng, double fit_radius, double side_room, double covered_reach) {
+StructureModel MakeDrawer(Rng& rng, double fit_radius, double side_room, double covered_reach, double overhang_min,
+                          double overhang_max) {
   const double t = rng.Uniform(0.012, 0.020);
   const double depth_in = std::max(rng.Uniform(0.26, 0.36), 2.0 * fit_radius + 0.10);
   const double width_in = std::max(rng.Uniform(0.32, 0.46), 2.0 * fit_radius + side_room);
@@ -78,7 +80,10 @@ StructureModel MakeDrawer(Rng& rng, double fit_radius, double side_room, double 
   AddBoard(&s, Vec3(carcass_x, t, cabinet_h), Vec3(cx, carcass_y / 2 - t / 2, cabinet_h / 2));
   AddBoard(&s, Vec3(carcass_x, t, cabinet_h), Vec3(cx, -carcass_y / 2 + t / 2, cabinet_h / 2));
   AddBoard(&s, Vec3(t, carcass_y - 2 * t, cabinet_h - t), Vec3(x1 - t / 2, 0, (cabinet_h - t) / 2));
-  AddBoard(&s, Vec3(carcass_x, carcass_y, t), Vec3(cx, 0, cabinet_h - t / 2));
+  // The top, overhanging the exposed drawer by a drawn fraction of it (none by default; a desk top over an
+  // open drawer). Drawn only when asked for, so that drawers without an overhang keep their random stream.
+  const double overhang = overhang_max > 0 ? rng.Uniform(overhang_min, overhang_max) * exposed : 0.0;
+  AddBoard(&s, Vec3(carcass_x + overhang, carcass_y, t), Vec3(cx - overhang / 2, 0, cabinet_h - t / 2));
   const double slot_top = drawer_z + gap;
   AddBoard(&s, Vec3(t, carcass_y - 2 * t, cabinet_h - t - slot_top),
            Vec3(xc + t / 2, 0, slot_top + (cabinet_h - t - slot_top) / 2));
@@ -88,7 +93,7 @@ StructureModel MakeDrawer(Rng& rng, double fit_radius, double side_room, double 
   const double back_in = dx0 + drawer_x - t;
   const double fx0 = dx0 + t, fx1 = std::min(back_in, xc + covered_reach * std::max(0.0, back_in - xc));
   s.supports.push_back(MakeSupport(Vec3((fx0 + fx1) / 2, 0, t), (fx1 - fx0) / 2, width_in / 2, 1.0, 0));
-  s.supports.push_back(MakeSupport(Vec3(cx, 0, cabinet_h), carcass_x / 2, carcass_y / 2, 1.0, 8));
+  s.supports.push_back(MakeSupport(Vec3(cx - overhang / 2, 0, cabinet_h), (carcass_x + overhang) / 2, carcass_y / 2, 1.0, 8));
   s.interior = {0};
   s.footprint_half = Eigen::Vector2d(total_x / 2, carcass_y / 2);
   return s;

@@ -22,8 +22,10 @@ struct StructureModel {
 // Interior sizes are drawn so an object with footprint radius `fit_radius` fits: in the open drawer with
 // `side_room` of width beside it (and standing up to covered_reach, a fraction, into the part still in the
 // cabinet), on a shelf board with room for a gripper (`headroom` above it, fit_height
-// being its height).
-StructureModel MakeDrawer(Rng& rng, double fit_radius, double side_room, double covered_reach);
+// being its height). A drawer's cabinet top reaches forward over a fraction drawn from [overhang_min,
+// overhang_max] of the pulled-out part (0, 0: flush, and no draw).
+StructureModel MakeDrawer(Rng& rng, double fit_radius, double side_room, double covered_reach,
+                          double overhang_min = 0.0, double overhang_max = 0.0);
 StructureModel MakeShelf(Rng& rng, double fit_radius, double fit_height, double headroom);
 
 }  // namespace wts
