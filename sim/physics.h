@@ -12,6 +12,8 @@
 //   * contacts by polyhedral clipping (full face-face manifolds; hulls at their true size); with it off, GJK
 //     contacts on hulls shrunk by the collision margin (btConvexHullComputer);
 //   * two friction directions per contact, 150 solver iterations (fewer let pinched boxes creep and slip);
+//   * the released object (DropTest) has rolling and spinning resistance (DropOptions), which Bullet lacks by
+//     default: without it boxes keep rocking in bowls for seconds; the lift test's object has none;
 //   * the gripper pads (LiftTest) are kinematic boxes with soft (spring-damper) contacts: they collide only
 //     with the judged object, and the squeeze past first contact sets the grip force.
 #include <string>
