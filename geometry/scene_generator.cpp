@@ -39,8 +39,8 @@ constexpr double kStructureHeadroomPlace = 0.30;  // room above a container on a
 constexpr double kMinTargetVisibility = 0.4;  // of the target's sample points seen by the head camera
 constexpr double kAdjacentFraction = 0.5;  // obstacles on the target's support drawn just around it ...
 constexpr double kAdjacentBand = 0.08;     // ... within this of kTargetGap from its footprint (m)
-constexpr double kDrawerCoveredReach = 0.2;
-constexpr double kDrawerOverhangPlace[2] = {0.3, 0.8};  // place: the cabinet top over this much of the exposed drawer   // the target may stand this far (fraction) into the covered part
+constexpr double kDrawerCoveredReach = 0.2;   // the target may stand this far (fraction) into the covered part
+constexpr double kDrawerOverhangPlace[2] = {0.3, 0.8};  // place: the cabinet top over this much of the pulled-out drawer
 constexpr double kDrawerSideRoom = 0.16;          // drawer width beyond the target's diameter (grasp)
 constexpr double kDrawerSideRoomPlace = 0.30;     // ... beyond the container's (place: obstacles beside it)
 constexpr uint64_t kPurposeScene = 0x5C3E;
@@ -329,7 +329,8 @@ bool PlaceTargetAndStructure(Builder& b, Rng& rng) {
   const double headroom = spec.task == Task::Grasp ? kStructureHeadroom : kStructureHeadroomPlace;
   const double side_room = spec.task == Task::Grasp ? kDrawerSideRoom : kDrawerSideRoomPlace;
   const bool place = spec.task == Task::Place;
-  StructureModel s = spec.HasDrawer() ? MakeDrawer(rng, radius, side_room, kDrawerCoveredReach, place ? kDrawerOverhangPlace[0] : 0.0,
+  StructureModel s = spec.HasDrawer() ? MakeDrawer(rng, radius, side_room, kDrawerCoveredReach,
+                                                   place ? kDrawerOverhangPlace[0] : 0.0,
                                                    place ? kDrawerOverhangPlace[1] : 0.0)
                                       : MakeShelf(rng, radius, height, headroom);
   const Vec3 shoulder = ShoulderW();

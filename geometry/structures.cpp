@@ -93,7 +93,8 @@ StructureModel MakeDrawer(Rng& rng, double fit_radius, double side_room, double 
   const double back_in = dx0 + drawer_x - t;
   const double fx0 = dx0 + t, fx1 = std::min(back_in, xc + covered_reach * std::max(0.0, back_in - xc));
   s.supports.push_back(MakeSupport(Vec3((fx0 + fx1) / 2, 0, t), (fx1 - fx0) / 2, width_in / 2, 1.0, 0));
-  s.supports.push_back(MakeSupport(Vec3(cx - overhang / 2, 0, cabinet_h), (carcass_x + overhang) / 2, carcass_y / 2, 1.0, 8));
+  s.supports.push_back(
+      MakeSupport(Vec3(cx - overhang / 2, 0, cabinet_h), (carcass_x + overhang) / 2, carcass_y / 2, 1.0, 8));
   s.interior = {0};
   s.footprint_half = Eigen::Vector2d(total_x / 2, carcass_y / 2);
   return s;

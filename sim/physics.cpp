@@ -322,8 +322,10 @@ bool DropOptions::IsValid(std::string* why) const {
   if (!Positive(rest_linear_speed) || !Positive(rest_angular_speed)) return Fail(why, "drop rest speeds must be > 0");
   if (!NonNegative(floor_tolerance)) return Fail(why, "drop.floor_tolerance must be >= 0");
   if (!NonNegative(rim_tolerance)) return Fail(why, "drop.rim_tolerance must be >= 0");
-  if (!NonNegative(rolling_friction) || rolling_friction > 0.1) return Fail(why, "drop.rolling_friction must be in [0, 0.1] m");
-  if (!NonNegative(spinning_friction) || spinning_friction > 0.1) return Fail(why, "drop.spinning_friction must be in [0, 0.1] m");
+  if (!NonNegative(rolling_friction) || rolling_friction > 0.1)
+    return Fail(why, "drop.rolling_friction must be in [0, 0.1] m");
+  if (!NonNegative(spinning_friction) || spinning_friction > 0.1)
+    return Fail(why, "drop.spinning_friction must be in [0, 0.1] m");
   return true;
 }
 
