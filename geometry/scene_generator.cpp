@@ -40,7 +40,8 @@ constexpr double kMinTargetVisibility = 0.4;  // of the target's sample points s
 constexpr double kAdjacentFraction = 0.5;  // obstacles on the target's support drawn just around it ...
 constexpr double kAdjacentBand = 0.08;     // ... within this of kTargetGap from its footprint (m)
 constexpr double kDrawerCoveredReach = 0.2;   // the target may stand this far (fraction) into the covered part
-constexpr double kDrawerOverhangPlace[2] = {0.3, 0.8};  // place: the cabinet top over this much of the pulled-out drawer
+constexpr double kDrawerOverhangPlace[2] = {0.3, 0.8};  // place: the cabinet top over this much of the
+constexpr double kDrawerOverhangGrasp[2] = {0.0, 0.0};  // pulled-out drawer; grasp: flush (and no draw)
 constexpr double kDrawerSideRoom = 0.16;          // drawer width beyond the target's diameter (grasp)
 constexpr double kDrawerSideRoomPlace = 0.30;     // ... beyond the container's (place: obstacles beside it)
 constexpr uint64_t kPurposeScene = 0x5C3E;
@@ -328,11 +329,10 @@ bool PlaceTargetAndStructure(Builder& b, Rng& rng) {
   // A structure that faces the robot (+-23 degrees), placed so that the target point p lies inside it.
   const double headroom = spec.task == Task::Grasp ? kStructureHeadroom : kStructureHeadroomPlace;
   const double side_room = spec.task == Task::Grasp ? kDrawerSideRoom : kDrawerSideRoomPlace;
-  const bool place = spec.task == Task::Place;
-  StructureModel s = spec.HasDrawer() ? MakeDrawer(rng, radius, side_room, kDrawerCoveredReach,
-                                                   place ? kDrawerOverhangPlace[0] : 0.0,
-                                                   place ? kDrawerOverhangPlace[1] : 0.0)
-                                      : MakeShelf(rng, radius, height, headroom);
+  const double(&overhang)[2] = spec.task == Task::Grasp ? kDrawerOverhangGrasp : kDrawerOverhangPlace;
+  StructureModel s = spec.HasDrawer()
+                         ? MakeDrawer(rng, radius, side_room, kDrawerCoveredReach, overhang[0], overhang[1])
+                         : MakeShelf(rng, radius, height, headroom);
   const Vec3 shoulder = ShoulderW();
   const double facing = std::atan2(p.y() - shoulder.y(), p.x() - shoulder.x());  // +x_D points away
   const double psi = facing + rng.Uniform(-0.4, 0.4);

@@ -69,13 +69,13 @@ StructureModel MakeDrawer(Rng& rng, double fit_radius, double side_room, double 
   const double dmid = dx0 + drawer_x / 2;         // drawer centre x
 
   StructureModel s = Begin(ObjectKind::Box);
-  // Drawer: 0 floor, 1 front, 2 back, 3 left, 4 right.
+  // The boards in DrawerBoard order (structures.h): drawer floor, front, back, left, right.
   AddBoard(&s, Vec3(drawer_x, drawer_y, t), Vec3(dmid, 0, t / 2));
   AddBoard(&s, Vec3(t, drawer_y, wall), Vec3(dx0 + t / 2, 0, t + wall / 2));
   AddBoard(&s, Vec3(t, drawer_y, wall), Vec3(dx0 + drawer_x - t / 2, 0, t + wall / 2));
   AddBoard(&s, Vec3(drawer_x - 2 * t, t, wall), Vec3(dmid, drawer_y / 2 - t / 2, t + wall / 2));
   AddBoard(&s, Vec3(drawer_x - 2 * t, t, wall), Vec3(dmid, -drawer_y / 2 + t / 2, t + wall / 2));
-  // Carcass: 5 left side, 6 right side, 7 back, 8 top, 9 front panel above the drawer's slot.
+  // Carcass: left side, right side, back, top, front panel above the drawer's slot.
   const double cx = (xc + x1) / 2;
   AddBoard(&s, Vec3(carcass_x, t, cabinet_h), Vec3(cx, carcass_y / 2 - t / 2, cabinet_h / 2));
   AddBoard(&s, Vec3(carcass_x, t, cabinet_h), Vec3(cx, -carcass_y / 2 + t / 2, cabinet_h / 2));
@@ -83,7 +83,8 @@ StructureModel MakeDrawer(Rng& rng, double fit_radius, double side_room, double 
   // The top, overhanging the exposed drawer by a drawn fraction of it (none by default; a desk top over an
   // open drawer). Drawn only when asked for, so that drawers without an overhang keep their random stream.
   const double overhang = overhang_max > 0 ? rng.Uniform(overhang_min, overhang_max) * exposed : 0.0;
-  AddBoard(&s, Vec3(carcass_x + overhang, carcass_y, t), Vec3(cx - overhang / 2, 0, cabinet_h - t / 2));
+  const double top_x = carcass_x + overhang, top_cx = cx - overhang / 2;
+  AddBoard(&s, Vec3(top_x, carcass_y, t), Vec3(top_cx, 0, cabinet_h - t / 2));
   const double slot_top = drawer_z + gap;
   AddBoard(&s, Vec3(t, carcass_y - 2 * t, cabinet_h - t - slot_top),
            Vec3(xc + t / 2, 0, slot_top + (cabinet_h - t - slot_top) / 2));
@@ -92,9 +93,8 @@ StructureModel MakeDrawer(Rng& rng, double fit_radius, double side_room, double 
   // the slot: the scene generator's clearance test decides), and the cabinet top.
   const double back_in = dx0 + drawer_x - t;
   const double fx0 = dx0 + t, fx1 = std::min(back_in, xc + covered_reach * std::max(0.0, back_in - xc));
-  s.supports.push_back(MakeSupport(Vec3((fx0 + fx1) / 2, 0, t), (fx1 - fx0) / 2, width_in / 2, 1.0, 0));
-  s.supports.push_back(
-      MakeSupport(Vec3(cx - overhang / 2, 0, cabinet_h), (carcass_x + overhang) / 2, carcass_y / 2, 1.0, 8));
+  s.supports.push_back(MakeSupport(Vec3((fx0 + fx1) / 2, 0, t), (fx1 - fx0) / 2, width_in / 2, 1.0, kDrawerFloor));
+  s.supports.push_back(MakeSupport(Vec3(top_cx, 0, cabinet_h), top_x / 2, carcass_y / 2, 1.0, kCabinetTop));
   s.interior = {0};
   s.footprint_half = Eigen::Vector2d(total_x / 2, carcass_y / 2);
   return s;

@@ -9,6 +9,7 @@
 #include "geometry/file_io.h"
 #include "geometry/raycaster.h"
 #include "geometry/scene.h"
+#include "geometry/structures.h"
 
 namespace wts {
 namespace {
@@ -160,9 +161,8 @@ INSTANTIATE_TEST_SUITE_P(AllEnvs, SceneInvariants, ::testing::Range(1, 7));
 
 // Place in a drawer (env 3, 4): the cabinet's top reaches forward over 30-80 % of the pulled-out part of the
 // drawer (a desk top over an open drawer), so steep approaches to a container under it meet the board. Grasp
-// drawers keep a flush top. In the drawer's frame +x points away from the robot: the drawer's front board
-// (part 1) is at the smallest x, the carcass front panel (part 9) marks where the drawer leaves the cabinet,
-// and part 8 is the top.
+// drawers keep a flush top. In the drawer's frame +x points away from the robot: the drawer's front board is
+// at the smallest x, the carcass front panel marks where the drawer leaves the cabinet.
 TEST(SceneGenerate, PlaceDrawersHaveTheCabinetTopOverThePulledOutDrawer) {
   for (const Task task : {Task::Grasp, Task::Place}) {
     for (const int env : {3, 4}) {
@@ -171,10 +171,11 @@ TEST(SceneGenerate, PlaceDrawersHaveTheCabinetTopOverThePulledOutDrawer) {
         const Scene scene = GenerateScene(EnvSpec{.type = env, .task = task}, seed);
         const SceneObject& drawer = scene.objects[scene.target_support.object];
         ASSERT_EQ(drawer.kind, "drawer");
-        ASSERT_EQ(drawer.model.parts.size(), 10u);
-        const double front = drawer.model.parts[1].hull.Bounds().min().x();
-        const double carcass = drawer.model.parts[9].hull.Bounds().min().x();
-        const double top = drawer.model.parts[8].hull.Bounds().min().x();
+        ASSERT_EQ(drawer.model.parts.size(), size_t{kDrawerBoards});
+        const auto& boards = drawer.model.parts;
+        const double front = boards[kDrawerFront].hull.Bounds().min().x();
+        const double carcass = boards[kCabinetFrontPanel].hull.Bounds().min().x();
+        const double top = boards[kCabinetTop].hull.Bounds().min().x();
         const double exposed = carcass - front;
         ASSERT_GT(exposed, 0.05);
         const double over = (carcass - top) / exposed;
@@ -185,7 +186,7 @@ TEST(SceneGenerate, PlaceDrawersHaveTheCabinetTopOverThePulledOutDrawer) {
           EXPECT_LE(over, 0.8 + 1e-9);
         }
         // Whatever the top, the target stands in the drawer below it.
-        const Eigen::AlignedBox3d top_box = drawer.model.parts[8].hull.Transformed(drawer.X_WO).Bounds();
+        const Eigen::AlignedBox3d top_box = boards[kCabinetTop].hull.Transformed(drawer.X_WO).Bounds();
         const Eigen::AlignedBox3d target_box = scene.Target().model.mesh.Transformed(scene.Target().X_WO).Bounds();
         EXPECT_LT(target_box.max().z(), top_box.min().z());
       }

@@ -363,8 +363,8 @@ TEST(DropTest, TallItemInAShallowBowlAndABarAcrossIt) {
 // 5 x 5 x 8 cm boxes released tilted 3-8 cm above random bowls (compounds of flat convex sector pieces):
 // without rolling and spinning resistance a good share are still rocking or spinning, inside the opening,
 // when the 3 s cap ends the test (Bullet has no such resistance by default); with the default resistance
-// nearly all come to rest inside. (Here: 11 of 80 against 4 of 80. A sweep of 240 such drops into bowls, bins, baskets and pans gave
-// not_at_rest 28 without, 4 with.)
+// nearly all come to rest inside. (Here: 16 of 80 against 4 of 80. A sweep of 240 such drops into bowls,
+// bins, baskets and pans gave not_at_rest 28 without, 4 with.)
 TEST(DropTest, BoxesRockingInBowlsComeToRestWithRollingResistance) {
   DropOptions none;
   none.rolling_friction = 0.0;
@@ -377,11 +377,17 @@ TEST(DropTest, BoxesRockingInBowlsComeToRestWithRollingResistance) {
     const Scene scene = SceneWith(bowl, Isometry3::Identity());
     const ObjectModel item = BoxModel(Vec3(0.05, 0.05, 0.08));
     const double r = 0.6 * bowl.opening->half_extents.x();
-    const Vec3 axis = Vec3(rng.Uniform(-1, 1), rng.Uniform(-1, 1), 0.2).normalized();
-    const Isometry3 X =
-        MakePose(Vec3(rng.Uniform(-r, r), rng.Uniform(-r, r), bowl.opening->rim_height + rng.Uniform(0.03, 0.08) + 0.04),
-                 Eigen::AngleAxisd(rng.Uniform(-1.2, 1.2), axis).toRotationMatrix()) *
-        MakePose(Vec3(0, 0, -0.04));  // tilted about the box's centre
+    // One draw per statement: the order of draws must not depend on how a compiler orders arguments.
+    const double ax = rng.Uniform(-1, 1);
+    const double ay = rng.Uniform(-1, 1);
+    const double x = rng.Uniform(-r, r);
+    const double y = rng.Uniform(-r, r);
+    const double drop = rng.Uniform(0.03, 0.08);
+    const double tilt = rng.Uniform(-1.2, 1.2);
+    const Vec3 axis = Vec3(ax, ay, 0.2).normalized();
+    const Isometry3 X = MakePose(Vec3(x, y, bowl.opening->rim_height + drop + 0.04),
+                                 Eigen::AngleAxisd(tilt, axis).toRotationMatrix()) *
+                        MakePose(Vec3(0, 0, -0.04));  // tilted about the box's centre
     const PlaceResult a = DropTest(scene, 1, item, X, none);
     const PlaceResult b = DropTest(scene, 1, item, X);
     rocking += a.reason == "not_at_rest";
@@ -391,7 +397,7 @@ TEST(DropTest, BoxesRockingInBowlsComeToRestWithRollingResistance) {
   }
   std::printf("without resistance not_at_rest %d of %d (%d in the opening); with it inside %d\n", rocking, n,
               rocking_inside, settled);
-  EXPECT_GE(rocking, 8);                // measured: 11 of 80
+  EXPECT_GE(rocking, 8);                // measured: 16 of 80
   EXPECT_EQ(rocking_inside, rocking);
   EXPECT_GE(settled, n - 5);            // measured: 76 of 80
   EXPECT_LT(2 * (n - settled), rocking);
@@ -421,4 +427,3 @@ TEST_F(DropTestFixture, ReportsTimePerCall) {
 
 }  // namespace
 }  // namespace wts
-
