@@ -495,6 +495,32 @@ void RobotModel::SetFingerOpening(double gap) {
   finger_opening_ = gap;
 }
 
+void RobotModel::AttachShape(int link, const LinkShape& shape, const std::vector<int>& touching) {
+  const int n = static_cast<int>(links_.size());
+  auto check_link = [&](int l) {
+    if (l < 0 || l >= n) throw InputError(source_ + ": attached shape: link index " + std::to_string(l) + " out of range");
+  };
+  check_link(link);
+  if (std::find(finger_links_.begin(), finger_links_.end(), link) != finger_links_.end()) {
+    throw InputError(source_ + ": attached shape: " + links_[link].name + " is a finger link");
+  }
+  const int used = shape.type == ShapeType::Sphere ? 1 : shape.type == ShapeType::Box ? 3 : 2;
+  for (int i = 0; i < used; ++i) {
+    if (!(shape.size[i] > 0.0) || !std::isfinite(shape.size[i])) {
+      throw InputError(source_ + ": attached shape on " + links_[link].name + ": size " + std::to_string(i) +
+                       " must be positive and finite");
+    }
+  }
+  for (int t : touching) check_link(t);
+  links_[link].shapes.push_back(shape);
+  for (int t : touching) {
+    if (t == link) continue;
+    const std::pair<int, int> pair(std::min(link, t), std::max(link, t));
+    if (std::find(allowed_.begin(), allowed_.end(), pair) == allowed_.end()) allowed_.push_back(pair);
+  }
+  std::sort(allowed_.begin(), allowed_.end());
+}
+
 void RobotModel::CheckConfiguration(const Eigen::VectorXd& q) const {
   if (q.size() != nq()) {
     throw InputError("expected " + std::to_string(nq()) + " joint values, got " + std::to_string(q.size()));

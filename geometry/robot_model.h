@@ -133,6 +133,12 @@ class RobotModel {
   void SetFingerOpening(double gap);
   double max_finger_opening() const { return max_opening_; }
 
+  // A rigidly attached object (e.g. the held object of the place task): `shape` is added to `link`'s
+  // collision shapes, and the pairs (link, t) for t in `touching` (the links it rests against: the gripper)
+  // become allowed collisions. Throws InputError for a link out of range or a finger link (SetFingerOpening
+  // owns their shapes), or a shape size that is not positive and finite. Not thread-safe, like SetFingerOpening.
+  void AttachShape(int link, const LinkShape& shape, const std::vector<int>& touching);
+
   // Throws InputError("expected 7 joint values, got 6") or naming a non-finite value.
   void CheckConfiguration(const Eigen::VectorXd& q) const;
   bool WithinLimits(const Eigen::VectorXd& q, double tolerance = 0.0) const;

@@ -65,6 +65,29 @@ std::unique_ptr<Skill> MakeSkill(const RobotModel& model, const EpisodeOptions& 
 
 }  // namespace
 
+RobotModel PlanningModel(const RobotModel& model, Task task, const HeldObject& held) {
+  RobotModel m = TaskModel(model, task, held);
+  if (task != Task::Place) return m;
+  const Eigen::AlignedBox3d box = HeldBoundsT(held);  // in the tool frame = the tool link's frame
+  LinkShape shape;
+  shape.type = ShapeType::Box;
+  shape.size = box.sizes();
+  shape.X_LS = Isometry3::Identity();
+  shape.X_LS.translation() = box.center();
+  m.AttachShape(m.tool_link(), shape, m.gripper_links());
+  return m;
+}
+
+bool HomeIsClear(const RobotModel& model, const Scene& scene, double clearance) {
+  const CollisionWorld world = CollisionWorld::FromScene(scene);
+  CollisionOptions c;
+  c.margin = clearance;
+  c.self_collision = false;
+  RobotCollider collider(model, world, c);
+  RobotData data(model);
+  return !collider.InCollision(&data, model.Home());
+}
+
 std::vector<Eigen::Vector3f> PointsOf(const SegmentedCloud& cloud, std::initializer_list<Role> roles) {
   std::vector<Eigen::Vector3f> out;
   for (size_t i = 0; i < cloud.Size(); ++i)
@@ -102,6 +125,7 @@ bool EpisodeOptions::IsValid(std::string* why) const {
   if (head_width < 8 || head_height < 8 || wrist_width < 8 || wrist_height < 8)
     return fail("camera resolutions must be at least 8 x 8");
   if (max_scene_attempts < 1) return fail("max_scene_attempts must be >= 1");
+  if (!(home_clearance >= 0.0) || !std::isfinite(home_clearance)) return fail("home_clearance must be >= 0 and finite");
   if (select_attempts < 1) return fail("select_attempts must be >= 1");
   return true;
 }
@@ -221,6 +245,7 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   };
   const HeldObject held = DefaultHeld();
   const RobotModel task_model = TaskModel(model, options.env.task, held);
+  const RobotModel plan_model = PlanningModel(model, options.env.task, held);
 
   // 1. An oracle-validated evaluation scene.
   Scene scene;
@@ -234,11 +259,9 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
       valid = true;
       break;
     }
-    // The robot stands at home in the real scene: a scene whose furniture overlaps it cannot exist.
-    const CollisionWorld true_world = CollisionWorld::FromScene(scene);
-    RobotCollider home_check(task_model, true_world);
-    RobotData home_data(task_model);
-    if (home_check.InCollision(&home_data, model.Home())) continue;
+    // The robot stands at home in the real scene: a scene whose furniture overlaps it cannot exist, and one
+    // within the planner's margin of it cannot be planned in (EpisodeOptions::home_clearance).
+    if (!HomeIsClear(plan_model, scene, options.home_clearance)) continue;
     valid = ValidateScene(scene, model, options.oracle).feasible;
   }
   r.validate_ms = MsSince(tv);
@@ -269,16 +292,16 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   const Eigen::VectorXd q_home = model.Home();
   const auto ts = std::chrono::steady_clock::now();
   const StartChoice choice =
-      select(MethodInput{task_model, init.observation, perceived, q_home, options, StreamKey({key, kPurposeSelect})});
+      select(MethodInput{plan_model, init.observation, perceived, q_home, options, StreamKey({key, kPurposeSelect})});
   r.select_ms = MsSince(ts);
   r.method_detail = choice.detail_json;
   if (!choice.ok) return done(false, choice.reason.empty() ? "no_start_found" : choice.reason);
   r.q_start = choice.q;
 
-  // 4. Plan home -> start in the perceived world.
+  // 4. Plan home -> start in the perceived world (with the held object for place).
   PlanOptions plan = options.plan;
   plan.seed = StreamKey({key, kPurposePlan});
-  const PlanResult planned = PlanPath(task_model, perceived, q_home, choice.q, plan);
+  const PlanResult planned = PlanPath(plan_model, perceived, q_home, choice.q, plan);
   r.plan_ms = planned.plan_ms + planned.simplify_ms;
   if (trace) {
     trace->q_home = q_home;

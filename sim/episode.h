@@ -46,6 +46,10 @@ struct EpisodeOptions {
   ValidateOptions oracle;                  // evaluation scenes must pass ValidateScene
   bool validate_scenes = true;             // evaluation only
   int max_scene_attempts = 40;             // scenes generated per episode until one validates
+  // Evaluation scenes keep everything this far (m) from the robot at home (with the held object for place):
+  // the planner's margin (1 cm) plus two 1 cm OcTree voxels. Closer, the perceived world cannot tell the
+  // parked arm from the furniture, and the plan from home starts in collision (plan_failed:invalid_start).
+  double home_clearance = 0.03;
   int select_attempts = 4;                 // Naive: viewing configurations tried (each must also be free in
                                            // the perceived world)
   bool IsValid(std::string* why) const;
@@ -137,8 +141,18 @@ struct EpisodeTrace {
   PlanResult plan;
 };
 
-// Generates scene attempts until one is valid: the robot's home configuration is collision-free in it and the
-// oracle validates it (or max_scene_attempts), observes it, selects,
+// The robot as the planner knows it: the task's (fingers closed on the held object for place) with, for place,
+// the held object's bounding box attached to the tool link (allowed to touch the gripper links). Selection
+// (Naive's sampler, Ours's problem and checks) and the plan from home use it; the executor and the skill keep
+// the held object separately (its true mesh, named "held" in failures).
+RobotModel PlanningModel(const RobotModel& model, Task task, const HeldObject& held);
+
+// True when `model` at home is at least `clearance` (m) from every object of `scene` (self-collision not
+// checked): the scene condition of EpisodeOptions::home_clearance.
+bool HomeIsClear(const RobotModel& model, const Scene& scene, double clearance);
+
+// Generates scene attempts until one is valid: the robot at home is home_clearance from everything in it and
+// the oracle validates it (or max_scene_attempts), observes it, selects,
 // plans from q_home = model.Home(), executes, runs the scripted skill, judges. model.X_WB must be
 // RobotBasePose(). Deterministic in (options, seed, episode).
 EpisodeResult RunEpisode(const std::string& method, const StartSelector& select, const RobotModel& model,

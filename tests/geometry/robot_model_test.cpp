@@ -306,3 +306,42 @@ TEST(RobotModelTest, WristCameraCrossesGripperAxis) {
 
 }  // namespace
 }  // namespace wts
+
+namespace wts {
+namespace {
+
+TEST(RobotModel, AttachShapeAddsTheShapeAndAllowsItsContacts) {
+  RobotModel model = RobotModel::Shipped("sawyer");
+  const int tool = model.tool_link();
+  const size_t before = model.links()[tool].shapes.size();
+  LinkShape box;
+  box.type = ShapeType::Box;
+  box.size = Vec3(0.05, 0.05, 0.08);
+  const int finger = model.finger_links().front();
+  model.AttachShape(tool, box, {finger, tool});
+  EXPECT_EQ(model.links()[tool].shapes.size(), before + 1);
+  const auto& allowed = model.allowed_collisions();
+  EXPECT_TRUE(std::is_sorted(allowed.begin(), allowed.end()));
+  EXPECT_TRUE(std::binary_search(allowed.begin(), allowed.end(),
+                                 std::make_pair(std::min(tool, finger), std::max(tool, finger))));
+  EXPECT_EQ(std::count(allowed.begin(), allowed.end(), std::make_pair(tool, tool)), 0);
+  const size_t n_allowed = allowed.size();
+  model.AttachShape(tool, box, {finger});  // the pair is not added twice
+  EXPECT_EQ(model.allowed_collisions().size(), n_allowed);
+
+  EXPECT_THROW(model.AttachShape(-1, box, {}), InputError);
+  EXPECT_THROW(model.AttachShape(static_cast<int>(model.links().size()), box, {}), InputError);
+  EXPECT_THROW(model.AttachShape(finger, box, {}), InputError);  // SetFingerOpening owns the finger shapes
+  EXPECT_THROW(model.AttachShape(tool, box, {9999}), InputError);
+  LinkShape flat = box;
+  flat.size.z() = 0.0;
+  EXPECT_THROW(model.AttachShape(tool, flat, {}), InputError);
+  flat.size.z() = std::nan("");
+  EXPECT_THROW(model.AttachShape(tool, flat, {}), InputError);
+  LinkShape sphere;  // a sphere uses only size.x
+  sphere.size = Vec3(0.02, 0, 0);
+  EXPECT_NO_THROW(model.AttachShape(tool, sphere, {}));
+}
+
+}  // namespace
+}  // namespace wts

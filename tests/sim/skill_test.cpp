@@ -285,6 +285,108 @@ TEST(Episode, SeedSpacesAreDisjointAndEpisodesDeterministic) {
   EXPECT_THROW(RunEpisode("naive", SelectNaive, model, options, 5, 0), InputError);
 }
 
+// The planner's robot for place carries the held object's box on the tool: it collides with a block just
+// below the fingers that the bare task robot misses, never with its own gripper, and grasp is unchanged.
+TEST(Episode, PlanningModelCarriesTheHeldObjectForPlace) {
+  const RobotModel model = Sawyer();
+  const HeldObject held = DefaultHeld();
+  const RobotModel grasp = PlanningModel(model, Task::Grasp, held);
+  const RobotModel place = PlanningModel(model, Task::Place, held);
+  const int tool = model.tool_link();
+  EXPECT_EQ(grasp.links()[tool].shapes.size(), model.links()[tool].shapes.size());
+  ASSERT_EQ(place.links()[tool].shapes.size(), model.links()[tool].shapes.size() + 1);
+  const LinkShape& box = place.links()[tool].shapes.back();
+  EXPECT_EQ(box.type, ShapeType::Box);
+  const Eigen::AlignedBox3d bounds = HeldBoundsT(held);
+  EXPECT_TRUE(box.size.isApprox(bounds.sizes()));
+  for (int g : model.gripper_links()) {
+    if (g == tool) continue;
+    const std::pair<int, int> pair(std::min(g, tool), std::max(g, tool));
+    EXPECT_TRUE(std::binary_search(place.allowed_collisions().begin(), place.allowed_collisions().end(), pair))
+        << model.links()[g].name;
+  }
+
+  // At home: no self-collision (the box rests against the gripper only).
+  const CollisionWorld empty = CollisionWorld::FromScene(Scene{});
+  RobotCollider self(place, empty);
+  RobotData data(place);
+  Contact contact;
+  EXPECT_FALSE(self.InCollision(&data, place.Home(), &contact)) << contact.link << " " << contact.object;
+
+  // A 2 cm cube at the held box's far end (in the tool frame), placed in the world at home.
+  RobotData home(model);
+  ForwardKinematics(model, &home, model.Home());
+  // The centre of the box face farthest from the tool origin, pushed 5 mm out: the cube overlaps the box there.
+  int k = 0;
+  bounds.center().cwiseAbs().maxCoeff(&k);
+  Vec3 far_T = bounds.center();
+  far_T[k] = bounds.center()[k] > 0 ? bounds.max()[k] + 0.005 : bounds.min()[k] - 0.005;
+  Scene scene;
+  SceneObject cube;
+  cube.name = "cube";
+  cube.role = Role::Obstacle;
+  cube.kind = "box";
+  cube.model = ObjectFromMesh(MakeBox(Vec3(0.02, 0.02, 0.02)));
+  cube.X_WO = MakePose(home.X_WL[tool] * far_T);
+  scene.objects.push_back(cube);
+  const CollisionWorld world = CollisionWorld::FromScene(scene);
+  CollisionOptions no_self;
+  no_self.self_collision = false;
+  RobotModel closed = model;  // the task's robot for place: fingers closed on the held object, nothing attached
+  closed.SetFingerOpening(std::min(held.width, model.max_finger_opening()));
+  RobotCollider bare(closed, world, no_self), carrying(place, world, no_self);
+  RobotData d1(model), d2(place);
+  EXPECT_FALSE(bare.InCollision(&d1, model.Home()));
+  ASSERT_TRUE(carrying.InCollision(&d2, place.Home(), &contact));
+  EXPECT_EQ(contact.link, model.links()[tool].name);
+  EXPECT_EQ(contact.object, "cube");
+}
+
+// Evaluation scenes keep home_clearance between the parked robot and everything: a block 2 cm from the arm
+// at home is clear at 1 cm and not at the default 3 cm.
+TEST(Episode, HomeClearanceMeasuresTheGapToTheParkedArm) {
+  const RobotModel model = Sawyer();
+  RobotData home(model);
+  ForwardKinematics(model, &home, model.Home());
+  Scene scene;
+  SceneObject block;
+  block.name = "block";
+  block.role = Role::Structure;
+  block.kind = "box";
+  block.model = ObjectFromMesh(MakeBox(Vec3(0.05, 0.05, 0.05)));
+  scene.objects.push_back(block);
+  // Slide the block along +x from far away until it first touches the robot (to 1 mm), then back it off 2 cm.
+  const Vec3 start = home.X_WL[model.LinkIndex("right_l4")].translation() + Vec3(0.5, 0, 0);
+  double lo = 0.0, hi = 0.5;  // hi: in collision, lo: free (distance moved toward the robot)
+  auto at = [&](double s) {
+    Scene moved = scene;
+    moved.objects[0].X_WO = MakePose(start - Vec3(s, 0, 0));
+    return moved;
+  };
+  ASSERT_TRUE(HomeIsClear(model, at(lo), 0.0));
+  ASSERT_FALSE(HomeIsClear(model, at(hi), 0.0));
+  while (hi - lo > 1e-3) {
+    const double mid = 0.5 * (lo + hi);
+    (HomeIsClear(model, at(mid), 0.0) ? lo : hi) = mid;
+  }
+  const Scene near = at(lo - 0.02);
+  const CollisionWorld world = CollisionWorld::FromScene(near);
+  CollisionOptions no_self;
+  no_self.self_collision = false;
+  RobotCollider collider(model, world, no_self);
+  const double gap = collider.MinDistance(home);  // at most 2 cm (less where the touching faces are slanted)
+  ASSERT_GT(gap, 0.008);
+  ASSERT_LE(gap, 0.0201);
+  EXPECT_TRUE(HomeIsClear(model, near, gap - 0.003));
+  EXPECT_FALSE(HomeIsClear(model, near, gap + 0.003));
+  EXPECT_FALSE(HomeIsClear(model, near, EpisodeOptions{}.home_clearance));
+  EpisodeOptions options = DefaultEpisodeOptions(5, Task::Grasp);
+  std::string why;
+  options.home_clearance = std::nan("");
+  EXPECT_FALSE(options.IsValid(&why));
+  EXPECT_NE(why.find("home_clearance"), std::string::npos) << why;
+}
+
 TEST(Collect, SceneRecordHasLabelledStartsAndFacingAwayNegatives) {
   const RobotModel model = Sawyer();
   CollectOptions options;
