@@ -25,6 +25,7 @@
 #include "geometry/objects.h"
 
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 
 #include "geometry/error.h"
@@ -34,7 +35,6 @@
 namespace wts {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kCm = 0.01;
 
 using Vec2 = Eigen::Vector2d;
@@ -76,7 +76,7 @@ TriMesh AxialPart(const std::vector<Vec2>& rz, int segments) { return MakeRevolv
 // inside P. The cell reaches r (1 / cos(half) - 1) beyond the mesh at the sector's edges (2-3.5% of r for
 // 2 of 24-32 segments), and no further into the hollow than the chord between the inner vertices.
 TriMesh SectorPart(const std::vector<Vec2>& rz, int k0, int m, int segments) {
-  const double half = kPi * m / segments;
+  const double half = std::numbers::pi * m / segments;
   const double c = std::cos(half), t = std::tan(half);
   // P by Andrew's monotone chain, counter-clockwise in (u, z), collinear points dropped.
   std::vector<Vec2> pts;
@@ -105,7 +105,7 @@ TriMesh SectorPart(const std::vector<Vec2>& rz, int k0, int m, int segments) {
 
   // Vertices: L_i = (u, -t u, z) at the sector's start angle, U_i = (u, t u, z) at its end; then rotated to
   // the bisector. Faces as in MakeRevolved (L -> U is increasing angle), plus the two fanned end caps.
-  const Mat3 R_OS = Eigen::AngleAxisd(2.0 * kPi * (k0 + 0.5 * m) / segments, Vec3::UnitZ()).toRotationMatrix();
+  const Mat3 R_OS = Eigen::AngleAxisd(2.0 * std::numbers::pi * (k0 + 0.5 * m) / segments, Vec3::UnitZ()).toRotationMatrix();
   TriMesh cell;
   cell.V.resize(3, 2 * np);
   for (int i = 0; i < np; ++i) {
@@ -229,7 +229,7 @@ Build MakeMugObject(Rng& rng) {
 std::vector<Vec2> EllipticArc(double r0, double z0, double r1, double z1, int n) {
   std::vector<Vec2> arc;
   for (int j = 0; j <= n; ++j) {
-    const double phi = 0.5 * kPi * j / n;
+    const double phi = 0.5 * std::numbers::pi * j / n;
     arc.emplace_back(r0 + (r1 - r0) * std::sin(phi), z1 - (z1 - z0) * std::cos(phi));
   }
   arc.back() = Vec2(r1, z1);  // exact rim
@@ -270,9 +270,9 @@ Build MakeConvexBlobObject(Rng& rng) {
     points(2, i) = std::max(points(2, i), 0.0);
   }
   const double cut = std::sqrt(0.75);  // ellipse at z = -c/2 relative to the centre: radius sqrt(1 - 1/4)
-  const double phase = rng.Uniform(0.0, 2.0 * kPi);
+  const double phase = rng.Uniform(0.0, 2.0 * std::numbers::pi);
   for (int i = 0; i < 4; ++i) {
-    const double a = phase + 0.5 * kPi * i;
+    const double a = phase + 0.5 * std::numbers::pi * i;
     points.col(n + i) << cut * semi.x() * std::cos(a), cut * semi.y() * std::sin(a), 0.0;
   }
   points.col(n + 4) << rng.Uniform(-0.2, 0.2) * semi.x(), rng.Uniform(-0.2, 0.2) * semi.y(),
@@ -309,7 +309,7 @@ Build MakePrimitive(ObjectKind kind, Rng& rng) {
     case ObjectKind::Capsule: {
       // Lying on its side: axis along x, resting on the cylinder's bottom line at z = 0.
       const double r = Cm(rng, 2, 4), length = Cm(rng, 4, 15);
-      const Mat3 R_OC = Eigen::AngleAxisd(0.5 * kPi, Vec3::UnitY()).toRotationMatrix();
+      const Mat3 R_OC = Eigen::AngleAxisd(0.5 * std::numbers::pi, Vec3::UnitY()).toRotationMatrix();
       AddConvex(&b, MakeCapsule(r, length, segments).Transformed(MakePose(Vec3(0, 0, r), R_OC)));
       break;
     }

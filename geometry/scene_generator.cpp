@@ -10,6 +10,7 @@
 // the robot's reach band and visible from the head camera (segments from the camera to points of the target
 // are tested against the convex parts of every other object).
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -28,7 +29,6 @@
 namespace wts {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kTableLength = 1.0;   // x, m
 constexpr double kTableWidth = 1.4;    // y, m
 constexpr double kTableThickness = 0.04;
@@ -254,7 +254,7 @@ Support TableSupport() {
 Eigen::Vector2d SampleReachablePoint(Rng& rng) {
   const Vec3 s = ShoulderW();
   const double rho = rng.Uniform(kMinReach + 0.05, kMaxReach - 0.05);
-  const double phi = rng.Uniform(-35.0, 35.0) * kPi / 180.0;
+  const double phi = rng.Uniform(-35.0, 35.0) * std::numbers::pi / 180.0;
   return Eigen::Vector2d(s.x() + rho * std::cos(phi), s.y() + rho * std::sin(phi));
 }
 
@@ -313,7 +313,7 @@ bool PlaceTargetAndStructure(Builder& b, Rng& rng) {
   target.kind = ToString(kind);
   target.model = MakeObject(kind, rng);
   const double radius = FootprintRadius(target.model), height = Height(target.model);
-  const double yaw = rng.Uniform(-kPi, kPi);
+  const double yaw = rng.Uniform(-std::numbers::pi, std::numbers::pi);
   const Eigen::Vector2d p = SampleReachablePoint(rng);
 
   if (!spec.HasDrawer() && !spec.HasShelf()) {
@@ -426,7 +426,7 @@ void PlaceObstacles(Builder& b, Rng& rng) {
       Vec3 p_W;
       if (choices[c].near_target && rng.Uniform(0.0, 1.0) < kAdjacentFraction) {
         // Surrounding the target: just outside its footprint, kTargetGap..+kAdjacentBand from it.
-        const double phi = rng.Uniform(-kPi, kPi);
+        const double phi = rng.Uniform(-std::numbers::pi, std::numbers::pi);
         const double d = target_radius + radius + rng.Uniform(kTargetGap, kTargetGap + kAdjacentBand);
         p_W = Vec3(target_W.x() + d * std::cos(phi), target_W.y() + d * std::sin(phi), s.X_WS.translation().z());
       } else {
@@ -442,7 +442,7 @@ void PlaceObstacles(Builder& b, Rng& rng) {
       obstacle.role = Role::Obstacle;
       obstacle.kind = ToString(kind);
       obstacle.model = model;
-      obstacle.X_WO = YawPose(p_W.x(), p_W.y(), p_W.z(), rng.Uniform(-kPi, kPi));
+      obstacle.X_WO = YawPose(p_W.x(), p_W.y(), p_W.z(), rng.Uniform(-std::numbers::pi, std::numbers::pi));
       std::vector<PartGeometry> g = BuildGeometry(obstacle);
       double to_target = 0;
       const double gap = b.Clearance(g, s, -1, &to_target);

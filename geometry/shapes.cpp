@@ -3,6 +3,7 @@
 #include "geometry/shapes.h"
 
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -13,7 +14,6 @@
 namespace wts {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 void CheckPositive(double value, const char* what) {
   if (!(value > 0.0) || !std::isfinite(value)) {
@@ -54,7 +54,7 @@ TriMesh MakeBox(const Vec3& size) {
 }
 
 Vec3 RevolvePoint(const Eigen::Vector2d& rz, int k, int segments) {
-  const double theta = 2.0 * kPi * (k % segments) / segments;
+  const double theta = 2.0 * std::numbers::pi * (k % segments) / segments;
   return Vec3(rz.x() * std::cos(theta), rz.x() * std::sin(theta), rz.y());
 }
 
@@ -140,11 +140,11 @@ TriMesh MakeCapsule(double radius, double length, int segments) {
   std::vector<Eigen::Vector2d> profile;
   profile.reserve(2 * n_arc + 2);
   for (int j = 0; j <= n_arc; ++j) {
-    const double phi = -0.5 * kPi + 0.5 * kPi * j / n_arc;
+    const double phi = -0.5 * std::numbers::pi + 0.5 * std::numbers::pi * j / n_arc;
     profile.emplace_back(j == 0 ? 0.0 : radius * std::cos(phi), -h + radius * std::sin(phi));
   }
   for (int j = 0; j <= n_arc; ++j) {
-    const double phi = 0.5 * kPi * j / n_arc;
+    const double phi = 0.5 * std::numbers::pi * j / n_arc;
     profile.emplace_back(j == n_arc ? 0.0 : radius * std::cos(phi), h + radius * std::sin(phi));
   }
   return MakeRevolved(profile, segments);

@@ -1,6 +1,7 @@
 #include "geometry/viewing.h"
 
 #include <algorithm>
+#include <numbers>
 #include <utility>
 #include <cmath>
 #include <string>
@@ -10,7 +11,7 @@
 namespace wts {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kDeg = std::numbers::pi / 180.0;
 
 Vec3 Centroid(const std::vector<Eigen::Vector3f>& points) {
   Vec3 sum = Vec3::Zero();

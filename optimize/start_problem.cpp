@@ -2,6 +2,7 @@
 #include "optimize/start_problem.h"
 
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -11,7 +12,7 @@
 namespace wts {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kDeg = std::numbers::pi / 180.0;
 
 bool Finite(double v) { return std::isfinite(v); }
 

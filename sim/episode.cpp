@@ -2,6 +2,7 @@
 #include "sim/episode.h"
 
 #include <algorithm>
+#include <numbers>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -388,7 +389,7 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
   const Vec3 aim = record.target_points.empty() ? TargetRegionCentre() : Centroid(record.target_points);
   Rng away({key, kPurposeAway});
   RobotData data(task_model);
-  const double cos_away = std::cos(options.away_angle_deg * 3.14159265358979323846 / 180.0);
+  const double cos_away = std::cos(options.away_angle_deg * std::numbers::pi / 180.0);
   for (int n = 0, tries = 0; n < extra && tries < 400 * std::max(extra, 1); ++tries) {
     Eigen::VectorXd q(task_model.nq());
     for (int i = 0; i < q.size(); ++i) q[i] = away.Uniform(task_model.lower()[i], task_model.upper()[i]);

@@ -2,6 +2,7 @@
 #include "sim/grasp_oracle.h"
 
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 #include <functional>
 #include <initializer_list>
@@ -21,7 +22,6 @@
 namespace wts {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr uint64_t kPurposeOracle = 0x0AC1E5u;
 
 // ---- FCL helpers ------------------------------------------------------------------------------------------
@@ -213,7 +213,7 @@ std::vector<Vec3> PreferredApproaches(const Vec3& toward_W, const Vec3& inward_W
   std::vector<Vec3> out = {-Vec3::UnitZ(), toward_W};
   if (inward_W.squaredNorm() > 0.5) {
     for (const double tilt_deg : o.structure_tilts_deg) {
-      const double a = tilt_deg * kPi / 180.0;
+      const double a = tilt_deg * std::numbers::pi / 180.0;
       out.push_back((std::cos(a) * inward_W - std::sin(a) * Vec3::UnitZ()).normalized());
     }
   }
@@ -232,7 +232,7 @@ class CandidateBuilder {
   CandidateBuilder(const SceneObject& target, const Vec3& inward_W, double max_width,
                    const GraspOracleOptions& options)
       : target_(target), options_(options), max_width_(max_width),
-        cos_cone_(std::cos(options.friction_cone_deg * kPi / 180.0)), inward_(inward_W) {
+        cos_cone_(std::cos(options.friction_cone_deg * std::numbers::pi / 180.0)), inward_(inward_W) {
     toward_ = target.X_WO.translation() - RobotBasePose().translation();
     toward_.z() = 0.0;
     toward_ = toward_.norm() > 1e-9 ? toward_.normalized() : Vec3::UnitX();
@@ -255,7 +255,7 @@ class CandidateBuilder {
     g.n_W_contact[0] = R_WO * n1;
     g.n_W_contact[1] = R_WO * n2;
     const Vec3 m_W = 0.5 * (g.p_W_contact[0] + g.p_W_contact[1]);
-    const double cos_preferred = std::cos(options_.preferred_match_deg * kPi / 180.0);
+    const double cos_preferred = std::cos(options_.preferred_match_deg * std::numbers::pi / 180.0);
     // Both closing directions: the gripper is symmetric but its wrist camera (on +x_T) is not.
     for (const double sign : {1.0, -1.0}) {
       const Vec3 y = sign * (R_WO * a);
@@ -263,7 +263,7 @@ class CandidateBuilder {
       const Vec3 v = y.cross(u);
       std::vector<Vec3> approaches;
       for (int k = 0; k < options_.num_approach_angles; ++k) {
-        const double theta = 2.0 * kPi * k / options_.num_approach_angles;
+        const double theta = 2.0 * std::numbers::pi * k / options_.num_approach_angles;
         approaches.push_back(std::cos(theta) * u + std::sin(theta) * v);
       }
       // The approaches perpendicular to y nearest to the preferred ones (when within preferred_match_deg):
@@ -343,7 +343,7 @@ std::vector<Candidate> AntipodalCandidates(const SceneObject& target, const Vec3
   for (int i = 0; i < options.num_directed_samples; ++i) {
     const Vec3& d = preferred_O[i % preferred_O.size()];
     const Vec3 e1 = d.unitOrthogonal(), e2 = d.cross(e1);
-    const double phi = rng.Uniform() * kPi;
+    const double phi = rng.Uniform() * std::numbers::pi;
     const Vec3 y = std::cos(phi) * e1 + std::sin(phi) * e2;     // closing axis, perpendicular to d
     const Vec3 w = y.cross(d);                                   // the third axis
     const Vec3 centre = bounds.center() + 0.5 * reach * (rng.Uniform(-1, 1) * d + rng.Uniform(-1, 1) * w);
@@ -363,7 +363,7 @@ std::vector<Candidate> AntipodalCandidates(const SceneObject& target, const Vec3
 }
 
 bool NearDuplicate(const Grasp& g, const std::vector<Grasp>& kept, const GraspOracleOptions& o) {
-  const double cos_angle = std::cos(o.dedup_angle_deg * kPi / 180.0);
+  const double cos_angle = std::cos(o.dedup_angle_deg * std::numbers::pi / 180.0);
   for (const Grasp& k : kept) {
     if ((k.X_WT.translation() - g.X_WT.translation()).norm() < o.dedup_distance &&
         k.X_WT.linear().col(2).dot(g.X_WT.linear().col(2)) > cos_angle)
@@ -401,8 +401,8 @@ std::vector<Eigen::VectorXd> PostureSeeds(const RobotModel& model, const Vec3& p
     if (static_cast<int>(s.size()) != model.nq()) continue;
     Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(s.data(), model.nq());
     q[0] += azimuth;
-    if (q[0] > model.upper()[0]) q[0] -= 2.0 * kPi;
-    if (q[0] < model.lower()[0]) q[0] += 2.0 * kPi;
+    if (q[0] > model.upper()[0]) q[0] -= 2.0 * std::numbers::pi;
+    if (q[0] < model.lower()[0]) q[0] += 2.0 * std::numbers::pi;
     out.push_back(q.cwiseMax(model.lower()).cwiseMin(model.upper()));
   }
   return out;
@@ -762,7 +762,7 @@ PlacePlan PlacePose(const Scene& scene, int container_index, const RobotModel& m
     const Isometry3& X_HT = holds[i / num_yaws];
     const int k = i % num_yaws;  // 0, +1, -1, +2, -2, ... steps of 2 pi / num_yaws
     const int step = (k + 1) / 2 * (k % 2 == 1 ? 1 : -1);
-    const double yaw = away_yaw + 2.0 * kPi * step / num_yaws;
+    const double yaw = away_yaw + 2.0 * std::numbers::pi * step / num_yaws;
     const Isometry3 X_WH = YawPose(p_W_rim.x(), p_W_rim.y(), p_W_rim.z() + options.drop_height, yaw);
     for (auto& h : held_parts) {
       h->setTransform(X_WH);

@@ -2,6 +2,7 @@
 #include "sim/skill.h"
 
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 #include <limits>
 #include <tuple>
@@ -14,7 +15,6 @@
 namespace wts {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Rotation vector of R (axis * angle), angle in [0, pi].
 Vec3 RotationVector(const Mat3& R) {
@@ -198,7 +198,7 @@ class ScriptedGrasp final : public ScriptedSkill {
     double best_score = std::numeric_limits<double>::infinity(), best_width = 0;
     Vec3 best_axis = u;
     for (int k = 0; k < o_.closing_axis_samples; ++k) {
-      const double phi = kPi * k / o_.closing_axis_samples;
+      const double phi = std::numbers::pi * k / o_.closing_axis_samples;
       const Vec3 a = std::cos(phi) * u + std::sin(phi) * v;
       const auto [lo, hi] = ExtentAlong(pts, a, 0.04);
       const double width = hi - lo;
@@ -242,7 +242,7 @@ class ScriptedGrasp final : public ScriptedSkill {
       double best_area = std::numeric_limits<double>::infinity(), w1 = 0, w2 = 0;
       Vec3 u1 = Vec3::UnitX(), u2 = Vec3::UnitY();
       for (int k = 0; k < 30; ++k) {
-        const double th = 0.5 * kPi * k / 30;
+        const double th = 0.5 * std::numbers::pi * k / 30;
         const Vec3 e1(std::cos(th), std::sin(th), 0), e2(-std::sin(th), std::cos(th), 0);
         const auto r1 = ExtentAlong(pts, e1, 0.04), r2 = ExtentAlong(pts, e2, 0.04);
         const double a1 = r1.second - r1.first, a2 = r2.second - r2.first;
@@ -403,8 +403,8 @@ class ScriptedPlace final : public ScriptedSkill {
     if (!seen_) {
       const Vec3 d = box.center() - X_WT.translation();
       const double horizontal = d.head<2>().norm();
-      double elevation = horizontal < 1e-6 ? 0.5 * kPi : std::atan2(-d.z(), horizontal);
-      elevation = std::clamp(elevation, o_.min_release_elevation, 0.5 * kPi);
+      double elevation = horizontal < 1e-6 ? 0.5 * std::numbers::pi : std::atan2(-d.z(), horizontal);
+      elevation = std::clamp(elevation, o_.min_release_elevation, 0.5 * std::numbers::pi);
       const Eigen::Vector2d u = horizontal < 1e-6 ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(d.head<2>() / horizontal);
       const Vec3 z(std::cos(elevation) * u.x(), std::cos(elevation) * u.y(), -std::sin(elevation));
       Vec3 x = X_WT.linear().col(0) - X_WT.linear().col(0).dot(z) * z;
@@ -507,14 +507,14 @@ bool ScriptedSkillOptions::IsValid(std::string* why) const {
   if (!(pregrasp_distance >= 0)) return fail("pregrasp_distance must be >= 0");
   if (closing_axis_samples < 1) return fail("closing_axis_samples must be >= 1");
   if (!(drop_height >= 0)) return fail("drop_height must be >= 0");
-  if (!(min_release_elevation >= 0 && min_release_elevation <= 0.5 * kPi))
+  if (!(min_release_elevation >= 0 && min_release_elevation <= 0.5 * std::numbers::pi))
     return fail("min_release_elevation must be in [0, pi/2]");
   if (!(extreme_band > 0)) return fail("extreme_band must be > 0");
   if (!(rim_band > 0 && max_rim_radius > 0.02)) return fail("rim_band must be > 0 and max_rim_radius > 0.02");
   if (rim_ransac_iterations < 0) return fail("rim_ransac_iterations must be >= 0");
   if (!(palm_half_width >= 0 && palm_half_length >= 0 && palm_offset >= 0 && palm_clearance >= 0))
     return fail("palm extents, offset and clearance must be >= 0");
-  if (!(tall_height > 0 && max_tall_elevation > 0 && max_tall_elevation <= 0.5 * kPi))
+  if (!(tall_height > 0 && max_tall_elevation > 0 && max_tall_elevation <= 0.5 * std::numbers::pi))
     return fail("tall_height must be > 0 and max_tall_elevation in (0, pi/2]");
   return true;
 }

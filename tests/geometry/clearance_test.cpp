@@ -1,6 +1,7 @@
 #include "geometry/clearance.h"
 
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -15,7 +16,6 @@
 namespace wts {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 Cuboid MakeCuboid(const Vec3& centre, double yaw, const Vec3& half) {
   Cuboid c;
@@ -88,7 +88,7 @@ TEST(ClearanceSdf, GradientMatchesCentralDifferences) {
   Rng rng(4);
   int compared = 0;
   for (int k = 0; k < 400; ++k) {
-    const Cuboid c = MakeCuboid(RandomVec(rng, -0.5, 0.5), rng.Uniform(-kPi, kPi), RandomVec(rng, 0.02, 0.2));
+    const Cuboid c = MakeCuboid(RandomVec(rng, -0.5, 0.5), rng.Uniform(-std::numbers::pi, std::numbers::pi), RandomVec(rng, 0.02, 0.2));
     const Vec3 p = c.X_WB.translation() + RandomVec(rng, -0.4, 0.4);
     // Skip points near the SDF's kinks (the medial planes inside, the face planes outside).
     const Vec3 q = (c.X_WB.inverse() * p).cwiseAbs() - c.half_extents;
@@ -133,7 +133,7 @@ std::vector<Vec3> SurfaceSamples(const LinkShape& shape, Rng& rng, int n) {
         out.push_back(r * RandomUnit(rng));
         break;
       case ShapeType::Cylinder: {
-        const double t = rng.Uniform(0, 2 * kPi);
+        const double t = rng.Uniform(0, 2 * std::numbers::pi);
         const bool cap = i % 3 == 0;  // rims and caps included
         const double rho = cap ? r * std::sqrt(rng.Uniform()) : r;
         out.emplace_back(rho * std::cos(t), rho * std::sin(t), cap ? (i % 2 ? half : -half) : rng.Uniform(-half, half));
@@ -184,7 +184,7 @@ TEST(SphereCover, EachPrimitiveIsContainedWithBoundedOvershoot) {
   Rng rng(8);
   LinkShape sphere{ShapeType::Sphere, Vec3(0.05, 0, 0), MakePose(Vec3(0.1, 0, 0))};
   LinkShape cylinder{ShapeType::Cylinder, Vec3(0.06, 0.34, 0), MakePose(Vec3(0, 0.02, 0.1), RotationRpy(0.3, 1.0, 0))};
-  LinkShape disc{ShapeType::Cylinder, Vec3(0.143, 0.136, 0), MakePose(Vec3::Zero(), RotationRpy(0, kPi / 2, 0))};
+  LinkShape disc{ShapeType::Cylinder, Vec3(0.143, 0.136, 0), MakePose(Vec3::Zero(), RotationRpy(0, std::numbers::pi / 2, 0))};
   LinkShape capsule{ShapeType::Capsule, Vec3(0.04, 0.25, 0), MakePose(Vec3(0, 0, 0.2), RotationRpy(1.0, 0, 0.5))};
   LinkShape ball{ShapeType::Capsule, Vec3(0.04, 0.0, 0), Isometry3::Identity()};
   LinkShape box{ShapeType::Box, Vec3(0.075, 0.0848, 0.093), MakePose(Vec3(0, 0, 0.04))};
@@ -248,7 +248,7 @@ std::vector<Cuboid> WorkspaceCuboids(Rng& rng) {
   cuboids.push_back(table);
   for (int i = 0; i < 5; ++i) {
     cuboids.push_back(MakeCuboid(Vec3(rng.Uniform(-0.4, 0.4), rng.Uniform(-0.5, 0.5), rng.Uniform(0.03, 0.4)),
-                                 rng.Uniform(-kPi, kPi), RandomVec(rng, 0.03, 0.12)));
+                                 rng.Uniform(-std::numbers::pi, std::numbers::pi), RandomVec(rng, 0.03, 0.12)));
   }
   return cuboids;
 }

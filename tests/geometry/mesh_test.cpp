@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <numbers>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -19,10 +20,9 @@
 namespace wts {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Area of the regular n-gon inscribed in a circle of radius r (the cross-section MakeRevolved produces).
-double PolygonArea(double r, int n) { return 0.5 * n * r * r * std::sin(2.0 * kPi / n); }
+double PolygonArea(double r, int n) { return 0.5 * n * r * r * std::sin(2.0 * std::numbers::pi / n); }
 
 void ExpectClosedOutward(const TriMesh& mesh, const std::string& what) {
   const MeshReport report = InspectMesh(mesh);
@@ -65,7 +65,7 @@ TEST(ShapeTest, SphereVerticesLieOnTheSphere) {
     ExpectClosedOutward(sphere, "sphere " + std::to_string(s));
   }
   // Inscribed polytope: smaller than the ball, converging to it.
-  const double ball = 4.0 / 3.0 * kPi * r * r * r;
+  const double ball = 4.0 / 3.0 * std::numbers::pi * r * r * r;
   const double v3 = SignedVolume(MakeSphere(r, 3)), v6 = SignedVolume(MakeSphere(r, 6));
   EXPECT_LT(v3, v6);
   EXPECT_LT(v6, ball);
@@ -96,7 +96,7 @@ TEST(ShapeTest, RevolvedSolidsMatchPolygonalClosedForms) {
     ExpectClean(frustum, "frustum");
     EXPECT_NEAR(SignedVolume(frustum), h / 3.0 * (a1 + a2 + std::sqrt(a1 * a2)), 1e-15);
   }
-  EXPECT_NEAR(SignedVolume(MakeCylinder(r, h, 256)), kPi * r * r * h, 1e-3 * kPi * r * r * h);
+  EXPECT_NEAR(SignedVolume(MakeCylinder(r, h, 256)), std::numbers::pi * r * r * h, 1e-3 * std::numbers::pi * r * r * h);
 }
 
 TEST(ShapeTest, CapsuleIsClosedAndNearTheClosedForm) {
@@ -104,7 +104,7 @@ TEST(ShapeTest, CapsuleIsClosedAndNearTheClosedForm) {
   const TriMesh capsule = MakeCapsule(r, length, 64);
   ExpectClosedOutward(capsule, "capsule");
   ExpectClean(capsule, "capsule");
-  const double exact = kPi * r * r * length + 4.0 / 3.0 * kPi * r * r * r;
+  const double exact = std::numbers::pi * r * r * length + 4.0 / 3.0 * std::numbers::pi * r * r * r;
   EXPECT_LT(SignedVolume(capsule), exact);
   EXPECT_NEAR(SignedVolume(capsule), exact, 0.01 * exact);
   EXPECT_NEAR(capsule.Bounds().max().z(), 0.5 * length + r, 1e-15);
@@ -139,7 +139,7 @@ TEST(MeshTest, AppendTransformedAndBounds) {
   EXPECT_NEAR(SignedVolume(mesh), 2.0, 1e-15);
   EXPECT_TRUE(mesh.Bounds().min().isApprox(Vec3(-0.5, -0.5, -0.5)));
   EXPECT_TRUE(mesh.Bounds().max().isApprox(Vec3(3.5, 0.5, 0.5)));
-  const TriMesh moved = mesh.Transformed(YawPose(0, 0, 1, 0.5 * kPi));
+  const TriMesh moved = mesh.Transformed(YawPose(0, 0, 1, 0.5 * std::numbers::pi));
   EXPECT_NEAR(SignedVolume(moved), 2.0, 1e-12);
   EXPECT_NEAR(moved.Bounds().max().y(), 3.5, 1e-12);
   EXPECT_TRUE(TriMesh().Bounds().isEmpty());
@@ -248,7 +248,7 @@ class MeshIoTest : public ::testing::Test {
 };
 
 // A mesh whose coordinates need all 17 digits.
-TriMesh TestMesh() { return MakeCylinder(0.05, 0.1, 16).Transformed(MakePose(Vec3(1.0 / 3.0, std::sqrt(2.0), -kPi))); }
+TriMesh TestMesh() { return MakeCylinder(0.05, 0.1, 16).Transformed(MakePose(Vec3(1.0 / 3.0, std::sqrt(2.0), -std::numbers::pi))); }
 
 TEST_F(MeshIoTest, RoundTripsIndexedFormatsExactly) {
   const TriMesh mesh = TestMesh();

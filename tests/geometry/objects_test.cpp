@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -16,7 +17,6 @@
 namespace wts {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kSeeds = 20;
 
 std::vector<ObjectKind> AllKinds() {
@@ -36,7 +36,7 @@ ObjectModel Make(ObjectKind kind, uint64_t seed) {
 double MinHorizontalWidth(const TriMesh& mesh) {
   double best = 1e9;
   for (int i = 0; i < 180; ++i) {
-    const Eigen::Vector2d dir(std::cos(kPi * i / 180), std::sin(kPi * i / 180));
+    const Eigen::Vector2d dir(std::cos(std::numbers::pi * i / 180), std::sin(std::numbers::pi * i / 180));
     const Eigen::VectorXd s = mesh.V.topRows<2>().transpose() * dir;
     best = std::min(best, s.maxCoeff() - s.minCoeff());
   }

@@ -4,6 +4,7 @@
 #include "optimize/start_problem.h"
 
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -18,7 +19,7 @@
 namespace wts {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kDeg = std::numbers::pi / 180.0;
 
 RobotModel Sawyer() {
   RobotModel model = RobotModel::Shipped("sawyer");

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <numbers>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -204,7 +205,7 @@ Isometry3 RunPlaceOnAFreeTool(const ScriptedSkillOptions& options, const Vec3& s
   std::vector<Eigen::Vector3f> ring;
   for (int k = 0; k < 90; ++k)
     for (double dz : {0.0, -0.01}) {
-      const double phi = k * 2.0 * 3.14159265358979323846 / 90;
+      const double phi = k * 2.0 * std::numbers::pi / 90;
       const Vec3 p(rim_centre.x() + 0.08 * std::cos(phi), rim_centre.y() + 0.08 * std::sin(phi), rim_z + dz);
       ring.push_back(p.cast<float>());
     }
