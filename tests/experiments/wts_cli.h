@@ -17,6 +17,7 @@
 
 #include "geometry/robot_model.h"
 #include "learning/model.h"
+#include "tests/tiny_model.h"
 
 namespace wts_test {
 
@@ -82,14 +83,7 @@ inline std::string Hex(uint64_t x) {
 // the header fields `wts train` writes (skill, robot, preset).
 inline void WriteTinyModel(const std::filesystem::path& path, const std::string& skill) {
   const wts::RobotModel robot = wts::RobotModel::Shipped("sawyer");
-  wts::learning::ModelConfig c;
-  c.architecture = "graph";
-  c.preset = "small";
-  c.dof = robot.nq();
-  c.num_keypoints = static_cast<int>(robot.keypoints().size());
-  c.overrides = {{"a", 4}, {"b", 5}, {"C", 6}, {"G", 5}, {"max1", 10}, {"max2", 4},
-                 {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
-  const auto model = wts::learning::MakeModel<float>(c, 3);
+  const auto model = wts::learning::MakeModel<float>(wts::test_support::TinyGraphConfig(robot), 3);
   wts::learning::SaveCheckpoint(path.string(), *model, {{"skill", skill}, {"robot", "sawyer"}, {"preset", "small"}});
 }
 

@@ -22,21 +22,11 @@
 #include "learning/model.h"
 #include "sim/episode.h"
 #include "sim/ours.h"
+#include "tests/tiny_model.h"
 
 namespace wts {
 namespace {
 namespace fs = std::filesystem;
-
-learning::ModelConfig TinyConfig(const RobotModel& robot) {
-  learning::ModelConfig c;
-  c.architecture = "graph";
-  c.preset = "small";
-  c.dof = robot.nq();
-  c.num_keypoints = static_cast<int>(robot.keypoints().size());
-  c.overrides = {{"a", 4}, {"b", 5}, {"C", 6}, {"G", 5}, {"max1", 10}, {"max2", 4},
-                 {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
-  return c;
-}
 
 // One observed env-2 grasp scene, its perceived world and a checkpointed tiny model, shared by the tests.
 class OursTest : public ::testing::Test {
@@ -53,7 +43,7 @@ class OursTest : public ::testing::Test {
     const fs::path dir = fs::temp_directory_path() / ("wts_ours_test_" + std::to_string(::getpid()));
     fs::create_directories(dir);
     const std::string path = (dir / "tiny.wtsm").string();
-    const auto fresh = learning::MakeModel<float>(TinyConfig(*robot_), 7);
+    const auto fresh = learning::MakeModel<float>(test_support::TinyGraphConfig(*robot_), 7);
     learning::SaveCheckpoint(path, *fresh, {{"skill", "grasp"}, {"robot", "sawyer"}});
     model_ = learning::LoadCheckpoint(path).release();
     fs::remove_all(dir);
@@ -251,7 +241,7 @@ TEST_F(OursTest, MisuseIsAnInputError) {
   const std::shared_ptr<const learning::AffordanceModel<float>> shared(model_, [](auto*) {});
   EXPECT_THROW(SelectOurs(shared, none), InputError);
   ASSERT_TRUE(init_->ok) << init_->reason;
-  learning::ModelConfig six = TinyConfig(*robot_);
+  learning::ModelConfig six = test_support::TinyGraphConfig(*robot_);
   six.dof = 6;
   const auto wrong = learning::MakeModel<float>(six, 1);
   try {
