@@ -25,8 +25,8 @@
 #include "geometry/objects.h"
 
 #include <algorithm>
-#include <numbers>
 #include <cmath>
+#include <numbers>
 
 #include "geometry/error.h"
 #include "geometry/mesh_io.h"

@@ -10,9 +10,9 @@
 // the robot's reach band and visible from the head camera (segments from the camera to points of the target
 // are tested against the convex parts of every other object).
 #include <algorithm>
-#include <numbers>
 #include <cmath>
 #include <memory>
+#include <numbers>
 #include <string>
 
 #include <fcl/narrowphase/collision_object.h>

@@ -3,9 +3,9 @@
 #include "geometry/shapes.h"
 
 #include <algorithm>
-#include <numbers>
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <string>
 #include <unordered_map>
 

@@ -2,9 +2,9 @@
 #include "optimize/start_problem.h"
 
 #include <algorithm>
-#include <numbers>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 #include "geometry/error.h"

@@ -2,10 +2,10 @@
 #include "sim/episode.h"
 
 #include <algorithm>
-#include <numbers>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>

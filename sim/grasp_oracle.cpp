@@ -2,12 +2,12 @@
 #include "sim/grasp_oracle.h"
 
 #include <algorithm>
-#include <numbers>
 #include <cmath>
 #include <functional>
 #include <initializer_list>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <string>
 #include <utility>
 #include <vector>

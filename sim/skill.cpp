@@ -2,9 +2,9 @@
 #include "sim/skill.h"
 
 #include <algorithm>
-#include <numbers>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <tuple>
 #include <utility>
 

@@ -1,9 +1,9 @@
 #include "geometry/clearance.h"
 
 #include <algorithm>
-#include <numbers>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <vector>
 

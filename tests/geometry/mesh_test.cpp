@@ -4,9 +4,9 @@
 #include <unistd.h>
 
 #include <cmath>
-#include <numbers>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <set>
 #include <string>
 #include <tuple>

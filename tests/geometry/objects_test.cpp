@@ -4,9 +4,9 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <numbers>
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <string>
 
 #include "geometry/error.h"

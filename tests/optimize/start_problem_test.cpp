@@ -4,10 +4,10 @@
 #include "optimize/start_problem.h"
 
 #include <algorithm>
-#include <numbers>
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <numbers>
 
 #include <gtest/gtest.h>
 
