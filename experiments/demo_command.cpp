@@ -250,9 +250,11 @@ void RunDemo(const DemoArgs& a) {
     else
       std::printf("start:    none (%s)\n", d.choice.reason.c_str());
   }
-  if (trace.planned)
+  if (trace.planned) {
     std::printf("plan:     %s, %zu waypoints, %.1f ms\n", ToString(trace.plan.status), trace.plan.path.size(),
                 trace.plan.plan_ms + trace.plan.simplify_ms);
+    if (!r.plan_detail.empty()) std::printf("          %s\n", r.plan_detail.c_str());
+  }
   std::printf("skill:    %d steps\n", r.skill_steps);
   std::printf("result:   %s\n", r.success ? "success" : ("failed: " + r.reason).c_str());
   std::printf("time ms:  validate %.0f, observe %.0f, select %.0f, plan %.0f, path %.0f, skill %.0f, judge %.0f, total %.0f\n",

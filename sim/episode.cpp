@@ -220,6 +220,7 @@ std::string EpisodeResult::ToJson() const {
   s << "]";
   if (!method_detail.empty()) s << ",\"method_detail\":" << method_detail;
   if (!judge_detail.empty()) s << ",\"judge\":" << judge_detail;
+  if (!plan_detail.empty()) s << ",\"plan_detail\":\"" << Escape(plan_detail) << "\"";
   s << ",\"skill_steps\":" << skill_steps << ",\"path_waypoints\":" << path_waypoints << ",\"ms\":{\"validate\":"
     << Num(validate_ms) << ",\"observe\":" << Num(observe_ms) << ",\"select\":" << Num(select_ms)
     << ",\"plan\":" << Num(plan_ms) << ",\"path\":" << Num(path_ms) << ",\"skill\":" << Num(skill_ms)
@@ -309,7 +310,10 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
     trace->planned = true;
     trace->plan = planned;
   }
-  if (planned.status != PlanStatus::Solved) return done(false, std::string("plan_failed:") + ToString(planned.status));
+  if (planned.status != PlanStatus::Solved) {
+    r.plan_detail = planned.reason;
+    return done(false, std::string("plan_failed:") + ToString(planned.status));
+  }
   r.path_waypoints = static_cast<long>(planned.path.size());
 
   // 5. Execute the path and 6. the skill on the true world; the judges decide.

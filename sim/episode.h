@@ -117,6 +117,8 @@ struct EpisodeResult {
   Eigen::VectorXd q_start;
   std::string method_detail;               // StartChoice::detail_json ("" for Naive: its lines are unchanged)
   std::string judge_detail;                // StageResult::judge_detail: the Bullet judge's final state ("" if none ran)
+  std::string plan_detail;                 // PlanResult::reason when the plan failed (e.g. "start in collision:
+                                           // right_l5 with structure_7"), else ""
   int skill_steps = 0;
   long path_waypoints = 0;
   double validate_ms = 0, observe_ms = 0, select_ms = 0, plan_ms = 0, path_ms = 0, skill_ms = 0, judge_ms = 0,

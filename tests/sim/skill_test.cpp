@@ -286,6 +286,24 @@ TEST(Episode, SeedSpacesAreDisjointAndEpisodesDeterministic) {
   EXPECT_THROW(RunEpisode("naive", SelectNaive, model, options, 5, 0), InputError);
 }
 
+// A plan that fails says why in the episode's line: here the method's start is past a joint limit.
+TEST(Episode, FailedPlanCarriesThePlannersReason) {
+  const RobotModel model = Sawyer();
+  const StartSelector past_limit = [](const MethodInput& in) {
+    StartChoice c;
+    c.ok = true;
+    c.q = in.q_home;
+    c.q[0] = in.model.upper()[0] + 0.5;
+    return c;
+  };
+  const EpisodeResult r = RunEpisode("past_limit", past_limit, model, DefaultEpisodeOptions(1, Task::Grasp), 5, 0);
+  EXPECT_EQ(r.reason, "plan_failed:invalid_goal");
+  EXPECT_NE(r.plan_detail.find("goal"), std::string::npos) << r.plan_detail;
+  EXPECT_NE(r.ToJson().find("\"plan_detail\":\"goal"), std::string::npos) << r.ToJson();
+  const EpisodeResult ok = RunEpisode("naive", SelectNaive, model, DefaultEpisodeOptions(1, Task::Grasp), 5, 0);
+  if (ok.reason.rfind("plan_failed", 0) != 0) EXPECT_EQ(ok.ToJson().find("plan_detail"), std::string::npos);
+}
+
 // The planner's robot for place carries the held object's box on the tool: it collides with a block just
 // below the fingers that the bare task robot misses, never with its own gripper, and grasp is unchanged.
 TEST(Episode, PlanningModelCarriesTheHeldObjectForPlace) {
