@@ -54,6 +54,17 @@ SceneObject Bar(const Vec3& p, const Vec3& line, double thickness) {
   return bar;
 }
 
+// A box of `size` (m) centred at p_W.
+SceneObject BoxObject(const std::string& name, Role role, const Vec3& size, const Vec3& p_W = Vec3::Zero()) {
+  SceneObject box;
+  box.name = name;
+  box.role = role;
+  box.kind = "box";
+  box.model = ObjectFromMesh(MakeBox(size));
+  box.X_WO = MakePose(p_W);
+  return box;
+}
+
 // Open-table grasp scene and start configurations facing the target (true world, true target points).
 struct GraspSetup {
   RobotModel model = Sawyer();
@@ -341,13 +352,7 @@ TEST(Episode, PlanningModelCarriesTheHeldObjectForPlace) {
   Vec3 far_T = bounds.center();
   far_T[k] = bounds.center()[k] > 0 ? bounds.max()[k] + 0.005 : bounds.min()[k] - 0.005;
   Scene scene;
-  SceneObject cube;
-  cube.name = "cube";
-  cube.role = Role::Obstacle;
-  cube.kind = "box";
-  cube.model = ObjectFromMesh(MakeBox(Vec3(0.02, 0.02, 0.02)));
-  cube.X_WO = MakePose(home.X_WL[tool] * far_T);
-  scene.objects.push_back(cube);
+  scene.objects.push_back(BoxObject("cube", Role::Obstacle, Vec3(0.02, 0.02, 0.02), home.X_WL[tool] * far_T));
   const CollisionWorld world = CollisionWorld::FromScene(scene);
   CollisionOptions no_self;
   no_self.self_collision = false;
@@ -361,19 +366,14 @@ TEST(Episode, PlanningModelCarriesTheHeldObjectForPlace) {
   EXPECT_EQ(contact.object, "cube");
 }
 
-// Evaluation scenes keep home_clearance between the parked robot and everything: a block 2 cm from the arm
-// at home is clear at 1 cm and not at the default 3 cm.
+// Evaluation scenes keep home_clearance between the parked robot and everything: a block backed off 2 cm
+// from touching the arm at home is clear just below its measured gap and not just above it, nor at 3 cm.
 TEST(Episode, HomeClearanceMeasuresTheGapToTheParkedArm) {
   const RobotModel model = Sawyer();
   RobotData home(model);
   ForwardKinematics(model, &home, model.Home());
   Scene scene;
-  SceneObject block;
-  block.name = "block";
-  block.role = Role::Structure;
-  block.kind = "box";
-  block.model = ObjectFromMesh(MakeBox(Vec3(0.05, 0.05, 0.05)));
-  scene.objects.push_back(block);
+  scene.objects.push_back(BoxObject("block", Role::Structure, Vec3(0.05, 0.05, 0.05)));
   // Slide the block along +x from far away until it first touches the robot (to 1 mm), then back it off 2 cm.
   const Vec3 start = home.X_WL[model.LinkIndex("right_l4")].translation() + Vec3(0.5, 0, 0);
   double lo = 0.0, hi = 0.5;  // hi: in collision, lo: free (distance moved toward the robot)
