@@ -95,34 +95,49 @@ bool PositiveFinite(const Vec3& v, int n) {
   return true;
 }
 
+// How many entries of LinkShape::size a shape type uses: sphere (r), cylinder and capsule (r, length), box.
+int SizeCount(ShapeType type) {
+  switch (type) {
+    case ShapeType::Sphere: return 1;
+    case ShapeType::Cylinder:
+    case ShapeType::Capsule: return 2;
+    case ShapeType::Box: return 3;
+  }
+  return 3;
+}
+
+// Adds the link pair (i, j) to the allowed collisions unless it is there or i == j; keeps no order (sort after).
+void AddAllowedPair(std::vector<std::pair<int, int>>* allowed, int i, int j) {
+  const std::pair<int, int> pair(std::min(i, j), std::max(i, j));
+  if (pair.first != pair.second && std::find(allowed->begin(), allowed->end(), pair) == allowed->end())
+    allowed->push_back(pair);
+}
+
 LinkShape ToShape(const urdf::Collision& collision, const std::string& where) {
   if (!collision.geometry) Fail(where, "collision without geometry");
   LinkShape shape;
   shape.X_LS = ToIsometry(collision.origin);
   const urdf::Geometry& geometry = *collision.geometry;
-  int n = 0;
   switch (geometry.type) {
     case urdf::Geometry::SPHERE:
       shape.type = ShapeType::Sphere;
       shape.size = Vec3(static_cast<const urdf::Sphere&>(geometry).radius, 0, 0);
-      n = 1;
       break;
     case urdf::Geometry::CYLINDER: {
       const auto& cylinder = static_cast<const urdf::Cylinder&>(geometry);
       shape.type = ShapeType::Cylinder;
       shape.size = Vec3(cylinder.radius, cylinder.length, 0);
-      n = 2;
       break;
     }
     case urdf::Geometry::BOX:
       shape.type = ShapeType::Box;
       shape.size = ToVec3(static_cast<const urdf::Box&>(geometry).dim);
-      n = 3;
       break;
     default:
       Fail(where, "mesh collision geometry is not supported (use sphere, cylinder or box)");
   }
-  if (!PositiveFinite(shape.size, n)) Fail(where, "collision shape sizes must be positive and finite");
+  if (!PositiveFinite(shape.size, SizeCount(shape.type)))
+    Fail(where, "collision shape sizes must be positive and finite");
   return shape;
 }
 
@@ -419,9 +434,7 @@ RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string&
   for (const auto& [a, b] : options.allowed_pairs) {
     const int i = m.FindLink(a), j = m.FindLink(b);
     if (i < 0 || j < 0) Fail(source, "allowed pair names no link " + Quoted(i < 0 ? a : b));
-    const std::pair<int, int> pair(std::min(i, j), std::max(i, j));
-    if (pair.first != pair.second && std::find(m.allowed_.begin(), m.allowed_.end(), pair) == m.allowed_.end())
-      m.allowed_.push_back(pair);
+    AddAllowedPair(&m.allowed_, i, j);
   }
   std::sort(m.allowed_.begin(), m.allowed_.end());
   return m;
@@ -498,26 +511,18 @@ void RobotModel::SetFingerOpening(double gap) {
 void RobotModel::AttachShape(int link, const LinkShape& shape, const std::vector<int>& touching) {
   const int n = static_cast<int>(links_.size());
   auto check_link = [&](int l) {
-    if (l < 0 || l >= n) throw InputError(source_ + ": attached shape: link index " + std::to_string(l) + " out of range");
+    if (l < 0 || l >= n) Fail(source_, "attached shape: link index " + std::to_string(l) + " out of range");
   };
   check_link(link);
   if (std::find(finger_links_.begin(), finger_links_.end(), link) != finger_links_.end()) {
-    throw InputError(source_ + ": attached shape: " + links_[link].name + " is a finger link");
+    Fail(source_, "attached shape: " + links_[link].name + " is a finger link");
   }
-  const int used = shape.type == ShapeType::Sphere ? 1 : shape.type == ShapeType::Box ? 3 : 2;
-  for (int i = 0; i < used; ++i) {
-    if (!(shape.size[i] > 0.0) || !std::isfinite(shape.size[i])) {
-      throw InputError(source_ + ": attached shape on " + links_[link].name + ": size " + std::to_string(i) +
-                       " must be positive and finite");
-    }
+  if (!PositiveFinite(shape.size, SizeCount(shape.type))) {
+    Fail(source_, "attached shape on " + links_[link].name + ": sizes must be positive and finite");
   }
   for (int t : touching) check_link(t);
   links_[link].shapes.push_back(shape);
-  for (int t : touching) {
-    if (t == link) continue;
-    const std::pair<int, int> pair(std::min(link, t), std::max(link, t));
-    if (std::find(allowed_.begin(), allowed_.end(), pair) == allowed_.end()) allowed_.push_back(pair);
-  }
+  for (int t : touching) AddAllowedPair(&allowed_, link, t);
   std::sort(allowed_.begin(), allowed_.end());
 }
 

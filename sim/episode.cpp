@@ -49,13 +49,6 @@ std::string Num(double v) {
   return buf;
 }
 
-// The robot as the task has it: fingers closed on the held object for place.
-RobotModel TaskModel(const RobotModel& model, Task task, const HeldObject& held) {
-  RobotModel m = model;
-  if (task == Task::Place) m.SetFingerOpening(std::min(held.width, m.max_finger_opening()));
-  return m;
-}
-
 std::unique_ptr<Skill> MakeSkill(const RobotModel& model, const EpisodeOptions& options, const HeldObject& held) {
   ScriptedSkillOptions s = options.skill;
   if (s.gripper_points_T.empty()) s.gripper_points_T = GripperPointsT(model);
@@ -65,6 +58,12 @@ std::unique_ptr<Skill> MakeSkill(const RobotModel& model, const EpisodeOptions& 
 }
 
 }  // namespace
+
+RobotModel TaskModel(const RobotModel& model, Task task, const HeldObject& held) {
+  RobotModel m = model;
+  if (task == Task::Place) m.SetFingerOpening(std::min(held.width, m.max_finger_opening()));
+  return m;
+}
 
 RobotModel PlanningModel(const RobotModel& model, Task task, const HeldObject& held) {
   RobotModel m = TaskModel(model, task, held);

@@ -143,10 +143,13 @@ struct EpisodeTrace {
   PlanResult plan;
 };
 
-// The robot as the planner knows it: the task's (fingers closed on the held object for place) with, for place,
-// the held object's bounding box attached to the tool link (allowed to touch the gripper links). Selection
-// (Naive's sampler, Ours's problem and checks) and the plan from home use it; the executor and the skill keep
-// the held object separately (its true mesh, named "held" in failures).
+// The robot as the task has it: fingers closed on the held object for place (the executor's and the skill's).
+RobotModel TaskModel(const RobotModel& model, Task task, const HeldObject& held);
+
+// The robot as the planner knows it: TaskModel's, with, for place, the held object's bounding box attached to
+// the tool link (allowed to touch the gripper links). Selection (Naive's sampler, Ours's problem and checks)
+// and the plan from home use it; the executor and the skill keep the held object separately (its true mesh,
+// named "held" in failures).
 RobotModel PlanningModel(const RobotModel& model, Task task, const HeldObject& held);
 
 // True when `model` at home is at least `clearance` (m) from every object of `scene` (self-collision not

@@ -311,8 +311,16 @@ TEST(Episode, FailedPlanCarriesThePlannersReason) {
   EXPECT_EQ(r.reason, "plan_failed:invalid_goal");
   EXPECT_NE(r.plan_detail.find("goal"), std::string::npos) << r.plan_detail;
   EXPECT_NE(r.ToJson().find("\"plan_detail\":\"goal"), std::string::npos) << r.ToJson();
-  const EpisodeResult ok = RunEpisode("naive", SelectNaive, model, DefaultEpisodeOptions(1, Task::Grasp), 5, 0);
-  if (ok.reason.rfind("plan_failed", 0) != 0) EXPECT_EQ(ok.ToJson().find("plan_detail"), std::string::npos);
+  const StartSelector at_home = [](const MethodInput& in) {
+    StartChoice c;
+    c.ok = true;
+    c.q = in.q_home;
+    return c;
+  };
+  const EpisodeResult planned = RunEpisode("at_home", at_home, model, DefaultEpisodeOptions(1, Task::Grasp), 5, 0);
+  EXPECT_NE(planned.reason.rfind("plan_failed", 0), 0u) << planned.reason;  // home -> home plans
+  EXPECT_TRUE(planned.plan_detail.empty()) << planned.plan_detail;
+  EXPECT_EQ(planned.ToJson().find("plan_detail"), std::string::npos);
 }
 
 // The planner's robot for place carries the held object's box on the tool: it collides with a block just
@@ -356,8 +364,7 @@ TEST(Episode, PlanningModelCarriesTheHeldObjectForPlace) {
   const CollisionWorld world = CollisionWorld::FromScene(scene);
   CollisionOptions no_self;
   no_self.self_collision = false;
-  RobotModel closed = model;  // the task's robot for place: fingers closed on the held object, nothing attached
-  closed.SetFingerOpening(std::min(held.width, model.max_finger_opening()));
+  const RobotModel closed = TaskModel(model, Task::Place, held);  // fingers closed, nothing attached
   RobotCollider bare(closed, world, no_self), carrying(place, world, no_self);
   RobotData d1(model), d2(place);
   EXPECT_FALSE(bare.InCollision(&d1, model.Home()));
