@@ -135,10 +135,10 @@ struct Fixture {
       ++hits;
       if (image.depth[i] > 0) max_diff = std::max(max_diff, static_cast<double>(std::abs(image.depth[i] - depth[i])));
     }
-    std::printf("scene: env 6 seed %llu, %zu objects, %zu segments, %zu triangles; head 640x480: %.1f %% of pixels hit,"
-                " max |full - bare| depth %.2g m\n",
+    std::printf("scene: env 6 seed %llu, %zu objects, %zu segments (%zu tie-prone), %zu triangles; head 640x480: "
+                "%.1f %% of pixels hit, max |full - bare| depth %.2g m\n",
                 static_cast<unsigned long long>(g_seed), scene.objects.size(), raycaster.Segments().size(),
-                raycaster.NumTriangles(), 100.0 * hits / depth.size(), max_diff);
+                raycaster.NumTieProneSegments(), raycaster.NumTriangles(), 100.0 * hits / depth.size(), max_diff);
   }
 };
 

@@ -5,12 +5,14 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "geometry/error.h"
 
@@ -91,9 +93,108 @@ class GeometryHandle {
   RTCGeometry geometry_;
 };
 
+// Equal-distance hits. Where two faces meet a ray at the same distance (boards that overlap with coplanar
+// faces, as a drawer's side board running up through the cabinet top, seen from above), which one Embree
+// reports is not defined: it depends on the order its traversal meets them and on the last bits of each
+// face's computed t, and both vary with the BVH, which is not reproducible from run to run. A pixel's segment
+// is therefore defined here as the smallest id among the faces within kTieTolerance (relative) of the nearest
+// hit, found by a second, occlusion query over [t (1 - tol), t (1 + tol)] whose filter records every hit's
+// id and rejects it, so that Embree reports all of them whatever its order. 1e-5 is 10 um at 1 m: far below
+// any depth noise, far above float rounding in t. The second query runs only for hits on a geometry that has
+// a face coplanar with, facing the same way as, and overlapping a face of another geometry (TieProne): an
+// area of equal distances needs such a pair, and most scenes have few (drawer boards), so it costs little.
+// Faces that cross at a line (not coplanar) still meet at equal distance along that line, in a band of
+// rounding width; such pixels are not resolved by this rule.
+constexpr float kTieTolerance = 1e-5f;
+
+struct TieContext {
+  RTCIntersectContext context;  // first member: the filter gets a pointer to it back and casts to this type
+  unsigned smallest[16];        // per ray id (the packet lane; 0 for single rays)
+
+  explicit TieContext(RTCIntersectContextFlags flags) {
+    rtcInitIntersectContext(&context);
+    context.flags = flags;
+  }
+};
+
+void RecordSmallestGeometry(const RTCFilterFunctionNArguments* args) {
+  // Every occlusion query in this file passes a TieContext (RenderTileRow, CastRay).
+  auto* tie = reinterpret_cast<TieContext*>(const_cast<RTCIntersectContext*>(args->context));
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] == 0) continue;
+    const unsigned id = RTCRayN_id(args->ray, args->N, i) & 15u;
+    tie->smallest[id] = std::min(tie->smallest[id], RTCHitN_geomID(args->hit, args->N, i));
+    args->valid[i] = 0;  // rejected: the query goes on to every other hit in the interval
+  }
+}
+
+// A triangle in W with its geometry id, for TieProne.
+struct WorldTriangle {
+  Eigen::Vector3f a, b, c, n;  // vertices and unit normal (zero for a degenerate triangle)
+  Eigen::AlignedBox3f box;
+  unsigned geom = 0;
+};
+
+// Whether coplanar triangles t and u share an area wider than `gap` (separating-axis test in t's plane, on
+// the six edge normals): faces that only abut, as boards side by side, do not.
+bool OverlapInPlane(const WorldTriangle& t, const WorldTriangle& u, float gap) {
+  const std::array<Eigen::Vector3f, 3> tv = {t.a, t.b, t.c}, uv = {u.a, u.b, u.c};
+  for (const auto* edges : {&tv, &uv}) {
+    for (int e = 0; e < 3; ++e) {
+      const Eigen::Vector3f axis = t.n.cross((*edges)[(e + 1) % 3] - (*edges)[e]);
+      const float length = axis.norm();
+      if (length == 0.0f) continue;
+      float t_lo = std::numeric_limits<float>::infinity(), t_hi = -t_lo, u_lo = t_lo, u_hi = -t_lo;
+      for (int k = 0; k < 3; ++k) {
+        const float a = axis.dot(tv[k]) / length, b = axis.dot(uv[k]) / length;
+        t_lo = std::min(t_lo, a);
+        t_hi = std::max(t_hi, a);
+        u_lo = std::min(u_lo, b);
+        u_hi = std::max(u_hi, b);
+      }
+      if (t_hi <= u_lo + gap || u_hi <= t_lo + gap) return false;
+    }
+  }
+  return true;
+}
+
+// tie_prone[g] != 0 iff geometry g has a face within kCoplanarDistance of the plane of, facing the same way
+// as (normals within ~0.1 degree), and overlapping (OverlapInPlane) a face of another geometry.
+// Sweep over the boxes sorted by their lower x; O(n log n + overlapping pairs).
+std::vector<uint8_t> TieProne(std::vector<WorldTriangle> triangles, size_t num_geometries) {
+  constexpr float kCoplanarDistance = 2e-5f;  // twice kTieTolerance at 1 m
+  constexpr float kParallel = 1.0f - 2e-6f;   // cos of the largest angle between "same-facing" normals
+  std::vector<uint8_t> prone(num_geometries, 0);
+  std::sort(triangles.begin(), triangles.end(), [](const WorldTriangle& x, const WorldTriangle& y) {
+    return x.box.min().x() < y.box.min().x() || (x.box.min().x() == y.box.min().x() && x.geom < y.geom);
+  });
+  auto plane_distance = [](const WorldTriangle& plane, const Eigen::Vector3f& p) {
+    return std::abs(plane.n.dot(p - plane.a));
+  };
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    const WorldTriangle& t = triangles[i];
+    if (t.n.isZero()) continue;
+    for (size_t j = i + 1; j < triangles.size(); ++j) {
+      const WorldTriangle& u = triangles[j];
+      if (u.box.min().x() > t.box.max().x() + kCoplanarDistance) break;
+      if (u.geom == t.geom || u.n.isZero() || t.n.dot(u.n) < kParallel) continue;
+      Eigen::AlignedBox3f grown = t.box;
+      grown.min().array() -= kCoplanarDistance;
+      grown.max().array() += kCoplanarDistance;
+      if (!grown.intersects(u.box)) continue;
+      if (plane_distance(t, u.a) > kCoplanarDistance || plane_distance(t, u.b) > kCoplanarDistance ||
+          plane_distance(t, u.c) > kCoplanarDistance || !OverlapInPlane(t, u, kCoplanarDistance)) {
+        continue;
+      }
+      prone[t.geom] = prone[u.geom] = 1;
+    }
+  }
+  return prone;
+}
+
 // One triangle geometry with id `geom_id`: the mesh's vertices mapped to W by X_WO, stored as float.
 void AttachMesh(RTCScene scene, const TriMesh& mesh, const Isometry3& X_WO, unsigned geom_id,
-                const std::string& what) {
+                const std::string& what, std::vector<WorldTriangle>* triangles) {
   CheckMeshValid(mesh, what);
   EmbreeDevice& device = Device();
   GeometryHandle geometry(rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE));
@@ -111,7 +212,20 @@ void AttachMesh(RTCScene scene, const TriMesh& mesh, const Isometry3& X_WO, unsi
   }
   for (int f = 0; f < mesh.NumFaces(); ++f) {
     for (int c = 0; c < 3; ++c) tri[3 * f + c] = static_cast<unsigned>(mesh.F(c, f));
+    WorldTriangle w;
+    const auto vertex = [&](int c) { return Eigen::Map<const Eigen::Vector3f>(p_W + 3 * mesh.F(c, f)); };
+    w.a = vertex(0);
+    w.b = vertex(1);
+    w.c = vertex(2);
+    const Eigen::Vector3f n = (w.b - w.a).cross(w.c - w.a);
+    w.n = n.norm() > 0.0f ? Eigen::Vector3f(n.normalized()) : Eigen::Vector3f::Zero();
+    w.box.extend(w.a);
+    w.box.extend(w.b);
+    w.box.extend(w.c);
+    w.geom = geom_id;
+    triangles->push_back(w);
   }
+  rtcSetGeometryOccludedFilterFunction(geometry.get(), &RecordSmallestGeometry);
   rtcCommitGeometry(geometry.get());
   rtcAttachGeometryByID(scene, geometry.get(), geom_id);
   device.Check("attaching " + what);
@@ -163,7 +277,9 @@ const Lanes& LaneRows() {
 
 // Traces the tiles of one tile row (image rows 4 * tile_row .. +3) into *image. Everything a lane writes
 // depends only on its own pixel, so the image is the same whichever thread renders which row.
-void RenderTileRow(RTCScene scene, const RayFrame& f, int tile_row, DepthImage* image) {
+// prone_segment[id]: whether segment id (geometry id + 1; [0] = miss, 0) is tie-prone.
+void RenderTileRow(RTCScene scene, const uint8_t* prone_segment, const RayFrame& f, int tile_row,
+                   DepthImage* image) {
   const int width = image->width, height = image->height;
   const int v0 = tile_row * kTile;
   const int rows = std::min(kTile, height - v0);
@@ -186,9 +302,21 @@ void RenderTileRow(RTCScene scene, const RayFrame& f, int tile_row, DepthImage* 
   }
   LanesMap dir_x(packet.ray.dir_x), dir_y(packet.ray.dir_y), dir_z(packet.ray.dir_z), tfar(packet.ray.tfar);
   const ConstLanesMap ng_x(packet.hit.Ng_x), ng_y(packet.hit.Ng_y), ng_z(packet.hit.Ng_z);
+  alignas(64) int probe_valid[16];
+  RTCRay16 probe;  // the equal-distance query: same rays, over [t (1 - tol), t (1 + tol)] of each lane's hit
+  for (int k = 0; k < 16; ++k) {
+    probe.org_x[k] = f.org[0];
+    probe.org_y[k] = f.org[1];
+    probe.org_z[k] = f.org[2];
+    probe.time[k] = 0.0f;
+    probe.mask[k] = ~0u;
+    probe.id[k] = static_cast<unsigned>(k);
+    probe.flags[k] = 0;
+  }
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  TieContext tie(RTC_INTERSECT_CONTEXT_FLAG_COHERENT);
   for (int u0 = 0; u0 < width; u0 += kTile) {
     const int cols = std::min(kTile, width - u0);
     for (int k = 0; k < 16; ++k) {
@@ -206,12 +334,29 @@ void RenderTileRow(RTCScene scene, const RayFrame& f, int tile_row, DepthImage* 
     cos_lanes = (ng_x * dir_x + ng_y * dir_y + ng_z * dir_z).abs() /
                 ((ng_x.square() + ng_y.square() + ng_z.square()) *
                  (dir_x.square() + dir_y.square() + dir_z.square())).sqrt();
+    uint8_t any_prone = 0;
     for (int k = 0; k < 16; ++k) {
       const unsigned geom = packet.hit.geomID[k];
       const bool hit = geom != RTC_INVALID_GEOMETRY_ID;
       depth[k] = (hit && tfar[k] >= f.min_depth) ? tfar[k] : 0.0f;  // too close: no return, segment kept
       segment[k] = static_cast<uint16_t>(geom + 1);                  // a miss (~0u) wraps to 0
       cos_incidence[k] = hit ? cos_incidence[k] : 0.0f;
+      any_prone |= prone_segment[segment[k]];
+    }
+    if (any_prone != 0) {  // rare: the equal-distance query for the lanes that hit a tie-prone segment
+      for (int k = 0; k < 16; ++k) {
+        probe_valid[k] = prone_segment[segment[k]] != 0 ? -1 : 0;
+        tie.smallest[k] = packet.hit.geomID[k];
+        probe.dir_x[k] = packet.ray.dir_x[k];
+        probe.dir_y[k] = packet.ray.dir_y[k];
+        probe.dir_z[k] = packet.ray.dir_z[k];
+        probe.tnear[k] = tfar[k] * (1.0f - kTieTolerance);
+        probe.tfar[k] = tfar[k] * (1.0f + kTieTolerance);
+      }
+      rtcOccluded16(probe_valid, scene, &tie.context, &probe);
+      for (int k = 0; k < 16; ++k) {
+        if (probe_valid[k] != 0) segment[k] = static_cast<uint16_t>(tie.smallest[k] + 1);
+      }
     }
     for (int r = 0; r < rows; ++r) {
       const size_t i = image->Index(u0, v0 + r);
@@ -244,12 +389,14 @@ void CheckCamera(const DepthCamera& camera) {
 
 struct Raycaster::Impl {
   SceneHandle scene{rtcNewScene(Device().get())};
+  std::vector<uint8_t> prone_segment;  // per segment id (geometry id + 1; [0], a miss: 0), see TieProne
 };
 
 Raycaster::Raycaster(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   EmbreeDevice& device = Device();
   device.Check("rtcNewScene");
   // Segments in creation order: objects in scene order; a structure contributes one segment per convex part.
+  std::vector<WorldTriangle> triangles;
   auto add_segment = [&](const TriMesh& mesh, const SceneObject& object, int object_index, int part) {
     constexpr size_t kMaxSegments = std::numeric_limits<uint16_t>::max();  // ids 1..65535 fit uint16
     if (segments_.size() >= kMaxSegments) {
@@ -257,7 +404,8 @@ Raycaster::Raycaster(const Scene& scene) : impl_(std::make_unique<Impl>()) {
     }
     const std::string what = "scene object '" + object.name + "'" +
                              (part >= 0 ? " part " + std::to_string(part) : std::string());
-    AttachMesh(impl_->scene.get(), mesh, object.X_WO, static_cast<unsigned>(segments_.size()), what);
+    AttachMesh(impl_->scene.get(), mesh, object.X_WO, static_cast<unsigned>(segments_.size()), what,
+               &triangles);
     segments_.push_back(SegmentInfo{object_index, part, object.role});
     num_triangles_ += static_cast<size_t>(mesh.NumFaces());
   };
@@ -274,9 +422,16 @@ Raycaster::Raycaster(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   }
   rtcCommitScene(impl_->scene.get());
   device.Check("rtcCommitScene");
+  const std::vector<uint8_t> prone = TieProne(std::move(triangles), segments_.size());
+  impl_->prone_segment.assign(1, 0);
+  impl_->prone_segment.insert(impl_->prone_segment.end(), prone.begin(), prone.end());
 }
 
 Raycaster::~Raycaster() = default;
+
+size_t Raycaster::NumTieProneSegments() const {
+  return static_cast<size_t>(std::count(impl_->prone_segment.begin(), impl_->prone_segment.end(), uint8_t{1}));
+}
 
 void Raycaster::Render(const DepthCamera& camera, DepthImage* image, int threads) const {
   CheckCamera(camera);
@@ -289,14 +444,15 @@ void Raycaster::Render(const DepthCamera& camera, DepthImage* image, int threads
   }
   const RayFrame frame(camera);
   const RTCScene scene = impl_->scene.get();
+  const uint8_t* prone_segment = impl_->prone_segment.data();
   const int tile_rows = (camera.K.height + kTile - 1) / kTile;
   if (threads == 1) {
-    for (int r = 0; r < tile_rows; ++r) RenderTileRow(scene, frame, r, image);
+    for (int r = 0; r < tile_rows; ++r) RenderTileRow(scene, prone_segment, frame, r, image);
     return;
   }
   tbb::task_arena arena(threads == 0 ? tbb::task_arena::automatic : threads);
   arena.execute([&] {
-    tbb::parallel_for(0, tile_rows, [&](int r) { RenderTileRow(scene, frame, r, image); });
+    tbb::parallel_for(0, tile_rows, [&](int r) { RenderTileRow(scene, prone_segment, frame, r, image); });
   });
 }
 
@@ -323,7 +479,18 @@ double Raycaster::CastRay(const Vec3& origin, const Vec3& dir, uint16_t* segment
   rtcInitIntersectContext(&context);
   rtcIntersect1(impl_->scene.get(), &context, &rayhit);
   const bool hit = rayhit.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-  if (segment) *segment = hit ? static_cast<uint16_t>(rayhit.hit.geomID + 1) : 0;
+  if (segment && hit && impl_->prone_segment[rayhit.hit.geomID + 1] != 0) {  // as in RenderTileRow
+    TieContext tie(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
+    tie.smallest[0] = rayhit.hit.geomID;
+    RTCRay probe = rayhit.ray;
+    probe.id = 0;
+    probe.tnear = rayhit.ray.tfar * (1.0f - kTieTolerance);
+    probe.tfar = rayhit.ray.tfar * (1.0f + kTieTolerance);
+    rtcOccluded1(impl_->scene.get(), &tie.context, &probe);
+    *segment = static_cast<uint16_t>(tie.smallest[0] + 1);
+  } else if (segment) {
+    *segment = hit ? static_cast<uint16_t>(rayhit.hit.geomID + 1) : 0;
+  }
   return hit ? static_cast<double>(rayhit.ray.tfar) : std::numeric_limits<double>::infinity();
 }
 

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <string>
+#include <vector>
 
 #include "geometry/error.h"
 #include "geometry/shapes.h"
@@ -225,6 +227,81 @@ TEST(RaycastTest, ThreadCountDoesNotChangeTheImage) {
   raycaster.Render(CameraAbove(37, 23), &two, 2);
   raycaster.Render(camera, &two, 2);
   ExpectSameImage(one, two);
+}
+
+// Boards that overlap with their top faces in one plane, as a drawer's side board running up through the
+// cabinet top: rays from above meet both faces at the same distance. The pixel goes to the smaller segment
+// id, whichever order the objects are attached in and whichever board's triangles the traversal meets first.
+TEST(RaycastTest, EqualDistanceHitsGoToTheSmallestSegmentId) {
+  constexpr double kTop = 0.4021;
+  // Top board 0.5 x 0.5 x 0.02; posts 0.08 x 0.08 and 0.4 m tall through it, rotated so that their
+  // triangles cross the board's; and one board equal to the top board.
+  std::vector<SceneObject> boards;
+  boards.push_back(MakeSceneObject("top", Role::Obstacle, MakeBox(Vec3(0.5, 0.5, 0.02)),
+                                   MakePose(Vec3(0, 0, kTop - 0.01))));
+  for (int k = 0; k < 5; ++k) {
+    const Mat3 R = Eigen::AngleAxisd(0.3 * k, Vec3::UnitZ()).toRotationMatrix();
+    boards.push_back(MakeSceneObject("post" + std::to_string(k), Role::Obstacle,
+                                     MakeBox(Vec3(0.08, 0.08, 0.4)),
+                                     MakePose(Vec3(-0.16 + 0.08 * k, 0.04 * (k % 2), kTop - 0.2), R)));
+  }
+  boards.push_back(MakeSceneObject("copy", Role::Obstacle, MakeBox(Vec3(0.5, 0.5, 0.02)),
+                                   MakePose(Vec3(0, 0, kTop - 0.01))));
+  const DepthCamera camera = CameraAbove(96, 72);
+  DepthImage image;
+  for (const bool reversed : {false, true}) {
+    Scene scene;
+    scene.objects = boards;
+    if (reversed) std::reverse(scene.objects.begin(), scene.objects.end());
+    const Raycaster raycaster(scene);
+    EXPECT_EQ(raycaster.NumTieProneSegments(), scene.objects.size());  // every top face overlaps another
+    raycaster.Render(camera, &image, 1);
+    int hits = 0;
+    for (int v = 0; v < image.height; ++v) {
+      for (int u = 0; u < image.width; ++u) {
+        const size_t i = image.Index(u, v);
+        if (image.segment[i] == 0) continue;
+        ++hits;
+        // Every board's top face is the plane z = kTop. The expected id is that of the first object in the
+        // scene whose top face covers the pixel's point. Pixels within 0.1 mm of a face's edge are left out:
+        // the test's own point is only float-accurate there.
+        const Vec3 p_W = camera.X_WC.translation() + RayW(camera, u, v) * (1.2 - kTop);
+        uint16_t expected = 0;
+        bool near_edge = false;
+        for (size_t o = 0; o < scene.objects.size() && expected == 0 && !near_edge; ++o) {
+          const SceneObject& object = scene.objects[o];
+          const Vec3 p_O = object.X_WO.inverse() * p_W;
+          const double half = (object.name == "top" || object.name == "copy") ? 0.25 : 0.04;
+          const double outside = std::max(std::abs(p_O.x()), std::abs(p_O.y())) - half;
+          if (outside < -1e-4) expected = static_cast<uint16_t>(o + 1);
+          near_edge = std::abs(outside) <= 1e-4;
+        }
+        if (near_edge) continue;
+        EXPECT_NEAR(image.depth[i], 1.2 - kTop, 1e-5) << u << "," << v;
+        EXPECT_EQ(image.segment[i], expected)
+            << (reversed ? "reversed" : "in order") << " at " << u << "," << v;
+        uint16_t single = 99;
+        raycaster.CastRay(camera.X_WC.translation(), RayW(camera, u, v), &single);
+        EXPECT_EQ(single, expected) << (reversed ? "reversed" : "in order") << " at " << u << "," << v;
+      }
+    }
+    EXPECT_GT(hits, image.width * image.height / 8);
+  }
+}
+
+// Only faces that share an area count as tie-prone: boards that abut edge to edge (a shelf's top on its
+// sides), boards apart, and a box on a table (its bottom faces down, the table's top up) do not.
+TEST(RaycastTest, AbuttingFacesAreNotTieProne) {
+  Scene scene = SegmentScene();
+  EXPECT_EQ(Raycaster(scene).NumTieProneSegments(), 0u);
+  scene.objects.push_back(MakeSceneObject("left", Role::Obstacle, MakeBox(Vec3(0.2, 0.2, 0.02)),
+                                          MakePose(Vec3(-0.3, 0.2, 0.3))));
+  scene.objects.push_back(MakeSceneObject("right", Role::Obstacle, MakeBox(Vec3(0.2, 0.2, 0.02)),
+                                          MakePose(Vec3(-0.1, 0.2, 0.3))));
+  EXPECT_EQ(Raycaster(scene).NumTieProneSegments(), 0u);
+  scene.objects.push_back(MakeSceneObject("over", Role::Obstacle, MakeBox(Vec3(0.2, 0.2, 0.02)),
+                                          MakePose(Vec3(-0.2, 0.25, 0.3))));
+  EXPECT_EQ(Raycaster(scene).NumTieProneSegments(), 3u);  // "over" shares area with both
 }
 
 TEST(RaycastTest, PartialTilesAtOddSizesMatchSingleRays) {
