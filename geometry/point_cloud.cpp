@@ -191,6 +191,100 @@ Cuboid MakeCuboid(const Rectangle2& rect, double z_min, double z_max, double pad
   return c;
 }
 
+// ---- outlier trimming -------------------------------------------------------------------------------
+// Segmentation bleeding (a band of the target's pixels labelled as the board behind it) and the mixed
+// pixels at depth edges put a few points far off a thin board; the min-area box around them swallowed the
+// target, or a 2 cm side board came out 16 cm thick. The box is refitted to the points within the
+// [q, 1 - q] quantile range along each of its axes (and z), widened by max(5 mm, 10 % of the range). Which
+// axes matters: the first fit's are tilted by the outliers themselves, and trimming along tilted axes keeps
+// them (a slab of points at an angle to its own axes has a wide quantile range on both). So the trimming
+// frame is the yaw whose quantile rectangle has the least area over a 2-degree sweep of [0, 90), if that is
+// less than half the first fit's (see below), else the first fit's; the refit's yaw then replaces it until
+// the kept points no longer change (at most four rounds). Deterministic: a fixed sweep, ties to the first.
+
+struct TrimScratch {
+  std::vector<double> u, v, z, sorted;
+  std::vector<uint32_t> kept, previous;
+};
+
+// [lo, hi]: the q and 1 - q quantiles of *values (copied into *sorted), widened as above.
+void QuantileRange(const std::vector<double>& values, double q, std::vector<double>* sorted, double* lo,
+                   double* hi) {
+  *sorted = values;
+  const size_t n = sorted->size();
+  const size_t a = static_cast<size_t>(q * static_cast<double>(n - 1));
+  const size_t b = static_cast<size_t>((1.0 - q) * static_cast<double>(n - 1));
+  std::nth_element(sorted->begin(), sorted->begin() + static_cast<long>(a), sorted->end());
+  *lo = (*sorted)[a];
+  std::nth_element(sorted->begin(), sorted->begin() + static_cast<long>(b), sorted->end());
+  *hi = (*sorted)[b];
+  const double widen = std::max(0.005, 0.1 * (*hi - *lo));
+  *lo -= widen;
+  *hi += widen;
+}
+
+// The points' coordinates along the yaw-`angle` axes into scratch->u, ->v.
+void ProjectXY(const SegmentedCloud& cloud, const std::vector<uint32_t>& indices, double angle,
+               TrimScratch* scratch) {
+  const double c = std::cos(angle), sn = std::sin(angle);
+  scratch->u.clear();
+  scratch->v.clear();
+  for (const uint32_t i : indices) {
+    const Eigen::Vector3f& p = cloud.points[i];
+    scratch->u.push_back(c * p.x() + sn * p.y());
+    scratch->v.push_back(-sn * p.x() + c * p.y());
+  }
+}
+
+YawBox TrimmedYawBox(const SegmentedCloud& cloud, const std::vector<uint32_t>& indices, double q,
+                     size_t min_points, const YawBox& first, TrimScratch* scratch) {
+  constexpr int kSweep = 45;  // 2-degree steps over [0, 90)
+  double angle = first.rect.angle, best_area = std::numeric_limits<double>::infinity(), first_area = 0;
+  for (int k = -1; k < kSweep; ++k) {
+    const double a = k < 0 ? first.rect.angle : k * (std::numbers::pi / 2) / kSweep;
+    ProjectXY(cloud, indices, a, scratch);
+    double u0, u1, v0, v1;
+    QuantileRange(scratch->u, q, &scratch->sorted, &u0, &u1);
+    QuantileRange(scratch->v, q, &scratch->sorted, &v0, &v1);
+    const double area = (u1 - u0) * (v1 - v0);
+    if (k < 0) first_area = area;
+    if (area < best_area) {
+      best_area = area;
+      angle = a;
+    }
+  }
+  // A tilt by outliers inflates the quantile area severalfold (a side board: 7-9 times); for a board or
+  // object with 2-D extent it changes by a few percent with the yaw, and its minimum can sit off the true
+  // axes (a rotated frame trims a square's corners). So the sweep's frame is taken only if it halves the
+  // area.
+  if (!(best_area < 0.5 * first_area)) angle = first.rect.angle;
+  scratch->z.clear();
+  for (const uint32_t i : indices) scratch->z.push_back(cloud.points[i].z());
+  double z0, z1;
+  QuantileRange(scratch->z, q, &scratch->sorted, &z0, &z1);
+  YawBox box = first;
+  std::vector<Vec2> xy;
+  scratch->previous.clear();
+  for (int round = 0; round < 4; ++round) {
+    ProjectXY(cloud, indices, angle, scratch);
+    double u0, u1, v0, v1;
+    QuantileRange(scratch->u, q, &scratch->sorted, &u0, &u1);
+    QuantileRange(scratch->v, q, &scratch->sorted, &v0, &v1);
+    scratch->kept.clear();
+    for (size_t j = 0; j < indices.size(); ++j) {
+      const double z = cloud.points[indices[j]].z();
+      if (scratch->u[j] >= u0 && scratch->u[j] <= u1 && scratch->v[j] >= v0 && scratch->v[j] <= v1 &&
+          z >= z0 && z <= z1) {
+        scratch->kept.push_back(indices[j]);
+      }
+    }
+    if (scratch->kept.size() < min_points || scratch->kept == scratch->previous) break;
+    box = FitYawBox(cloud, scratch->kept, &xy);
+    angle = box.rect.angle;
+    std::swap(scratch->kept, scratch->previous);
+  }
+  return box;
+}
 }  // namespace
 
 // ---- SegmentedCloud ---------------------------------------------------------------------------------
@@ -441,6 +535,7 @@ std::vector<Cuboid> EstimateCuboids(const SegmentedCloud& cloud, const CuboidOpt
 
   std::vector<Cuboid> cuboids;
   std::vector<Vec2> xy;  // scratch for the hulls
+  TrimScratch trim;
   if (table.size() >= min_points) {
     // The top is horizontal (z ~ 0 in W): its height is the median z, robust to points on the edges.
     std::vector<float> z;
@@ -466,40 +561,8 @@ std::vector<Cuboid> EstimateCuboids(const SegmentedCloud& cloud, const CuboidOpt
     }
     if (label == Role::Target || indices.size() < min_points) continue;
     YawBox box = FitYawBox(cloud, indices, &xy);
-    if (options.trim_fraction > 0) {
-      // Segmentation bleeding (a band of the target's pixels labelled as the board behind it) puts a few
-      // points far off a thin board; the min-area box around them swallowed the target. Keep the points
-      // within the [q, 1 - q] quantile range per box axis, widened by max(5 mm, 10 % of the range), refit.
-      const double c = std::cos(box.rect.angle), sn = std::sin(box.rect.angle);
-      std::vector<double> coords[3];
-      for (const uint32_t i : indices) {
-        const Eigen::Vector3f& p = cloud.points[i];
-        coords[0].push_back(c * p.x() + sn * p.y());
-        coords[1].push_back(-sn * p.x() + c * p.y());
-        coords[2].push_back(p.z());
-      }
-      double lo[3], hi[3];
-      for (int k = 0; k < 3; ++k) {
-        std::vector<double> v = coords[k];
-        const size_t n = v.size();
-        const size_t a = static_cast<size_t>(options.trim_fraction * (n - 1));
-        const size_t b = static_cast<size_t>((1.0 - options.trim_fraction) * (n - 1));
-        std::nth_element(v.begin(), v.begin() + static_cast<long>(a), v.end());
-        lo[k] = v[a];
-        std::nth_element(v.begin(), v.begin() + static_cast<long>(b), v.end());
-        hi[k] = v[b];
-        const double widen = std::max(0.005, 0.1 * (hi[k] - lo[k]));
-        lo[k] -= widen;
-        hi[k] += widen;
-      }
-      std::vector<uint32_t> kept;
-      for (size_t j = 0; j < indices.size(); ++j) {
-        bool in = true;
-        for (int k = 0; k < 3; ++k) in = in && coords[k][j] >= lo[k] && coords[k][j] <= hi[k];
-        if (in) kept.push_back(indices[j]);
-      }
-      if (kept.size() >= min_points && kept.size() < indices.size()) box = FitYawBox(cloud, kept, &xy);
-    }
+    if (options.trim_fraction > 0)
+      box = TrimmedYawBox(cloud, indices, options.trim_fraction, min_points, box, &trim);
     cuboids.push_back(MakeCuboid(box.rect, box.z_min, box.z_max, options.padding, label, static_cast<int>(s)));
   }
   return cuboids;

@@ -303,6 +303,46 @@ TEST(Cuboid, RotatedBoxFromTwoViewpoints) {
   }
 }
 
+// A drawer's side board (2 cm thick, 64 cm long, 76 cm tall) seen face-on, with 1 % stray points on either
+// side of it at opposite ends, as the mixed pixels at the board's depth edges and segmentation bleeding put
+// them: up to 15 cm off the board. Their min-area box is tilted by ~13 degrees; trimming along its axes kept
+// a slab at that angle, and a real board of this kind came out 16 cm thick (place env 6, seed 1, episode 26).
+TEST(Cuboid, StrayPointsNeitherTiltNorThickenAThinBoard) {
+  for (const double yaw : {0.0, 0.5, 1.3}) {
+    const Mat3 R = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
+    const Vec3 centre(0.1, 0.3, 0.38);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    SegmentedCloud cloud;
+    auto add = [&](double u, double v, double z) {
+      AddPoint(&cloud, (centre + R * Vec3(u, v, z)).cast<float>(), Role::Structure, 6);
+    };
+    for (int i = 0; i <= 128; ++i) {
+      for (int j = 0; j <= 38; ++j)
+        add(-0.32 + 0.005 * i, 0.01 + 0.002 * (unit(rng) - 0.5), -0.38 + 0.02 * j);
+    }
+    const int stray = static_cast<int>(0.01 * cloud.Size());
+    for (int k = 0; k < stray; ++k) {
+      add(-0.32 + 0.12 * unit(rng), 0.01 + 0.15 * unit(rng), -0.38 + 0.76 * unit(rng));
+      add(0.32 - 0.12 * unit(rng), 0.01 - 0.15 * unit(rng), -0.38 + 0.76 * unit(rng));
+    }
+    const std::vector<Cuboid> cuboids = EstimateCuboids(cloud);
+    ASSERT_EQ(cuboids.size(), 1u);
+    const Cuboid& c = cuboids[0];
+    // Which box axis is the board's length depends on the reported yaw (in [0, pi/2)).
+    const double quarter = std::numbers::pi / 2;
+    const double turns = std::round((yaw - Yaw(c)) / quarter);
+    EXPECT_NEAR(Yaw(c), yaw - turns * quarter, 0.02) << yaw;
+    const bool swapped = static_cast<int>(std::abs(turns)) % 2 == 1;
+    const double length = swapped ? c.half_extents.y() : c.half_extents.x();
+    const double thickness = swapped ? c.half_extents.x() : c.half_extents.y();
+    EXPECT_NEAR(length, 0.32, 0.01) << yaw;
+    EXPECT_LT(thickness, 0.01) << yaw;  // the face's points span 2 mm; the box stays within a centimetre
+    EXPECT_NEAR(c.half_extents.z(), 0.38, 0.01) << yaw;
+    EXPECT_LT((c.X_WB.translation() - (centre + R * Vec3(0, 0.01, 0))).head<2>().norm(), 0.01) << yaw;
+  }
+}
+
 // A table top at z = 0 over [-0.4, 0.4] x [-0.3, 0.3] with 2 mm noise and a few stray points above it.
 void AddTable(SegmentedCloud* cloud) {
   std::mt19937 rng(3);
