@@ -1,8 +1,10 @@
-// Head-camera renders of an env-6 scene (shelf + obstacles): wts::Raycaster::Render (depth, segment id and
-// incidence) against a bare rtcIntersect16 COHERENT loop that writes only t, over the same triangles, in the
-// same process. Goal: the full renderer at >= 0.8 of the bare loop's speed (bare/full time ratio >= 0.8).
+// Head-camera renders of an env-6 scene (shelf + obstacles; --env for another type): wts::Raycaster::Render
+// (depth, segment id and incidence) against a bare rtcIntersect16 COHERENT loop that writes only t, over the
+// same triangles, in the same process. Goal: the full renderer at >= 0.8 of the bare loop's speed (bare/full
+// time ratio >= 0.8).
 //
-//   bench_raycast [--benchmark_repetitions=5] [--seed=N]
+//   bench_raycast [--benchmark_repetitions=5] [--seed=N] [--env=N (default 6; 4: drawers whose boards
+//                 overlap, so that some hits take the equal-distance query, see geometry/raycaster.h)]
 //
 // Allocator: glibc malloc with its default settings (no MALLOC_* tuning, no preload); the image buffers and
 // the bare loop's float buffer are allocated once and reused across iterations.
@@ -27,6 +29,7 @@ namespace wts {
 namespace {
 
 uint64_t g_seed = 1;
+int g_env = 6;
 
 // The peer: a second Embree device and scene holding the Raycaster's triangles (objects whole, structures
 // per convex part), and a loop that only traces and stores t.
@@ -117,7 +120,7 @@ class BareEmbree {
 };
 
 struct Fixture {
-  Scene scene = GenerateScene(EnvSpec{.type = 6}, g_seed);
+  Scene scene = GenerateScene(EnvSpec{.type = g_env}, g_seed);
   Raycaster raycaster{scene};
   BareEmbree bare{scene};
   DepthCamera camera = HeadCamera(640, 480);
@@ -135,10 +138,11 @@ struct Fixture {
       ++hits;
       if (image.depth[i] > 0) max_diff = std::max(max_diff, static_cast<double>(std::abs(image.depth[i] - depth[i])));
     }
-    std::printf("scene: env 6 seed %llu, %zu objects, %zu segments (%zu tie-prone), %zu triangles; head 640x480: "
-                "%.1f %% of pixels hit, max |full - bare| depth %.2g m\n",
-                static_cast<unsigned long long>(g_seed), scene.objects.size(), raycaster.Segments().size(),
-                raycaster.NumTieProneSegments(), raycaster.NumTriangles(), 100.0 * hits / depth.size(), max_diff);
+    std::printf(
+        "scene: env %d seed %llu, %zu objects, %zu segments (%zu tie-prone), %zu triangles; head 640x480: "
+        "%.1f %% of pixels hit, max |full - bare| depth %.2g m\n",
+        g_env, static_cast<unsigned long long>(g_seed), scene.objects.size(), raycaster.Segments().size(),
+        raycaster.NumTieProneSegments(), raycaster.NumTriangles(), 100.0 * hits / depth.size(), max_diff);
   }
 };
 
@@ -253,6 +257,11 @@ void AlternatingRatio(int rounds) {
 int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (std::strncmp(argv[i], "--seed=", 7) == 0) wts::g_seed = std::strtoull(argv[i] + 7, nullptr, 10);
+    if (std::strncmp(argv[i], "--env=", 6) == 0) wts::g_env = std::atoi(argv[i] + 6);
+  }
+  if (wts::g_env < 1 || wts::g_env > 6) {
+    std::fprintf(stderr, "bench_raycast: --env must be 1..6, got %d\n", wts::g_env);
+    return 2;
   }
   const char* mmap_max = std::getenv("MALLOC_MMAP_MAX_");
   const char* trim = std::getenv("MALLOC_TRIM_THRESHOLD_");

@@ -198,13 +198,13 @@ Cuboid MakeCuboid(const Rectangle2& rect, double z_min, double z_max, double pad
 // [q, 1 - q] quantile range along each of its axes (and z), widened by max(5 mm, 10 % of the range). Which
 // axes matters: the first fit's are tilted by the outliers themselves, and trimming along tilted axes keeps
 // them (a slab of points at an angle to its own axes has a wide quantile range on both). So the trimming
-// frame is the yaw whose quantile rectangle has the least area over a 2-degree sweep of [0, 90), if that is
+// frame is the yaw whose quantile rectangle has the least area over a 3-degree sweep of [0, 90), if that is
 // less than half the first fit's (see below), else the first fit's; the refit's yaw then replaces it until
 // the kept points no longer change (at most four rounds). Deterministic: a fixed sweep, ties to the first.
 
 struct TrimScratch {
   std::vector<double> u, v, z, sorted;
-  std::vector<uint32_t> kept, previous;
+  std::vector<uint32_t> sample, kept, previous;
 };
 
 // [lo, hi]: the q and 1 - q quantiles of *values (copied into *sorted), widened as above.
@@ -238,11 +238,17 @@ void ProjectXY(const SegmentedCloud& cloud, const std::vector<uint32_t>& indices
 
 YawBox TrimmedYawBox(const SegmentedCloud& cloud, const std::vector<uint32_t>& indices, double q,
                      size_t min_points, const YawBox& first, TrimScratch* scratch) {
-  constexpr int kSweep = 45;  // 2-degree steps over [0, 90)
+  constexpr int kSweep = 30;  // 3-degree steps over [0, 90)
+  // The sweep only picks a frame (the rounds below refine it): quantiles of every k-th point (at most ~500)
+  // do for that.
+  constexpr size_t kSweepPoints = 500;
+  const size_t stride = std::max<size_t>(1, indices.size() / kSweepPoints);
+  scratch->sample.clear();
+  for (size_t j = 0; j < indices.size(); j += stride) scratch->sample.push_back(indices[j]);
   double angle = first.rect.angle, best_area = std::numeric_limits<double>::infinity(), first_area = 0;
   for (int k = -1; k < kSweep; ++k) {
     const double a = k < 0 ? first.rect.angle : k * (std::numbers::pi / 2) / kSweep;
-    ProjectXY(cloud, indices, a, scratch);
+    ProjectXY(cloud, scratch->sample, a, scratch);
     double u0, u1, v0, v1;
     QuantileRange(scratch->u, q, &scratch->sorted, &u0, &u1);
     QuantileRange(scratch->v, q, &scratch->sorted, &v0, &v1);
