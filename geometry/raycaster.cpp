@@ -430,7 +430,8 @@ Raycaster::Raycaster(const Scene& scene) : impl_(std::make_unique<Impl>()) {
 Raycaster::~Raycaster() = default;
 
 size_t Raycaster::NumTieProneSegments() const {
-  return static_cast<size_t>(std::count(impl_->prone_segment.begin(), impl_->prone_segment.end(), uint8_t{1}));
+  const std::vector<uint8_t>& prone = impl_->prone_segment;
+  return static_cast<size_t>(std::count(prone.begin(), prone.end(), uint8_t{1}));
 }
 
 void Raycaster::Render(const DepthCamera& camera, DepthImage* image, int threads) const {
