@@ -223,9 +223,14 @@ void QuantileRange(const std::vector<double>& values, double q, std::vector<doub
   *hi += widen;
 }
 
-// The points' coordinates along the yaw-`angle` axes into scratch->u, ->v.
-void ProjectXY(const SegmentedCloud& cloud, const std::vector<uint32_t>& indices, double angle,
-               TrimScratch* scratch) {
+// The widened quantile ranges [u0, u1] x [v0, v1] of the points along the yaw-`angle` axes; the points'
+// coordinates along them are left in scratch->u, ->v.
+struct QuantileRect {
+  double u0, u1, v0, v1;
+  double Area() const { return (u1 - u0) * (v1 - v0); }
+};
+QuantileRect QuantileRectAt(const SegmentedCloud& cloud, const std::vector<uint32_t>& indices, double angle,
+                            double q, TrimScratch* scratch) {
   const double c = std::cos(angle), sn = std::sin(angle);
   scratch->u.clear();
   scratch->v.clear();
@@ -234,10 +239,15 @@ void ProjectXY(const SegmentedCloud& cloud, const std::vector<uint32_t>& indices
     scratch->u.push_back(c * p.x() + sn * p.y());
     scratch->v.push_back(-sn * p.x() + c * p.y());
   }
+  QuantileRect r;
+  QuantileRange(scratch->u, q, &scratch->sorted, &r.u0, &r.u1);
+  QuantileRange(scratch->v, q, &scratch->sorted, &r.v0, &r.v1);
+  return r;
 }
 
+// The trim above; xy is FitYawBox's scratch.
 YawBox TrimmedYawBox(const SegmentedCloud& cloud, const std::vector<uint32_t>& indices, double q,
-                     size_t min_points, const YawBox& first, TrimScratch* scratch) {
+                     size_t min_points, const YawBox& first, TrimScratch* scratch, std::vector<Vec2>* xy) {
   constexpr int kSweep = 30;  // 3-degree steps over [0, 90)
   // The sweep only picks a frame (the rounds below refine it): quantiles of every k-th point (at most ~500)
   // do for that.
@@ -248,11 +258,7 @@ YawBox TrimmedYawBox(const SegmentedCloud& cloud, const std::vector<uint32_t>& i
   double angle = first.rect.angle, best_area = std::numeric_limits<double>::infinity(), first_area = 0;
   for (int k = -1; k < kSweep; ++k) {
     const double a = k < 0 ? first.rect.angle : k * (std::numbers::pi / 2) / kSweep;
-    ProjectXY(cloud, scratch->sample, a, scratch);
-    double u0, u1, v0, v1;
-    QuantileRange(scratch->u, q, &scratch->sorted, &u0, &u1);
-    QuantileRange(scratch->v, q, &scratch->sorted, &v0, &v1);
-    const double area = (u1 - u0) * (v1 - v0);
+    const double area = QuantileRectAt(cloud, scratch->sample, a, q, scratch).Area();
     if (k < 0) first_area = area;
     if (area < best_area) {
       best_area = area;
@@ -269,23 +275,19 @@ YawBox TrimmedYawBox(const SegmentedCloud& cloud, const std::vector<uint32_t>& i
   double z0, z1;
   QuantileRange(scratch->z, q, &scratch->sorted, &z0, &z1);
   YawBox box = first;
-  std::vector<Vec2> xy;
   scratch->previous.clear();
   for (int round = 0; round < 4; ++round) {
-    ProjectXY(cloud, indices, angle, scratch);
-    double u0, u1, v0, v1;
-    QuantileRange(scratch->u, q, &scratch->sorted, &u0, &u1);
-    QuantileRange(scratch->v, q, &scratch->sorted, &v0, &v1);
+    const QuantileRect r = QuantileRectAt(cloud, indices, angle, q, scratch);
     scratch->kept.clear();
     for (size_t j = 0; j < indices.size(); ++j) {
       const double z = cloud.points[indices[j]].z();
-      if (scratch->u[j] >= u0 && scratch->u[j] <= u1 && scratch->v[j] >= v0 && scratch->v[j] <= v1 &&
+      if (scratch->u[j] >= r.u0 && scratch->u[j] <= r.u1 && scratch->v[j] >= r.v0 && scratch->v[j] <= r.v1 &&
           z >= z0 && z <= z1) {
         scratch->kept.push_back(indices[j]);
       }
     }
     if (scratch->kept.size() < min_points || scratch->kept == scratch->previous) break;
-    box = FitYawBox(cloud, scratch->kept, &xy);
+    box = FitYawBox(cloud, scratch->kept, xy);
     angle = box.rect.angle;
     std::swap(scratch->kept, scratch->previous);
   }
@@ -568,7 +570,7 @@ std::vector<Cuboid> EstimateCuboids(const SegmentedCloud& cloud, const CuboidOpt
     if (label == Role::Target || indices.size() < min_points) continue;
     YawBox box = FitYawBox(cloud, indices, &xy);
     if (options.trim_fraction > 0)
-      box = TrimmedYawBox(cloud, indices, options.trim_fraction, min_points, box, &trim);
+      box = TrimmedYawBox(cloud, indices, options.trim_fraction, min_points, box, &trim, &xy);
     cuboids.push_back(MakeCuboid(box.rect, box.z_min, box.z_max, options.padding, label, static_cast<int>(s)));
   }
   return cuboids;

@@ -101,8 +101,9 @@ class GeometryHandle {
 // hit, found by a second, occlusion query over [t (1 - tol), t (1 + tol)] whose filter records every hit's
 // id and rejects it, so that Embree reports all of them whatever its order. 1e-5 is 10 um at 1 m: far below
 // any depth noise, far above float rounding in t. The second query runs only for hits on a geometry that has
-// a face coplanar with, facing the same way as, and overlapping a face of another geometry (TieProne): an
-// area of equal distances needs such a pair, and most scenes have few (drawer boards), so it costs little.
+// a face coplanar with, facing the same way as, and overlapping a face of another geometry
+// (TieProneSegments): an area of equal distances needs such a pair, and most scenes have few (drawer
+// boards), so it costs little.
 // Faces that cross at a line (not coplanar) still meet at equal distance along that line, in a band of
 // rounding width; such pixels are not resolved by this rule.
 constexpr float kTieTolerance = 1e-5f;
@@ -128,7 +129,7 @@ void RecordSmallestGeometry(const RTCFilterFunctionNArguments* args) {
   }
 }
 
-// A triangle in W with its geometry id, for TieProne.
+// A triangle in W with its geometry id, for TieProneSegments.
 struct WorldTriangle {
   Eigen::Vector3f a, b, c, n;  // vertices and unit normal (zero for a degenerate triangle)
   Eigen::AlignedBox3f box;
@@ -158,13 +159,14 @@ bool OverlapInPlane(const WorldTriangle& t, const WorldTriangle& u, float gap) {
   return true;
 }
 
-// tie_prone[g] != 0 iff geometry g has a face within kCoplanarDistance of the plane of, facing the same way
-// as (normals within ~0.1 degree), and overlapping (OverlapInPlane) a face of another geometry.
-// Sweep over the boxes sorted by their lower x; O(n log n + overlapping pairs).
-std::vector<uint8_t> TieProne(std::vector<WorldTriangle> triangles, size_t num_geometries) {
+// Indexed by segment id (geometry id + 1; [0], a miss, is 0): 1 iff geometry g has a face within
+// kCoplanarDistance of the plane of, facing the same way as (normals within ~0.1 degree), and overlapping
+// (OverlapInPlane) a face of another geometry. Sweep over the boxes sorted by their lower x; O(n log n +
+// overlapping pairs).
+std::vector<uint8_t> TieProneSegments(std::vector<WorldTriangle> triangles, size_t num_geometries) {
   constexpr float kCoplanarDistance = 2e-5f;  // twice kTieTolerance at 1 m
   constexpr float kParallel = 1.0f - 2e-6f;   // cos of the largest angle between "same-facing" normals
-  std::vector<uint8_t> prone(num_geometries, 0);
+  std::vector<uint8_t> prone(num_geometries + 1, 0);
   std::sort(triangles.begin(), triangles.end(), [](const WorldTriangle& x, const WorldTriangle& y) {
     return x.box.min().x() < y.box.min().x() || (x.box.min().x() == y.box.min().x() && x.geom < y.geom);
   });
@@ -186,7 +188,7 @@ std::vector<uint8_t> TieProne(std::vector<WorldTriangle> triangles, size_t num_g
           plane_distance(t, u.c) > kCoplanarDistance || !OverlapInPlane(t, u, kCoplanarDistance)) {
         continue;
       }
-      prone[t.geom] = prone[u.geom] = 1;
+      prone[t.geom + 1] = prone[u.geom + 1] = 1;
     }
   }
   return prone;
@@ -389,7 +391,7 @@ void CheckCamera(const DepthCamera& camera) {
 
 struct Raycaster::Impl {
   SceneHandle scene{rtcNewScene(Device().get())};
-  std::vector<uint8_t> prone_segment;  // per segment id (geometry id + 1; [0], a miss: 0), see TieProne
+  std::vector<uint8_t> prone_segment;  // see TieProneSegments
 };
 
 Raycaster::Raycaster(const Scene& scene) : impl_(std::make_unique<Impl>()) {
@@ -422,9 +424,7 @@ Raycaster::Raycaster(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   }
   rtcCommitScene(impl_->scene.get());
   device.Check("rtcCommitScene");
-  const std::vector<uint8_t> prone = TieProne(std::move(triangles), segments_.size());
-  impl_->prone_segment.assign(1, 0);
-  impl_->prone_segment.insert(impl_->prone_segment.end(), prone.begin(), prone.end());
+  impl_->prone_segment = TieProneSegments(std::move(triangles), segments_.size());
 }
 
 Raycaster::~Raycaster() = default;
@@ -480,17 +480,18 @@ double Raycaster::CastRay(const Vec3& origin, const Vec3& dir, uint16_t* segment
   rtcInitIntersectContext(&context);
   rtcIntersect1(impl_->scene.get(), &context, &rayhit);
   const bool hit = rayhit.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-  if (segment && hit && impl_->prone_segment[rayhit.hit.geomID + 1] != 0) {  // as in RenderTileRow
-    TieContext tie(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
-    tie.smallest[0] = rayhit.hit.geomID;
-    RTCRay probe = rayhit.ray;
-    probe.id = 0;
-    probe.tnear = rayhit.ray.tfar * (1.0f - kTieTolerance);
-    probe.tfar = rayhit.ray.tfar * (1.0f + kTieTolerance);
-    rtcOccluded1(impl_->scene.get(), &tie.context, &probe);
-    *segment = static_cast<uint16_t>(tie.smallest[0] + 1);
-  } else if (segment) {
-    *segment = hit ? static_cast<uint16_t>(rayhit.hit.geomID + 1) : 0;
+  if (segment) {
+    *segment = static_cast<uint16_t>(rayhit.hit.geomID + 1);  // a miss (~0u) wraps to 0
+    if (impl_->prone_segment[*segment] != 0) {                // as in RenderTileRow
+      TieContext tie(RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
+      tie.smallest[0] = rayhit.hit.geomID;
+      RTCRay probe = rayhit.ray;
+      probe.id = 0;
+      probe.tnear = rayhit.ray.tfar * (1.0f - kTieTolerance);
+      probe.tfar = rayhit.ray.tfar * (1.0f + kTieTolerance);
+      rtcOccluded1(impl_->scene.get(), &tie.context, &probe);
+      *segment = static_cast<uint16_t>(tie.smallest[0] + 1);
+    }
   }
   return hit ? static_cast<double>(rayhit.ray.tfar) : std::numeric_limits<double>::infinity();
 }
