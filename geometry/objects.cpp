@@ -105,7 +105,8 @@ TriMesh SectorPart(const std::vector<Vec2>& rz, int k0, int m, int segments) {
 
   // Vertices: L_i = (u, -t u, z) at the sector's start angle, U_i = (u, t u, z) at its end; then rotated to
   // the bisector. Faces as in MakeRevolved (L -> U is increasing angle), plus the two fanned end caps.
-  const Mat3 R_OS = Eigen::AngleAxisd(2.0 * std::numbers::pi * (k0 + 0.5 * m) / segments, Vec3::UnitZ()).toRotationMatrix();
+  const Mat3 R_OS =
+      Eigen::AngleAxisd(2.0 * std::numbers::pi * (k0 + 0.5 * m) / segments, Vec3::UnitZ()).toRotationMatrix();
   TriMesh cell;
   cell.V.resize(3, 2 * np);
   for (int i = 0; i < np; ++i) {

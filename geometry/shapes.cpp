@@ -14,7 +14,6 @@
 namespace wts {
 namespace {
 
-
 void CheckPositive(double value, const char* what) {
   if (!(value > 0.0) || !std::isfinite(value)) {
     throw InputError(std::string(what) + ": expected a positive finite value, got " + std::to_string(value));

@@ -304,12 +304,6 @@ TEST(RobotModelTest, WristCameraCrossesGripperAxis) {
   }
 }
 
-}  // namespace
-}  // namespace wts
-
-namespace wts {
-namespace {
-
 TEST(RobotModel, AttachShapeAddsTheShapeAndAllowsItsContacts) {
   RobotModel model = RobotModel::Shipped("sawyer");
   const int tool = model.tool_link();
