@@ -111,8 +111,10 @@ CollisionWorld CollisionWorld::FromObservation(const std::vector<Cuboid>& cuboid
     if (!(c.half_extents.array() >= 0.0).all() || !c.half_extents.allFinite()) {
       throw InputError("cuboid " + std::to_string(i) + ": half extents must be finite and >= 0");
     }
+    // Segment 0: an unseen region (geometry/observation.h UnseenAbove), not a segment's box.
     std::string name = c.label == Role::Table ? std::string("table")
-                                              : std::string(LabelPrefix(c.label)) + "_" + std::to_string(c.segment);
+                       : c.segment == 0       ? std::string("unseen_") + LabelPrefix(c.label)
+                                        : std::string(LabelPrefix(c.label)) + "_" + std::to_string(c.segment);
     const int n = uses[name]++;
     if (n > 0) name += "_" + std::to_string(n);
     impl->names.push_back(name);
