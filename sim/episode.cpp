@@ -88,6 +88,54 @@ bool HomeIsClear(const RobotModel& model, const Scene& scene, double clearance) 
   return !collider.InCollision(&data, model.Home());
 }
 
+int ClearUnseenAroundRobot(const RobotModel& model, const Eigen::VectorXd& q, double margin,
+                           std::vector<Cuboid>* cuboids) {
+  constexpr double kStep = 0.01;
+  CollisionOptions c;
+  c.margin = margin + kStep;
+  c.self_collision = false;
+  RobotData data(model);
+  ForwardKinematics(model, &data, q);
+  const Vec3 base = model.X_WB.translation();
+  auto hits = [&](const Cuboid& box) {
+    const CollisionWorld world = CollisionWorld::FromObservation({box}, nullptr);
+    RobotCollider collider(model, world, c);
+    return collider.InCollision(data);
+  };
+  int changed = 0;
+  std::vector<Cuboid> kept;
+  kept.reserve(cuboids->size());
+  for (Cuboid& box : *cuboids) {
+    if (box.segment != 0 || !hits(box)) {
+      kept.push_back(box);
+      continue;
+    }
+    ++changed;
+    // The footprint axis most along the direction from the robot to the region; its face on the robot's side.
+    const Eigen::Vector2d to = (box.X_WB.translation() - base).head<2>();
+    int k = 0;
+    double best = -1;
+    for (int a = 0; a < 2; ++a) {
+      const double along = std::abs(box.X_WB.linear().col(a).head<2>().dot(to));
+      if (along > best) best = along, k = a;
+    }
+    const Vec3 away =
+        box.X_WB.linear().col(k) * (box.X_WB.linear().col(k).head<2>().dot(to) >= 0 ? 1.0 : -1.0);
+    bool clear = false;
+    while (box.half_extents[k] > kStep) {
+      box.half_extents[k] -= 0.5 * kStep;
+      box.X_WB.translation() += 0.5 * kStep * away;
+      if (!hits(box)) {
+        clear = true;
+        break;
+      }
+    }
+    if (clear) kept.push_back(box);
+  }
+  *cuboids = std::move(kept);
+  return changed;
+}
+
 std::vector<Eigen::Vector3f> PointsOf(const SegmentedCloud& cloud, std::initializer_list<Role> roles) {
   std::vector<Eigen::Vector3f> out;
   for (size_t i = 0; i < cloud.Size(); ++i)
@@ -277,7 +325,9 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
 
   // 2. Observe (head + wrist at an initial view), 3. choose where to start.
   const TrueWorld world(scene);
-  const InitialObservation init = ObserveScene(model, world, options, true, StreamKey({key, kPurposeObserve}));
+  InitialObservation init = ObserveScene(model, world, options, true, StreamKey({key, kPurposeObserve}));
+  const Eigen::VectorXd q_home = model.Home();
+  ClearUnseenAroundRobot(plan_model, q_home, options.plan.margin, &init.observation.cuboids);
   r.observe_ms = init.ms;
   if (trace) {
     trace->segments = world.raycaster().Segments();
@@ -290,7 +340,6 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   if (!init.ok) return done(false, init.reason);
   const CollisionWorld perceived = CollisionWorld::FromObservation(
       init.observation.cuboids, init.observation.occupancy.get(), CollisionWorld::Occupancy::LeafBoxes);
-  const Eigen::VectorXd q_home = model.Home();
   const auto ts = std::chrono::steady_clock::now();
   const StartChoice choice =
       select(MethodInput{plan_model, init.observation, perceived, q_home, options, StreamKey({key, kPurposeSelect})});
@@ -359,7 +408,9 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
   const uint64_t key = StreamKey({record.scene_seed, kPurposeObserve});
   const HeldObject held = DefaultHeld();
   const RobotModel task_model = TaskModel(model, task, held);
-  const InitialObservation init = ObserveScene(task_model, world, eo, false, key);
+  InitialObservation init = ObserveScene(task_model, world, eo, false, key);
+  ClearUnseenAroundRobot(PlanningModel(model, task, held), model.Home(), eo.plan.margin,
+                         &init.observation.cuboids);
   SegmentedCloud stored;
   VoxelDownsample(init.observation.cloud, options.dataset_voxel, &stored);
   record.target_points = PointsOf(stored, {Role::Target});

@@ -156,6 +156,15 @@ RobotModel PlanningModel(const RobotModel& model, Task task, const HeldObject& h
 // checked): the scene condition of EpisodeOptions::home_clearance.
 bool HomeIsClear(const RobotModel& model, const Scene& scene, double clearance);
 
+// The robot standing at q is where it is: known free space, whatever the head camera could not see. Every
+// unseen region (a cuboid with segment 0, geometry/observation.h UnseenAbove) that `model` at q overlaps
+// with `margin` is cut back from the robot's side (its footprint face nearest the robot moves away in 1 cm
+// steps) until the robot is `margin` + 1 cm clear of it; a region cut to nothing is dropped. Without this,
+// a shelf whose front the parked forearm reaches into (home_clearance keeps it 3 cm from the real boards)
+// made the plan's start invalid. Other cuboids are untouched; returns the number of regions changed.
+int ClearUnseenAroundRobot(const RobotModel& model, const Eigen::VectorXd& q, double margin,
+                           std::vector<Cuboid>* cuboids);
+
 // Generates scene attempts until one is valid: the robot at home is home_clearance from everything in it and
 // the oracle validates it (or max_scene_attempts), observes it, selects,
 // plans from q_home = model.Home(), executes, runs the scripted skill, judges. model.X_WB must be

@@ -413,6 +413,60 @@ TEST(Episode, HomeClearanceMeasuresTheGapToTheParkedArm) {
   EXPECT_NE(why.find("home_clearance"), std::string::npos) << why;
 }
 
+// The parked robot is known free space: an unseen region (segment 0) it reaches into is cut back from the
+// robot's side until the robot is clear of it by the margin, its far face kept; other cuboids are kept as
+// they are, and so is a region the robot does not touch.
+TEST(Episode, UnseenRegionsAreCutBackFromTheParkedRobot) {
+  const RobotModel model = Sawyer();
+  RobotData home(model);
+  ForwardKinematics(model, &home, model.Home());
+  const Vec3 l5 = home.X_WL[model.LinkIndex("right_l5")].translation();
+  auto box = [](const Vec3& centre, const Vec3& half, int segment) {
+    Cuboid c;
+    c.X_WB = MakePose(centre);
+    c.half_extents = half;
+    c.label = Role::Structure;
+    c.segment = segment;
+    return c;
+  };
+  // A region 40 cm deep (along x, away from the base) whose near face lies 10 cm behind the wrist link.
+  const Cuboid region = box(l5 + Vec3(0.1, 0, 0), Vec3(0.2, 0.3, 0.3), 0);
+  const Cuboid board = box(l5 + Vec3(0.1, 0, 0), Vec3(0.2, 0.3, 0.3), 7);
+  const Cuboid far = box(l5 + Vec3(0.6, 0, 0), Vec3(0.1, 0.1, 0.1), 0);
+  std::vector<Cuboid> cuboids = {board, region, far};
+  const double margin = 0.01;
+  EXPECT_EQ(ClearUnseenAroundRobot(model, model.Home(), margin, &cuboids), 1);
+  ASSERT_EQ(cuboids.size(), 3u);
+  EXPECT_TRUE(cuboids[0].X_WB.isApprox(board.X_WB) && cuboids[0].half_extents == board.half_extents);
+  EXPECT_TRUE(cuboids[2].X_WB.isApprox(far.X_WB) && cuboids[2].half_extents == far.half_extents);
+  const Cuboid& cut = cuboids[1];
+  const double far_face = region.X_WB.translation().x() + region.half_extents.x();
+  EXPECT_NEAR(cut.X_WB.translation().x() + cut.half_extents.x(), far_face, 1e-9);
+  EXPECT_LT(cut.half_extents.x(), region.half_extents.x() - 0.05);  // the near face moved past the wrist
+  EXPECT_EQ(cut.half_extents.y(), region.half_extents.y());
+  CollisionOptions options;
+  options.self_collision = false;
+  options.margin = margin;
+  const CollisionWorld before = CollisionWorld::FromObservation({region}, nullptr);
+  const CollisionWorld after = CollisionWorld::FromObservation({cut}, nullptr);
+  RobotCollider b(model, before, options), a(model, after, options);
+  EXPECT_TRUE(b.InCollision(home));
+  EXPECT_FALSE(a.InCollision(home));
+  // ... and no more than needed: one step (1 cm) back towards the robot, it is within margin + 1 cm again.
+  Cuboid grown = cut;
+  grown.half_extents.x() += 0.005;
+  grown.X_WB.translation().x() -= 0.005;
+  const CollisionWorld again = CollisionWorld::FromObservation({grown}, nullptr);
+  options.margin = margin + 0.01;
+  RobotCollider g(model, again, options), c(model, after, options);
+  EXPECT_TRUE(g.InCollision(home));
+  EXPECT_FALSE(c.InCollision(home));
+  // A region the robot stands inside all the way to its far face is dropped.
+  std::vector<Cuboid> around = {box(l5, Vec3(0.01, 0.3, 0.3), 0)};
+  EXPECT_EQ(ClearUnseenAroundRobot(model, model.Home(), margin, &around), 1);
+  EXPECT_TRUE(around.empty());
+}
+
 TEST(Collect, SceneRecordHasLabelledStartsAndFacingAwayNegatives) {
   const RobotModel model = Sawyer();
   CollectOptions options;
