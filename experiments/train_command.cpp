@@ -1,9 +1,10 @@
 // wts train --data A.h5[,B.h5...] --model graph|graph-eef|pointnet-joint|pointnet-cartesian --out M.wtsm
 //           [--preset small|paper --config models/configs/x.yaml --skill grasp|place --epochs E --batch B
 //            --seed S --threads T --lr LR --clip-grad-norm C --weight-decay D --val-fraction F --pos-weight W
-//            --keypoints links|links+gripper --pos-scale U --resume]
+//            --keypoints links|links+gripper --pos-scale U --select auc|scene-auc --resume]
 // Trains the affordance model on rollout datasets (learning/trainer.h): a validation split by scene, Adam,
-// the best epoch by validation AUC (then loss) written to --out as a checkpoint whose header records the
+// the best epoch by validation AUC, pooled or within-scene (--select; then loss) written to --out as a
+// checkpoint whose header records the
 // architecture, the preset, the training options, the datasets' fingerprints and the summary.
 // --resume keeps a training state beside the checkpoint (M.wtsm.state, .state.best, .state.adam, written
 // after every epoch) and continues from it when it exists: rerun the same command after an interruption,
@@ -48,6 +49,7 @@ struct TrainArgs {
   double pos_weight = 0.0;
   double clip_grad_norm = 0.0;  // 0 = off
   double weight_decay = 0.0;
+  std::string select = "auc";
   std::string out;
   bool resume = false;
 };
@@ -107,6 +109,8 @@ void RunTrain(const TrainArgs& a) {
   if (!(a.pos_weight >= 0.0 && std::isfinite(a.pos_weight)))
     throw InputError("--pos-weight " + std::to_string(a.pos_weight) + ": expected >= 0 (0 = negatives / positives)");
   KeypointSetOptions(a.keypoints);  // InputError naming --keypoints
+  if (a.select != "auc" && a.select != "scene-auc")
+    throw InputError("--select " + a.select + ": expected auc or scene-auc");
   if (a.pos_scale != 0) {  // the model config's rule, named by the flag (0 = the --config's or the default)
     try {
       learning::ModelConfig::FromJson({{"overrides", {{"pos_scale", a.pos_scale}}}});
@@ -144,6 +148,7 @@ void RunTrain(const TrainArgs& a) {
   options.adam.lr = a.lr;
   options.adam.clip_grad_norm = a.clip_grad_norm;
   options.adam.weight_decay = a.weight_decay;
+  options.selection = learning::ParseCheckpointSelection(a.select);
   options.threads = ResolveThreads(a.threads);
   options.progress = true;
   options.checkpoint = a.out;
@@ -175,6 +180,7 @@ void RunTrain(const TrainArgs& a) {
          {"keypoints", data.keypoints},
          {"parameters", model->parameters().size()},
          {"best_epoch", summary.best_epoch},
+         {"select", a.select},
          {"epochs", a.epochs},
          {"val_accuracy", best ? opt(best->val_accuracy) : Json(nullptr)},
          {"val_auc", best ? opt(best->val_auc) : Json(nullptr)},
@@ -226,6 +232,11 @@ Runner AddTrainCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--weight-decay", a->weight_decay, "Adam: decoupled (AdamW) weight decay (0 = off)")->capture_default_str();
   cmd->add_option("--val-fraction", a->val_fraction, "validation scenes (split by scene)")->capture_default_str();
+  cmd->add_option(
+         "--select", a->select,
+         "best epoch by: auc (pooled validation ROC AUC) | scene-auc (mean within-scene AUC: ranking one "
+         "scene's starts, what Ours uses)")
+      ->capture_default_str();
   cmd->add_option("--pos-weight", a->pos_weight, "BCE weight of positives (0 = negatives / positives of the training split)")
       ->capture_default_str();
   cmd->add_option("--out", a->out, "checkpoint file (.wtsm); the best epoch, written atomically")->required();

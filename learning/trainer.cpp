@@ -175,6 +175,16 @@ bool TrainOptions::IsValid(std::string* why) const {
   return true;
 }
 
+const char* ToString(CheckpointSelection selection) {
+  return selection == CheckpointSelection::SceneAuc ? "scene-auc" : "auc";
+}
+
+CheckpointSelection ParseCheckpointSelection(const std::string& name) {
+  if (name == "auc") return CheckpointSelection::Auc;
+  if (name == "scene-auc") return CheckpointSelection::SceneAuc;
+  throw std::invalid_argument("checkpoint selection '" + name + "': expected auc or scene-auc");
+}
+
 nlohmann::json TrainOptions::ToJson() const {
   return {{"epochs", epochs},
           {"batch_size", batch_size},
@@ -188,6 +198,7 @@ nlohmann::json TrainOptions::ToJson() const {
             {"eps", adam.eps},
             {"weight_decay", adam.weight_decay},
             {"clip_grad_norm", adam.clip_grad_norm}}},
+          {"selection", ToString(selection)},
           {"threads", threads}};
 }
 
@@ -516,6 +527,10 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
   settings["val_samples"] = summary.val_samples;
   settings["parameters"] = n_params;
   settings["model"] = model.config().ToJson();
+  // The best epoch's metric (TrainOptions::selection) and loss.
+  auto metric = [&](const EpochStats& e) {
+    return options.selection == CheckpointSelection::SceneAuc ? e.val_scene_auc : e.val_auc;
+  };
   std::optional<double> best_auc;
   double best_loss = 0.0;
   double seconds_before = 0.0;  // training time of the epochs before a resume
@@ -541,7 +556,7 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     first_epoch = st["epoch"].get<int>() + 1;
     seconds_before = summary.train_seconds;
     if (const EpochStats* b = summary.best()) {
-      best_auc = b->val_auc;
+      best_auc = metric(*b);
       best_loss = b->val_loss.value_or(b->train_loss);
     }
     if (options.progress)
@@ -632,13 +647,15 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     stats.seconds = SecondsSince(t_epoch);
     summary.epochs.push_back(stats);
 
-    // Best: the higher validation AUC, then the lower validation loss (train loss without a split).
+    // Best: the higher validation metric (pooled or within-scene AUC), then the lower validation loss
+    // (train loss without a split).
     const double loss = stats.val_loss.value_or(stats.train_loss);
+    const std::optional<double> auc = metric(stats);
     bool better = summary.best_epoch == 0;
     if (!better) {
-      if (stats.val_auc && best_auc)
-        better = *stats.val_auc > *best_auc || (*stats.val_auc == *best_auc && loss < best_loss);
-      else if (stats.val_auc)
+      if (auc && best_auc)
+        better = *auc > *best_auc || (*auc == *best_auc && loss < best_loss);
+      else if (auc)
         better = true;  // a defined AUC beats none
       else if (!best_auc)
         better = loss < best_loss;
@@ -647,7 +664,7 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     if (better) {
       summary.best_epoch = epoch;
       summary.time_to_best = summary.train_seconds;
-      best_auc = stats.val_auc;
+      best_auc = auc;
       best_loss = loss;
       best_params = params;
       save(epoch);

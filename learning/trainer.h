@@ -43,6 +43,15 @@ struct TrainScene {
   std::vector<bool> extra;
 };
 
+// Which validation metric picks the best epoch (the checkpoint). Auc: the ROC AUC over every validation
+// sample pooled, which also rewards telling easy scenes from hard ones. SceneAuc: the mean within-scene
+// AUC (EpochStats::val_scene_auc), which is what choosing a start among one scene's candidates uses; in
+// grasp env 6 the pooled AUC kept epoch 2 of 30 (within-scene 0.63, later epochs 0.70-0.72). Either way
+// an undefined metric loses to a defined one, and ties go to the lower loss.
+enum class CheckpointSelection { Auc, SceneAuc };
+const char* ToString(CheckpointSelection selection);                    // "auc" | "scene-auc"
+CheckpointSelection ParseCheckpointSelection(const std::string& name);  // throws std::invalid_argument
+
 struct TrainOptions {
   int epochs = 10;
   int batch_size = 64;                 // samples per batch (see the header comment for how scenes group)
@@ -50,6 +59,7 @@ struct TrainOptions {
   double validation_fraction = 0.2;    // of the scenes (rounded, at least 1 scene each side when > 0)
   double pos_weight = 0.0;             // <= 0: negatives / positives of the training split
   AdamOptions adam;                    // lr 1e-4 by default (paper)
+  CheckpointSelection selection = CheckpointSelection::Auc;  // what picks the best epoch (above)
   int threads = 1;                     // scenes of a batch in parallel; results do not depend on it
   bool progress = true;                // per-epoch line on stderr (+ a bar within the epoch on a terminal)
   std::string checkpoint;              // best checkpoint path (SaveCheckpoint, atomic); empty = none

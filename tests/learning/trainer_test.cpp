@@ -230,7 +230,7 @@ TrainOptions FastOptions(int epochs, int threads) {
 }
 
 TEST(Train, LearnsASeparableProblem) {
-  const std::vector<TrainScene> scenes = SeparableScenes(30, 8, 1);
+  const std::vector<TrainScene> scenes = SeparableScenes(30, 8, 13);
   const std::unique_ptr<AffordanceModel<float>> model = MakeModel<float>(TinyConfig("graph"), 3);
   const TrainSummary s = Train(*model, scenes, FastOptions(8, 2));
   ASSERT_EQ(s.epochs.size(), 8u);
@@ -291,6 +291,55 @@ TEST(Train, SplitIsByScene) {
     if (is_val[static_cast<size_t>(i)])
       for (float y : scenes[static_cast<size_t>(i)].labels) val_positives += y == 1.0f;
   EXPECT_EQ(s.val_positives, val_positives);
+}
+
+// The best epoch is the argmax of the chosen validation metric (ties: the lower loss), and the model holds
+// it: with --select scene-auc its within-scene AUC, recomputed, is the best epoch's. With a third of the
+// labels flipped the metrics move from epoch to epoch and the two pick different epochs (checked), so a
+// selection that ignored the option would fail.
+TEST(Train, SelectsTheBestEpochByTheChosenMetric) {
+  std::vector<TrainScene> scenes = SeparableScenes(30, 8, 13);
+  Lcg flip{2};
+  for (TrainScene& scene : scenes)
+    for (float& y : scene.labels)
+      if (flip.Uniform() < 0.35) y = 1.0f - y;  // label noise: the metrics move from epoch to epoch
+  std::vector<int> chosen;
+  for (const CheckpointSelection selection : {CheckpointSelection::Auc, CheckpointSelection::SceneAuc}) {
+    const auto model = MakeModel<float>(TinyConfig("graph"), 4);
+    TrainOptions options = FastOptions(10, 1);
+    options.selection = selection;
+    const TrainSummary s = Train(*model, scenes, options);
+    auto metric = [&](const EpochStats& e) {
+      return selection == CheckpointSelection::SceneAuc ? e.val_scene_auc : e.val_auc;
+    };
+    int expected = 0;
+    for (size_t e = 0; e < s.epochs.size(); ++e) {
+      const auto m = metric(s.epochs[e]);
+      ASSERT_TRUE(m.has_value());
+      if (expected == 0) {
+        expected = static_cast<int>(e) + 1;
+        continue;
+      }
+      const EpochStats& b = s.epochs[static_cast<size_t>(expected - 1)];
+      if (*m > *metric(b) || (*m == *metric(b) && *s.epochs[e].val_loss < *b.val_loss))
+        expected = static_cast<int>(e) + 1;
+    }
+    EXPECT_EQ(s.best_epoch, expected) << ToString(selection) << ": " << s.BriefReport();
+    chosen.push_back(s.best_epoch);
+    if (selection == CheckpointSelection::SceneAuc) {
+      std::vector<int> val;
+      const std::vector<bool> is_val = SplitByScene(30, 0.2, options.seed);
+      for (int i = 0; i < 30; ++i)
+        if (is_val[static_cast<size_t>(i)]) val.push_back(i);
+      EpochStats again;
+      SceneRankingMetrics(scenes, val, PredictScenes(*model, scenes, val, 1), again);
+      EXPECT_NEAR(*again.val_scene_auc, *s.best()->val_scene_auc, 1e-12);
+    }
+    EXPECT_EQ(options.ToJson()["selection"], ToString(selection));
+  }
+  EXPECT_NE(chosen[0], chosen[1]) << "the two metrics should disagree on this problem";
+  EXPECT_EQ(ParseCheckpointSelection("scene-auc"), CheckpointSelection::SceneAuc);
+  EXPECT_THROW(ParseCheckpointSelection("loss"), std::invalid_argument);
 }
 
 TEST(Train, KeepsTheBestCheckpoint) {
