@@ -20,6 +20,7 @@
 #include "geometry/scene.h"
 #include "geometry/viewing.h"
 #include "planning/planner.h"
+#include "sim/episode.h"
 
 namespace wts::cli {
 namespace fs = std::filesystem;
@@ -54,9 +55,12 @@ Json VectorJson(const Eigen::VectorXd& v) { return Json(std::vector<double>(v.da
 
 void Print(const Json& j) { std::printf("%s\n", j.dump(1).c_str()); }
 
-// The perceived world `wts scene` wrote: cuboids.json + occupancy.bt.
-CollisionWorld PerceivedWorld(const fs::path& dir) {
-  const std::vector<Cuboid> cuboids = ReadCuboids(dir / "cuboids.json");
+// The perceived world `wts scene` wrote: cuboids.json + occupancy.bt. With a robot standing at *q: its unseen
+// regions cut back from it, as episodes do (the robot is known free space; sim/episode.h).
+CollisionWorld PerceivedWorld(const fs::path& dir, const RobotModel* model = nullptr,
+                              const Eigen::VectorXd* q = nullptr, double margin = 0.0) {
+  std::vector<Cuboid> cuboids = ReadCuboids(dir / "cuboids.json");
+  if (model && q) ClearUnseenAroundRobot(*model, *q, margin, &cuboids);
   const auto tree = ReadOccupancy(dir / "occupancy.bt");
   return CollisionWorld::FromObservation(cuboids, tree.get());
 }
@@ -111,7 +115,8 @@ void RunPlan(const PlanCommandArgs& a) {
   const Eigen::VectorXd to = ParseQ(model, a.to, "--to");
   std::string why;
   if (!a.options.IsValid(&why)) throw InputError(why);
-  const PlanResult r = PlanPath(model, PerceivedWorld(a.scene), from, to, a.options);
+  const PlanResult r =
+      PlanPath(model, PerceivedWorld(a.scene, &model, &from, a.options.margin), from, to, a.options);
   Json path = Json::array();
   for (const Eigen::VectorXd& q : r.path) path.push_back(VectorJson(q));
   Print(Json{{"status", ToString(r.status)},
