@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -109,8 +110,12 @@ void RunTrain(const TrainArgs& a) {
   if (!(a.pos_weight >= 0.0 && std::isfinite(a.pos_weight)))
     throw InputError("--pos-weight " + std::to_string(a.pos_weight) + ": expected >= 0 (0 = negatives / positives)");
   KeypointSetOptions(a.keypoints);  // InputError naming --keypoints
-  if (a.select != "auc" && a.select != "scene-auc")
-    throw InputError("--select " + a.select + ": expected auc or scene-auc");
+  learning::CheckpointSelection selection;
+  try {
+    selection = learning::ParseCheckpointSelection(a.select);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("--select: ") + e.what());
+  }
   if (a.pos_scale != 0) {  // the model config's rule, named by the flag (0 = the --config's or the default)
     try {
       learning::ModelConfig::FromJson({{"overrides", {{"pos_scale", a.pos_scale}}}});
@@ -148,7 +153,7 @@ void RunTrain(const TrainArgs& a) {
   options.adam.lr = a.lr;
   options.adam.clip_grad_norm = a.clip_grad_norm;
   options.adam.weight_decay = a.weight_decay;
-  options.selection = learning::ParseCheckpointSelection(a.select);
+  options.selection = selection;
   options.threads = ResolveThreads(a.threads);
   options.progress = true;
   options.checkpoint = a.out;

@@ -97,8 +97,9 @@ std::vector<Cuboid> UnseenAbove(const DepthImage& image, const std::vector<Cuboi
   std::iota(parent.begin(), parent.end(), 0);
   for (int a = 0; a < n; ++a) {
     for (int b = a + 1; b < n; ++b) {
-      if (FootprintsMeet(feet[a], feet[b], 0.5 * options.group_distance))
-        parent[Find(&parent, b)] = Find(&parent, a);
+      if (!FootprintsMeet(feet[a], feet[b], 0.5 * options.group_distance)) continue;
+      const int ra = Find(&parent, a), rb = Find(&parent, b);
+      parent[std::max(ra, rb)] = std::min(ra, rb);  // a group's root is its first member
     }
   }
   for (int root = 0; root < n; ++root) {  // groups in order of their lowest segment id (cut is sorted)
@@ -118,15 +119,8 @@ std::vector<Cuboid> UnseenAbove(const DepthImage& image, const std::vector<Cuboi
       structure = structure || c.label == Role::Structure;
     }
     if (!(options.ceiling > top)) continue;
-    const Rectangle2 rect = MinAreaRectangle(corners);
-    Cuboid region;
-    region.X_WB = Isometry3::Identity();
-    region.X_WB.linear() = Eigen::AngleAxisd(rect.angle, Vec3::UnitZ()).toRotationMatrix();
-    region.X_WB.translation() = Vec3(rect.centre.x(), rect.centre.y(), 0.5 * (top + options.ceiling));
-    region.half_extents = Vec3(rect.half_extents.x(), rect.half_extents.y(), 0.5 * (options.ceiling - top));
-    region.label = structure ? Role::Structure : Role::Obstacle;
-    region.segment = 0;
-    out.push_back(region);
+    out.push_back(MakeCuboid(MinAreaRectangle(corners), top, options.ceiling, 0.0,
+                             structure ? Role::Structure : Role::Obstacle, 0));
   }
   return out;
 }

@@ -179,18 +179,6 @@ YawBox FitYawBox(const SegmentedCloud& cloud, const std::vector<uint32_t>& indic
   return box;
 }
 
-// Cuboid of a rectangle extruded over [z_min, z_max], every half extent padded.
-Cuboid MakeCuboid(const Rectangle2& rect, double z_min, double z_max, double padding, PointLabel label,
-                  int segment) {
-  Cuboid c;
-  c.X_WB = YawPose(rect.centre.x(), rect.centre.y(), 0.5 * (z_min + z_max), rect.angle);
-  c.half_extents = Vec3(rect.half_extents.x(), rect.half_extents.y(), 0.5 * (z_max - z_min)) +
-                   Vec3::Constant(padding);
-  c.label = label;
-  c.segment = segment;
-  return c;
-}
-
 // ---- outlier trimming -------------------------------------------------------------------------------
 // Segmentation bleeding (a band of the target's pixels labelled as the board behind it) and the mixed
 // pixels at depth edges put a few points far off a thin board; the min-area box around them swallowed the
@@ -518,6 +506,17 @@ Rectangle2 MinAreaRectangle(const std::vector<Eigen::Vector2d>& points) {
 }
 
 // ---- cuboids ----------------------------------------------------------------------------------------
+
+Cuboid MakeCuboid(const Rectangle2& rect, double z_min, double z_max, double padding, PointLabel label,
+                  int segment) {
+  Cuboid c;
+  c.X_WB = YawPose(rect.centre.x(), rect.centre.y(), 0.5 * (z_min + z_max), rect.angle);
+  c.half_extents =
+      Vec3(rect.half_extents.x(), rect.half_extents.y(), 0.5 * (z_max - z_min)) + Vec3::Constant(padding);
+  c.label = label;
+  c.segment = segment;
+  return c;
+}
 
 bool Cuboid::Contains(const Vec3& p_W, double margin) const {
   const Vec3 p_B = X_WB.inverse(Eigen::Isometry) * p_W;

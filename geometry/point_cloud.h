@@ -77,5 +77,9 @@ struct Rectangle2 {
   double angle = 0.0;  // rad, first axis = (cos, sin)
 };
 Rectangle2 MinAreaRectangle(const std::vector<Eigen::Vector2d>& points);
+// The cuboid of a rectangle extruded over [z_min, z_max], every half extent padded (EstimateCuboids' boxes,
+// UnseenAbove's regions).
+Cuboid MakeCuboid(const Rectangle2& rect, double z_min, double z_max, double padding, PointLabel label,
+                  int segment);
 
 }  // namespace wts

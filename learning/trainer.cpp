@@ -531,7 +531,7 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
   auto metric = [&](const EpochStats& e) {
     return options.selection == CheckpointSelection::SceneAuc ? e.val_scene_auc : e.val_auc;
   };
-  std::optional<double> best_auc;
+  std::optional<double> best_metric;
   double best_loss = 0.0;
   double seconds_before = 0.0;  // training time of the epochs before a resume
   int first_epoch = 1;
@@ -556,7 +556,7 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     first_epoch = st["epoch"].get<int>() + 1;
     seconds_before = summary.train_seconds;
     if (const EpochStats* b = summary.best()) {
-      best_auc = metric(*b);
+      best_metric = metric(*b);
       best_loss = b->val_loss.value_or(b->train_loss);
     }
     if (options.progress)
@@ -653,18 +653,18 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     const std::optional<double> auc = metric(stats);
     bool better = summary.best_epoch == 0;
     if (!better) {
-      if (auc && best_auc)
-        better = *auc > *best_auc || (*auc == *best_auc && loss < best_loss);
+      if (auc && best_metric)
+        better = *auc > *best_metric || (*auc == *best_metric && loss < best_loss);
       else if (auc)
         better = true;  // a defined AUC beats none
-      else if (!best_auc)
+      else if (!best_metric)
         better = loss < best_loss;
     }
     summary.train_seconds = seconds_before + SecondsSince(t_start);
     if (better) {
       summary.best_epoch = epoch;
       summary.time_to_best = summary.train_seconds;
-      best_auc = auc;
+      best_metric = auc;
       best_loss = loss;
       best_params = params;
       save(epoch);

@@ -11,6 +11,7 @@
 #include "geometry/observation.h"
 #include "geometry/raycaster.h"
 #include "geometry/scene.h"
+#include "geometry/transform.h"
 
 namespace wts {
 namespace {
@@ -18,9 +19,7 @@ namespace {
 Cuboid Box(double x, double y, double z, double hx, double hy, double hz, double yaw, Role label,
            int segment) {
   Cuboid c;
-  c.X_WB = Isometry3::Identity();
-  c.X_WB.linear() = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
-  c.X_WB.translation() = Vec3(x, y, z);
+  c.X_WB = YawPose(x, y, z, yaw);
   c.half_extents = Vec3(hx, hy, hz);
   c.label = label;
   c.segment = segment;
