@@ -1,7 +1,8 @@
 // wts train --data A.h5[,B.h5...] --model graph|graph-eef|pointnet-joint|pointnet-cartesian --out M.wtsm
 //           [--preset small|paper --config models/configs/x.yaml --skill grasp|place --epochs E --batch B
 //            --seed S --threads T --lr LR --clip-grad-norm C --weight-decay D --val-fraction F --pos-weight W
-//            --keypoints links|links+gripper --pos-scale U --select auc|scene-auc --resume]
+//            --keypoints links|links+gripper --pos-scale U --position-messages --select auc|scene-auc
+//            --resume]
 // Trains the affordance model on rollout datasets (learning/trainer.h): a validation split by scene, Adam,
 // the best epoch by validation AUC, pooled or within-scene (--select; then loss) written to --out as a
 // checkpoint whose header records the
@@ -41,6 +42,7 @@ struct TrainArgs {
   std::string config;
   std::string keypoints = kDefaultKeypoints;
   double pos_scale = 0.0;  // 0 = the --config's pos_scale, else kDefaultPosScale
+  bool position_messages = false;  // true = on; false = the --config's (default off)
   int epochs = 10;
   int batch = 64;
   uint64_t seed = 0;
@@ -80,6 +82,7 @@ learning::ModelConfig MakeConfig(const TrainArgs& a, const LearningData& data) {
   if (!a.preset.empty()) config.preset = a.preset;
   if (a.pos_scale > 0) config.overrides["pos_scale"] = a.pos_scale;
   else if (!config.overrides.contains("pos_scale")) config.overrides["pos_scale"] = kDefaultPosScale;
+  if (a.position_messages) config.overrides["position_messages"] = true;
   config.dof = data.nq;
   config.num_keypoints = data.num_keypoints;
   config.robot_nodes.clear();
@@ -92,6 +95,8 @@ void RunTrain(const TrainArgs& a) {
   // Flags first: each error names its flag.
   if (!KnownArchitecture(a.model))
     throw InputError("--model " + a.model + ": expected graph, graph-eef, pointnet-joint or pointnet-cartesian");
+  if (a.position_messages && a.model.rfind("graph", 0) != 0)
+    throw InputError("--position-messages: needs --model graph or graph-eef, not " + a.model);
   if (!a.preset.empty() && a.preset != "small" && a.preset != "paper")
     throw InputError("--preset " + a.preset + ": expected small or paper");
   if (!a.skill.empty() && a.skill != "grasp" && a.skill != "place")
@@ -228,6 +233,9 @@ Runner AddTrainCommand(CLI::App& app) {
                   "network length unit, per metre (10 = decimetres; 1 = metres, the presets' and models before "
                   "it; 0 = the --config's pos_scale, else 10)")
       ->capture_default_str();
+  cmd->add_flag("--position-messages", a->position_messages,
+                "graph models: GATv2 messages also carry the edge's relative position (docs/network.md "
+                "\"Position messages\"; off = PyG's GATv2Conv, the paper's)");
   cmd->add_option("--epochs", a->epochs, "training epochs")->capture_default_str();
   cmd->add_option("--batch", a->batch, "samples per batch (whole scenes grouped)")->capture_default_str();
   cmd->add_option("--seed", a->seed, "initialisation, split and shuffles")->capture_default_str();

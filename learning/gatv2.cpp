@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include "learning/dense.h"
 
@@ -74,7 +76,8 @@ WTS_EDGE_KERNEL void BackwardRow(const T* __restrict a, const T* __restrict B, c
 }  // namespace
 
 template <typename T>
-GatParams RegisterGat(ParameterStore<T>& store, const std::string& prefix, int c_src, int c_dst, int C) {
+GatParams RegisterGat(ParameterStore<T>& store, const std::string& prefix, int c_src, int c_dst, int C,
+                      bool position_messages) {
   GatParams p;
   p.c_src = c_src;
   p.c_dst = c_dst;
@@ -86,8 +89,39 @@ GatParams RegisterGat(ParameterStore<T>& store, const std::string& prefix, int c
   p.lin_edge_weight = store.AddMatrix(prefix + ".lin_edge.weight", C, 3, ParameterInit::kGlorot);
   p.att = store.AddVector(prefix + ".att", C, ParameterInit::kGlorot);
   p.bias = store.AddVector(prefix + ".bias", C, ParameterInit::kZeros);
+  p.position_messages = position_messages;
+  // zeros: at initialisation the network is the plain GATv2 and learns how much position to pass on
+  if (position_messages)
+    p.lin_msg_weight = store.AddMatrix(prefix + ".lin_msg.weight", C, 3, ParameterInit::kZeros);
   return p;
 }
+
+namespace {
+template <typename T>
+void CheckMessagePositions(const GatParams& p, const MatrixN3<T>* pos_src, const MatrixN3<T>* pos_dst,
+                           Eigen::Index Ns, Eigen::Index Nd) {
+  if (pos_src == nullptr || pos_dst == nullptr || pos_src->rows() != Ns || pos_dst->rows() != Nd) {
+    throw std::logic_error("gatv2: position messages need the source and destination positions (" +
+                           std::to_string(p.c_src) + " -> " + std::to_string(p.c_dst) + ")");
+  }
+}
+
+// m = sum_j alpha_ij (pos_j - pos_i) for one destination row i.
+template <typename T>
+Eigen::Matrix<T, 3, 1> MessageOffset(const MatrixRM<T>& alpha, const MatrixN3<T>& pos_src,
+                                     const MatrixN3<T>& pos_dst, Eigen::Index i, T* alpha_sum) {
+  Eigen::Matrix<T, 3, 1> m = Eigen::Matrix<T, 3, 1>::Zero();
+  T sum = 0;
+  for (Eigen::Index j = 0; j < alpha.cols(); ++j) {
+    const T a = alpha(i, j);
+    m += a * pos_src.row(j).transpose();
+    sum += a;
+  }
+  m -= sum * pos_dst.row(i).transpose();
+  *alpha_sum = sum;
+  return m;
+}
+}  // namespace
 
 template <typename T>
 void GatSourceForward(const T* P, const GatParams& p, const MatrixRM<T>& x, const MatrixN3<T>& pos,
@@ -115,7 +149,8 @@ void GatDestinationForward(const T* P, const GatParams& p, const MatrixRM<T>& x,
 
 template <typename T>
 void GatAttentionForward(const T* P, const GatParams& p, const MatrixRM<T>& A, const MatrixRM<T>& B,
-                         const MatrixRM<T>& XL, MatrixRM<T>& alpha, MatrixRM<T>& out) {
+                         const MatrixRM<T>& XL, MatrixRM<T>& alpha, MatrixRM<T>& out,
+                         const MatrixN3<T>* pos_src, const MatrixN3<T>* pos_dst) {
   const Eigen::Index Nd = A.rows(), Ns = B.rows(), C = p.C;
   const RowArray<T> att(p.att.Vec(P).data(), C);
   const T slope = static_cast<T>(kNegativeSlope);
@@ -135,12 +170,23 @@ void GatAttentionForward(const T* P, const GatParams& p, const MatrixRM<T>& A, c
   }
   Gemm<T>(false, false, alpha, XL, T(1), out);  // += (Nd, Ns) (Ns, C)
   out.rowwise() += p.bias.Vec(P).transpose();
+  if (p.position_messages) {
+    CheckMessagePositions(p, pos_src, pos_dst, Ns, Nd);
+    const auto Wm = p.lin_msg_weight.Of(P);  // (C, 3)
+    for (Eigen::Index i = 0; i < Nd; ++i) {
+      T sum;
+      const Eigen::Matrix<T, 3, 1> m = MessageOffset(alpha, *pos_src, *pos_dst, i, &sum);
+      out.row(i).noalias() += (Wm * m).transpose();
+    }
+  }
 }
 
 template <typename T>
 void GatAttentionBackward(const T* P, const GatParams& p, const MatrixRM<T>& A, const MatrixRM<T>& B,
                           const MatrixRM<T>& XL, const MatrixRM<T>& alpha, const MatrixRM<T>& d_out, T* G,
-                          MatrixRM<T>& dA, MatrixRM<T>& dB, MatrixRM<T>& dXL, GatScratch<T>& sc) {
+                          MatrixRM<T>& dA, MatrixRM<T>& dB, MatrixRM<T>& dXL, GatScratch<T>& sc,
+                          const MatrixN3<T>* pos_src, const MatrixN3<T>* pos_dst, MatrixN3<T>* dpos_src,
+                          MatrixN3<T>* dpos_dst) {
   const Eigen::Index Nd = A.rows(), Ns = B.rows(), C = p.C;
   const T slope = static_cast<T>(kNegativeSlope);
   const RowArray<T> att(p.att.Vec(P).data(), C);
@@ -149,6 +195,20 @@ void GatAttentionBackward(const T* P, const GatParams& p, const MatrixRM<T>& A, 
   Gemm<T>(true, false, alpha, d_out, T(0), dXL);  // (Ns, Nd) (Nd, C)
   sc.d_alpha.resize(Nd, Ns);
   Gemm<T>(false, true, d_out, XL, T(0), sc.d_alpha);  // (Nd, C) (C, Ns)
+  if (p.position_messages) {
+    CheckMessagePositions(p, pos_src, pos_dst, Ns, Nd);
+    const auto Wm = p.lin_msg_weight.Of(P);  // (C, 3)
+    for (Eigen::Index i = 0; i < Nd; ++i) {
+      T sum;
+      const Eigen::Matrix<T, 3, 1> m = MessageOffset(alpha, *pos_src, *pos_dst, i, &sum);
+      const Eigen::Matrix<T, 3, 1> dm = Wm.transpose() * d_out.row(i).transpose();
+      if (G != nullptr) p.lin_msg_weight.Of(G).noalias() += d_out.row(i).transpose() * m.transpose();
+      const Eigen::Matrix<T, 1, 3> pi = pos_dst->row(i);
+      for (Eigen::Index j = 0; j < Ns; ++j) sc.d_alpha(i, j) += (pos_src->row(j) - pi).dot(dm.transpose());
+      if (dpos_src != nullptr) dpos_src->noalias() += alpha.row(i).transpose() * dm.transpose();
+      if (dpos_dst != nullptr) dpos_dst->row(i) -= sum * dm.transpose();
+    }
+  }
   // softmax backward, in place: d_alpha -> d s
   for (Eigen::Index i = 0; i < Nd; ++i) {
     auto da = sc.d_alpha.row(i);
@@ -195,13 +255,14 @@ void GatDestinationBackward(const T* P, const GatParams& p, const MatrixRM<T>& x
 
 template <typename T>
 HeteroGatParams RegisterHeteroGat(ParameterStore<T>& store, const std::string& prefix,
-                                  const std::array<int, kNumNodeTypes>& in_dims, int C) {
+                                  const std::array<int, kNumNodeTypes>& in_dims, int C,
+                                  bool position_messages) {
   HeteroGatParams p;
   p.C = C;
   for (int s = 0; s < kNumNodeTypes; ++s) {
     for (int d = 0; d < kNumNodeTypes; ++d) {
       const std::string name = prefix + "." + kNodeTypeNames[s] + "__" + kNodeTypeNames[d];
-      p.rel[s][d] = RegisterGat(store, name, in_dims[s], in_dims[d], C);
+      p.rel[s][d] = RegisterGat(store, name, in_dims[s], in_dims[d], C, position_messages);
     }
   }
   return p;
@@ -218,7 +279,7 @@ void HeteroGatForward(const T* P, const HeteroGatParams& p, const HeteroGraphInp
       const GatParams& g = p.rel[s][d];
       GatSourceForward(P, g, *in.x[s], *in.pos[s], r.XL, r.B);
       GatDestinationForward(P, g, *in.x[d], *in.pos[d], r.A);
-      GatAttentionForward(P, g, r.A, r.B, r.XL, r.alpha, c.out[d]);
+      GatAttentionForward(P, g, r.A, r.B, r.XL, r.alpha, c.out[d], in.pos[s], in.pos[d]);
     }
   }
 }
@@ -234,36 +295,40 @@ void HeteroGatBackward(const T* P, const HeteroGatParams& p, const HeteroGraphIn
       if (in.x[d]->rows() == 0) continue;
       GatRelationCache<T>& r = c.rel[s][d];
       const GatParams& g = p.rel[s][d];
-      GatAttentionBackward(P, g, r.A, r.B, r.XL, r.alpha, d_out[d], G, r.dA, r.dB, r.dXL, r.scratch);
+      GatAttentionBackward(P, g, r.A, r.B, r.XL, r.alpha, d_out[d], G, r.dA, r.dB, r.dXL, r.scratch,
+                           in.pos[s], in.pos[d], dpos[s], dpos[d]);
       GatSourceBackward(P, g, *in.x[s], *in.pos[s], r.dXL, r.dB, G, dx[s], dpos[s], r.scratch);
       GatDestinationBackward(P, g, *in.x[d], *in.pos[d], r.dA, G, dx[d], dpos[d]);
     }
   }
 }
 
-#define WTS_INSTANTIATE(T)                                                                                    \
-  template GatParams RegisterGat<T>(ParameterStore<T>&, const std::string&, int, int, int);                   \
-  template void GatSourceForward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixN3<T>&,       \
-                                    MatrixRM<T>&, MatrixRM<T>&);                                              \
-  template void GatDestinationForward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixN3<T>&,  \
-                                         MatrixRM<T>&);                                                       \
-  template void GatAttentionForward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixRM<T>&,    \
-                                       const MatrixRM<T>&, MatrixRM<T>&, MatrixRM<T>&);                       \
-  template void GatAttentionBackward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixRM<T>&,   \
-                                        const MatrixRM<T>&, const MatrixRM<T>&, const MatrixRM<T>&, T*,       \
-                                        MatrixRM<T>&, MatrixRM<T>&, MatrixRM<T>&, GatScratch<T>&);            \
-  template void GatSourceBackward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixN3<T>&,      \
-                                     const MatrixRM<T>&, const MatrixRM<T>&, T*, MatrixRM<T>*, MatrixN3<T>*,  \
-                                     GatScratch<T>&);                                                         \
-  template void GatDestinationBackward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixN3<T>&, \
-                                          const MatrixRM<T>&, T*, MatrixRM<T>*, MatrixN3<T>*);                \
-  template HeteroGatParams RegisterHeteroGat<T>(ParameterStore<T>&, const std::string&,                       \
-                                                const std::array<int, kNumNodeTypes>&, int);                  \
-  template void HeteroGatForward<T>(const T*, const HeteroGatParams&, const HeteroGraphInput<T>&,             \
-                                    HeteroGatCache<T>&);                                                      \
-  template void HeteroGatBackward<T>(const T*, const HeteroGatParams&, const HeteroGraphInput<T>&,            \
-                                     HeteroGatCache<T>&, const std::array<MatrixRM<T>, kNumNodeTypes>&, T*,   \
-                                     const std::array<MatrixRM<T>*, kNumNodeTypes>&,                          \
+#define WTS_INSTANTIATE(T)                                                                                   \
+  template GatParams RegisterGat<T>(ParameterStore<T>&, const std::string&, int, int, int, bool);            \
+  template void GatSourceForward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixN3<T>&,      \
+                                    MatrixRM<T>&, MatrixRM<T>&);                                             \
+  template void GatDestinationForward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixN3<T>&, \
+                                         MatrixRM<T>&);                                                      \
+  template void GatAttentionForward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixRM<T>&,   \
+                                       const MatrixRM<T>&, MatrixRM<T>&, MatrixRM<T>&, const MatrixN3<T>*,   \
+                                       const MatrixN3<T>*);                                                  \
+  template void GatAttentionBackward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixRM<T>&,  \
+                                        const MatrixRM<T>&, const MatrixRM<T>&, const MatrixRM<T>&, T*,      \
+                                        MatrixRM<T>&, MatrixRM<T>&, MatrixRM<T>&, GatScratch<T>&,            \
+                                        const MatrixN3<T>*, const MatrixN3<T>*, MatrixN3<T>*, MatrixN3<T>*); \
+  template void GatSourceBackward<T>(const T*, const GatParams&, const MatrixRM<T>&, const MatrixN3<T>&,     \
+                                     const MatrixRM<T>&, const MatrixRM<T>&, T*, MatrixRM<T>*, MatrixN3<T>*, \
+                                     GatScratch<T>&);                                                        \
+  template void GatDestinationBackward<T>(const T*, const GatParams&, const MatrixRM<T>&,                    \
+                                          const MatrixN3<T>&, const MatrixRM<T>&, T*, MatrixRM<T>*,          \
+                                          MatrixN3<T>*);                                                     \
+  template HeteroGatParams RegisterHeteroGat<T>(ParameterStore<T>&, const std::string&,                      \
+                                                const std::array<int, kNumNodeTypes>&, int, bool);           \
+  template void HeteroGatForward<T>(const T*, const HeteroGatParams&, const HeteroGraphInput<T>&,            \
+                                    HeteroGatCache<T>&);                                                     \
+  template void HeteroGatBackward<T>(const T*, const HeteroGatParams&, const HeteroGraphInput<T>&,           \
+                                     HeteroGatCache<T>&, const std::array<MatrixRM<T>, kNumNodeTypes>&, T*,  \
+                                     const std::array<MatrixRM<T>*, kNumNodeTypes>&,                         \
                                      const std::array<MatrixN3<T>*, kNumNodeTypes>&);
 WTS_INSTANTIATE(float)
 WTS_INSTANTIATE(double)

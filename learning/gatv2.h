@@ -8,6 +8,11 @@
 //   attention         z_ij = A_i + B_j = xR_i + xL_j + W_e (pos_j - pos_i)          (Nd, Ns, C)
 //                     s_ij = att . LeakyReLU_0.2(z_ij),  alpha = softmax_j(s) (max-subtracted, + 1e-16)
 //                     out_i += sum_j alpha_ij XL_j + bias
+// With position messages (NetworkSizes::position_messages; not in PyG's GATv2Conv, whose edge features only
+// steer the attention), each message also carries the edge's relative position:
+//                     out_i += sum_j alpha_ij W_m (pos_j - pos_i)        (W_m = lin_msg.weight, (C, 3))
+// so that a destination learns how far its attended sources are, not only which ones it attends to
+// (docs/network.md "Position messages").
 #pragma once
 
 #include <array>
@@ -28,10 +33,13 @@ struct GatParams {
   TensorRef lin_edge_weight;  // (C, 3)
   TensorRef att;              // (C)
   TensorRef bias;             // (C)
+  TensorRef lin_msg_weight;   // (C, 3), registered only with position messages
   int c_src = 0, c_dst = 0, C = 0;
+  bool position_messages = false;
 };
 template <typename T>
-GatParams RegisterGat(ParameterStore<T>& store, const std::string& prefix, int c_src, int c_dst, int C);
+GatParams RegisterGat(ParameterStore<T>& store, const std::string& prefix, int c_src, int c_dst, int C,
+                      bool position_messages = false);
 
 // x (Ns, c_src), pos (Ns, 3) -> XL, B (Ns, C).
 template <typename T>
@@ -41,10 +49,12 @@ void GatSourceForward(const T* params, const GatParams& p, const MatrixRM<T>& x,
 template <typename T>
 void GatDestinationForward(const T* params, const GatParams& p, const MatrixRM<T>& x, const MatrixN3<T>& pos,
                            MatrixRM<T>& A);
-// alpha (Nd, Ns) written; out (Nd, C) += alpha XL + bias.
+// alpha (Nd, Ns) written; out (Nd, C) += alpha XL + bias (+ the position messages, which need pos_src (Ns, 3)
+// and pos_dst (Nd, 3); without position messages both may be nullptr).
 template <typename T>
 void GatAttentionForward(const T* params, const GatParams& p, const MatrixRM<T>& A, const MatrixRM<T>& B,
-                         const MatrixRM<T>& XL, MatrixRM<T>& alpha, MatrixRM<T>& out);
+                         const MatrixRM<T>& XL, MatrixRM<T>& alpha, MatrixRM<T>& out,
+                         const MatrixN3<T>* pos_src = nullptr, const MatrixN3<T>* pos_dst = nullptr);
 
 template <typename T>
 struct GatScratch {
@@ -57,10 +67,16 @@ struct GatScratch {
 //   d alpha = d_out XL^T;  d XL = alpha^T d_out;  d s_ij = alpha_ij (d alpha_ij - sum_k alpha_ik d alpha_ik)
 //   (the max is a constant, as in PyG's softmax);  d z_ijc = d s_ij att_c lrelu'(z_ijc);
 //   dA_i = sum_j d z_ij,  dB_j = sum_i d z_ij,  d att += sum_ij d s_ij lrelu(z_ij),  d bias += sum_i d out_i.
+// Position messages, with m_i = sum_j alpha_ij (pos_j - pos_i) and dm_i = W_m^T d out_i: d W_m += d out_i
+// m_i^T, d alpha_ij += dm_i . (pos_j - pos_i), and d pos_src_j += alpha_ij dm_i, d pos_dst_i -= (sum_j
+// alpha_ij) dm_i ACCUMULATED into dpos_src / dpos_dst where not nullptr (the attention path's position
+// gradients go through dA and dB as before).
 template <typename T>
 void GatAttentionBackward(const T* params, const GatParams& p, const MatrixRM<T>& A, const MatrixRM<T>& B,
                           const MatrixRM<T>& XL, const MatrixRM<T>& alpha, const MatrixRM<T>& d_out, T* grads,
-                          MatrixRM<T>& dA, MatrixRM<T>& dB, MatrixRM<T>& dXL, GatScratch<T>& scratch);
+                          MatrixRM<T>& dA, MatrixRM<T>& dB, MatrixRM<T>& dXL, GatScratch<T>& scratch,
+                          const MatrixN3<T>* pos_src = nullptr, const MatrixN3<T>* pos_dst = nullptr,
+                          MatrixN3<T>* dpos_src = nullptr, MatrixN3<T>* dpos_dst = nullptr);
 // Source side backward: d XL_total = dXL + dB; dW_l += d XL_total^T x, db_l += sum; dW_e += dB^T pos;
 // dx += d XL_total W_l, dpos += dB W_e (ACCUMULATED; each nullptr = not needed).
 template <typename T>
@@ -79,7 +95,8 @@ struct HeteroGatParams {
 };
 template <typename T>
 HeteroGatParams RegisterHeteroGat(ParameterStore<T>& store, const std::string& prefix,
-                                  const std::array<int, kNumNodeTypes>& in_dims, int C);
+                                  const std::array<int, kNumNodeTypes>& in_dims, int C,
+                                  bool position_messages = false);
 
 template <typename T>
 struct GatRelationCache {

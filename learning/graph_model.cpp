@@ -39,8 +39,8 @@ GraphModel<T>::GraphModel(const ModelConfig& config, unsigned long long seed) : 
   const int R = static_cast<int>(robot_nodes_.size());
   auto& store = this->store_;
   encoder_ = RegisterCloudEncoder(store, s);
-  gat1_ = RegisterHeteroGat(store, "gat1", {s.C, s.C, R}, s.G);
-  gat2_ = RegisterHeteroGat(store, "gat2", {s.G, s.G, s.G}, s.G);
+  gat1_ = RegisterHeteroGat(store, "gat1", {s.C, s.C, R}, s.G, s.position_messages);
+  gat2_ = RegisterHeteroGat(store, "gat2", {s.G, s.G, s.G}, s.G, s.position_messages);
   pool_ = RegisterAttentionPooling(store, "pool", s.G, s.G);
   head_ = RegisterLinear(store, "head", s.G, 1);
   store.Initialize(seed);
@@ -88,7 +88,8 @@ void GraphModel<T>::EncodeInto(const SceneClouds<T>& clouds, Work& w, GraphEncod
     for (int s = kT; s <= kO; ++s) {
       if (enc.num_nodes(s) == 0) continue;
       GatRelationCache<T>& r = enc.rel[s][d];
-      GatAttentionForward(P, gat1_.rel[s][d], r.A, r.B, r.XL, r.alpha, enc.out1_static[d]);
+      GatAttentionForward(P, gat1_.rel[s][d], r.A, r.B, r.XL, r.alpha, enc.out1_static[d], &enc.pos[s],
+                          &enc.pos[d]);
     }
   }
 }
@@ -132,17 +133,19 @@ T GraphModel<T>::RobotForward(const GraphEncoding<T>& enc, Work& w) const {
     w.pre1[d] = enc.out1_static[d];
     if (enc.num_nodes(d) == 0) continue;
     GatRelationCache<T>& r = w.rel1[kR][d];  // robot -> d: A from the encoding
-    GatAttentionForward(P, gat1_.rel[kR][d], enc.rel[kR][d].A, r.B, r.XL, r.alpha, w.pre1[d]);
+    GatAttentionForward(P, gat1_.rel[kR][d], enc.rel[kR][d].A, r.B, r.XL, r.alpha, w.pre1[d], &pr,
+                        &enc.pos[d]);
   }
   w.pre1[kR].setZero(xr.rows(), G);
   for (int s = kT; s <= kO; ++s) {
     if (enc.num_nodes(s) == 0) continue;
     GatRelationCache<T>& r = w.rel1[s][kR];  // s -> robot: XL, B from the encoding
-    GatAttentionForward(P, gat1_.rel[s][kR], r.A, enc.rel[s][kR].B, enc.rel[s][kR].XL, r.alpha, w.pre1[kR]);
+    GatAttentionForward(P, gat1_.rel[s][kR], r.A, enc.rel[s][kR].B, enc.rel[s][kR].XL, r.alpha, w.pre1[kR],
+                        &enc.pos[s], &pr);
   }
   {
     GatRelationCache<T>& r = w.rel1[kR][kR];
-    GatAttentionForward(P, gat1_.rel[kR][kR], r.A, r.B, r.XL, r.alpha, w.pre1[kR]);
+    GatAttentionForward(P, gat1_.rel[kR][kR], r.A, r.B, r.XL, r.alpha, w.pre1[kR], &pr, &pr);
   }
   HeteroGraphInput<T> in2;
   for (int t = 0; t < kNumNodeTypes; ++t) {
@@ -188,7 +191,8 @@ void GraphModel<T>::RobotBackward(const GraphEncoding<T>& enc, T dlogit, Work& w
     if (enc.num_nodes(d) == 0) continue;
     GatRelationCache<T>& r = w.rel1[kR][d];
     GatAttentionBackward(P, gat1_.rel[kR][d], enc.rel[kR][d].A, r.B, r.XL, r.alpha, w.dx1[d], Gr, r.dA, r.dB,
-                         r.dXL, r.scratch);
+                         r.dXL, r.scratch, &pr, &enc.pos[d], &w.dpos_robot,
+                         static_cast<MatrixN3<T>*>(nullptr));
     GatSourceBackward(P, gat1_.rel[kR][d], xr, pr, r.dXL, r.dB, Gr, static_cast<MatrixRM<T>*>(nullptr),
                       &w.dpos_robot, r.scratch);
     if (acc) {
@@ -199,8 +203,9 @@ void GraphModel<T>::RobotBackward(const GraphEncoding<T>& enc, T dlogit, Work& w
   for (int s = kT; s <= kO; ++s) {
     if (enc.num_nodes(s) == 0) continue;
     GatRelationCache<T>& r = w.rel1[s][kR];
-    GatAttentionBackward(P, gat1_.rel[s][kR], r.A, enc.rel[s][kR].B, enc.rel[s][kR].XL, r.alpha, w.dx1[kR], Gr,
-                         r.dA, r.dB, r.dXL, r.scratch);
+    GatAttentionBackward(P, gat1_.rel[s][kR], r.A, enc.rel[s][kR].B, enc.rel[s][kR].XL, r.alpha, w.dx1[kR],
+                         Gr, r.dA, r.dB, r.dXL, r.scratch, &enc.pos[s], &pr,
+                         static_cast<MatrixN3<T>*>(nullptr), &w.dpos_robot);
     GatDestinationBackward(P, gat1_.rel[s][kR], xr, pr, r.dA, Gr, static_cast<MatrixRM<T>*>(nullptr),
                            &w.dpos_robot);
     if (acc) {
@@ -211,7 +216,7 @@ void GraphModel<T>::RobotBackward(const GraphEncoding<T>& enc, T dlogit, Work& w
   {
     GatRelationCache<T>& r = w.rel1[kR][kR];
     GatAttentionBackward(P, gat1_.rel[kR][kR], r.A, r.B, r.XL, r.alpha, w.dx1[kR], Gr, r.dA, r.dB, r.dXL,
-                         r.scratch);
+                         r.scratch, &pr, &pr, &w.dpos_robot, &w.dpos_robot);
     GatSourceBackward(P, gat1_.rel[kR][kR], xr, pr, r.dXL, r.dB, Gr, static_cast<MatrixRM<T>*>(nullptr),
                       &w.dpos_robot, r.scratch);
     GatDestinationBackward(P, gat1_.rel[kR][kR], xr, pr, r.dA, Gr, static_cast<MatrixRM<T>*>(nullptr),
@@ -230,8 +235,8 @@ void GraphModel<T>::StaticBackward(const GraphEncoding<T>& enc, Work& w, T* Gr) 
       if (enc.num_nodes(s) == 0) continue;
       const GatRelationCache<T>& r = enc.rel[s][d];
       GatRelationCache<T>& g = w.static_grad[s][d];
-      GatAttentionBackward(P, gat1_.rel[s][d], r.A, r.B, r.XL, r.alpha, w.d_out1_static[d], Gr, g.dA, g.dB, g.dXL,
-                           g.scratch);
+      GatAttentionBackward(P, gat1_.rel[s][d], r.A, r.B, r.XL, r.alpha, w.d_out1_static[d], Gr, g.dA, g.dB,
+                           g.dXL, g.scratch, &enc.pos[s], &enc.pos[d]);
     }
   }
   // source sides of the cloud nodes (into every destination type)

@@ -8,9 +8,20 @@
 namespace wts::learning {
 
 nlohmann::json NetworkSizes::ToJson() const {
-  return {{"ratio1", ratio1}, {"max1", max1}, {"r1", r1}, {"K1", K1}, {"ratio2", ratio2}, {"max2", max2},
-          {"r2", r2},         {"K2", K2},     {"a", a},   {"b", b},   {"C", C},           {"G", G},
-          {"pos_scale", pos_scale}};
+  return {{"ratio1", ratio1},
+          {"max1", max1},
+          {"r1", r1},
+          {"K1", K1},
+          {"ratio2", ratio2},
+          {"max2", max2},
+          {"r2", r2},
+          {"K2", K2},
+          {"a", a},
+          {"b", b},
+          {"C", C},
+          {"G", G},
+          {"pos_scale", pos_scale},
+          {"position_messages", position_messages}};
 }
 
 namespace {
@@ -60,9 +71,14 @@ NetworkSizes ResolveSizes(const ModelConfig& c) {
     else if (k == "C") ReadOverride(v, k, &s.C);
     else if (k == "G") ReadOverride(v, k, &s.G);
     else if (k == "pos_scale") ReadOverride(v, k, &s.pos_scale);
-    else {
+    else if (k == "position_messages") {
+      if (!v.is_boolean())
+        throw std::runtime_error("model config: overrides.position_messages must be true or false");
+      s.position_messages = v.get<bool>();
+    } else {
       throw std::runtime_error("model config: unknown override \"" + k +
-                               "\" (expected ratio1 max1 r1 K1 ratio2 max2 r2 K2 a b C G pos_scale)");
+                               "\" (expected ratio1 max1 r1 K1 ratio2 max2 r2 K2 a b C G pos_scale "
+                               "position_messages)");
     }
   }
   auto positive_ratio = [](double r, const char* n) {
@@ -86,7 +102,11 @@ void ValidateConfig(const ModelConfig& c) {
     throw std::runtime_error("model config: unknown architecture \"" + c.architecture +
                              "\" (expected graph, graph-eef, pointnet-joint or pointnet-cartesian)");
   }
-  ResolveSizes(c);
+  const NetworkSizes sizes = ResolveSizes(c);
+  if (sizes.position_messages && c.architecture.rfind("graph", 0) != 0) {
+    throw std::runtime_error("model config: overrides.position_messages needs a graph architecture, not " +
+                             c.architecture);
+  }
   if (c.dof < 1) throw std::runtime_error("model config: dof must be >= 1, got " + std::to_string(c.dof));
   if (c.num_keypoints < 1) {
     throw std::runtime_error("model config: num_keypoints must be >= 1, got " + std::to_string(c.num_keypoints));

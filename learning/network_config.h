@@ -27,6 +27,9 @@ struct NetworkSizes {
   // (|p_j - c_i| < r1 = 4 cm) from being too small beside Adam's fixed-size bias steps (docs/network.md
   // "Input unit").
   double pos_scale = 1.0;
+  // GATv2 messages carry the edge's relative position too (learning/gatv2.h; docs/network.md "Position
+  // messages"); off in both presets, which are PyG's GATv2Conv.
+  bool position_messages = false;
   nlohmann::json ToJson() const;
 };
 

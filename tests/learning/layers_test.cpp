@@ -2,9 +2,11 @@
 // BCE against its closed form, and the gradient checker catching a wrong gradient.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
+#include <stdexcept>
 
 #include "learning/attention_pooling.h"
 #include "learning/gatv2.h"
@@ -225,6 +227,59 @@ TEST(GatV2, MatchesAPerEdgeLoop) {
     for (int j = 0; j < 3; ++j) o += std::exp(s[j]) / sum * (Wl * xs.row(j).transpose() + bl);
     EXPECT_LT((o.transpose() - out.row(i)).norm(), 1e-12);
   }
+}
+
+TEST(GatV2, PositionMessagesMatchAPerEdgeLoopAndFiniteDifferences) {
+  // out_i = sum_j alpha_ij (W_l x_j + b_l + W_m (p_j - p_i)) + bias: the attention is GATv2's, unchanged.
+  std::mt19937_64 rng(11);
+  ParameterStore<double> plain_store, store;
+  const GatParams plain = RegisterGat(plain_store, "gat", 3, 4, 5);
+  const GatParams g = RegisterGat(store, "gat", 3, 4, 5, true);
+  ASSERT_EQ(store.size(), plain_store.size() + 15);  // + lin_msg.weight (5, 3)
+  Randomise(store, 12);
+  std::copy(store.data(), store.data() + plain_store.size(), plain_store.data());  // same leading parameters
+  Mat xs = Random(6, 3, rng), xd = Random(4, 4, rng);
+  Pts ps = RandomPts(6, rng, -1, 1), pd = RandomPts(4, rng, -1, 1);
+  const Mat R = Random(4, 5, rng);
+  Mat XL, B, A, alpha, out;
+  auto loss = [&] {
+    GatSourceForward(store.data(), g, xs, ps, XL, B);
+    GatDestinationForward(store.data(), g, xd, pd, A);
+    out.setZero(4, 5);
+    GatAttentionForward(store.data(), g, A, B, XL, alpha, out, &ps, &pd);
+    return (out.array() * R.array()).sum();
+  };
+  loss();
+  Mat XL0, B0, A0, alpha0, out0 = Mat::Zero(4, 5);
+  GatSourceForward(plain_store.data(), plain, xs, ps, XL0, B0);
+  GatDestinationForward(plain_store.data(), plain, xd, pd, A0);
+  GatAttentionForward(plain_store.data(), plain, A0, B0, XL0, alpha0, out0);
+  EXPECT_LT((alpha - alpha0).norm(), 1e-14);  // the messages do not change the attention
+  const auto Wm = g.lin_msg_weight.Of(store.data());
+  for (int i = 0; i < 4; ++i) {
+    Eigen::VectorXd o = out0.row(i).transpose();
+    for (int j = 0; j < 6; ++j) o += alpha(i, j) * Wm * (ps.row(j) - pd.row(i)).transpose();
+    EXPECT_LT((o.transpose() - out.row(i)).norm(), 1e-12);
+  }
+  EXPECT_GT((out - out0).norm(), 1e-3);
+  VectorXd grads = VectorXd::Zero(static_cast<Eigen::Index>(store.size()));
+  Mat dA, dB, dXL, dxs = Mat::Zero(6, 3), dxd = Mat::Zero(4, 4);
+  Pts dps = Pts::Zero(6, 3), dpd = Pts::Zero(4, 3);
+  GatScratch<double> sc;
+  GatAttentionBackward(store.data(), g, A, B, XL, alpha, R, grads.data(), dA, dB, dXL, sc, &ps, &pd, &dps,
+                       &dpd);
+  GatSourceBackward(store.data(), g, xs, ps, dXL, dB, grads.data(), &dxs, &dps, sc);
+  GatDestinationBackward(store.data(), g, xd, pd, dA, grads.data(), &dxd, &dpd);
+  ExpectGradient(loss, store.values(), grads, "gatv2 parameters, position messages");
+  ExpectGradient(loss, Flat(xs), Eigen::Map<VectorXd>(dxs.data(), dxs.size()),
+                 "source features, position messages");
+  ExpectGradient(loss, Flat(ps), Eigen::Map<VectorXd>(dps.data(), dps.size()),
+                 "source positions, position messages");
+  ExpectGradient(loss, Flat(pd), Eigen::Map<VectorXd>(dpd.data(), dpd.size()),
+                 "destination positions, position messages");
+  // positions are required
+  Mat out1 = Mat::Zero(4, 5);
+  EXPECT_THROW(GatAttentionForward(store.data(), g, A, B, XL, alpha, out1), std::logic_error);
 }
 
 TEST(HeteroGatV2, BackwardMatchesFiniteDifferencesWithAnEmptyType) {

@@ -24,14 +24,17 @@ nlohmann::json TinyOverrides() {
           {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
 }
 
+// "graph+messages" is the graph model with position messages (docs/network.md "Position messages").
 ModelConfig Tiny(const std::string& arch) {
   ModelConfig c;
-  c.architecture = arch;
+  const bool messages = arch == "graph+messages";
+  c.architecture = messages ? "graph" : arch;
   c.preset = "small";
   c.dof = 3;
   c.num_keypoints = 4;
   if (arch == "graph-eef") c.robot_nodes = {1, 3};
   c.overrides = TinyOverrides();
+  if (messages) c.overrides["position_messages"] = true;
   return c;
 }
 
@@ -71,7 +74,8 @@ void Randomise(AffordanceModel<double>& m, std::uint64_t seed) {
   for (Eigen::Index i = 0; i < p.size(); ++i) p[i] = u(rng);
 }
 
-const std::vector<std::string> kArchitectures = {"graph", "graph-eef", "pointnet-joint", "pointnet-cartesian"};
+const std::vector<std::string> kArchitectures = {"graph", "graph+messages", "graph-eef", "pointnet-joint",
+                                                 "pointnet-cartesian"};
 
 class EveryArchitecture : public ::testing::TestWithParam<std::string> {};
 
@@ -107,6 +111,12 @@ TEST_P(EveryArchitecture, ScoreGradientMatchesFiniteDifferences) {
     } else {
       EXPECT_EQ(grad.dlogit_dq.norm(), 0.0);
       EXPECT_GT(dk.norm(), 0.0);
+    }
+    if (arch == "graph+messages") {  // 18 relations (gat1, gat2), each with its message weight
+      int n = 0;
+      for (const std::string& name : model->parameter_names())
+        n += name.find(".lin_msg.weight") != std::string::npos;
+      EXPECT_EQ(n, 18);
     }
     if (arch == "graph-eef") {  // only key points 1 and 3 are robot nodes
       EXPECT_EQ(grad.dlogit_dkeypoints.row(0).norm(), 0.0);
@@ -220,7 +230,7 @@ TEST_P(EveryArchitecture, FloatAgreesWithDoubleAndIsDeterministic) {
 INSTANTIATE_TEST_SUITE_P(Models, EveryArchitecture, ::testing::ValuesIn(kArchitectures),
                          [](const auto& info) {
                            std::string s = info.param;
-                           for (char& c : s) c = c == '-' ? '_' : c;
+                           for (char& c : s) c = c == '-' || c == '+' ? '_' : c;
                            return s;
                          });
 
