@@ -10,7 +10,8 @@
 #                  DATA_DIR=folder of existing <skill>_env<N>_seed<S>.h5 / .wtsm to reuse (default OUT)
 #                  PAPER_SCALE=1: 500 episodes and seeds 1..6 (the paper's); THREADS=0 (every core); LR=1e-3;
 #                  CLIP=0 (wts train --clip-grad-norm); KEYPOINTS=links (--keypoints); POS_SCALE=0 (--pos-scale,
-#                  0 = wts train's default); SELECT=auc (wts train --select: auc | scene-auc)
+#                  0 = wts train's default); SELECT=auc (wts train --select: auc | scene-auc); MESSAGES=0
+#                  (1: wts train --position-messages, docs/network.md "Position messages")
 #                  TRAIN_SEED=S: one dataset and model per skill and env type, collected and trained with seed S,
 #                  evaluated on every seed of SEEDS (the spread is then over evaluation scenes only); default:
 #                  each seed trains its own
@@ -32,6 +33,12 @@ CLIP=${CLIP:-0}  # Adam's gradient-norm clip (0 = off, as for docs/results.md's 
 KEYPOINTS=${KEYPOINTS:-links}
 POS_SCALE=${POS_SCALE:-0}
 SELECT=${SELECT:-auc}  # the best epoch by pooled (auc) or within-scene (scene-auc) validation AUC
+MESSAGES=${MESSAGES:-0}
+message_flag=()
+if [[ "$MESSAGES" == 1 ]]; then message_flag=(--position-messages); elif [[ "$MESSAGES" != 0 ]]; then
+  echo "ours_vs_naive.sh: MESSAGES=$MESSAGES: expected 0 or 1" >&2
+  exit 2
+fi
 if [[ "${PAPER_SCALE:-0}" == 1 ]]; then
   EPISODES=500
   SEEDS="1 2 3 4 5 6"
@@ -66,7 +73,7 @@ for skill in $SKILLS; do
       # A model beside a state may be an interrupted run's best epoch so far: train --resume continues it.
       if [[ ! -s "$OUT/$train_name.train.json" ]] && { [[ ! -f "$model" ]] || [[ -f "$model.state" ]]; }; then
         "$WTS" train --data "$data" --model graph --preset small --epochs "$EPOCHS" --batch 32 --seed "$train_seed" \
-          --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" --select "$SELECT" --out "$model" --resume --threads "$THREADS" 2> "$OUT/$train_name.train.log" | tail -n 1 > "$OUT/$train_name.train.json.tmp"
+          --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" --select "$SELECT" "${message_flag[@]}" --out "$model" --resume --threads "$THREADS" 2> "$OUT/$train_name.train.log" | tail -n 1 > "$OUT/$train_name.train.json.tmp"
         mv "$OUT/$train_name.train.json.tmp" "$OUT/$train_name.train.json"
       fi
       run "$OUT/${name}_ours.summary.json" "$WTS" eval --method ours --model "$model" --skill "$skill" --env "$env" \
