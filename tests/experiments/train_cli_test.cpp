@@ -207,6 +207,25 @@ TEST_F(TrainCli, PosScaleIsDecimetresByDefaultAndRecorded) {
   ExpectOneLineError(TrainArgs("graph", dir_ / "ps_bad.wtsm", 1) + " --pos-scale -1", "--pos-scale");
 }
 
+// --position-messages: recorded in the model as an override, with one message weight per GATv2 relation;
+// graph models only.
+TEST_F(TrainCli, PositionMessagesAreRecordedAndNeedAGraphModel) {
+  const fs::path m = dir_ / "pm.wtsm", plain = dir_ / "pm_plain.wtsm";
+  ASSERT_EQ(Wts(TrainArgs("graph", m, 1) + " --position-messages").code, 0);
+  ASSERT_EQ(Wts(TrainArgs("graph", plain, 1)).code, 0);
+  auto with = wts::learning::LoadCheckpoint(m.string());
+  auto without = wts::learning::LoadCheckpoint(plain.string());
+  EXPECT_EQ(with->config().overrides["position_messages"], true);
+  EXPECT_FALSE(without->config().overrides.contains("position_messages"));
+  int n = 0;
+  for (const std::string& name : with->parameter_names())
+    n += name.find(".lin_msg.weight") != std::string::npos;
+  EXPECT_EQ(n, 18);
+  EXPECT_GT(with->parameters().size(), without->parameters().size());
+  ExpectOneLineError(TrainArgs("pointnet-joint", dir_ / "pm_bad.wtsm", 1) + " --position-messages",
+                     "--position-messages");
+}
+
 TEST_F(TrainCli, ScorePrintsLogitAndAGradientThatMatchesFiniteDifferences) {
   const fs::path model = dir_ / "score.wtsm", scene = dir_ / "scene";
   ASSERT_EQ(Wts(TrainArgs("graph", model, 2)).code, 0);
