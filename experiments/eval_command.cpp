@@ -66,6 +66,7 @@ struct EvalArgs {
   std::string out;
   int threads = 0;
   bool no_validate = false;
+  double start_self_margin = 0.0;  // m (EpisodeOptions::start_self_margin)
   // --method ours
   std::string model;
   std::string solver = "ipopt";
@@ -118,6 +119,8 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
   Json s{{"method", a.method}, {"skill", a.skill},       {"env", a.env},
          {"seed", a.seed},     {"episodes", a.episodes}, {"validate_scenes", !a.no_validate},
          {"robot", model.name()}, {"urdf", a.robot.urdf}};
+  if (a.start_self_margin > 0)
+    s["start_self_margin"] = a.start_self_margin;  // absent at 0: older runs resume
   if (a.method == "ours") {
     s["model"] = a.model;
     s["solver"] = a.solver;
@@ -264,8 +267,12 @@ void RunEval(const EvalArgs& a) {
   if (a.out.empty()) throw InputError("--out: expected a file name");
   const Shard shard = a.shard.empty() ? Shard{} : ParseShard(a.shard);
   CheckShardNotEmpty(shard, a.episodes, "--episodes");
+  if (!(a.start_self_margin >= 0 && a.start_self_margin <= 0.2))
+    throw InputError("--start-self-margin " + std::to_string(a.start_self_margin) +
+                     ": expected m in [0, 0.2]");
   EpisodeOptions options = DefaultEpisodeOptions(a.env, task);
   options.validate_scenes = !a.no_validate;
+  options.start_self_margin = a.start_self_margin;
   std::string why;
   if (!options.IsValid(&why)) throw InputError("episode options: " + why);
   const int threads = ResolveThreads(a.threads);
@@ -388,7 +395,8 @@ std::string EvalSummaryLine(const std::string& settings_json, const std::map<int
   line["out"] = facts.out;
   line["threads"] = facts.threads;
   line["seconds"] = facts.seconds;
-  for (const char* key : {"model", "solver", "starts", "candidates", "fallback", "max_time", "start_radius"})  // --method ours
+  for (const char* key : {"start_self_margin", "model", "solver", "starts", "candidates", "fallback",
+                          "max_time", "start_radius"})  // --method ours (and a non-zero self margin)
     if (s.contains(key)) line[key] = s[key];
   return line.dump();
 }
@@ -417,6 +425,10 @@ Runner AddEvalCommand(CLI::App& app) {
   cmd->add_option("--out", a->out, "results file (.jsonl); written as <out>.partial until finished")->required();
   cmd->add_option("--threads", a->threads, "worker threads, one episode each (0 = every core)")->capture_default_str();
   cmd->add_flag("--no-validate", a->no_validate, "skip the oracle check of evaluation scenes (ValidateScene)");
+  cmd->add_option(
+         "--start-self-margin", a->start_self_margin,
+         "m: starts keep the robot's own links this far apart (0 = touching only, the training rollouts')")
+      ->capture_default_str();
   cmd->add_option("--shard", a->shard, "i/N: only the episodes k with k % N == i (join the shards with wts merge)");
   AddRobotOptions(cmd, &a->robot);
   return [a] { RunEval(*a); };

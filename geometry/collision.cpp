@@ -8,13 +8,15 @@
 // Robot side (per collider): one object per link primitive, inflated by the margin, in its own
 // DynamicAABBTree manager that is refitted per query. Self-collision uses separate, un-inflated objects
 // (the margin is a safety distance to uncertain obstacles; the robot's own geometry is exact) over the
-// precomputed list of link-pair shape pairs that are not allowed to touch, with a link-AABB pre-test.
+// precomputed list of link-pair shape pairs that are not allowed to touch, with a link-AABB pre-test (pairs
+// under a self margin: a distance query instead of a collision query).
 #include "geometry/collision.h"
 
 #include <algorithm>
-#include <map>
+#include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -172,6 +174,7 @@ struct RobotCollider::Impl {
   struct SelfPair {
     int link_a = -1, link_b = -1;
     std::vector<std::pair<int, int>> shapes;  // shape index pairs
+    double margin = 0.0;                      // CollisionOptions::self_margin where it applies, else 0
   };
 
   std::vector<Shape> shapes;
@@ -253,13 +256,30 @@ struct RobotCollider::Impl {
       for (int i = 1; i < link_count[k]; ++i) box += shapes[link_first[k] + i].SelfObject()->getAABB();
     }
     for (const SelfPair& pair : self_pairs) {
-      if (!link_aabb[pair.link_a].overlap(link_aabb[pair.link_b])) continue;
+      const double m = pair.margin;
+      if (m > 0.0) {  // AABBs grown by the margin (one side suffices), then a distance query
+        fcl::AABBd grown = link_aabb[pair.link_a];
+        grown.expand(fcl::Vector3d::Constant(m));
+        if (!grown.overlap(link_aabb[pair.link_b])) continue;
+      } else if (!link_aabb[pair.link_a].overlap(link_aabb[pair.link_b])) {
+        continue;
+      }
       for (const auto& [a, b] : pair.shapes) {
         const fcl::CollisionObjectd* oa = shapes[a].SelfObject();
         const fcl::CollisionObjectd* ob = shapes[b].SelfObject();
-        if (!oa->getAABB().overlap(ob->getAABB())) continue;
-        collision_result.clear();
-        if (fcl::collide(oa, ob, collision_request, collision_result) > 0) {
+        bool hit = false;
+        if (m > 0.0) {
+          fcl::AABBd grown = oa->getAABB();
+          grown.expand(fcl::Vector3d::Constant(m));
+          if (!grown.overlap(ob->getAABB())) continue;
+          distance_result.clear();
+          hit = fcl::distance(oa, ob, distance_request, distance_result) < m;
+        } else {
+          if (!oa->getAABB().overlap(ob->getAABB())) continue;
+          collision_result.clear();
+          hit = fcl::collide(oa, ob, collision_request, collision_result) > 0;
+        }
+        if (hit) {
           *shape_a = a;
           *shape_b = b;
           return true;
@@ -270,9 +290,39 @@ struct RobotCollider::Impl {
   }
 };
 
+namespace {
+// The number of actuated joints on the tree path between links a and b.
+int ActuatedJointsBetween(const RobotModel& model, int a, int b) {
+  auto ancestors = [&](int l) {  // l, its parent, ..., the root
+    std::vector<int> chain;
+    while (l >= 0) {
+      chain.push_back(l);
+      const int j = model.links()[l].parent_joint;
+      l = j < 0 ? -1 : model.joints()[j].parent_link;
+    }
+    return chain;
+  };
+  const std::vector<int> ca = ancestors(a), cb = ancestors(b);
+  int count = 0;
+  auto count_up_to = [&](const std::vector<int>& chain, const std::vector<int>& other) {
+    for (int l : chain) {
+      if (std::find(other.begin(), other.end(), l) != other.end()) return;  // the common ancestor
+      if (model.joints()[model.links()[l].parent_joint].type != JointType::Fixed) ++count;
+    }
+  };
+  count_up_to(ca, cb);
+  count_up_to(cb, ca);
+  return count;
+}
+}  // namespace
+
 RobotCollider::RobotCollider(const RobotModel& model, const CollisionWorld& world, const CollisionOptions& options)
     : model_(model), world_(world), options_(options), impl_(std::make_unique<Impl>()) {
   Impl& im = *impl_;
+  if (!(options.self_margin >= 0.0) || !std::isfinite(options.self_margin)) {
+    throw InputError("collision self_margin must be finite and >= 0, got " +
+                     std::to_string(options.self_margin));
+  }
   const int n_links = static_cast<int>(model.links().size());
   std::vector<char> ignored_link(n_links, 0);
   for (const std::string& name : options.ignore_links) ignored_link[model.LinkIndex(name)] = 1;
@@ -320,7 +370,10 @@ RobotCollider::RobotCollider(const RobotModel& model, const CollisionWorld& worl
         const int la = im.links[ka], lb = im.links[kb];
         if (allowed[static_cast<size_t>(la) * n_links + lb]) continue;
         if (!model.links()[la].moves && !model.links()[lb].moves) continue;  // fixed relative pose
-        Impl::SelfPair pair{static_cast<int>(ka), static_cast<int>(kb), {}};
+        Impl::SelfPair pair{static_cast<int>(ka),
+                            static_cast<int>(kb),
+                            {},
+                            ActuatedJointsBetween(model, la, lb) >= 3 ? options.self_margin : 0.0};
         for (int i = 0; i < im.link_count[ka]; ++i) {
           for (int j = 0; j < im.link_count[kb]; ++j) pair.shapes.emplace_back(im.link_first[ka] + i, im.link_first[kb] + j);
         }

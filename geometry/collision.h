@@ -50,6 +50,11 @@ struct CollisionOptions {
   double margin = 0.0;               // robot shapes inflated by this much (m) against the WORLD: the planner's
                                      // safety margin (self-collision uses the exact shapes)
   bool self_collision = true;        // check link pairs not in RobotModel::allowed_collisions()
+  double self_margin = 0.0;          // m: of those, pairs with at least three actuated joints between them
+                                     // (e.g. the arm's elbow and forearm against the head, the pedestal or
+                                     // the shoulder) count as colliding when closer than this. Nearer pairs
+                                     // sit within a few mm by design (right_l5 / right_hand at 5 mm). 0 =
+                                     // touching only
   bool world = true;                 // check against the world (InCollision; MinDistance always does)
   std::vector<std::string> ignore_objects;  // world objects never reported (e.g. the held object); names
                                             // absent from the world are fine

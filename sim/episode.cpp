@@ -174,6 +174,8 @@ bool EpisodeOptions::IsValid(std::string* why) const {
     return fail("camera resolutions must be at least 8 x 8");
   if (max_scene_attempts < 1) return fail("max_scene_attempts must be >= 1");
   if (!(home_clearance >= 0.0) || !std::isfinite(home_clearance)) return fail("home_clearance must be >= 0 and finite");
+  if (!(start_self_margin >= 0.0 && start_self_margin <= 0.2))
+    return fail("start_self_margin must be in [0, 0.2] m");
   if (select_attempts < 1) return fail("select_attempts must be >= 1");
   return true;
 }
@@ -234,6 +236,7 @@ std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in, const st
                                                  int count, uint64_t purpose) {
   CollisionOptions c;
   c.margin = in.options.plan.margin;
+  c.self_margin = in.options.start_self_margin;
   RobotCollider collider(in.model, in.perceived, c);
   Rng rng({in.key, purpose});
   ViewingOptions viewing = in.options.viewing;

@@ -52,6 +52,10 @@ struct EpisodeOptions {
   double home_clearance = 0.03;
   int select_attempts = 4;                 // Naive: viewing configurations tried (each must also be free in
                                            // the perceived world)
+  // Starts (Naive's and Ours's drawn ones, and Ours's optimised one) keep the robot's link pairs that may not
+  // touch this far (m) apart: a start that grazes the robot's own head leaves the skill's first steps no room
+  // (docs/results.md, "Position messages"). 0 = touching only (the training rollouts' rule).
+  double start_self_margin = 0.0;
   bool IsValid(std::string* why) const;
 };
 // Kinect-style depth noise with segmentation distortion (the paper's) on every camera, 1 cm OcTree.

@@ -168,6 +168,7 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
                    [&](int a, int b) { return d.summary.runs[a].score > d.summary.runs[b].score; });
   CollisionOptions c;
   c.margin = in.options.plan.margin;
+  c.self_margin = in.options.start_self_margin;
   RobotCollider collider(in.model, in.perceived, c);
   ViewingOptions viewing = in.options.viewing;
   viewing.occluders = in.observation.cuboids;

@@ -175,6 +175,8 @@ TEST_F(CollectEvalCli, BadInputIsOneLineExitTwo) {
   ExpectOneLineError("eval --env 7 --episodes 1 --out " + res, "--env 7");
   ExpectOneLineError("eval --env 1 --episodes 0 --out " + res, "--episodes 0");
   ExpectOneLineError("eval --env 1 --episodes 1 --threads -2 --out " + res, "--threads -2");
+  ExpectOneLineError("eval --env 1 --episodes 1 --start-self-margin 0.5 --out " + res, "--start-self-margin");
+  ExpectOneLineError("eval --env 1 --episodes 1 --start-self-margin nan --out " + res, "--start-self-margin");
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(out + ".partial"));
   EXPECT_FALSE(fs::exists(res + ".partial"));

@@ -377,6 +377,44 @@ TEST(CollisionSawyer, FoldedArmSelfCollidesHomeDoesNot) {
   EXPECT_FALSE(without.InCollision(&data, folded));
 }
 
+// A self margin m: link pairs three or more actuated joints apart collide when closer than m. Along the
+// straight joint path from home to the folded arm, the first colliding point with a 1 cm margin comes before
+// the exact one, and the configurations between them are free for the exact check only. Pairs nearer in
+// the chain keep the exact rule (the wrist's right_l5 and right_hand sit 5 mm apart at home).
+TEST(CollisionSawyer, SelfMarginCollidesBeforeContact) {
+  const RobotModel model = ShippedAtBase("sawyer");
+  RobotData data(model);
+  CollisionOptions exact;
+  exact.world = false;
+  CollisionOptions margin = exact;
+  margin.self_margin = 0.01;  // home: right_l3 is 1-2 cm from the head's sphere
+  RobotCollider touching(model, CollisionWorld(), exact), apart(model, CollisionWorld(), margin);
+  Eigen::VectorXd folded = model.Home();
+  folded[3] = -2.9;
+  folded[5] = -2.9;
+  auto at = [&](double t) -> Eigen::VectorXd { return (1 - t) * model.Home() + t * folded; };
+  auto first_hit = [&](RobotCollider& c) {  // bisection on [0, 1]: free at 0, colliding at 1
+    double lo = 0, hi = 1;
+    EXPECT_FALSE(c.InCollision(&data, at(lo)));
+    EXPECT_TRUE(c.InCollision(&data, at(hi)));
+    for (int i = 0; i < 30; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (c.InCollision(&data, at(mid)) ? hi : lo) = mid;
+    }
+    return hi;
+  };
+  const double t_exact = first_hit(touching), t_margin = first_hit(apart);
+  EXPECT_LT(t_margin, t_exact - 0.01);
+  const Eigen::VectorXd between = at(0.5 * (t_margin + t_exact));
+  Contact contact;
+  EXPECT_FALSE(touching.InCollision(&data, between));
+  ASSERT_TRUE(apart.InCollision(&data, between, &contact));
+  EXPECT_TRUE(contact.self);
+  CollisionOptions bad;
+  bad.self_margin = -0.01;
+  EXPECT_THROW(RobotCollider(model, CollisionWorld(), bad), InputError);
+}
+
 TEST(CollisionSawyer, TwoThreadsAgreeWithOneThread) {
   const RobotModel model = ShippedAtBase("sawyer");
   const CollisionWorld world = CollisionWorld::FromScene(GenerateScene(EnvSpec{.type = 6}, 11));
