@@ -54,7 +54,7 @@ struct EpisodeOptions {
                                            // the perceived world)
   // Starts (Naive's and Ours's drawn ones, and Ours's optimised one) keep the robot's link pairs that may not
   // touch this far (m) apart: a start that grazes the robot's own head leaves the skill's first steps no room
-  // (docs/results.md, "Position messages"). 0 = touching only (the training rollouts' rule).
+  // (docs/results.md, "The current table: position messages"). 0 = touching only (the training rollouts' rule).
   double start_self_margin = 0.0;
   bool IsValid(std::string* why) const;
 };
