@@ -52,9 +52,10 @@ struct EpisodeOptions {
   double home_clearance = 0.03;
   int select_attempts = 4;                 // Naive: viewing configurations tried (each must also be free in
                                            // the perceived world)
-  // Starts (Naive's and Ours's drawn ones, and Ours's optimised one) keep the robot's link pairs that may not
-  // touch this far (m) apart: a start that grazes the robot's own head leaves the skill's first steps no room
-  // (docs/results.md, "The current table: position messages"). 0 = touching only (the training rollouts' rule).
+  // Starts (Naive's and Ours's drawn ones, and Ours's optimised one) keep the robot's link pairs that are
+  // three or more actuated joints apart this far (m) apart (CollisionOptions::self_margin): a start that
+  // grazes the robot's own head leaves the skill's first steps no room (docs/results.md, "A self margin for
+  // starts"). 0 = touching only (the training rollouts' rule).
   double start_self_margin = 0.0;
   bool IsValid(std::string* why) const;
 };
