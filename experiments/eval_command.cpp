@@ -267,14 +267,13 @@ void RunEval(const EvalArgs& a) {
   if (a.out.empty()) throw InputError("--out: expected a file name");
   const Shard shard = a.shard.empty() ? Shard{} : ParseShard(a.shard);
   CheckShardNotEmpty(shard, a.episodes, "--episodes");
-  if (!(a.start_self_margin >= 0 && a.start_self_margin <= 0.2))
-    throw InputError("--start-self-margin " + std::to_string(a.start_self_margin) +
-                     ": expected m in [0, 0.2]");
   EpisodeOptions options = DefaultEpisodeOptions(a.env, task);
   options.validate_scenes = !a.no_validate;
-  options.start_self_margin = a.start_self_margin;
   std::string why;
   if (!options.IsValid(&why)) throw InputError("episode options: " + why);
+  options.start_self_margin = a.start_self_margin;  // the one flag-set value: its error names the flag
+  if (!options.IsValid(&why))
+    throw InputError("--start-self-margin " + std::to_string(a.start_self_margin) + ": " + why);
   const int threads = ResolveThreads(a.threads);
   const fs::path out(a.out);
   if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");

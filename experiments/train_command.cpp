@@ -26,6 +26,7 @@
 #include "experiments/learning_data.h"
 #include "geometry/error.h"
 #include "learning/model.h"
+#include "learning/network_config.h"
 #include "learning/trainer.h"
 
 namespace wts::cli {
@@ -95,7 +96,7 @@ void RunTrain(const TrainArgs& a) {
   // Flags first: each error names its flag.
   if (!KnownArchitecture(a.model))
     throw InputError("--model " + a.model + ": expected graph, graph-eef, pointnet-joint or pointnet-cartesian");
-  if (a.position_messages && a.model.rfind("graph", 0) != 0)
+  if (a.position_messages && !learning::HasGatLayers(a.model))
     throw InputError("--position-messages: needs --model graph or graph-eef, not " + a.model);
   if (!a.preset.empty() && a.preset != "small" && a.preset != "paper")
     throw InputError("--preset " + a.preset + ": expected small or paper");

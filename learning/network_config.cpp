@@ -103,7 +103,7 @@ void ValidateConfig(const ModelConfig& c) {
                              "\" (expected graph, graph-eef, pointnet-joint or pointnet-cartesian)");
   }
   const NetworkSizes sizes = ResolveSizes(c);
-  if (sizes.position_messages && c.architecture.rfind("graph", 0) != 0) {
+  if (sizes.position_messages && !HasGatLayers(c.architecture)) {
     throw std::runtime_error("model config: overrides.position_messages needs a graph architecture, not " +
                              c.architecture);
   }
@@ -122,6 +122,10 @@ void ValidateConfig(const ModelConfig& c) {
   if (c.architecture == "graph-eef" && c.robot_nodes.empty()) {
     throw std::runtime_error("model config: graph-eef needs robot_nodes (the gripper's key point indices)");
   }
+}
+
+bool HasGatLayers(const std::string& architecture) {
+  return architecture == "graph" || architecture == "graph-eef";
 }
 
 std::vector<int> RobotNodes(const ModelConfig& c) {

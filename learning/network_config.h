@@ -37,6 +37,8 @@ struct NetworkSizes {
 NetworkSizes ResolveSizes(const ModelConfig& config);
 // Checks architecture, preset, dof, num_keypoints, robot_nodes and the overrides.
 void ValidateConfig(const ModelConfig& config);
+// Whether the architecture has GATv2 layers, and so takes the position_messages override.
+bool HasGatLayers(const std::string& architecture);
 // The key point indices that become robot inputs (robot_nodes, or all when empty).
 std::vector<int> RobotNodes(const ModelConfig& config);
 

@@ -318,6 +318,13 @@ TEST(ModelConfig, JsonAndYamlWithClearErrors) {
   j["overrides"]["GG"] = 3;
   EXPECT_NE(ErrorOf([&] { ModelConfig::FromJson(j); }).find("unknown override \"GG\""), std::string::npos);
   j = c.ToJson();
+  j["overrides"]["position_messages"] = 1;
+  EXPECT_NE(ErrorOf([&] { ModelConfig::FromJson(j); }).find("position_messages must be true or false"),
+            std::string::npos);
+  j = Tiny("pointnet-joint").ToJson();
+  j["overrides"]["position_messages"] = true;
+  EXPECT_NE(ErrorOf([&] { ModelConfig::FromJson(j); }).find("needs a graph architecture"), std::string::npos);
+  j = c.ToJson();
   j["preset"] = "huge";
   EXPECT_NE(ErrorOf([&] { ModelConfig::FromJson(j); }).find("\"huge\""), std::string::npos);
   j = c.ToJson();
