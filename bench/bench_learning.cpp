@@ -56,6 +56,7 @@ struct Options {
   int warmup = 5;
   std::string preset = "paper";
   std::string scene;  // empty = synthetic
+  bool position_messages = false;  // docs/network.md "Position messages" (PyTorch has no peer for it)
 };
 
 // ---- scenes (the formulas of torch_graph_bench.py, in double, then stored as float) ----
@@ -189,6 +190,7 @@ int Run(const Options& opt) {
   config.architecture = "graph";
   config.preset = opt.preset;
   config.num_keypoints = kKeypoints;
+  if (opt.position_messages) config.overrides["position_messages"] = true;
   auto model = MakeModel<float>(config, 0);
 
   std::vector<SceneClouds<float>> raw;
@@ -271,6 +273,7 @@ int Run(const Options& opt) {
       {"bench", "wts_graph"},
       {"threads", threads},
       {"preset", opt.preset},
+      {"position_messages", opt.position_messages},
       {"dtype", "float32"},
       {"products_target", std::string(wts_sgemm_target())},  // the -march of the float products ("" = default)
       {"parameters", P},
@@ -313,8 +316,10 @@ int main(int argc, char** argv) {
       else if (std::strncmp(a, "--warmup=", 9) == 0) opt.warmup = ParsePositive(a + 9, "--warmup");
       else if (std::strncmp(a, "--preset=", 9) == 0) opt.preset = a + 9;
       else if (std::strncmp(a, "--scene=", 8) == 0) opt.scene = a + 8;
+      else if (std::strcmp(a, "--position-messages") == 0) opt.position_messages = true;
       else throw std::runtime_error(std::string("unknown argument '") + a +
-                                    "' (expected --threads=N --reps=N --warmup=N --preset=NAME --scene=FILE)");
+                                    "' (expected --threads=N --reps=N --warmup=N --preset=NAME --scene=FILE "
+                                    "--position-messages)");
     }
     return wts::learning::Run(opt);
   } catch (const std::exception& e) {
