@@ -5,6 +5,8 @@
 #     environment: SKILLS="grasp place" LR=1e-3 CLIP=1 (Adam's gradient-norm clip; without it lr 1e-3 collapsed to
 #                  a constant predictor on 2400 samples, docs/results.md) THREADS=0 WTS=build/default/experiments/wts
 #                  MODELS=models KEYPOINTS=links (wts train --keypoints) POS_SCALE=0 (--pos-scale; 0 = its default)
+#                  MESSAGES=0 (1: wts train --position-messages; the shipped models are plain: with it the grasp
+#                  model did worse in session 12, docs/results.md)
 # Datasets are DATA/<skill>_env<N>.h5, named and collected exactly as experiments/scripts/affordance_table.sh
 # does (an existing one is reused, so running that script first costs nothing here). Training splits by
 # scene (0.2 validation) and keeps the best epoch by validation AUC. Resumable; a finished model is kept
@@ -20,6 +22,12 @@ LR=${LR:-1e-3}
 CLIP=${CLIP:-1}
 KEYPOINTS=${KEYPOINTS:-links}
 POS_SCALE=${POS_SCALE:-0}
+MESSAGES=${MESSAGES:-0}
+message_flag=()
+if [[ "$MESSAGES" == 1 ]]; then message_flag=(--position-messages); elif [[ "$MESSAGES" != 0 ]]; then
+  echo "ship_models.sh: MESSAGES=$MESSAGES: expected 0 or 1" >&2
+  exit 2
+fi
 THREADS=${THREADS:-0}
 WTS=${WTS:-build/default/experiments/wts}
 MODELS=${MODELS:-models}
@@ -38,7 +46,7 @@ for skill in $SKILLS; do
   work="$DATA/${skill}_all_graph_small"
   if [[ ! -f "$work.summary.json" ]]; then
     "$WTS" train --data "$(IFS=,; echo "${sets[*]}")" --model graph --preset small --epochs "$EPOCHS" \
-      --batch 32 --seed "$SEED" --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" --threads "$THREADS" --out "$work.wtsm" --resume 2> "$work.log" \
+      --batch 32 --seed "$SEED" --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" "${message_flag[@]}" --threads "$THREADS" --out "$work.wtsm" --resume 2> "$work.log" \
       | tail -n 1 > "$work.summary.json.tmp"
     mv "$work.summary.json.tmp" "$work.summary.json"
   fi
