@@ -112,7 +112,12 @@ std::string Hex(uint64_t x) {
 
 nlohmann::json LearningData::ToJson() const {
   nlohmann::json datasets = nlohmann::json::array();
-  for (size_t i = 0; i < files.size(); ++i) datasets.push_back({{"file", files[i]}, {"fingerprint", Hex(fingerprints[i])}});
+  // The file name only: the fingerprint identifies the dataset, and a folder would name one machine's paths
+  // (the header travels with shipped models).
+  for (size_t i = 0; i < files.size(); ++i) {
+    datasets.push_back({{"file", std::filesystem::path(files[i]).filename().string()},
+                        {"fingerprint", Hex(fingerprints[i])}});
+  }
   return {{"skill", skill},
           {"robot", robot},
           {"nq", nq},

@@ -151,6 +151,9 @@ TEST_F(TrainCli, TrainsRecordsEverythingAndDoesNotDependOnThreads) {
   EXPECT_EQ(extra["skill"], "grasp");
   EXPECT_EQ(extra["preset"], "small");
   EXPECT_EQ(extra["data"]["datasets"][0]["fingerprint"], Hex(wts::DatasetFingerprint(data_)));
+  // the file name, not the (absolute) path it was given by
+  EXPECT_EQ(extra["data"]["datasets"][0]["file"], data_.filename().string());
+  EXPECT_NE(data_.string(), data_.filename().string());
   EXPECT_EQ(extra["training"]["batch_size"], 5);
   EXPECT_EQ(extra["training"]["epochs"], 2);
   EXPECT_DOUBLE_EQ(extra["training"]["adam"]["lr"].get<double>(), 1e-3);
