@@ -230,7 +230,7 @@ TrainOptions FastOptions(int epochs, int threads) {
 }
 
 TEST(Train, LearnsASeparableProblem) {
-  const std::vector<TrainScene> scenes = SeparableScenes(30, 8, 13);
+  const std::vector<TrainScene> scenes = SeparableScenes(30, 8, 1);
   const std::unique_ptr<AffordanceModel<float>> model = MakeModel<float>(TinyConfig("graph"), 3);
   const TrainSummary s = Train(*model, scenes, FastOptions(8, 2));
   ASSERT_EQ(s.epochs.size(), 8u);
