@@ -255,27 +255,25 @@ struct RobotCollider::Impl {
       box = shapes[link_first[k]].SelfObject()->getAABB();
       for (int i = 1; i < link_count[k]; ++i) box += shapes[link_first[k] + i].SelfObject()->getAABB();
     }
+    // Boxes closer than m: the first grown by m (one side suffices) when there is a margin.
+    auto within = [](const fcl::AABBd& x, const fcl::AABBd& y, double m) {
+      if (m <= 0.0) return x.overlap(y);
+      fcl::AABBd grown = x;
+      grown.expand(fcl::Vector3d::Constant(m));
+      return grown.overlap(y);
+    };
     for (const SelfPair& pair : self_pairs) {
       const double m = pair.margin;
-      if (m > 0.0) {  // AABBs grown by the margin (one side suffices), then a distance query
-        fcl::AABBd grown = link_aabb[pair.link_a];
-        grown.expand(fcl::Vector3d::Constant(m));
-        if (!grown.overlap(link_aabb[pair.link_b])) continue;
-      } else if (!link_aabb[pair.link_a].overlap(link_aabb[pair.link_b])) {
-        continue;
-      }
+      if (!within(link_aabb[pair.link_a], link_aabb[pair.link_b], m)) continue;
       for (const auto& [a, b] : pair.shapes) {
         const fcl::CollisionObjectd* oa = shapes[a].SelfObject();
         const fcl::CollisionObjectd* ob = shapes[b].SelfObject();
+        if (!within(oa->getAABB(), ob->getAABB(), m)) continue;
         bool hit = false;
-        if (m > 0.0) {
-          fcl::AABBd grown = oa->getAABB();
-          grown.expand(fcl::Vector3d::Constant(m));
-          if (!grown.overlap(ob->getAABB())) continue;
+        if (m > 0.0) {  // a distance query under a margin, a collision query without
           distance_result.clear();
           hit = fcl::distance(oa, ob, distance_request, distance_result) < m;
         } else {
-          if (!oa->getAABB().overlap(ob->getAABB())) continue;
           collision_result.clear();
           hit = fcl::collide(oa, ob, collision_request, collision_result) > 0;
         }
@@ -291,28 +289,13 @@ struct RobotCollider::Impl {
 };
 
 namespace {
-// The number of actuated joints on the tree path between links a and b.
+// The number of actuated joints on the tree path between links a and b: their support chains (root first)
+// share a prefix, the joints above the common ancestor; the rest of each chain lies on the path.
 int ActuatedJointsBetween(const RobotModel& model, int a, int b) {
-  auto ancestors = [&](int l) {  // l, its parent, ..., the root
-    std::vector<int> chain;
-    while (l >= 0) {
-      chain.push_back(l);
-      const int j = model.links()[l].parent_joint;
-      l = j < 0 ? -1 : model.joints()[j].parent_link;
-    }
-    return chain;
-  };
-  const std::vector<int> ca = ancestors(a), cb = ancestors(b);
-  int count = 0;
-  auto count_up_to = [&](const std::vector<int>& chain, const std::vector<int>& other) {
-    for (int l : chain) {
-      if (std::find(other.begin(), other.end(), l) != other.end()) return;  // the common ancestor
-      if (model.joints()[model.links()[l].parent_joint].type != JointType::Fixed) ++count;
-    }
-  };
-  count_up_to(ca, cb);
-  count_up_to(cb, ca);
-  return count;
+  const std::vector<int>& sa = model.support_joints(a);
+  const std::vector<int>& sb = model.support_joints(b);
+  const auto common = std::mismatch(sa.begin(), sa.end(), sb.begin(), sb.end()).first - sa.begin();
+  return static_cast<int>(sa.size() + sb.size()) - 2 * static_cast<int>(common);
 }
 }  // namespace
 

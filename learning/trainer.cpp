@@ -650,12 +650,12 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     // Best: the higher validation metric (pooled or within-scene AUC), then the lower validation loss
     // (train loss without a split).
     const double loss = stats.val_loss.value_or(stats.train_loss);
-    const std::optional<double> auc = metric(stats);
+    const std::optional<double> value = metric(stats);
     bool better = summary.best_epoch == 0;
     if (!better) {
-      if (auc && best_metric)
-        better = *auc > *best_metric || (*auc == *best_metric && loss < best_loss);
-      else if (auc)
+      if (value && best_metric)
+        better = *value > *best_metric || (*value == *best_metric && loss < best_loss);
+      else if (value)
         better = true;  // a defined AUC beats none
       else if (!best_metric)
         better = loss < best_loss;
@@ -664,7 +664,7 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     if (better) {
       summary.best_epoch = epoch;
       summary.time_to_best = summary.train_seconds;
-      best_metric = auc;
+      best_metric = value;
       best_loss = loss;
       best_params = params;
       save(epoch);

@@ -232,12 +232,16 @@ InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world,
   return out;
 }
 
+CollisionOptions StartCollisionOptions(const EpisodeOptions& options) {
+  CollisionOptions c;
+  c.margin = options.plan.margin;
+  c.self_margin = options.start_self_margin;
+  return c;
+}
+
 std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in, const std::vector<Eigen::Vector3f>& target_W,
                                                  int count, uint64_t purpose) {
-  CollisionOptions c;
-  c.margin = in.options.plan.margin;
-  c.self_margin = in.options.start_self_margin;
-  RobotCollider collider(in.model, in.perceived, c);
+  RobotCollider collider(in.model, in.perceived, StartCollisionOptions(in.options));
   Rng rng({in.key, purpose});
   ViewingOptions viewing = in.options.viewing;
   viewing.occluders = in.observation.cuboids;  // the camera must see the target past the known obstacles

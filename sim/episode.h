@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include "geometry/collision.h"
 #include "geometry/observation.h"
 #include "geometry/robot_model.h"
 #include "geometry/scene.h"
@@ -98,8 +99,11 @@ struct StartChoice {
                                            // status, logit, constraint violation), copied into the episode
 };
 using StartSelector = std::function<StartChoice(const MethodInput&)>;
+// How a start is checked against the perceived world, by both methods: the planner's margin to the world
+// and the start self margin (EpisodeOptions::start_self_margin).
+CollisionOptions StartCollisionOptions(const EpisodeOptions& options);
 // `count` configurations whose wrist camera sees target_W past the observation's cuboids, free in the
-// perceived world with the planner's margin (the viewing sampler, drawn from the stream (in.key, purpose)).
+// perceived world under StartCollisionOptions (the viewing sampler, drawn from the stream (in.key, purpose)).
 std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in, const std::vector<Eigen::Vector3f>& target_W,
                                                  int count, uint64_t purpose);
 // Naive (paper, Table 2): a random configuration with the wrist camera facing the perceived target, free in

@@ -166,10 +166,7 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
     if (d.summary.runs[i].feasible) order.push_back(i);
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return d.summary.runs[a].score > d.summary.runs[b].score; });
-  CollisionOptions c;
-  c.margin = in.options.plan.margin;
-  c.self_margin = in.options.start_self_margin;
-  RobotCollider collider(in.model, in.perceived, c);
+  RobotCollider collider(in.model, in.perceived, StartCollisionOptions(in.options));
   ViewingOptions viewing = in.options.viewing;
   viewing.occluders = in.observation.cuboids;
   RobotData data(in.model);
