@@ -1,6 +1,7 @@
 // wts train --data A.h5[,B.h5...] --model graph|graph-eef|pointnet-joint|pointnet-cartesian --out M.wtsm
 //           [--preset small|paper --config models/configs/x.yaml --skill grasp|place --epochs E --batch B
-//            --seed S --threads T --lr LR --clip-grad-norm C --weight-decay D --val-fraction F --pos-weight W
+//            --seed S --threads T --lr LR --clip-grad-norm C --weight-decay D --yaw-augmentation DEG
+//            --val-fraction F --pos-weight W
 //            --keypoints links|links+gripper --pos-scale U --position-messages --select auc|scene-auc
 //            --resume]
 // Trains the affordance model on rollout datasets (learning/trainer.h): a validation split by scene, Adam,
@@ -16,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -53,6 +55,7 @@ struct TrainArgs {
   double pos_weight = 0.0;
   double clip_grad_norm = 0.0;  // 0 = off
   double weight_decay = 0.0;
+  double yaw_augmentation_deg = 0.0;  // 0 = off
   std::string select = "auc";
   std::string out;
   bool resume = false;
@@ -113,6 +116,9 @@ void RunTrain(const TrainArgs& a) {
     throw InputError("--clip-grad-norm " + std::to_string(a.clip_grad_norm) + ": expected >= 0 (0 = off)");
   if (!(a.weight_decay >= 0.0 && a.weight_decay < 1.0))
     throw InputError("--weight-decay " + std::to_string(a.weight_decay) + ": expected [0, 1)");
+  if (!(a.yaw_augmentation_deg >= 0.0 && a.yaw_augmentation_deg <= 180.0))
+    throw InputError("--yaw-augmentation " + std::to_string(a.yaw_augmentation_deg) +
+                     ": expected [0, 180] degrees");
   if (!(a.pos_weight >= 0.0 && std::isfinite(a.pos_weight)))
     throw InputError("--pos-weight " + std::to_string(a.pos_weight) + ": expected >= 0 (0 = negatives / positives)");
   KeypointSetOptions(a.keypoints);  // InputError naming --keypoints
@@ -143,6 +149,12 @@ void RunTrain(const TrainArgs& a) {
     std::fprintf(stderr, "wts train: skipped %d scenes without target points (%ld samples)\n", data.skipped_scenes,
                  data.skipped_samples);
   const learning::ModelConfig config = MakeConfig(a, data);
+  if (a.yaw_augmentation_deg > 0 &&
+      !FirstJointTurnsAboutBaseZ(LearningRobot(data.robot, KeypointSetOptions(a.keypoints))))
+    throw InputError(
+        "--yaw-augmentation: robot " + data.robot +
+        ": its first joint does not turn the key points about the base z axis, so a turned scene is "
+        "not the same situation");
   std::unique_ptr<learning::AffordanceModel<float>> model;
   try {
     model = learning::MakeModel<float>(config, a.seed);
@@ -159,6 +171,7 @@ void RunTrain(const TrainArgs& a) {
   options.adam.lr = a.lr;
   options.adam.clip_grad_norm = a.clip_grad_norm;
   options.adam.weight_decay = a.weight_decay;
+  options.yaw_augmentation = a.yaw_augmentation_deg * std::numbers::pi / 180.0;
   options.selection = selection;
   options.threads = ResolveThreads(a.threads);
   options.progress = true;
@@ -245,6 +258,11 @@ Runner AddTrainCommand(CLI::App& app) {
   cmd->add_option("--clip-grad-norm", a->clip_grad_norm, "Adam: clip each batch's gradient to this L2 norm (0 = off)")
       ->capture_default_str();
   cmd->add_option("--weight-decay", a->weight_decay, "Adam: decoupled (AdamW) weight decay (0 = off)")->capture_default_str();
+  cmd->add_option(
+         "--yaw-augmentation", a->yaw_augmentation_deg,
+         "turn each training scene per epoch by a random angle within +-this (degrees) about the robot "
+         "base's z axis, key points and q0 with it (0 = off; docs/learning.md \"Yaw augmentation\")")
+      ->capture_default_str();
   cmd->add_option("--val-fraction", a->val_fraction, "validation scenes (split by scene)")->capture_default_str();
   cmd->add_option(
          "--select", a->select,

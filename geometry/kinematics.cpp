@@ -294,4 +294,23 @@ IkResult SolveIk(const RobotModel& model, RobotData* data, int link, const Isome
   return result;
 }
 
+bool FirstJointTurnsAboutBaseZ(const RobotModel& model) {
+  if (model.nq() < 1) return false;
+  RobotData data(model);
+  const Eigen::VectorXd mid = 0.5 * (model.lower() + model.upper());
+  const Eigen::VectorXd span = model.upper() - model.lower();
+  for (const double f : {-0.3, 0.0, 0.25}) {
+    Eigen::VectorXd q = mid + f * span;
+    q[0] = mid[0];
+    ForwardKinematics(model, &data, q);
+    const Eigen::Matrix3Xd before = data.keypoints_W;
+    const double yaw = 0.1 * span[0];
+    q[0] += yaw;
+    ForwardKinematics(model, &data, q);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    if (!(data.keypoints_W - R * before).isZero(1e-9)) return false;
+  }
+  return true;
+}
+
 }  // namespace wts

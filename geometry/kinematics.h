@@ -69,4 +69,10 @@ IkResult SolveIk(const RobotModel& model, RobotData* data, int link, const Isome
                  const Isometry3& X_WF_target, const Eigen::VectorXd& q_seed, Rng& rng,
                  const IkOptions& options = {});
 
+// Whether turning joint 0 by an angle turns every key point by that angle about the world z axis through
+// the world origin, FK checked at a few configurations (1e-9 m). With X_WB = identity (the learning models'
+// base frame) that is the base z axis: a scene and the robot turned together about it are then the same
+// situation, which `wts train --yaw-augmentation` needs (true for the shipped Sawyer and Panda).
+bool FirstJointTurnsAboutBaseZ(const RobotModel& model);
+
 }  // namespace wts

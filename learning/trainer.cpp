@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <functional>
 #include <mutex>
+#include <numbers>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -40,6 +41,7 @@ class Stream {
  public:
   explicit Stream(uint64_t key) : key_(key) {}
   uint64_t Next() { return Mix64(key_ + 0x9E3779B97F4A7C15ull * ++count_); }
+  double Unit() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }  // uniform in [0, 1)
   size_t Below(size_t n) {  // uniform in [0, n) up to a 2^-64 bias
     return static_cast<size_t>((static_cast<unsigned __int128>(Next()) * n) >> 64);
   }
@@ -51,7 +53,8 @@ class Stream {
  private:
   uint64_t key_, count_ = 0;
 };
-constexpr uint64_t kPurposeSplit = 0x5917, kPurposeScenes = 0x5CE2E5, kPurposeSamples = 0x5A3F1E;
+constexpr uint64_t kPurposeSplit = 0x5917, kPurposeScenes = 0x5CE2E5, kPurposeSamples = 0x5A3F1E,
+                   kPurposeYaw = 0x9A3;
 
 // Runs job(k, thread) for k in [0, n) on min(threads, n) std::threads pulling k from a counter. The first
 // exception stops further jobs and is rethrown after all have joined. thread indexes per-thread buffers.
@@ -158,6 +161,22 @@ class ProgressBar {
 
 }  // namespace
 
+void TurnAboutBaseZ(const SceneClouds<float>& clouds, double yaw, SceneClouds<float>* turned,
+                    std::vector<RobotInput<float>>& robots) {
+  Eigen::Matrix3f R_T = Eigen::Matrix3f::Identity();  // rows are points: p' = p R^T
+  const float c = static_cast<float>(std::cos(yaw)), s = static_cast<float>(std::sin(yaw));
+  R_T(0, 0) = c;
+  R_T(0, 1) = s;
+  R_T(1, 0) = -s;
+  R_T(1, 1) = c;
+  turned->target.noalias() = clouds.target * R_T;
+  turned->obstacle.noalias() = clouds.obstacle * R_T;
+  for (RobotInput<float>& r : robots) {
+    r.keypoints = r.keypoints * R_T;
+    if (r.q.size() > 0) r.q[0] += static_cast<float>(yaw);
+  }
+}
+
 // ---- options and summary -----------------------------------------------------------------------------
 bool TrainOptions::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
@@ -170,6 +189,8 @@ bool TrainOptions::IsValid(std::string* why) const {
     return fail("validation_fraction " + std::to_string(validation_fraction) + ": expected [0, 1)");
   if (!std::isfinite(pos_weight)) return fail("pos_weight: expected a finite number (<= 0 for the default)");
   if (threads < 1 || threads > 1024) return fail("threads " + std::to_string(threads) + ": expected 1..1024");
+  if (!(yaw_augmentation >= 0.0 && yaw_augmentation <= std::numbers::pi))
+    return fail("yaw_augmentation " + std::to_string(yaw_augmentation) + ": expected [0, pi] rad");
   std::string adam_why;
   if (!adam.IsValid(&adam_why)) return fail("adam: " + adam_why);
   return true;
@@ -186,20 +207,23 @@ CheckpointSelection ParseCheckpointSelection(const std::string& name) {
 }
 
 nlohmann::json TrainOptions::ToJson() const {
-  return {{"epochs", epochs},
-          {"batch_size", batch_size},
-          {"seed", seed},
-          {"validation_fraction", validation_fraction},
-          {"pos_weight", pos_weight},
-          {"adam",
-           {{"lr", adam.lr},
-            {"beta1", adam.beta1},
-            {"beta2", adam.beta2},
-            {"eps", adam.eps},
-            {"weight_decay", adam.weight_decay},
-            {"clip_grad_norm", adam.clip_grad_norm}}},
-          {"selection", ToString(selection)},
-          {"threads", threads}};
+  nlohmann::json j = {{"epochs", epochs},
+                      {"batch_size", batch_size},
+                      {"seed", seed},
+                      {"validation_fraction", validation_fraction},
+                      {"pos_weight", pos_weight},
+                      {"adam",
+                       {{"lr", adam.lr},
+                        {"beta1", adam.beta1},
+                        {"beta2", adam.beta2},
+                        {"eps", adam.eps},
+                        {"weight_decay", adam.weight_decay},
+                        {"clip_grad_norm", adam.clip_grad_norm}}},
+                      {"selection", ToString(selection)},
+                      {"threads", threads}};
+  // Only when on: training states and checkpoint headers written before it existed stay resumable and equal.
+  if (yaw_augmentation > 0) j["yaw_augmentation"] = yaw_augmentation;
+  return j;
 }
 
 const EpochStats* TrainSummary::best() const {
@@ -502,6 +526,7 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
   // Per-scene-slot buffers of a batch, grown to the largest batch and reused.
   std::vector<VectorX<float>> slot_grad;               // (n_params) each
   std::vector<std::vector<RobotInput<float>>> slot_robots;
+  std::vector<SceneClouds<float>> slot_clouds;  // a turned copy of the part's scene (yaw augmentation)
   std::vector<std::vector<float>> slot_labels, slot_logits;
   std::vector<double> slot_loss;
   VectorX<float> grad(n_params);                        // (n_params) the batch gradient
@@ -584,6 +609,7 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
       if (slot_grad.size() < n_parts) {
         slot_grad.resize(n_parts, VectorX<float>::Zero(n_params));
         slot_robots.resize(n_parts);
+        slot_clouds.resize(n_parts);
         slot_labels.resize(n_parts);
         slot_logits.resize(n_parts);
         slot_loss.resize(n_parts);
@@ -603,10 +629,19 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
           robots[i].keypoints = s.robots[static_cast<size_t>(part.samples[i])].keypoints;
           labels[i] = s.labels[static_cast<size_t>(part.samples[i])];
         }
+        const SceneClouds<float>* clouds = &s.clouds;
+        if (options.yaw_augmentation > 0) {
+          Stream draw(Key(
+              {options.seed, kPurposeYaw, static_cast<uint64_t>(epoch), static_cast<uint64_t>(part.scene)}));
+          const double yaw = (2.0 * draw.Unit() - 1.0) * options.yaw_augmentation;
+          SceneClouds<float>& turned = slot_clouds[static_cast<size_t>(k)];
+          TurnAboutBaseZ(s.clouds, yaw, &turned, robots);
+          clouds = &turned;
+        }
         VectorX<float>& g = slot_grad[static_cast<size_t>(k)];
         g.setZero();
         slot_loss[static_cast<size_t>(k)] =
-            model.ForwardBackward(s.clouds, robots, labels, pos_weight, loss_scale, g,
+            model.ForwardBackward(*clouds, robots, labels, pos_weight, loss_scale, g,
                                   &slot_logits[static_cast<size_t>(k)], *ws[static_cast<size_t>(thread)]);
       });
       // Sum in the batch's scene order (not completion order): identical for any thread count.

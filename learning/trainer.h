@@ -60,6 +60,13 @@ struct TrainOptions {
   double pos_weight = 0.0;             // <= 0: negatives / positives of the training split
   AdamOptions adam;                    // lr 1e-4 by default (paper)
   CheckpointSelection selection = CheckpointSelection::Auc;  // what picks the best epoch (above)
+  // Yaw augmentation (rad, 0 = off): each training scene of each epoch is turned about the robot base's z
+  // axis by an angle drawn uniformly in [-yaw_augmentation, yaw_augmentation] (keyed by seed, epoch and
+  // scene: independent of threads): both clouds and every key point are rotated, and q[0] is shifted by
+  // the angle. That is the same physical situation when the robot's first joint turns the whole arm about
+  // the base z axis (Sawyer's and Panda's do; the caller checks it, `wts train --yaw-augmentation`) and
+  // the table is not in the clouds. Validation scenes are never turned. docs/learning.md "Yaw augmentation".
+  double yaw_augmentation = 0.0;
   int threads = 1;                     // scenes of a batch in parallel; results do not depend on it
   bool progress = true;                // per-epoch line on stderr (+ a bar within the epoch on a terminal)
   std::string checkpoint;              // best checkpoint path (SaveCheckpoint, atomic); empty = none
@@ -144,6 +151,11 @@ std::vector<std::vector<BatchPart>> MakeBatches(const std::vector<TrainScene>& s
 // `threads` threads; result[k] = logits of scenes[which[k]].
 std::vector<std::vector<float>> PredictScenes(const AffordanceModel<float>& model, const std::vector<TrainScene>& scenes,
                                               const std::vector<int>& which, int threads);
+
+// The yaw augmentation's turn (TrainOptions::yaw_augmentation): *turned = the clouds turned by `yaw` (rad)
+// about the base z axis; each robot input's key points turned in place and its q[0] shifted by yaw.
+void TurnAboutBaseZ(const SceneClouds<float>& clouds, double yaw, SceneClouds<float>* turned,
+                    std::vector<RobotInput<float>>& robots);
 
 // Checks the scenes (non-empty target cloud, finite points, one label in {0, 1} per robot input, robot
 // inputs of the model's sizes), splits, trains for options.epochs, and leaves the model holding the best

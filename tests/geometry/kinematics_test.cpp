@@ -332,5 +332,20 @@ TEST(IkTest, InvalidOptions) {
   EXPECT_STREQ(ToString(IkStatus::Unreachable), "unreachable");
 }
 
+// The symmetry behind `wts train --yaw-augmentation`: the shipped arms' first joint turns every key point
+// about the base z axis. A base moved off the world origin or tilted breaks it, and the check says so.
+TEST(FirstJointTurnsAboutBaseZ, TrueForTheShippedArmsFalseOffTheAxis) {
+  for (const char* name : {"sawyer", "panda"}) {
+    RobotModel model = RobotModel::Shipped(name);
+    model.X_WB = Isometry3::Identity();
+    EXPECT_TRUE(FirstJointTurnsAboutBaseZ(model)) << name;
+    model.X_WB.translation() = Vec3(0.3, 0.0, 0.0);
+    EXPECT_FALSE(FirstJointTurnsAboutBaseZ(model)) << name << " moved off the axis";
+    model.X_WB = Isometry3::Identity();
+    model.X_WB.linear() = Eigen::AngleAxisd(0.2, Vec3::UnitX()).toRotationMatrix();
+    EXPECT_FALSE(FirstJointTurnsAboutBaseZ(model)) << name << " tilted";
+  }
+}
+
 }  // namespace
 }  // namespace wts

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include "learning/model.h"
@@ -274,6 +275,79 @@ TEST(Train, ParametersDoNotDependOnThreadCount) {
   }
   // ... and training moved them (the comparison could fail).
   EXPECT_FALSE(one->parameters() == MakeModel<float>(config, 9)->parameters());
+}
+
+// The turn is a rotation about the base z axis: every point's height and distance from the axis are kept,
+// it turns by exactly yaw, q[0] moves by yaw and nothing else of q does.
+TEST(TurnAboutBaseZ, RotatesCloudsAndKeyPointsAndShiftsTheFirstJoint) {
+  const std::vector<TrainScene> scenes = SeparableScenes(1, 3, 8);
+  const TrainScene& s = scenes[0];
+  std::vector<RobotInput<float>> robots = s.robots;
+  SceneClouds<float> turned;
+  const double yaw = 0.4;
+  TurnAboutBaseZ(s.clouds, yaw, &turned, robots);
+  auto check = [&](const MatrixX3<float>& before, const MatrixX3<float>& after) {
+    ASSERT_EQ(after.rows(), before.rows());
+    for (Eigen::Index i = 0; i < before.rows(); ++i) {
+      const Eigen::Vector3d p = before.row(i).cast<double>().transpose(),
+                            t = after.row(i).cast<double>().transpose();
+      const Eigen::Vector3d expected = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * p;
+      EXPECT_LT((t - expected).norm(), 1e-5) << "row " << i;
+      EXPECT_FLOAT_EQ(after(i, 2), before(i, 2));
+    }
+  };
+  check(s.clouds.target, turned.target);
+  check(s.clouds.obstacle, turned.obstacle);
+  for (size_t r = 0; r < robots.size(); ++r) {
+    check(s.robots[r].keypoints, robots[r].keypoints);
+    EXPECT_FLOAT_EQ(robots[r].q[0], s.robots[r].q[0] + static_cast<float>(yaw));
+    EXPECT_EQ(robots[r].q.tail(6), s.robots[r].q.tail(6));
+  }
+  TurnAboutBaseZ(s.clouds, 0.0, &turned, robots = s.robots);
+  EXPECT_EQ(turned.target, s.clouds.target);
+  EXPECT_EQ(robots[1].keypoints, s.robots[1].keypoints);
+}
+
+// Yaw augmentation changes what is trained on (the parameters differ from a run without it), is keyed by
+// (seed, epoch, scene) so that the thread count does not matter, is recorded, and leaves validation alone.
+TEST(Train, YawAugmentationIsDeterministicAndRecorded) {
+  const std::vector<TrainScene> scenes = SeparableScenes(12, 5, 2);
+  const ModelConfig config = TinyConfig("graph");
+  TrainOptions options = FastOptions(2, 1);
+  options.yaw_augmentation = 0.5;
+  const auto one = MakeModel<float>(config, 9), two = MakeModel<float>(config, 9),
+             plain = MakeModel<float>(config, 9);
+  const TrainSummary a = Train(*one, scenes, options);
+  options.threads = 2;
+  Train(*two, scenes, options);
+  EXPECT_TRUE(one->parameters() == two->parameters()) << "bit-identical parameters for 1 and 2 threads";
+  Train(*plain, scenes, FastOptions(2, 1));
+  EXPECT_FALSE(one->parameters() == plain->parameters()) << "the augmentation changed nothing";
+  EXPECT_DOUBLE_EQ(options.ToJson().at("yaw_augmentation").get<double>(), 0.5);
+  EXPECT_FALSE(FastOptions(2, 1).ToJson().contains("yaw_augmentation"))
+      << "off is absent, as before it existed";
+  // Validation is never turned: the best epoch's recorded validation AUC is the model's on the scenes as
+  // given.
+  ASSERT_TRUE(a.best() && a.best()->val_auc);
+  std::vector<int> val;
+  const std::vector<bool> is_val = SplitByScene(12, 0.2, options.seed);
+  for (int i = 0; i < 12; ++i)
+    if (is_val[static_cast<size_t>(i)]) val.push_back(i);
+  const auto logits = PredictScenes(*one, scenes, val, 1);
+  std::vector<float> flat, labels;
+  for (size_t k = 0; k < val.size(); ++k) {
+    flat.insert(flat.end(), logits[k].begin(), logits[k].end());
+    labels.insert(labels.end(), scenes[static_cast<size_t>(val[k])].labels.begin(),
+                  scenes[static_cast<size_t>(val[k])].labels.end());
+  }
+  EXPECT_NEAR(*RocAuc(flat, labels), *a.best()->val_auc, 1e-12);  // the model holds the best epoch
+  TrainOptions bad = FastOptions(1, 1);
+  bad.yaw_augmentation = -0.1;
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("yaw_augmentation"), std::string::npos);
+  bad.yaw_augmentation = std::nan("");
+  EXPECT_FALSE(bad.IsValid(&why));
 }
 
 TEST(Train, SplitIsByScene) {
