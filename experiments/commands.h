@@ -30,6 +30,7 @@ Runner AddTrainCommand(CLI::App& app);    // wts train: rollout datasets -> affo
 Runner AddScoreCommand(CLI::App& app);    // wts score: one configuration in a scene folder -> logit, d logit / d q
 Runner AddMergeCommand(CLI::App& app);    // wts merge: shard outputs of collect (.h5) or eval (.jsonl) -> one
 Runner AddDemoCommand(CLI::App& app);     // wts demo: one episode of the paper's method, its files and report
+Runner AddMetricsCommand(CLI::App& app);  // wts metrics: checkpoints on held-out datasets -> ranking metrics
 
 // --threads: 0 = every core (std::thread::hardware_concurrency(), at least 1).
 inline int ResolveThreads(int threads) {

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   runners["eval"] = wts::cli::AddEvalCommand(app);
   runners["train"] = wts::cli::AddTrainCommand(app);
   runners["score"] = wts::cli::AddScoreCommand(app);
+  runners["metrics"] = wts::cli::AddMetricsCommand(app);
   runners["merge"] = wts::cli::AddMergeCommand(app);
   runners["demo"] = wts::cli::AddDemoCommand(app);
   try {

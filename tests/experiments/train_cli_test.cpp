@@ -229,6 +229,94 @@ TEST_F(TrainCli, PositionMessagesAreRecordedAndNeedAGraphModel) {
                      "--position-messages");
 }
 
+// --yaw-augmentation: recorded in radians with the training options, changes the trained parameters, and a
+// value outside [0, 180] degrees is one line.
+TEST_F(TrainCli, YawAugmentationIsRecordedAndChangesTraining) {
+  const fs::path m = dir_ / "yaw.wtsm", plain = dir_ / "yaw_plain.wtsm";
+  ASSERT_EQ(Wts(TrainArgs("graph", m, 1) + " --yaw-augmentation 30").code, 0);
+  ASSERT_EQ(Wts(TrainArgs("graph", plain, 1)).code, 0);
+  nlohmann::json header, plain_header;
+  auto with = wts::learning::LoadCheckpoint(m.string(), &header);
+  auto without = wts::learning::LoadCheckpoint(plain.string(), &plain_header);
+  EXPECT_NEAR(header["extra"]["training"]["yaw_augmentation"].get<double>(), 30.0 * M_PI / 180.0, 1e-12);
+  EXPECT_FALSE(plain_header["extra"]["training"].contains("yaw_augmentation"));
+  EXPECT_FALSE(with->parameters() == without->parameters());
+  ExpectOneLineError(TrainArgs("graph", dir_ / "yaw_bad.wtsm", 1) + " --yaw-augmentation 200",
+                     "--yaw-augmentation");
+  ExpectOneLineError(TrainArgs("graph", dir_ / "yaw_bad.wtsm", 1) + " --yaw-augmentation -1",
+                     "--yaw-augmentation");
+}
+
+// wts metrics: the counts and the chance rate agree with the dataset read directly; a model named twice is
+// its own ensemble (the mean of equal logits); an ensemble reports each member as it would be alone; bad
+// input is one line.
+TEST_F(TrainCli, MetricsOfCheckpointsOnADataset) {
+  const fs::path a = dir_ / "met_a.wtsm", b = dir_ / "met_b.wtsm", kp = dir_ / "met_kp.wtsm";
+  ASSERT_EQ(Wts(TrainArgs("graph", a, 1)).code, 0);
+  ASSERT_EQ(Wts(TrainArgs("graph", b, 1) + " --weight-decay 0.5").code, 0);
+  ASSERT_EQ(Wts(TrainArgs("graph", kp, 1) + " --keypoints links+gripper").code, 0);
+  // Hand-made scenes with both labels in each (the tiny collected dataset may have no positive).
+  const fs::path held = dir_ / "met_held.h5";
+  WriteDataset(held, "grasp", {Record(0, true), Record(1, true), Record(2, false), Record(3, true)});
+  auto metrics = [&](const std::string& models) {
+    const Output o = Wts("metrics --model " + models + " --data " + held.string() + " --threads 2");
+    EXPECT_EQ(o.code, 0) << o.err;
+    return LastLine(o);
+  };
+  const json one = metrics(a.string());
+  // The dataset itself: samples, positives, and the mean success of a random viewing start per scene.
+  const wts::DatasetReader reader(held);
+  long samples = 0, positives = 0;
+  double chance = 0;
+  int scenes = 0;
+  for (int i = 0; i < reader.NumScenes(); ++i) {
+    const wts::SceneRecord r = reader.ReadScene(i);
+    if (r.target_points.empty()) continue;
+    double viewing = 0, viewing_positive = 0;
+    for (const auto& sample : r.samples) {
+      ++samples;
+      positives += sample.label;
+      if (sample.reason == "facing_away") continue;
+      ++viewing;
+      viewing_positive += sample.label;
+    }
+    if (viewing > 0) {
+      chance += viewing_positive / viewing;
+      ++scenes;
+    }
+  }
+  ASSERT_GT(scenes, 0);
+  EXPECT_EQ(one["samples"].get<long>(), samples);
+  EXPECT_EQ(one["positives"].get<long>(), positives);
+  EXPECT_NEAR(one["top1_chance"].get<double>(), chance / scenes, 1e-12);
+  ASSERT_FALSE(one["auc"].is_null());
+  EXPECT_GE(one["auc"].get<double>(), 0.0);
+  EXPECT_LE(one["auc"].get<double>(), 1.0);
+  EXPECT_EQ(one["per_model"].size(), 1u);
+  EXPECT_EQ(one["per_model"][0]["auc"], one["auc"]);
+  EXPECT_EQ(one["data"][0]["file"], held.filename().string());
+  EXPECT_EQ(one["scenes"].get<int>(), 3) << "the scene without target points is skipped";
+
+  const json twice = metrics(a.string() + "," + a.string());
+  for (const char* k : {"auc", "scene_auc", "top1", "accuracy", "bce"}) EXPECT_EQ(twice[k], one[k]) << k;
+  const json other = metrics(b.string());
+  const json both = metrics(a.string() + "," + b.string());
+  ASSERT_EQ(both["per_model"].size(), 2u);
+  EXPECT_EQ(both["per_model"][0]["auc"], one["auc"]);
+  EXPECT_EQ(both["per_model"][1]["scene_auc"], other["scene_auc"]);
+  EXPECT_NE(other["bce"], one["bce"]) << "two trainings, two models";
+  EXPECT_NE(both["bce"], one["bce"]);
+
+  ExpectOneLineError("metrics --model " + a.string() + "," + kp.string() + " --data " + held.string(),
+                     "key points");
+  ExpectOneLineError("metrics --model " + (dir_ / "none.wtsm").string() + " --data " + held.string(),
+                     "none.wtsm");
+  ExpectOneLineError("metrics --model " + a.string() + " --data " + (dir_ / "none.h5").string(), "none.h5");
+  const fs::path place = dir_ / "met_place.h5";
+  WriteDataset(place, "place", {Record(0, true), Record(1, true)});
+  ExpectOneLineError("metrics --model " + a.string() + " --data " + place.string(), "expected grasp");
+}
+
 TEST_F(TrainCli, ScorePrintsLogitAndAGradientThatMatchesFiniteDifferences) {
   const fs::path model = dir_ / "score.wtsm", scene = dir_ / "scene";
   ASSERT_EQ(Wts(TrainArgs("graph", model, 2)).code, 0);
