@@ -33,6 +33,7 @@ constexpr uint64_t kPurposeBench = 0xBE7C;
 
 struct Problem {
   wts::CollisionWorld perceived;
+  wts::CollisionWorld perceived_leaf_boxes;  // the same, as episodes use it (Occupancy::LeafBoxes)
   Eigen::VectorXd goal;  // empty: no viewing configuration found
 };
 
@@ -56,6 +57,8 @@ const EnvProblems& Problems(int env) {
         wts::Observe(raycaster, {head}, wts::ObserveOptions{}, wts::StreamKey({kPurposeBench, seed, uint64_t(env)}));
     Problem problem;
     problem.perceived = wts::CollisionWorld::FromObservation(obs.cuboids, obs.occupancy.get());
+    problem.perceived_leaf_boxes = wts::CollisionWorld::FromObservation(
+        obs.cuboids, obs.occupancy.get(), wts::CollisionWorld::Occupancy::LeafBoxes);
     const wts::CollisionWorld truth = wts::CollisionWorld::FromScene(scene);
     wts::RobotCollider collider(slot->model, truth);
     wts::CollisionOptions perceived_options;
@@ -82,13 +85,14 @@ double Percentile(std::vector<double> v, double p) {
 
 void BM_PlanHomeToView(benchmark::State& state) {
   const int env = static_cast<int>(state.range(0));
+  const bool leaf_boxes = state.range(1) != 0;  // 0: the OcTree (issue 3's world); 1: leaf boxes (episodes')
   const EnvProblems& set = Problems(env);
   wts::PlanOptions options;
-  options.timeout = 1.0;
   std::vector<double> plan_ms, total_ms;
   std::map<PlanStatus, int> statuses;
   int with_goal = 0;
   long checks = 0, attempts = 0;
+  double all_plan_ms = 0;  // every run's planning time, solved or not (for checks per second)
   for (auto _ : state) {
     for (size_t i = 0; i < set.problems.size(); ++i) {
       const Problem& p = set.problems[i];
@@ -96,10 +100,12 @@ void BM_PlanHomeToView(benchmark::State& state) {
       ++with_goal;
       options.seed = i;
       const auto t0 = std::chrono::steady_clock::now();
-      const wts::PlanResult r = wts::PlanPath(set.model, p.perceived, set.model.Home(), p.goal, options);
+      const wts::PlanResult r = wts::PlanPath(set.model, leaf_boxes ? p.perceived_leaf_boxes : p.perceived,
+                                              set.model.Home(), p.goal, options);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       ++statuses[r.status];
       checks += r.validity_checks;
+      all_plan_ms += r.plan_ms;
       attempts += r.attempts;
       if (r.status == PlanStatus::Solved) {
         plan_ms.push_back(r.plan_ms);
@@ -121,9 +127,15 @@ void BM_PlanHomeToView(benchmark::State& state) {
   state.counters["failed"] = statuses[PlanStatus::Failed];
   state.counters["no_goal"] = static_cast<double>(set.problems.size()) * state.iterations() - with_goal;
   state.counters["checks_per_plan"] = checks / runs;
+  // The rate that turns PlanOptions::max_checks into seconds on this machine.
+  state.counters["checks_per_s"] = all_plan_ms > 0 ? checks / (all_plan_ms / 1000.0) : 0.0;
   state.counters["rrt_runs_per_plan"] = attempts / std::max(1.0, runs - statuses[PlanStatus::InvalidStart] - statuses[PlanStatus::InvalidGoal]);
 }
-BENCHMARK(BM_PlanHomeToView)->Arg(2)->Arg(4)->Arg(6)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanHomeToView)
+    ->ArgNames({"env", "leaf_boxes"})
+    ->ArgsProduct({{2, 4, 6}, {0, 1}})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -181,7 +181,11 @@ Runner AddPlanCommand(CLI::App& app) {
   cmd->add_option("--scene", a->scene, "scene folder written by `wts scene` (uses cuboids.json, occupancy.bt)")->required();
   cmd->add_option("--from", a->from, "start q0,...,q6 or 'home'")->capture_default_str();
   cmd->add_option("--to", a->to, "goal q0,...,q6 or 'home'")->required();
-  cmd->add_option("--timeout", a->options.timeout, "planning time budget (s)")->capture_default_str();
+  cmd->add_option("--max-checks", a->options.max_checks,
+                  "planning budget: validity checks per RRT-Connect run")
+      ->capture_default_str();
+  cmd->add_option("--timeout", a->options.timeout, "wall-clock safety limit per run (s)")
+      ->capture_default_str();
   cmd->add_option("--margin", a->options.margin, "safety margin around the robot (m)")->capture_default_str();
   cmd->add_option("--seed", a->options.seed, "planner seed")->capture_default_str();
   return [a] { RunPlan(*a); };

@@ -59,6 +59,7 @@ bool PlanOptions::IsValid(std::string* why) const {
     return false;
   };
   if (!(std::isfinite(timeout) && timeout > 0)) return fail("timeout must be > 0 s, got " + std::to_string(timeout));
+  if (max_checks <= 0) return fail("max_checks must be > 0, got " + std::to_string(max_checks));
   if (!(std::isfinite(margin) && margin >= 0)) return fail("margin must be >= 0 m, got " + std::to_string(margin));
   if (!(resolution > 0 && resolution <= 1)) return fail("resolution must be in (0, 1], got " + std::to_string(resolution));
   if (!(std::isfinite(range) && range >= 0)) return fail("range must be >= 0, got " + std::to_string(range));
@@ -304,12 +305,25 @@ void RunRrtConnect(ConfigurationChecker& checker, const Eigen::VectorXd& from, c
   if (options.range > 0) planner->setRange(options.range);
   planner->setNearestNeighbors<ompl::NearestNeighborsLinear>();  // also runs setup()
 
-  planner->solve(ob::timedPlannerTerminationCondition(options.timeout));
+  // Deterministic budget first; the clock only as a safety net (checked in the same call, so the budget's
+  // verdict never depends on how often OMPL evaluates the condition).
+  const long checks_before = checker.checks();
+  const auto deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                 std::chrono::duration<double>(options.timeout));
+  bool out_of_time = false;
+  planner->solve(ob::PlannerTerminationCondition([&] {
+    if (checker.checks() - checks_before >= options.max_checks) return true;
+    out_of_time = std::chrono::steady_clock::now() >= deadline;
+    return out_of_time;
+  }));
   result->plan_ms += MsSince(t0);
 
   if (!pdef->hasExactSolution()) {
     result->status = PlanStatus::Timeout;
-    result->reason = "no path found within " + FormatNumber(options.timeout) + " s";
+    result->reason = out_of_time
+                         ? "no path found within the " + FormatNumber(options.timeout) +
+                               " s safety limit (timing-dependent)"
+                         : "no path found within " + std::to_string(options.max_checks) + " validity checks";
     return;
   }
   const auto& states = pdef->getSolutionPath()->as<og::PathGeometric>()->getStates();

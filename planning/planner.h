@@ -18,7 +18,15 @@ enum class PlanStatus { Solved, InvalidStart, InvalidGoal, Timeout, Failed };
 const char* ToString(PlanStatus status);
 
 struct PlanOptions {
-  double timeout = 1.0;              // s of planning time (simplification not included)
+  // The budget of one RRT-Connect run is counted in validity checks, not seconds, so that the same inputs
+  // give the same result however loaded the machine is (a wall-clock budget made the planner the one
+  // time-dependent step of an episode). bench_plan measures 199k checks/s against env-6 perceived worlds
+  // with leaf boxes (what episodes use) and 68k/s with the OcTree on one core of this machine kind: this
+  // budget is ~0.5 s and ~1.5 s of planning there (docs/benchmarks.md).
+  long max_checks = 100000;
+  double timeout = 10.0;             // s: a wall-clock safety net per run only, far above what max_checks
+                                     // takes; when it fires first the result depends on timing (the reason
+                                     // says so). Simplification is not included.
   double margin = 0.01;              // m added around the robot's shapes for validity
   double resolution = 0.01;          // motion check resolution, as a fraction of the joint-space extent
                                      // (OMPL's longest valid segment fraction)

@@ -223,6 +223,9 @@ TEST_F(PlannerTest, BadSizesNanAndOptionsThrowInputError) {
   bad.timeout = 0;
   EXPECT_THROW(PlanPath(model, empty, home, home, bad), InputError);
   bad = PlanOptions{};
+  bad.max_checks = 0;
+  EXPECT_THROW(PlanPath(model, empty, home, home, bad), InputError);
+  bad = PlanOptions{};
   bad.max_step = -1;
   std::string why;
   EXPECT_FALSE(bad.IsValid(&why));
@@ -253,14 +256,34 @@ TEST_F(PlannerTest, GoalThroughAClosedRingTimesOut) {
   }
   const CollisionWorld world = CollisionWorld::FromObservation(ring, nullptr);
   PlanOptions options;
-  options.timeout = 0.3;
+  options.max_checks = 4000;
   ASSERT_FALSE(Collides(model, world, goal, options.margin));
   ASSERT_FALSE(Collides(model, world, neutral, options.margin));
   const PlanResult r = PlanPath(model, world, neutral, goal, options);
   EXPECT_EQ(r.status, PlanStatus::Timeout) << r.reason;
-  EXPECT_NE(r.reason.find("no path"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.reason, "no path found within 4000 validity checks");
   EXPECT_TRUE(r.path.empty());
-  EXPECT_GT(r.validity_checks, 100);
+  EXPECT_GE(r.validity_checks, options.max_checks);
+
+  // The budget is counted, not timed: the same run with another plan busy on a second thread spends exactly
+  // the same checks (a wall-clock budget would not).
+  PlanResult loaded;
+  std::thread busy([&] {
+    PlanOptions other = options;
+    other.seed = 5;
+    PlanPath(model, world, neutral, goal, other);
+  });
+  loaded = PlanPath(model, world, neutral, goal, options);
+  busy.join();
+  EXPECT_EQ(loaded.validity_checks, r.validity_checks);
+  EXPECT_EQ(loaded.reason, r.reason);
+
+  // The wall-clock safety net still ends a run whose budget is out of reach, and says so.
+  options.max_checks = 1L << 40;
+  options.timeout = 0.05;
+  const PlanResult timed = PlanPath(model, world, neutral, goal, options);
+  EXPECT_EQ(timed.status, PlanStatus::Timeout);
+  EXPECT_NE(timed.reason.find("0.05 s safety limit"), std::string::npos) << timed.reason;
 }
 
 // ---- determinism ------------------------------------------------------------------------------------
