@@ -1,5 +1,6 @@
 // wts collect --skill grasp|place --env N --scenes K --configs-per-scene M --seed S --out FILE.h5
-//             [--threads T --extra-negatives F --noise none|gaussian|stereo|kinect --shard i/N
+//             [--threads T --extra-negatives F --noise none|gaussian|stereo|kinect --skill-noise-salt K
+//             --shard i/N
 //              --robot NAME | --urdf FILE]
 // Training rollouts (sim/episode.h CollectScene) for scenes 0..K-1 into one HDF5 dataset (sim/dataset.h).
 // The run writes FILE.h5.partial, scene by scene (each flushed when written); a rerun with the same flags
@@ -48,6 +49,7 @@ struct CollectArgs {
   int threads = 0;
   std::string extra_negatives;  // empty = the library default (CollectOptions)
   std::string noise;            // empty = DefaultEpisodeOptions' (kinect)
+  uint64_t skill_noise_salt = 0;  // CollectOptions::skill_noise_salt
   std::string shard;            // "" or "i/N"
 };
 
@@ -81,6 +83,7 @@ CollectOptions MakeCollectOptions(const CollectArgs& a) {
   options.episode = DefaultEpisodeOptions(a.env, task);
   options.configs_per_scene = a.configs_per_scene;
   if (!a.extra_negatives.empty()) options.extra_negative_fraction = ParseFraction(a.extra_negatives, "--extra-negatives");
+  options.skill_noise_salt = a.skill_noise_salt;
   if (!a.noise.empty()) {
     NoiseModel model;
     try {
@@ -227,6 +230,10 @@ Runner AddCollectCommand(CLI::App& app) {
                   std::string("fraction of each scene's samples that are facing-away negatives (default ") +
                       fraction + ")");
   cmd->add_option("--noise", a->noise, "depth noise of every camera: none|gaussian|stereo|kinect (default kinect)");
+  cmd->add_option("--skill-noise-salt", a->skill_noise_salt,
+                  "other wrist noise for the skill, same scenes and starts (0 = the datasets'): how "
+                  "repeatable labels are")
+      ->capture_default_str();
   cmd->add_option("--shard", a->shard, "i/N: only the scenes k with k % N == i (join the shards with wts merge)");
   AddRobotOptions(cmd, &a->robot);
   return [a] { RunCollect(*a); };

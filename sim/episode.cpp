@@ -441,7 +441,10 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
     for (const auto& q : candidates)
       if (static_cast<int>(starts.size()) < options.configs_per_scene && executor.Free(q, false)) starts.push_back(q);
     for (size_t j = 0; j < starts.size(); ++j) {
-      const StageResult run = executor.RunSkill(*skill, starts[j], StreamKey({key, kPurposeSkill, j}));
+      const uint64_t skill_key = options.skill_noise_salt == 0
+                                     ? StreamKey({key, kPurposeSkill, j})
+                                     : StreamKey({key, kPurposeSkill, j, options.skill_noise_salt});
+      const StageResult run = executor.RunSkill(*skill, starts[j], skill_key);
       record.samples.push_back(Sample{starts[j], run.ok ? 1 : 0, run.ok ? "" : run.reason});
     }
   }
@@ -470,14 +473,18 @@ std::string CollectSettingsJson(const CollectOptions& o, uint64_t seed, int scen
   std::ostringstream s;
   s << "{\"seed\":" << seed << ",\"env\":" << e.env.type << ",\"task\":\"" << ToString(e.env.task)
     << "\",\"scenes\":" << scenes << ",\"configs_per_scene\":" << o.configs_per_scene
-    << ",\"extra_negative_fraction\":" << Num(o.extra_negative_fraction) << ",\"away_angle_deg\":"
-    << Num(o.away_angle_deg) << ",\"dataset_voxel\":" << Num(o.dataset_voxel) << ",\"noise\":"
-    << static_cast<int>(e.observe.noise.model) << ",\"skill_noise\":" << static_cast<int>(e.execution.noise.model)
-    << ",\"head\":[" << e.head_width << "," << e.head_height << "],\"wrist\":[" << e.wrist_width << ","
-    << e.wrist_height << "],\"skill_wrist\":[" << e.execution.wrist.width << "," << e.execution.wrist.height
-    << "],\"control_rate\":" << Num(e.execution.control_rate) << ",\"check_resolution\":"
-    << Num(e.execution.check_resolution) << ",\"min_obstacles\":" << e.env.min_obstacles << ",\"max_obstacles\":"
-    << e.env.max_obstacles << "}";
+    << ",\"extra_negative_fraction\":" << Num(o.extra_negative_fraction)
+    << ",\"away_angle_deg\":" << Num(o.away_angle_deg) << ",\"dataset_voxel\":" << Num(o.dataset_voxel)
+    << ",\"noise\":" << static_cast<int>(e.observe.noise.model)
+    << ",\"skill_noise\":" << static_cast<int>(e.execution.noise.model) << ",\"head\":[" << e.head_width
+    << "," << e.head_height << "],\"wrist\":[" << e.wrist_width << "," << e.wrist_height
+    << "],\"skill_wrist\":[" << e.execution.wrist.width << "," << e.execution.wrist.height
+    << "],\"control_rate\":" << Num(e.execution.control_rate)
+    << ",\"check_resolution\":" << Num(e.execution.check_resolution)
+    << ",\"min_obstacles\":" << e.env.min_obstacles << ",\"max_obstacles\":" << e.env.max_obstacles;
+  if (o.skill_noise_salt != 0)
+    s << ",\"skill_noise_salt\":" << o.skill_noise_salt;  // absent: datasets before it
+  s << "}";
   return s.str();
 }
 

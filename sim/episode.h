@@ -191,6 +191,10 @@ struct CollectOptions {
   double extra_negative_fraction = 0.2;
   double away_angle_deg = 60.0;
   double dataset_voxel = 0.01;             // stored clouds down-sampled to this (m)
+  // 0: the skill's wrist noise of every dataset. Another value draws other wrist noise for the SAME scenes,
+  // observations and starts, so that two collections differ only in it: how repeatable a label is
+  // (`wts collect --skill-noise-salt`, docs/results.md).
+  uint64_t skill_noise_salt = 0;
   bool IsValid(std::string* why) const;
 };
 

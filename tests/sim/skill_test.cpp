@@ -493,5 +493,31 @@ TEST(Collect, SceneRecordHasLabelledStartsAndFacingAwayNegatives) {
   EXPECT_EQ(Fingerprint(r), Fingerprint(CollectScene(model, options, 3, 0)));
 }
 
+// --skill-noise-salt: the same scenes, clouds and starts, other wrist noise for the skill. Over two cluttered
+// scenes (20 rollouts) some outcome changes with it; salt 0 is the datasets' collection exactly.
+TEST(Collect, SkillNoiseSaltChangesOnlyTheSkillsWristNoise) {
+  const RobotModel model = Sawyer();
+  CollectOptions options;
+  options.episode = DefaultEpisodeOptions(2, Task::Grasp);
+  options.configs_per_scene = 10;
+  options.extra_negative_fraction = 0;
+  CollectOptions salted = options;
+  salted.skill_noise_salt = 7;
+  int changed = 0;
+  for (int scene = 0; scene < 2; ++scene) {
+    const SceneRecord a = CollectScene(model, options, 5, scene), b = CollectScene(model, salted, 5, scene);
+    ASSERT_EQ(a.samples.size(), b.samples.size());
+    EXPECT_EQ(a.target_points, b.target_points);
+    EXPECT_EQ(a.obstacle_points, b.obstacle_points);
+    for (size_t i = 0; i < a.samples.size(); ++i) {
+      EXPECT_EQ(a.samples[i].q, b.samples[i].q);
+      changed += a.samples[i].reason != b.samples[i].reason;
+    }
+  }
+  EXPECT_GT(changed, 0);
+  EXPECT_EQ(CollectSettingsJson(options, 5, 2).find("salt"), std::string::npos);
+  EXPECT_NE(CollectSettingsJson(salted, 5, 2).find("\"skill_noise_salt\":7"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace wts
