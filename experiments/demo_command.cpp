@@ -67,9 +67,9 @@ struct DemoArgs {
   bool no_validate = false;
 };
 
-// As `wts eval --method ours` by default (eval_command.cpp): 3 starts, 0.5 s per local solve.
+// As `wts eval --method ours` by default (eval_command.cpp): 3 starts, a 5 s safety limit per local solve.
 constexpr int kStarts = 3;
-constexpr double kMaxTimeS = 0.5;
+constexpr double kMaxTimeS = 5.0;
 
 // The checkpoint: --model as given, or the shipped default looked up in ./models/ then <exe>/../../models/.
 std::string ResolveModel(const DemoArgs& a) {

@@ -13,8 +13,8 @@
 // stderr: one progress line per episode; stdout: the summary JSON, one line, last.
 //
 // --method ours (sim/ours.h): the paper's method with the affordance checkpoint --model (from `wts train`),
-// which must be of this --skill (its header's "skill") and robot (its "robot"); the solver's time limit
-// --max-time applies to each of the --starts local solves. These flags are in the settings line (resume)
+// which must be of this --skill (its header's "skill") and robot (its "robot"); the solver's wall-clock
+// safety limit --max-time applies to each of the --starts local solves (their budget is an iteration count). These flags are in the settings line (resume)
 // and the summary; Naive's lines are unchanged.
 //
 // --shard i/N: only the episodes k with k % N == i (each episode's streams depend only on the flags and k, so
@@ -73,7 +73,11 @@ struct EvalArgs {
   int starts = 3;
   int candidates = 16;
   bool no_fallback = false;
-  double max_time = 0.5;  // s per start
+  // s per start: a safety net only. The budget of a solve is the solver's iteration limit (Ipopt 100,
+  // Ceres 500 over its rounds), which no table episode reached in 0.5 s even with 3-5 runs on 2 cores; a
+  // wall-clock limit that binds makes the episode depend on the machine's load (session 13: with 0.5 s and
+  // a niced run beside two collections, 2 of 50 place env 6 starts differed).
+  double max_time = 5.0;
   double start_radius = 0.2;  // rad, 0 = no trust region (OursOptions)
   std::string shard;      // "" or "i/N"
 };
@@ -413,7 +417,9 @@ Runner AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--no-fallback", a->no_fallback,
                 "ours: no optimised start usable = a failed episode (default: the best-scoring drawn start)");
-  cmd->add_option("--max-time", a->max_time, "ours: solver time limit per start (s)")->capture_default_str();
+  cmd->add_option("--max-time", a->max_time,
+                  "ours: wall-clock safety limit per start (s); the budget is the solver's iteration limit")
+      ->capture_default_str();
   cmd->add_option("--start-radius", a->start_radius,
                   "ours: trust region, rad: each joint stays within this of its start (0 = none)")
       ->capture_default_str();

@@ -5,6 +5,8 @@
 #
 #   bash scripts/setup.sh            # build + test + bench dependencies
 #   bash scripts/setup.sh --torch    # also Debian's python3-torch, only needed to regenerate reference fixtures
+#   bash scripts/setup.sh --analysis # also python3-h5py + numpy, for the scripts that read datasets
+#                                    #   (experiments/scripts/label_repeatability.py); flags combine
 set -euo pipefail
 
 PACKAGES=(
@@ -22,7 +24,13 @@ PACKAGES=(
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
 )
-if [[ "${1:-}" == "--torch" ]]; then PACKAGES+=(python3-torch python3-numpy); fi
+for flag in "$@"; do
+  case "$flag" in
+    --torch) PACKAGES+=(python3-torch python3-numpy) ;;
+    --analysis) PACKAGES+=(python3-h5py python3-numpy) ;;
+    *) echo "setup: unknown option $flag (expected --torch or --analysis)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${PACKAGES[@]}"; do
