@@ -14,6 +14,9 @@ Prints one JSON line:
   best_of_n                      for n = 1, 3, 10, 16 and all starts: the expected success of the best of n
                                  starts drawn without replacement from a scene's starts, for an oracle that
                                  knows A's labels (mean over scenes; n = 1 is a random start, i.e. Naive)
+  best_of_n_replayed             the same oracle's pick (a random A-success among the n, else a random
+                                 start) run again, judged by B's label: what knowing past outcomes buys when
+                                 the skill's wrist noise is drawn anew (needs B)
 Needs Debian's python3-h5py and python3-numpy (bash scripts/setup.sh --analysis). Errors: one line, exit 2.
 """
 import json
@@ -64,6 +67,7 @@ def main(argv):
     b = read(argv[2]) if len(argv) == 3 else None
     samples = positives = same = compared = flips = 0
     scene_best = {n: [] for n in (1, 3, 10, 16, "all")}
+    replayed = {n: [] for n in scene_best}
     with_success = 0
     for name, (q, y) in sorted(a.items()):
         if len(y) == 0:
@@ -79,6 +83,12 @@ def main(argv):
             qb, yb = b[name]
             if qb.shape != q.shape or not np.array_equal(qb, q):
                 fail(f"{argv[2]}: /scenes/{name}: other starts than {argv[1]} (collect both with the same settings)")
+            pos, neg = y == 1, y == 0
+            again_pos = float(yb[pos].mean()) if pos.any() else 0.0
+            again_neg = float(yb[neg].mean()) if neg.any() else 0.0
+            for n in replayed:
+                p_any = best_of(y, len(y) if n == "all" else n)
+                replayed[n].append(p_any * again_pos + (1.0 - p_any) * again_neg)
             same += int((yb == y).sum())
             compared += len(y)
             flips += int(((y == 1) & (yb == 0)).sum())
@@ -91,6 +101,8 @@ def main(argv):
     out["scenes"] = len(scene_best[1])
     out["scenes_with_success"] = with_success / len(scene_best[1])
     out["best_of_n"] = {str(n): float(np.mean(v)) for n, v in scene_best.items()}
+    if b is not None:
+        out["best_of_n_replayed"] = {str(n): float(np.mean(v)) for n, v in replayed.items()}
     print(json.dumps(out))
 
 

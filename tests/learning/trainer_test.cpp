@@ -230,6 +230,23 @@ TrainOptions FastOptions(int epochs, int threads) {
   return options;
 }
 
+// The pooled ROC AUC of `model` on the validation scenes of SplitByScene(fraction, seed), recomputed.
+double ValidationAuc(const AffordanceModel<float>& model, const std::vector<TrainScene>& scenes,
+                     double fraction, uint64_t seed) {
+  std::vector<int> val;
+  const std::vector<bool> is_val = SplitByScene(static_cast<int>(scenes.size()), fraction, seed);
+  for (size_t i = 0; i < scenes.size(); ++i)
+    if (is_val[i]) val.push_back(static_cast<int>(i));
+  const auto logits = PredictScenes(model, scenes, val, 1);
+  std::vector<float> flat, labels;
+  for (size_t k = 0; k < val.size(); ++k) {
+    flat.insert(flat.end(), logits[k].begin(), logits[k].end());
+    const TrainScene& scene = scenes[static_cast<size_t>(val[k])];
+    labels.insert(labels.end(), scene.labels.begin(), scene.labels.end());
+  }
+  return *RocAuc(flat, labels);
+}
+
 TEST(Train, LearnsASeparableProblem) {
   const std::vector<TrainScene> scenes = SeparableScenes(30, 8, 1);
   const std::unique_ptr<AffordanceModel<float>> model = MakeModel<float>(TinyConfig("graph"), 3);
@@ -246,18 +263,7 @@ TEST(Train, LearnsASeparableProblem) {
   EXPECT_NEAR(s.majority_accuracy,
               static_cast<double>(std::max(s.val_positives, s.val_samples - s.val_positives)) / s.val_samples, 1e-12);
   // The model holds the best epoch's parameters: its validation AUC is the best one.
-  std::vector<int> val;
-  const std::vector<bool> is_val = SplitByScene(30, 0.2, 5);
-  for (int i = 0; i < 30; ++i)
-    if (is_val[static_cast<size_t>(i)]) val.push_back(i);
-  const auto logits = PredictScenes(*model, scenes, val, 1);
-  std::vector<float> flat, labels;
-  for (size_t k = 0; k < val.size(); ++k) {
-    flat.insert(flat.end(), logits[k].begin(), logits[k].end());
-    labels.insert(labels.end(), scenes[static_cast<size_t>(val[k])].labels.begin(),
-                  scenes[static_cast<size_t>(val[k])].labels.end());
-  }
-  EXPECT_NEAR(*RocAuc(flat, labels), *s.best()->val_auc, 1e-12);
+  EXPECT_NEAR(ValidationAuc(*model, scenes, 0.2, 5), *s.best()->val_auc, 1e-12);
 }
 
 TEST(Train, ParametersDoNotDependOnThreadCount) {
@@ -329,18 +335,7 @@ TEST(Train, YawAugmentationIsDeterministicAndRecorded) {
   // Validation is never turned: the best epoch's recorded validation AUC is the model's on the scenes as
   // given.
   ASSERT_TRUE(a.best() && a.best()->val_auc);
-  std::vector<int> val;
-  const std::vector<bool> is_val = SplitByScene(12, 0.2, options.seed);
-  for (int i = 0; i < 12; ++i)
-    if (is_val[static_cast<size_t>(i)]) val.push_back(i);
-  const auto logits = PredictScenes(*one, scenes, val, 1);
-  std::vector<float> flat, labels;
-  for (size_t k = 0; k < val.size(); ++k) {
-    flat.insert(flat.end(), logits[k].begin(), logits[k].end());
-    labels.insert(labels.end(), scenes[static_cast<size_t>(val[k])].labels.begin(),
-                  scenes[static_cast<size_t>(val[k])].labels.end());
-  }
-  EXPECT_NEAR(*RocAuc(flat, labels), *a.best()->val_auc, 1e-12);  // the model holds the best epoch
+  EXPECT_NEAR(ValidationAuc(*one, scenes, 0.2, options.seed), *a.best()->val_auc, 1e-12);  // the best epoch
   TrainOptions bad = FastOptions(1, 1);
   bad.yaw_augmentation = -0.1;
   std::string why;

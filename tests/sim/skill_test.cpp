@@ -467,12 +467,17 @@ TEST(Episode, UnseenRegionsAreCutBackFromTheParkedRobot) {
   EXPECT_TRUE(around.empty());
 }
 
+CollectOptions GraspCollectOptions(int env, int configs_per_scene, double extra_negative_fraction) {
+  CollectOptions options;
+  options.episode = DefaultEpisodeOptions(env, Task::Grasp);
+  options.configs_per_scene = configs_per_scene;
+  options.extra_negative_fraction = extra_negative_fraction;
+  return options;
+}
+
 TEST(Collect, SceneRecordHasLabelledStartsAndFacingAwayNegatives) {
   const RobotModel model = Sawyer();
-  CollectOptions options;
-  options.episode = DefaultEpisodeOptions(1, Task::Grasp);
-  options.configs_per_scene = 4;
-  options.extra_negative_fraction = 0.5;
+  const CollectOptions options = GraspCollectOptions(1, 4, 0.5);
   const SceneRecord r = CollectScene(model, options, 3, 0);
   std::string why;
   EXPECT_TRUE(IsValidRecord(r, model.nq(), 0, &why)) << why;
@@ -497,10 +502,7 @@ TEST(Collect, SceneRecordHasLabelledStartsAndFacingAwayNegatives) {
 // scenes (20 rollouts) some outcome changes with it; salt 0 is the datasets' collection exactly.
 TEST(Collect, SkillNoiseSaltChangesOnlyTheSkillsWristNoise) {
   const RobotModel model = Sawyer();
-  CollectOptions options;
-  options.episode = DefaultEpisodeOptions(2, Task::Grasp);
-  options.configs_per_scene = 10;
-  options.extra_negative_fraction = 0;
+  const CollectOptions options = GraspCollectOptions(2, 10, 0.0);
   CollectOptions salted = options;
   salted.skill_noise_salt = 7;
   int changed = 0;
