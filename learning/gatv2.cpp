@@ -176,7 +176,7 @@ void GatAttentionForward(const T* P, const GatParams& p, const MatrixRM<T>& A, c
     for (Eigen::Index i = 0; i < Nd; ++i) {
       T sum;
       const Eigen::Matrix<T, 3, 1> m = MessageOffset(alpha, *pos_src, *pos_dst, i, &sum);
-      out.row(i).noalias() += (Wm * m).transpose();
+      out.row(i).noalias() += m.transpose() * Wm.transpose();  // (1, 3) (3, C): in place, no temporary
     }
   }
 }

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <random>
+#include <string>
 
 #include "learning/model.h"
 
@@ -31,10 +32,12 @@ MatrixX3<float> Cloud(int n, std::mt19937_64& rng, double lo, double hi) {
 }
 
 TEST(Malloc, ScoreAllocatesNothingAfterWarmUp) {
-  for (const char* arch : {"graph", "pointnet-joint", "pointnet-cartesian"}) {
+  // "graph+messages": the graph model with position messages (docs/network.md), which ours_vs_naive.sh uses.
+  for (const std::string arch : {"graph", "graph+messages", "pointnet-joint", "pointnet-cartesian"}) {
     ModelConfig c;
-    c.architecture = arch;
+    c.architecture = arch == "graph+messages" ? "graph" : arch;
     c.preset = "small";
+    if (arch == "graph+messages") c.overrides = {{"position_messages", true}};
     auto m = MakeModel<float>(c, 1);
     auto ws = m->MakeWorkspace();
     std::mt19937_64 rng(2);
