@@ -13,10 +13,10 @@
 // "scene_auc", "ranked_scenes", "top1", "top1_chance", "accuracy", "bce", "per_model": [{"model", "auc",
 // "scene_auc", "top1"}, ...]}; a metric undefined on the data (one class only) is null. Errors: InputError,
 // one line naming the file or option (exit 2).
-#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -38,37 +38,21 @@ struct MetricsArgs {
   int threads = 0;
 };
 
-struct Metrics {
-  std::optional<double> auc, scene_auc, top1, top1_chance;
-  int ranked_scenes = 0;
-  double accuracy = 0.0, bce = 0.0;
-};
-
-Metrics Compute(const LearningData& data, const std::vector<int>& all,
-                const std::vector<std::vector<float>>& logits) {
-  std::vector<float> flat, labels;
-  for (size_t k = 0; k < all.size(); ++k) {
-    const learning::TrainScene& s = data.scenes[static_cast<size_t>(all[k])];
-    flat.insert(flat.end(), logits[k].begin(), logits[k].end());
-    labels.insert(labels.end(), s.labels.begin(), s.labels.end());
-  }
-  Metrics m;
-  m.auc = learning::RocAuc(flat, labels);
-  learning::EpochStats stats;
-  learning::SceneRankingMetrics(data.scenes, all, logits, stats);
-  m.scene_auc = stats.val_scene_auc;
-  m.ranked_scenes = stats.val_ranked_scenes;
-  m.top1 = stats.val_top1;
-  m.top1_chance = stats.val_top1_chance;
-  long right = 0;
-  for (size_t i = 0; i < flat.size(); ++i) right += (flat[i] >= 0.0f) == (labels[i] == 1.0f);
-  m.accuracy = flat.empty() ? 0.0 : static_cast<double>(right) / static_cast<double>(flat.size());
-  m.bce = learning::MeanBce(flat, labels, 1.0);
-  return m;
-}
-
 Json Opt(const std::optional<double>& x) {
   return x ? Json(*x) : Json(nullptr);
+}
+
+// The trainer's validation metrics (learning::ValidationMetrics) over every scene of the data, BCE
+// unweighted.
+learning::EpochStats Metrics(const LearningData& data, const std::vector<int>& all,
+                             const std::vector<std::vector<float>>& logits, const std::string& who) {
+  learning::EpochStats stats;
+  try {
+    learning::ValidationMetrics(data.scenes, all, logits, 1.0, stats);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(who + ": " + e.what());
+  }
+  return stats;
 }
 
 void RunMetrics(const MetricsArgs& a) {
@@ -110,12 +94,11 @@ void RunMetrics(const MetricsArgs& a) {
   for (const ModelFile& f : files) {
     const std::vector<std::vector<float>> logits =
         learning::PredictScenes(*f.model, data.scenes, all, threads);
-    for (const auto& l : logits)
-      for (float z : l)
-        if (!std::isfinite(z)) throw std::runtime_error("--model " + f.path + ": a non-finite logit");
-    const Metrics m = Compute(data, all, logits);
-    per_model.push_back(
-        {{"model", f.path}, {"auc", Opt(m.auc)}, {"scene_auc", Opt(m.scene_auc)}, {"top1", Opt(m.top1)}});
+    const learning::EpochStats m = Metrics(data, all, logits, "--model " + f.path);
+    per_model.push_back({{"model", f.path},
+                         {"auc", Opt(m.val_auc)},
+                         {"scene_auc", Opt(m.val_scene_auc)},
+                         {"top1", Opt(m.val_top1)}});
     if (mean.empty()) {
       mean = logits;
     } else {
@@ -126,19 +109,19 @@ void RunMetrics(const MetricsArgs& a) {
   const float inv = 1.0f / static_cast<float>(files.size());
   for (auto& l : mean)
     for (float& z : l) z *= inv;
-  const Metrics m = Compute(data, all, mean);
+  const learning::EpochStats m = Metrics(data, all, mean, "the models' mean");
   Json out{{"models", a.models},
            {"data", data.ToJson()["datasets"]},
            {"scenes", data.scenes.size()},
            {"samples", data.samples},
            {"positives", data.positives},
-           {"auc", Opt(m.auc)},
-           {"scene_auc", Opt(m.scene_auc)},
-           {"ranked_scenes", m.ranked_scenes},
-           {"top1", Opt(m.top1)},
-           {"top1_chance", Opt(m.top1_chance)},
-           {"accuracy", m.accuracy},
-           {"bce", m.bce},
+           {"auc", Opt(m.val_auc)},
+           {"scene_auc", Opt(m.val_scene_auc)},
+           {"ranked_scenes", m.val_ranked_scenes},
+           {"top1", Opt(m.val_top1)},
+           {"top1_chance", Opt(m.val_top1_chance)},
+           {"accuracy", Opt(m.val_accuracy)},
+           {"bce", Opt(m.val_loss)},
            {"per_model", per_model}};
   std::printf("%s\n", out.dump().c_str());
 }

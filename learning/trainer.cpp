@@ -171,8 +171,11 @@ void TurnAboutBaseZ(const SceneClouds<float>& clouds, double yaw, SceneClouds<fl
   R_T(1, 1) = c;
   turned->target.noalias() = clouds.target * R_T;
   turned->obstacle.noalias() = clouds.obstacle * R_T;
-  for (RobotInput<float>& r : robots) {
-    r.keypoints = r.keypoints * R_T;
+  for (RobotInput<float>& r : robots) {  // row by row: fixed-size products, no temporary matrix
+    for (Eigen::Index k = 0; k < r.keypoints.rows(); ++k) {
+      const Eigen::RowVector3f p = r.keypoints.row(k);
+      r.keypoints.row(k).noalias() = p * R_T;
+    }
     if (r.q.size() > 0) r.q[0] += static_cast<float>(yaw);
   }
 }
@@ -371,6 +374,32 @@ double MeanBce(const std::vector<float>& logits, const std::vector<float>& label
   return sum / static_cast<double>(logits.size());
 }
 
+void ValidationMetrics(const std::vector<TrainScene>& scenes, const std::vector<int>& which,
+                       const std::vector<std::vector<float>>& logits, double pos_weight, EpochStats& stats) {
+  if (logits.size() != which.size())
+    throw std::runtime_error("ValidationMetrics: " + std::to_string(logits.size()) + " logit lists for " +
+                             std::to_string(which.size()) + " scenes");
+  std::vector<float> flat, labels;
+  for (size_t k = 0; k < which.size(); ++k) {
+    const TrainScene& s = scenes[static_cast<size_t>(which[k])];
+    if (logits[k].size() != s.labels.size())
+      throw std::runtime_error("ValidationMetrics: " + s.name + ": " + std::to_string(logits[k].size()) +
+                               " logits but " + std::to_string(s.labels.size()) + " labels");
+    for (size_t i = 0; i < logits[k].size(); ++i)
+      if (!std::isfinite(logits[k][i]))
+        throw std::runtime_error("non-finite logit for " + s.name + ", sample " + std::to_string(i));
+    flat.insert(flat.end(), logits[k].begin(), logits[k].end());
+    labels.insert(labels.end(), s.labels.begin(), s.labels.end());
+  }
+  if (flat.empty()) return;
+  stats.val_loss = MeanBce(flat, labels, pos_weight);
+  long correct = 0;
+  for (size_t i = 0; i < flat.size(); ++i) correct += (flat[i] >= 0.0f) == (labels[i] == 1.0f);
+  stats.val_accuracy = static_cast<double>(correct) / static_cast<double>(flat.size());
+  stats.val_auc = RocAuc(flat, labels);
+  SceneRankingMetrics(scenes, which, logits, stats);
+}
+
 void SceneRankingMetrics(const std::vector<TrainScene>& scenes, const std::vector<int>& which,
                          const std::vector<std::vector<float>>& logits, EpochStats& stats) {
   if (logits.size() != which.size())
@@ -485,7 +514,6 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
   const std::vector<bool> is_val = SplitByScene(static_cast<int>(scenes.size()), options.validation_fraction, options.seed);
   std::vector<int> train, val;
   for (size_t i = 0; i < scenes.size(); ++i) (is_val[i] ? val : train).push_back(static_cast<int>(i));
-  std::vector<float> val_labels;
   for (int i : train)
     for (float y : scenes[static_cast<size_t>(i)].labels) {
       ++summary.train_samples;
@@ -493,7 +521,6 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     }
   for (int i : val)
     for (float y : scenes[static_cast<size_t>(i)].labels) {
-      val_labels.push_back(y);
       ++summary.val_samples;
       summary.val_positives += y == 1.0f;
     }
@@ -665,19 +692,11 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     stats.epoch = epoch;
     stats.train_loss = loss_sum / static_cast<double>(std::max(1L, loss_samples));
     if (!val.empty()) {
-      const std::vector<std::vector<float>> per_scene = PredictScenes(model, scenes, val, threads);
-      std::vector<float> logits;
-      logits.reserve(val_labels.size());
-      for (const auto& l : per_scene) logits.insert(logits.end(), l.begin(), l.end());
-      for (size_t i = 0; i < logits.size(); ++i)
-        if (!std::isfinite(logits[i]))
-          throw std::runtime_error("validation: non-finite logit at epoch " + std::to_string(epoch));
-      stats.val_loss = MeanBce(logits, val_labels, summary.pos_weight);
-      long correct = 0;
-      for (size_t i = 0; i < logits.size(); ++i) correct += (logits[i] >= 0.0f) == (val_labels[i] == 1.0f);
-      stats.val_accuracy = static_cast<double>(correct) / static_cast<double>(logits.size());
-      stats.val_auc = RocAuc(logits, val_labels);
-      SceneRankingMetrics(scenes, val, per_scene, stats);
+      try {
+        ValidationMetrics(scenes, val, PredictScenes(model, scenes, val, threads), summary.pos_weight, stats);
+      } catch (const std::runtime_error& e) {
+        throw std::runtime_error("validation at epoch " + std::to_string(epoch) + ": " + e.what());
+      }
     }
     stats.seconds = SecondsSince(t_epoch);
     summary.epochs.push_back(stats);

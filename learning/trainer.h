@@ -129,6 +129,12 @@ std::optional<double> RocAuc(const std::vector<float>& scores, const std::vector
 void SceneRankingMetrics(const std::vector<TrainScene>& scenes, const std::vector<int>& which,
                          const std::vector<std::vector<float>>& logits, EpochStats& stats);
 
+// Every validation metric of EpochStats (val_loss with pos_weight, val_accuracy at logit 0, val_auc over all
+// samples pooled, and the within-scene ones of SceneRankingMetrics) from per-scene logits (logits[k] for
+// scenes[which[k]]); what Train reports per epoch and `wts metrics` on held-out datasets. Throws naming the
+// scene and sample of a non-finite logit, or on a size mismatch.
+void ValidationMetrics(const std::vector<TrainScene>& scenes, const std::vector<int>& which,
+                       const std::vector<std::vector<float>>& logits, double pos_weight, EpochStats& stats);
 // Mean of BCEWithLogits(z, y, w) = -(w y log sigmoid(z) + (1 - y) log(1 - sigmoid(z))), computed stably.
 double MeanBce(const std::vector<float>& logits, const std::vector<float>& labels, double pos_weight);
 
