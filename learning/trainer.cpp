@@ -376,18 +376,16 @@ double MeanBce(const std::vector<float>& logits, const std::vector<float>& label
 
 void ValidationMetrics(const std::vector<TrainScene>& scenes, const std::vector<int>& which,
                        const std::vector<std::vector<float>>& logits, double pos_weight, EpochStats& stats) {
-  if (logits.size() != which.size())
-    throw std::runtime_error("ValidationMetrics: " + std::to_string(logits.size()) + " logit lists for " +
-                             std::to_string(which.size()) + " scenes");
   std::vector<float> flat, labels;
-  for (size_t k = 0; k < which.size(); ++k) {
+  for (size_t k = 0; k < which.size() && k < logits.size(); ++k) {
     const TrainScene& s = scenes[static_cast<size_t>(which[k])];
-    if (logits[k].size() != s.labels.size())
-      throw std::runtime_error("ValidationMetrics: " + s.name + ": " + std::to_string(logits[k].size()) +
-                               " logits but " + std::to_string(s.labels.size()) + " labels");
     for (size_t i = 0; i < logits[k].size(); ++i)
       if (!std::isfinite(logits[k][i]))
         throw std::runtime_error("non-finite logit for " + s.name + ", sample " + std::to_string(i));
+  }
+  SceneRankingMetrics(scenes, which, logits, stats);  // also checks the sizes
+  for (size_t k = 0; k < which.size(); ++k) {
+    const TrainScene& s = scenes[static_cast<size_t>(which[k])];
     flat.insert(flat.end(), logits[k].begin(), logits[k].end());
     labels.insert(labels.end(), s.labels.begin(), s.labels.end());
   }
@@ -397,7 +395,6 @@ void ValidationMetrics(const std::vector<TrainScene>& scenes, const std::vector<
   for (size_t i = 0; i < flat.size(); ++i) correct += (flat[i] >= 0.0f) == (labels[i] == 1.0f);
   stats.val_accuracy = static_cast<double>(correct) / static_cast<double>(flat.size());
   stats.val_auc = RocAuc(flat, labels);
-  SceneRankingMetrics(scenes, which, logits, stats);
 }
 
 void SceneRankingMetrics(const std::vector<TrainScene>& scenes, const std::vector<int>& which,
