@@ -3,8 +3,8 @@
 //   - the same cuboids without the OcTree;
 //   - the TRUE world (every object's convex parts);
 // plus FK alone and MinDistance, over 4096 random configurations within the joint limits (cycled).
-// Reference (dependencies.md §4b): 8 capsules vs 30 boxes with a DynamicAABBTree manager, 2.5-3.9 us per
-// configuration on this machine.
+// For scale: a bare FCL arm of 8 capsules vs 30 boxes in a DynamicAABBTree manager takes 2.5-3.9 us per
+// configuration on this machine (docs/benchmarks.md, "Collision checks").
 //
 //   bench_collision [--benchmark_repetitions=3]
 #include <benchmark/benchmark.h>
@@ -14,11 +14,11 @@
 #include <vector>
 
 #include "geometry/camera.h"
-#include "geometry/collision.h"
-#include "geometry/kinematics.h"
-#include "geometry/observation.h"
-#include "geometry/raycaster.h"
-#include "geometry/rng.h"
+#include "robot/collision.h"
+#include "robot/kinematics.h"
+#include "perception/observation.h"
+#include "perception/raycaster.h"
+#include "core/rng.h"
 #include "geometry/scene.h"
 
 namespace wts {
@@ -130,7 +130,7 @@ BENCHMARK_CAPTURE(BM_InCollision, perceived_cuboids_octree, WorldKind::Perceived
 BENCHMARK_CAPTURE(BM_InCollision, perceived_cuboids_octree_margin2cm, WorldKind::Perceived, 0.02, true);
 BENCHMARK_CAPTURE(BM_InCollision, cuboids_only, WorldKind::Cuboids, 0.0, true);
 BENCHMARK_CAPTURE(BM_InCollision, true_world, WorldKind::True, 0.0, true);
-// World only (no self-collision): comparable with the §4b reference, which has no self-collision.
+// World only (no self-collision): comparable with the bare FCL arm above, which has no self-collision.
 BENCHMARK_CAPTURE(BM_InCollision, perceived_world_only, WorldKind::Perceived, 0.0, false);
 BENCHMARK_CAPTURE(BM_InCollision, perceived_leaf_boxes, WorldKind::PerceivedLeafBoxes, 0.0, true);
 BENCHMARK_CAPTURE(BM_InCollision, perceived_leaf_boxes_world_only, WorldKind::PerceivedLeafBoxes, 0.0, false);

@@ -20,8 +20,8 @@
 #include <kdl/tree.hpp>
 #include <kdl_parser/kdl_parser.hpp>
 
-#include "geometry/kinematics.h"
-#include "geometry/rng.h"
+#include "robot/kinematics.h"
+#include "core/rng.h"
 
 namespace wts {
 namespace {

@@ -5,8 +5,8 @@
 //   ./build/<dir>/bench/bench_optimize --solver=ceres --aggregation=per_pair --ceres-w0=1e6 --ceres-iters=1000
 //   (also --env=N, --ceres-ftol=, --ipopt-iters=, --time=SECONDS for both solvers' time caps)
 //   --variant=both (default) | baseline | fast: per scene, back to back in the same process (the machine's
-//   load cancels in the ratio), `baseline` = value-only objective evaluations and no stall stop (the solvers
-//   before the speed-up), `fast` = sim's OursOptimizerDefaults() (the gradient computed with every value
+//   load cancels in the ratio), `baseline` = value-only objective evaluations and no stall stop (the plain
+//   solvers), `fast` = sim's OursOptimizerDefaults() (the gradient computed with every value
 //   and kept, Ipopt's stall stop); with both, a `ratio` row gives the median per-scene time ratio fast /
 //   baseline and the mean score difference.
 // Per scene: the noisy segmented observation (head + wrist at an initial view, sim's ObserveScene), the
@@ -27,17 +27,15 @@
 #include <string>
 #include <vector>
 
-#include "geometry/collision.h"
-#include "geometry/rng.h"
+#include "robot/collision.h"
+#include "core/rng.h"
 #include "geometry/scene.h"
-#include "geometry/viewing.h"
+#include "robot/viewing.h"
 #include "optimize/multi_start.h"
 #include "optimize/synthetic_objectives.h"
 #include "sim/episode.h"
-#include "sim/ours.h"
-#ifdef WTS_HAVE_LEARNING
+#include "methods/ours.h"
 #include "optimize/affordance_objective.h"
-#endif
 
 namespace {
 
@@ -73,7 +71,7 @@ struct Row {
   double eval_value_us = 0, eval_objective_us = 0, eval_constraints_us = 0;
 };
 
-// The solvers before the speed-up (value-only evaluations, no stall stop) and sim's defaults.
+// The plain solvers (value-only evaluations, no stall stop) and sim's defaults.
 wts::StartOptimizerOptions BaselineOptions(wts::StartOptimizerOptions o) {
   o.ipopt.gradient_with_value = false;
   o.ipopt.stall_iterations = 0;
@@ -117,12 +115,6 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-#ifndef WTS_HAVE_LEARNING
-  if (objective_name == "graph") {
-    std::fprintf(stderr, "bench_optimize: --objective=graph needs optimize/ built with wts::learning\n");
-    return 2;
-  }
-#endif
   if (variant != "both" && variant != "baseline" && variant != "fast") {
     std::fprintf(stderr, "bench_optimize: --variant must be both, baseline or fast\n");
     return 2;
@@ -190,7 +182,6 @@ int main(int argc, char** argv) {
         for (const SceneCase& c : cases) {
           if (c.env != env) continue;
           std::unique_ptr<wts::StartObjective> objective;
-#ifdef WTS_HAVE_LEARNING
           std::unique_ptr<wts::learning::AffordanceModel<float>> network;
           std::unique_ptr<wts::learning::Workspace<float>> ws;
           std::unique_ptr<wts::learning::SceneEncoding<float>> encoding;
@@ -211,7 +202,6 @@ int main(int argc, char** argv) {
             encoding = network->Encode(clouds, *ws);
             objective = std::make_unique<wts::AffordanceObjective<float>>(model, *network, *encoding);
           }
-#endif
           if (!objective) {
             objective = std::make_unique<wts::KeypointFieldObjective>(model, ToVec3(c.target, 256),
                                                                       ToVec3(c.obstacle, 1024),

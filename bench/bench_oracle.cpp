@@ -15,7 +15,7 @@
 #include <benchmark/benchmark.h>
 
 #include "geometry/scene.h"
-#include "sim/grasp_oracle.h"
+#include "sim/scene_validation.h"
 
 namespace {
 

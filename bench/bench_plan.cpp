@@ -17,11 +17,11 @@
 #include <memory>
 #include <vector>
 
-#include "geometry/collision.h"
-#include "geometry/observation.h"
-#include "geometry/raycaster.h"
+#include "robot/collision.h"
+#include "perception/observation.h"
+#include "perception/raycaster.h"
 #include "geometry/scene.h"
-#include "geometry/viewing.h"
+#include "robot/viewing.h"
 #include "planning/planner.h"
 
 namespace {
@@ -85,7 +85,7 @@ double Percentile(std::vector<double> v, double p) {
 
 void BM_PlanHomeToView(benchmark::State& state) {
   const int env = static_cast<int>(state.range(0));
-  const bool leaf_boxes = state.range(1) != 0;  // 0: the OcTree (issue 3's world); 1: leaf boxes (episodes')
+  const bool leaf_boxes = state.range(1) != 0;  // 0: the OcTree (the default); 1: leaf boxes (episodes')
   const EnvProblems& set = Problems(env);
   wts::PlanOptions options;
   std::vector<double> plan_ms, total_ms;

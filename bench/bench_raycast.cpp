@@ -4,7 +4,7 @@
 // time ratio >= 0.8).
 //
 //   bench_raycast [--benchmark_repetitions=5] [--seed=N] [--env=N (default 6; 4: drawers whose boards
-//                 overlap, so that some hits take the equal-distance query, see geometry/raycaster.h)]
+//                 overlap, so that some hits take the equal-distance query, see perception/raycaster.h)]
 //
 // Allocator: glibc malloc with its default settings (no MALLOC_* tuning, no preload); the image buffers and
 // the bare loop's float buffer are allocated once and reused across iterations.
@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/raycaster.h"
+#include "perception/raycaster.h"
 #include "geometry/scene.h"
 
 namespace wts {
@@ -225,7 +225,8 @@ double Median(std::vector<double> v) {
 }
 
 // Medians of `rounds` alternating single-thread renders (full, bare, full, ...), in wall and thread-CPU time:
-// the comparison least affected by the machine's drift and by other processes (machine-notes.md).
+// the comparison least affected by the machine's drift and by other processes (the same command's time moves
+// by 10-40 % between processes on this shared VM, docs/benchmarks.md).
 void AlternatingRatio(int rounds) {
   Fixture& f = TheFixture();
   std::vector<double> full_wall, bare_wall, full_cpu, bare_cpu;

@@ -1,4 +1,4 @@
-// Rollout throughput: how many skill rollouts per second one core runs (issue 4's goal: >= 5 per second per
+// Rollout throughput: how many skill rollouts per second one core runs (goal: >= 5 per second per
 // core in env 4), and what the rollouts' outcomes are. A measurement, not a test.
 //   ./build/default/bench/bench_rollout                      # env 4, grasp and place, 100 rollouts each
 //   ./build/default/bench/bench_rollout --env=1 --rollouts=50 --verbose
@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "geometry/rng.h"
+#include "core/rng.h"
 #include "geometry/scene.h"
-#include "geometry/stopwatch.h"
+#include "core/stopwatch.h"
 #include "sim/episode.h"
 
 namespace {

@@ -5,7 +5,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "geometry/error.h"
+#include "core/error.h"
 #include "geometry/scene.h"
 
 namespace wts {
@@ -14,7 +14,7 @@ namespace {
 constexpr int kMaxImageSide = 8192;
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 
-// The D435's depth field of view (robot-facts.md §3).
+// The D435's depth field of view (Intel's datasheet).
 constexpr double kD435HfovDeg = 87.0;
 constexpr double kD435VfovDeg = 58.0;
 

@@ -16,7 +16,7 @@ struct CameraIntrinsics {
   bool IsValid(std::string* why) const;
 };
 
-// RealSense D435 depth stream: 87 x 58 degrees (robot-facts.md). Throws InputError for a bad resolution.
+// RealSense D435 depth stream: 87 x 58 degrees field of view. Throws InputError for a bad resolution.
 CameraIntrinsics D435Intrinsics(int width = 848, int height = 480);
 
 struct DepthCamera {

@@ -28,8 +28,8 @@
 #include <string>
 #include <vector>
 
-#include "geometry/error.h"
-#include "geometry/file_io.h"
+#include "core/error.h"
+#include "core/file_io.h"
 #include "geometry/mesh_io.h"
 
 namespace wts {

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "geometry/error.h"
+#include "core/error.h"
 
 namespace wts {
 

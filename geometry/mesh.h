@@ -1,6 +1,6 @@
 #pragma once
 // Triangle meshes as flat Eigen arrays: the currency type between CGAL (construction, hulls, IO,
-// validation; confined to cgal_*.cpp), Embree (ray casting), FCL (collision) and, later, Bullet (physics).
+// validation; confined to cgal_*.cpp), Embree (ray casting), FCL (collision) and Bullet (physics, in sim/).
 // Why not CGAL::Surface_mesh at the API: see docs/architecture.md ("Meshes"). geometry/cgal_mesh.h converts
 // both ways for code that wants CGAL's algorithms.
 #include <string>

@@ -28,7 +28,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "geometry/error.h"
+#include "core/error.h"
 #include "geometry/mesh_io.h"
 #include "geometry/shapes.h"
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "geometry/mesh.h"
-#include "geometry/rng.h"
+#include "core/rng.h"
 
 namespace wts {
 

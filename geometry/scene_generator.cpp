@@ -20,8 +20,8 @@
 #include <fcl/geometry/shape/convex.h>
 
 #include "geometry/camera.h"
-#include "geometry/error.h"
-#include "geometry/fcl_shapes.h"
+#include "core/error.h"
+#include "geometry/fcl_convex.h"
 #include "geometry/scene.h"
 #include "geometry/shapes.h"
 #include "geometry/structures.h"
@@ -46,7 +46,7 @@ constexpr double kDrawerSideRoom = 0.16;          // drawer width beyond the tar
 constexpr double kDrawerSideRoomPlace = 0.30;     // ... beyond the container's (place: obstacles beside it)
 constexpr uint64_t kPurposeScene = 0x5C3E;
 
-// Sawyer right_j1 (shoulder) axis position in the base frame (robot-facts.md: j0 at z 0.08; j1 at
+// Sawyer right_j1 (shoulder) axis position in the base frame (as in sawyer.urdf: j0 at z 0.08; j1 at
 // (0.081, 0.05, 0.237) from l0): the reach band is measured horizontally from it.
 Vec3 ShoulderW() { return RobotBasePose() * Vec3(0.081, 0.0, 0.317); }
 
@@ -479,7 +479,7 @@ Scene GenerateScene(const EnvSpec& spec, uint64_t seed, const GenerateOptions& o
     if (spec.HasObstacles()) PlaceObstacles(b, rng);
     return std::move(b.scene);
   }
-  throw std::runtime_error("GenerateScene(env " + std::to_string(spec.type) + ", seed " + std::to_string(seed) +
+  throw InternalError("GenerateScene(env " + std::to_string(spec.type) + ", seed " + std::to_string(seed) +
                            "): no valid scene in " + std::to_string(options.max_attempts) + " draws");
 }
 

@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <string>
 
-#include "geometry/error.h"
-#include "geometry/file_io.h"
+#include "core/error.h"
+#include "core/file_io.h"
 #include "geometry/json_io.h"
 #include "geometry/mesh_io.h"
 #include "geometry/scene.h"

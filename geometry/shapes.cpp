@@ -9,7 +9,7 @@
 #include <string>
 #include <unordered_map>
 
-#include "geometry/error.h"
+#include "core/error.h"
 
 namespace wts {
 namespace {

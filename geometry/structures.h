@@ -7,7 +7,7 @@
 // the open front toward the back. A structure facing the robot has its -x axis pointing at the robot.
 #include <vector>
 
-#include "geometry/rng.h"
+#include "core/rng.h"
 #include "geometry/scene.h"
 
 namespace wts {

@@ -1,5 +1,5 @@
 #pragma once
-// Frames and rigid transforms. Monogram notation (STYLE.md item 10): X_AB is the pose of frame B in frame A,
+// Frames and rigid transforms. Monogram notation: X_AB is the pose of frame B in frame A,
 // p_AQ is point Q in frame A, R_AB a rotation. Composition checks by eye: X_AC = X_AB * X_BC.
 #include <Eigen/Geometry>
 

@@ -3,13 +3,12 @@
 // AffordanceModel (learning/model.h). learning/ knows no robot, so the robot input is built here:
 //   K_B(q) = X_BW * FK_keypoints_W(q)      (R, 3) key points in the robot base frame, model's order
 //   ds/dq  = dlogit/dq + sum_k (R_WB dlogit/dK_k)^T J_k(q)
-// with J_k the (3, nq) key point Jacobian in W (geometry/kinematics.h) and R_WB the base rotation (the
-// encoding's clouds must be in the base frame too, learning/model.h). Compiled only when wts::learning is
-// built (optimize/CMakeLists.txt defines WTS_HAVE_LEARNING then).
+// with J_k the (3, nq) key point Jacobian in W (robot/kinematics.h) and R_WB the base rotation (the
+// encoding's clouds must be in the base frame too, learning/model.h).
 #include <memory>
 
-#include "geometry/kinematics.h"
-#include "geometry/robot_model.h"
+#include "robot/kinematics.h"
+#include "robot/robot_model.h"
 #include "learning/model.h"
 #include "optimize/start_problem.h"
 

@@ -9,7 +9,7 @@
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 
-#include "geometry/error.h"
+#include "core/error.h"
 
 namespace wts {
 namespace {

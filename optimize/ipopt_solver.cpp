@@ -11,7 +11,7 @@
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
 
-#include "geometry/error.h"
+#include "core/error.h"
 
 namespace wts {
 namespace {
@@ -282,7 +282,7 @@ IpoptStartSolver::IpoptStartSolver(const IpoptStartOptions& options) : options_(
   o.SetIntegerValue("mumps_mem_percent", 5);  // MUMPS' default 1000 % workspace costs page faults here
   const Ipopt::ApplicationReturnStatus status = impl_->app->Initialize();
   if (status != Ipopt::Solve_Succeeded)
-    throw std::runtime_error(std::string("ipopt: Initialize failed: ") + IpoptStatusName(status));
+    throw InternalError(std::string("ipopt: Initialize failed: ") + IpoptStatusName(status));
 }
 
 IpoptStartSolver::~IpoptStartSolver() = default;

@@ -39,7 +39,7 @@ struct IpoptStartOptions {
 
 class IpoptStartSolver final : public StartSolver {
  public:
-  // Throws InputError for invalid options (naming the field) or std::runtime_error if Ipopt fails to start.
+  // Throws InputError for invalid options (naming the field) or InternalError if Ipopt fails to start.
   explicit IpoptStartSolver(const IpoptStartOptions& options = {});
   ~IpoptStartSolver() override;
   const char* name() const override { return "ipopt"; }

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <limits>
 
-#include "geometry/error.h"
+#include "core/error.h"
 
 namespace wts {
 

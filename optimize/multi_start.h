@@ -1,7 +1,7 @@
 #pragma once
 // Multi-start: one local solve from each of up to max_starts starts supplied by the caller (sim passes
 // viewing configurations from the viewing sampler: in distribution for the model, as in the paper), keeping
-// the feasible result with the highest score. Every outcome is a status with a reason (STYLE.md 4): no
+// the feasible result with the highest score. Every outcome is a status with a reason: no
 // starts, or none feasible, is a value, not an exception. The starts run one after another in the given
 // order with one solver, so the outcome depends only on the inputs (not on threads); ties in score keep the
 // earlier start. Time limits (the solvers' max_time_s) are the only source of run-to-run variation.

@@ -7,7 +7,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "geometry/error.h"
+#include "core/error.h"
 
 namespace wts {
 namespace {

@@ -9,7 +9,7 @@
 // constraint is written as c_i(q) >= 0 (the margin folded in), in metres for clearance and distance and,
 // to first order, radians for the camera angle, so one feasibility tolerance fits all.
 //
-// Model / Data split (STYLE.md 1): StartProblem is constant after construction and may be shared by threads;
+// Model / Data split: StartProblem is constant after construction and may be shared by threads;
 // everything an evaluation writes lives in a StartProblemData, one per thread (and per solver).
 #include <memory>
 #include <string>
@@ -17,11 +17,11 @@
 
 #include <Eigen/Core>
 
-#include "geometry/clearance.h"
-#include "geometry/kinematics.h"
-#include "geometry/point_cloud.h"
-#include "geometry/robot_model.h"
-#include "geometry/viewing.h"
+#include "robot/clearance.h"
+#include "robot/kinematics.h"
+#include "perception/cuboid.h"
+#include "robot/robot_model.h"
+#include "robot/viewing.h"
 
 namespace wts {
 
@@ -55,7 +55,7 @@ struct StartProblemOptions {
   ClearanceAggregation aggregation = ClearanceAggregation::PerCuboidSoftMin;
   double softmin_temperature = 0.005;  // m, tau of PerCuboidSoftMin
   double sphere_overshoot = 0.01;      // m, ApproximateWithSpheres' max_overshoot for the link sphere cover
-  // The wrist camera must see the target as in the training rollouts (geometry/viewing.h's sampler, which
+  // The wrist camera must see the target as in the training rollouts (robot/viewing.h's sampler, which
   // generated the training configurations): defaults are ViewingOptions' defaults; WithViewing copies them.
   bool camera_constraints = true;
   double min_distance = ViewingOptions().min_distance;              // m, camera centre to target centroid

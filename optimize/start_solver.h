@@ -1,6 +1,6 @@
 #pragma once
 // A start-configuration solver (Ipopt in ipopt_solver.h, Ceres in ceres_solver.h) and the outcome of one
-// solve. Expected failures are values (STYLE.md 4):
+// solve. Expected failures are values:
 // a solve that does not converge, an infeasible problem or an objective that returns NaN is a status with a
 // reason, never an exception.
 #include <string>

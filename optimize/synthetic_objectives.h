@@ -6,8 +6,8 @@
 
 #include <Eigen/Core>
 
-#include "geometry/kinematics.h"
-#include "geometry/robot_model.h"
+#include "robot/kinematics.h"
+#include "robot/robot_model.h"
 #include "optimize/start_problem.h"
 
 namespace wts {

@@ -33,9 +33,9 @@
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
 
-#include "geometry/error.h"
-#include "geometry/kinematics.h"
-#include "geometry/rng.h"
+#include "core/error.h"
+#include "robot/kinematics.h"
+#include "core/rng.h"
 
 namespace ob = ompl::base;
 namespace og = ompl::geometric;

@@ -2,15 +2,15 @@
 // Joint-space motion planning with OMPL's RRT-Connect against the PERCEIVED world only (the observation's
 // cuboids + OcTree, with a safety margin; never the true scene), path shortcutting, and a time
 // parameterisation at the joint velocity limits. Expected failures are statuses with a reason
-// (STYLE.md item 4); misuse (wrong q size, NaN) throws InputError.
+// (never exceptions); misuse (wrong q size, NaN) throws InputError.
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
-#include "geometry/collision.h"
-#include "geometry/robot_model.h"
+#include "robot/collision.h"
+#include "robot/robot_model.h"
 
 namespace wts {
 

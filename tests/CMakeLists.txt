@@ -13,33 +13,30 @@ function(wts_add_tests folder)
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-wts_add_tests(geometry wts::geometry wts::embree fcl TBB::tbb PNG::PNG nlohmann_json::nlohmann_json
-              wts::kdl_peer urdfdom::urdfdom_model)
+wts_add_tests(geometry wts::geometry)
+wts_add_tests(core wts::core)
+wts_add_tests(perception wts::perception)
+wts_add_tests(robot wts::robot wts::kdl_peer)
 
-# Proof that FK and Jacobians allocate nothing (STYLE.md item 2): kinematics.cpp and robot_model.cpp are
-# compiled again into this program with Eigen's runtime malloc guard and assertions on (-UNDEBUG; eigen_assert
-# throws, see geometry/eigen_malloc_guard.h), and the test replaces operator new to count std allocations.
-# Everything else comes from the static wts::geometry: its copies of those two objects are never pulled
-# from the archive because every symbol they define is already defined here.
-add_executable(wts_malloc_tests geometry/kinematics_malloc_test.cpp
-               ${PROJECT_SOURCE_DIR}/geometry/kinematics.cpp ${PROJECT_SOURCE_DIR}/geometry/robot_model.cpp)
-target_link_libraries(wts_malloc_tests PRIVATE wts::geometry urdfdom::urdfdom_model fcl GTest::gtest
+# Proof that FK and Jacobians allocate nothing: kinematics.cpp and robot_model.cpp are compiled again into
+# this program with Eigen's runtime malloc guard and assertions on (-UNDEBUG; eigen_assert throws, see
+# robot/eigen_malloc_guard.h), and the test replaces operator new to count std allocations. Everything else
+# comes from the static wts::robot: its copies of those two objects are never pulled from the archive because
+# every symbol they define is already defined here.
+add_executable(wts_malloc_tests robot/kinematics_malloc_test.cpp
+               ${PROJECT_SOURCE_DIR}/robot/kinematics.cpp ${PROJECT_SOURCE_DIR}/robot/robot_model.cpp)
+target_link_libraries(wts_malloc_tests PRIVATE wts::robot urdfdom::urdfdom_model fcl GTest::gtest
                       GTest::gtest_main wts_warnings)
 target_compile_definitions(wts_malloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC WTS_MALLOC_TESTS)
 target_compile_options(wts_malloc_tests PRIVATE -UNDEBUG
-                       -include ${CMAKE_CURRENT_SOURCE_DIR}/geometry/eigen_malloc_guard.h)
+                       -include ${CMAKE_CURRENT_SOURCE_DIR}/robot/eigen_malloc_guard.h)
 gtest_discover_tests(wts_malloc_tests DISCOVERY_TIMEOUT 60)
-wts_add_tests(planning wts::planning wts::geometry wts::ompl)
-if(TARGET wts::learning)
-  wts_add_tests(learning wts::learning nlohmann_json::nlohmann_json)
-endif()
-if(TARGET wts::optimize)
-  wts_add_tests(optimize wts::optimize wts::geometry)
-endif()
-if(TARGET wts::sim)
-  wts_add_tests(sim wts::sim wts::geometry fcl)
-endif()
-wts_add_tests(experiments wts::learning wts::sim wts::geometry nlohmann_json::nlohmann_json)
+wts_add_tests(planning wts::planning wts::ompl)
+wts_add_tests(learning wts::learning)
+wts_add_tests(optimize wts::optimize)
+wts_add_tests(sim wts::sim fcl)
+wts_add_tests(methods wts::methods)
+wts_add_tests(experiments wts::methods)
 if(TARGET wts_experiments_tests)
   target_compile_definitions(wts_experiments_tests PRIVATE WTS_EXE="$<TARGET_FILE:wts>")
   add_dependencies(wts_experiments_tests wts)

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "geometry/error.h"
+#include "core/error.h"
 #include "geometry/scene.h"
 
 namespace wts {

@@ -11,10 +11,10 @@
 #include <string>
 #include <tuple>
 
-#include "geometry/error.h"
+#include "core/error.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_io.h"
-#include "geometry/rng.h"
+#include "core/rng.h"
 #include "geometry/shapes.h"
 
 namespace wts {

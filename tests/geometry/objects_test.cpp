@@ -9,7 +9,7 @@
 #include <numbers>
 #include <string>
 
-#include "geometry/error.h"
+#include "core/error.h"
 #include "geometry/mesh_io.h"
 #include "geometry/objects.h"
 #include "geometry/shapes.h"

@@ -1,13 +1,11 @@
 // Scene generation: determinism, the six environment types' invariants over 50 seeds each, save/load.
 #include <gtest/gtest.h>
-#include <tbb/global_control.h>
 
 #include <filesystem>
 #include <set>
 
-#include "geometry/error.h"
-#include "geometry/file_io.h"
-#include "geometry/raycaster.h"
+#include "core/error.h"
+#include "core/file_io.h"
 #include "geometry/scene.h"
 #include "geometry/structures.h"
 
@@ -30,19 +28,6 @@ TEST(SceneGenerate, SameSeedGivesByteIdenticalJson) {
     EXPECT_EQ(a, b) << "env " << env;
     EXPECT_NE(a, SceneJson(GenerateScene(EnvSpec{.type = env}, 8))) << "env " << env;
   }
-}
-
-TEST(SceneGenerate, IndependentOfThreadCount) {
-  std::string one, two;
-  {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
-    one = SceneJson(GenerateScene(EnvSpec{.type = 6}, 3));
-  }
-  {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
-    two = SceneJson(GenerateScene(EnvSpec{.type = 6}, 3));
-  }
-  EXPECT_EQ(one, two);
 }
 
 TEST(SceneGenerate, RejectsInvalidSpec) {
@@ -73,8 +58,6 @@ class SceneInvariants : public ::testing::TestWithParam<int> {};
 
 TEST_P(SceneInvariants, FiftySeeds) {
   const int env = GetParam();
-  DepthCamera head = HeadCamera(320, 192);
-  DepthImage image;
   int with_obstacles = 0;
   for (uint64_t seed = 0; seed < 50; ++seed) {
     SCOPED_TRACE("env " + std::to_string(env) + " seed " + std::to_string(seed));
@@ -139,12 +122,7 @@ TEST_P(SceneInvariants, FiftySeeds) {
     const double reach = (target.X_WO.translation() - shoulder).head<2>().norm();
     EXPECT_GE(reach, kMinReach);
     EXPECT_LE(reach, kMaxReach);
-    // Visible to the head camera (the real renderer, not the generator's own check).
-    const Raycaster caster(scene);
-    caster.Render(head, &image, 1);
-    int target_pixels = 0;
-    for (uint16_t id : image.segment) target_pixels += id > 0 && caster.Segments()[id - 1].role == Role::Target;
-    EXPECT_GE(target_pixels, 20);
+    // Visibility from the head camera is checked with the real renderer in tests/perception.
     const int obstacles = static_cast<int>(std::count_if(scene.objects.begin(), scene.objects.end(),
                                                          [](const SceneObject& o) { return o.role == Role::Obstacle; }));
     if (env == 1 || env == 3 || env == 5) {

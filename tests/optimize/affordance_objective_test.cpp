@@ -1,19 +1,19 @@
 // The learned-affordance adapter: d logit / dq through FK and the key point Jacobians (plus the direct q term)
 // against central finite differences, for an analytic model with known derivatives and for the real graph and
 // pointnet-joint networks; and the adapter plugged into a solve. Built only with wts::learning.
-#ifdef WTS_HAVE_LEARNING
 
 #include "optimize/affordance_objective.h"
 
+#include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include <gtest/gtest.h>
 
-#include "geometry/error.h"
-#include "geometry/rng.h"
+#include "core/error.h"
+#include "core/rng.h"
 #include "geometry/scene.h"
 #include "optimize/ipopt_solver.h"
+#include "tests/finite_difference.h"
 
 namespace wts {
 namespace {
@@ -103,14 +103,11 @@ RobotModel SawyerRotatedBase() {
 double GradientError(const StartObjective& objective, const Eigen::VectorXd& q) {
   Eigen::VectorXd grad;
   objective.Evaluate(q, &grad);
+  const Eigen::VectorXd numeric =
+      NumericalGradient([&](const Eigen::VectorXd& x) { return objective.Evaluate(x, nullptr); }, q);
   double worst = 0.0;
   for (int i = 0; i < q.size(); ++i) {
-    const double h = std::cbrt(std::numeric_limits<double>::epsilon()) * std::max(std::abs(q[i]), 1.0);
-    Eigen::VectorXd a = q, b = q;
-    a[i] += h;
-    b[i] -= h;
-    const double numeric = (objective.Evaluate(a, nullptr) - objective.Evaluate(b, nullptr)) / (2 * h);
-    worst = std::max(worst, std::abs(grad[i] - numeric) / std::max(std::abs(numeric), 1.0));
+    worst = std::max(worst, std::abs(grad[i] - numeric[i]) / std::max(std::abs(numeric[i]), 1.0));
   }
   return worst;
 }
@@ -203,4 +200,3 @@ TEST(AffordanceObjective, AMismatchedModelIsAClearError) {
 }  // namespace
 }  // namespace wts
 
-#endif  // WTS_HAVE_LEARNING

@@ -1,4 +1,4 @@
-// The solver callbacks allocate nothing after warm-up (STYLE.md 2): constraint values and Jacobians (both
+// The solver callbacks allocate nothing after warm-up: constraint values and Jacobians (both
 // aggregations, camera rows), the synthetic objectives and the Ceres cost function. This program's malloc
 // counts calls while a flag is set and forwards to glibc's (__libc_malloc), so Eigen's and the standard
 // library's allocations are both seen. Not under AddressSanitizer, which owns malloc itself.

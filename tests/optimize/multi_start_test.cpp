@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "geometry/error.h"
+#include "core/error.h"
 #include "geometry/scene.h"
 #include "optimize/synthetic_objectives.h"
 

@@ -8,11 +8,11 @@
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
-#include "geometry/collision.h"
-#include "geometry/error.h"
-#include "geometry/rng.h"
+#include "robot/collision.h"
+#include "core/error.h"
+#include "core/rng.h"
 #include "geometry/scene.h"
-#include "geometry/viewing.h"
+#include "robot/viewing.h"
 #include "optimize/ceres_solver.h"
 #include "optimize/ipopt_solver.h"
 #include "optimize/synthetic_objectives.h"

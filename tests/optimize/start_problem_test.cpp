@@ -5,16 +5,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <numbers>
 
 #include <gtest/gtest.h>
 
-#include "geometry/error.h"
-#include "geometry/rng.h"
+#include "core/error.h"
+#include "core/rng.h"
 #include "geometry/scene.h"
 #include "optimize/synthetic_objectives.h"
+#include "tests/finite_difference.h"
 
 namespace wts {
 namespace {
@@ -43,21 +43,6 @@ std::vector<Cuboid> TableAndBoxes() {
 
 const Vec3 kTarget(0.0, 0.0, 0.05);
 
-// Central differences with Drake's step cbrt(eps) * max(|x|, 1): (m, n) Jacobian of f at x.
-Eigen::MatrixXd NumericalJacobian(const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& f,
-                                  const Eigen::VectorXd& x) {
-  const Eigen::VectorXd f0 = f(x);
-  Eigen::MatrixXd J(f0.size(), x.size());
-  for (int i = 0; i < x.size(); ++i) {
-    const double h = std::cbrt(std::numeric_limits<double>::epsilon()) * std::max(std::abs(x[i]), 1.0);
-    Eigen::VectorXd xp = x, xm = x;
-    xp[i] += h;
-    xm[i] -= h;
-    J.col(i) = (f(xp) - f(xm)) / (2 * h);
-  }
-  return J;
-}
-
 Eigen::VectorXd RandomConfiguration(const RobotModel& model, Rng& rng) {
   Eigen::VectorXd q(model.nq());
   for (int i = 0; i < model.nq(); ++i) q[i] = rng.Uniform(model.lower()[i] + 0.1, model.upper()[i] - 0.1);
@@ -72,9 +57,9 @@ double RelativeError(const Eigen::MatrixXd& analytic, const Eigen::MatrixXd& num
 double ObjectiveGradientError(const StartObjective& objective, const Eigen::VectorXd& q) {
   Eigen::VectorXd grad;
   objective.Evaluate(q, &grad);
-  const Eigen::MatrixXd numeric = NumericalJacobian(
-      [&](const Eigen::VectorXd& x) { return Eigen::VectorXd::Constant(1, objective.Evaluate(x, nullptr)); }, q);
-  return RelativeError(grad.transpose(), numeric);
+  const Eigen::VectorXd numeric =
+      NumericalGradient([&](const Eigen::VectorXd& x) { return objective.Evaluate(x, nullptr); }, q);
+  return RelativeError(grad, numeric);
 }
 
 double ConstraintJacobianError(const StartProblem& problem, const Eigen::VectorXd& q) {

@@ -11,9 +11,9 @@
 #include <gtest/gtest.h>
 #include <ompl/util/RandomNumbers.h>
 
-#include "geometry/collision.h"
-#include "geometry/error.h"
-#include "geometry/kinematics.h"
+#include "robot/collision.h"
+#include "core/error.h"
+#include "robot/kinematics.h"
 #include "geometry/scene.h"
 #include "planning/planner.h"
 

@@ -1,0 +1,81 @@
+#include "core/file_io.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace wts {
+namespace fs = std::filesystem;
+
+namespace {
+
+// Unique temporary sibling of `file`: same folder (so rename is atomic), hidden, never a final name.
+fs::path TemporaryFor(const fs::path& file) {
+  static std::atomic<uint64_t> counter{0};
+  const fs::path dir = file.has_parent_path() ? file.parent_path() : fs::path(".");
+  return dir / ("." + file.filename().string() + ".tmp" + std::to_string(::getpid()) + "_" +
+                std::to_string(counter.fetch_add(1)));
+}
+
+// Flushes a file's contents to disk so that a rename never exposes a truncated file after a crash.
+void SyncFile(const fs::path& path, const fs::path& file) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) throw IoError(file.string() + ": cannot open to sync: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0) throw IoError(file.string() + ": fsync failed: " + std::strerror(err));
+}
+
+// Flushes a folder's entries (the rename) to disk; best effort: some file systems cannot sync a folder.
+void SyncFolder(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+}  // namespace
+
+void WriteAtomicWith(const fs::path& file, const std::function<void(const fs::path&)>& writer) {
+  const fs::path tmp = TemporaryFor(file);
+  try {
+    writer(tmp);
+    SyncFile(tmp, file);
+    std::error_code ec;
+    fs::rename(tmp, file, ec);
+    if (ec) throw IoError(file.string() + ": cannot rename into place: " + ec.message());
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw;
+  }
+  SyncFolder(file.has_parent_path() ? file.parent_path() : fs::path("."));
+}
+
+void WriteFileAtomic(const fs::path& file, const std::string& bytes) {
+  WriteAtomicWith(file, [&](const fs::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError(file.string() + ": cannot open for writing: " + std::strerror(errno));
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) throw IoError(file.string() + ": write failed: " + std::strerror(errno));
+  });
+}
+
+std::string ReadFile(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string() + ": cannot read (" + std::strerror(errno) + ")");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace wts

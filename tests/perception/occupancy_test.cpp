@@ -1,0 +1,107 @@
+#include "perception/occupancy.h"
+
+#include <filesystem>
+#include <string>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+
+namespace wts {
+namespace {
+
+// A 0.6 m x 0.6 m wall at x = 1 m, 5 mm spacing, seen from the origin; points with y < 0 get `left`.
+SensorView WallView(Role left) {
+  SensorView view;
+  for (int i = 0; i <= 120; ++i) {
+    for (int j = 0; j <= 120; ++j) {
+      const float y = -0.3f + 0.005f * i;
+      view.cloud.points.emplace_back(1.0f, y, -0.3f + 0.005f * j);
+      view.cloud.labels.push_back(y < 0 ? left : Role::Obstacle);
+      view.cloud.segments.push_back(y < 0 ? 1 : 2);
+    }
+  }
+  return view;
+}
+
+enum class Cell { Unknown, Free, Occupied };
+
+Cell At(const octomap::OcTree& tree, double x, double y, double z) {
+  const octomap::OcTreeNode* node = tree.search(x, y, z);
+  if (node == nullptr) return Cell::Unknown;
+  return tree.isNodeOccupied(node) ? Cell::Occupied : Cell::Free;
+}
+
+TEST(Occupancy, WallIsOccupiedFreeInFrontUnknownBehind) {
+  const auto tree = BuildOccupancy({WallView(Role::Obstacle)});
+  EXPECT_DOUBLE_EQ(tree->getResolution(), 0.01);
+  EXPECT_EQ(At(*tree, 1.0, 0.0, 0.0), Cell::Occupied);
+  EXPECT_EQ(At(*tree, 1.0, 0.2, -0.2), Cell::Occupied);
+  EXPECT_EQ(At(*tree, 0.5, 0.0, 0.0), Cell::Free);
+  EXPECT_EQ(At(*tree, 0.8, 0.1, 0.1), Cell::Free);
+  EXPECT_EQ(At(*tree, 1.5, 0.0, 0.0), Cell::Unknown);   // behind the wall
+  EXPECT_EQ(At(*tree, 0.5, 0.5, 0.0), Cell::Unknown);   // outside the viewing cone
+}
+
+TEST(Occupancy, ExcludedTargetPointsAreNotInserted) {
+  OccupancyOptions options;
+  options.include_target = false;
+  const auto without = BuildOccupancy({WallView(Role::Target)}, options);
+  EXPECT_NE(At(*without, 1.0, -0.2, 0.0), Cell::Occupied);
+  EXPECT_EQ(At(*without, 1.0, 0.2, 0.0), Cell::Occupied);
+  options.include_target = true;
+  const auto with = BuildOccupancy({WallView(Role::Target)}, options);
+  EXPECT_EQ(At(*with, 1.0, -0.2, 0.0), Cell::Occupied);
+}
+
+TEST(Occupancy, MaxRangeClipsToFreeSpace) {
+  OccupancyOptions options;
+  options.max_range = 0.5;
+  options.downsample = 0.0;  // the raw points
+  const auto tree = BuildOccupancy({WallView(Role::Obstacle)}, options);
+  EXPECT_EQ(At(*tree, 1.0, 0.0, 0.0), Cell::Unknown);
+  EXPECT_EQ(At(*tree, 0.3, 0.0, 0.0), Cell::Free);
+}
+
+TEST(Occupancy, EmptyInputAndBadOptions) {
+  const auto empty = BuildOccupancy({});
+  EXPECT_EQ(empty->getNumLeafNodes(), 0u);
+  EXPECT_EQ(BuildOccupancy({SensorView{}})->getNumLeafNodes(), 0u);
+  OccupancyOptions options;
+  options.resolution = 0.0;
+  EXPECT_THROW(BuildOccupancy({}, options), InputError);
+  options.resolution = -0.01;
+  EXPECT_THROW(BuildOccupancy({}, options), InputError);
+}
+
+TEST(Occupancy, WriteRoundTripAndIoError) {
+  const auto tree = BuildOccupancy({WallView(Role::Obstacle)});
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("wts_occupancy_test_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path file = dir / "map.bt";
+  WriteOccupancy(*tree, file.string());
+  octomap::OcTree read(0.1);
+  ASSERT_TRUE(read.readBinary(file.string()));
+  EXPECT_DOUBLE_EQ(read.getResolution(), tree->getResolution());
+  EXPECT_EQ(read.getNumLeafNodes(), tree->getNumLeafNodes());
+  EXPECT_GT(read.getNumLeafNodes(), 100u);
+  EXPECT_EQ(At(read, 1.0, 0.0, 0.0), Cell::Occupied);
+  EXPECT_EQ(At(read, 0.5, 0.0, 0.0), Cell::Free);
+  EXPECT_EQ(At(read, 1.5, 0.0, 0.0), Cell::Unknown);
+  size_t files = 0;  // no temporary left behind
+  for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, 1u);
+  const std::string bad = (dir / "missing_folder" / "map.bt").string();
+  try {
+    WriteOccupancy(*tree, bad);
+    FAIL() << "expected IoError";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("map.bt"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace wts
