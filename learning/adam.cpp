@@ -1,12 +1,14 @@
 #include "learning/adam.h"
 
 #include <cmath>
-#include <cstdio>
+#include <filesystem>
 #include <fstream>
-#include <stdexcept>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/file_io.h"
 
 namespace wts::learning {
 
@@ -29,7 +31,7 @@ bool AdamOptions::IsValid(std::string* why) const {
 template <typename T>
 Adam<T>::Adam(std::size_t n, const AdamOptions& options) : options_(options) {
   std::string why;
-  if (!options.IsValid(&why)) throw std::runtime_error(why);
+  if (!options.IsValid(&why)) throw InputError(why);
   m_.setZero(static_cast<Eigen::Index>(n));
   v_.setZero(static_cast<Eigen::Index>(n));
 }
@@ -37,13 +39,13 @@ Adam<T>::Adam(std::size_t n, const AdamOptions& options) : options_(options) {
 template <typename T>
 double Adam<T>::Step(Eigen::Ref<Vector> p, const Eigen::Ref<const Vector>& g) {
   if (p.size() != m_.size() || g.size() != m_.size()) {
-    throw std::runtime_error("adam: expected " + std::to_string(m_.size()) + " parameters and gradients, got " +
-                             std::to_string(p.size()) + " and " + std::to_string(g.size()));
+    throw InternalError("adam: expected " + std::to_string(m_.size()) + " parameters and gradients, got " +
+                        std::to_string(p.size()) + " and " + std::to_string(g.size()));
   }
   double sq = 0;
   for (Eigen::Index i = 0; i < g.size(); ++i) sq += static_cast<double>(g[i]) * static_cast<double>(g[i]);
   const double norm = std::sqrt(sq);
-  if (!std::isfinite(norm)) throw std::runtime_error("adam: non-finite gradient (norm " + std::to_string(norm) + ")");
+  if (!std::isfinite(norm)) throw InputError("adam: non-finite gradient (norm " + std::to_string(norm) + ")");
   double clip = 1;
   if (options_.clip_grad_norm > 0 && norm > options_.clip_grad_norm) clip = options_.clip_grad_norm / (norm + 1e-6);
   ++step_;
@@ -72,8 +74,8 @@ double Adam<T>::Step(Eigen::Ref<Vector> p, const Eigen::Ref<const Vector>& g) {
 template <typename T>
 void Adam<T>::Restore(std::int64_t step, const Vector& m, const Vector& v) {
   if (m.size() != m_.size() || v.size() != v_.size() || step < 0) {
-    throw std::runtime_error("adam: state of size " + std::to_string(m.size()) + "/" + std::to_string(v.size()) +
-                             " does not fit " + std::to_string(m_.size()) + " parameters");
+    throw InputError("adam: state of size " + std::to_string(m.size()) + "/" + std::to_string(v.size()) +
+                     " does not fit " + std::to_string(m_.size()) + " parameters");
   }
   step_ = step;
   m_ = m;
@@ -82,10 +84,9 @@ void Adam<T>::Restore(std::int64_t step, const Vector& m, const Vector& v) {
 
 template <typename T>
 void Adam<T>::SaveState(const std::string& path) const {
-  const std::string tmp = path + ".tmp";
-  {
+  WriteAtomicWith(path, [&](const std::filesystem::path& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(path + ": cannot write Adam state");
+    if (!out) throw IoError(path + ": cannot write Adam state");
     nlohmann::json h = {{"format", "wts-adam-1"}, {"step", step_}, {"size", m_.size()}};
     out << h.dump() << "\n";
     std::vector<double> buf(static_cast<std::size_t>(m_.size()));
@@ -93,37 +94,37 @@ void Adam<T>::SaveState(const std::string& path) const {
       for (Eigen::Index i = 0; i < x->size(); ++i) buf[static_cast<std::size_t>(i)] = static_cast<double>((*x)[i]);
       out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(double)));
     }
-    if (!out) throw std::runtime_error(path + ": write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot rename " + tmp);
+    out.close();
+    if (!out) throw IoError(path + ": write failed");
+  });
 }
 
 template <typename T>
 void Adam<T>::LoadState(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open Adam state");
+  if (!in) throw IoError(path + ": cannot open Adam state");
   std::string line;
   std::getline(in, line);
   nlohmann::json h;
   try {
     h = nlohmann::json::parse(line);
   } catch (const std::exception&) {
-    throw std::runtime_error(path + ": not an Adam state file (bad header)");
+    throw InputError(path + ": not an Adam state file (bad header)");
   }
   if (!h.is_object() || h.value("format", "") != "wts-adam-1") {
-    throw std::runtime_error(path + ": not an Adam state file (format is not wts-adam-1)");
+    throw InputError(path + ": not an Adam state file (format is not wts-adam-1)");
   }
   const auto n = h.at("size").get<std::int64_t>();
   if (n != m_.size()) {
-    throw std::runtime_error(path + ": Adam state has " + std::to_string(n) + " entries, the model " +
-                             std::to_string(m_.size()));
+    throw InputError(path + ": Adam state has " + std::to_string(n) + " entries, the model " +
+                     std::to_string(m_.size()));
   }
   std::vector<double> buf(static_cast<std::size_t>(n));
   Vector m(n), v(n);
   for (Vector* x : {&m, &v}) {
     in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(double)));
     if (in.gcount() != static_cast<std::streamsize>(buf.size() * sizeof(double))) {
-      throw std::runtime_error(path + ": truncated Adam state");
+      throw InputError(path + ": truncated Adam state");
     }
     for (Eigen::Index i = 0; i < n; ++i) (*x)[i] = static_cast<T>(buf[static_cast<std::size_t>(i)]);
   }

@@ -1,6 +1,6 @@
 // Adam with decoupled weight decay (AdamW, Loshchilov & Hutter: p <- p - lr * wd * p, applied before the
 // Adam update and NOT added to the gradient), optional global gradient-norm clipping, one loop with bias
-// correction and an explicit step count; m and v are flat buffers in the parameter layout (STYLE.md 6).
+// correction and an explicit step count; m and v are flat buffers in the parameter layout.
 #pragma once
 
 #include <cstdint>
@@ -24,7 +24,7 @@ template <typename T>
 class Adam {
  public:
   using Vector = Eigen::Matrix<T, Eigen::Dynamic, 1>;
-  Adam(std::size_t num_parameters, const AdamOptions& options);  // throws std::runtime_error on bad options
+  Adam(std::size_t num_parameters, const AdamOptions& options);  // throws InputError on bad options
 
   // One update of `params` with gradient `grads` (both (P)); `grads` is read only (clipping is applied
   // on the fly). Returns the gradient's L2 norm before clipping. Throws on a non-finite gradient.
@@ -41,7 +41,7 @@ class Adam {
   void Restore(std::int64_t step, const Vector& m, const Vector& v);
   // State file: one JSON header line {"format": "wts-adam-1", "step", "size"} then m and v as float64.
   void SaveState(const std::string& path) const;
-  void LoadState(const std::string& path);  // throws std::runtime_error naming the file
+  void LoadState(const std::string& path);  // throws IoError/InputError naming the file
 
  private:
   AdamOptions options_;

@@ -1,8 +1,8 @@
 #include "learning/dense.h"
 
-#include <stdexcept>
 #include <string>
 
+#include "core/error.h"
 #include "learning/kernels/add_product.h"
 #include "learning/kernels/sgemm.h"
 
@@ -13,9 +13,9 @@ void CheckSizes(bool trans_a, bool trans_b, Eigen::Index ar, Eigen::Index ac, Ei
   const Eigen::Index m = trans_a ? ac : ar, ka = trans_a ? ar : ac;
   const Eigen::Index kb = trans_b ? bc : br, n = trans_b ? br : bc;
   if (m != cr || n != cc || ka != kb)
-    throw std::invalid_argument("Gemm: op(A) " + std::to_string(m) + "x" + std::to_string(ka) + ", op(B) " +
-                                std::to_string(kb) + "x" + std::to_string(n) + ", C " + std::to_string(cr) + "x" +
-                                std::to_string(cc));
+    throw InternalError("Gemm: op(A) " + std::to_string(m) + "x" + std::to_string(ka) + ", op(B) " +
+                        std::to_string(kb) + "x" + std::to_string(n) + ", C " + std::to_string(cr) + "x" +
+                        std::to_string(cc));
 }
 }  // namespace
 

@@ -3,9 +3,9 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
-#include <stdexcept>
 #include <string>
 
+#include "core/error.h"
 #include "learning/dense.h"
 
 namespace wts::learning {
@@ -101,8 +101,8 @@ template <typename T>
 void CheckMessagePositions(const GatParams& p, const MatrixN3<T>* pos_src, const MatrixN3<T>* pos_dst,
                            Eigen::Index Ns, Eigen::Index Nd) {
   if (pos_src == nullptr || pos_dst == nullptr || pos_src->rows() != Ns || pos_dst->rows() != Nd) {
-    throw std::logic_error("gatv2: position messages need the source and destination positions (" +
-                           std::to_string(p.c_src) + " -> " + std::to_string(p.c_dst) + ")");
+    throw InternalError("gatv2: position messages need the source and destination positions (" +
+                        std::to_string(p.c_src) + " -> " + std::to_string(p.c_dst) + ")");
   }
 }
 

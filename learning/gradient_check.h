@@ -1,4 +1,4 @@
-// Central finite differences on any flat buffer (STYLE.md 8): step h_i = cbrt(eps) * max(|x_i|, 1),
+// Central finite differences on any flat buffer (every backward pass is checked this way): step h_i = cbrt(eps) * max(|x_i|, 1),
 // numeric_i = (f(x + h_i e_i) - f(x - h_i e_i)) / (2 h_i), compared with an analytic gradient.
 #pragma once
 

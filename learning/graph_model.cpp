@@ -1,6 +1,6 @@
 #include "learning/graph_model.h"
 
-#include <stdexcept>
+#include "core/error.h"
 
 namespace wts::learning {
 
@@ -54,7 +54,7 @@ std::unique_ptr<Workspace<T>> GraphModel<T>::MakeWorkspace() const {
 template <typename T>
 static typename GraphModel<T>::Work& AsWork(Workspace<T>& ws) {
   auto* w = dynamic_cast<typename GraphModel<T>::Work*>(&ws);
-  if (w == nullptr) throw std::runtime_error("graph model: the workspace was made by another model");
+  if (w == nullptr) throw InternalError("graph model: the workspace was made by another model");
   return *w;
 }
 
@@ -105,10 +105,10 @@ template <typename T>
 void GraphModel<T>::RobotPositions(const RobotInput<T>& robot, MatrixN3<T>& pos) const {
   const int R_all = this->config_.num_keypoints;
   if (robot.keypoints.rows() != R_all) {
-    throw std::runtime_error("robot input: expected " + std::to_string(R_all) + " key points, got " +
-                             std::to_string(robot.keypoints.rows()));
+    throw InputError("robot input: expected " + std::to_string(R_all) + " key points, got " +
+                     std::to_string(robot.keypoints.rows()));
   }
-  if (!robot.keypoints.allFinite()) throw std::runtime_error("robot input: non-finite key point");
+  if (!robot.keypoints.allFinite()) throw InputError("robot input: non-finite key point");
   pos.resize(static_cast<Eigen::Index>(robot_nodes_.size()), 3);
   for (std::size_t i = 0; i < robot_nodes_.size(); ++i) {
     pos.row(static_cast<Eigen::Index>(i)) = robot.keypoints.row(robot_nodes_[i]) * static_cast<T>(this->sizes_.pos_scale);
@@ -269,7 +269,7 @@ T GraphModel<T>::Score(const SceneEncoding<T>& encoding, const RobotInput<T>& ro
                        Workspace<T>& ws) const {
   const auto* enc = dynamic_cast<const GraphEncoding<T>*>(&encoding);
   if (enc == nullptr || enc->owner != this) {
-    throw std::runtime_error("graph model: the scene encoding was made by another model");
+    throw InternalError("graph model: the scene encoding was made by another model");
   }
   Work& w = AsWork(ws);
   RobotPositions(robot, w.pos_robot);

@@ -1,4 +1,5 @@
-// Linear, activations and MLP as explicit forward/backward pairs over the flat buffers (STYLE.md 6-7).
+// Linear, activations and MLP as explicit forward/backward pairs over the flat buffers (parameters
+// and gradients in the ParameterStore layout; explicit backward passes, no autodiff).
 // Forward writes what backward needs into a caller-owned cache (reused between calls: no allocation once
 // the shapes have been seen); backward ACCUMULATES parameter gradients into `grads` (same layout as the
 // parameters; nullptr = not needed) and ASSIGNS the input gradient (nullptr = not needed).

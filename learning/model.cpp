@@ -1,12 +1,13 @@
 // ModelConfig (JSON/YAML), MakeModel and checkpoints (model.h).
 #include <cmath>
-#include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
-#include <stdexcept>
 
 #include <yaml-cpp/yaml.h>
 
+#include "core/error.h"
+#include "core/file_io.h"
 #include "learning/graph_model.h"
 #include "learning/model.h"
 #include "learning/pointnet_model.h"
@@ -43,7 +44,7 @@ nlohmann::json YamlToJson(const YAML::Node& n, const std::string& where) {
       return o;
     }
   }
-  throw std::runtime_error(where + ": unsupported YAML node");
+  throw InputError(where + ": unsupported YAML node");
 }
 }  // namespace
 
@@ -53,13 +54,13 @@ nlohmann::json ModelConfig::ToJson() const {
 }
 
 ModelConfig ModelConfig::FromJson(const nlohmann::json& j) {
-  if (!j.is_object()) throw std::runtime_error("model config: expected an object");
+  if (!j.is_object()) throw InputError("model config: expected an object");
   ModelConfig c;
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string& k = it.key();
     const nlohmann::json& v = it.value();
     auto need = [&](bool ok, const char* what) {
-      if (!ok) throw std::runtime_error("model config: field " + k + " must be " + what + ", got " + v.dump());
+      if (!ok) throw InputError("model config: field " + k + " must be " + what + ", got " + v.dump());
     };
     if (k == "architecture") {
       need(v.is_string(), "a string");
@@ -84,8 +85,8 @@ ModelConfig ModelConfig::FromJson(const nlohmann::json& j) {
       need(v.is_object() || v.is_null(), "an object");
       c.overrides = v.is_null() ? nlohmann::json::object() : v;
     } else {
-      throw std::runtime_error("model config: unknown field \"" + k +
-                               "\" (expected architecture, preset, dof, num_keypoints, robot_nodes, overrides)");
+      throw InputError("model config: unknown field \"" + k +
+                       "\" (expected architecture, preset, dof, num_keypoints, robot_nodes, overrides)");
     }
   }
   ValidateConfig(c);
@@ -96,13 +97,15 @@ ModelConfig ModelConfig::FromYamlFile(const std::string& path) {
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile& e) {
+    throw IoError(path + ": cannot read model config: " + e.what());
   } catch (const std::exception& e) {
-    throw std::runtime_error(path + ": cannot read model config: " + e.what());
+    throw InputError(path + ": cannot read model config: " + e.what());
   }
   try {
     return FromJson(YamlToJson(root, path));
   } catch (const std::exception& e) {
-    throw std::runtime_error(path + ": " + e.what());
+    throw InputError(path + ": " + e.what());
   }
 }
 
@@ -130,79 +133,74 @@ nlohmann::json ParameterTable(const ParameterStore<float>& store) {
 
 void SaveCheckpoint(const std::string& path, const AffordanceModel<float>& model, const nlohmann::json& extra) {
   const auto* base = dynamic_cast<const ModelBase<float>*>(&model);
-  if (base == nullptr) throw std::runtime_error(path + ": cannot checkpoint a model not made by MakeModel");
+  if (base == nullptr) throw InternalError(path + ": cannot checkpoint a model not made by MakeModel");
   const auto values = model.parameters();
-  if (!values.allFinite()) throw std::runtime_error(path + ": refusing to save non-finite parameters");
+  if (!values.allFinite()) throw InputError(path + ": refusing to save non-finite parameters");
   nlohmann::json header = {{"format", kCheckpointFormat},
                            {"config", model.config().ToJson()},
                            {"parameters", ParameterTable(base->store())},
                            {"num_values", values.size()},
                            {"dtype", "float32-le"},
                            {"extra", extra}};
-  const std::string tmp = path + ".tmp";
-  {
+  WriteAtomicWith(path, [&](const std::filesystem::path& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(path + ": cannot write checkpoint (" + tmp + ")");
+    if (!out) throw IoError(path + ": cannot write checkpoint (" + tmp.string() + ")");
     out << header.dump() << "\n";
     out.write(reinterpret_cast<const char*>(values.data()),
               static_cast<std::streamsize>(values.size() * sizeof(float)));
-    out.flush();
-    if (!out) throw std::runtime_error(path + ": checkpoint write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot rename " + tmp + " to it");
-  }
+    out.close();
+    if (!out) throw IoError(path + ": checkpoint write failed");
+  });
 }
 
 std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path, nlohmann::json* header_out) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open checkpoint");
+  if (!in) throw IoError(path + ": cannot open checkpoint");
   std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(path + ": empty checkpoint");
+  if (!std::getline(in, line)) throw InputError(path + ": empty checkpoint");
   nlohmann::json h;
   try {
     h = nlohmann::json::parse(line);
   } catch (const std::exception&) {
-    throw std::runtime_error(path + ": not a wts checkpoint (the header line is not JSON)");
+    throw InputError(path + ": not a wts checkpoint (the header line is not JSON)");
   }
   if (!h.is_object() || !h.contains("format") || h["format"] != kCheckpointFormat) {
-    throw std::runtime_error(path + ": not a wts checkpoint (format is not " + std::string(kCheckpointFormat) + ")");
+    throw InputError(path + ": not a wts checkpoint (format is not " + std::string(kCheckpointFormat) + ")");
   }
   ModelConfig config;
   try {
     config = ModelConfig::FromJson(h.at("config"));
   } catch (const std::exception& e) {
-    throw std::runtime_error(path + ": " + e.what());
+    throw InputError(path + ": " + e.what());
   }
   auto model = MakeModel<float>(config, 0);
   const auto& store = dynamic_cast<const ModelBase<float>&>(*model).store();
   const nlohmann::json expected = ParameterTable(store);
   const nlohmann::json& got = h.contains("parameters") ? h["parameters"] : nlohmann::json();
   if (!got.is_array() || got.size() != expected.size()) {
-    throw std::runtime_error(path + ": header lists " + std::to_string(got.is_array() ? got.size() : 0) +
-                             " parameter tensors, the architecture has " + std::to_string(expected.size()));
+    throw InputError(path + ": header lists " + std::to_string(got.is_array() ? got.size() : 0) +
+                     " parameter tensors, the architecture has " + std::to_string(expected.size()));
   }
   for (std::size_t i = 0; i < expected.size(); ++i) {
     if (got[i] != expected[i]) {
-      throw std::runtime_error(path + ": parameter " + std::to_string(i) + " is " + got[i].dump() +
-                               " in the header but " + expected[i].dump() + " in the architecture");
+      throw InputError(path + ": parameter " + std::to_string(i) + " is " + got[i].dump() +
+                       " in the header but " + expected[i].dump() + " in the architecture");
     }
   }
   const auto n = model->parameters().size();
   if (h.value("num_values", static_cast<long long>(-1)) != n) {
-    throw std::runtime_error(path + ": header num_values disagrees with the architecture (" + std::to_string(n) + ")");
+    throw InputError(path + ": header num_values disagrees with the architecture (" + std::to_string(n) + ")");
   }
   std::vector<float> buf(static_cast<std::size_t>(n));
   in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(float)));
   if (in.gcount() != static_cast<std::streamsize>(buf.size() * sizeof(float))) {
-    throw std::runtime_error(path + ": truncated checkpoint (" + std::to_string(in.gcount()) + " of " +
-                             std::to_string(buf.size() * sizeof(float)) + " parameter bytes)");
+    throw InputError(path + ": truncated checkpoint (" + std::to_string(in.gcount()) + " of " +
+                     std::to_string(buf.size() * sizeof(float)) + " parameter bytes)");
   }
-  if (in.peek() != std::char_traits<char>::eof()) throw std::runtime_error(path + ": trailing bytes after the parameters");
+  if (in.peek() != std::char_traits<char>::eof()) throw InputError(path + ": trailing bytes after the parameters");
   auto values = model->parameters();
   for (Eigen::Index i = 0; i < n; ++i) values[i] = buf[static_cast<std::size_t>(i)];
-  if (!values.allFinite()) throw std::runtime_error(path + ": non-finite parameter values");
+  if (!values.allFinite()) throw InputError(path + ": non-finite parameter values");
   if (header_out != nullptr) *header_out = h;
   return model;
 }

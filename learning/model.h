@@ -6,7 +6,7 @@
 // caller (geometry's forward kinematics); d logit / d K is chained to q one floor up (optimize/).
 // The exact architectures and parameter names are in docs/network.md.
 //
-// Model / Data split (STYLE.md 1): a model holds only its parameters (a flat ParameterStore) and is used
+// Model / data split: a model holds only its parameters (a flat ParameterStore) and is used
 // through const methods; everything a forward/backward pass writes lives in a Workspace, one per thread.
 #pragma once
 
@@ -58,7 +58,7 @@ struct ModelConfig {
                                        //  sets the gripper's)
   nlohmann::json overrides = nlohmann::json::object();  // e.g. {"G": 64, "max2": 16}: per-field preset overrides
   nlohmann::json ToJson() const;
-  static ModelConfig FromJson(const nlohmann::json& j);  // throws std::runtime_error naming the bad field
+  static ModelConfig FromJson(const nlohmann::json& j);  // throws InputError naming the bad field
   static ModelConfig FromYamlFile(const std::string& path);
 };
 
@@ -113,9 +113,11 @@ template <typename T>
 std::unique_ptr<AffordanceModel<T>> MakeModel(const ModelConfig& config, unsigned long long seed);
 
 // Checkpoint: a JSON header line (format, architecture config, parameter names/shapes, plus `extra`: training
-// settings, dataset fingerprint, metrics) followed by the flat float32 parameter array. Written atomically.
+// settings, dataset fingerprint, metrics) followed by the flat float32 parameter array. Written atomically
+// (core/file_io.h). Throws IoError when the file cannot be written.
 void SaveCheckpoint(const std::string& path, const AffordanceModel<float>& model, const nlohmann::json& extra);
-// Throws std::runtime_error naming the file for a truncated/corrupt file or a header/architecture mismatch.
+// Throws IoError naming the file when it cannot be opened, InputError for a truncated/corrupt file or a
+// header/architecture mismatch.
 std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path, nlohmann::json* header = nullptr);
 
 }  // namespace wts::learning

@@ -3,7 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
-#include <stdexcept>
+
+#include "core/error.h"
 
 namespace wts::learning {
 
@@ -39,22 +40,22 @@ NetworkSizes Preset(const std::string& name) {
     s.G = 256;
     return s;
   }
-  throw std::runtime_error("model config: unknown preset \"" + name + "\" (expected small or paper)");
+  throw InputError("model config: unknown preset \"" + name + "\" (expected small or paper)");
 }
 
 void ReadOverride(const nlohmann::json& v, const std::string& key, double* out) {
-  if (!v.is_number()) throw std::runtime_error("model config: overrides." + key + " must be a number");
+  if (!v.is_number()) throw InputError("model config: overrides." + key + " must be a number");
   *out = v.get<double>();
 }
 void ReadOverride(const nlohmann::json& v, const std::string& key, int* out) {
-  if (!v.is_number_integer()) throw std::runtime_error("model config: overrides." + key + " must be an integer");
+  if (!v.is_number_integer()) throw InputError("model config: overrides." + key + " must be an integer");
   *out = v.get<int>();
 }
 }  // namespace
 
 NetworkSizes ResolveSizes(const ModelConfig& c) {
   NetworkSizes s = Preset(c.preset);
-  if (!c.overrides.is_object()) throw std::runtime_error("model config: overrides must be an object");
+  if (!c.overrides.is_object()) throw InputError("model config: overrides must be an object");
   for (auto it = c.overrides.begin(); it != c.overrides.end(); ++it) {
     const std::string& k = it.key();
     const nlohmann::json& v = it.value();
@@ -73,25 +74,25 @@ NetworkSizes ResolveSizes(const ModelConfig& c) {
     else if (k == "pos_scale") ReadOverride(v, k, &s.pos_scale);
     else if (k == "position_messages") {
       if (!v.is_boolean())
-        throw std::runtime_error("model config: overrides.position_messages must be true or false");
+        throw InputError("model config: overrides.position_messages must be true or false");
       s.position_messages = v.get<bool>();
     } else {
-      throw std::runtime_error("model config: unknown override \"" + k +
-                               "\" (expected ratio1 max1 r1 K1 ratio2 max2 r2 K2 a b C G pos_scale "
-                               "position_messages)");
+      throw InputError("model config: unknown override \"" + k +
+                       "\" (expected ratio1 max1 r1 K1 ratio2 max2 r2 K2 a b C G pos_scale "
+                       "position_messages)");
     }
   }
   auto positive_ratio = [](double r, const char* n) {
-    if (!(r > 0 && r <= 1)) throw std::runtime_error(std::string("model config: ") + n + " must be in (0, 1]");
+    if (!(r > 0 && r <= 1)) throw InputError(std::string("model config: ") + n + " must be in (0, 1]");
   };
   positive_ratio(s.ratio1, "ratio1");
   positive_ratio(s.ratio2, "ratio2");
-  if (!(s.r1 > 0) || !(s.r2 > 0)) throw std::runtime_error("model config: radii r1 and r2 must be > 0");
+  if (!(s.r1 > 0) || !(s.r2 > 0)) throw InputError("model config: radii r1 and r2 must be > 0");
   if (!(s.pos_scale > 0 && s.pos_scale <= 1e4))
-    throw std::runtime_error("model config: pos_scale must be in (0, 1e4] (units per metre)");
+    throw InputError("model config: pos_scale must be in (0, 1e4] (units per metre)");
   for (auto [v, n] : {std::pair{s.max1, "max1"}, {s.K1, "K1"}, {s.max2, "max2"}, {s.K2, "K2"}, {s.a, "a"},
                       {s.b, "b"}, {s.C, "C"}, {s.G, "G"}}) {
-    if (v < 1) throw std::runtime_error(std::string("model config: ") + n + " must be >= 1, got " + std::to_string(v));
+    if (v < 1) throw InputError(std::string("model config: ") + n + " must be >= 1, got " + std::to_string(v));
   }
   return s;
 }
@@ -99,28 +100,28 @@ NetworkSizes ResolveSizes(const ModelConfig& c) {
 void ValidateConfig(const ModelConfig& c) {
   static const std::set<std::string> kArchs = {"graph", "graph-eef", "pointnet-joint", "pointnet-cartesian"};
   if (!kArchs.count(c.architecture)) {
-    throw std::runtime_error("model config: unknown architecture \"" + c.architecture +
-                             "\" (expected graph, graph-eef, pointnet-joint or pointnet-cartesian)");
+    throw InputError("model config: unknown architecture \"" + c.architecture +
+                     "\" (expected graph, graph-eef, pointnet-joint or pointnet-cartesian)");
   }
   const NetworkSizes sizes = ResolveSizes(c);
   if (sizes.position_messages && !HasGatLayers(c.architecture)) {
-    throw std::runtime_error("model config: overrides.position_messages needs a graph architecture, not " +
-                             c.architecture);
+    throw InputError("model config: overrides.position_messages needs a graph architecture, not " +
+                     c.architecture);
   }
-  if (c.dof < 1) throw std::runtime_error("model config: dof must be >= 1, got " + std::to_string(c.dof));
+  if (c.dof < 1) throw InputError("model config: dof must be >= 1, got " + std::to_string(c.dof));
   if (c.num_keypoints < 1) {
-    throw std::runtime_error("model config: num_keypoints must be >= 1, got " + std::to_string(c.num_keypoints));
+    throw InputError("model config: num_keypoints must be >= 1, got " + std::to_string(c.num_keypoints));
   }
   std::set<int> seen;
   for (int k : c.robot_nodes) {
     if (k < 0 || k >= c.num_keypoints) {
-      throw std::runtime_error("model config: robot_nodes entry " + std::to_string(k) + " outside [0, " +
-                               std::to_string(c.num_keypoints) + ")");
+      throw InputError("model config: robot_nodes entry " + std::to_string(k) + " outside [0, " +
+                       std::to_string(c.num_keypoints) + ")");
     }
-    if (!seen.insert(k).second) throw std::runtime_error("model config: robot_nodes entry " + std::to_string(k) + " repeated");
+    if (!seen.insert(k).second) throw InputError("model config: robot_nodes entry " + std::to_string(k) + " repeated");
   }
   if (c.architecture == "graph-eef" && c.robot_nodes.empty()) {
-    throw std::runtime_error("model config: graph-eef needs robot_nodes (the gripper's key point indices)");
+    throw InputError("model config: graph-eef needs robot_nodes (the gripper's key point indices)");
   }
 }
 
@@ -154,15 +155,15 @@ CloudEncoderParams RegisterCloudEncoder(ParameterStore<T>& store, const NetworkS
 
 template <typename T>
 void ValidateClouds(const SceneClouds<T>& clouds) {
-  if (clouds.target.rows() == 0) throw std::runtime_error("scene clouds: the target cloud is empty");
+  if (clouds.target.rows() == 0) throw InputError("scene clouds: the target cloud is empty");
   const char* names[kNumClouds] = {"target", "obstacle"};
   const MatrixX3<T>* cl[kNumClouds] = {&clouds.target, &clouds.obstacle};
   for (int c = 0; c < kNumClouds; ++c) {
     if (!cl[c]->allFinite()) {
       for (Eigen::Index i = 0; i < cl[c]->rows(); ++i) {
         if (!cl[c]->row(i).allFinite()) {
-          throw std::runtime_error(std::string("scene clouds: ") + names[c] + " cloud point " + std::to_string(i) +
-                                   " is not finite");
+          throw InputError(std::string("scene clouds: ") + names[c] + " cloud point " + std::to_string(i) +
+                           " is not finite");
         }
       }
     }
@@ -173,22 +174,22 @@ template <typename T>
 void ValidateTrainingBatch(std::size_t num_robots, std::span<const T> labels, T pos_weight, T loss_scale,
                            Eigen::Index grad_size, std::size_t num_parameters) {
   if (labels.size() != num_robots) {
-    throw std::runtime_error("forward/backward: " + std::to_string(num_robots) + " robot inputs but " +
-                             std::to_string(labels.size()) + " labels");
+    throw InputError("forward/backward: " + std::to_string(num_robots) + " robot inputs but " +
+                     std::to_string(labels.size()) + " labels");
   }
   for (std::size_t i = 0; i < labels.size(); ++i) {
     if (!(labels[i] >= 0 && labels[i] <= 1)) {
-      throw std::runtime_error("forward/backward: label " + std::to_string(i) + " is " + std::to_string(labels[i]) +
-                               ", expected a value in [0, 1]");
+      throw InputError("forward/backward: label " + std::to_string(i) + " is " + std::to_string(labels[i]) +
+                       ", expected a value in [0, 1]");
     }
   }
   if (!(pos_weight > 0) || !std::isfinite(pos_weight)) {
-    throw std::runtime_error("forward/backward: pos_weight must be > 0, got " + std::to_string(pos_weight));
+    throw InputError("forward/backward: pos_weight must be > 0, got " + std::to_string(pos_weight));
   }
-  if (!std::isfinite(loss_scale)) throw std::runtime_error("forward/backward: loss_scale is not finite");
+  if (!std::isfinite(loss_scale)) throw InputError("forward/backward: loss_scale is not finite");
   if (grad_size != static_cast<Eigen::Index>(num_parameters)) {
-    throw std::runtime_error("forward/backward: grad_accum has " + std::to_string(grad_size) +
-                             " entries, the model " + std::to_string(num_parameters));
+    throw InternalError("forward/backward: grad_accum has " + std::to_string(grad_size) +
+                        " entries, the model " + std::to_string(num_parameters));
   }
 }
 

@@ -33,7 +33,7 @@ struct NetworkSizes {
   nlohmann::json ToJson() const;
 };
 
-// Preset + overrides; throws std::runtime_error naming an unknown preset, override key or bad value.
+// Preset + overrides; throws InputError naming an unknown preset, override key or bad value.
 NetworkSizes ResolveSizes(const ModelConfig& config);
 // Checks architecture, preset, dof, num_keypoints, robot_nodes and the overrides.
 void ValidateConfig(const ModelConfig& config);
@@ -60,12 +60,12 @@ struct CloudEncoderCache {
   std::array<MatrixRM<T>, kNumClouds> d_sa1;  // (M1, b) backward scratch
 };
 
-// Throws std::runtime_error naming the cloud and row of a non-finite point, or an empty target cloud.
+// Throws InputError naming the cloud and row of a non-finite point, or an empty target cloud.
 template <typename T>
 void ValidateClouds(const SceneClouds<T>& clouds);
 
 // ForwardBackward's arguments: one label in [0, 1] per robot input, pos_weight > 0, finite loss_scale,
-// grad_accum of the parameter count. Throws std::runtime_error naming the bad value.
+// grad_accum of the parameter count. Throws InputError naming the bad value (InternalError for grad_accum).
 template <typename T>
 void ValidateTrainingBatch(std::size_t num_robots, std::span<const T> labels, T pos_weight, T loss_scale,
                            Eigen::Index grad_size, std::size_t num_parameters);

@@ -2,17 +2,18 @@
 
 #include <cmath>
 #include <random>
-#include <stdexcept>
+
+#include "core/error.h"
 
 namespace wts::learning {
 
 template <typename T>
 TensorRef ParameterStore<T>::Add(const std::string& name, int rows, int cols, bool vector, ParameterInit init) {
   if (rows <= 0 || cols <= 0) {
-    throw std::runtime_error("parameter " + name + ": bad shape (" + std::to_string(rows) + ", " +
-                             std::to_string(cols) + ")");
+    throw InternalError("parameter " + name + ": bad shape (" + std::to_string(rows) + ", " +
+                        std::to_string(cols) + ")");
   }
-  if (Find(name) >= 0) throw std::runtime_error("parameter " + name + " registered twice");
+  if (Find(name) >= 0) throw InternalError("parameter " + name + " registered twice");
   ParameterSpec spec;
   spec.name = name;
   spec.rows = rows;

@@ -1,5 +1,6 @@
 // ParameterStore: every parameter tensor of a model, registered by name (docs/network.md names, in
-// registration order) in ONE contiguous buffer; gradients, Adam's m and v use the same layout (STYLE.md 6).
+// registration order) in ONE contiguous buffer; gradients, Adam's m and v use the same layout
+// (one flat buffer: an update is one loop, a checkpoint one array).
 #pragma once
 
 #include <cstdint>

@@ -1,7 +1,6 @@
 #include "learning/pointnet_model.h"
 
-#include <stdexcept>
-
+#include "core/error.h"
 #include "learning/attention_pooling.h"  // BceWithLogits
 
 namespace wts::learning {
@@ -36,7 +35,7 @@ std::unique_ptr<Workspace<T>> PointNetModel<T>::MakeWorkspace() const {
 template <typename T>
 static typename PointNetModel<T>::Work& AsPointNetWork(Workspace<T>& ws) {
   auto* w = dynamic_cast<typename PointNetModel<T>::Work*>(&ws);
-  if (w == nullptr) throw std::runtime_error("pointnet model: the workspace was made by another model");
+  if (w == nullptr) throw InternalError("pointnet model: the workspace was made by another model");
   return *w;
 }
 
@@ -70,18 +69,18 @@ void PointNetModel<T>::RobotFeature(const RobotInput<T>& robot, MatrixRM<T>& inp
   const Eigen::Index off = 2 * this->sizes_.C;
   if (joint_) {
     if (robot.q.size() != this->config_.dof) {
-      throw std::runtime_error("robot input: expected " + std::to_string(this->config_.dof) + " joint values, got " +
-                               std::to_string(robot.q.size()));
+      throw InputError("robot input: expected " + std::to_string(this->config_.dof) + " joint values, got " +
+                       std::to_string(robot.q.size()));
     }
-    if (!robot.q.allFinite()) throw std::runtime_error("robot input: non-finite joint value");
+    if (!robot.q.allFinite()) throw InputError("robot input: non-finite joint value");
     input.block(row, off, 1, robot_dim_) = robot.q.transpose();
     return;
   }
   if (robot.keypoints.rows() != this->config_.num_keypoints) {
-    throw std::runtime_error("robot input: expected " + std::to_string(this->config_.num_keypoints) +
-                             " key points, got " + std::to_string(robot.keypoints.rows()));
+    throw InputError("robot input: expected " + std::to_string(this->config_.num_keypoints) +
+                     " key points, got " + std::to_string(robot.keypoints.rows()));
   }
-  if (!robot.keypoints.allFinite()) throw std::runtime_error("robot input: non-finite key point");
+  if (!robot.keypoints.allFinite()) throw InputError("robot input: non-finite key point");
   for (std::size_t i = 0; i < robot_nodes_.size(); ++i) {
     input.block(row, off + 3 * static_cast<Eigen::Index>(i), 1, 3) =
         robot.keypoints.row(robot_nodes_[i]) * static_cast<T>(this->sizes_.pos_scale);
@@ -93,7 +92,7 @@ T PointNetModel<T>::Score(const SceneEncoding<T>& encoding, const RobotInput<T>&
                           Workspace<T>& ws) const {
   const auto* enc = dynamic_cast<const PointNetEncoding<T>*>(&encoding);
   if (enc == nullptr || enc->owner != this) {
-    throw std::runtime_error("pointnet model: the scene encoding was made by another model");
+    throw InternalError("pointnet model: the scene encoding was made by another model");
   }
   Work& w = AsPointNetWork(ws);
   const T* P = this->store_.data();

@@ -1,7 +1,8 @@
 #include "learning/set_abstraction.h"
 
 #include <limits>
-#include <stdexcept>
+
+#include "core/error.h"
 
 namespace wts::learning {
 
@@ -9,8 +10,8 @@ template <typename T>
 void FarthestPointSampling(const MatrixN3<T>& pos, int M, IndexVector& out, std::vector<T>& d) {
   const int N = static_cast<int>(pos.rows());
   if (M < 1 || M > N) {
-    throw std::runtime_error("farthest point sampling: M = " + std::to_string(M) + " with N = " +
-                             std::to_string(N) + " points");
+    throw InternalError("farthest point sampling: M = " + std::to_string(M) + " with N = " +
+                        std::to_string(N) + " points");
   }
   out.resize(M);
   d.assign(N, std::numeric_limits<T>::infinity());  // min squared distance to the chosen set
@@ -47,7 +48,7 @@ void BallQuery(const MatrixN3<T>& pos, const MatrixN3<T>& centroids, T radius, i
       const T dx = pos(j, 0) - cx, dy = pos(j, 1) - cy, dz = pos(j, 2) - cz;
       if (dx * dx + dy * dy + dz * dz < r2) out(i, found++) = j;
     }
-    if (found == 0) throw std::runtime_error("ball query: centroid " + std::to_string(i) + " has no neighbour");
+    if (found == 0) throw InternalError("ball query: centroid " + std::to_string(i) + " has no neighbour");
     for (int k = found; k < K; ++k) out(i, k) = out(i, 0);
   }
 }
@@ -72,8 +73,8 @@ void SetAbstractionForward(const T* params, const SetAbstractionParams& p, const
   const int K = p.K;
   const int cin = p.feat_dim;
   if (cin > 0 && (feat == nullptr || feat->rows() != pos.rows() || feat->cols() != cin)) {
-    throw std::runtime_error("set abstraction: features must be (" + std::to_string(pos.rows()) + ", " +
-                             std::to_string(cin) + ")");
+    throw InternalError("set abstraction: features must be (" + std::to_string(pos.rows()) + ", " +
+                        std::to_string(cin) + ")");
   }
   FarthestPointSampling(pos, M, c.centroid_index, c.fps_scratch);
   c.centroid_pos.resize(M, 3);

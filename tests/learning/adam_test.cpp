@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "core/error.h"
 #include "learning/adam.h"
 
 namespace wts::learning {
@@ -79,7 +80,7 @@ TEST(Adam, BadInputIsAnError) {
   g << 1.0, std::nan("");
   EXPECT_THROW(adam.Step(p, g), std::runtime_error);
   Eigen::VectorXd short_g = Eigen::VectorXd::Zero(1);
-  EXPECT_THROW(adam.Step(p, short_g), std::runtime_error);
+  EXPECT_THROW(adam.Step(p, short_g), wts::InternalError);
 }
 
 TEST(Adam, StateRoundTripResumesExactly) {

@@ -7,9 +7,9 @@
 #include <cmath>
 #include <limits>
 #include <random>
-#include <stdexcept>
 #include <vector>
 
+#include "core/error.h"
 #include "learning/kernels/sgemm.h"
 
 namespace wts::learning {
@@ -121,11 +121,11 @@ TEST(Gemm, MismatchedSizesThrow) {
   MatrixRM<float> A(3, 4), B(5, 6), C(3, 6);
   A.setZero();
   B.setZero();
-  EXPECT_THROW(Gemm<float>(false, false, A, B, 0.0f, C), std::invalid_argument);  // k 4 vs 5
+  EXPECT_THROW(Gemm<float>(false, false, A, B, 0.0f, C), wts::InternalError);  // k 4 vs 5
   MatrixRM<double> Ad(3, 5), Bd(5, 6), Cd(3, 7);
   Ad.setZero();
   Bd.setZero();
-  EXPECT_THROW(Gemm<double>(false, false, Ad, Bd, 0.0, Cd), std::invalid_argument);  // n 6 vs 7
+  EXPECT_THROW(Gemm<double>(false, false, Ad, Bd, 0.0, Cd), wts::InternalError);  // n 6 vs 7
 }
 
 }  // namespace

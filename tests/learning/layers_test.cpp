@@ -8,6 +8,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "core/error.h"
 #include "learning/attention_pooling.h"
 #include "learning/gatv2.h"
 #include "learning/gradient_check.h"
@@ -116,7 +117,7 @@ TEST(FarthestPointSampling, HandMadeCloud) {
   FarthestPointSampling(sq, 3, idx, scratch);
   EXPECT_EQ(idx[1], 3);  // the diagonal
   EXPECT_EQ(idx[2], 1);  // 1 and 2 tie at distance 1: the lower index wins
-  EXPECT_THROW(FarthestPointSampling(sq, 5, idx, scratch), std::runtime_error);
+  EXPECT_THROW(FarthestPointSampling(sq, 5, idx, scratch), wts::InternalError);
 }
 
 TEST(BallQuery, FirstKInIndexOrderPaddedWithTheFirstFound) {
@@ -230,7 +231,8 @@ TEST(GatV2, MatchesAPerEdgeLoop) {
 }
 
 TEST(GatV2, PositionMessagesMatchAPerEdgeLoopAndFiniteDifferences) {
-  // out_i = sum_j alpha_ij (W_l x_j + b_l + W_m (p_j - p_i)) + bias: the attention is GATv2's, unchanged.
+  // out_i = sum_j alpha_ij (W_l x_j + b_l + W_m (p_j - p_i)) + bias: GATv2's attention with a
+  // position message added.
   std::mt19937_64 rng(11);
   ParameterStore<double> plain_store, store;
   const GatParams plain = RegisterGat(plain_store, "gat", 3, 4, 5);
@@ -279,7 +281,7 @@ TEST(GatV2, PositionMessagesMatchAPerEdgeLoopAndFiniteDifferences) {
                  "destination positions, position messages");
   // positions are required
   Mat out1 = Mat::Zero(4, 5);
-  EXPECT_THROW(GatAttentionForward(store.data(), g, A, B, XL, alpha, out1), std::logic_error);
+  EXPECT_THROW(GatAttentionForward(store.data(), g, A, B, XL, alpha, out1), wts::InternalError);
 }
 
 TEST(HeteroGatV2, BackwardMatchesFiniteDifferencesWithAnEmptyType) {

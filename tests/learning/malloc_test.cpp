@@ -1,4 +1,4 @@
-// Scoring allocates nothing after warm-up (STYLE.md 2): malloc is counted (glibc: this program's malloc
+// Scoring allocates nothing after warm-up (no allocation in the hot path): malloc is counted (glibc: this program's malloc
 // forwards to __libc_malloc, which free() pairs with), Eigen's and operator new's allocations included.
 #include <gtest/gtest.h>
 

@@ -238,7 +238,7 @@ template <typename F>
 std::string ErrorOf(F&& f) {
   try {
     f();
-  } catch (const std::runtime_error& e) {
+  } catch (const std::exception& e) {  // InputError, or InternalError for a workspace of another model
     return e.what();
   }
   return "(no error)";

@@ -15,6 +15,9 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "core/error.h"
+#include "learning/batching.h"
+#include "learning/metrics.h"
 #include "learning/model.h"
 #include "learning/trainer.h"
 
@@ -408,7 +411,7 @@ TEST(Train, SelectsTheBestEpochByTheChosenMetric) {
   }
   EXPECT_NE(chosen[0], chosen[1]) << "the two metrics should disagree on this problem";
   EXPECT_EQ(ParseCheckpointSelection("scene-auc"), CheckpointSelection::SceneAuc);
-  EXPECT_THROW(ParseCheckpointSelection("loss"), std::invalid_argument);
+  EXPECT_THROW(ParseCheckpointSelection("loss"), wts::InputError);
 }
 
 TEST(Train, KeepsTheBestCheckpoint) {
