@@ -1,19 +1,19 @@
 // Rollout datasets and scenes -> model inputs (see learning_data.h).
-#include "experiments/learning_data.h"
+#include "methods/learning_data.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 
-#include "geometry/error.h"
-#include "geometry/point_cloud.h"
+#include "core/error.h"
+#include "perception/point_cloud.h"
 #include "sim/dataset.h"
 #include "sim/episode.h"
 #include "sim/execution.h"
-#include "sim/ours.h"
+#include "methods/ours.h"
 
-namespace wts::cli {
+namespace wts {
 
 RobotOptions KeypointSetOptions(const std::string& set, const std::string& what) {
   if (set != "links" && set != "links+gripper") throw InputError(what + " " + set + ": expected links or links+gripper");
@@ -60,7 +60,7 @@ void CheckModelFitsRobot(const std::string& path, const learning::AffordanceMode
                      std::to_string(robot.nq()) + " and " + std::to_string(robot.keypoints().size()));
 }
 
-MethodModel LoadMethodModel(const std::string& path, const std::string& skill, const RobotArgs& robot_args) {
+MethodModel LoadMethodModel(const std::string& path, const std::string& skill, const RobotSource& robot_args) {
   ModelFile file = LoadModelFile(path);
   MethodModel m{LoadRobot(robot_args, file.KeypointOptions()), nullptr};
   const RobotModel& robot = m.robot;
@@ -228,32 +228,4 @@ learning::SceneClouds<float> ObserveSceneClouds(const Scene& scene, const std::s
   return clouds;
 }
 
-template <typename T>
-T ScoreConfiguration(const learning::AffordanceModel<T>& model, const learning::SceneEncoding<T>& encoding,
-                     const RobotModel& model_B, RobotData* data, const Eigen::VectorXd& q, Eigen::VectorXd* dlogit_dq,
-                     learning::Workspace<T>& ws) {
-  const learning::RobotInput<T> robot = MakeRobotInput<T>(model_B, data, q);
-  learning::RobotGradient<T> grad;
-  const T logit = model.Score(encoding, robot, dlogit_dq ? &grad : nullptr, ws);
-  if (dlogit_dq) {
-    ComputeKeypointJacobians(model_B, data);  // (3R, nq), rows 3k..3k+2 = d p_k / d q
-    const int nq = model_B.nq();
-    const Eigen::Index R = robot.keypoints.rows();
-    // Chain rule: d logit / d q = sum_k (d p_k / d q)^T (d logit / d p_k) + the direct d logit / d q.
-    dlogit_dq->setZero(nq);
-    if (grad.dlogit_dq.size() == nq) *dlogit_dq += grad.dlogit_dq.template cast<double>();
-    if (grad.dlogit_dkeypoints.rows() == R)
-      for (Eigen::Index k = 0; k < R; ++k)
-        *dlogit_dq += data->keypoint_jacobians.middleRows(3 * k, 3).transpose() *
-                      grad.dlogit_dkeypoints.row(k).transpose().template cast<double>();
-  }
-  return logit;
-}
-template float ScoreConfiguration<float>(const learning::AffordanceModel<float>&, const learning::SceneEncoding<float>&,
-                                         const RobotModel&, RobotData*, const Eigen::VectorXd&, Eigen::VectorXd*,
-                                         learning::Workspace<float>&);
-template double ScoreConfiguration<double>(const learning::AffordanceModel<double>&,
-                                           const learning::SceneEncoding<double>&, const RobotModel&, RobotData*,
-                                           const Eigen::VectorXd&, Eigen::VectorXd*, learning::Workspace<double>&);
-
-}  // namespace wts::cli
+}  // namespace wts

@@ -24,14 +24,14 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "geometry/kinematics.h"
-#include "geometry/robot_model.h"
-#include "experiments/robot_args.h"
+#include "robot/kinematics.h"
+#include "robot/robot_model.h"
+#include "robot/robot_source.h"
 #include "geometry/scene.h"
 #include "learning/model.h"
-#include "learning/trainer.h"
+#include "learning/train_scene.h"
 
-namespace wts::cli {
+namespace wts {
 
 // The robot key point sets a model can be trained with (`wts train --keypoints`, recorded in the checkpoint
 // header's extra "keypoints"): "links", the links' centres of mass (the paper's 8), and "links+gripper", those
@@ -50,8 +50,8 @@ struct ModelFile {
   std::unique_ptr<learning::AffordanceModel<float>> model;
   nlohmann::json extra = nlohmann::json::object();
   std::string Field(const char* key) const;  // a string field of extra, "" when absent
-  // The robot options of the key points it was trained with (extra "keypoints"; "links" when absent, as in
-  // older models). InputError "--model PATH: keypoints <set>: expected ..." for an unknown set.
+  // The robot options of the key points it was trained with (extra "keypoints"; "links" when absent: a
+  // checkpoint without the field was trained on the links). InputError "--model PATH: keypoints <set>: expected ..." for an unknown set.
   RobotOptions KeypointOptions() const;
 };
 // InputError "--model PATH: no such file" or "--model: <why>" for a file that is not a checkpoint.
@@ -66,7 +66,7 @@ struct MethodModel {
   RobotModel robot;
   std::unique_ptr<learning::AffordanceModel<float>> model;
 };
-MethodModel LoadMethodModel(const std::string& path, const std::string& skill, const RobotArgs& robot);
+MethodModel LoadMethodModel(const std::string& path, const std::string& skill, const RobotSource& robot);
 
 // p_B = X_WB^-1 p_W for X_WB = RobotBasePose(); (N, 3).
 learning::MatrixX3<float> WorldToBase(const std::vector<Eigen::Vector3f>& p_W);
@@ -105,11 +105,4 @@ LearningData LoadLearningData(const std::vector<std::string>& files, const std::
 // structure points, in B. `key` seeds the noise and the wrist view. Throws InputError if no target is seen.
 learning::SceneClouds<float> ObserveSceneClouds(const Scene& scene, const std::string& robot, uint64_t key);
 
-// logit(q) for an encoded scene and d logit / d q = J_K(q)^T d logit / d K + the direct q term, with
-// J_K the key point Jacobians (geometry/kinematics.h). model_B.X_WB must be the identity.
-template <typename T>
-T ScoreConfiguration(const learning::AffordanceModel<T>& model, const learning::SceneEncoding<T>& encoding,
-                     const RobotModel& model_B, RobotData* data, const Eigen::VectorXd& q, Eigen::VectorXd* dlogit_dq,
-                     learning::Workspace<T>& ws);
-
-}  // namespace wts::cli
+}  // namespace wts

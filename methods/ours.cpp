@@ -1,21 +1,21 @@
-#include "sim/ours.h"
+#include "methods/ours.h"
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <mutex>
 #include <utility>
 #include <vector>
 
-#include "geometry/collision.h"
-#include "geometry/error.h"
-#include "geometry/kinematics.h"
-#include "geometry/point_cloud.h"
-#include "geometry/rng.h"
-#include "geometry/stopwatch.h"
-#include "geometry/viewing.h"
+#include "robot/collision.h"
+#include "core/error.h"
+#include "core/json_writer.h"
+#include "robot/kinematics.h"
+#include "perception/point_cloud.h"
+#include "core/rng.h"
+#include "core/stopwatch.h"
+#include "robot/viewing.h"
 #include "optimize/affordance_objective.h"
 #include "optimize/start_problem.h"
 
@@ -186,35 +186,6 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
   return d;
 }
 
-namespace {
-
-std::string JsonNumber(double x) {  // shortest round-trip form; null for a non-finite value
-  if (!std::isfinite(x)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  return buf;
-}
-
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (char ch : s) {
-    const unsigned char c = static_cast<unsigned char>(ch);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
-}
-
-}  // namespace
-
 std::string OursDetail::ToJson(StartSolverType solver) const {
   // The run to report: the chosen one, else the optimizer's pick (the least violating), else none.
   int shown = chosen_run >= 0 ? chosen_run : summary.best;
@@ -227,22 +198,21 @@ std::string OursDetail::ToJson(StartSolverType solver) const {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   int iterations_total = 0;
   for (const StartResult& r : summary.runs) iterations_total += r.iterations;
-  std::string s = "{\"solver\":" + JsonString(optimized ? wts::ToString(solver) : "none");
-  s += ",\"status\":" + JsonString(starts_drawn == 0 ? "no_start" : !optimized ? "not_optimized"
-                                                                                 : wts::ToString(summary.status));
-  s += ",\"reason\":" + JsonString(choice.ok ? summary.reason : choice.reason);
-  s += ",\"starts\":" + std::to_string(starts_drawn) + ",\"feasible_runs\":" + std::to_string(summary.feasible_runs);
-  s += ",\"chosen_run\":" + std::to_string(chosen_run);
-  s += ",\"logit\":" + JsonNumber(run ? run->score : !optimized ? start_logit : nan) +
-       ",\"start_logit\":" + JsonNumber(start_logit);
-  s += ",\"max_violation\":" + JsonNumber(run ? run->max_violation : nan);
-  s += ",\"worst_constraint\":" + JsonString(run ? run->worst_constraint : "");
-  s += ",\"iterations\":" + std::to_string(run ? run->iterations : 0);
-  s += ",\"iterations_total\":" + std::to_string(iterations_total);
-  s += ",\"solve_ms\":" + JsonNumber(summary.ms) + ",\"encode_ms\":" + JsonNumber(encode_ms);
-  s += ",\"candidates\":" + std::to_string(candidates_drawn) + ",\"fallback\":" + (fallback ? "true" : "false");
-  s += ",\"fallback_reason\":" + JsonString(fallback_reason) + "}";
-  return s;
+  JsonObjectWriter json;
+  json.String("solver", optimized ? wts::ToString(solver) : "none");
+  json.String("status", starts_drawn == 0 ? "no_start" : !optimized ? "not_optimized" : wts::ToString(summary.status));
+  json.String("reason", choice.ok ? summary.reason : choice.reason);
+  json.Integer("starts", starts_drawn).Integer("feasible_runs", summary.feasible_runs);
+  json.Integer("chosen_run", chosen_run);
+  json.Number("logit", run ? run->score : !optimized ? start_logit : nan, kJsonRoundTrip);
+  json.Number("start_logit", start_logit, kJsonRoundTrip);
+  json.Number("max_violation", run ? run->max_violation : nan, kJsonRoundTrip);
+  json.String("worst_constraint", run ? run->worst_constraint : "");
+  json.Integer("iterations", run ? run->iterations : 0).Integer("iterations_total", iterations_total);
+  json.Number("solve_ms", summary.ms, kJsonRoundTrip).Number("encode_ms", encode_ms, kJsonRoundTrip);
+  json.Integer("candidates", candidates_drawn).Bool("fallback", fallback);
+  json.String("fallback_reason", fallback_reason);
+  return json.Finish();
 }
 
 StartSelector SelectOurs(std::shared_ptr<const learning::AffordanceModel<float>> model, const OursOptions& options) {

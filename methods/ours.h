@@ -2,7 +2,7 @@
 // The paper's method ("ours", Section 4 and Appendix B.3): choose the start configuration by maximising the
 // learned affordance logit s(q) subject to joint limits, clearance to the perceived cuboids and the wrist
 // camera viewing the target (optimize/start_problem.h), from N viewing configurations (the sampler of
-// geometry/viewing.h, as Naive draws them: in distribution for the model) as starts.
+// robot/viewing.h, as Naive draws them: in distribution for the model) as starts.
 //
 // Per episode: observe (RunEpisode) -> the observation's target and obstacle + structure clouds, voxel
 // down-sampled like a rollout dataset (CollectOptions::dataset_voxel) and moved into the robot BASE frame
@@ -28,7 +28,7 @@
 namespace wts {
 
 // p_B = X_WB^-1 p_W as (N, 3) floats: the clouds as the affordance model sees them (in the robot base frame,
-// learning/model.h); the training data's conversion too (experiments/learning_data.h WorldToBase). Throws
+// learning/model.h); the training data's conversion too (methods/learning_data.h WorldToBase). Throws
 // InputError naming a non-finite point.
 learning::MatrixX3<float> ToBaseFrame(const std::vector<Eigen::Vector3f>& p_W, const Isometry3& X_WB);
 

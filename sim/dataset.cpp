@@ -1,187 +1,24 @@
+// The rollout dataset format on HDF5 (see dataset.h).
 #include "sim/dataset.h"
-
-#include <fcntl.h>
-#include <unistd.h>
 
 #include <hdf5.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
-#include <functional>
-#include <mutex>
 #include <set>
 #include <utility>
 
-#include "geometry/error.h"
-#include "geometry/rng.h"
+#include "core/error.h"
+#include "core/rng.h"
+#include "sim/hdf5_io.h"
 
 namespace wts {
 namespace fs = std::filesystem;
+using namespace hdf5;  // the format is written in terms of the HDF5 wrappers
 namespace {
 
-// The serial HDF5 library is not thread-safe: every public entry point holds this lock.
-std::recursive_mutex& Hdf5Mutex() {
-  static std::recursive_mutex mutex;
-  return mutex;
-}
-
-// Takes the lock and silences HDF5's own error printing (errors become exceptions here).
-class Hdf5Lock {
- public:
-  Hdf5Lock() : lock_(Hdf5Mutex()) { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
-
- private:
-  std::lock_guard<std::recursive_mutex> lock_;
-};
-
-// Owner of one HDF5 identifier (STYLE.md item 12): closes it with the matching H5?close.
-class Handle {
- public:
-  using Closer = herr_t (*)(hid_t);
-  Handle() = default;
-  Handle(hid_t id, Closer closer) : id_(id), closer_(closer) {}
-  Handle(Handle&& other) noexcept : id_(std::exchange(other.id_, H5I_INVALID_HID)), closer_(other.closer_) {}
-  Handle& operator=(Handle&& other) noexcept {
-    if (this != &other) {
-      Reset();
-      id_ = std::exchange(other.id_, H5I_INVALID_HID);
-      closer_ = other.closer_;
-    }
-    return *this;
-  }
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  ~Handle() { Reset(); }
-
-  hid_t get() const { return id_; }
-  hid_t Release() { return std::exchange(id_, H5I_INVALID_HID); }
-  void Reset() {
-    if (id_ >= 0 && closer_) closer_(id_);
-    id_ = H5I_INVALID_HID;
-  }
-
- private:
-  hid_t id_ = H5I_INVALID_HID;
-  Closer closer_ = nullptr;
-};
-
-// The innermost HDF5 error description ("unable to open file", ...), for the one-line messages.
-std::string Hdf5Detail() {
-  std::string detail;
-  H5Ewalk2(
-      H5E_DEFAULT, H5E_WALK_UPWARD,
-      [](unsigned, const H5E_error2_t* e, void* out) -> herr_t {
-        auto* s = static_cast<std::string*>(out);
-        if (s->empty() && e && e->desc) *s = e->desc;
-        return 0;
-      },
-      &detail);
-  H5Eclear2(H5E_DEFAULT);
-  return detail;
-}
-
-// Where an HDF5 call happens: the file and the HDF5 path, and whether a failure is bad input (reading) or a
-// failed write. Every error message comes from here: "<file>: <hdf5 path>: <what>".
-struct Site {
-  fs::path file;
-  std::string path;  // "/", "/scenes/000002/q", ...
-  bool writing = false;
-
-  Site At(const std::string& child) const {
-    Site s = *this;
-    s.path = (path == "/" ? "" : path) + "/" + child;
-    return s;
-  }
-  std::string Message(const std::string& what) const { return file.string() + ": " + path + ": " + what; }
-  [[noreturn]] void Fail(const std::string& what) const { throw InputError(Message(what)); }
-  // An error about the whole file, or whose text already names the HDF5 path.
-  [[noreturn]] void FileFail(const std::string& what) const { throw InputError(file.string() + ": " + what); }
-  // A failed HDF5 call: IoError when writing, InputError when reading.
-  [[noreturn]] void Hdf5Fail(const std::string& what) const {
-    const std::string detail = Hdf5Detail();
-    const std::string m = Message(what + (detail.empty() ? "" : " (HDF5: " + detail + ")"));
-    if (writing) throw IoError(m);
-    throw InputError(m);
-  }
-  // Any HDF5 return value (hid_t, herr_t, htri_t, ssize_t): negative = failure.
-  template <typename T>
-  T Check(T status, const char* what) const {
-    if (status < 0) Hdf5Fail(what);
-    return status;
-  }
-  Handle Own(hid_t id, Handle::Closer closer, const char* what) const {
-    return Handle(Check(id, what), closer);
-  }
-};
-
-Handle VlenStringType(const Site& site) {
-  Handle type = site.Own(H5Tcopy(H5T_C_S1), H5Tclose, "cannot create string type");
-  site.Check(H5Tset_size(type.get(), H5T_VARIABLE), "cannot create string type");
-  site.Check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "cannot create string type");
-  return type;
-}
-
-Handle Space(const Site& site, const std::vector<hsize_t>& dims) {
-  if (dims.empty()) return site.Own(H5Screate(H5S_SCALAR), H5Sclose, "cannot create dataspace");
-  return site.Own(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
-                  "cannot create dataspace");
-}
-
-hsize_t Count(const std::vector<hsize_t>& dims) {
-  hsize_t n = 1;
-  for (hsize_t d : dims) n *= d;
-  return n;
-}
-
-std::vector<hsize_t> Dims(hid_t space, const Site& site) {
-  const int rank = H5Sget_simple_extent_ndims(space);
-  if (rank < 0) site.Hdf5Fail("cannot read the shape");
-  std::vector<hsize_t> dims(rank);
-  if (rank > 0) site.Check(H5Sget_simple_extent_dims(space, dims.data(), nullptr), "cannot read the shape");
-  return dims;
-}
-
 // ---- writing ----------------------------------------------------------------------------------------
-
-// A dataset or attribute of `dims` (empty = scalar) written from `data` (memory type `mem`, file type
-// `file`).
-void WriteDataset(hid_t loc, const Site& site, hid_t mem, hid_t file, const std::vector<hsize_t>& dims,
-                  const void* data) {
-  Handle space = Space(site, dims);
-  Handle dset = site.Own(H5Dcreate2(loc, site.path.substr(site.path.rfind('/') + 1).c_str(), file,
-                                    space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                         H5Dclose, "cannot create dataset");
-  if (Count(dims) > 0)
-    site.Check(H5Dwrite(dset.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "cannot write");
-}
-
-void WriteAttribute(hid_t loc, const Site& site, const char* name, hid_t mem, hid_t file,
-                    const std::vector<hsize_t>& dims, const void* data) {
-  const Site at = site.At("@" + std::string(name));
-  Handle space = Space(at, dims);
-  Handle attr = at.Own(H5Acreate2(loc, name, file, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-                       "cannot create attribute");
-  at.Check(H5Awrite(attr.get(), mem, data), "cannot write attribute");
-}
-
-std::vector<const char*> CStrings(const std::vector<std::string>& strings) {
-  std::vector<const char*> out;
-  out.reserve(strings.size());
-  for (const auto& s : strings) out.push_back(s.c_str());
-  return out;
-}
-
-void WriteStringAttribute(hid_t loc, const Site& site, const char* name, const std::string& value) {
-  Handle type = VlenStringType(site);
-  const char* p = value.c_str();
-  WriteAttribute(loc, site, name, type.get(), type.get(), {}, &p);
-}
-
-template <typename T>
-void WriteScalarAttribute(hid_t loc, const Site& site, const char* name, hid_t mem, hid_t file, T value) {
-  WriteAttribute(loc, site, name, mem, file, {}, &value);
-}
 
 static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "points are stored as a flat (N, 3) array");
 
@@ -237,112 +74,6 @@ void WriteSamples(hid_t group, const Site& site, const std::vector<Sample>& samp
 
 // ---- reading ----------------------------------------------------------------------------------------
 
-bool Exists(hid_t loc, const char* name) {
-  return H5Lexists(loc, name, H5P_DEFAULT) > 0;
-}
-bool HasAttribute(hid_t loc, const char* name) {
-  return H5Aexists(loc, name) > 0;
-}
-
-std::string ShapeText(const std::vector<hsize_t>& dims) {
-  std::string s = "(";
-  for (size_t i = 0; i < dims.size(); ++i) s += (i ? ", " : "") + std::to_string(dims[i]);
-  return s + ")";
-}
-
-// Reads the dataset `name` of `group` into a flat row-major vector. `trailing` are the required sizes of
-// every dimension but the first (the row count, returned in *rows); `shape` names them in the message.
-// Opens dataset `name` of `group` (site: its path) with its dataspace and shape.
-struct OpenedDataset {
-  Handle dset, space;
-  std::vector<hsize_t> dims;
-};
-OpenedDataset OpenDataset(hid_t group, const Site& site, const char* name) {
-  if (!Exists(group, name)) site.Fail("missing dataset");
-  OpenedDataset d;
-  d.dset = site.Own(H5Dopen2(group, name, H5P_DEFAULT), H5Dclose, "cannot open dataset");
-  d.space = site.Own(H5Dget_space(d.dset.get()), H5Sclose, "cannot read the shape");
-  d.dims = Dims(d.space.get(), site);
-  return d;
-}
-
-template <typename T>
-std::vector<T> ReadRows(hid_t group, const Site& parent, const char* name, hid_t mem,
-                        const std::vector<hsize_t>& trailing, const std::string& shape, hsize_t* rows) {
-  const Site site = parent.At(name);
-  const OpenedDataset d = OpenDataset(group, site, name);
-  const std::vector<hsize_t>& dims = d.dims;
-  if (dims.size() != trailing.size() + 1 || !std::equal(trailing.begin(), trailing.end(), dims.begin() + 1))
-    site.Fail("expected shape " + shape + ", got " + ShapeText(dims));
-  *rows = dims[0];
-  std::vector<T> data(Count(dims));
-  if (!data.empty())
-    site.Check(H5Dread(d.dset.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), "cannot read");
-  return data;
-}
-
-// Reads `n` variable-length strings with `read(type, buffer)` and frees HDF5's copies.
-std::vector<std::string> ReadVlenStrings(const Site& site, hid_t space, size_t n,
-                                         const std::function<herr_t(hid_t, void*)>& read) {
-  Handle type = VlenStringType(site);
-  std::vector<char*> raw(n, nullptr);
-  if (n > 0) site.Check(read(type.get(), raw.data()), "cannot read strings");
-  std::vector<std::string> out(n);
-  for (size_t i = 0; i < n; ++i) out[i] = raw[i] ? raw[i] : "";
-#if H5_VERSION_GE(1, 12, 0)
-  if (n > 0) H5Treclaim(type.get(), space, H5P_DEFAULT, raw.data());
-#else
-  if (n > 0) H5Dvlen_reclaim(type.get(), space, H5P_DEFAULT, raw.data());
-#endif
-  return out;
-}
-
-std::vector<std::string> ReadStringRows(hid_t group, const Site& parent, const char* name, hsize_t rows) {
-  const Site site = parent.At(name);
-  const OpenedDataset d = OpenDataset(group, site, name);
-  if (d.dims.size() != 1 || d.dims[0] != rows)
-    site.Fail("expected shape (" + std::to_string(rows) + "), got " + ShapeText(d.dims));
-  return ReadVlenStrings(site, d.space.get(), rows, [&](hid_t type, void* buf) {
-    return H5Dread(d.dset.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf);
-  });
-}
-
-// Attribute `name` of `loc`: checks it exists and has `count` elements (0 = scalar).
-Handle OpenAttribute(hid_t loc, const Site& site, const char* name, hsize_t count, Handle* space) {
-  if (!HasAttribute(loc, name)) site.Fail("missing attribute");
-  Handle attr = site.Own(H5Aopen(loc, name, H5P_DEFAULT), H5Aclose, "cannot open attribute");
-  *space = site.Own(H5Aget_space(attr.get()), H5Sclose, "cannot read the attribute's shape");
-  const std::vector<hsize_t> dims = Dims(space->get(), site);
-  const bool ok = count == 0 ? dims.empty() || Count(dims) == 1 : dims.size() == 1 && dims[0] == count;
-  if (!ok)
-    site.Fail("expected " + (count == 0 ? std::string("a scalar") : std::to_string(count) + " values") +
-              ", got shape " + ShapeText(dims));
-  return attr;
-}
-
-std::vector<std::string> ReadStringsAttribute(hid_t loc, const Site& parent, const char* name,
-                                              hsize_t count) {
-  const Site site = parent.At("@" + std::string(name));
-  Handle space;
-  Handle attr = OpenAttribute(loc, site, name, count, &space);
-  return ReadVlenStrings(site, space.get(), std::max<hsize_t>(count, 1),
-                         [&](hid_t type, void* buf) { return H5Aread(attr.get(), type, buf); });
-}
-
-std::string ReadStringAttribute(hid_t loc, const Site& parent, const char* name) {
-  return ReadStringsAttribute(loc, parent, name, 0)[0];
-}
-
-template <typename T>
-T ReadScalarAttribute(hid_t loc, const Site& parent, const char* name, hid_t mem) {
-  const Site site = parent.At("@" + std::string(name));
-  Handle space;
-  Handle attr = OpenAttribute(loc, site, name, 0, &space);
-  T value{};
-  site.Check(H5Aread(attr.get(), mem, &value), "cannot read attribute");
-  return value;
-}
-
 // The root attributes, checked (nq is read before joint_names, whose count it gives).
 DatasetHeader ReadHeader(hid_t file, const Site& root) {
   DatasetHeader h;
@@ -382,57 +113,12 @@ std::string HeaderDifference(const DatasetHeader& a, const DatasetHeader& b) {
   return "";
 }
 
-// File access: H5F_CLOSE_STRONG so H5Fclose really closes (and flushes) the file even if some object
-// handle were still open. Default (earliest) format bounds: no superblock "open for writing" flag that would
-// stop a crashed .partial from being reopened.
-Handle FileAccess(const Site& site) {
-  Handle fapl = site.Own(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "cannot create file access properties");
-  site.Check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG), "cannot set file access properties");
-  return fapl;
-}
-
-Handle OpenFile(const Site& site, unsigned flags) {
-  std::error_code ec;
-  if (!fs::is_regular_file(site.file, ec)) site.FileFail("cannot read: no such file");
-  if (H5Fis_hdf5(site.file.c_str()) <= 0) {
-    H5Eclear2(H5E_DEFAULT);
-    site.FileFail("not an HDF5 file");
-  }
-  Handle fapl = FileAccess(site);
-  return site.Own(H5Fopen(site.file.c_str(), flags, fapl.get()), H5Fclose, "cannot open file");
-}
-
 // "000042" -> 42; -1 for a name that is not a scene index.
 int ParseSceneName(const std::string& name) {
   if (name.empty() || name.size() > 9 ||
       !std::all_of(name.begin(), name.end(), [](char c) { return c >= '0' && c <= '9'; }))
     return -1;
   return std::stoi(name);
-}
-
-std::vector<std::string> LinkNames(hid_t group, const Site& site) {
-  H5G_info_t info;
-  site.Check(H5Gget_info(group, &info), "cannot list the group");
-  std::vector<std::string> names;
-  for (hsize_t i = 0; i < info.nlinks; ++i) {
-    const ssize_t n = H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
-    if (n < 0) site.Hdf5Fail("cannot list the group");
-    std::string name(static_cast<size_t>(n) + 1, '\0');
-    site.Check(
-        H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(), H5P_DEFAULT),
-        "cannot list the group");
-    name.resize(static_cast<size_t>(n));
-    names.push_back(name);
-  }
-  return names;
-}
-
-void SyncFile(const fs::path& file) {
-  const int fd = ::open(file.c_str(), O_RDONLY);
-  if (fd < 0) throw IoError(file.string() + ": cannot open to sync");
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0) throw IoError(file.string() + ": fsync failed");
 }
 
 // ---- hashing (for the fingerprints) ---------------------------------------------------------------

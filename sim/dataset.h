@@ -1,6 +1,6 @@
 #pragma once
-// Rollout datasets: the labelled start configurations that train the affordance model (DESIGN.md, "Rollout
-// datasets"). One HDF5 file per collection run, written by `wts collect` and read by `wts train`.
+// Rollout datasets: the labelled start configurations that train the affordance model. One HDF5 file per
+// collection run, written by `wts collect` and read by `wts train`.
 //
 // Layout (inspect with `h5dump -A file.h5` for the header, `h5dump file.h5` for everything):
 //   /                      attributes: format ("wts-rollouts-1"), skill, robot, nq (int32),
@@ -47,7 +47,7 @@
 
 #include <Eigen/Core>
 
-#include "geometry/point_cloud.h"
+#include "perception/cuboid.h"
 #include "geometry/scene.h"
 
 namespace wts {

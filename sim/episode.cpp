@@ -4,18 +4,18 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <numbers>
-#include <sstream>
+#include <span>
 #include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
 
-#include "geometry/error.h"
-#include "geometry/kinematics.h"
-#include "geometry/rng.h"
-#include "geometry/stopwatch.h"
+#include "core/error.h"
+#include "core/json_writer.h"
+#include "robot/kinematics.h"
+#include "core/rng.h"
+#include "core/stopwatch.h"
 
 namespace wts {
 namespace {
@@ -25,29 +25,7 @@ constexpr uint64_t kPurposeTrainScene = 0x7A11u, kPurposeEvalScene = 0xE7A1u, kP
                    kPurposeSkill = 0x5C11u, kPurposeStarts = 0x57A2u, kPurposeAway = 0xA3A1u;
 constexpr uint64_t kBit63 = 1ull << 63;
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned char>(c));
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
-std::string Num(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4f", v);
-  return buf;
-}
+constexpr JsonNumberFormat kFixed4{true, 4};  // "%.4f": result lines and collection settings
 
 std::unique_ptr<Skill> MakeSkill(const RobotModel& model, const EpisodeOptions& options, const HeldObject& held) {
   ScriptedSkillOptions s = options.skill;
@@ -248,38 +226,21 @@ std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in, const st
   return SampleViewingConfigurations(in.model, collider, target_W, count, rng, viewing);
 }
 
-StartChoice SelectNaive(const MethodInput& in) {
-  StartChoice choice;
-  const std::vector<Eigen::Vector3f> target = in.observation.cloud.Points(Role::Target);
-  if (target.empty()) {
-    choice.reason = "target_not_visible";
-    return choice;
-  }
-  const auto views = SampleViewingStarts(in, target, 1, kPurposeSelect);
-  if (views.empty()) {
-    choice.reason = "no_start_found";
-    return choice;
-  }
-  choice.ok = true;
-  choice.q = views.front();
-  return choice;
-}
-
 std::string EpisodeResult::ToJson() const {
-  std::ostringstream s;
-  s << "{\"method\":\"" << Escape(method) << "\",\"env\":" << env << ",\"task\":\"" << ToString(task)
-    << "\",\"episode\":" << episode << ",\"scene_seed\":" << scene_seed << ",\"scene_attempts\":" << scene_attempts
-    << ",\"target_kind\":\"" << Escape(target_kind) << "\",\"success\":" << (success ? "true" : "false") << ",\"reason\":\"" << Escape(reason) << "\",\"q_start\":[";
-  for (int i = 0; i < q_start.size(); ++i) s << (i ? "," : "") << Num(q_start[i]);
-  s << "]";
-  if (!method_detail.empty()) s << ",\"method_detail\":" << method_detail;
-  if (!judge_detail.empty()) s << ",\"judge\":" << judge_detail;
-  if (!plan_detail.empty()) s << ",\"plan_detail\":\"" << Escape(plan_detail) << "\"";
-  s << ",\"skill_steps\":" << skill_steps << ",\"path_waypoints\":" << path_waypoints << ",\"ms\":{\"validate\":"
-    << Num(validate_ms) << ",\"observe\":" << Num(observe_ms) << ",\"select\":" << Num(select_ms)
-    << ",\"plan\":" << Num(plan_ms) << ",\"path\":" << Num(path_ms) << ",\"skill\":" << Num(skill_ms)
-    << ",\"judge\":" << Num(judge_ms) << ",\"total\":" << Num(total_ms) << "}}";
-  return s.str();
+  JsonObjectWriter json;
+  json.String("method", method).Integer("env", env).String("task", ToString(task)).Integer("episode", episode);
+  json.Integer("scene_seed", scene_seed).Integer("scene_attempts", scene_attempts).String("target_kind", target_kind);
+  json.Bool("success", success).String("reason", reason);
+  json.Numbers("q_start", std::span<const double>(q_start.data(), static_cast<size_t>(q_start.size())), kFixed4);
+  if (!method_detail.empty()) json.Raw("method_detail", method_detail);
+  if (!judge_detail.empty()) json.Raw("judge", judge_detail);
+  if (!plan_detail.empty()) json.String("plan_detail", plan_detail);
+  json.Integer("skill_steps", skill_steps).Integer("path_waypoints", path_waypoints);
+  JsonObjectWriter ms;
+  ms.Number("validate", validate_ms, kFixed4).Number("observe", observe_ms, kFixed4);
+  ms.Number("select", select_ms, kFixed4).Number("plan", plan_ms, kFixed4).Number("path", path_ms, kFixed4);
+  ms.Number("skill", skill_ms, kFixed4).Number("judge", judge_ms, kFixed4).Number("total", total_ms, kFixed4);
+  return json.Raw("ms", ms.Finish()).Finish();
 }
 
 EpisodeResult RunEpisode(const std::string& method, const StartSelector& select, const RobotModel& model,
@@ -470,22 +431,20 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
 
 std::string CollectSettingsJson(const CollectOptions& o, uint64_t seed, int scenes) {
   const EpisodeOptions& e = o.episode;
-  std::ostringstream s;
-  s << "{\"seed\":" << seed << ",\"env\":" << e.env.type << ",\"task\":\"" << ToString(e.env.task)
-    << "\",\"scenes\":" << scenes << ",\"configs_per_scene\":" << o.configs_per_scene
-    << ",\"extra_negative_fraction\":" << Num(o.extra_negative_fraction)
-    << ",\"away_angle_deg\":" << Num(o.away_angle_deg) << ",\"dataset_voxel\":" << Num(o.dataset_voxel)
-    << ",\"noise\":" << static_cast<int>(e.observe.noise.model)
-    << ",\"skill_noise\":" << static_cast<int>(e.execution.noise.model) << ",\"head\":[" << e.head_width
-    << "," << e.head_height << "],\"wrist\":[" << e.wrist_width << "," << e.wrist_height
-    << "],\"skill_wrist\":[" << e.execution.wrist.width << "," << e.execution.wrist.height
-    << "],\"control_rate\":" << Num(e.execution.control_rate)
-    << ",\"check_resolution\":" << Num(e.execution.check_resolution)
-    << ",\"min_obstacles\":" << e.env.min_obstacles << ",\"max_obstacles\":" << e.env.max_obstacles;
-  if (o.skill_noise_salt != 0)
-    s << ",\"skill_noise_salt\":" << o.skill_noise_salt;  // absent: datasets before it
-  s << "}";
-  return s.str();
+  JsonObjectWriter json;
+  json.Integer("seed", seed).Integer("env", e.env.type).String("task", ToString(e.env.task));
+  json.Integer("scenes", scenes).Integer("configs_per_scene", o.configs_per_scene);
+  json.Number("extra_negative_fraction", o.extra_negative_fraction, kFixed4);
+  json.Number("away_angle_deg", o.away_angle_deg, kFixed4).Number("dataset_voxel", o.dataset_voxel, kFixed4);
+  json.Integer("noise", static_cast<int>(e.observe.noise.model));
+  json.Integer("skill_noise", static_cast<int>(e.execution.noise.model));
+  json.Integers("head", {e.head_width, e.head_height}).Integers("wrist", {e.wrist_width, e.wrist_height});
+  json.Integers("skill_wrist", {e.execution.wrist.width, e.execution.wrist.height});
+  json.Number("control_rate", e.execution.control_rate, kFixed4);
+  json.Number("check_resolution", e.execution.check_resolution, kFixed4);
+  json.Integer("min_obstacles", e.env.min_obstacles).Integer("max_obstacles", e.env.max_obstacles);
+  if (o.skill_noise_salt != 0) json.Integer("skill_noise_salt", o.skill_noise_salt);  // written only when set
+  return json.Finish();
 }
 
 }  // namespace wts

@@ -3,9 +3,9 @@
 // execute the path, run the skill, judge) and the training rollouts that label start configurations.
 //
 // Methods differ only in how they choose the start configuration (a StartSelector): Naive (here) takes a
-// random viewing configuration that is collision-free in the PERCEIVED world; the learned methods (later
-// issues) plug in the same way. Everything a method sees is the Observation (head + wrist clouds, cuboids,
-// OcTree); the true scene is used only to execute and judge.
+// random viewing configuration that is collision-free in the PERCEIVED world; the learned method (Ours,
+// methods/ours.h) plugs in the same way. Everything a method sees is the Observation (head + wrist clouds,
+// cuboids, OcTree); the true scene is used only to execute and judge.
 //
 // Seeds. Evaluation and training scenes are keyed from disjoint spaces: EvalSceneSeed sets bit 63,
 // TrainSceneSeed clears it, so no evaluation scene can be a training scene whatever the seeds. An episode's
@@ -19,15 +19,15 @@
 
 #include <Eigen/Core>
 
-#include "geometry/collision.h"
-#include "geometry/observation.h"
-#include "geometry/robot_model.h"
+#include "robot/collision.h"
+#include "perception/observation.h"
+#include "robot/robot_model.h"
 #include "geometry/scene.h"
-#include "geometry/viewing.h"
+#include "robot/viewing.h"
 #include "planning/planner.h"
 #include "sim/dataset.h"
 #include "sim/execution.h"
-#include "sim/grasp_oracle.h"
+#include "sim/scene_validation.h"
 #include "sim/skill.h"
 
 namespace wts {
@@ -106,10 +106,6 @@ CollisionOptions StartCollisionOptions(const EpisodeOptions& options);
 // perceived world under StartCollisionOptions (the viewing sampler, drawn from the stream (in.key, purpose)).
 std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in, const std::vector<Eigen::Vector3f>& target_W,
                                                  int count, uint64_t purpose);
-// Naive (paper, Table 2): a random configuration with the wrist camera facing the perceived target, free in
-// the perceived world (planner margin included).
-StartChoice SelectNaive(const MethodInput& input);
-
 struct EpisodeResult {
   std::string method;
   int env = 1;
@@ -124,7 +120,7 @@ struct EpisodeResult {
                                            // "path_collision:<link>:<object>", "skill_collision:<link>:<object>",
                                            // "grasp_slipped", "empty_grasp", "missed_container", ...
   Eigen::VectorXd q_start;
-  std::string method_detail;               // StartChoice::detail_json ("" for Naive: its lines are unchanged)
+  std::string method_detail;               // StartChoice::detail_json ("" for Naive: no method_detail field)
   std::string judge_detail;                // StageResult::judge_detail: the Bullet judge's final state ("" if none ran)
   std::string plan_detail;                 // PlanResult::reason when the plan failed (e.g. "start in collision:
                                            // right_l5 with structure_7"), else ""
@@ -166,7 +162,7 @@ RobotModel PlanningModel(const RobotModel& model, Task task, const HeldObject& h
 bool HomeIsClear(const RobotModel& model, const Scene& scene, double clearance);
 
 // The robot standing at q is where it is: known free space, whatever the head camera could not see. Every
-// unseen region (a cuboid with segment 0, geometry/observation.h UnseenAbove) that `model` at q overlaps
+// unseen region (a cuboid with segment 0, perception/observation.h UnseenAbove) that `model` at q overlaps
 // with `margin` is cut back from the robot's side (its footprint face nearest the robot moves away in 1 cm
 // steps) until the robot is `margin` + 1 cm clear of it; a region cut to nothing is dropped. Without this,
 // a shelf whose front the parked forearm reaches into (home_clearance keeps it 3 cm from the real boards)

@@ -15,13 +15,13 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 
-#include "geometry/depth_noise.h"
-#include "geometry/error.h"
-#include "geometry/fcl_shapes.h"
-#include "geometry/kinematics.h"
-#include "geometry/rng.h"
-#include "geometry/stopwatch.h"
-#include "sim/grasp_oracle.h"
+#include "perception/depth_noise.h"
+#include "core/error.h"
+#include "robot/fcl_shapes.h"
+#include "robot/kinematics.h"
+#include "core/rng.h"
+#include "core/stopwatch.h"
+#include "sim/place_oracle.h"
 
 namespace wts {
 

@@ -27,11 +27,11 @@
 #include <Eigen/Core>
 
 #include "geometry/camera.h"
-#include "geometry/collision.h"
-#include "geometry/depth_noise.h"
+#include "robot/collision.h"
+#include "perception/depth_noise.h"
 #include "geometry/objects.h"
-#include "geometry/raycaster.h"
-#include "geometry/robot_model.h"
+#include "perception/raycaster.h"
+#include "robot/robot_model.h"
 #include "geometry/scene.h"
 #include "sim/physics.h"
 #include "sim/skill.h"
@@ -64,7 +64,7 @@ struct HeldObject {
   Isometry3 X_TH = Isometry3::Identity();  // pose of H in the tool frame
   double width = 0.0;                      // gap between the pads when holding it (m)
 };
-// sim/grasp_oracle.h's DefaultHeldObject (5 x 5 x 8 cm box) held from above (TopDownHoldPose).
+// sim/place_oracle.h's DefaultHeldObject (5 x 5 x 8 cm box) held from above (TopDownHoldPose).
 HeldObject DefaultHeld();
 // The held object's bounding box in the tool frame (what the place skill knows of it).
 Eigen::AlignedBox3d HeldBoundsT(const HeldObject& held);

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <memory>
 #include <string>
@@ -14,7 +13,8 @@
 #include <btBulletDynamicsCommon.h>
 #include <LinearMath/btConvexHullComputer.h>
 
-#include "geometry/error.h"
+#include "core/error.h"
+#include "core/json_writer.h"
 
 namespace wts {
 namespace {
@@ -424,23 +424,26 @@ LiftResult LiftTest(const Scene& scene, int object_index, const Isometry3& X_WT,
 }
 
 namespace {
-std::string JsonNumber(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.5g", v);
-  return buf;
-}
+constexpr JsonNumberFormat kGeneral5{false, 5};  // "%.5g"
 }  // namespace
 
 std::string ToJson(const LiftResult& r) {
-  return "{\"reason\":\"" + r.reason + "\",\"lift_distance\":" + JsonNumber(r.lift_distance) +
-         ",\"final_gap\":" + JsonNumber(r.final_gap) + ",\"sim_time\":" + JsonNumber(r.sim_time) + "}";
+  return JsonObjectWriter()
+      .String("reason", r.reason)
+      .Number("lift_distance", r.lift_distance, kGeneral5)
+      .Number("final_gap", r.final_gap, kGeneral5)
+      .Number("sim_time", r.sim_time, kGeneral5)
+      .Finish();
 }
 
 std::string ToJson(const PlaceResult& r) {
-  return "{\"reason\":\"" + r.reason + "\",\"in_opening\":" + (r.in_opening ? "true" : "false") +
-         ",\"final_speed\":" + JsonNumber(r.final_speed) + ",\"final_angular_speed\":" +
-         JsonNumber(r.final_angular_speed) + ",\"sim_time\":" + JsonNumber(r.sim_time) + "}";
+  return JsonObjectWriter()
+      .String("reason", r.reason)
+      .Bool("in_opening", r.in_opening)
+      .Number("final_speed", r.final_speed, kGeneral5)
+      .Number("final_angular_speed", r.final_angular_speed, kGeneral5)
+      .Number("sim_time", r.sim_time, kGeneral5)
+      .Finish();
 }
 
 PlaceResult DropTest(const Scene& scene, int container_index, const ObjectModel& held, const Isometry3& X_WO_release,

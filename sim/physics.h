@@ -24,7 +24,7 @@
 
 namespace wts {
 
-// Robotiq 2F-85 pads (docs: robot-facts.md §2). Tool frame T: z = approach direction (into the object),
+// Robotiq 2F-85 pads. Tool frame T: z = approach direction (into the object),
 // y = closing axis (pads at +-y), x = y cross z. The tool centre point (origin of T) lies midway between the
 // pad centres; the pads' centres lie on the y axis of T.
 struct GripperGeometry {

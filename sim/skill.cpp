@@ -10,7 +10,7 @@
 
 #include <Eigen/Geometry>
 
-#include "geometry/error.h"
+#include "core/error.h"
 
 namespace wts {
 namespace {

@@ -5,7 +5,7 @@
 // ends the closed loop (paper, Appendix A: "When the skill predicts a_grip, the closed-loop skill execution is
 // stopped, and the gripper closes or opens").
 //
-// Two scripted skills live here; behaviour-cloned ones (issue 7's BC policies) implement the same interface.
+// Two scripted skills live here; behaviour-cloned policies implement the same interface.
 //   * Grasp: approach along the viewing direction the skill starts with (from the tool centre point to the
 //     centroid of the visible target points), closing axis chosen in the plane normal to the approach where
 //     the visible target is narrowest (preferring a horizontal axis), tool centre point driven to a grasp
@@ -82,7 +82,7 @@ struct ScriptedSkillOptions {
   double pregrasp_distance = 0.06;         // m: the tool reaches the approach line this far back first
   int closing_axis_samples = 18;           // candidate closing axes over 180 degrees
   double palm_half_width = 0.0424;         // m: the gripper body's half extent along the closing axis, ...
-  double palm_half_length = 0.0375;        // ... and along tool x (2F-85 body envelope, robot-facts.md)
+  double palm_half_length = 0.0375;        // ... and along tool x (the 2F-85 body envelope)
   double palm_offset = 0.045;              // m from the body's front face to the tool centre point, along z
   double palm_clearance = 0.006;           // m the body stops short of the visible surface ahead of it
   double extreme_band = 0.006;             // m: points this near an extreme along the closing axis place the

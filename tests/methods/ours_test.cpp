@@ -1,4 +1,4 @@
-// The paper's method (sim/ours.h) on a real env-2 observation with an untrained (freshly initialised, tiny)
+// The paper's method (methods/ours.h) on a real env-2 observation with an untrained (freshly initialised, tiny)
 // affordance model that went through a checkpoint file: the start is within the joint limits, free in the
 // perceived world, and the wrist camera sees the target from it; the same input gives the same start, and
 // misuse is an InputError.
@@ -13,15 +13,15 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "geometry/collision.h"
-#include "geometry/error.h"
-#include "geometry/kinematics.h"
-#include "geometry/rng.h"
+#include "robot/collision.h"
+#include "core/error.h"
+#include "robot/kinematics.h"
+#include "core/rng.h"
 #include "geometry/scene.h"
-#include "geometry/viewing.h"
+#include "robot/viewing.h"
 #include "learning/model.h"
 #include "sim/episode.h"
-#include "sim/ours.h"
+#include "methods/ours.h"
 #include "tests/tiny_model.h"
 
 namespace wts {

@@ -13,8 +13,8 @@
 
 #include <gtest/gtest.h>
 
-#include "geometry/error.h"
-#include "geometry/rng.h"
+#include "core/error.h"
+#include "core/rng.h"
 
 namespace wts {
 namespace {

@@ -1,5 +1,8 @@
 // Privileged grasp and place oracles: antipodal grasps, arm feasibility, place poses, scene validation.
-#include "sim/grasp_oracle.h"
+#include "sim/antipodal_grasps.h"
+#include "sim/grasp_plan.h"
+#include "sim/place_oracle.h"
+#include "sim/scene_validation.h"
 
 #include <cmath>
 #include <cstdio>
@@ -8,9 +11,9 @@
 
 #include <gtest/gtest.h>
 
-#include "geometry/collision.h"
-#include "geometry/error.h"
-#include "geometry/kinematics.h"
+#include "robot/collision.h"
+#include "core/error.h"
+#include "robot/kinematics.h"
 #include "geometry/objects.h"
 #include "geometry/scene.h"
 #include "geometry/shapes.h"

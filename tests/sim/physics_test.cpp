@@ -8,7 +8,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "geometry/error.h"
+#include "core/error.h"
 #include "geometry/objects.h"
 #include "geometry/shapes.h"
 

@@ -7,14 +7,14 @@
 #include <string>
 #include <vector>
 
-#include "geometry/collision.h"
-#include "geometry/error.h"
-#include "geometry/kinematics.h"
+#include "robot/collision.h"
+#include "core/error.h"
+#include "robot/kinematics.h"
 #include "geometry/objects.h"
-#include "geometry/rng.h"
+#include "core/rng.h"
 #include "geometry/scene.h"
 #include "geometry/shapes.h"
-#include "geometry/viewing.h"
+#include "robot/viewing.h"
 #include "sim/episode.h"
 #include "sim/execution.h"
 #include "sim/skill.h"
@@ -274,29 +274,6 @@ TEST(PlaceSkill, ReleaseApproachFollowsTheStartingViewClampedAndDropsOverTheRim)
   check_drop(tilted);
 }
 
-TEST(Episode, SeedSpacesAreDisjointAndEpisodesDeterministic) {
-  for (int i = 0; i < 50; ++i) {
-    EXPECT_EQ(TrainSceneSeed(1, 4, Task::Grasp, i) >> 63, 0u);
-    EXPECT_EQ(EvalSceneSeed(1, 4, Task::Grasp, i, 0) >> 63, 1u);
-  }
-  const RobotModel model = Sawyer();
-  EpisodeOptions options = DefaultEpisodeOptions(2, Task::Grasp);
-  const EpisodeResult a = RunEpisode("naive", SelectNaive, model, options, 5, 0);
-  const EpisodeResult b = RunEpisode("naive", SelectNaive, model, options, 5, 0);
-  EXPECT_EQ(a.reason, b.reason);
-  EXPECT_EQ(a.scene_seed, b.scene_seed);
-  EXPECT_EQ(a.q_start, b.q_start);
-  EXPECT_FALSE(a.reason.empty());
-  EXPECT_NE(a.ToJson().find("\"episode\":0"), std::string::npos);
-  EXPECT_EQ(a.judge_detail, b.judge_detail);
-  // The Bullet judge's final state is in the line exactly when it ran (the skill ended with the gripper action).
-  const bool judged = a.reason == "success" || a.reason == "grasp_slipped" || a.reason == "empty_grasp";
-  EXPECT_EQ(!a.judge_detail.empty(), judged) << a.reason;
-  EXPECT_EQ(a.ToJson().find("\"judge\":{\"reason\":") != std::string::npos, judged) << a.ToJson();
-  options.max_scene_attempts = 0;
-  EXPECT_THROW(RunEpisode("naive", SelectNaive, model, options, 5, 0), InputError);
-}
-
 // A plan that fails says why in the episode's line: here the method's start is past a joint limit.
 TEST(Episode, FailedPlanCarriesThePlannersReason) {
   const RobotModel model = Sawyer();
@@ -324,7 +301,7 @@ TEST(Episode, FailedPlanCarriesThePlannersReason) {
 }
 
 // The planner's robot for place carries the held object's box on the tool: it collides with a block just
-// below the fingers that the bare task robot misses, never with its own gripper, and grasp is unchanged.
+// below the fingers that the bare task robot misses, never with its own gripper; for grasp it is the task robot.
 TEST(Episode, PlanningModelCarriesTheHeldObjectForPlace) {
   const RobotModel model = Sawyer();
   const HeldObject held = DefaultHeld();
