@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <string>
@@ -25,10 +26,12 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/commands.h"
+#include "experiments/run_summary.h"
+#include "experiments/shard.h"
 #include "experiments/robot_args.h"
-#include "geometry/depth_noise.h"
-#include "geometry/error.h"
-#include "geometry/stopwatch.h"
+#include "perception/depth_noise.h"
+#include "core/error.h"
+#include "core/stopwatch.h"
 #include "sim/dataset.h"
 #include "sim/episode.h"
 
@@ -38,21 +41,28 @@ using Json = nlohmann::ordered_json;
 
 namespace {
 
+// The library's defaults: one place for each.
+const CollectOptions& CollectDefaults() {
+  static const CollectOptions defaults;
+  return defaults;
+}
+
 struct CollectArgs {
   RobotArgs robot;
   std::string skill = "grasp";
   int env = 1;
   int scenes = 1;
-  int configs_per_scene = CollectOptions{}.configs_per_scene;
+  int configs_per_scene = CollectDefaults().configs_per_scene;
   uint64_t seed = 0;
   std::string out;
-  int threads = 0;
-  std::string extra_negatives;  // empty = the library default (CollectOptions)
-  std::string noise;            // empty = DefaultEpisodeOptions' (kinect)
-  uint64_t skill_noise_salt = 0;  // CollectOptions::skill_noise_salt
-  std::string shard;            // "" or "i/N"
+  int threads = 0;  // 0 = every core
+  std::string extra_negatives;  // empty = CollectOptions' (parsed by std::stod, as the datasets were)
+  std::string noise;  // empty = DefaultEpisodeOptions' (kinect)
+  uint64_t skill_noise_salt = CollectDefaults().skill_noise_salt;
+  std::string shard;  // "" or "i/N"
 };
 
+// "x" with 0 <= x <= 1, parsed by std::stod. Throws InputError naming `option` otherwise.
 double ParseFraction(const std::string& text, const std::string& option) {
   double x = 0;
   try {
@@ -66,19 +76,8 @@ double ParseFraction(const std::string& text, const std::string& option) {
   return x;
 }
 
-Task ParseSkill(const std::string& skill) {
-  if (skill != "grasp" && skill != "place") throw InputError("--skill " + skill + ": expected grasp or place");
-  return ParseTask(skill);
-}
-
 CollectOptions MakeCollectOptions(const CollectArgs& a) {
-  const Task task = ParseSkill(a.skill);
-  if (a.env < 1 || a.env > 6) throw InputError("--env " + std::to_string(a.env) + ": expected an environment type 1..6");
-  if (a.scenes < 1) throw InputError("--scenes " + std::to_string(a.scenes) + ": expected at least 1");
-  if (a.configs_per_scene < 1 || a.configs_per_scene > 100000)
-    throw InputError("--configs-per-scene " + std::to_string(a.configs_per_scene) + ": expected 1..100000");
-  if (a.threads < 0 || a.threads > 1024)
-    throw InputError("--threads " + std::to_string(a.threads) + ": expected 0 (every core) .. 1024");
+  const Task task = ParseTask(a.skill);
   CollectOptions options;
   options.episode = DefaultEpisodeOptions(a.env, task);
   options.configs_per_scene = a.configs_per_scene;
@@ -97,12 +96,6 @@ CollectOptions MakeCollectOptions(const CollectArgs& a) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("collect options: " + why);
   return options;
-}
-
-std::string Hex(uint64_t x) {
-  char buf[19];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
-  return buf;
 }
 
 void RunCollect(const CollectArgs& a) {
@@ -169,63 +162,24 @@ void RunCollect(const CollectArgs& a) {
 
 }  // namespace
 
-void CollectCounts::Add(const SceneRecord& record) {
-  for (const Sample& s : record.samples) {
-    ++samples;
-    if (s.label == 1) {
-      ++positives;
-    } else {
-      ++negatives;
-      if (s.reason == "facing_away") ++extra_negatives;
-      ++reasons[s.reason.empty() ? "unknown" : s.reason];
-    }
-  }
-}
-
-void CollectCounts::Add(const CollectCounts& c) {
-  samples += c.samples;
-  positives += c.positives;
-  negatives += c.negatives;
-  extra_negatives += c.extra_negatives;
-  for (const auto& [reason, n] : c.reasons) reasons[reason] += n;
-}
-
-std::string CollectSummaryLine(const fs::path& out, const std::string& skill, const std::string& settings_json,
-                               const CollectCounts& counts, const CollectRunFacts& facts) {
-  const Json s = Json::parse(settings_json);
-  Json j{{"out", out.string()}, {"skill", skill}, {"env", s.at("env")}, {"seed", s.at("seed")},
-         {"scenes", s.at("scenes")}, {"configs_per_scene", s.at("configs_per_scene")}};
-  if (s.contains("shard")) {
-    j["shard"] = s["shard"];
-    j["shard_scenes"] = ParseShard(s["shard"].get<std::string>()).Size(s.at("scenes").get<int>());
-  }
-  j["samples"] = counts.samples;
-  j["positives"] = counts.positives;
-  j["negatives"] = counts.negatives;
-  j["extra_negatives"] = counts.extra_negatives;
-  Json reasons = Json::object();
-  for (const auto& [reason, n] : counts.reasons) reasons[reason] = n;
-  j["reasons"] = reasons;
-  j["resumed_scenes"] = facts.resumed_scenes;
-  j["dropped_incomplete"] = facts.dropped_incomplete;
-  j["fingerprint"] = Hex(DatasetFingerprint(out));
-  j["threads"] = facts.threads;
-  j["seconds"] = facts.seconds;
-  return j.dump();
-}
-
 Runner AddCollectCommand(CLI::App& app) {
   auto a = std::make_shared<CollectArgs>();
   CLI::App* cmd = app.add_subcommand("collect", "training rollouts in generated scenes -> an HDF5 dataset (resumable)");
-  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str();
-  cmd->add_option("--env", a->env, "environment type 1..6")->required();
-  cmd->add_option("--scenes", a->scenes, "scenes 0..K-1")->required();
-  cmd->add_option("--configs-per-scene", a->configs_per_scene, "start configurations rolled out per scene")->capture_default_str();
+  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str()->check(CLI::IsMember({"grasp", "place"}));
+  cmd->add_option("--env", a->env, "environment type 1..6")->required()->check(CLI::Range(1, 6));
+  cmd->add_option("--scenes", a->scenes, "scenes 0..K-1")
+      ->required()
+      ->check(CLI::Range(1, std::numeric_limits<int>::max()));
+  cmd->add_option("--configs-per-scene", a->configs_per_scene, "start configurations rolled out per scene")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   cmd->add_option("--seed", a->seed, "collection seed (training scenes never coincide with evaluation ones)")->capture_default_str();
   cmd->add_option("--out", a->out, "dataset file (.h5); written as <out>.partial until finished")->required();
-  cmd->add_option("--threads", a->threads, "worker threads, one scene each (0 = every core)")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "worker threads, one scene each (0 = every core)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
   char fraction[32];
-  std::snprintf(fraction, sizeof fraction, "%g", CollectOptions{}.extra_negative_fraction);
+  std::snprintf(fraction, sizeof fraction, "%g", CollectDefaults().extra_negative_fraction);
   cmd->add_option("--extra-negatives", a->extra_negatives,
                   std::string("fraction of each scene's samples that are facing-away negatives (default ") +
                       fraction + ")");

@@ -1,6 +1,6 @@
 // wts demo [--model M.wtsm] [--env N=4] [--skill grasp|place] [--seed S=0] [--episode K=0]
 //          [--solver ipopt|ceres] [--out DIR=out/demo] [--no-validate] [--robot NAME | --urdf FILE]
-// One episode of the paper's method (sim/ours.h SelectOursDetailed) in the harness of `wts eval --method
+// One episode of the paper's method (methods/ours.h SelectOursDetailed) in the harness of `wts eval --method
 // ours` (sim/episode.h RunEpisode: evaluation seed space, oracle-validated scene, same starts / max-time
 // as eval's defaults), and its files in DIR, each written atomically (an existing DIR's files are replaced
 // one by one; a file this run cannot produce, e.g. the images of an episode without a valid scene, is
@@ -35,19 +35,20 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/commands.h"
-#include "experiments/learning_data.h"
+#include "experiments/ours_defaults.h"
+#include "methods/learning_data.h"
 #include "experiments/robot_args.h"
-#include "geometry/cloud_io.h"
-#include "geometry/error.h"
-#include "geometry/file_io.h"
-#include "geometry/observation_io.h"
-#include "geometry/point_cloud.h"
-#include "geometry/rng.h"
-#include "geometry/stopwatch.h"
+#include "perception/cloud_io.h"
+#include "core/error.h"
+#include "core/file_io.h"
+#include "perception/observation_io.h"
+#include "perception/point_cloud.h"
+#include "core/rng.h"
+#include "core/stopwatch.h"
 #include "learning/model.h"
 #include "optimize/affordance_objective.h"
 #include "sim/episode.h"
-#include "sim/ours.h"
+#include "methods/ours.h"
 
 namespace wts::cli {
 namespace fs = std::filesystem;
@@ -66,10 +67,6 @@ struct DemoArgs {
   std::string out = "out/demo";
   bool no_validate = false;
 };
-
-// As `wts eval --method ours` by default (eval_command.cpp): 3 starts, a 5 s safety limit per local solve.
-constexpr int kStarts = 3;
-constexpr double kMaxTimeS = 5.0;
 
 // The checkpoint: --model as given, or the shipped default looked up in ./models/ then <exe>/../../models/.
 std::string ResolveModel(const DemoArgs& a) {
@@ -113,45 +110,31 @@ void RemoveStale(const fs::path& file) {
   if (ec) throw IoError(file.string() + ": cannot remove the previous run's file: " + ec.message());
 }
 
-void RunDemo(const DemoArgs& a) {
-  if (a.skill != "grasp" && a.skill != "place") throw InputError("--skill " + a.skill + ": expected grasp or place");
-  const Task task = ParseTask(a.skill);
-  if (a.env < 1 || a.env > 6) throw InputError("--env " + std::to_string(a.env) + ": expected an environment type 1..6");
-  if (a.episode < 0 || a.episode > 10000000)
-    throw InputError("--episode " + std::to_string(a.episode) + ": expected 0..10000000");
-  if (a.out.empty()) throw InputError("--out: expected a folder name");
-  OursOptions ours;
+// As `wts eval --method ours` by default (experiments/ours_defaults.h), with the solver of --solver.
+OursOptions DemoOursOptions(const DemoArgs& a) {
+  OursOptions ours = CliOursOptions();
   ours.optimizer.solver = ParseStartSolverType(a.solver);  // InputError naming the value
-  ours.starts = kStarts;
-  ours.optimizer.ipopt.max_time_s = kMaxTimeS;
-  ours.optimizer.ceres.max_time_s = kMaxTimeS;
-  EpisodeOptions options = DefaultEpisodeOptions(a.env, task);
+  return ours;
+}
+
+EpisodeOptions DemoEpisodeOptions(const DemoArgs& a) {
+  if (a.out.empty()) throw InputError("--out: expected a folder name");
+  EpisodeOptions options = DefaultEpisodeOptions(a.env, ParseTask(a.skill));
   options.validate_scenes = !a.no_validate;
   std::string why;
   if (!options.IsValid(&why)) throw InputError("episode options: " + why);
-  const std::string model_path = ResolveModel(a);
-  MethodModel method = LoadMethodModel(model_path, a.skill, a.robot);
-  const RobotModel& robot = method.robot;
-  const std::unique_ptr<learning::AffordanceModel<float>> model = std::move(method.model);
+  return options;
+}
 
-  const fs::path dir(a.out);
+void CreateFolder(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir))
     throw IoError("--out " + dir.string() + ": cannot create folder" + (ec ? ": " + ec.message() : ""));
+}
 
-  // The one episode. The selector is SelectOurs' (SelectOursDetailed + ToJson) keeping what it did.
-  SelectionRecord rec;
-  const StartSelector select = [&](const MethodInput& in) {
-    rec.called = true;
-    rec.detail = SelectOursDetailed(in, *model, ours);
-    rec.detail.choice.detail_json = rec.detail.ToJson(ours.optimizer.solver);
-    return rec.detail.choice;
-  };
-  EpisodeTrace trace;
-  const EpisodeResult r = RunEpisode("ours", select, robot, options, a.seed, a.episode, &trace);
-
-  // ---- files ----
+// The true scene and what the method observed (removing the previous run's files this run has none of).
+void WriteObservationFiles(const fs::path& dir, const EpisodeTrace& trace) {
   if (trace.has_scene) SaveScene(trace.scene, dir);
   if (trace.observed && !trace.views.empty()) {
     const DepthImage& image = trace.views.front().image;  // the head camera
@@ -162,23 +145,26 @@ void RunDemo(const DemoArgs& a) {
     for (const char* f : {"head_depth.png", "head_segments.png", "head_segments_color.png", "cloud.ply", "cuboids.json"})
       RemoveStale(dir / f);
   }
+}
 
+// The start the selection chose: its run (if optimised), its logit, and whether there is a q at all.
+struct ChosenStart {
+  const StartResult* run = nullptr;
+  double logit = std::numeric_limits<double>::quiet_NaN();
+  bool has_q = false;
+};
+
+ChosenStart ChosenStartOf(const SelectionRecord& rec) {
   const OursDetail& d = rec.detail;
-  const StartResult* chosen =
-      d.chosen_run >= 0 ? &d.summary.runs[static_cast<size_t>(d.chosen_run)] : nullptr;
+  ChosenStart c;
+  c.run = d.chosen_run >= 0 ? &d.summary.runs[static_cast<size_t>(d.chosen_run)] : nullptr;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const double logit = chosen ? chosen->score : (d.fallback ? d.start_logit : nan);  // of the chosen q
-  const bool has_q = rec.called && d.choice.ok;
-  Json start{{"ok", rec.called && d.choice.ok},
-             {"reason", rec.called ? (d.choice.ok ? "" : d.choice.reason) : "not_selected:" + r.reason},
-             {"q", has_q ? Vector(d.choice.q) : Json(nullptr)},
-             {"logit", Number(logit)},
-             {"p", Number(has_q ? Sigmoid(logit) : nan)},
-             {"chosen_run", d.chosen_run},
-             {"fallback", d.fallback},
-             {"start_logit", Number(d.start_logit)},
-             {"solver", rec.called ? Json::parse(d.ToJson(ours.optimizer.solver)) : Json(nullptr)},
-             {"solver_brief", rec.called ? d.summary.BriefReport() : ""}};
+  c.logit = c.run ? c.run->score : (d.fallback ? d.start_logit : nan);  // of the chosen q
+  c.has_q = rec.called && d.choice.ok;
+  return c;
+}
+
+Json RunsJson(const OursDetail& d) {
   Json runs = Json::array();
   for (size_t i = 0; i < d.starts.size(); ++i) {
     Json run{{"start", Vector(d.starts[i])}, {"start_logit", Number(d.start_logits[i])},
@@ -197,11 +183,32 @@ void RunDemo(const DemoArgs& a) {
     }
     runs.push_back(run);
   }
-  start["runs"] = runs;
+  return runs;
+}
+
+// start.json: q*, its logit and p, the solver summary and every run.
+Json StartJson(const SelectionRecord& rec, const ChosenStart& c, const OursOptions& ours, const EpisodeResult& r,
+               const EpisodeTrace& trace, const std::string& model_path) {
+  const OursDetail& d = rec.detail;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Json start{{"ok", rec.called && d.choice.ok},
+             {"reason", rec.called ? (d.choice.ok ? "" : d.choice.reason) : "not_selected:" + r.reason},
+             {"q", c.has_q ? Vector(d.choice.q) : Json(nullptr)},
+             {"logit", Number(c.logit)},
+             {"p", Number(c.has_q ? Sigmoid(c.logit) : nan)},
+             {"chosen_run", d.chosen_run},
+             {"fallback", d.fallback},
+             {"start_logit", Number(d.start_logit)},
+             {"solver", rec.called ? Json::parse(d.ToJson(ours.optimizer.solver)) : Json(nullptr)},
+             {"solver_brief", rec.called ? d.summary.BriefReport() : ""}};
+  start["runs"] = RunsJson(d);
   start["q_view"] = Vector(trace.q_view);
   start["model"] = model_path;
-  WriteFileAtomic(dir / "start.json", start.dump(1) + "\n");
+  return start;
+}
 
+// path.json: the planned path home -> q*, one waypoint per line (a path has tens to hundreds of them).
+std::string PathText(const EpisodeTrace& trace, const EpisodeResult& r) {
   Json waypoints = Json::array();
   for (const Eigen::VectorXd& q : trace.plan.path) waypoints.push_back(Vector(q));
   Json path{{"planned", trace.planned},
@@ -211,17 +218,16 @@ void RunDemo(const DemoArgs& a) {
             {"to", Vector(r.q_start)},
             {"plan_ms", Number(trace.plan.plan_ms)},
             {"simplify_ms", Number(trace.plan.simplify_ms)}};
-  // One waypoint per line (a path has tens to hundreds of them).
   std::string path_text = "{\n";
   for (const auto& [key, value] : path.items()) path_text += " " + Json(key).dump() + ": " + value.dump() + ",\n";
   path_text += " \"waypoints\": [";
   for (size_t i = 0; i < waypoints.size(); ++i) path_text += (i ? ",\n  " : "\n  ") + waypoints[i].dump();
   path_text += waypoints.empty() ? "]\n}\n" : "\n ]\n}\n";
-  WriteFileAtomic(dir / "path.json", path_text);
-  const std::string result_line = r.ToJson();
-  WriteFileAtomic(dir / "result.json", result_line + "\n");
+  return path_text;
+}
 
-  // ---- report ----
+void PrintSceneReport(const DemoArgs& a, const std::string& model_path, const EpisodeOptions& options,
+                      const EpisodeTrace& trace, const EpisodeResult& r) {
   int obstacles = 0, structures = 0;
   for (const SceneObject& o : trace.scene.objects) {
     obstacles += o.role == Role::Obstacle ? 1 : 0;
@@ -236,20 +242,25 @@ void RunDemo(const DemoArgs& a) {
   if (trace.observed)
     std::printf("observed: %zu points (%zu target), %zu cuboids, wrist view %s\n", trace.cloud.Size(),
                 trace.cloud.Count(Role::Target), trace.cuboids.size(), trace.q_view.size() > 0 ? "yes" : "no");
-  if (rec.called) {
-    std::printf("solver:   %s %s, %d/%d starts feasible (best of %d drawn), %.1f ms (encode %.1f ms)\n",
-                ToString(ours.optimizer.solver), ToString(d.summary.status), d.summary.feasible_runs, d.starts_drawn,
-                d.candidates_drawn, d.summary.ms, d.encode_ms);
-    for (size_t i = 0; i < d.starts.size() && i < d.summary.runs.size(); ++i)
-      std::printf("  run %zu:  start logit %+.3f -> logit %+.3f (%s, %d iterations)%s\n", i, d.start_logits[i],
-                  d.summary.runs[i].score, d.summary.runs[i].feasible ? "feasible" : "infeasible",
-                  d.summary.runs[i].iterations, static_cast<int>(i) == d.chosen_run ? "  <- chosen" : "");
-    if (has_q)
-      std::printf("start:    q* logit %+.3f, p = %.3f%s\n", logit, Sigmoid(logit),
-                  d.fallback ? (" (the best drawn start itself: " + d.fallback_reason + ")").c_str() : "");
-    else
-      std::printf("start:    none (%s)\n", d.choice.reason.c_str());
-  }
+}
+
+void PrintSolverReport(const SelectionRecord& rec, const ChosenStart& c, const OursOptions& ours) {
+  const OursDetail& d = rec.detail;
+  std::printf("solver:   %s %s, %d/%d starts feasible (best of %d drawn), %.1f ms (encode %.1f ms)\n",
+              ToString(ours.optimizer.solver), ToString(d.summary.status), d.summary.feasible_runs, d.starts_drawn,
+              d.candidates_drawn, d.summary.ms, d.encode_ms);
+  for (size_t i = 0; i < d.starts.size() && i < d.summary.runs.size(); ++i)
+    std::printf("  run %zu:  start logit %+.3f -> logit %+.3f (%s, %d iterations)%s\n", i, d.start_logits[i],
+                d.summary.runs[i].score, d.summary.runs[i].feasible ? "feasible" : "infeasible",
+                d.summary.runs[i].iterations, static_cast<int>(i) == d.chosen_run ? "  <- chosen" : "");
+  if (c.has_q)
+    std::printf("start:    q* logit %+.3f, p = %.3f%s\n", c.logit, Sigmoid(c.logit),
+                d.fallback ? (" (the best drawn start itself: " + d.fallback_reason + ")").c_str() : "");
+  else
+    std::printf("start:    none (%s)\n", d.choice.reason.c_str());
+}
+
+void PrintOutcomeReport(const EpisodeTrace& trace, const EpisodeResult& r, const fs::path& dir) {
   if (trace.planned) {
     std::printf("plan:     %s, %zu waypoints, %.1f ms\n", ToString(trace.plan.status), trace.plan.path.size(),
                 trace.plan.plan_ms + trace.plan.simplify_ms);
@@ -263,16 +274,50 @@ void RunDemo(const DemoArgs& a) {
   std::fflush(stdout);
 }
 
+void RunDemo(const DemoArgs& a) {
+  const OursOptions ours = DemoOursOptions(a);
+  const EpisodeOptions options = DemoEpisodeOptions(a);
+  const std::string model_path = ResolveModel(a);
+  MethodModel method = LoadMethodModel(model_path, a.skill, a.robot);
+  const RobotModel& robot = method.robot;
+  const std::unique_ptr<learning::AffordanceModel<float>> model = std::move(method.model);
+  const fs::path dir(a.out);
+  CreateFolder(dir);
+
+  // The one episode. The selector is SelectOurs' (SelectOursDetailed + ToJson) keeping what it did.
+  SelectionRecord rec;
+  const StartSelector select = [&](const MethodInput& in) {
+    rec.called = true;
+    rec.detail = SelectOursDetailed(in, *model, ours);
+    rec.detail.choice.detail_json = rec.detail.ToJson(ours.optimizer.solver);
+    return rec.detail.choice;
+  };
+  EpisodeTrace trace;
+  const EpisodeResult r = RunEpisode("ours", select, robot, options, a.seed, a.episode, &trace);
+
+  WriteObservationFiles(dir, trace);
+  const ChosenStart chosen = ChosenStartOf(rec);
+  WriteFileAtomic(dir / "start.json", StartJson(rec, chosen, ours, r, trace, model_path).dump(1) + "\n");
+  WriteFileAtomic(dir / "path.json", PathText(trace, r));
+  WriteFileAtomic(dir / "result.json", r.ToJson() + "\n");
+
+  PrintSceneReport(a, model_path, options, trace, r);
+  if (rec.called) PrintSolverReport(rec, chosen, ours);
+  PrintOutcomeReport(trace, r, dir);
+}
+
 }  // namespace
 
 Runner AddDemoCommand(CLI::App& app) {
   auto a = std::make_shared<DemoArgs>();
   CLI::App* cmd = app.add_subcommand("demo", "one episode of the paper's method with its images, start, path and result");
   cmd->add_option("--model", a->model, "affordance checkpoint (default models/<skill>_small.wtsm, from . or the build's ../../models)");
-  cmd->add_option("--env", a->env, "environment type 1..6")->capture_default_str();
-  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str();
+  cmd->add_option("--env", a->env, "environment type 1..6")->capture_default_str()->check(CLI::Range(1, 6));
+  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str()->check(CLI::IsMember({"grasp", "place"}));
   cmd->add_option("--seed", a->seed, "evaluation seed (as wts eval)")->capture_default_str();
-  cmd->add_option("--episode", a->episode, "episode index (as wts eval)")->capture_default_str();
+  cmd->add_option("--episode", a->episode, "episode index (as wts eval)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 10000000));
   cmd->add_option("--solver", a->solver, "ipopt (the paper's) | ceres")->capture_default_str();
   cmd->add_option("--out", a->out, "output folder (its files are replaced one by one)")->capture_default_str();
   cmd->add_flag("--no-validate", a->no_validate, "skip the oracle check of the scene (ValidateScene)");

@@ -8,21 +8,20 @@
 // line), after a first line {"eval_settings": {...}} naming the run. A rerun with the same flags reads the
 // .partial, skips the episodes it holds (a truncated last line, from a crash mid-write, is dropped) and runs
 // the rest; a .partial from other flags is refused. At the end every line, sorted by episode, is written to
-// "<out>.tmp", synced and renamed to <out>, and the .partial removed: <out> only ever holds a finished run,
-// and an existing <out> is never overwritten.
+// <out> atomically (core/file_io.h WriteFileAtomic) and the .partial removed: <out> only ever holds a finished
+// run, and an existing <out> is never overwritten.
 // stderr: one progress line per episode; stdout: the summary JSON, one line, last.
 //
-// --method ours (sim/ours.h): the paper's method with the affordance checkpoint --model (from `wts train`),
+// --method ours (methods/ours.h): the paper's method with the affordance checkpoint --model (from `wts train`),
 // which must be of this --skill (its header's "skill") and robot (its "robot"); the solver's wall-clock
-// safety limit --max-time applies to each of the --starts local solves (their budget is an iteration count). These flags are in the settings line (resume)
-// and the summary; Naive's lines are unchanged.
+// safety limit --max-time applies to each of the --starts local solves (their budget is an iteration count).
+// These flags are in the settings line (resume) and the summary of an ours run only.
 //
 // --shard i/N: only the episodes k with k % N == i (each episode's streams depend only on the flags and k, so
 // its line is the unsharded run's). The settings line carries "shard": "i/N" (a .partial of another shard is
 // refused like one of other flags), and a sharded <out> keeps the settings line as its first line, so that
 // `wts merge` can check the shards belong together; the merged file is then the unsharded run's <out>. The
 // summary's success_rate is over the shard's episodes ("shard_episodes").
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -41,20 +40,35 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/commands.h"
-#include "experiments/learning_data.h"
+#include "experiments/flag_checks.h"
+#include "experiments/ours_defaults.h"
+#include "experiments/run_summary.h"
+#include "experiments/shard.h"
+#include "methods/learning_data.h"
 #include "experiments/robot_args.h"
-#include "geometry/error.h"
-#include "geometry/file_io.h"
-#include "geometry/stopwatch.h"
+#include "core/error.h"
+#include "core/file_io.h"
+#include "core/stopwatch.h"
 #include "learning/model.h"
 #include "sim/episode.h"
-#include "sim/ours.h"
+#include "methods/naive.h"
+#include "methods/ours.h"
 
 namespace wts::cli {
 namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
 namespace {
+
+// The ours defaults (OursOptions' with the CLI's safety limit) and the episodes': one place for each default.
+const OursOptions& OursDefaults() {
+  static const OursOptions defaults = CliOursOptions();
+  return defaults;
+}
+const EpisodeOptions& EpisodeDefaults() {
+  static const EpisodeOptions defaults;
+  return defaults;
+}
 
 struct EvalArgs {
   RobotArgs robot;
@@ -64,22 +78,18 @@ struct EvalArgs {
   int episodes = 1;
   uint64_t seed = 0;
   std::string out;
-  int threads = 0;
-  bool no_validate = false;
-  double start_self_margin = 0.0;  // m (EpisodeOptions::start_self_margin)
+  int threads = 0;  // 0 = every core
+  bool no_validate = !EpisodeDefaults().validate_scenes;
+  double start_self_margin = EpisodeDefaults().start_self_margin;  // m
   // --method ours
   std::string model;
-  std::string solver = "ipopt";
-  int starts = 3;
-  int candidates = 16;
-  bool no_fallback = false;
-  // s per start: a safety net only. The budget of a solve is the solver's iteration limit (Ipopt 100,
-  // Ceres 500 over its rounds), which no table episode reached in 0.5 s even with 3-5 runs on 2 cores; a
-  // wall-clock limit that binds makes the episode depend on the machine's load (session 13: with 0.5 s and
-  // a niced run beside two collections, 2 of 50 place env 6 starts differed).
-  double max_time = 5.0;
-  double start_radius = 0.2;  // rad, 0 = no trust region (OursOptions)
-  std::string shard;      // "" or "i/N"
+  std::string solver = ToString(OursDefaults().optimizer.solver);
+  int starts = OursDefaults().starts;
+  int candidates = OursDefaults().candidates;
+  bool no_fallback = !OursDefaults().fallback_to_start;
+  double max_time = OursDefaults().optimizer.ipopt.max_time_s;  // s per start (kOursMaxTimeS)
+  double start_radius = OursDefaults().start_radius;           // rad, 0 = no trust region
+  std::string shard;  // "" or "i/N"
 };
 
 const std::vector<std::string>& MethodNames() {
@@ -100,15 +110,10 @@ OursOptions OursOptionsOf(const EvalArgs& a) {
     o.optimize = false;  // ranking only: the best-scoring drawn start
   else
     o.optimizer.solver = ParseStartSolverType(a.solver);  // InputError naming the value
-  if (a.starts < 1 || a.starts > 100) throw InputError("--starts " + std::to_string(a.starts) + ": expected 1..100");
-  if (!(a.max_time > 0 && a.max_time <= 3600))
-    throw InputError("--max-time " + std::to_string(a.max_time) + ": expected seconds in (0, 3600]");
-  if (a.candidates < a.starts || a.candidates > 1000)
+  if (a.candidates < a.starts)  // each flag's own range is checked by its validator
     throw InputError("--candidates " + std::to_string(a.candidates) + ": expected --starts (" + std::to_string(a.starts) + ")..1000");
   o.starts = a.starts;
   o.candidates = a.candidates;
-  if (!(a.start_radius >= 0 && a.start_radius <= 10))
-    throw InputError("--start-radius " + std::to_string(a.start_radius) + ": expected rad in [0, 10] (0 = no trust region)");
   o.start_radius = a.start_radius;
   o.fallback_to_start = !a.no_fallback;
   o.optimizer.ipopt.max_time_s = a.max_time;
@@ -124,7 +129,7 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
          {"seed", a.seed},     {"episodes", a.episodes}, {"validate_scenes", !a.no_validate},
          {"robot", model.name()}, {"urdf", a.robot.urdf}};
   if (a.start_self_margin > 0)
-    s["start_self_margin"] = a.start_self_margin;  // absent at 0: older runs resume
+    s["start_self_margin"] = a.start_self_margin;  // absent at 0: runs without the flag resume
   if (a.method == "ours") {
     s["model"] = a.model;
     s["solver"] = a.solver;
@@ -136,19 +141,6 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
   }
   if (shard.active()) s["shard"] = shard.ToString();  // last: wts merge erases it to get the unsharded settings
   return s;
-}
-
-// Syncs a file's contents (or a folder's entries) to disk; best effort for folders.
-void Sync(const fs::path& path, bool is_dir) {
-  const int fd = ::open(path.c_str(), is_dir ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
-  if (fd < 0) {
-    if (is_dir) return;
-    throw IoError(path.string() + ": cannot open to sync: " + std::strerror(errno));
-  }
-  const int rc = ::fsync(fd);
-  const int err = errno;
-  ::close(fd);
-  if (rc != 0 && !is_dir) throw IoError(path.string() + ": fsync failed: " + std::strerror(err));
 }
 
 // The results already in "<out>.partial": episode -> line. Drops a truncated last line (and rewrites the
@@ -246,38 +238,26 @@ class PartialLog {
   FILE* file_ = nullptr;
 };
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-void RunEval(const EvalArgs& a) {
-  const auto t0 = std::chrono::steady_clock::now();
-  if (std::find(MethodNames().begin(), MethodNames().end(), a.method) == MethodNames().end()) {
-    std::string names;
-    for (const std::string& name : MethodNames()) names += (names.empty() ? "" : ", ") + name;
-    throw InputError("--method " + a.method + ": expected one of: " + names);
-  }
+// The checks the flags' validators cannot make (one flag against another, or a library's rule); each error
+// names its flag.
+EpisodeOptions EpisodeOptionsOf(const EvalArgs& a) {
   if (a.method != "ours" && !a.model.empty()) throw InputError("--model: only --method ours reads a model");
-  if (a.skill != "grasp" && a.skill != "place") throw InputError("--skill " + a.skill + ": expected grasp or place");
-  const Task task = ParseTask(a.skill);
-  if (a.env < 1 || a.env > 6) throw InputError("--env " + std::to_string(a.env) + ": expected an environment type 1..6");
-  if (a.episodes < 1 || a.episodes > 10000000)
-    throw InputError("--episodes " + std::to_string(a.episodes) + ": expected 1..10000000");
-  if (a.threads < 0 || a.threads > 1024)
-    throw InputError("--threads " + std::to_string(a.threads) + ": expected 0 (every core) .. 1024");
   if (a.out.empty()) throw InputError("--out: expected a file name");
-  const Shard shard = a.shard.empty() ? Shard{} : ParseShard(a.shard);
-  CheckShardNotEmpty(shard, a.episodes, "--episodes");
-  EpisodeOptions options = DefaultEpisodeOptions(a.env, task);
+  EpisodeOptions options = DefaultEpisodeOptions(a.env, ParseTask(a.skill));
   options.validate_scenes = !a.no_validate;
   std::string why;
   if (!options.IsValid(&why)) throw InputError("episode options: " + why);
   options.start_self_margin = a.start_self_margin;  // the one flag-set value: its error names the flag
   if (!options.IsValid(&why))
     throw InputError("--start-self-margin " + std::to_string(a.start_self_margin) + ": " + why);
+  return options;
+}
+
+void RunEval(const EvalArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Shard shard = a.shard.empty() ? Shard{} : ParseShard(a.shard);
+  CheckShardNotEmpty(shard, a.episodes, "--episodes");
+  const EpisodeOptions options = EpisodeOptionsOf(a);
   const int threads = ResolveThreads(a.threads);
   const fs::path out(a.out);
   if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
@@ -323,7 +303,7 @@ void RunEval(const EvalArgs& a) {
 
   std::string bytes = shard.active() ? settings + "\n" : "";  // a shard's record, for wts merge
   for (const auto& [e, line] : lines) bytes += line + "\n";  // std::map: sorted by episode
-  WriteFinal(out, bytes);
+  WriteFileAtomic(out, bytes);
   std::error_code ec;
   fs::remove(partial, ec);
   if (ec) throw IoError(partial.string() + ": cannot remove: " + ec.message());
@@ -336,99 +316,39 @@ void RunEval(const EvalArgs& a) {
 
 }  // namespace
 
-// Writes `bytes` to "<out>.tmp", syncs it and renames it to <out>.
-void WriteFinal(const fs::path& out, const std::string& bytes) {
-  const fs::path tmp = out.string() + ".tmp";
-  FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw IoError(tmp.string() + ": cannot open for writing: " + std::strerror(errno));
-  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() && std::fflush(f) == 0 &&
-                       ::fsync(::fileno(f)) == 0;
-  const int err = errno;
-  if (std::fclose(f) != 0 || !written) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw IoError(tmp.string() + ": write failed: " + std::strerror(written ? errno : err));
-  }
-  std::error_code ec;
-  fs::rename(tmp, out, ec);
-  if (ec) throw IoError(out.string() + ": cannot rename " + tmp.string() + " into place: " + ec.message());
-  Sync(out.has_parent_path() ? out.parent_path() : fs::path("."), /*is_dir=*/true);
-}
-
-EvalOutcome EvalOutcomeOf(const std::string& episode_line) {
-  const nlohmann::json j = nlohmann::json::parse(episode_line, nullptr, /*allow_exceptions=*/false);
-  EvalOutcome o;
-  if (!j.is_object()) return o;
-  if (j.contains("success") && j["success"].is_boolean()) o.success = j["success"].get<bool>();
-  if (j.contains("reason") && j["reason"].is_string()) o.reason = j["reason"].get<std::string>();
-  if (j.contains("total_ms") && j["total_ms"].is_number()) o.total_ms = j["total_ms"].get<double>();
-  if (j.contains("ms") && j["ms"].is_object() && j["ms"].contains("total") && j["ms"]["total"].is_number())
-    o.total_ms = j["ms"]["total"].get<double>();  // ToJson nests the stage timings: "ms": {"total": ...}
-  return o;
-}
-
-std::string EvalSummaryLine(const std::string& settings_json, const std::map<int, EvalOutcome>& outcomes,
-                            const EvalRunFacts& facts) {
-  const Json s = Json::parse(settings_json);
-  int successes = 0;
-  std::map<std::string, int> failures;
-  std::vector<double> ms;
-  for (const auto& [e, o] : outcomes) {
-    if (o.success) {
-      ++successes;
-    } else {
-      ++failures[o.reason.empty() ? "unknown" : o.reason];
-    }
-    if (o.total_ms >= 0) ms.push_back(o.total_ms);
-  }
-  Json failures_json = Json::object();
-  for (const auto& [reason, n] : failures) failures_json[reason] = n;
-  Json line{{"method", s.at("method")}, {"skill", s.at("skill")}, {"env", s.at("env")}, {"seed", s.at("seed")},
-            {"episodes", s.at("episodes")}};
-  if (s.contains("shard")) {
-    line["shard"] = s["shard"];
-    line["shard_episodes"] = outcomes.size();
-  }
-  line["successes"] = successes;
-  line["success_rate"] = outcomes.empty() ? 0.0 : static_cast<double>(successes) / static_cast<double>(outcomes.size());
-  line["failures"] = failures_json;
-  line["episode_ms_median"] = Median(ms);
-  line["validate_scenes"] = s.at("validate_scenes");
-  line["resumed_episodes"] = facts.resumed_episodes;
-  line["out"] = facts.out;
-  line["threads"] = facts.threads;
-  line["seconds"] = facts.seconds;
-  for (const char* key : {"start_self_margin", "model", "solver", "starts", "candidates", "fallback",
-                          "max_time", "start_radius"})  // --method ours (and a non-zero self margin)
-    if (s.contains(key)) line[key] = s[key];
-  return line.dump();
-}
-
 Runner AddEvalCommand(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand("eval", "evaluation episodes of a method -> one JSON line each (resumable)");
   cmd->add_option("--method", a->method, "start-configuration method: naive | ours (the learned affordance, --model)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::IsMember(MethodNames()));
   cmd->add_option("--model", a->model, "ours: affordance checkpoint (.wtsm from wts train) of this skill and robot");
   cmd->add_option("--solver", a->solver, "ours: ipopt (the paper's) | ceres | none (no optimisation: the best-scoring of --candidates drawn starts)")->capture_default_str();
-  cmd->add_option("--starts", a->starts, "ours: viewing configurations optimised from")->capture_default_str();
+  cmd->add_option("--starts", a->starts, "ours: viewing configurations optimised from")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
   cmd->add_option("--candidates", a->candidates,
                   "ours: viewing configurations drawn and scored; the --starts best are optimised (= --starts: the paper's)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
   cmd->add_flag("--no-fallback", a->no_fallback,
                 "ours: no optimised start usable = a failed episode (default: the best-scoring drawn start)");
   cmd->add_option("--max-time", a->max_time,
                   "ours: wall-clock safety limit per start (s); the budget is the solver's iteration limit")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(RealIn(0, 3600, "(]", "seconds"));
   cmd->add_option("--start-radius", a->start_radius,
                   "ours: trust region, rad: each joint stays within this of its start (0 = none)")
-      ->capture_default_str();
-  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str();
-  cmd->add_option("--env", a->env, "environment type 1..6")->required();
-  cmd->add_option("--episodes", a->episodes, "episodes 0..K-1")->required();
+      ->capture_default_str()
+      ->check(RealIn(0, 10, "[]", "rad (0 = no trust region)"));
+  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str()->check(CLI::IsMember({"grasp", "place"}));
+  cmd->add_option("--env", a->env, "environment type 1..6")->required()->check(CLI::Range(1, 6));
+  cmd->add_option("--episodes", a->episodes, "episodes 0..K-1")->required()->check(CLI::Range(1, 10000000));
   cmd->add_option("--seed", a->seed, "evaluation seed (evaluation scenes never coincide with training ones)")->capture_default_str();
   cmd->add_option("--out", a->out, "results file (.jsonl); written as <out>.partial until finished")->required();
-  cmd->add_option("--threads", a->threads, "worker threads, one episode each (0 = every core)")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "worker threads, one episode each (0 = every core)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
   cmd->add_flag("--no-validate", a->no_validate, "skip the oracle check of evaluation scenes (ValidateScene)");
   cmd->add_option(
          "--start-self-margin", a->start_self_margin,

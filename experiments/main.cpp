@@ -5,7 +5,7 @@
 #include <string>
 
 #include "experiments/commands.h"
-#include "geometry/error.h"
+#include "core/error.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"wts: learn where to start simple skills in cluttered scenes (Vosylius & Johns, CoRL 2022)"};

@@ -3,7 +3,7 @@
 //   .jsonl (wts eval --shard): every input is a finished shard (its first line the settings line with
 //     "shard"), all with the same settings apart from the shard, the shards exactly 0..N-1 once each, each
 //     holding exactly its episodes k % N == i of 0..K-1. Writes the episode lines sorted by episode (no
-//     settings line: the unsharded <out> has none) to <out>.tmp, fsyncs it and renames it to FILE, and prints
+//     settings line: the unsharded <out> has none) to FILE atomically (core/file_io.h WriteFileAtomic) and prints
 //     the summary JSON line the unsharded `wts eval` prints (EvalSummaryLine; threads 1, resumed 0).
 //   .h5 (wts collect --shard): the same checks on the datasets' headers (equal apart from "shard" in
 //     settings_json) and scene counts, then the dataset of the unsharded run: scene k from shard k % N (its
@@ -21,46 +21,17 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/commands.h"
-#include "geometry/error.h"
-#include "geometry/file_io.h"
-#include "geometry/stopwatch.h"
+#include "experiments/run_summary.h"
+#include "experiments/shard.h"
+#include "core/error.h"
+#include "core/file_io.h"
+#include "core/stopwatch.h"
 #include "sim/dataset.h"
 #include "sim/episode.h"
 
 namespace wts::cli {
 namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
-
-Shard ParseShard(const std::string& text) {
-  const std::string why = "--shard " + text + ": expected i/N with integers 0 <= i < N (shard i of N, 0-based)";
-  const size_t slash = text.find('/');
-  if (slash == std::string::npos) throw InputError(why);
-  auto number = [&](const std::string& part) {
-    if (part.empty() || part.size() > 6 || part.find_first_not_of("0123456789") != std::string::npos)
-      throw InputError(why);
-    return std::stoi(part);
-  };
-  Shard s;
-  s.index = number(text.substr(0, slash));
-  s.count = number(text.substr(slash + 1));
-  if (s.count < 1 || s.count > 100000 || s.index >= s.count) throw InputError(why);
-  return s;
-}
-
-void CheckShardNotEmpty(const Shard& shard, int total, const std::string& what) {
-  if (shard.active() && shard.Size(total) == 0)
-    throw InputError("--shard " + shard.ToString() + ": no index k < " + std::to_string(total) + " (" + what + " " +
-                     std::to_string(total) + ") has k % " + std::to_string(shard.count) + " == " +
-                     std::to_string(shard.index) + ": use at most " + std::to_string(total) + " shards");
-}
-
-std::string ShardSettingsJson(const std::string& settings_json, const Shard& shard) {
-  if (settings_json.size() < 2 || settings_json.back() != '}')
-    throw std::logic_error("ShardSettingsJson: not a JSON object: " + settings_json);
-  const bool empty = settings_json.find_first_not_of(" \t\n", 1) == settings_json.size() - 1;
-  return settings_json.substr(0, settings_json.size() - 1) + (empty ? "" : ",") + "\"shard\":\"" + shard.ToString() +
-         "\"}";
-}
 
 namespace {
 
@@ -170,7 +141,7 @@ void MergeEval(const fs::path& out, const std::vector<std::string>& inputs, std:
 
   std::string bytes;
   for (const auto& [e, line] : lines) bytes += line + "\n";  // sorted by episode, as the unsharded run writes
-  WriteFinal(out, bytes);
+  WriteFileAtomic(out, bytes);
   const std::string summary = EvalSummaryLine(base.dump(), outcomes, EvalRunFacts{0, out.string(), 1, MsSince(t0) / 1000.0});
   std::printf("%s\n", summary.c_str());
   std::fflush(stdout);

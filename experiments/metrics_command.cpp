@@ -5,7 +5,7 @@
 // the same skill, robot and key point set) and each model's own metrics are reported too.
 //
 // Why: wts train's validation split is 40 scenes at the table's 200-scene size, too few to tell models
-// apart by their metrics (docs/results.md, sessions 11-13); a held-out dataset collected with another
+// apart by their metrics (docs/results.md); a held-out dataset collected with another
 // --seed (its scenes never coincide with the training ones) can be as large as wanted, and scoring it takes
 // seconds, not the minutes of an evaluation run.
 //
@@ -23,9 +23,9 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/commands.h"
-#include "experiments/learning_data.h"
-#include "geometry/error.h"
-#include "learning/trainer.h"
+#include "methods/learning_data.h"
+#include "core/error.h"
+#include "learning/metrics.h"
 
 namespace wts::cli {
 using Json = nlohmann::ordered_json;
@@ -49,16 +49,14 @@ learning::EpochStats Metrics(const LearningData& data, const std::vector<int>& a
   learning::EpochStats stats;
   try {
     learning::ValidationMetrics(data.scenes, all, logits, 1.0, stats);
-  } catch (const std::runtime_error& e) {
-    throw std::runtime_error(who + ": " + e.what());
+  } catch (const InputError& e) {
+    throw InputError(who + ": " + e.what());
   }
   return stats;
 }
 
 void RunMetrics(const MetricsArgs& a) {
   if (a.models.empty()) throw InputError("--model: expected at least one checkpoint");
-  if (a.threads < 0 || a.threads > 1024)
-    throw InputError("--threads " + std::to_string(a.threads) + ": expected 0 (every core) .. 1024");
   std::vector<ModelFile> files;
   for (const std::string& path : a.models) files.push_back(LoadModelFile(path));
   const ModelFile& first = files.front();
@@ -138,7 +136,9 @@ Runner AddMetricsCommand(CLI::App& app) {
   cmd->add_option("--data", a->data, "rollout datasets (wts collect), comma-separated")
       ->required()
       ->delimiter(',');
-  cmd->add_option("--threads", a->threads, "scenes in parallel (0 = every core)")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "scenes in parallel (0 = every core)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
   return [a] { RunMetrics(*a); };
 }
 

@@ -10,15 +10,15 @@
 
 #include "experiments/commands.h"
 #include "experiments/robot_args.h"
-#include "geometry/cloud_io.h"
-#include "geometry/collision.h"
-#include "geometry/error.h"
+#include "perception/cloud_io.h"
+#include "robot/collision.h"
+#include "core/error.h"
 #include "geometry/json_io.h"
-#include "geometry/kinematics.h"
-#include "geometry/observation_io.h"
-#include "geometry/robot_model.h"
+#include "robot/kinematics.h"
+#include "perception/observation_io.h"
+#include "robot/robot_model.h"
 #include "geometry/scene.h"
-#include "geometry/viewing.h"
+#include "robot/viewing.h"
 #include "planning/planner.h"
 #include "sim/episode.h"
 
@@ -138,7 +138,6 @@ struct ViewsCommandArgs {
 
 void RunViews(const ViewsCommandArgs& a) {
   const RobotModel model = LoadRobot(a.robot);
-  if (a.world != "true" && a.world != "perceived") throw InputError("--world '" + a.world + "': expected true or perceived");
   const fs::path dir(a.scene);
   // The target as the robot sees it: the segmented target points of the scene's observation.
   const SegmentedCloud cloud = ReadCloudPly(dir / "cloud.ply");
@@ -198,7 +197,9 @@ Runner AddViewsCommand(CLI::App& app) {
   cmd->add_option("--scene", a->scene, "scene folder written by `wts scene`")->required();
   cmd->add_option("--count", a->count, "how many configurations")->capture_default_str();
   cmd->add_option("--seed", a->seed, "sampling seed")->capture_default_str();
-  cmd->add_option("--world", a->world, "collision world: true (the scene) or perceived (cuboids + OcTree)")->capture_default_str();
+  cmd->add_option("--world", a->world, "collision world: true (the scene) or perceived (cuboids + OcTree)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"true", "perceived"}));
   return [a] { RunViews(*a); };
 }
 

@@ -16,15 +16,16 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/commands.h"
+#include "experiments/flag_checks.h"
 #include "geometry/camera.h"
-#include "geometry/cloud_io.h"
-#include "geometry/error.h"
-#include "geometry/file_io.h"
-#include "geometry/observation.h"
-#include "geometry/observation_io.h"
-#include "geometry/raycaster.h"
-#include "geometry/rng.h"
-#include "geometry/stopwatch.h"
+#include "perception/cloud_io.h"
+#include "core/error.h"
+#include "core/file_io.h"
+#include "perception/observation.h"
+#include "perception/observation_io.h"
+#include "perception/raycaster.h"
+#include "core/rng.h"
+#include "core/stopwatch.h"
 #include "geometry/scene.h"
 
 namespace wts::cli {
@@ -40,9 +41,9 @@ struct SceneArgs {
   int width = 640, height = 480;
   std::string noise = "kinect";
   std::string task = "grasp";
-  double voxel = 0.005;
-  double occupancy_resolution = 0.01;
-  int threads = 0;
+  double voxel = ObserveOptions{}.voxel;
+  double occupancy_resolution = OccupancyOptions{}.resolution;
+  int threads = ObserveOptions{}.threads;
 };
 
 
@@ -55,6 +56,51 @@ void PrepareOutput(const fs::path& dir) {
   fs::remove(dir / ".write_test", ec);
 }
 
+// Pixels of the head image on the target.
+size_t TargetPixels(const DepthImage& image, const Raycaster& raycaster) {
+  return std::count_if(image.segment.begin(), image.segment.end(), [&](uint16_t s) {
+    return s > 0 && raycaster.Segments()[s - 1].role == Role::Target;
+  });
+}
+
+// summary.json: the run's settings, counts and timings, and the segment ids of head_segments.png.
+Json SummaryJson(const SceneArgs& a, const Scene& scene, const Raycaster& raycaster, const Observation& obs,
+                 size_t target_px, double generate_ms, double build_ms) {
+  Json segments = Json::array();
+  for (size_t s = 0; s < raycaster.Segments().size(); ++s) {
+    const SegmentInfo& info = raycaster.Segments()[s];
+    segments.push_back({{"id", s + 1}, {"object", scene.objects[info.object].name}, {"part", info.part},
+                        {"role", ToString(info.role)}});
+  }
+  return Json{{"env", a.env},
+              {"seed", a.seed},
+              {"task", a.task},
+              {"noise", a.noise},
+              {"width", a.width},
+              {"height", a.height},
+              {"objects", scene.objects.size()},
+              {"obstacles", std::count_if(scene.objects.begin(), scene.objects.end(),
+                                          [](const SceneObject& o) { return o.role == Role::Obstacle; })},
+              {"target_kind", scene.Target().kind},
+              {"triangles", raycaster.NumTriangles()},
+              {"target_pixels", target_px},
+              {"points", obs.cloud.Size()},
+              {"target_points", obs.cloud.Count(Role::Target)},
+              {"obstacle_points", obs.cloud.Count(Role::Obstacle)},
+              {"structure_points", obs.cloud.Count(Role::Structure)},
+              {"table_points", obs.cloud.Count(Role::Table)},
+              {"cuboids", obs.cuboids.size()},
+              {"occupancy_leaves", obs.occupancy->getNumLeafNodes()},
+              {"generate_ms", generate_ms},
+              {"raycaster_build_ms", build_ms},
+              {"render_ms", obs.render_ms},
+              {"noise_ms", obs.noise_ms},
+              {"cloud_ms", obs.cloud_ms},
+              {"cuboid_ms", obs.cuboid_ms},
+              {"occupancy_ms", obs.occupancy_ms},
+              {"segments", segments}};
+}
+
 void RunScene(const SceneArgs& a) {
   EnvSpec spec;
   spec.type = a.env;
@@ -64,9 +110,6 @@ void RunScene(const SceneArgs& a) {
   const DepthCamera head = HeadCamera(a.width, a.height);  // throws InputError for a bad resolution
   ObserveOptions options;
   options.noise.model = ParseNoiseModel(a.noise);
-  if (!(a.voxel >= 0 && a.voxel < 0.1)) throw InputError("--voxel " + std::to_string(a.voxel) + ": expected 0..0.1 m");
-  if (!(a.occupancy_resolution > 0.001 && a.occupancy_resolution < 0.5))
-    throw InputError("--occupancy-resolution " + std::to_string(a.occupancy_resolution) + ": expected 0.001..0.5 m");
   options.voxel = a.voxel;
   options.occupancy.resolution = a.occupancy_resolution;
   options.occupancy.downsample = a.occupancy_resolution;
@@ -92,42 +135,8 @@ void RunScene(const SceneArgs& a) {
   WriteFileAtomic(dir / "cuboids.json", CuboidsJson(obs.cuboids));
   WriteOccupancy(*obs.occupancy, (dir / "occupancy.bt").string());
 
-  Json segments = Json::array();
-  for (size_t s = 0; s < raycaster.Segments().size(); ++s) {
-    const SegmentInfo& info = raycaster.Segments()[s];
-    segments.push_back({{"id", s + 1}, {"object", scene.objects[info.object].name}, {"part", info.part},
-                        {"role", ToString(info.role)}});
-  }
-  const size_t target_px = std::count_if(image.segment.begin(), image.segment.end(), [&](uint16_t s) {
-    return s > 0 && raycaster.Segments()[s - 1].role == Role::Target;
-  });
-  Json summary{{"env", a.env},
-               {"seed", a.seed},
-               {"task", a.task},
-               {"noise", a.noise},
-               {"width", a.width},
-               {"height", a.height},
-               {"objects", scene.objects.size()},
-               {"obstacles", std::count_if(scene.objects.begin(), scene.objects.end(),
-                                           [](const SceneObject& o) { return o.role == Role::Obstacle; })},
-               {"target_kind", scene.Target().kind},
-               {"triangles", raycaster.NumTriangles()},
-               {"target_pixels", target_px},
-               {"points", obs.cloud.Size()},
-               {"target_points", obs.cloud.Count(Role::Target)},
-               {"obstacle_points", obs.cloud.Count(Role::Obstacle)},
-               {"structure_points", obs.cloud.Count(Role::Structure)},
-               {"table_points", obs.cloud.Count(Role::Table)},
-               {"cuboids", obs.cuboids.size()},
-               {"occupancy_leaves", obs.occupancy->getNumLeafNodes()},
-               {"generate_ms", generate_ms},
-               {"raycaster_build_ms", build_ms},
-               {"render_ms", obs.render_ms},
-               {"noise_ms", obs.noise_ms},
-               {"cloud_ms", obs.cloud_ms},
-               {"cuboid_ms", obs.cuboid_ms},
-               {"occupancy_ms", obs.occupancy_ms},
-               {"segments", segments}};
+  const size_t target_px = TargetPixels(image, raycaster);
+  const Json summary = SummaryJson(a, scene, raycaster, obs, target_px, generate_ms, build_ms);
   WriteFileAtomic(dir / "summary.json", summary.dump(1) + "\n");
   std::printf("wts scene: env %d seed %llu (%s): %zu objects, target %s with %zu px / %zu points, render %.1f ms -> %s\n",
               a.env, static_cast<unsigned long long>(a.seed), a.task.c_str(), scene.objects.size(),
@@ -146,8 +155,12 @@ Runner AddSceneCommand(CLI::App& app) {
   cmd->add_option("--height", args->height, "head camera height in pixels")->capture_default_str();
   cmd->add_option("--noise", args->noise, "depth noise: none|gaussian|stereo|kinect")->capture_default_str();
   cmd->add_option("--task", args->task, "grasp (target object) or place (target container)")->capture_default_str();
-  cmd->add_option("--voxel", args->voxel, "cloud down-sampling voxel (m, 0 = none)")->capture_default_str();
-  cmd->add_option("--occupancy-resolution", args->occupancy_resolution, "OctoMap resolution (m)")->capture_default_str();
+  cmd->add_option("--voxel", args->voxel, "cloud down-sampling voxel (m, 0 = none)")
+      ->capture_default_str()
+      ->check(RealIn(0, 0.1, "[)", "m"));
+  cmd->add_option("--occupancy-resolution", args->occupancy_resolution, "OctoMap resolution (m)")
+      ->capture_default_str()
+      ->check(RealIn(0.001, 0.5, "()", "m"));
   cmd->add_option("--threads", args->threads, "ray casting threads (0 = all cores)")->capture_default_str();
   return [args] { RunScene(*args); };
 }

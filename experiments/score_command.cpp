@@ -6,7 +6,7 @@
 // repeated; write --q=-0.3,... when the first value is negative).
 // stdout, one line per --q in order: {"logit", "p", "dlogit_dq": [nq], "target_points", "obstacle_points",
 // "robot", "architecture"}, with d logit / d q = J_K(q)^T d logit / d K + the direct q term (geometry's key
-// point Jacobians). --double evaluates the checkpoint's (float32) parameters in double precision.
+// point Jacobians), computed by the optimiser's objective (optimize/affordance_objective.h). --double evaluates the checkpoint's (float32) parameters in double precision.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -17,10 +17,11 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/commands.h"
-#include "experiments/learning_data.h"
-#include "geometry/error.h"
-#include "geometry/rng.h"
+#include "methods/learning_data.h"
+#include "core/error.h"
+#include "core/rng.h"
 #include "learning/model.h"
+#include "optimize/affordance_objective.h"
 
 namespace wts::cli {
 namespace fs = std::filesystem;
@@ -69,12 +70,12 @@ void ScoreAll(const learning::AffordanceModel<T>& model, const learning::SceneCl
               const std::string& robot) {
   const std::unique_ptr<learning::Workspace<T>> ws = model.MakeWorkspace();
   const std::unique_ptr<learning::SceneEncoding<T>> encoding = model.Encode(clouds, *ws);
-  RobotData data(model_B);
+  const AffordanceObjective<T> objective(model_B, model, *encoding);  // the optimiser's s(q) and ds/dq
   Eigen::VectorXd dlogit_dq;  // (nq)
   for (const Eigen::VectorXd& q : qs) {
-    const double logit = ScoreConfiguration<T>(model, *encoding, model_B, &data, q, &dlogit_dq, *ws);
+    const double logit = objective.Evaluate(q, &dlogit_dq);
     if (!std::isfinite(logit) || !dlogit_dq.allFinite())
-      throw std::runtime_error("non-finite logit or gradient from " + a.model);
+      throw InputError(a.model + ": non-finite logit or gradient");
     Json j{{"logit", logit}, {"p", 1.0 / (1.0 + std::exp(-logit))}};
     j["dlogit_dq"] = std::vector<double>(dlogit_dq.data(), dlogit_dq.data() + dlogit_dq.size());
     j["target_points"] = clouds.target.rows();

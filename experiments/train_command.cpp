@@ -13,11 +13,12 @@
 // or with a larger --epochs to extend a finished run; the result equals an uninterrupted run.
 // stderr: one line per epoch (and a progress bar on a terminal); stdout: the summary JSON, one line, last.
 // The trained parameters depend only on the flags and the data, not on --threads.
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -25,10 +26,12 @@
 #include <nlohmann/json.hpp>
 
 #include "experiments/commands.h"
-#include "experiments/learning_data.h"
-#include "geometry/error.h"
+#include "experiments/flag_checks.h"
+#include "methods/learning_data.h"
+#include "core/error.h"
 #include "learning/model.h"
 #include "learning/network_config.h"
+#include "learning/train_options.h"
 #include "learning/trainer.h"
 
 namespace wts::cli {
@@ -36,6 +39,12 @@ namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
 namespace {
+
+// The library's defaults, shown by --help and used when a flag is not given.
+const learning::TrainOptions& Defaults() {
+  static const learning::TrainOptions defaults;
+  return defaults;
+}
 
 struct TrainArgs {
   std::vector<std::string> data;
@@ -46,17 +55,17 @@ struct TrainArgs {
   std::string keypoints = kDefaultKeypoints;
   double pos_scale = 0.0;  // 0 = the --config's pos_scale, else kDefaultPosScale
   bool position_messages = false;  // true = on; false = the --config's (default off)
-  int epochs = 10;
-  int batch = 64;
-  uint64_t seed = 0;
-  int threads = 0;
-  double lr = 1e-4;
-  double val_fraction = 0.2;
-  double pos_weight = 0.0;
-  double clip_grad_norm = 0.0;  // 0 = off
-  double weight_decay = 0.0;
-  double yaw_augmentation_deg = 0.0;  // 0 = off
-  std::string select = "auc";
+  int epochs = Defaults().epochs;
+  int batch = Defaults().batch_size;
+  uint64_t seed = Defaults().seed;
+  int threads = 0;  // 0 = every core
+  double lr = Defaults().adam.lr;
+  double val_fraction = Defaults().validation_fraction;
+  double pos_weight = Defaults().pos_weight;
+  double clip_grad_norm = Defaults().adam.clip_grad_norm;  // 0 = off
+  double weight_decay = Defaults().adam.weight_decay;
+  double yaw_augmentation_deg = Defaults().yaw_augmentation * 180.0 / std::numbers::pi;  // 0 = off
+  std::string select = learning::ToString(Defaults().selection);
   std::string out;
   bool resume = false;
 };
@@ -64,10 +73,7 @@ struct TrainArgs {
 // The length unit wts train gives the network unless told (NetworkSizes::pos_scale): decimetres. In metres
 // the graph model fell to a constant predictor on 2400 samples (docs/network.md "Input unit").
 constexpr double kDefaultPosScale = 10.0;
-
-bool KnownArchitecture(const std::string& a) {
-  return a == "graph" || a == "graph-eef" || a == "pointnet-joint" || a == "pointnet-cartesian";
-}
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // The architecture: --config (if any), then --model and --preset, then the robot's sizes from the data.
 learning::ModelConfig MakeConfig(const TrainArgs& a, const LearningData& data) {
@@ -95,37 +101,16 @@ learning::ModelConfig MakeConfig(const TrainArgs& a, const LearningData& data) {
   return config;
 }
 
-void RunTrain(const TrainArgs& a) {
-  // Flags first: each error names its flag.
-  if (!KnownArchitecture(a.model))
-    throw InputError("--model " + a.model + ": expected graph, graph-eef, pointnet-joint or pointnet-cartesian");
+// The checks the flags' validators cannot make (one flag against another, or a library's rule); each error
+// names its flag. Returns the checkpoint selection of --select.
+learning::CheckpointSelection CheckFlags(const TrainArgs& a) {
   if (a.position_messages && !learning::HasGatLayers(a.model))
     throw InputError("--position-messages: needs --model graph or graph-eef, not " + a.model);
-  if (!a.preset.empty() && a.preset != "small" && a.preset != "paper")
-    throw InputError("--preset " + a.preset + ": expected small or paper");
-  if (!a.skill.empty() && a.skill != "grasp" && a.skill != "place")
-    throw InputError("--skill " + a.skill + ": expected grasp or place");
-  if (a.epochs < 1 || a.epochs > 100000) throw InputError("--epochs " + std::to_string(a.epochs) + ": expected 1..100000");
-  if (a.batch < 1 || a.batch > 1000000) throw InputError("--batch " + std::to_string(a.batch) + ": expected 1..1000000");
-  if (a.threads < 0 || a.threads > 1024)
-    throw InputError("--threads " + std::to_string(a.threads) + ": expected 0 (every core) .. 1024");
-  if (!(a.lr > 0.0 && a.lr < 1.0)) throw InputError("--lr " + std::to_string(a.lr) + ": expected (0, 1)");
-  if (!(a.val_fraction >= 0.0 && a.val_fraction < 1.0))
-    throw InputError("--val-fraction " + std::to_string(a.val_fraction) + ": expected [0, 1)");
-  if (!(a.clip_grad_norm >= 0.0 && std::isfinite(a.clip_grad_norm)))
-    throw InputError("--clip-grad-norm " + std::to_string(a.clip_grad_norm) + ": expected >= 0 (0 = off)");
-  if (!(a.weight_decay >= 0.0 && a.weight_decay < 1.0))
-    throw InputError("--weight-decay " + std::to_string(a.weight_decay) + ": expected [0, 1)");
-  if (!(a.yaw_augmentation_deg >= 0.0 && a.yaw_augmentation_deg <= 180.0))
-    throw InputError("--yaw-augmentation " + std::to_string(a.yaw_augmentation_deg) +
-                     ": expected [0, 180] degrees");
-  if (!(a.pos_weight >= 0.0 && std::isfinite(a.pos_weight)))
-    throw InputError("--pos-weight " + std::to_string(a.pos_weight) + ": expected >= 0 (0 = negatives / positives)");
   KeypointSetOptions(a.keypoints);  // InputError naming --keypoints
   learning::CheckpointSelection selection;
   try {
     selection = learning::ParseCheckpointSelection(a.select);
-  } catch (const std::invalid_argument& e) {
+  } catch (const InputError& e) {
     throw InputError(std::string("--select: ") + e.what());
   }
   if (a.pos_scale != 0) {  // the model config's rule, named by the flag (0 = the --config's or the default)
@@ -143,25 +128,37 @@ void RunTrain(const TrainArgs& a) {
                      (a.resume ? " (no training state " + state + " to resume)" : ""));
   const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
   if (!fs::is_directory(parent)) throw InputError("--out " + a.out + ": no folder " + parent.string());
+  return selection;
+}
 
-  const LearningData data = LoadLearningData(a.data, a.skill, a.keypoints);
+// The datasets, with a line on stderr for the scenes skipped; --yaw-augmentation must suit their robot.
+LearningData LoadData(const TrainArgs& a) {
+  LearningData data = LoadLearningData(a.data, a.skill, a.keypoints);
   if (data.skipped_scenes > 0)
     std::fprintf(stderr, "wts train: skipped %d scenes without target points (%ld samples)\n", data.skipped_scenes,
                  data.skipped_samples);
-  const learning::ModelConfig config = MakeConfig(a, data);
+  return data;
+}
+
+void CheckYawAugmentation(const TrainArgs& a, const LearningData& data) {
   if (a.yaw_augmentation_deg > 0 &&
       !FirstJointTurnsAboutBaseZ(LearningRobot(data.robot, KeypointSetOptions(a.keypoints))))
     throw InputError(
         "--yaw-augmentation: robot " + data.robot +
         ": its first joint does not turn the key points about the base z axis, so a turned scene is "
         "not the same situation");
-  std::unique_ptr<learning::AffordanceModel<float>> model;
+}
+
+std::unique_ptr<learning::AffordanceModel<float>> MakeModel(const TrainArgs& a, const learning::ModelConfig& config) {
   try {
-    model = learning::MakeModel<float>(config, a.seed);
+    return learning::MakeModel<float>(config, a.seed);
   } catch (const std::exception& e) {
     throw InputError(std::string(a.config.empty() ? "model settings" : "--config " + a.config) + ": " + e.what());
   }
+}
 
+learning::TrainOptions MakeTrainOptions(const TrainArgs& a, learning::CheckpointSelection selection,
+                                        const LearningData& data, const learning::ModelConfig& config) {
   learning::TrainOptions options;
   options.epochs = a.epochs;
   options.batch_size = a.batch;
@@ -176,55 +173,63 @@ void RunTrain(const TrainArgs& a) {
   options.threads = ResolveThreads(a.threads);
   options.progress = true;
   options.checkpoint = a.out;
-  if (a.resume) options.state = state;
+  if (a.resume) options.state = a.out + ".state";
   options.checkpoint_extra = {{"robot", data.robot},
                               {"skill", data.skill},
                               {"keypoints", data.keypoints},
                               {"preset", config.preset},
                               {"model_config", config.ToJson()},
                               {"data", data.ToJson()}};
+  return options;
+}
+
+// The summary JSON line of wts train.
+Json SummaryJson(const TrainArgs& a, const LearningData& data, const learning::ModelConfig& config,
+                 size_t parameters, const learning::TrainSummary& summary, int threads) {
+  const learning::EpochStats* best = summary.best();
+  auto opt = [](const std::optional<double>& x) { return x ? Json(*x) : Json(nullptr); };
+  return Json{{"out", a.out},
+              {"model", config.architecture},
+              {"preset", config.preset},
+              {"skill", data.skill},
+              {"keypoints", data.keypoints},
+              {"parameters", parameters},
+              {"best_epoch", summary.best_epoch},
+              {"select", a.select},
+              {"epochs", a.epochs},
+              {"val_accuracy", best ? opt(best->val_accuracy) : Json(nullptr)},
+              {"val_auc", best ? opt(best->val_auc) : Json(nullptr)},
+              {"val_scene_auc", best ? opt(best->val_scene_auc) : Json(nullptr)},
+              {"val_top1", best ? opt(best->val_top1) : Json(nullptr)},
+              {"val_top1_chance", best ? opt(best->val_top1_chance) : Json(nullptr)},
+              {"val_loss", best ? opt(best->val_loss) : Json(nullptr)},
+              {"majority_accuracy", summary.majority_accuracy},
+              {"pos_weight", summary.pos_weight},
+              {"train_seconds", summary.train_seconds},
+              {"time_to_best", summary.time_to_best},
+              {"samples", data.samples},
+              {"positives", data.positives},
+              {"scenes", data.scenes.size()},
+              {"train_scenes", summary.train_scenes},
+              {"val_scenes", summary.val_scenes},
+              {"train_samples", summary.train_samples},
+              {"val_samples", summary.val_samples},
+              {"skipped_scenes", data.skipped_scenes},
+              {"threads", threads}};
+}
+
+void RunTrain(const TrainArgs& a) {
+  const learning::CheckpointSelection selection = CheckFlags(a);
+  const LearningData data = LoadData(a);
+  const learning::ModelConfig config = MakeConfig(a, data);
+  CheckYawAugmentation(a, data);
+  const std::unique_ptr<learning::AffordanceModel<float>> model = MakeModel(a, config);
+  const learning::TrainOptions options = MakeTrainOptions(a, selection, data, config);
   std::fprintf(stderr, "wts train: %s (%s), %zu parameters, %zu scenes, %ld samples (%ld positive), %d threads\n",
                config.architecture.c_str(), config.preset.c_str(), static_cast<size_t>(model->parameters().size()),
                data.scenes.size(), data.samples, data.positives, options.threads);
-  learning::TrainSummary summary;
-  try {
-    summary = learning::Train(*model, data.scenes, options);
-  } catch (const std::runtime_error& e) {
-    // A state of another run is bad input (the message names the field); anything else is a failure.
-    if (a.resume && std::string(e.what()).rfind(state, 0) == 0) throw InputError(e.what());
-    throw;
-  }
-
-  const learning::EpochStats* best = summary.best();
-  auto opt = [](const std::optional<double>& x) { return x ? Json(*x) : Json(nullptr); };
-  Json j{{"out", a.out},
-         {"model", config.architecture},
-         {"preset", config.preset},
-         {"skill", data.skill},
-         {"keypoints", data.keypoints},
-         {"parameters", model->parameters().size()},
-         {"best_epoch", summary.best_epoch},
-         {"select", a.select},
-         {"epochs", a.epochs},
-         {"val_accuracy", best ? opt(best->val_accuracy) : Json(nullptr)},
-         {"val_auc", best ? opt(best->val_auc) : Json(nullptr)},
-         {"val_scene_auc", best ? opt(best->val_scene_auc) : Json(nullptr)},
-         {"val_top1", best ? opt(best->val_top1) : Json(nullptr)},
-         {"val_top1_chance", best ? opt(best->val_top1_chance) : Json(nullptr)},
-         {"val_loss", best ? opt(best->val_loss) : Json(nullptr)},
-         {"majority_accuracy", summary.majority_accuracy},
-         {"pos_weight", summary.pos_weight},
-         {"train_seconds", summary.train_seconds},
-         {"time_to_best", summary.time_to_best},
-         {"samples", data.samples},
-         {"positives", data.positives},
-         {"scenes", data.scenes.size()},
-         {"train_scenes", summary.train_scenes},
-         {"val_scenes", summary.val_scenes},
-         {"train_samples", summary.train_samples},
-         {"val_samples", summary.val_samples},
-         {"skipped_scenes", data.skipped_scenes},
-         {"threads", options.threads}};
+  const learning::TrainSummary summary = learning::Train(*model, data.scenes, options);
+  const Json j = SummaryJson(a, data, config, static_cast<size_t>(model->parameters().size()), summary, options.threads);
   std::printf("%s\n", j.dump().c_str());
   std::fflush(stdout);
 }
@@ -235,42 +240,59 @@ Runner AddTrainCommand(CLI::App& app) {
   auto a = std::make_shared<TrainArgs>();
   CLI::App* cmd = app.add_subcommand("train", "train the affordance model on rollout datasets -> a checkpoint");
   cmd->add_option("--data", a->data, "rollout datasets (wts collect), comma-separated")->required()->delimiter(',');
-  cmd->add_option("--model", a->model, "graph | graph-eef | pointnet-joint | pointnet-cartesian")->required();
-  cmd->add_option("--preset", a->preset, "small | paper (default: the --config file's, else small)");
+  cmd->add_option("--model", a->model, "graph | graph-eef | pointnet-joint | pointnet-cartesian")
+      ->required()
+      ->check(CLI::IsMember({"graph", "graph-eef", "pointnet-joint", "pointnet-cartesian"}));
+  cmd->add_option("--preset", a->preset, "small | paper (default: the --config file's, else small)")
+      ->check(CLI::IsMember({"small", "paper"}));
   cmd->add_option("--config", a->config, "model settings file (YAML, models/configs/*.yaml)");
-  cmd->add_option("--skill", a->skill, "grasp | place: the datasets' skill (default: theirs, which must agree)");
+  cmd->add_option("--skill", a->skill, "grasp | place: the datasets' skill (default: theirs, which must agree)")
+      ->check(CLI::IsMember({"grasp", "place"}));
   cmd->add_option("--keypoints", a->keypoints,
                   "robot key points: links (the links' centres of mass, the paper's) | links+gripper (and the tool "
                   "point and open fingertips)")
       ->capture_default_str();
   cmd->add_option("--pos-scale", a->pos_scale,
-                  "network length unit, per metre (10 = decimetres; 1 = metres, the presets' and models before "
-                  "it; 0 = the --config's pos_scale, else 10)")
+                  "network length unit, per metre (10 = decimetres; 1 = metres, the presets'; 0 = the --config's "
+                  "pos_scale, else 10)")
       ->capture_default_str();
   cmd->add_flag("--position-messages", a->position_messages,
                 "graph models: GATv2 messages also carry the edge's relative position (docs/network.md "
                 "\"Position messages\"; off = PyG's GATv2Conv, the paper's)");
-  cmd->add_option("--epochs", a->epochs, "training epochs")->capture_default_str();
-  cmd->add_option("--batch", a->batch, "samples per batch (whole scenes grouped)")->capture_default_str();
+  cmd->add_option("--epochs", a->epochs, "training epochs")->capture_default_str()->check(CLI::Range(1, 100000));
+  cmd->add_option("--batch", a->batch, "samples per batch (whole scenes grouped)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
   cmd->add_option("--seed", a->seed, "initialisation, split and shuffles")->capture_default_str();
-  cmd->add_option("--threads", a->threads, "scenes of a batch in parallel (0 = every core)")->capture_default_str();
-  cmd->add_option("--lr", a->lr, "Adam learning rate (paper: 1e-4, constant)")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "scenes of a batch in parallel (0 = every core)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--lr", a->lr, "Adam learning rate (paper: 1e-4, constant)")
+      ->capture_default_str()
+      ->check(RealIn(0, 1, "()"));
   cmd->add_option("--clip-grad-norm", a->clip_grad_norm, "Adam: clip each batch's gradient to this L2 norm (0 = off)")
-      ->capture_default_str();
-  cmd->add_option("--weight-decay", a->weight_decay, "Adam: decoupled (AdamW) weight decay (0 = off)")->capture_default_str();
+      ->capture_default_str()
+      ->check(RealIn(0, kInf, "[)"));
+  cmd->add_option("--weight-decay", a->weight_decay, "Adam: decoupled (AdamW) weight decay (0 = off)")
+      ->capture_default_str()
+      ->check(RealIn(0, 1, "[)"));
   cmd->add_option(
          "--yaw-augmentation", a->yaw_augmentation_deg,
          "turn each training scene per epoch by a random angle within +-this (degrees) about the robot "
          "base's z axis, key points and q0 with it (0 = off; docs/learning.md \"Yaw augmentation\")")
-      ->capture_default_str();
-  cmd->add_option("--val-fraction", a->val_fraction, "validation scenes (split by scene)")->capture_default_str();
+      ->capture_default_str()
+      ->check(RealIn(0, 180, "[]", "degrees"));
+  cmd->add_option("--val-fraction", a->val_fraction, "validation scenes (split by scene)")
+      ->capture_default_str()
+      ->check(RealIn(0, 1, "[)"));
   cmd->add_option(
          "--select", a->select,
          "best epoch by: auc (pooled validation ROC AUC) | scene-auc (mean within-scene AUC: ranking one "
          "scene's starts, what Ours uses)")
       ->capture_default_str();
   cmd->add_option("--pos-weight", a->pos_weight, "BCE weight of positives (0 = negatives / positives of the training split)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(RealIn(0, kInf, "[)"));
   cmd->add_option("--out", a->out, "checkpoint file (.wtsm); the best epoch, written atomically")->required();
   cmd->add_flag("--resume", a->resume, "keep a training state in <out>.state* and continue from it if it exists");
   return [a] { RunTrain(*a); };

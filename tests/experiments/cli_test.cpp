@@ -10,7 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "geometry/file_io.h"
+#include "core/file_io.h"
+#include "perception/image_io.h"
 #include "wts_cli.h"
 
 namespace {

@@ -14,7 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "geometry/robot_model.h"
+#include "robot/robot_model.h"
 #include "geometry/scene.h"
 #include "sim/dataset.h"
 #include "sim/episode.h"
@@ -162,19 +162,19 @@ TEST_F(CollectEvalCli, EvalWritesOneLinePerEpisodeAndResumes) {
 
 TEST_F(CollectEvalCli, BadInputIsOneLineExitTwo) {
   const std::string out = (dir_ / "x.h5").string(), res = (dir_ / "x.jsonl").string();
-  ExpectOneLineError("collect --env 7 --scenes 1 --out " + out, "--env 7");
-  ExpectOneLineError("collect --skill pour --env 1 --scenes 1 --out " + out, "--skill pour");
-  ExpectOneLineError("collect --env 1 --scenes 0 --out " + out, "--scenes 0");
-  ExpectOneLineError("collect --env 1 --scenes 1 --configs-per-scene 0 --out " + out, "--configs-per-scene 0");
-  ExpectOneLineError("collect --env 1 --scenes 1 --threads -1 --out " + out, "--threads -1");
+  ExpectOneLineError("collect --env 7 --scenes 1 --out " + out, "--env: Value 7");
+  ExpectOneLineError("collect --skill pour --env 1 --scenes 1 --out " + out, "--skill: pour");
+  ExpectOneLineError("collect --env 1 --scenes 0 --out " + out, "--scenes: Value 0");
+  ExpectOneLineError("collect --env 1 --scenes 1 --configs-per-scene 0 --out " + out, "--configs-per-scene: Value 0");
+  ExpectOneLineError("collect --env 1 --scenes 1 --threads -1 --out " + out, "--threads: Value -1");
   ExpectOneLineError("collect --env 1 --scenes 1 --extra-negatives 2 --out " + out, "--extra-negatives 2");
   ExpectOneLineError("collect --env 1 --scenes 1 --noise fancy --out " + out, "fancy");
-  ExpectOneLineError("eval --method pour --env 1 --episodes 1 --out " + res, "--method pour");
+  ExpectOneLineError("eval --method pour --env 1 --episodes 1 --out " + res, "--method: pour");
   ExpectOneLineError("eval --method ours --env 1 --episodes 1 --out " + res, "--model");  // ours needs a model
-  ExpectOneLineError("eval --skill pour --env 1 --episodes 1 --out " + res, "--skill pour");
-  ExpectOneLineError("eval --env 7 --episodes 1 --out " + res, "--env 7");
-  ExpectOneLineError("eval --env 1 --episodes 0 --out " + res, "--episodes 0");
-  ExpectOneLineError("eval --env 1 --episodes 1 --threads -2 --out " + res, "--threads -2");
+  ExpectOneLineError("eval --skill pour --env 1 --episodes 1 --out " + res, "--skill: pour");
+  ExpectOneLineError("eval --env 7 --episodes 1 --out " + res, "--env: Value 7");
+  ExpectOneLineError("eval --env 1 --episodes 0 --out " + res, "--episodes: Value 0");
+  ExpectOneLineError("eval --env 1 --episodes 1 --threads -2 --out " + res, "--threads: Value -2");
   ExpectOneLineError("eval --env 1 --episodes 1 --start-self-margin 0.5 --out " + res, "--start-self-margin");
   ExpectOneLineError("eval --env 1 --episodes 1 --start-self-margin nan --out " + res, "--start-self-margin");
   EXPECT_FALSE(fs::exists(out));

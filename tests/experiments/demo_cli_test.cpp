@@ -14,9 +14,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "geometry/file_io.h"
-#include "geometry/robot_model.h"
+#include "core/file_io.h"
+#include "perception/image_io.h"
+#include "robot/robot_model.h"
 #include "learning/model.h"
+#include "methods/naive.h"
 #include "sim/episode.h"
 #include "wts_cli.h"
 
@@ -136,7 +138,7 @@ TEST_F(DemoCli, BadInputIsOneLineExitTwo) {
     EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
   }
   ExpectOneLineError("demo --model " + (dir_ / "none.wtsm").string() + " --out " + out, "none.wtsm");
-  ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --env 9 --out " + out, "--env 9");
+  ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --env 9 --out " + out, "--env: Value 9");
   ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --skill place --out " + out, "skill grasp");
   ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --solver snopt --out " + out, "snopt");
   EXPECT_FALSE(fs::exists(out));

@@ -14,7 +14,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "geometry/robot_model.h"
+#include "robot/robot_model.h"
 #include "learning/model.h"
 #include "wts_cli.h"
 
@@ -85,7 +85,7 @@ TEST_F(OursCli, BadInputIsOneLineExitTwo) {
   WriteTinyModel(dir_ / "place.wtsm", "place");
   ExpectOneLineError(base + " --model " + (dir_ / "place.wtsm").string(), "skill place");
   ExpectOneLineError(base + " --model " + model + " --solver snopt", "snopt");
-  ExpectOneLineError(base + " --model " + model + " --starts 0", "--starts 0");
+  ExpectOneLineError(base + " --model " + model + " --starts 0", "--starts: Value 0");
   ExpectOneLineError(base + " --model " + model + " --max-time 0", "--max-time");
   ExpectOneLineError(base + " --model " + model + " --start-radius -0.1", "--start-radius");
   ExpectOneLineError("eval --method naive --skill grasp --env 2 --episodes 1 --model " + model + " --out " + out,

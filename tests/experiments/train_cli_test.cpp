@@ -391,11 +391,11 @@ TEST_F(TrainCli, ResumeContinuesToTheSameModel) {
 TEST_F(TrainCli, BadTrainInputIsOneLineExitTwo) {
   const std::string out = (dir_ / "bad.wtsm").string(), data = data_.string(), cfg = config_.string();
   const std::string tail = " --config " + cfg + " --epochs 1 --out " + out;
-  ExpectOneLineError("train --data " + data + " --model mlp" + tail, "--model mlp");
-  ExpectOneLineError("train --data " + data + " --model graph --preset huge" + tail, "--preset huge");
-  ExpectOneLineError("train --data " + data + " --model graph --epochs 0 --out " + out, "--epochs 0");
-  ExpectOneLineError("train --data " + data + " --model graph --batch 0" + tail, "--batch 0");
-  ExpectOneLineError("train --data " + data + " --model graph --threads -1" + tail, "--threads -1");
+  ExpectOneLineError("train --data " + data + " --model mlp" + tail, "--model: mlp");
+  ExpectOneLineError("train --data " + data + " --model graph --preset huge" + tail, "--preset: huge");
+  ExpectOneLineError("train --data " + data + " --model graph --epochs 0 --out " + out, "--epochs: Value 0");
+  ExpectOneLineError("train --data " + data + " --model graph --batch 0" + tail, "--batch: Value 0");
+  ExpectOneLineError("train --data " + data + " --model graph --threads -1" + tail, "--threads: Value -1");
   ExpectOneLineError("train --data " + data + " --model graph --clip-grad-norm -1" + tail, "--clip-grad-norm");
   ExpectOneLineError("train --data " + data + " --model graph --weight-decay 2" + tail, "--weight-decay");
   ExpectOneLineError("train --data " + (dir_ / "missing.h5").string() + " --model graph" + tail, "missing.h5");

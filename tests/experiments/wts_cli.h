@@ -15,7 +15,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "geometry/robot_model.h"
+#include "robot/robot_model.h"
 #include "learning/model.h"
 #include "tests/tiny_model.h"
 
