@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Validation accuracy and ROC AUC of the affordance models trained per env type (issue 5's table): for each
+# Validation accuracy and ROC AUC of the affordance models trained per env type (docs/results.md "Affordance models per env type"): for each
 # skill and env type, collect SCENES x CONFIGS rollouts (paper: 50 x 10), train graph (small; and paper with
 # PAPER=1) and the three ablations on the same data, and write OUT/table.md with the majority-class accuracy
 # beside them.

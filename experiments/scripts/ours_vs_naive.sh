@@ -12,7 +12,7 @@
 #                  CLIP=0 (wts train --clip-grad-norm); KEYPOINTS=links (--keypoints); POS_SCALE=0 (--pos-scale,
 #                  0 = wts train's default); SELECT=auc (wts train --select: auc | scene-auc); MESSAGES=1
 #                  (wts train --position-messages, docs/network.md "Position messages"; 0 = the paper's plain
-#                  GATv2, the table before session 12)
+#                  GATv2)
 #                  TRAIN_SEED=S: one dataset and model per skill and env type, collected and trained with seed S,
 #                  evaluated on every seed of SEEDS (the spread is then over evaluation scenes only); default:
 #                  each seed trains its own
@@ -34,7 +34,7 @@ CLIP=${CLIP:-0}  # Adam's gradient-norm clip (0 = off, as for docs/results.md's 
 KEYPOINTS=${KEYPOINTS:-links}
 POS_SCALE=${POS_SCALE:-0}
 SELECT=${SELECT:-auc}  # the best epoch by pooled (auc) or within-scene (scene-auc) validation AUC
-MESSAGES=${MESSAGES:-1}  # docs/results.md "The current table: position messages": +38.7 points summed over the 12 cells
+MESSAGES=${MESSAGES:-1}  # position messages rank starts better than the plain GATv2 (docs/results.md "Ours vs Naive")
 message_flag=()
 if [[ "$MESSAGES" == 1 ]]; then message_flag=(--position-messages); elif [[ "$MESSAGES" != 0 ]]; then
   echo "ours_vs_naive.sh: MESSAGES=$MESSAGES: expected 0 or 1" >&2

@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# The shipped affordance models (issue 6, "the main job"): for each skill, graph (small preset) trained on
+# The shipped affordance models: for each skill, graph (small preset) trained on
 # rollouts from all six env types, written to models/<skill>_small.wtsm (the default of `wts demo`).
 #   experiments/scripts/ship_models.sh [SCENES=50] [CONFIGS=10] [EPOCHS=40] [SEED=1] [DATA=out/affordance]
 #     environment: SKILLS="grasp place" LR=1e-3 CLIP=1 (Adam's gradient-norm clip; without it lr 1e-3 collapsed to
 #                  a constant predictor on 2400 samples, docs/results.md) THREADS=0 WTS=build/default/experiments/wts
 #                  MODELS=models KEYPOINTS=links (wts train --keypoints) POS_SCALE=0 (--pos-scale; 0 = its default)
-#                  MESSAGES=0 (1: wts train --position-messages; the shipped models are plain: with it the grasp
-#                  model did worse in session 12, docs/results.md)
+#                  MESSAGES=0 (1: wts train --position-messages; the shipped models are plain: with it the
+#                  grasp model did worse, docs/results.md)
 # Datasets are DATA/<skill>_env<N>.h5, named and collected exactly as experiments/scripts/affordance_table.sh
 # does (an existing one is reused, so running that script first costs nothing here). Training splits by
 # scene (0.2 validation) and keeps the best epoch by validation AUC. Resumable; a finished model is kept

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Ipopt vs Ceres for the paper's method (issue 6): `wts eval --method ours --solver ipopt` and `--solver ceres`
+# Ipopt vs Ceres for the paper's method: `wts eval --method ours --solver ipopt` and `--solver ceres`
 # with one affordance model on the same evaluation episodes (same --seed and --episodes: the same scenes and
 # the same viewing starts), then OUT/table.md: per env type and solver, success %, the median logit reached,
 # the median worst constraint violation, and the solve time's median and 90th percentile (all from each
-# episode's "method_detail", sim/ours.cpp OursDetail::ToJson: "logit", "max_violation", "solve_ms"; the
+# episode's "method_detail", methods/ours.cpp OursDetail::ToJson: "logit", "max_violation", "solve_ms"; the
 # medians over the episodes that report the value).
 #   experiments/scripts/solver_ablation.sh MODEL [SKILL=grasp] [EPISODES=50] [SEED=1] [OUT=out/solver_ablation]
 #     environment: ENVS="1 2 3 4 5 6" WTS=build/default/experiments/wts THREADS=0 (every core; the solve times
