@@ -1,7 +1,7 @@
 #pragma once
 // The tiny graph model the tests train, score and checkpoint: the small preset with every size cut down, so a
 // forward pass takes microseconds. Shared by the sim and the command-line tests.
-#include "geometry/robot_model.h"
+#include "robot/robot_model.h"
 #include "learning/model.h"
 
 namespace wts::test_support {
