@@ -13,13 +13,13 @@
 #include <memory>
 #include <vector>
 
+#include "core/rng.h"
 #include "geometry/camera.h"
-#include "robot/collision.h"
-#include "robot/kinematics.h"
+#include "geometry/scene.h"
 #include "perception/observation.h"
 #include "perception/raycaster.h"
-#include "core/rng.h"
-#include "geometry/scene.h"
+#include "robot/collision.h"
+#include "robot/kinematics.h"
 
 namespace wts {
 namespace {
@@ -65,10 +65,14 @@ enum class WorldKind { Perceived, PerceivedLeafBoxes, Cuboids, True };
 
 const CollisionWorld& World(const Setup& s, WorldKind kind) {
   switch (kind) {
-    case WorldKind::Perceived: return s.perceived;
-    case WorldKind::PerceivedLeafBoxes: return s.perceived_boxes;
-    case WorldKind::Cuboids: return s.cuboids;
-    case WorldKind::True: return s.truth;
+    case WorldKind::Perceived:
+      return s.perceived;
+    case WorldKind::PerceivedLeafBoxes:
+      return s.perceived_boxes;
+    case WorldKind::Cuboids:
+      return s.cuboids;
+    case WorldKind::True:
+      return s.truth;
   }
   return s.truth;
 }

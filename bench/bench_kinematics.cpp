@@ -1,8 +1,8 @@
 // Sawyer, single thread: wts forward kinematics + the 8 key points + their Jacobians (one ForwardKinematics
-// and one ComputeKeypointJacobians call) against Orocos KDL doing FK and Jacobians of the same 8 points in the
-// same run (one ChainFkSolverPos_recursive and one ChainJntToJacSolver per key point chain, the chain ending
-// at the key point through a fixed segment, solvers and arrays preallocated). Random q from a fixed list.
-// Goal: wts >= 3x faster (the ratio KDL time / wts time is printed at the end).
+// and one ComputeKeypointJacobians call) against Orocos KDL doing FK and Jacobians of the same 8 points in
+// the same run (one ChainFkSolverPos_recursive and one ChainJntToJacSolver per key point chain, the chain
+// ending at the key point through a fixed segment, solvers and arrays preallocated). Random q from a fixed
+// list. Goal: wts >= 3x faster (the ratio KDL time / wts time is printed at the end).
 //
 //   bench_kinematics [--benchmark_repetitions=5]
 #include <benchmark/benchmark.h>
@@ -20,8 +20,8 @@
 #include <kdl/tree.hpp>
 #include <kdl_parser/kdl_parser.hpp>
 
-#include "robot/kinematics.h"
 #include "core/rng.h"
+#include "robot/kinematics.h"
 
 namespace wts {
 namespace {
@@ -83,7 +83,8 @@ void BM_KdlKeypointsAndJacobians(benchmark::State& state) {
     const KeyPoint& kp = f.model.keypoints()[k];
     KdlKeypoint& p = points[k];
     tree.getChain(f.model.links()[f.model.root_link()].name, kp.name, p.chain);
-    p.chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::None), KDL::Frame(KDL::Vector(kp.p_L.x(), kp.p_L.y(), kp.p_L.z()))));
+    p.chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::None),
+                                    KDL::Frame(KDL::Vector(kp.p_L.x(), kp.p_L.y(), kp.p_L.z()))));
     for (int j : f.model.support_joints(kp.link)) p.q_index.push_back(f.model.joints()[j].q_index);
     p.fk = std::make_unique<KDL::ChainFkSolverPos_recursive>(p.chain);
     p.jac = std::make_unique<KDL::ChainJntToJacSolver>(p.chain);
@@ -118,7 +119,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    const auto ours = times_.find("BM_WtsKeypointsAndJacobians"), kdl = times_.find("BM_KdlKeypointsAndJacobians");
+    const auto ours = times_.find("BM_WtsKeypointsAndJacobians"),
+               kdl = times_.find("BM_KdlKeypointsAndJacobians");
     if (ours != times_.end() && kdl != times_.end() && ours->second > 0) {
       std::printf("KDL / wts CPU time ratio: %.2f (goal >= 3)\n", kdl->second / ours->second);
     }

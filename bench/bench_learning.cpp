@@ -55,7 +55,7 @@ struct Options {
   int reps = 50;
   int warmup = 5;
   std::string preset = "paper";
-  std::string scene;  // empty = synthetic
+  std::string scene;               // empty = synthetic
   bool position_messages = false;  // docs/network.md "Position messages" (PyTorch has no peer for it)
 };
 
@@ -73,7 +73,8 @@ void FibonacciSphere(int n, double cx, double cy, double cz, double radius, Matr
 }
 
 void R2Table(int n, double x0, double x1, double y0, double y1, double z, MatrixX3<float>& out, int row0) {
-  const double g = 1.32471795724474602596;  // plastic number: u_i = frac(0.5 + i / g), v_i = frac(0.5 + i / g^2)
+  const double g =
+      1.32471795724474602596;  // plastic number: u_i = frac(0.5 + i / g), v_i = frac(0.5 + i / g^2)
   for (int i = 0; i < n; ++i) {
     const double u = std::fmod(0.5 + i / g, 1.0), v = std::fmod(0.5 + i / (g * g), 1.0);
     out.row(row0 + i) << static_cast<float>(x0 + (x1 - x0) * u), static_cast<float>(y0 + (y1 - y0) * v),
@@ -111,7 +112,8 @@ MatrixX3<float> CloudFromJson(const nlohmann::json& j, const std::string& where)
     if (!j[i].is_array() || j[i].size() != 3) {
       throw std::runtime_error(where + "[" + std::to_string(i) + "]: expected [x, y, z]");
     }
-    for (int a = 0; a < 3; ++a) m(static_cast<Eigen::Index>(i), a) = j[i][static_cast<size_t>(a)].get<float>();
+    for (int a = 0; a < 3; ++a)
+      m(static_cast<Eigen::Index>(i), a) = j[i][static_cast<size_t>(a)].get<float>();
   }
   return m;
 }
@@ -169,7 +171,8 @@ struct Timings {
       const double c0 = CpuSeconds();
       f(i);
       const double cpu = (CpuSeconds() - c0) * 1e3;
-      const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      const double wall =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       if (i >= warmup) {
         wall_ms.push_back(wall);
         cpu_ms.push_back(cpu);
@@ -178,8 +181,10 @@ struct Timings {
   }
   nlohmann::json ToJson() const {
     auto r4 = [](double x) { return std::round(x * 1e4) / 1e4; };
-    return {{"median", r4(Percentile(wall_ms, 0.5))}, {"p90", r4(Percentile(wall_ms, 0.9))},
-            {"reps", wall_ms.size()}, {"cpu_median", r4(Percentile(cpu_ms, 0.5))}};
+    return {{"median", r4(Percentile(wall_ms, 0.5))},
+            {"p90", r4(Percentile(wall_ms, 0.9))},
+            {"reps", wall_ms.size()},
+            {"cpu_median", r4(Percentile(cpu_ms, 0.5))}};
   }
 };
 
@@ -223,7 +228,8 @@ int Run(const Options& opt) {
   double checksum = 0;
   Timings deploy_t;
   deploy_t.Run(opt.warmup, opt.reps, [&](int i) {
-    const float logit = model->Score(*enc, deploy_robots[static_cast<size_t>(i) % deploy_robots.size()], &grad, *ws);
+    const float logit =
+        model->Score(*enc, deploy_robots[static_cast<size_t>(i) % deploy_robots.size()], &grad, *ws);
     if (i < kDeployConfigurations) checksum += logit + grad.dlogit_dkeypoints.cwiseAbs().sum();
   });
 
@@ -241,8 +247,8 @@ int Run(const Options& opt) {
   auto scene_job = [&](int s, int t) {
     slots[static_cast<size_t>(s)].setZero();
     slot_loss[static_cast<size_t>(s)] = model->ForwardBackward(
-        scenes[static_cast<size_t>(s)], robots[static_cast<size_t>(s)], labels[static_cast<size_t>(s)], kPosWeight,
-        loss_scale, slots[static_cast<size_t>(s)], nullptr, *thread_ws[static_cast<size_t>(t)]);
+        scenes[static_cast<size_t>(s)], robots[static_cast<size_t>(s)], labels[static_cast<size_t>(s)],
+        kPosWeight, loss_scale, slots[static_cast<size_t>(s)], nullptr, *thread_ws[static_cast<size_t>(t)]);
   };
   Timings train_t;
   train_t.Run(opt.warmup, opt.reps, [&](int step) {
@@ -264,7 +270,8 @@ int Run(const Options& opt) {
       loss += slot_loss[static_cast<size_t>(s)];
     }
     loss *= loss_scale;
-    if (!std::isfinite(loss)) throw std::runtime_error("training loss is not finite at step " + std::to_string(step));
+    if (!std::isfinite(loss))
+      throw std::runtime_error("training loss is not finite at step " + std::to_string(step));
     Eigen::Map<VectorX<float>> params = model->parameters();
     adam.Step(params, grad_sum);
   });
@@ -275,7 +282,8 @@ int Run(const Options& opt) {
       {"preset", opt.preset},
       {"position_messages", opt.position_messages},
       {"dtype", "float32"},
-      {"products_target", std::string(wts_sgemm_target())},  // the -march of the float products ("" = default)
+      {"products_target",
+       std::string(wts_sgemm_target())},  // the -march of the float products ("" = default)
       {"parameters", P},
       {"scene",
        {{"target_points", scenes[0].target.rows()},
@@ -311,15 +319,22 @@ int main(int argc, char** argv) {
   try {
     for (int i = 1; i < argc; ++i) {
       const char* a = argv[i];
-      if (std::strncmp(a, "--threads=", 10) == 0) opt.threads = ParsePositive(a + 10, "--threads");
-      else if (std::strncmp(a, "--reps=", 7) == 0) opt.reps = ParsePositive(a + 7, "--reps");
-      else if (std::strncmp(a, "--warmup=", 9) == 0) opt.warmup = ParsePositive(a + 9, "--warmup");
-      else if (std::strncmp(a, "--preset=", 9) == 0) opt.preset = a + 9;
-      else if (std::strncmp(a, "--scene=", 8) == 0) opt.scene = a + 8;
-      else if (std::strcmp(a, "--position-messages") == 0) opt.position_messages = true;
-      else throw std::runtime_error(std::string("unknown argument '") + a +
-                                    "' (expected --threads=N --reps=N --warmup=N --preset=NAME --scene=FILE "
-                                    "--position-messages)");
+      if (std::strncmp(a, "--threads=", 10) == 0)
+        opt.threads = ParsePositive(a + 10, "--threads");
+      else if (std::strncmp(a, "--reps=", 7) == 0)
+        opt.reps = ParsePositive(a + 7, "--reps");
+      else if (std::strncmp(a, "--warmup=", 9) == 0)
+        opt.warmup = ParsePositive(a + 9, "--warmup");
+      else if (std::strncmp(a, "--preset=", 9) == 0)
+        opt.preset = a + 9;
+      else if (std::strncmp(a, "--scene=", 8) == 0)
+        opt.scene = a + 8;
+      else if (std::strcmp(a, "--position-messages") == 0)
+        opt.position_messages = true;
+      else
+        throw std::runtime_error(std::string("unknown argument '") + a +
+                                 "' (expected --threads=N --reps=N --warmup=N --preset=NAME --scene=FILE "
+                                 "--position-messages)");
     }
     return wts::learning::Run(opt);
   } catch (const std::exception& e) {

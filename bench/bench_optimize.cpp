@@ -2,8 +2,9 @@
 // observations, Ipopt vs Ceres, per clearance aggregation. A measurement, not a test.
 //   ./build/<dir>/bench/bench_optimize                         # env 4 and 6, 10 scenes each, field objective
 //   ./build/<dir>/bench/bench_optimize --scenes=20 --objective=graph --verbose
-//   ./build/<dir>/bench/bench_optimize --solver=ceres --aggregation=per_pair --ceres-w0=1e6 --ceres-iters=1000
-//   (also --env=N, --ceres-ftol=, --ipopt-iters=, --time=SECONDS for both solvers' time caps)
+//   ./build/<dir>/bench/bench_optimize --solver=ceres --aggregation=per_pair --ceres-w0=1e6
+//   --ceres-iters=1000 (also --env=N, --ceres-ftol=, --ipopt-iters=, --time=SECONDS for both solvers' time
+//   caps)
 //   --variant=both (default) | baseline | fast: per scene, back to back in the same process (the machine's
 //   load cancels in the ratio), `baseline` = value-only objective evaluations and no stall stop (the plain
 //   solvers), `fast` = sim's OursOptimizerDefaults() (the gradient computed with every value
@@ -27,15 +28,15 @@
 #include <string>
 #include <vector>
 
-#include "robot/collision.h"
 #include "core/rng.h"
 #include "geometry/scene.h"
-#include "robot/viewing.h"
-#include "optimize/multi_start.h"
-#include "optimize/synthetic_objectives.h"
-#include "sim/episode.h"
 #include "methods/ours.h"
 #include "optimize/affordance_objective.h"
+#include "optimize/multi_start.h"
+#include "optimize/synthetic_objectives.h"
+#include "robot/collision.h"
+#include "robot/viewing.h"
+#include "sim/episode.h"
 
 namespace {
 
@@ -47,7 +48,9 @@ double Percentile(std::vector<double> v, double p) {
   return v[std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5))];
 }
 
-double Ms(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double Ms(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 std::vector<wts::Vec3> ToVec3(const std::vector<Eigen::Vector3f>& points, size_t max_points) {
   std::vector<wts::Vec3> out;
@@ -97,19 +100,32 @@ int main(int argc, char** argv) {
   std::vector<int> envs = {4, 6};
   wts::StartOptimizerOptions base;  // defaults, with a few solver settings overridable for tuning
   for (int i = 1; i < argc; ++i) {
-    if (std::strncmp(argv[i], "--scenes=", 9) == 0) scenes = std::atoi(argv[i] + 9);
-    else if (std::strncmp(argv[i], "--objective=", 12) == 0) objective_name = argv[i] + 12;
-    else if (std::strncmp(argv[i], "--env=", 6) == 0) envs = {std::atoi(argv[i] + 6)};
-    else if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
-    else if (std::strncmp(argv[i], "--ceres-w0=", 11) == 0) base.ceres.initial_weight = std::atof(argv[i] + 11);
-    else if (std::strncmp(argv[i], "--ceres-iters=", 14) == 0) base.ceres.max_iterations = std::atoi(argv[i] + 14);
-    else if (std::strncmp(argv[i], "--ceres-ftol=", 13) == 0) base.ceres.function_tolerance = std::atof(argv[i] + 13);
-    else if (std::strcmp(argv[i], "--ceres-dogleg") == 0) base.ceres.dogleg = true;
-    else if (std::strncmp(argv[i], "--ipopt-iters=", 14) == 0) base.ipopt.max_iterations = std::atoi(argv[i] + 14);
-    else if (std::strncmp(argv[i], "--time=", 7) == 0) base.ipopt.max_time_s = base.ceres.max_time_s = std::atof(argv[i] + 7);
-    else if (std::strncmp(argv[i], "--solver=", 9) == 0) only_solver = argv[i] + 9;
-    else if (std::strncmp(argv[i], "--variant=", 10) == 0) variant = argv[i] + 10;
-    else if (std::strncmp(argv[i], "--aggregation=", 14) == 0) only_aggregation = argv[i] + 14;
+    if (std::strncmp(argv[i], "--scenes=", 9) == 0)
+      scenes = std::atoi(argv[i] + 9);
+    else if (std::strncmp(argv[i], "--objective=", 12) == 0)
+      objective_name = argv[i] + 12;
+    else if (std::strncmp(argv[i], "--env=", 6) == 0)
+      envs = {std::atoi(argv[i] + 6)};
+    else if (std::strcmp(argv[i], "--verbose") == 0)
+      verbose = true;
+    else if (std::strncmp(argv[i], "--ceres-w0=", 11) == 0)
+      base.ceres.initial_weight = std::atof(argv[i] + 11);
+    else if (std::strncmp(argv[i], "--ceres-iters=", 14) == 0)
+      base.ceres.max_iterations = std::atoi(argv[i] + 14);
+    else if (std::strncmp(argv[i], "--ceres-ftol=", 13) == 0)
+      base.ceres.function_tolerance = std::atof(argv[i] + 13);
+    else if (std::strcmp(argv[i], "--ceres-dogleg") == 0)
+      base.ceres.dogleg = true;
+    else if (std::strncmp(argv[i], "--ipopt-iters=", 14) == 0)
+      base.ipopt.max_iterations = std::atoi(argv[i] + 14);
+    else if (std::strncmp(argv[i], "--time=", 7) == 0)
+      base.ipopt.max_time_s = base.ceres.max_time_s = std::atof(argv[i] + 7);
+    else if (std::strncmp(argv[i], "--solver=", 9) == 0)
+      only_solver = argv[i] + 9;
+    else if (std::strncmp(argv[i], "--variant=", 10) == 0)
+      variant = argv[i] + 10;
+    else if (std::strncmp(argv[i], "--aggregation=", 14) == 0)
+      only_aggregation = argv[i] + 14;
     else {
       std::fprintf(stderr, "bench_optimize: unknown argument %s\n", argv[i]);
       return 2;
@@ -143,7 +159,8 @@ int main(int argc, char** argv) {
       }
       const wts::TrueWorld world(scene);
       const wts::EpisodeOptions eo = wts::DefaultEpisodeOptions(env, wts::Task::Grasp);
-      const wts::InitialObservation init = wts::ObserveScene(model, world, eo, false, wts::StreamKey({seed, 77}));
+      const wts::InitialObservation init =
+          wts::ObserveScene(model, world, eo, false, wts::StreamKey({seed, 77}));
       if (!init.ok) continue;
       SceneCase c;
       c.env = env;
@@ -165,11 +182,13 @@ int main(int argc, char** argv) {
       ++made;
     }
   }
-  std::printf("objective %s, %zu scenes over %zu env(s), 3 viewing starts each (fewer if the sampler found fewer), "
-              "1 thread\n", objective_name.c_str(), cases.size(), envs.size());
-  std::printf("%-4s %-6s %-19s %-8s %5s %10s %9s %9s %8s %8s %8s %8s %8s %8s %8s\n", "env", "solver", "aggregation",
-              "variant", "m", "median_ms", "p90_ms", "feasible", "score", "iters/st", "evals/st", "grads/st",
-              "fv_us", "f_us", "c_us");
+  std::printf(
+      "objective %s, %zu scenes over %zu env(s), 3 viewing starts each (fewer if the sampler found fewer), "
+      "1 thread\n",
+      objective_name.c_str(), cases.size(), envs.size());
+  std::printf("%-4s %-6s %-19s %-8s %5s %10s %9s %9s %8s %8s %8s %8s %8s %8s %8s\n", "env", "solver",
+              "aggregation", "variant", "m", "median_ms", "p90_ms", "feasible", "score", "iters/st",
+              "evals/st", "grads/st", "fv_us", "f_us", "c_us");
 
   const wts::ViewingOptions viewing_defaults = wts::DefaultEpisodeOptions(4, wts::Task::Grasp).viewing;
   for (int env : envs) {
@@ -264,12 +283,13 @@ int main(int argc, char** argv) {
           if (row.runs == 0) continue;
           double it = 0;
           for (double x : row.iterations) it += x;
-          std::printf("%-4d %-6s %-19s %-8s %5d %10.2f %9.2f %8.0f%% %8.3f %8.1f %8.1f %8.1f %8.1f %8.1f %8.1f\n", env,
-                      wts::ToString(solver), wts::ToString(aggregation), variants[v].c_str(), row.constraints,
-                      Percentile(row.ms, 0.5), Percentile(row.ms, 0.9), 100.0 * row.feasible / row.runs,
-                      row.feasible ? row.score_sum / row.feasible : 0.0, it / row.runs, row.evaluations / row.runs,
-                      row.gradient_evaluations / row.runs, row.eval_value_us / row.runs,
-                      row.eval_objective_us / row.runs, row.eval_constraints_us / row.runs);
+          std::printf(
+              "%-4d %-6s %-19s %-8s %5d %10.2f %9.2f %8.0f%% %8.3f %8.1f %8.1f %8.1f %8.1f %8.1f %8.1f\n",
+              env, wts::ToString(solver), wts::ToString(aggregation), variants[v].c_str(), row.constraints,
+              Percentile(row.ms, 0.5), Percentile(row.ms, 0.9), 100.0 * row.feasible / row.runs,
+              row.feasible ? row.score_sum / row.feasible : 0.0, it / row.runs, row.evaluations / row.runs,
+              row.gradient_evaluations / row.runs, row.eval_value_us / row.runs,
+              row.eval_objective_us / row.runs, row.eval_constraints_us / row.runs);
         }
         if (variants.size() == 2 && rows[0].runs > 0) {  // paired per scene: fast / baseline
           std::vector<double> ratio;
@@ -282,10 +302,11 @@ int main(int argc, char** argv) {
               ++both;
             }
           }
-          std::printf("%-4d %-6s %-19s ratio    time fast/baseline median %.3f p90 %.3f; score fast - baseline "
-                      "mean %+.4f over %d scenes feasible in both\n", env, wts::ToString(solver),
-                      wts::ToString(aggregation), Percentile(ratio, 0.5), Percentile(ratio, 0.9),
-                      both ? score_diff / both : 0.0, both);
+          std::printf(
+              "%-4d %-6s %-19s ratio    time fast/baseline median %.3f p90 %.3f; score fast - baseline "
+              "mean %+.4f over %d scenes feasible in both\n",
+              env, wts::ToString(solver), wts::ToString(aggregation), Percentile(ratio, 0.5),
+              Percentile(ratio, 0.9), both ? score_diff / both : 0.0, both);
         }
       }
     }

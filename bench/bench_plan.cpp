@@ -17,12 +17,12 @@
 #include <memory>
 #include <vector>
 
-#include "robot/collision.h"
+#include "geometry/scene.h"
 #include "perception/observation.h"
 #include "perception/raycaster.h"
-#include "geometry/scene.h"
-#include "robot/viewing.h"
 #include "planning/planner.h"
+#include "robot/collision.h"
+#include "robot/viewing.h"
 
 namespace {
 
@@ -34,7 +34,7 @@ constexpr uint64_t kPurposeBench = 0xBE7C;
 struct Problem {
   wts::CollisionWorld perceived;
   wts::CollisionWorld perceived_leaf_boxes;  // the same, as episodes use it (Occupancy::LeafBoxes)
-  Eigen::VectorXd goal;  // empty: no viewing configuration found
+  Eigen::VectorXd goal;                      // empty: no viewing configuration found
 };
 
 struct EnvProblems {
@@ -53,8 +53,8 @@ const EnvProblems& Problems(int env) {
     const uint64_t seed = static_cast<uint64_t>(i);
     const wts::Scene scene = wts::GenerateScene(wts::EnvSpec{.type = env}, seed);
     const wts::Raycaster raycaster(scene);
-    const wts::Observation obs =
-        wts::Observe(raycaster, {head}, wts::ObserveOptions{}, wts::StreamKey({kPurposeBench, seed, uint64_t(env)}));
+    const wts::Observation obs = wts::Observe(raycaster, {head}, wts::ObserveOptions{},
+                                              wts::StreamKey({kPurposeBench, seed, uint64_t(env)}));
     Problem problem;
     problem.perceived = wts::CollisionWorld::FromObservation(obs.cuboids, obs.occupancy.get());
     problem.perceived_leaf_boxes = wts::CollisionWorld::FromObservation(
@@ -66,8 +66,8 @@ const EnvProblems& Problems(int env) {
     wts::RobotCollider perceived_collider(slot->model, problem.perceived, perceived_options);
     wts::RobotData data(slot->model);
     wts::Rng rng({kPurposeBench, seed, uint64_t(env), 1});
-    for (const Eigen::VectorXd& q :
-         wts::SampleViewingConfigurations(slot->model, collider, obs.cloud.Points(wts::Role::Target), 4, rng)) {
+    for (const Eigen::VectorXd& q : wts::SampleViewingConfigurations(
+             slot->model, collider, obs.cloud.Points(wts::Role::Target), 4, rng)) {
       if (perceived_collider.InCollision(&data, q)) continue;
       problem.goal = q;
       break;
@@ -102,7 +102,8 @@ void BM_PlanHomeToView(benchmark::State& state) {
       const auto t0 = std::chrono::steady_clock::now();
       const wts::PlanResult r = wts::PlanPath(set.model, leaf_boxes ? p.perceived_leaf_boxes : p.perceived,
                                               set.model.Home(), p.goal, options);
-      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      const double ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       ++statuses[r.status];
       checks += r.validity_checks;
       all_plan_ms += r.plan_ms;
@@ -120,7 +121,8 @@ void BM_PlanHomeToView(benchmark::State& state) {
   state.counters["total_p90_ms"] = Percentile(total_ms, 0.9);
   state.counters["success"] = statuses[PlanStatus::Solved] / runs;
   state.counters["success_valid"] =
-      statuses[PlanStatus::Solved] / std::max(1.0, runs - statuses[PlanStatus::InvalidStart] - statuses[PlanStatus::InvalidGoal]);
+      statuses[PlanStatus::Solved] /
+      std::max(1.0, runs - statuses[PlanStatus::InvalidStart] - statuses[PlanStatus::InvalidGoal]);
   state.counters["timeout"] = statuses[PlanStatus::Timeout];
   state.counters["invalid_goal"] = statuses[PlanStatus::InvalidGoal];
   state.counters["invalid_start"] = statuses[PlanStatus::InvalidStart];
@@ -129,7 +131,8 @@ void BM_PlanHomeToView(benchmark::State& state) {
   state.counters["checks_per_plan"] = checks / runs;
   // The rate that turns PlanOptions::max_checks into seconds on this machine.
   state.counters["checks_per_s"] = all_plan_ms > 0 ? checks / (all_plan_ms / 1000.0) : 0.0;
-  state.counters["rrt_runs_per_plan"] = attempts / std::max(1.0, runs - statuses[PlanStatus::InvalidStart] - statuses[PlanStatus::InvalidGoal]);
+  state.counters["rrt_runs_per_plan"] =
+      attempts / std::max(1.0, runs - statuses[PlanStatus::InvalidStart] - statuses[PlanStatus::InvalidGoal]);
 }
 BENCHMARK(BM_PlanHomeToView)
     ->ArgNames({"env", "leaf_boxes"})

@@ -18,12 +18,12 @@
 #include <cstring>
 #include <ctime>
 #include <map>
-#include <tuple>
 #include <string>
+#include <tuple>
 #include <vector>
 
-#include "perception/raycaster.h"
 #include "geometry/scene.h"
+#include "perception/raycaster.h"
 
 namespace wts {
 namespace {
@@ -61,7 +61,8 @@ class BareEmbree {
     const int width = camera.K.width, height = camera.K.height;
     const Eigen::Matrix3f R_WC = camera.X_WC.linear().cast<float>();
     const Eigen::Vector3f p_WC = camera.X_WC.translation().cast<float>();
-    const float inv_fx = static_cast<float>(1.0 / camera.K.fx), inv_fy = static_cast<float>(1.0 / camera.K.fy);
+    const float inv_fx = static_cast<float>(1.0 / camera.K.fx),
+                inv_fy = static_cast<float>(1.0 / camera.K.fy);
     const float cx = static_cast<float>(camera.K.cx), cy = static_cast<float>(camera.K.cy);
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
@@ -81,7 +82,8 @@ class BareEmbree {
         for (int lane = 0; lane < 16; ++lane) {
           const int u = left + (lane & 3), v = top + (lane >> 2);
           valid[lane] = (u < width && v < height) ? -1 : 0;
-          const Eigen::Vector3f d_W = R_WC * Eigen::Vector3f((u + 0.5f - cx) * inv_fx, (v + 0.5f - cy) * inv_fy, 1.0f);
+          const Eigen::Vector3f d_W =
+              R_WC * Eigen::Vector3f((u + 0.5f - cx) * inv_fx, (v + 0.5f - cy) * inv_fy, 1.0f);
           rays.ray.dir_x[lane] = d_W.x();
           rays.ray.dir_y[lane] = d_W.y();
           rays.ray.dir_z[lane] = d_W.z();
@@ -102,10 +104,10 @@ class BareEmbree {
  private:
   void Add(const TriMesh& mesh, const Isometry3& X_WO) {
     RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* p = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                          3 * sizeof(float), mesh.NumVertices()));
-    auto* f = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                             3 * sizeof(unsigned), mesh.NumFaces()));
+    auto* p = static_cast<float*>(rtcSetNewGeometryBuffer(
+        geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.NumVertices()));
+    auto* f = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.NumFaces()));
     const Eigen::Matrix3Xf V_W = (X_WO * mesh.V).cast<float>();
     std::memcpy(p, V_W.data(), sizeof(float) * V_W.size());
     const Eigen::Matrix3Xi& F = mesh.F;
@@ -136,7 +138,8 @@ struct Fixture {
     for (size_t i = 0; i < depth.size(); ++i) {
       if (image.segment[i] == 0) continue;
       ++hits;
-      if (image.depth[i] > 0) max_diff = std::max(max_diff, static_cast<double>(std::abs(image.depth[i] - depth[i])));
+      if (image.depth[i] > 0)
+        max_diff = std::max(max_diff, static_cast<double>(std::abs(image.depth[i] - depth[i])));
     }
     std::printf(
         "scene: env %d seed %llu, %zu objects, %zu segments (%zu tie-prone), %zu triangles; head 640x480: "
@@ -244,11 +247,13 @@ void AlternatingRatio(int rounds) {
     full_cpu.push_back(c1 - c0);
     bare_cpu.push_back(c2 - c1);
   }
-  for (auto [what, full, bare] : {std::tuple{"wall", &full_wall, &bare_wall}, std::tuple{"cpu", &full_cpu, &bare_cpu}}) {
+  for (auto [what, full, bare] :
+       {std::tuple{"wall", &full_wall, &bare_wall}, std::tuple{"cpu", &full_cpu, &bare_cpu}}) {
     const double m_full = Median(*full), m_bare = Median(*bare);
-    std::printf("alternating %d rounds, 1 thread, %s time medians: full %.3f ms, bare %.3f ms, "
-                "bare/full time ratio %.3f (goal >= 0.8)\n",
-                rounds, what, m_full, m_bare, m_bare / m_full);
+    std::printf(
+        "alternating %d rounds, 1 thread, %s time medians: full %.3f ms, bare %.3f ms, "
+        "bare/full time ratio %.3f (goal >= 0.8)\n",
+        rounds, what, m_full, m_bare, m_bare / m_full);
   }
 }
 

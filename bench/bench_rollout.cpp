@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "core/rng.h"
-#include "geometry/scene.h"
 #include "core/stopwatch.h"
+#include "geometry/scene.h"
 #include "sim/episode.h"
 
 namespace {
@@ -35,11 +35,16 @@ int main(int argc, char** argv) {
   bool verbose = false;
   std::string only;
   for (int i = 1; i < argc; ++i) {
-    if (std::strncmp(argv[i], "--env=", 6) == 0) env = std::atoi(argv[i] + 6);
-    else if (std::strncmp(argv[i], "--rollouts=", 11) == 0) rollouts = std::atoi(argv[i] + 11);
-    else if (std::strncmp(argv[i], "--configs=", 10) == 0) configs = std::atoi(argv[i] + 10);
-    else if (std::strncmp(argv[i], "--task=", 7) == 0) only = argv[i] + 7;
-    else if (std::strcmp(argv[i], "--verbose") == 0) verbose = true;
+    if (std::strncmp(argv[i], "--env=", 6) == 0)
+      env = std::atoi(argv[i] + 6);
+    else if (std::strncmp(argv[i], "--rollouts=", 11) == 0)
+      rollouts = std::atoi(argv[i] + 11);
+    else if (std::strncmp(argv[i], "--configs=", 10) == 0)
+      configs = std::atoi(argv[i] + 10);
+    else if (std::strncmp(argv[i], "--task=", 7) == 0)
+      only = argv[i] + 7;
+    else if (std::strcmp(argv[i], "--verbose") == 0)
+      verbose = true;
     else {
       std::fprintf(stderr, "bench_rollout: unknown argument %s\n", argv[i]);
       return 2;
@@ -47,7 +52,8 @@ int main(int argc, char** argv) {
   }
   wts::RobotModel model = wts::RobotModel::Shipped("sawyer");
   model.X_WB = wts::RobotBasePose();
-  std::printf("env %d, %d rollouts per task, %d start configurations per scene, 1 thread\n", env, rollouts, configs);
+  std::printf("env %d, %d rollouts per task, %d start configurations per scene, 1 thread\n", env, rollouts,
+              configs);
   std::printf("%-6s %9s %9s %12s %14s %9s  %s\n", "task", "median_ms", "p90_ms", "rollouts/s", "collect_r/s",
               "success", "outcomes");
   for (const wts::Task task : {wts::Task::Grasp, wts::Task::Place}) {
@@ -97,8 +103,9 @@ int main(int argc, char** argv) {
           std::printf("\n");
         }
         if (verbose)
-          std::printf("  scene %d (%s) start %zu: %s (%d steps, %.1f ms, judge %.1f ms)\n", scene_index, scene.objects[1].kind.c_str(), j,
-                      run.ok ? "success" : run.reason.c_str(), run.steps, per_rollout.back(), run.judge_ms);
+          std::printf("  scene %d (%s) start %zu: %s (%d steps, %.1f ms, judge %.1f ms)\n", scene_index,
+                      scene.objects[1].kind.c_str(), j, run.ok ? "success" : run.reason.c_str(), run.steps,
+                      per_rollout.back(), run.judge_ms);
       }
       if (scene_index > 50 * rollouts) break;  // no starts at all: give up
     }
@@ -107,8 +114,8 @@ int main(int argc, char** argv) {
     const double median = Percentile(per_rollout, 0.5);
     std::printf("%-6s %9.1f %9.1f %12.2f %14.2f %9.2f  %s\n", wts::ToString(task), median,
                 Percentile(per_rollout, 0.9), median > 0 ? 1000.0 / median : 0.0,
-                collect_ms > 0 ? 1000.0 * static_cast<double>(collected) / collect_ms : 0.0, done ? static_cast<double>(success) / done : 0.0,
-                counts.c_str());
+                collect_ms > 0 ? 1000.0 * static_cast<double>(collected) / collect_ms : 0.0,
+                done ? static_cast<double>(success) / done : 0.0, counts.c_str());
   }
   return 0;
 }

@@ -1,7 +1,7 @@
 #pragma once
-// Atomic file writes and whole-file reads. Nothing written is lost or left looking complete: every file is written
-// under a temporary name in the same folder, synced to disk, renamed over the final name, and the folder synced
-// so that the rename itself survives a crash.
+// Atomic file writes and whole-file reads. Nothing written is lost or left looking complete: every file is
+// written under a temporary name in the same folder, synced to disk, renamed over the final name, and the
+// folder synced so that the rename itself survives a crash.
 #include <filesystem>
 #include <functional>
 #include <string>

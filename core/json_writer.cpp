@@ -21,8 +21,12 @@ std::string JsonString(std::string_view s) {
       continue;
     }
     const char e = dumped[++i];
-    const char* control = e == 'b' ? "\\u0008" : e == 't' ? "\\u0009" : e == 'n' ? "\\u000a"
-                          : e == 'f' ? "\\u000c" : e == 'r' ? "\\u000d" : nullptr;
+    const char* control = e == 'b'   ? "\\u0008"
+                          : e == 't' ? "\\u0009"
+                          : e == 'n' ? "\\u000a"
+                          : e == 'f' ? "\\u000c"
+                          : e == 'r' ? "\\u000d"
+                                     : nullptr;
     if (control) {
       out += control;
     } else {

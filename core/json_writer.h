@@ -34,8 +34,7 @@ class JsonObjectWriter {
   // An already formatted JSON value (an object, an array), written as given.
   JsonObjectWriter& Raw(std::string_view key, std::string_view json);
   template <std::integral T>
-    requires(!std::same_as<T, bool>)
-  JsonObjectWriter& Integer(std::string_view key, T value) {
+  requires(!std::same_as<T, bool>) JsonObjectWriter& Integer(std::string_view key, T value) {
     return Raw(key, std::to_string(value));
   }
   // The object: "{" fields "}".

@@ -25,7 +25,9 @@ inline uint64_t StreamKey(std::initializer_list<uint64_t> parts) {
 }
 
 // Uniform double in [0, 1) from a 64-bit value (53 high bits).
-constexpr double ToUnit(uint64_t x) { return static_cast<double>(x >> 11) * 0x1.0p-53; }
+constexpr double ToUnit(uint64_t x) {
+  return static_cast<double>(x >> 11) * 0x1.0p-53;
+}
 
 // xoshiro256** seeded through SplitMix64. Small value type: copy it to fork a stream.
 class Rng {
@@ -50,9 +52,9 @@ class Rng {
     s_[3] = Rotl(s_[3], 45);
     return result;
   }
-  double Uniform() { return ToUnit(Next()); }                        // [0, 1)
+  double Uniform() { return ToUnit(Next()); }  // [0, 1)
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
-  int UniformInt(int lo, int hi) {                                   // [lo, hi] inclusive
+  int UniformInt(int lo, int hi) {  // [lo, hi] inclusive
     const uint64_t span = static_cast<uint64_t>(hi - lo) + 1;
     return lo + static_cast<int>(Next() % span);
   }
@@ -77,6 +79,8 @@ inline double HashNormal(uint64_t key, uint64_t index) {
   const double u1 = 1.0 - ToUnit(a);
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * ToUnit(b));
 }
-inline double HashUniform(uint64_t key, uint64_t index) { return ToUnit(Mix64(key ^ Mix64(index))); }
+inline double HashUniform(uint64_t key, uint64_t index) {
+  return ToUnit(Mix64(key ^ Mix64(index)));
+}
 
 }  // namespace wts

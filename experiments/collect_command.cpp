@@ -25,13 +25,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "experiments/commands.h"
-#include "experiments/run_summary.h"
-#include "experiments/shard.h"
-#include "experiments/robot_args.h"
-#include "perception/depth_noise.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
+#include "experiments/commands.h"
+#include "experiments/robot_args.h"
+#include "experiments/run_summary.h"
+#include "experiments/shard.h"
+#include "perception/depth_noise.h"
 #include "sim/dataset.h"
 #include "sim/episode.h"
 
@@ -55,9 +55,9 @@ struct CollectArgs {
   int configs_per_scene = CollectDefaults().configs_per_scene;
   uint64_t seed = 0;
   std::string out;
-  int threads = 0;  // 0 = every core
+  int threads = 0;              // 0 = every core
   std::string extra_negatives;  // empty = CollectOptions' (parsed by std::stod, as the datasets were)
-  std::string noise;  // empty = DefaultEpisodeOptions' (kinect)
+  std::string noise;            // empty = DefaultEpisodeOptions' (kinect)
   uint64_t skill_noise_salt = CollectDefaults().skill_noise_salt;
   std::string shard;  // "" or "i/N"
 };
@@ -81,7 +81,8 @@ CollectOptions MakeCollectOptions(const CollectArgs& a) {
   CollectOptions options;
   options.episode = DefaultEpisodeOptions(a.env, task);
   options.configs_per_scene = a.configs_per_scene;
-  if (!a.extra_negatives.empty()) options.extra_negative_fraction = ParseFraction(a.extra_negatives, "--extra-negatives");
+  if (!a.extra_negatives.empty())
+    options.extra_negative_fraction = ParseFraction(a.extra_negatives, "--extra-negatives");
   options.skill_noise_salt = a.skill_noise_salt;
   if (!a.noise.empty()) {
     NoiseModel model;
@@ -139,7 +140,9 @@ void RunCollect(const CollectArgs& a) {
     counts[static_cast<size_t>(j)] = c;  // each worker writes its own scenes' slots
     std::lock_guard<std::mutex> lock(print_mutex);
     ++done;
-    std::fprintf(stderr, "wts collect: scene %d done (%zu/%d) in %.1f s: %ld samples, %ld positive, %ld negative (%ld facing away)\n",
+    std::fprintf(stderr,
+                 "wts collect: scene %d done (%zu/%d) in %.1f s: %ld samples, %ld positive, %ld negative "
+                 "(%ld facing away)\n",
                  i, resumed.size() + done, n, MsSince(ts) / 1000.0, c.samples, c.positives, c.negatives,
                  c.extra_negatives);
     std::fflush(stderr);
@@ -153,9 +156,9 @@ void RunCollect(const CollectArgs& a) {
   }
   CollectCounts total;
   for (const CollectCounts& c : counts) total.Add(c);
-  const std::string summary = CollectSummaryLine(
-      out, a.skill, header.settings_json, total,
-      CollectRunFacts{resumed.size(), writer.NumDropped(), threads, MsSince(t0) / 1000.0});
+  const std::string summary =
+      CollectSummaryLine(out, a.skill, header.settings_json, total,
+                         CollectRunFacts{resumed.size(), writer.NumDropped(), threads, MsSince(t0) / 1000.0});
   std::printf("%s\n", summary.c_str());
   std::fflush(stdout);
 }
@@ -164,8 +167,11 @@ void RunCollect(const CollectArgs& a) {
 
 Runner AddCollectCommand(CLI::App& app) {
   auto a = std::make_shared<CollectArgs>();
-  CLI::App* cmd = app.add_subcommand("collect", "training rollouts in generated scenes -> an HDF5 dataset (resumable)");
-  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str()->check(CLI::IsMember({"grasp", "place"}));
+  CLI::App* cmd =
+      app.add_subcommand("collect", "training rollouts in generated scenes -> an HDF5 dataset (resumable)");
+  cmd->add_option("--skill", a->skill, "grasp or place")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"grasp", "place"}));
   cmd->add_option("--env", a->env, "environment type 1..6")->required()->check(CLI::Range(1, 6));
   cmd->add_option("--scenes", a->scenes, "scenes 0..K-1")
       ->required()
@@ -173,7 +179,8 @@ Runner AddCollectCommand(CLI::App& app) {
   cmd->add_option("--configs-per-scene", a->configs_per_scene, "start configurations rolled out per scene")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
-  cmd->add_option("--seed", a->seed, "collection seed (training scenes never coincide with evaluation ones)")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "collection seed (training scenes never coincide with evaluation ones)")
+      ->capture_default_str();
   cmd->add_option("--out", a->out, "dataset file (.h5); written as <out>.partial until finished")->required();
   cmd->add_option("--threads", a->threads, "worker threads, one scene each (0 = every core)")
       ->capture_default_str()
@@ -183,12 +190,14 @@ Runner AddCollectCommand(CLI::App& app) {
   cmd->add_option("--extra-negatives", a->extra_negatives,
                   std::string("fraction of each scene's samples that are facing-away negatives (default ") +
                       fraction + ")");
-  cmd->add_option("--noise", a->noise, "depth noise of every camera: none|gaussian|stereo|kinect (default kinect)");
+  cmd->add_option("--noise", a->noise,
+                  "depth noise of every camera: none|gaussian|stereo|kinect (default kinect)");
   cmd->add_option("--skill-noise-salt", a->skill_noise_salt,
                   "other wrist noise for the skill, same scenes and starts (0 = the datasets'): how "
                   "repeatable labels are")
       ->capture_default_str();
-  cmd->add_option("--shard", a->shard, "i/N: only the scenes k with k % N == i (join the shards with wts merge)");
+  cmd->add_option("--shard", a->shard,
+                  "i/N: only the scenes k with k % N == i (join the shards with wts merge)");
   AddRobotOptions(cmd, &a->robot);
   return [a] { RunCollect(*a); };
 }

@@ -22,7 +22,8 @@ Runner AddViewsCommand(CLI::App& app);
 Runner AddCollectCommand(CLI::App& app);  // wts collect: training rollouts -> HDF5 dataset
 Runner AddEvalCommand(CLI::App& app);     // wts eval: evaluation episodes -> JSON lines
 Runner AddTrainCommand(CLI::App& app);    // wts train: rollout datasets -> affordance model checkpoint
-Runner AddScoreCommand(CLI::App& app);    // wts score: one configuration in a scene folder -> logit, d logit / d q
+Runner AddScoreCommand(
+    CLI::App& app);  // wts score: one configuration in a scene folder -> logit, d logit / d q
 Runner AddMergeCommand(CLI::App& app);    // wts merge: shard outputs of collect (.h5) or eval (.jsonl) -> one
 Runner AddDemoCommand(CLI::App& app);     // wts demo: one episode of the paper's method, its files and report
 Runner AddMetricsCommand(CLI::App& app);  // wts metrics: checkpoints on held-out datasets -> ranking metrics

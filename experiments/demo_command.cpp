@@ -34,21 +34,21 @@
 
 #include <nlohmann/json.hpp>
 
-#include "experiments/commands.h"
-#include "experiments/ours_defaults.h"
-#include "methods/learning_data.h"
-#include "experiments/robot_args.h"
-#include "perception/cloud_io.h"
 #include "core/error.h"
 #include "core/file_io.h"
-#include "perception/observation_io.h"
-#include "perception/point_cloud.h"
 #include "core/rng.h"
 #include "core/stopwatch.h"
+#include "experiments/commands.h"
+#include "experiments/ours_defaults.h"
+#include "experiments/robot_args.h"
 #include "learning/model.h"
-#include "optimize/affordance_objective.h"
-#include "sim/episode.h"
+#include "methods/learning_data.h"
 #include "methods/ours.h"
+#include "optimize/affordance_objective.h"
+#include "perception/cloud_io.h"
+#include "perception/observation_io.h"
+#include "perception/point_cloud.h"
+#include "sim/episode.h"
 
 namespace wts::cli {
 namespace fs = std::filesystem;
@@ -79,7 +79,8 @@ std::string ResolveModel(const DemoArgs& a) {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   // <exe folder> = build/<preset>/experiments: the repository's models/ is three levels up.
-  if (!ec && !exe.empty()) tried.push_back((exe.parent_path() / ".." / ".." / ".." / name).lexically_normal());
+  if (!ec && !exe.empty())
+    tried.push_back((exe.parent_path() / ".." / ".." / ".." / name).lexically_normal());
   for (const fs::path& p : tried)
     if (fs::is_regular_file(p)) return p.string();
   std::string list;
@@ -94,15 +95,18 @@ struct SelectionRecord {
   OursDetail detail;
 };
 
-double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+double Sigmoid(double x) {
+  return 1.0 / (1.0 + std::exp(-x));
+}
 
 Json Vector(const Eigen::VectorXd& v) {
   Json a = Json::array();
   for (int i = 0; i < v.size(); ++i) a.push_back(std::isfinite(v[i]) ? Json(v[i]) : Json(nullptr));
   return a;
 }
-Json Number(double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); }
-
+Json Number(double x) {
+  return std::isfinite(x) ? Json(x) : Json(nullptr);
+}
 
 void RemoveStale(const fs::path& file) {
   std::error_code ec;
@@ -142,7 +146,8 @@ void WriteObservationFiles(const fs::path& dir, const EpisodeTrace& trace) {
     WriteCloudPly(trace.cloud, dir / "cloud.ply");
     WriteFileAtomic(dir / "cuboids.json", CuboidsJson(trace.cuboids));
   } else {
-    for (const char* f : {"head_depth.png", "head_segments.png", "head_segments_color.png", "cloud.ply", "cuboids.json"})
+    for (const char* f :
+         {"head_depth.png", "head_segments.png", "head_segments_color.png", "cloud.ply", "cuboids.json"})
       RemoveStale(dir / f);
   }
 }
@@ -167,7 +172,8 @@ ChosenStart ChosenStartOf(const SelectionRecord& rec) {
 Json RunsJson(const OursDetail& d) {
   Json runs = Json::array();
   for (size_t i = 0; i < d.starts.size(); ++i) {
-    Json run{{"start", Vector(d.starts[i])}, {"start_logit", Number(d.start_logits[i])},
+    Json run{{"start", Vector(d.starts[i])},
+             {"start_logit", Number(d.start_logits[i])},
              {"start_p", Number(Sigmoid(d.start_logits[i]))}};
     if (i < d.summary.runs.size()) {
       const StartResult& s = d.summary.runs[i];
@@ -187,8 +193,8 @@ Json RunsJson(const OursDetail& d) {
 }
 
 // start.json: q*, its logit and p, the solver summary and every run.
-Json StartJson(const SelectionRecord& rec, const ChosenStart& c, const OursOptions& ours, const EpisodeResult& r,
-               const EpisodeTrace& trace, const std::string& model_path) {
+Json StartJson(const SelectionRecord& rec, const ChosenStart& c, const OursOptions& ours,
+               const EpisodeResult& r, const EpisodeTrace& trace, const std::string& model_path) {
   const OursDetail& d = rec.detail;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   Json start{{"ok", rec.called && d.choice.ok},
@@ -219,7 +225,8 @@ std::string PathText(const EpisodeTrace& trace, const EpisodeResult& r) {
             {"plan_ms", Number(trace.plan.plan_ms)},
             {"simplify_ms", Number(trace.plan.simplify_ms)}};
   std::string path_text = "{\n";
-  for (const auto& [key, value] : path.items()) path_text += " " + Json(key).dump() + ": " + value.dump() + ",\n";
+  for (const auto& [key, value] : path.items())
+    path_text += " " + Json(key).dump() + ": " + value.dump() + ",\n";
   path_text += " \"waypoints\": [";
   for (size_t i = 0; i < waypoints.size(); ++i) path_text += (i ? ",\n  " : "\n  ") + waypoints[i].dump();
   path_text += waypoints.empty() ? "]\n}\n" : "\n ]\n}\n";
@@ -237,18 +244,19 @@ void PrintSceneReport(const DemoArgs& a, const std::string& model_path, const Ep
               static_cast<unsigned long long>(a.seed), a.episode, model_path.c_str());
   std::printf("scene:    seed %llu after %d attempt(s)%s; target %s, %d obstacles, %d structure objects\n",
               static_cast<unsigned long long>(r.scene_seed), r.scene_attempts,
-              options.validate_scenes ? " (oracle-validated)" : " (not validated)", r.target_kind.c_str(), obstacles,
-              structures);
+              options.validate_scenes ? " (oracle-validated)" : " (not validated)", r.target_kind.c_str(),
+              obstacles, structures);
   if (trace.observed)
     std::printf("observed: %zu points (%zu target), %zu cuboids, wrist view %s\n", trace.cloud.Size(),
-                trace.cloud.Count(Role::Target), trace.cuboids.size(), trace.q_view.size() > 0 ? "yes" : "no");
+                trace.cloud.Count(Role::Target), trace.cuboids.size(),
+                trace.q_view.size() > 0 ? "yes" : "no");
 }
 
 void PrintSolverReport(const SelectionRecord& rec, const ChosenStart& c, const OursOptions& ours) {
   const OursDetail& d = rec.detail;
   std::printf("solver:   %s %s, %d/%d starts feasible (best of %d drawn), %.1f ms (encode %.1f ms)\n",
-              ToString(ours.optimizer.solver), ToString(d.summary.status), d.summary.feasible_runs, d.starts_drawn,
-              d.candidates_drawn, d.summary.ms, d.encode_ms);
+              ToString(ours.optimizer.solver), ToString(d.summary.status), d.summary.feasible_runs,
+              d.starts_drawn, d.candidates_drawn, d.summary.ms, d.encode_ms);
   for (size_t i = 0; i < d.starts.size() && i < d.summary.runs.size(); ++i)
     std::printf("  run %zu:  start logit %+.3f -> logit %+.3f (%s, %d iterations)%s\n", i, d.start_logits[i],
                 d.summary.runs[i].score, d.summary.runs[i].feasible ? "feasible" : "infeasible",
@@ -268,8 +276,10 @@ void PrintOutcomeReport(const EpisodeTrace& trace, const EpisodeResult& r, const
   }
   std::printf("skill:    %d steps\n", r.skill_steps);
   std::printf("result:   %s\n", r.success ? "success" : ("failed: " + r.reason).c_str());
-  std::printf("time ms:  validate %.0f, observe %.0f, select %.0f, plan %.0f, path %.0f, skill %.0f, judge %.0f, total %.0f\n",
-              r.validate_ms, r.observe_ms, r.select_ms, r.plan_ms, r.path_ms, r.skill_ms, r.judge_ms, r.total_ms);
+  std::printf(
+      "time ms:  validate %.0f, observe %.0f, select %.0f, plan %.0f, path %.0f, skill %.0f, judge %.0f, "
+      "total %.0f\n",
+      r.validate_ms, r.observe_ms, r.select_ms, r.plan_ms, r.path_ms, r.skill_ms, r.judge_ms, r.total_ms);
   std::printf("wrote:    %s\n", dir.c_str());
   std::fflush(stdout);
 }
@@ -310,16 +320,22 @@ void RunDemo(const DemoArgs& a) {
 
 Runner AddDemoCommand(CLI::App& app) {
   auto a = std::make_shared<DemoArgs>();
-  CLI::App* cmd = app.add_subcommand("demo", "one episode of the paper's method with its images, start, path and result");
-  cmd->add_option("--model", a->model, "affordance checkpoint (default models/<skill>_small.wtsm, from . or the build's ../../models)");
+  CLI::App* cmd =
+      app.add_subcommand("demo", "one episode of the paper's method with its images, start, path and result");
+  cmd->add_option(
+      "--model", a->model,
+      "affordance checkpoint (default models/<skill>_small.wtsm, from . or the build's ../../models)");
   cmd->add_option("--env", a->env, "environment type 1..6")->capture_default_str()->check(CLI::Range(1, 6));
-  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str()->check(CLI::IsMember({"grasp", "place"}));
+  cmd->add_option("--skill", a->skill, "grasp or place")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"grasp", "place"}));
   cmd->add_option("--seed", a->seed, "evaluation seed (as wts eval)")->capture_default_str();
   cmd->add_option("--episode", a->episode, "episode index (as wts eval)")
       ->capture_default_str()
       ->check(CLI::Range(0, 10000000));
   cmd->add_option("--solver", a->solver, "ipopt (the paper's) | ceres")->capture_default_str();
-  cmd->add_option("--out", a->out, "output folder (its files are replaced one by one)")->capture_default_str();
+  cmd->add_option("--out", a->out, "output folder (its files are replaced one by one)")
+      ->capture_default_str();
   cmd->add_flag("--no-validate", a->no_validate, "skip the oracle check of the scene (ValidateScene)");
   AddRobotOptions(cmd, &a->robot);
   return [a] { RunDemo(*a); };

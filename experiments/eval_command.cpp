@@ -1,6 +1,7 @@
 // wts eval --method naive|ours --skill grasp|place --env N --episodes K --seed S --out results.jsonl
 //          [--threads T --no-validate --shard i/N --robot NAME | --urdf FILE]
-//          ours: --model M.wtsm [--solver ipopt|ceres|none --starts N --candidates C --no-fallback --max-time SECONDS]
+//          ours: --model M.wtsm [--solver ipopt|ceres|none --starts N --candidates C --no-fallback --max-time
+//          SECONDS]
 // Evaluation episodes 0..K-1 (sim/episode.h RunEpisode) of one method, one JSON line each
 // (EpisodeResult::ToJson), in parallel over episodes; the results depend only on the flags, not on --threads.
 //
@@ -8,14 +9,14 @@
 // line), after a first line {"eval_settings": {...}} naming the run. A rerun with the same flags reads the
 // .partial, skips the episodes it holds (a truncated last line, from a crash mid-write, is dropped) and runs
 // the rest; a .partial from other flags is refused. At the end every line, sorted by episode, is written to
-// <out> atomically (core/file_io.h WriteFileAtomic) and the .partial removed: <out> only ever holds a finished
-// run, and an existing <out> is never overwritten.
-// stderr: one progress line per episode; stdout: the summary JSON, one line, last.
+// <out> atomically (core/file_io.h WriteFileAtomic) and the .partial removed: <out> only ever holds a
+// finished run, and an existing <out> is never overwritten. stderr: one progress line per episode; stdout:
+// the summary JSON, one line, last.
 //
-// --method ours (methods/ours.h): the paper's method with the affordance checkpoint --model (from `wts train`),
-// which must be of this --skill (its header's "skill") and robot (its "robot"); the solver's wall-clock
-// safety limit --max-time applies to each of the --starts local solves (their budget is an iteration count).
-// These flags are in the settings line (resume) and the summary of an ours run only.
+// --method ours (methods/ours.h): the paper's method with the affordance checkpoint --model (from `wts
+// train`), which must be of this --skill (its header's "skill") and robot (its "robot"); the solver's
+// wall-clock safety limit --max-time applies to each of the --starts local solves (their budget is an
+// iteration count). These flags are in the settings line (resume) and the summary of an ours run only.
 //
 // --shard i/N: only the episodes k with k % N == i (each episode's streams depend only on the flags and k, so
 // its line is the unsharded run's). The settings line carries "shard": "i/N" (a .partial of another shard is
@@ -39,20 +40,20 @@
 
 #include <nlohmann/json.hpp>
 
-#include "experiments/commands.h"
-#include "experiments/flag_checks.h"
-#include "experiments/ours_defaults.h"
-#include "experiments/run_summary.h"
-#include "experiments/shard.h"
-#include "methods/learning_data.h"
-#include "experiments/robot_args.h"
 #include "core/error.h"
 #include "core/file_io.h"
 #include "core/stopwatch.h"
+#include "experiments/commands.h"
+#include "experiments/flag_checks.h"
+#include "experiments/ours_defaults.h"
+#include "experiments/robot_args.h"
+#include "experiments/run_summary.h"
+#include "experiments/shard.h"
 #include "learning/model.h"
-#include "sim/episode.h"
+#include "methods/learning_data.h"
 #include "methods/naive.h"
 #include "methods/ours.h"
+#include "sim/episode.h"
 
 namespace wts::cli {
 namespace fs = std::filesystem;
@@ -88,8 +89,8 @@ struct EvalArgs {
   int candidates = OursDefaults().candidates;
   bool no_fallback = !OursDefaults().fallback_to_start;
   double max_time = OursDefaults().optimizer.ipopt.max_time_s;  // s per start (kOursMaxTimeS)
-  double start_radius = OursDefaults().start_radius;           // rad, 0 = no trust region
-  std::string shard;  // "" or "i/N"
+  double start_radius = OursDefaults().start_radius;            // rad, 0 = no trust region
+  std::string shard;                                            // "" or "i/N"
 };
 
 const std::vector<std::string>& MethodNames() {
@@ -100,7 +101,9 @@ const std::vector<std::string>& MethodNames() {
 // The affordance checkpoint of --method ours and the robot with its key points, checked against the run: its
 // skill and robot (header "extra", written by `wts train`) and its dof / key point count against the robot's.
 MethodModel LoadOursModel(const EvalArgs& a) {
-  if (a.model.empty()) throw InputError("--model: --method ours needs an affordance checkpoint (from wts train; --method naive needs none)");
+  if (a.model.empty())
+    throw InputError(
+        "--model: --method ours needs an affordance checkpoint (from wts train; --method naive needs none)");
   return LoadMethodModel(a.model, a.skill, a.robot);
 }
 
@@ -110,8 +113,9 @@ OursOptions OursOptionsOf(const EvalArgs& a) {
     o.optimize = false;  // ranking only: the best-scoring drawn start
   else
     o.optimizer.solver = ParseStartSolverType(a.solver);  // InputError naming the value
-  if (a.candidates < a.starts)  // each flag's own range is checked by its validator
-    throw InputError("--candidates " + std::to_string(a.candidates) + ": expected --starts (" + std::to_string(a.starts) + ")..1000");
+  if (a.candidates < a.starts)                            // each flag's own range is checked by its validator
+    throw InputError("--candidates " + std::to_string(a.candidates) + ": expected --starts (" +
+                     std::to_string(a.starts) + ")..1000");
   o.starts = a.starts;
   o.candidates = a.candidates;
   o.start_radius = a.start_radius;
@@ -123,10 +127,11 @@ OursOptions OursOptionsOf(const EvalArgs& a) {
   return o;
 }
 
-// The .partial's first line is {"eval_settings": <this>}: everything that determines the results (not --threads).
+// The .partial's first line is {"eval_settings": <this>}: everything that determines the results (not
+// --threads).
 Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
-  Json s{{"method", a.method}, {"skill", a.skill},       {"env", a.env},
-         {"seed", a.seed},     {"episodes", a.episodes}, {"validate_scenes", !a.no_validate},
+  Json s{{"method", a.method},    {"skill", a.skill},       {"env", a.env},
+         {"seed", a.seed},        {"episodes", a.episodes}, {"validate_scenes", !a.no_validate},
          {"robot", model.name()}, {"urdf", a.robot.urdf}};
   if (a.start_self_margin > 0)
     s["start_self_margin"] = a.start_self_margin;  // absent at 0: runs without the flag resume
@@ -139,15 +144,16 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
     s["max_time"] = a.max_time;
     s["start_radius"] = a.start_radius;
   }
-  if (shard.active()) s["shard"] = shard.ToString();  // last: wts merge erases it to get the unsharded settings
+  if (shard.active())
+    s["shard"] = shard.ToString();  // last: wts merge erases it to get the unsharded settings
   return s;
 }
 
 // The results already in "<out>.partial": episode -> line. Drops a truncated last line (and rewrites the
 // file without it). Throws InputError for a .partial of another run (settings line, or a result's method,
 // env or task) or a corrupt line before the last.
-std::map<int, std::string> ReadPartial(const fs::path& partial, const std::string& settings, const EvalArgs& a,
-                                       const Shard& shard) {
+std::map<int, std::string> ReadPartial(const fs::path& partial, const std::string& settings,
+                                       const EvalArgs& a, const Shard& shard) {
   const int episodes = a.episodes;
   const std::string text = ReadFile(partial);
   std::vector<std::string> lines;
@@ -178,24 +184,29 @@ std::map<int, std::string> ReadPartial(const fs::path& partial, const std::strin
     if (j.contains("eval_settings")) {
       if (n != 0) throw InputError(where + ": settings line after results: delete the file to start over");
       if (lines[n] != settings)
-        throw InputError(name + ": written by a run with other flags (" + lines[n] + "): rerun with the same flags, or delete it to start over");
+        throw InputError(name + ": written by a run with other flags (" + lines[n] +
+                         "): rerun with the same flags, or delete it to start over");
       kept.push_back(lines[n]);
       continue;
     }
     if (!j.contains("episode") || !j["episode"].is_number_integer())
       throw InputError(where + ": no integer \"episode\": delete the file to start over");
-    for (const auto& [key, want] : {std::pair<std::string, nlohmann::json>{"method", a.method}, {"env", a.env}, {"task", a.skill}})
+    for (const auto& [key, want] :
+         {std::pair<std::string, nlohmann::json>{"method", a.method}, {"env", a.env}, {"task", a.skill}})
       if (j.contains(key) && j[key] != want)
         throw InputError(where + ": \"" + key + "\" is " + j[key].dump() + ", this run's is " + want.dump() +
                          ": rerun with the same flags, or delete the file to start over");
     const int e = j["episode"].get<int>();
     if (e < 0 || e >= episodes)
-      throw InputError(where + ": episode " + std::to_string(e) + " outside 0.." + std::to_string(episodes - 1) +
-                       " (--episodes " + std::to_string(episodes) + "): delete the file to start over");
+      throw InputError(where + ": episode " + std::to_string(e) + " outside 0.." +
+                       std::to_string(episodes - 1) + " (--episodes " + std::to_string(episodes) +
+                       "): delete the file to start over");
     if (!shard.Has(e))
       throw InputError(where + ": episode " + std::to_string(e) + " is not in --shard " + shard.ToString() +
                        ": delete the file to start over");
-    if (results.count(e)) throw InputError(where + ": episode " + std::to_string(e) + " appears twice: delete the file to start over");
+    if (results.count(e))
+      throw InputError(where + ": episode " + std::to_string(e) +
+                       " appears twice: delete the file to start over");
     results[e] = lines[n];
     kept.push_back(lines[n]);
   }
@@ -223,7 +234,8 @@ class PartialLog {
     const std::string bytes = line + "\n";
     if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size() || std::fflush(file_) != 0)
       throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
-    if (::fsync(::fileno(file_)) != 0) throw IoError(path_.string() + ": fsync failed: " + std::strerror(errno));
+    if (::fsync(::fileno(file_)) != 0)
+      throw IoError(path_.string() + ": fsync failed: " + std::strerror(errno));
   }
   void Close() {
     if (file_ && std::fclose(file_) != 0) {
@@ -275,7 +287,8 @@ void RunEval(const EvalArgs& a) {
   std::map<int, std::string> lines;
   if (fs::exists(partial)) {
     lines = ReadPartial(partial, settings, a, shard);
-    std::fprintf(stderr, "wts eval: resuming %s: %zu of %d episodes complete\n", partial.c_str(), lines.size(), todo_total);
+    std::fprintf(stderr, "wts eval: resuming %s: %zu of %d episodes complete\n", partial.c_str(),
+                 lines.size(), todo_total);
   } else {
     WriteFileAtomic(partial, settings + "\n");
   }
@@ -302,14 +315,14 @@ void RunEval(const EvalArgs& a) {
   log.Close();
 
   std::string bytes = shard.active() ? settings + "\n" : "";  // a shard's record, for wts merge
-  for (const auto& [e, line] : lines) bytes += line + "\n";  // std::map: sorted by episode
+  for (const auto& [e, line] : lines) bytes += line + "\n";   // std::map: sorted by episode
   WriteFileAtomic(out, bytes);
   std::error_code ec;
   fs::remove(partial, ec);
   if (ec) throw IoError(partial.string() + ": cannot remove: " + ec.message());
 
-  const std::string line =
-      EvalSummaryLine(settings_object.dump(), outcomes, EvalRunFacts{resumed, out.string(), threads, MsSince(t0) / 1000.0});
+  const std::string line = EvalSummaryLine(
+      settings_object.dump(), outcomes, EvalRunFacts{resumed, out.string(), threads, MsSince(t0) / 1000.0});
   std::printf("%s\n", line.c_str());
   std::fflush(stdout);
 }
@@ -318,17 +331,24 @@ void RunEval(const EvalArgs& a) {
 
 Runner AddEvalCommand(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
-  CLI::App* cmd = app.add_subcommand("eval", "evaluation episodes of a method -> one JSON line each (resumable)");
-  cmd->add_option("--method", a->method, "start-configuration method: naive | ours (the learned affordance, --model)")
+  CLI::App* cmd =
+      app.add_subcommand("eval", "evaluation episodes of a method -> one JSON line each (resumable)");
+  cmd->add_option("--method", a->method,
+                  "start-configuration method: naive | ours (the learned affordance, --model)")
       ->capture_default_str()
       ->check(CLI::IsMember(MethodNames()));
-  cmd->add_option("--model", a->model, "ours: affordance checkpoint (.wtsm from wts train) of this skill and robot");
-  cmd->add_option("--solver", a->solver, "ours: ipopt (the paper's) | ceres | none (no optimisation: the best-scoring of --candidates drawn starts)")->capture_default_str();
+  cmd->add_option("--model", a->model,
+                  "ours: affordance checkpoint (.wtsm from wts train) of this skill and robot");
+  cmd->add_option("--solver", a->solver,
+                  "ours: ipopt (the paper's) | ceres | none (no optimisation: the best-scoring of "
+                  "--candidates drawn starts)")
+      ->capture_default_str();
   cmd->add_option("--starts", a->starts, "ours: viewing configurations optimised from")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
   cmd->add_option("--candidates", a->candidates,
-                  "ours: viewing configurations drawn and scored; the --starts best are optimised (= --starts: the paper's)")
+                  "ours: viewing configurations drawn and scored; the --starts best are optimised (= "
+                  "--starts: the paper's)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   cmd->add_flag("--no-fallback", a->no_fallback,
@@ -341,20 +361,26 @@ Runner AddEvalCommand(CLI::App& app) {
                   "ours: trust region, rad: each joint stays within this of its start (0 = none)")
       ->capture_default_str()
       ->check(RealIn(0, 10, "[]", "rad (0 = no trust region)"));
-  cmd->add_option("--skill", a->skill, "grasp or place")->capture_default_str()->check(CLI::IsMember({"grasp", "place"}));
+  cmd->add_option("--skill", a->skill, "grasp or place")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"grasp", "place"}));
   cmd->add_option("--env", a->env, "environment type 1..6")->required()->check(CLI::Range(1, 6));
   cmd->add_option("--episodes", a->episodes, "episodes 0..K-1")->required()->check(CLI::Range(1, 10000000));
-  cmd->add_option("--seed", a->seed, "evaluation seed (evaluation scenes never coincide with training ones)")->capture_default_str();
-  cmd->add_option("--out", a->out, "results file (.jsonl); written as <out>.partial until finished")->required();
+  cmd->add_option("--seed", a->seed, "evaluation seed (evaluation scenes never coincide with training ones)")
+      ->capture_default_str();
+  cmd->add_option("--out", a->out, "results file (.jsonl); written as <out>.partial until finished")
+      ->required();
   cmd->add_option("--threads", a->threads, "worker threads, one episode each (0 = every core)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));
-  cmd->add_flag("--no-validate", a->no_validate, "skip the oracle check of evaluation scenes (ValidateScene)");
+  cmd->add_flag("--no-validate", a->no_validate,
+                "skip the oracle check of evaluation scenes (ValidateScene)");
   cmd->add_option(
          "--start-self-margin", a->start_self_margin,
          "m: starts keep the robot's own links this far apart (0 = touching only, the training rollouts')")
       ->capture_default_str();
-  cmd->add_option("--shard", a->shard, "i/N: only the episodes k with k % N == i (join the shards with wts merge)");
+  cmd->add_option("--shard", a->shard,
+                  "i/N: only the episodes k with k % N == i (join the shards with wts merge)");
   AddRobotOptions(cmd, &a->robot);
   return [a] { RunEval(*a); };
 }

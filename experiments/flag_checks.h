@@ -9,8 +9,8 @@
 
 namespace wts::cli {
 
-// The value must be a number x, not NaN, with lo <= x <= hi; `bounds` "[]", "[)", "(]" or "()" says which ends
-// are excluded (hi may be infinity, then "[)" means finite). Error (CLI11 prefixes the flag):
+// The value must be a number x, not NaN, with lo <= x <= hi; `bounds` "[]", "[)", "(]" or "()" says which
+// ends are excluded (hi may be infinity, then "[)" means finite). Error (CLI11 prefixes the flag):
 // "--lr: Value 2 not in (0, 1)", with `note` appended when given.
 inline CLI::Validator RealIn(double lo, double hi, const char* bounds, const std::string& note = "") {
   auto show = [](double x) {
@@ -24,8 +24,10 @@ inline CLI::Validator RealIn(double lo, double hi, const char* bounds, const std
       [=](std::string& input) {
         double x = 0;
         const bool number = CLI::detail::lexical_cast(input, x);
-        const bool inside = number && !std::isnan(x) && (open_lo ? x > lo : x >= lo) && (open_hi ? x < hi : x <= hi);
-        return inside ? std::string() : "Value " + input + " not in " + interval + (note.empty() ? "" : " " + note);
+        const bool inside =
+            number && !std::isnan(x) && (open_lo ? x > lo : x >= lo) && (open_hi ? x < hi : x <= hi);
+        return inside ? std::string()
+                      : "Value " + input + " not in " + interval + (note.empty() ? "" : " " + note);
       },
       "in " + interval);
 }

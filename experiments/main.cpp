@@ -4,8 +4,8 @@
 #include <map>
 #include <string>
 
-#include "experiments/commands.h"
 #include "core/error.h"
+#include "experiments/commands.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"wts: learn where to start simple skills in cluttered scenes (Vosylius & Johns, CoRL 2022)"};

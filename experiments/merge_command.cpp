@@ -3,8 +3,8 @@
 //   .jsonl (wts eval --shard): every input is a finished shard (its first line the settings line with
 //     "shard"), all with the same settings apart from the shard, the shards exactly 0..N-1 once each, each
 //     holding exactly its episodes k % N == i of 0..K-1. Writes the episode lines sorted by episode (no
-//     settings line: the unsharded <out> has none) to FILE atomically (core/file_io.h WriteFileAtomic) and prints
-//     the summary JSON line the unsharded `wts eval` prints (EvalSummaryLine; threads 1, resumed 0).
+//     settings line: the unsharded <out> has none) to FILE atomically (core/file_io.h WriteFileAtomic) and
+//     prints the summary JSON line the unsharded `wts eval` prints (EvalSummaryLine; threads 1, resumed 0).
 //   .h5 (wts collect --shard): the same checks on the datasets' headers (equal apart from "shard" in
 //     settings_json) and scene counts, then the dataset of the unsharded run: scene k from shard k % N (its
 //     scene k / N, checked against the scene seed of k), header settings_json without the shard. Written like
@@ -20,12 +20,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "experiments/commands.h"
-#include "experiments/run_summary.h"
-#include "experiments/shard.h"
 #include "core/error.h"
 #include "core/file_io.h"
 #include "core/stopwatch.h"
+#include "experiments/commands.h"
+#include "experiments/run_summary.h"
+#include "experiments/shard.h"
 #include "sim/dataset.h"
 #include "sim/episode.h"
 
@@ -67,15 +67,15 @@ Shard CheckShard(const std::string& name, Json settings, size_t input, const std
   } else {
     const std::string key = FirstDifference(*base, settings);
     if (!key.empty())
-      throw InputError(name + ": settings differ from " + inputs[0] + "'s apart from the shard: \"" + key + "\" is " +
-                       Show(settings, key) + " here, " + Show(*base, key) + " there");
+      throw InputError(name + ": settings differ from " + inputs[0] + "'s apart from the shard: \"" + key +
+                       "\" is " + Show(settings, key) + " here, " + Show(*base, key) + " there");
     if (shard.count != *count)
-      throw InputError(name + ": shard " + shard.ToString() + " of " + std::to_string(shard.count) + ", but " +
-                       inputs[0] + " is one of " + std::to_string(*count));
+      throw InputError(name + ": shard " + shard.ToString() + " of " + std::to_string(shard.count) +
+                       ", but " + inputs[0] + " is one of " + std::to_string(*count));
   }
   if (by_index->count(shard.index))
-    throw InputError(name + ": shard " + shard.ToString() + " given twice (also " + inputs[by_index->at(shard.index)] +
-                     ")");
+    throw InputError(name + ": shard " + shard.ToString() + " given twice (also " +
+                     inputs[by_index->at(shard.index)] + ")");
   (*by_index)[shard.index] = input;
   return shard;
 }
@@ -83,12 +83,13 @@ Shard CheckShard(const std::string& name, Json settings, size_t input, const std
 void CheckEveryShard(const std::map<int, size_t>& by_index, int count) {
   for (int i = 0; i < count; ++i)
     if (!by_index.count(i))
-      throw InputError("shard " + std::to_string(i) + "/" + std::to_string(count) + " missing: give every shard 0.." +
-                       std::to_string(count - 1) + " of the run once");
+      throw InputError("shard " + std::to_string(i) + "/" + std::to_string(count) +
+                       " missing: give every shard 0.." + std::to_string(count - 1) + " of the run once");
 }
 
 // ---- eval shards (.jsonl) -------------------------------------------------------------------------------
-void MergeEval(const fs::path& out, const std::vector<std::string>& inputs, std::chrono::steady_clock::time_point t0) {
+void MergeEval(const fs::path& out, const std::vector<std::string>& inputs,
+               std::chrono::steady_clock::time_point t0) {
   Json base;
   std::map<int, size_t> by_index;
   int count = 0;
@@ -119,15 +120,16 @@ void MergeEval(const fs::path& out, const std::vector<std::string>& inputs, std:
       const Json j = Json::parse(file_lines[l], nullptr, /*allow_exceptions=*/false);
       if (!j.is_object() || !j.contains("episode") || !j["episode"].is_number_integer())
         throw InputError(where + ": not an episode line (no integer \"episode\")");
-      for (const auto& [key, want] : {std::pair<std::string, Json>{"method", base["method"]}, {"env", base["env"]},
+      for (const auto& [key, want] : {std::pair<std::string, Json>{"method", base["method"]},
+                                      {"env", base["env"]},
                                       {"task", base["skill"]}})
         if (!j.contains(key) || j[key] != want)
           throw InputError(where + ": \"" + key + "\" is " + (j.contains(key) ? j[key].dump() : "absent") +
                            ", the settings' is " + want.dump());
       const int e = j["episode"].get<int>();
       if (e < 0 || e >= episodes || !shard.Has(e))
-        throw InputError(where + ": episode " + std::to_string(e) + " is not one of shard " + shard.ToString() +
-                         " of " + std::to_string(episodes) + " episodes");
+        throw InputError(where + ": episode " + std::to_string(e) + " is not one of shard " +
+                         shard.ToString() + " of " + std::to_string(episodes) + " episodes");
       if (lines.count(e)) throw InputError(where + ": episode " + std::to_string(e) + " appears twice");
       lines[e] = file_lines[l];
       outcomes[e] = EvalOutcomeOf(file_lines[l]);
@@ -142,7 +144,8 @@ void MergeEval(const fs::path& out, const std::vector<std::string>& inputs, std:
   std::string bytes;
   for (const auto& [e, line] : lines) bytes += line + "\n";  // sorted by episode, as the unsharded run writes
   WriteFileAtomic(out, bytes);
-  const std::string summary = EvalSummaryLine(base.dump(), outcomes, EvalRunFacts{0, out.string(), 1, MsSince(t0) / 1000.0});
+  const std::string summary =
+      EvalSummaryLine(base.dump(), outcomes, EvalRunFacts{0, out.string(), 1, MsSince(t0) / 1000.0});
   std::printf("%s\n", summary.c_str());
   std::fflush(stdout);
 }
@@ -166,11 +169,13 @@ void MergeCollect(const fs::path& out, const std::vector<std::string>& inputs,
     DatasetHeader unsharded = h;
     unsharded.settings_json = base.dump();
     if (n == 0) {
-      // Byte for byte the unsharded run's: ShardSettingsJson appended the shard to CollectSettingsJson's text.
+      // Byte for byte the unsharded run's: ShardSettingsJson appended the shard to CollectSettingsJson's
+      // text.
       const std::string suffix = ",\"shard\":\"" + shards[n].ToString() + "\"}";
       if (h.settings_json.size() <= suffix.size() ||
           h.settings_json.compare(h.settings_json.size() - suffix.size(), suffix.size(), suffix) != 0)
-        throw InputError(name + ": settings_json does not end with the shard (" + suffix + "): not written by wts collect --shard");
+        throw InputError(name + ": settings_json does not end with the shard (" + suffix +
+                         "): not written by wts collect --shard");
       unsharded.settings_json = h.settings_json.substr(0, h.settings_json.size() - suffix.size()) + "}";
       header = unsharded;
       if (!base.contains("scenes") || !base["scenes"].is_number_integer() || !base.contains("seed") ||
@@ -178,15 +183,17 @@ void MergeCollect(const fs::path& out, const std::vector<std::string>& inputs,
         throw InputError(name + ": settings_json without integer \"scenes\", \"seed\" or \"env\"");
       scenes = base["scenes"].get<int>();
     } else {
-      for (const auto& [field, same] :
-           {std::pair<const char*, bool>{"skill", h.skill == header.skill}, {"robot", h.robot == header.robot},
-            {"nq", h.nq == header.nq}, {"joint_names", h.joint_names == header.joint_names},
-            {"format", h.format == header.format}})
+      for (const auto& [field, same] : {std::pair<const char*, bool>{"skill", h.skill == header.skill},
+                                        {"robot", h.robot == header.robot},
+                                        {"nq", h.nq == header.nq},
+                                        {"joint_names", h.joint_names == header.joint_names},
+                                        {"format", h.format == header.format}})
         if (!same) throw InputError(name + ": header " + field + " differs from " + inputs[0] + "'s");
     }
     if (readers[n]->NumScenes() != shards[n].Size(scenes))
-      throw InputError(name + ": " + std::to_string(readers[n]->NumScenes()) + " scenes, shard " + shards[n].ToString() +
-                       " of " + std::to_string(scenes) + " has " + std::to_string(shards[n].Size(scenes)));
+      throw InputError(name + ": " + std::to_string(readers[n]->NumScenes()) + " scenes, shard " +
+                       shards[n].ToString() + " of " + std::to_string(scenes) + " has " +
+                       std::to_string(shards[n].Size(scenes)));
   }
   CheckEveryShard(by_index, count);
   if (fs::exists(out.string() + ".partial"))
@@ -203,9 +210,9 @@ void MergeCollect(const fs::path& out, const std::vector<std::string>& inputs,
     const int j = k / count;  // scene k is the shard's scene j
     const SceneRecord record = readers[n]->ReadScene(j);
     if (record.scene_seed != TrainSceneSeed(seed, env, task, k))
-      throw InputError(inputs[n] + ": " + SceneGroupPath(j) + " has scene_seed " + std::to_string(record.scene_seed) +
-                       ", scene " + std::to_string(k) + " of the run has " +
-                       std::to_string(TrainSceneSeed(seed, env, task, k)));
+      throw InputError(inputs[n] + ": " + SceneGroupPath(j) + " has scene_seed " +
+                       std::to_string(record.scene_seed) + ", scene " + std::to_string(k) +
+                       " of the run has " + std::to_string(TrainSceneSeed(seed, env, task, k)));
     if (writer.HasScene(k)) {
       ++resumed;
     } else {
@@ -214,9 +221,9 @@ void MergeCollect(const fs::path& out, const std::vector<std::string>& inputs,
     counts.Add(record);
   }
   writer.Finish();
-  const std::string summary = CollectSummaryLine(
-      out, header.skill, header.settings_json, counts,
-      CollectRunFacts{resumed, writer.NumDropped(), 1, MsSince(t0) / 1000.0});
+  const std::string summary =
+      CollectSummaryLine(out, header.skill, header.settings_json, counts,
+                         CollectRunFacts{resumed, writer.NumDropped(), 1, MsSince(t0) / 1000.0});
   std::printf("%s\n", summary.c_str());
   std::fflush(stdout);
 }
@@ -234,11 +241,13 @@ void RunMerge(const MergeArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   const bool eval = EndsWith(a.out, ".jsonl"), collect = EndsWith(a.out, ".h5");
   if (!eval && !collect)
-    throw InputError("--out " + a.out + ": expected a .jsonl (wts eval shards) or .h5 (wts collect shards) file name");
+    throw InputError("--out " + a.out +
+                     ": expected a .jsonl (wts eval shards) or .h5 (wts collect shards) file name");
   if (a.inputs.empty()) throw InputError("inputs: expected the shard outputs to merge");
   for (const std::string& in : a.inputs) {
     if (!EndsWith(in, eval ? ".jsonl" : ".h5"))
-      throw InputError(in + ": expected a " + std::string(eval ? ".jsonl" : ".h5") + " file like --out " + a.out);
+      throw InputError(in + ": expected a " + std::string(eval ? ".jsonl" : ".h5") + " file like --out " +
+                       a.out);
     if (!fs::exists(in)) throw InputError(in + ": no such file");
     std::error_code ec;
     if (fs::equivalent(in, a.out, ec)) throw InputError(in + ": is --out");
@@ -255,10 +264,12 @@ void RunMerge(const MergeArgs& a) {
 
 Runner AddMergeCommand(CLI::App& app) {
   auto a = std::make_shared<MergeArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "merge", "join the shard outputs of wts eval --shard (.jsonl) or wts collect --shard (.h5) into the unsharded run's");
+  CLI::App* cmd = app.add_subcommand("merge",
+                                     "join the shard outputs of wts eval --shard (.jsonl) or wts collect "
+                                     "--shard (.h5) into the unsharded run's");
   cmd->add_option("--out", a->out, "merged file (.jsonl or .h5; must not exist)")->required();
-  cmd->add_option("inputs", a->inputs, "the shard outputs, every shard 0..N-1 of one run once, in any order")->required();
+  cmd->add_option("inputs", a->inputs, "the shard outputs, every shard 0..N-1 of one run once, in any order")
+      ->required();
   return [a] { RunMerge(*a); };
 }
 

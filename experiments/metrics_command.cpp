@@ -22,10 +22,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "experiments/commands.h"
-#include "methods/learning_data.h"
 #include "core/error.h"
+#include "experiments/commands.h"
 #include "learning/metrics.h"
+#include "methods/learning_data.h"
 
 namespace wts::cli {
 using Json = nlohmann::ordered_json;

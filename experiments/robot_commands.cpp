@@ -8,18 +8,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/error.h"
 #include "experiments/commands.h"
 #include "experiments/robot_args.h"
-#include "perception/cloud_io.h"
-#include "robot/collision.h"
-#include "core/error.h"
 #include "geometry/json_io.h"
-#include "robot/kinematics.h"
-#include "perception/observation_io.h"
-#include "robot/robot_model.h"
 #include "geometry/scene.h"
-#include "robot/viewing.h"
+#include "perception/cloud_io.h"
+#include "perception/observation_io.h"
 #include "planning/planner.h"
+#include "robot/collision.h"
+#include "robot/kinematics.h"
+#include "robot/robot_model.h"
+#include "robot/viewing.h"
 #include "sim/episode.h"
 
 namespace wts::cli {
@@ -51,9 +51,13 @@ Eigen::VectorXd ParseQ(const RobotModel& model, const std::string& text, const s
   return q;
 }
 
-Json VectorJson(const Eigen::VectorXd& v) { return Json(std::vector<double>(v.data(), v.data() + v.size())); }
+Json VectorJson(const Eigen::VectorXd& v) {
+  return Json(std::vector<double>(v.data(), v.data() + v.size()));
+}
 
-void Print(const Json& j) { std::printf("%s\n", j.dump(1).c_str()); }
+void Print(const Json& j) {
+  std::printf("%s\n", j.dump(1).c_str());
+}
 
 // The perceived world `wts scene` wrote: cuboids.json + occupancy.bt. With a robot standing at *q: its unseen
 // regions cut back from it, as episodes do (the robot is known free space; sim/episode.h).
@@ -142,7 +146,8 @@ void RunViews(const ViewsCommandArgs& a) {
   // The target as the robot sees it: the segmented target points of the scene's observation.
   const SegmentedCloud cloud = ReadCloudPly(dir / "cloud.ply");
   const std::vector<Eigen::Vector3f> target = cloud.Points(Role::Target);
-  const CollisionWorld world = a.world == "true" ? CollisionWorld::FromScene(LoadScene(dir)) : PerceivedWorld(dir);
+  const CollisionWorld world =
+      a.world == "true" ? CollisionWorld::FromScene(LoadScene(dir)) : PerceivedWorld(dir);
   // In the perceived world use the planner's safety margin, so a configuration found here is a valid goal.
   CollisionOptions collision;
   collision.margin = a.world == "perceived" ? PlanOptions{}.margin : 0.0;
@@ -155,10 +160,15 @@ void RunViews(const ViewsCommandArgs& a) {
   for (const Eigen::VectorXd& q : configs) {
     ForwardKinematics(model, &data, q);
     const ViewQuality v = EvaluateView(model, data, target, options);
-    list.push_back({{"q", VectorJson(q)}, {"distance", v.distance}, {"axis_angle_deg", v.axis_angle_deg},
+    list.push_back({{"q", VectorJson(q)},
+                    {"distance", v.distance},
+                    {"axis_angle_deg", v.axis_angle_deg},
                     {"in_image", v.in_image}});
   }
-  Print(Json{{"robot", model.name()}, {"world", a.world}, {"requested", a.count}, {"found", configs.size()},
+  Print(Json{{"robot", model.name()},
+             {"world", a.world},
+             {"requested", a.count},
+             {"found", configs.size()},
              {"configurations", list}});
 }
 
@@ -166,7 +176,8 @@ void RunViews(const ViewsCommandArgs& a) {
 
 Runner AddRobotCommand(CLI::App& app) {
   auto a = std::make_shared<RobotCommandArgs>();
-  CLI::App* cmd = app.add_subcommand("robot", "forward kinematics, key points, wrist camera pose, collision of q");
+  CLI::App* cmd =
+      app.add_subcommand("robot", "forward kinematics, key points, wrist camera pose, collision of q");
   AddRobotOptions(cmd, &a->robot);
   cmd->add_option("--q", a->q, "joint values q0,...,q6 or 'home'")->capture_default_str();
   cmd->add_option("--scene", a->scene, "scene folder: also report whether q collides with its true scene");
@@ -177,7 +188,9 @@ Runner AddPlanCommand(CLI::App& app) {
   auto a = std::make_shared<PlanCommandArgs>();
   CLI::App* cmd = app.add_subcommand("plan", "RRT-Connect from --from to --to in a scene's perceived world");
   AddRobotOptions(cmd, &a->robot);
-  cmd->add_option("--scene", a->scene, "scene folder written by `wts scene` (uses cuboids.json, occupancy.bt)")->required();
+  cmd->add_option("--scene", a->scene,
+                  "scene folder written by `wts scene` (uses cuboids.json, occupancy.bt)")
+      ->required();
   cmd->add_option("--from", a->from, "start q0,...,q6 or 'home'")->capture_default_str();
   cmd->add_option("--to", a->to, "goal q0,...,q6 or 'home'")->required();
   cmd->add_option("--max-checks", a->options.max_checks,

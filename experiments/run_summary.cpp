@@ -59,14 +59,18 @@ std::string EvalSummaryLine(const std::string& settings_json, const std::map<int
   }
   Json failures_json = Json::object();
   for (const auto& [reason, n] : failures) failures_json[reason] = n;
-  Json line{{"method", s.at("method")}, {"skill", s.at("skill")}, {"env", s.at("env")}, {"seed", s.at("seed")},
+  Json line{{"method", s.at("method")},
+            {"skill", s.at("skill")},
+            {"env", s.at("env")},
+            {"seed", s.at("seed")},
             {"episodes", s.at("episodes")}};
   if (s.contains("shard")) {
     line["shard"] = s["shard"];
     line["shard_episodes"] = outcomes.size();
   }
   line["successes"] = successes;
-  line["success_rate"] = outcomes.empty() ? 0.0 : static_cast<double>(successes) / static_cast<double>(outcomes.size());
+  line["success_rate"] =
+      outcomes.empty() ? 0.0 : static_cast<double>(successes) / static_cast<double>(outcomes.size());
   line["failures"] = failures_json;
   line["episode_ms_median"] = Median(ms);
   line["validate_scenes"] = s.at("validate_scenes");
@@ -101,10 +105,12 @@ void CollectCounts::Add(const CollectCounts& c) {
   for (const auto& [reason, n] : c.reasons) reasons[reason] += n;
 }
 
-std::string CollectSummaryLine(const fs::path& out, const std::string& skill, const std::string& settings_json,
-                               const CollectCounts& counts, const CollectRunFacts& facts) {
+std::string CollectSummaryLine(const fs::path& out, const std::string& skill,
+                               const std::string& settings_json, const CollectCounts& counts,
+                               const CollectRunFacts& facts) {
   const Json s = Json::parse(settings_json);
-  Json j{{"out", out.string()}, {"skill", skill}, {"env", s.at("env")}, {"seed", s.at("seed")},
+  Json j{{"out", out.string()},      {"skill", skill},
+         {"env", s.at("env")},       {"seed", s.at("seed")},
          {"scenes", s.at("scenes")}, {"configs_per_scene", s.at("configs_per_scene")}};
   if (s.contains("shard")) {
     j["shard"] = s["shard"];

@@ -15,18 +15,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/error.h"
+#include "core/file_io.h"
+#include "core/rng.h"
+#include "core/stopwatch.h"
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
 #include "geometry/camera.h"
+#include "geometry/scene.h"
 #include "perception/cloud_io.h"
-#include "core/error.h"
-#include "core/file_io.h"
 #include "perception/observation.h"
 #include "perception/observation_io.h"
 #include "perception/raycaster.h"
-#include "core/rng.h"
-#include "core/stopwatch.h"
-#include "geometry/scene.h"
 
 namespace wts::cli {
 namespace fs = std::filesystem;
@@ -46,21 +46,20 @@ struct SceneArgs {
   int threads = ObserveOptions{}.threads;
 };
 
-
 // Creates DIR and proves it writable before any work is done, so a bad --out fails fast and cleanly.
 void PrepareOutput(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir)) throw IoError("--out " + dir.string() + ": cannot create folder" + (ec ? ": " + ec.message() : ""));
+  if (ec || !fs::is_directory(dir))
+    throw IoError("--out " + dir.string() + ": cannot create folder" + (ec ? ": " + ec.message() : ""));
   WriteFileAtomic(dir / ".write_test", "");
   fs::remove(dir / ".write_test", ec);
 }
 
 // Pixels of the head image on the target.
 size_t TargetPixels(const DepthImage& image, const Raycaster& raycaster) {
-  return std::count_if(image.segment.begin(), image.segment.end(), [&](uint16_t s) {
-    return s > 0 && raycaster.Segments()[s - 1].role == Role::Target;
-  });
+  return std::count_if(image.segment.begin(), image.segment.end(),
+                       [&](uint16_t s) { return s > 0 && raycaster.Segments()[s - 1].role == Role::Target; });
 }
 
 // summary.json: the run's settings, counts and timings, and the segment ids of head_segments.png.
@@ -69,7 +68,9 @@ Json SummaryJson(const SceneArgs& a, const Scene& scene, const Raycaster& raycas
   Json segments = Json::array();
   for (size_t s = 0; s < raycaster.Segments().size(); ++s) {
     const SegmentInfo& info = raycaster.Segments()[s];
-    segments.push_back({{"id", s + 1}, {"object", scene.objects[info.object].name}, {"part", info.part},
+    segments.push_back({{"id", s + 1},
+                        {"object", scene.objects[info.object].name},
+                        {"part", info.part},
                         {"role", ToString(info.role)}});
   }
   return Json{{"env", a.env},
@@ -126,7 +127,8 @@ void RunScene(const SceneArgs& a) {
   t0 = std::chrono::steady_clock::now();
   const Raycaster raycaster(scene);
   const double build_ms = MsSince(t0);
-  const Observation obs = Observe(raycaster, {head}, options, StreamKey({a.seed, 0x0B5E, static_cast<uint64_t>(a.env)}));
+  const Observation obs =
+      Observe(raycaster, {head}, options, StreamKey({a.seed, 0x0B5E, static_cast<uint64_t>(a.env)}));
   const DepthImage& image = obs.views[0].image;
 
   WriteHeadImages(dir, image, raycaster.Segments());
@@ -138,23 +140,27 @@ void RunScene(const SceneArgs& a) {
   const size_t target_px = TargetPixels(image, raycaster);
   const Json summary = SummaryJson(a, scene, raycaster, obs, target_px, generate_ms, build_ms);
   WriteFileAtomic(dir / "summary.json", summary.dump(1) + "\n");
-  std::printf("wts scene: env %d seed %llu (%s): %zu objects, target %s with %zu px / %zu points, render %.1f ms -> %s\n",
-              a.env, static_cast<unsigned long long>(a.seed), a.task.c_str(), scene.objects.size(),
-              scene.Target().kind.c_str(), target_px, obs.cloud.Count(Role::Target), obs.render_ms, dir.c_str());
+  std::printf(
+      "wts scene: env %d seed %llu (%s): %zu objects, target %s with %zu px / %zu points, render %.1f ms -> "
+      "%s\n",
+      a.env, static_cast<unsigned long long>(a.seed), a.task.c_str(), scene.objects.size(),
+      scene.Target().kind.c_str(), target_px, obs.cloud.Count(Role::Target), obs.render_ms, dir.c_str());
 }
 
 }  // namespace
 
 Runner AddSceneCommand(CLI::App& app) {
   auto args = std::make_shared<SceneArgs>();
-  CLI::App* cmd = app.add_subcommand("scene", "generate a scene, observe it with the head camera, write its files");
+  CLI::App* cmd =
+      app.add_subcommand("scene", "generate a scene, observe it with the head camera, write its files");
   cmd->add_option("--env", args->env, "environment type 1..6")->required();
   cmd->add_option("--seed", args->seed, "scene seed")->capture_default_str();
   cmd->add_option("--out", args->out, "output folder")->required();
   cmd->add_option("--width", args->width, "head camera width in pixels")->capture_default_str();
   cmd->add_option("--height", args->height, "head camera height in pixels")->capture_default_str();
   cmd->add_option("--noise", args->noise, "depth noise: none|gaussian|stereo|kinect")->capture_default_str();
-  cmd->add_option("--task", args->task, "grasp (target object) or place (target container)")->capture_default_str();
+  cmd->add_option("--task", args->task, "grasp (target object) or place (target container)")
+      ->capture_default_str();
   cmd->add_option("--voxel", args->voxel, "cloud down-sampling voxel (m, 0 = none)")
       ->capture_default_str()
       ->check(RealIn(0, 0.1, "[)", "m"));

@@ -6,7 +6,8 @@
 // repeated; write --q=-0.3,... when the first value is negative).
 // stdout, one line per --q in order: {"logit", "p", "dlogit_dq": [nq], "target_points", "obstacle_points",
 // "robot", "architecture"}, with d logit / d q = J_K(q)^T d logit / d K + the direct q term (geometry's key
-// point Jacobians), computed by the optimiser's objective (optimize/affordance_objective.h). --double evaluates the checkpoint's (float32) parameters in double precision.
+// point Jacobians), computed by the optimiser's objective (optimize/affordance_objective.h). --double
+// evaluates the checkpoint's (float32) parameters in double precision.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,11 +17,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "experiments/commands.h"
-#include "methods/learning_data.h"
 #include "core/error.h"
 #include "core/rng.h"
+#include "experiments/commands.h"
 #include "learning/model.h"
+#include "methods/learning_data.h"
 #include "optimize/affordance_objective.h"
 
 namespace wts::cli {
@@ -44,7 +45,8 @@ Eigen::VectorXd ParseQ(const std::string& text, int nq) {
   size_t start = 0;
   for (;;) {
     const size_t comma = text.find(',', start);
-    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     double x = 0;
     try {
       size_t used = 0;
@@ -59,7 +61,8 @@ Eigen::VectorXd ParseQ(const std::string& text, int nq) {
     start = comma + 1;
   }
   if (static_cast<int>(values.size()) != nq)
-    throw InputError("--q: expected " + std::to_string(nq) + " joint values, got " + std::to_string(values.size()));
+    throw InputError("--q: expected " + std::to_string(nq) + " joint values, got " +
+                     std::to_string(values.size()));
   return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
 }
 
@@ -71,7 +74,7 @@ void ScoreAll(const learning::AffordanceModel<T>& model, const learning::SceneCl
   const std::unique_ptr<learning::Workspace<T>> ws = model.MakeWorkspace();
   const std::unique_ptr<learning::SceneEncoding<T>> encoding = model.Encode(clouds, *ws);
   const AffordanceObjective<T> objective(model_B, model, *encoding);  // the optimiser's s(q) and ds/dq
-  Eigen::VectorXd dlogit_dq;  // (nq)
+  Eigen::VectorXd dlogit_dq;                                          // (nq)
   for (const Eigen::VectorXd& q : qs) {
     const double logit = objective.Evaluate(q, &dlogit_dq);
     if (!std::isfinite(logit) || !dlogit_dq.allFinite())
@@ -116,7 +119,8 @@ void RunScore(const ScoreArgs& a) {
     throw InputError("--scene " + a.scene + ": " + e.what());
   }
   if (a.use_double) {
-    const std::unique_ptr<learning::AffordanceModel<double>> model_d = learning::MakeModel<double>(model->config(), 0);
+    const std::unique_ptr<learning::AffordanceModel<double>> model_d =
+        learning::MakeModel<double>(model->config(), 0);
     model_d->parameters() = model->parameters().cast<double>();
     learning::SceneClouds<double> clouds_d;
     clouds_d.target = clouds.target.cast<double>();
@@ -131,7 +135,8 @@ void RunScore(const ScoreArgs& a) {
 
 Runner AddScoreCommand(CLI::App& app) {
   auto a = std::make_shared<ScoreArgs>();
-  CLI::App* cmd = app.add_subcommand("score", "score a start configuration in a scene folder (wts scene) with a model");
+  CLI::App* cmd =
+      app.add_subcommand("score", "score a start configuration in a scene folder (wts scene) with a model");
   cmd->add_option("--model", a->model, "checkpoint (wts train)")->required();
   cmd->add_option("--scene", a->scene, "scene folder written by wts scene")->required();
   cmd->add_option("--q", a->q, "joint values, comma-separated (rad); repeat for more configurations")

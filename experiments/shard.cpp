@@ -7,7 +7,8 @@
 namespace wts::cli {
 
 Shard ParseShard(const std::string& text) {
-  const std::string why = "--shard " + text + ": expected i/N with integers 0 <= i < N (shard i of N, 0-based)";
+  const std::string why =
+      "--shard " + text + ": expected i/N with integers 0 <= i < N (shard i of N, 0-based)";
   const size_t slash = text.find('/');
   if (slash == std::string::npos) throw InputError(why);
   auto number = [&](const std::string& part) {
@@ -24,8 +25,8 @@ Shard ParseShard(const std::string& text) {
 
 void CheckShardNotEmpty(const Shard& shard, int total, const std::string& what) {
   if (shard.active() && shard.Size(total) == 0)
-    throw InputError("--shard " + shard.ToString() + ": no index k < " + std::to_string(total) + " (" + what + " " +
-                     std::to_string(total) + ") has k % " + std::to_string(shard.count) + " == " +
+    throw InputError("--shard " + shard.ToString() + ": no index k < " + std::to_string(total) + " (" + what +
+                     " " + std::to_string(total) + ") has k % " + std::to_string(shard.count) + " == " +
                      std::to_string(shard.index) + ": use at most " + std::to_string(total) + " shards");
 }
 
@@ -33,8 +34,8 @@ std::string ShardSettingsJson(const std::string& settings_json, const Shard& sha
   if (settings_json.size() < 2 || settings_json.back() != '}')
     throw std::logic_error("ShardSettingsJson: not a JSON object: " + settings_json);
   const bool empty = settings_json.find_first_not_of(" \t\n", 1) == settings_json.size() - 1;
-  return settings_json.substr(0, settings_json.size() - 1) + (empty ? "" : ",") + "\"shard\":\"" + shard.ToString() +
-         "\"}";
+  return settings_json.substr(0, settings_json.size() - 1) + (empty ? "" : ",") + "\"shard\":\"" +
+         shard.ToString() + "\"}";
 }
 
 }  // namespace wts::cli

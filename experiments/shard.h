@@ -12,7 +12,9 @@ struct Shard {
   bool active() const { return count > 0; }
   bool Has(int k) const { return count == 0 || k % count == index; }
   // How many of the indices 0..total-1 this shard runs.
-  int Size(int total) const { return count == 0 ? total : (total > index ? (total - index + count - 1) / count : 0); }
+  int Size(int total) const {
+    return count == 0 ? total : (total > index ? (total - index + count - 1) / count : 0);
+  }
   std::string ToString() const { return std::to_string(index) + "/" + std::to_string(count); }
 };
 // "i/N" with integers 0 <= i < N (N <= 100000). Throws InputError("--shard <text>: ...") otherwise.

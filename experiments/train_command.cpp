@@ -25,14 +25,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/error.h"
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
-#include "methods/learning_data.h"
-#include "core/error.h"
 #include "learning/model.h"
 #include "learning/network_config.h"
 #include "learning/train_options.h"
 #include "learning/trainer.h"
+#include "methods/learning_data.h"
 
 namespace wts::cli {
 namespace fs = std::filesystem;
@@ -53,7 +53,7 @@ struct TrainArgs {
   std::string preset;  // empty = the config file's (default small)
   std::string config;
   std::string keypoints = kDefaultKeypoints;
-  double pos_scale = 0.0;  // 0 = the --config's pos_scale, else kDefaultPosScale
+  double pos_scale = 0.0;          // 0 = the --config's pos_scale, else kDefaultPosScale
   bool position_messages = false;  // true = on; false = the --config's (default off)
   int epochs = Defaults().epochs;
   int batch = Defaults().batch_size;
@@ -90,14 +90,17 @@ learning::ModelConfig MakeConfig(const TrainArgs& a, const LearningData& data) {
   }
   config.architecture = a.model;
   if (!a.preset.empty()) config.preset = a.preset;
-  if (a.pos_scale > 0) config.overrides["pos_scale"] = a.pos_scale;
-  else if (!config.overrides.contains("pos_scale")) config.overrides["pos_scale"] = kDefaultPosScale;
+  if (a.pos_scale > 0)
+    config.overrides["pos_scale"] = a.pos_scale;
+  else if (!config.overrides.contains("pos_scale"))
+    config.overrides["pos_scale"] = kDefaultPosScale;
   if (a.position_messages) config.overrides["position_messages"] = true;
   config.dof = data.nq;
   config.num_keypoints = data.num_keypoints;
   config.robot_nodes.clear();
   if (a.model == "graph-eef")
-    config.robot_nodes = GripperKeypointIndices(LearningRobot(data.robot, KeypointSetOptions(data.keypoints)));
+    config.robot_nodes =
+        GripperKeypointIndices(LearningRobot(data.robot, KeypointSetOptions(data.keypoints)));
   return config;
 }
 
@@ -135,8 +138,8 @@ learning::CheckpointSelection CheckFlags(const TrainArgs& a) {
 LearningData LoadData(const TrainArgs& a) {
   LearningData data = LoadLearningData(a.data, a.skill, a.keypoints);
   if (data.skipped_scenes > 0)
-    std::fprintf(stderr, "wts train: skipped %d scenes without target points (%ld samples)\n", data.skipped_scenes,
-                 data.skipped_samples);
+    std::fprintf(stderr, "wts train: skipped %d scenes without target points (%ld samples)\n",
+                 data.skipped_scenes, data.skipped_samples);
   return data;
 }
 
@@ -149,11 +152,13 @@ void CheckYawAugmentation(const TrainArgs& a, const LearningData& data) {
         "not the same situation");
 }
 
-std::unique_ptr<learning::AffordanceModel<float>> MakeModel(const TrainArgs& a, const learning::ModelConfig& config) {
+std::unique_ptr<learning::AffordanceModel<float>> MakeModel(const TrainArgs& a,
+                                                            const learning::ModelConfig& config) {
   try {
     return learning::MakeModel<float>(config, a.seed);
   } catch (const std::exception& e) {
-    throw InputError(std::string(a.config.empty() ? "model settings" : "--config " + a.config) + ": " + e.what());
+    throw InputError(std::string(a.config.empty() ? "model settings" : "--config " + a.config) + ": " +
+                     e.what());
   }
 }
 
@@ -225,11 +230,13 @@ void RunTrain(const TrainArgs& a) {
   CheckYawAugmentation(a, data);
   const std::unique_ptr<learning::AffordanceModel<float>> model = MakeModel(a, config);
   const learning::TrainOptions options = MakeTrainOptions(a, selection, data, config);
-  std::fprintf(stderr, "wts train: %s (%s), %zu parameters, %zu scenes, %ld samples (%ld positive), %d threads\n",
-               config.architecture.c_str(), config.preset.c_str(), static_cast<size_t>(model->parameters().size()),
-               data.scenes.size(), data.samples, data.positives, options.threads);
+  std::fprintf(
+      stderr, "wts train: %s (%s), %zu parameters, %zu scenes, %ld samples (%ld positive), %d threads\n",
+      config.architecture.c_str(), config.preset.c_str(), static_cast<size_t>(model->parameters().size()),
+      data.scenes.size(), data.samples, data.positives, options.threads);
   const learning::TrainSummary summary = learning::Train(*model, data.scenes, options);
-  const Json j = SummaryJson(a, data, config, static_cast<size_t>(model->parameters().size()), summary, options.threads);
+  const Json j =
+      SummaryJson(a, data, config, static_cast<size_t>(model->parameters().size()), summary, options.threads);
   std::printf("%s\n", j.dump().c_str());
   std::fflush(stdout);
 }
@@ -238,28 +245,36 @@ void RunTrain(const TrainArgs& a) {
 
 Runner AddTrainCommand(CLI::App& app) {
   auto a = std::make_shared<TrainArgs>();
-  CLI::App* cmd = app.add_subcommand("train", "train the affordance model on rollout datasets -> a checkpoint");
-  cmd->add_option("--data", a->data, "rollout datasets (wts collect), comma-separated")->required()->delimiter(',');
+  CLI::App* cmd =
+      app.add_subcommand("train", "train the affordance model on rollout datasets -> a checkpoint");
+  cmd->add_option("--data", a->data, "rollout datasets (wts collect), comma-separated")
+      ->required()
+      ->delimiter(',');
   cmd->add_option("--model", a->model, "graph | graph-eef | pointnet-joint | pointnet-cartesian")
       ->required()
       ->check(CLI::IsMember({"graph", "graph-eef", "pointnet-joint", "pointnet-cartesian"}));
   cmd->add_option("--preset", a->preset, "small | paper (default: the --config file's, else small)")
       ->check(CLI::IsMember({"small", "paper"}));
   cmd->add_option("--config", a->config, "model settings file (YAML, models/configs/*.yaml)");
-  cmd->add_option("--skill", a->skill, "grasp | place: the datasets' skill (default: theirs, which must agree)")
+  cmd->add_option("--skill", a->skill,
+                  "grasp | place: the datasets' skill (default: theirs, which must agree)")
       ->check(CLI::IsMember({"grasp", "place"}));
-  cmd->add_option("--keypoints", a->keypoints,
-                  "robot key points: links (the links' centres of mass, the paper's) | links+gripper (and the tool "
-                  "point and open fingertips)")
+  cmd->add_option(
+         "--keypoints", a->keypoints,
+         "robot key points: links (the links' centres of mass, the paper's) | links+gripper (and the tool "
+         "point and open fingertips)")
       ->capture_default_str();
-  cmd->add_option("--pos-scale", a->pos_scale,
-                  "network length unit, per metre (10 = decimetres; 1 = metres, the presets'; 0 = the --config's "
-                  "pos_scale, else 10)")
+  cmd->add_option(
+         "--pos-scale", a->pos_scale,
+         "network length unit, per metre (10 = decimetres; 1 = metres, the presets'; 0 = the --config's "
+         "pos_scale, else 10)")
       ->capture_default_str();
   cmd->add_flag("--position-messages", a->position_messages,
                 "graph models: GATv2 messages also carry the edge's relative position (docs/network.md "
                 "\"Position messages\"; off = PyG's GATv2Conv, the paper's)");
-  cmd->add_option("--epochs", a->epochs, "training epochs")->capture_default_str()->check(CLI::Range(1, 100000));
+  cmd->add_option("--epochs", a->epochs, "training epochs")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   cmd->add_option("--batch", a->batch, "samples per batch (whole scenes grouped)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
@@ -270,7 +285,8 @@ Runner AddTrainCommand(CLI::App& app) {
   cmd->add_option("--lr", a->lr, "Adam learning rate (paper: 1e-4, constant)")
       ->capture_default_str()
       ->check(RealIn(0, 1, "()"));
-  cmd->add_option("--clip-grad-norm", a->clip_grad_norm, "Adam: clip each batch's gradient to this L2 norm (0 = off)")
+  cmd->add_option("--clip-grad-norm", a->clip_grad_norm,
+                  "Adam: clip each batch's gradient to this L2 norm (0 = off)")
       ->capture_default_str()
       ->check(RealIn(0, kInf, "[)"));
   cmd->add_option("--weight-decay", a->weight_decay, "Adam: decoupled (AdamW) weight decay (0 = off)")
@@ -290,11 +306,13 @@ Runner AddTrainCommand(CLI::App& app) {
          "best epoch by: auc (pooled validation ROC AUC) | scene-auc (mean within-scene AUC: ranking one "
          "scene's starts, what Ours uses)")
       ->capture_default_str();
-  cmd->add_option("--pos-weight", a->pos_weight, "BCE weight of positives (0 = negatives / positives of the training split)")
+  cmd->add_option("--pos-weight", a->pos_weight,
+                  "BCE weight of positives (0 = negatives / positives of the training split)")
       ->capture_default_str()
       ->check(RealIn(0, kInf, "[)"));
   cmd->add_option("--out", a->out, "checkpoint file (.wtsm); the best epoch, written atomically")->required();
-  cmd->add_flag("--resume", a->resume, "keep a training state in <out>.state* and continue from it if it exists");
+  cmd->add_flag("--resume", a->resume,
+                "keep a training state in <out>.state* and continue from it if it exists");
   return [a] { RunTrain(*a); };
 }
 

@@ -20,11 +20,11 @@ struct CameraIntrinsics {
 CameraIntrinsics D435Intrinsics(int width = 848, int height = 480);
 
 struct DepthCamera {
-  std::string name;            // "head", "wrist"
+  std::string name;  // "head", "wrist"
   CameraIntrinsics K;
   Isometry3 X_WC = Isometry3::Identity();
-  double min_depth = 0.17;     // D435 min-Z at 848x480 (m); closer returns are dropped
-  double max_depth = 3.0;      // m
+  double min_depth = 0.17;  // D435 min-Z at 848x480 (m); closer returns are dropped
+  double max_depth = 3.0;   // m
 
   // Unit-z ray direction in C for pixel (u, v) centre: (x, y, 1), so ray parameter t is the z-depth.
   Vec3 RayC(double u, double v) const { return Vec3((u + 0.5 - K.cx) / K.fx, (v + 0.5 - K.cy) / K.fy, 1.0); }

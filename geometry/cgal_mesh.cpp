@@ -17,14 +17,14 @@
 #include <CGAL/convex_hull_3.h>
 
 #include <algorithm>
-#include <cstdlib>
-#include <sstream>
-#include <cstring>
 #include <array>
-#include <numeric>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <numeric>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -45,20 +45,29 @@ enum class MeshFormat { Obj, Off, Ply, Stl };
 bool FormatOf(const std::filesystem::path& file, MeshFormat* format) {
   std::string ext = file.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".obj") *format = MeshFormat::Obj;
-  else if (ext == ".off") *format = MeshFormat::Off;
-  else if (ext == ".ply") *format = MeshFormat::Ply;
-  else if (ext == ".stl") *format = MeshFormat::Stl;
-  else return false;
+  if (ext == ".obj")
+    *format = MeshFormat::Obj;
+  else if (ext == ".off")
+    *format = MeshFormat::Off;
+  else if (ext == ".ply")
+    *format = MeshFormat::Ply;
+  else if (ext == ".stl")
+    *format = MeshFormat::Stl;
+  else
+    return false;
   return true;
 }
 
 const char* FormatName(MeshFormat format) {
   switch (format) {
-    case MeshFormat::Obj: return "OBJ";
-    case MeshFormat::Off: return "OFF";
-    case MeshFormat::Ply: return "PLY";
-    case MeshFormat::Stl: return "STL";
+    case MeshFormat::Obj:
+      return "OBJ";
+    case MeshFormat::Off:
+      return "OFF";
+    case MeshFormat::Ply:
+      return "PLY";
+    case MeshFormat::Stl:
+      return "STL";
   }
   return "?";
 }
@@ -123,8 +132,9 @@ void CheckDeclaredCounts(const std::filesystem::path& file, MeshFormat format) {
   if (ec) return;  // the reader reports unreadable files
   std::ifstream in(file, std::ios::in | std::ios::binary);
   auto fail = [&](double declared, const char* what) {
-    throw InputError(name + ": header declares " + std::to_string(static_cast<long long>(declared)) + " " + what +
-                     ", more than a " + std::to_string(static_cast<long long>(bytes)) + "-byte file can hold");
+    throw InputError(name + ": header declares " + std::to_string(static_cast<long long>(declared)) + " " +
+                     what + ", more than a " + std::to_string(static_cast<long long>(bytes)) +
+                     "-byte file can hold");
   };
   if (format == MeshFormat::Off) {
     std::string token;
@@ -148,7 +158,8 @@ void CheckDeclaredCounts(const std::filesystem::path& file, MeshFormat format) {
       std::istringstream words(line);
       std::string keyword, element;
       double count = 0;
-      if (words >> keyword >> element >> count && keyword == "element" && count * 2 > bytes) fail(count, element.c_str());
+      if (words >> keyword >> element >> count && keyword == "element" && count * 2 > bytes)
+        fail(count, element.c_str());
     }
   } else if (format == MeshFormat::Stl) {
     char header[84];
@@ -168,9 +179,12 @@ bool ReadSoup(const std::filesystem::path& file, MeshFormat format, std::vector<
   if (!in) throw InputError(file.string() + ": cannot open for reading");
   const auto quiet = CGAL::parameters::verbose(false);
   switch (format) {
-    case MeshFormat::Obj: return CGAL::IO::read_OBJ(in, *points, *polygons, quiet);
-    case MeshFormat::Off: return CGAL::IO::read_OFF(in, *points, *polygons, quiet);
-    case MeshFormat::Ply: return CGAL::IO::read_PLY(in, *points, *polygons, quiet);
+    case MeshFormat::Obj:
+      return CGAL::IO::read_OBJ(in, *points, *polygons, quiet);
+    case MeshFormat::Off:
+      return CGAL::IO::read_OFF(in, *points, *polygons, quiet);
+    case MeshFormat::Ply:
+      return CGAL::IO::read_PLY(in, *points, *polygons, quiet);
     case MeshFormat::Stl: {
       // read_STL wants triangles; it also reports success on an empty file (caught below as "no faces").
       std::vector<Triangle> triangles;
@@ -184,7 +198,8 @@ bool ReadSoup(const std::filesystem::path& file, MeshFormat format, std::vector<
 }
 
 // Index and coordinate checks CGAL's readers do not all make; the repair functions assume a valid soup.
-void CheckSoup(const std::string& name, const std::vector<CgalPoint>& points, const std::vector<Polygon>& polygons) {
+void CheckSoup(const std::string& name, const std::vector<CgalPoint>& points,
+               const std::vector<Polygon>& polygons) {
   if (points.empty()) throw InputError(name + ": no vertices");
   if (polygons.empty()) throw InputError(name + ": no faces");
   for (const CgalPoint& p : points) {
@@ -205,8 +220,8 @@ void CheckSoup(const std::string& name, const std::vector<CgalPoint>& points, co
 
 // Six times the signed volume enclosed by each connected component (divergence theorem, polygons fanned),
 // indexed by component id (stored in `component`). Meaningful for closed components only.
-std::vector<double> ComponentSixVolumes(SurfaceMesh& sm, SurfaceMesh::Property_map<SurfaceMesh::Face_index,
-                                                                                std::size_t>& component) {
+std::vector<double> ComponentSixVolumes(
+    SurfaceMesh& sm, SurfaceMesh::Property_map<SurfaceMesh::Face_index, std::size_t>& component) {
   component = sm.add_property_map<SurfaceMesh::Face_index, std::size_t>("f:wts_component").first;
   std::vector<double> six_volume(PMP::connected_components(sm, component), 0.0);
   for (SurfaceMesh::Face_index f : sm.faces()) {
@@ -400,7 +415,8 @@ static TriMesh CanonicalOrder(const TriMesh& mesh) {
   }
   std::sort(faces.begin(), faces.end());
   out.F.resize(3, mesh.NumFaces());
-  for (int f = 0; f < mesh.NumFaces(); ++f) out.F.col(f) = Eigen::Vector3i(faces[f][0], faces[f][1], faces[f][2]);
+  for (int f = 0; f < mesh.NumFaces(); ++f)
+    out.F.col(f) = Eigen::Vector3i(faces[f][0], faces[f][1], faces[f][2]);
   return out;
 }
 

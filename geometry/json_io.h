@@ -60,7 +60,8 @@ struct JsonReader {
     return j.get<std::string>();
   }
   Eigen::VectorXd Numbers(const Json& j, int n, const std::string& path) const {
-    if (!j.is_array() || static_cast<int>(j.size()) != n) Fail(path, "expected " + std::to_string(n) + " numbers");
+    if (!j.is_array() || static_cast<int>(j.size()) != n)
+      Fail(path, "expected " + std::to_string(n) + " numbers");
     Eigen::VectorXd out(n);
     for (int i = 0; i < n; ++i) out[i] = Number(j[i], path + "[" + std::to_string(i) + "]");
     return out;

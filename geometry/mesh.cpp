@@ -105,7 +105,8 @@ ConvexPart ConvexPart::FromHull(TriMesh hull) {
   for (const Eigen::Vector4d& plane : all) {
     if (n_planes > 0) {
       const auto last = part.planes.col(n_planes - 1);
-      if (1.0 - plane.head<3>().dot(last.head<3>()) < kNormalTol && std::abs(plane(3) - last(3)) < kOffsetTol) {
+      if (1.0 - plane.head<3>().dot(last.head<3>()) < kNormalTol &&
+          std::abs(plane(3) - last(3)) < kOffsetTol) {
         continue;
       }
     }
@@ -121,6 +122,8 @@ double ConvexPart::PlaneDistance(const Vec3& p) const {
   return (planes.topRows<3>().transpose() * p + planes.row(3).transpose()).maxCoeff();
 }
 
-bool ConvexPart::Contains(const Vec3& p, double tolerance) const { return PlaneDistance(p) <= -tolerance; }
+bool ConvexPart::Contains(const Vec3& p, double tolerance) const {
+  return PlaneDistance(p) <= -tolerance;
+}
 
 }  // namespace wts

@@ -37,8 +37,8 @@ void CheckMeshValid(const TriMesh& mesh, const std::string& what);
 // A convex polytope given by its hull mesh; also kept as half-spaces for point-inside tests.
 // Convex parts are how objects are handed to FCL and Bullet (the paper: convex decomposition of meshes).
 struct ConvexPart {
-  TriMesh hull;                 // closed convex mesh, outward normals, frame of the owning object
-  Eigen::Matrix4Xd planes;      // (4, n_faces) rows n_x n_y n_z d with n.p + d <= 0 inside
+  TriMesh hull;             // closed convex mesh, outward normals, frame of the owning object
+  Eigen::Matrix4Xd planes;  // (4, n_faces) rows n_x n_y n_z d with n.p + d <= 0 inside
 
   static ConvexPart FromHull(TriMesh hull);  // computes planes from the faces (merging coplanar ones)
   bool Contains(const Vec3& p, double tolerance = 0.0) const;  // point inside (shrunk by tolerance)

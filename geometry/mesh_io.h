@@ -21,10 +21,10 @@ TriMesh ConvexHull(const Eigen::Matrix3Xd& points);
 
 // Properties checked with CGAL's Polygon Mesh Processing.
 struct MeshReport {
-  bool closed = false;              // every edge has two faces
-  bool outward = false;             // closed and positively oriented (positive volume)
-  bool self_intersecting = false;   // only computed when requested (it is slow on large meshes)
-  double volume = 0.0;              // PMP::volume when closed, else 0
+  bool closed = false;             // every edge has two faces
+  bool outward = false;            // closed and positively oriented (positive volume)
+  bool self_intersecting = false;  // only computed when requested (it is slow on large meshes)
+  double volume = 0.0;             // PMP::volume when closed, else 0
   double area = 0.0;
 };
 MeshReport InspectMesh(const TriMesh& mesh, bool check_self_intersection = false);

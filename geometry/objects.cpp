@@ -20,8 +20,8 @@
 // Graspable kinds keep some horizontal width <= 7.5 cm (the Robotiq 2F-85 opens 85 mm): hence the Mug, Cup
 // and Can radii capped at 3.75 cm (real mugs reach 4.5; those would be rim or handle grasps, which the grasp
 // skill does not model). Bowls are 12-20 cm wide: containers, not grasp targets.
-// Round things use 24, 28 or 32 segments; shells are cut into segments / 2 angular sectors (two segments each)
-// so that the hollow of a bowl, mug or cup is outside every convex part.
+// Round things use 24, 28 or 32 segments; shells are cut into segments / 2 angular sectors (two segments
+// each) so that the hollow of a bowl, mug or cup is outside every convex part.
 #include "geometry/objects.h"
 
 #include <algorithm>
@@ -46,8 +46,12 @@ struct Build {
   std::optional<ContainerOpening> opening;
 };
 
-double Cm(Rng& rng, double lo, double hi) { return kCm * rng.Uniform(lo, hi); }
-int RoundSegments(Rng& rng) { return 24 + 4 * rng.UniformInt(0, 2); }  // 24, 28 or 32
+double Cm(Rng& rng, double lo, double hi) {
+  return kCm * rng.Uniform(lo, hi);
+}
+int RoundSegments(Rng& rng) {
+  return 24 + 4 * rng.UniformInt(0, 2);
+}  // 24, 28 or 32
 
 // Adds a closed convex mesh as both a mesh component and its own convex part.
 void AddConvex(Build* b, const TriMesh& convex) {
@@ -66,7 +70,9 @@ void AddBox(Build* b, const Vec3& size, const Vec3& centre) {
 //
 // A convex profile piece `rz` (counter-clockwise, with an edge on the axis) revolved all around is convex,
 // and its MakeRevolved mesh is its own hull, with exactly the vertices the object's mesh has there.
-TriMesh AxialPart(const std::vector<Vec2>& rz, int segments) { return MakeRevolved(rz, segments); }
+TriMesh AxialPart(const std::vector<Vec2>& rz, int segments) {
+  return MakeRevolved(rz, segments);
+}
 
 // Convex cell covering a profile piece `rz` (convex, counter-clockwise, all r > 0) revolved over the `m`
 // segments from angle k0: in the sector frame (u along the bisector, w across, z) the cell is the wedge
@@ -84,9 +90,8 @@ TriMesh SectorPart(const std::vector<Vec2>& rz, int k0, int m, int segments) {
     pts.push_back(p);
     pts.emplace_back(c * p.x(), p.y());
   }
-  std::sort(pts.begin(), pts.end(), [](const Vec2& a, const Vec2& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
+  std::sort(pts.begin(), pts.end(),
+            [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
   auto cross = [](const Vec2& o, const Vec2& a, const Vec2& b) {
     return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
   };
@@ -121,8 +126,8 @@ TriMesh SectorPart(const std::vector<Vec2>& rz, int k0, int m, int segments) {
     cell.F.col(f++) << np + i, np + j, j;
   }
   for (int i = 1; i + 1 < np; ++i) {
-    cell.F.col(f++) << 0, i, i + 1;                 // start cap, normal towards decreasing angle
-    cell.F.col(f++) << np, np + i + 1, np + i;      // end cap, normal towards increasing angle
+    cell.F.col(f++) << 0, i, i + 1;             // start cap, normal towards decreasing angle
+    cell.F.col(f++) << np, np + i + 1, np + i;  // end cap, normal towards increasing angle
   }
   return cell;
 }
@@ -132,7 +137,8 @@ TriMesh SectorPart(const std::vector<Vec2>& rz, int k0, int m, int segments) {
 //   (0,0) -> outer[0] .. outer[m] -> inner[m] .. inner[0] -> (0, inner[0].z)
 // Parts: the floor disk (one convex piece of revolution) and, for each of `groups` runs of wall quads
 // (outer[j], outer[j+1], inner[j+1], inner[j]), one hull per angular sector of two segments.
-void AddShell(Build* b, const std::vector<Vec2>& outer, const std::vector<Vec2>& inner, int groups, int segments) {
+void AddShell(Build* b, const std::vector<Vec2>& outer, const std::vector<Vec2>& inner, int groups,
+              int segments) {
   const double floor_z = inner.front().y();
   std::vector<Vec2> profile{{0.0, 0.0}};
   profile.insert(profile.end(), outer.begin(), outer.end());
@@ -156,8 +162,8 @@ void AddShell(Build* b, const std::vector<Vec2>& outer, const std::vector<Vec2>&
 // t measured horizontally, floor tb. Returns the opening.
 ContainerOpening AddTaperedShell(Build* b, double r_base, double r_rim, double height, double t, double tb,
                                  int segments) {
-  AddShell(b, {{r_base, 0.0}, {r_rim, height}}, {{r_base - t + (r_rim - r_base) * tb / height, tb}, {r_rim - t, height}},
-           1, segments);
+  AddShell(b, {{r_base, 0.0}, {r_rim, height}},
+           {{r_base - t + (r_rim - r_base) * tb / height, tb}, {r_rim - t, height}}, 1, segments);
   ContainerOpening opening;
   opening.rim_height = height;
   opening.floor_height = tb;
@@ -169,8 +175,8 @@ ContainerOpening AddTaperedShell(Build* b, double r_base, double r_rim, double h
 // A rectangular open box with walls and floor as boxes; returns the opening. Footprint L x W centred at O.
 ContainerOpening AddRectangularShell(Build* b, double L, double W, double H, double t, double tb) {
   for (double side : {-1.0, 1.0}) {
-    AddBox(b, Vec3(L, t, H), Vec3(0.0, side * (0.5 * W - 0.5 * t), 0.5 * H));        // long walls
-    AddBox(b, Vec3(t, W - t, H), Vec3(side * (0.5 * L - 0.5 * t), 0.0, 0.5 * H));    // short walls (overlap)
+    AddBox(b, Vec3(L, t, H), Vec3(0.0, side * (0.5 * W - 0.5 * t), 0.5 * H));      // long walls
+    AddBox(b, Vec3(t, W - t, H), Vec3(side * (0.5 * L - 0.5 * t), 0.0, 0.5 * H));  // short walls (overlap)
   }
   AddBox(b, Vec3(L - t, W - t, tb), Vec3(0.0, 0.0, 0.5 * tb));  // floor, reaching into the walls
   ContainerOpening opening;
@@ -203,9 +209,11 @@ Build MakeBottleObject(Rng& rng) {
   const double z_body = H - neck - shoulder, z_mid = z_body + 0.5 * shoulder, z_neck = H - neck;
   // Rounded shoulder: the middle point bulges out of the straight cone (r(z) concave, so convex).
   const double r_mid = r_neck + 0.7 * (R - r_neck);
-  b.mesh = MakeRevolved({{0, 0}, {R, 0}, {R, z_body}, {r_mid, z_mid}, {r_neck, z_neck}, {r_neck, H}, {0, H}}, segments);
+  b.mesh = MakeRevolved({{0, 0}, {R, 0}, {R, z_body}, {r_mid, z_mid}, {r_neck, z_neck}, {r_neck, H}, {0, H}},
+                        segments);
   b.hulls.push_back(AxialPart({{0, 0}, {R, 0}, {R, z_body}, {0, z_body}}, segments));
-  b.hulls.push_back(AxialPart({{0, z_body}, {R, z_body}, {r_mid, z_mid}, {r_neck, z_neck}, {0, z_neck}}, segments));
+  b.hulls.push_back(
+      AxialPart({{0, z_body}, {R, z_body}, {r_mid, z_mid}, {r_neck, z_neck}, {0, z_neck}}, segments));
   b.hulls.push_back(AxialPart({{0, z_neck}, {r_neck, z_neck}, {r_neck, H}, {0, H}}, segments));
   return b;
 }
@@ -355,20 +363,31 @@ Build MakeBasketObject(Rng& rng) {
 
 double DensityOf(ObjectKind kind) {
   switch (kind) {
-    case ObjectKind::Box: return 500.0;
-    case ObjectKind::Can: return 1000.0;
-    case ObjectKind::Bottle: return 1000.0;
-    case ObjectKind::Mug: return 1800.0;
-    case ObjectKind::Bowl: return 1800.0;
-    case ObjectKind::Cup: return 1000.0;
-    case ObjectKind::ConvexBlob: return 900.0;
+    case ObjectKind::Box:
+      return 500.0;
+    case ObjectKind::Can:
+      return 1000.0;
+    case ObjectKind::Bottle:
+      return 1000.0;
+    case ObjectKind::Mug:
+      return 1800.0;
+    case ObjectKind::Bowl:
+      return 1800.0;
+    case ObjectKind::Cup:
+      return 1000.0;
+    case ObjectKind::ConvexBlob:
+      return 900.0;
     case ObjectKind::Cylinder:
     case ObjectKind::Cone:
     case ObjectKind::Frustum:
-    case ObjectKind::Capsule: return 700.0;
-    case ObjectKind::Pan: return 2700.0;
-    case ObjectKind::Bin: return 950.0;
-    case ObjectKind::Basket: return 600.0;
+    case ObjectKind::Capsule:
+      return 700.0;
+    case ObjectKind::Pan:
+      return 2700.0;
+    case ObjectKind::Bin:
+      return 950.0;
+    case ObjectKind::Basket:
+      return 600.0;
   }
   return 1000.0;
 }
@@ -399,11 +418,20 @@ struct KindName {
   const char* name;
 };
 constexpr KindName kKindNames[] = {
-    {ObjectKind::Box, "box"},       {ObjectKind::Can, "can"},           {ObjectKind::Bottle, "bottle"},
-    {ObjectKind::Mug, "mug"},       {ObjectKind::Bowl, "bowl"},         {ObjectKind::Cup, "cup"},
-    {ObjectKind::ConvexBlob, "convex_blob"}, {ObjectKind::Cylinder, "cylinder"}, {ObjectKind::Cone, "cone"},
-    {ObjectKind::Frustum, "frustum"}, {ObjectKind::Capsule, "capsule"}, {ObjectKind::Pan, "pan"},
-    {ObjectKind::Bin, "bin"},       {ObjectKind::Basket, "basket"},
+    {ObjectKind::Box, "box"},
+    {ObjectKind::Can, "can"},
+    {ObjectKind::Bottle, "bottle"},
+    {ObjectKind::Mug, "mug"},
+    {ObjectKind::Bowl, "bowl"},
+    {ObjectKind::Cup, "cup"},
+    {ObjectKind::ConvexBlob, "convex_blob"},
+    {ObjectKind::Cylinder, "cylinder"},
+    {ObjectKind::Cone, "cone"},
+    {ObjectKind::Frustum, "frustum"},
+    {ObjectKind::Capsule, "capsule"},
+    {ObjectKind::Pan, "pan"},
+    {ObjectKind::Bin, "bin"},
+    {ObjectKind::Basket, "basket"},
 };
 
 }  // namespace
@@ -428,21 +456,44 @@ ObjectKind ParseObjectKind(const std::string& name) {
 ObjectModel MakeObject(ObjectKind kind, Rng& rng) {
   Build b;
   switch (kind) {
-    case ObjectKind::Box: b = MakeBoxObject(rng); break;
-    case ObjectKind::Can: b = MakeCanObject(rng); break;
-    case ObjectKind::Bottle: b = MakeBottleObject(rng); break;
-    case ObjectKind::Mug: b = MakeMugObject(rng); break;
-    case ObjectKind::Bowl: b = MakeBowlObject(rng); break;
-    case ObjectKind::Cup: b = MakeCupObject(rng); break;
-    case ObjectKind::ConvexBlob: b = MakeConvexBlobObject(rng); break;
+    case ObjectKind::Box:
+      b = MakeBoxObject(rng);
+      break;
+    case ObjectKind::Can:
+      b = MakeCanObject(rng);
+      break;
+    case ObjectKind::Bottle:
+      b = MakeBottleObject(rng);
+      break;
+    case ObjectKind::Mug:
+      b = MakeMugObject(rng);
+      break;
+    case ObjectKind::Bowl:
+      b = MakeBowlObject(rng);
+      break;
+    case ObjectKind::Cup:
+      b = MakeCupObject(rng);
+      break;
+    case ObjectKind::ConvexBlob:
+      b = MakeConvexBlobObject(rng);
+      break;
     case ObjectKind::Cylinder:
     case ObjectKind::Cone:
     case ObjectKind::Frustum:
-    case ObjectKind::Capsule: b = MakePrimitive(kind, rng); break;
-    case ObjectKind::Pan: b = MakePanObject(rng); break;
-    case ObjectKind::Bin: b = MakeBinObject(rng); break;
-    case ObjectKind::Basket: b = MakeBasketObject(rng); break;
-    default: throw InputError("MakeObject: invalid object kind " + std::to_string(static_cast<int>(kind)));
+    case ObjectKind::Capsule:
+      b = MakePrimitive(kind, rng);
+      break;
+    case ObjectKind::Pan:
+      b = MakePanObject(rng);
+      break;
+    case ObjectKind::Bin:
+      b = MakeBinObject(rng);
+      break;
+    case ObjectKind::Basket:
+      b = MakeBasketObject(rng);
+      break;
+    default:
+      throw InputError("MakeObject: invalid object kind " + std::to_string(static_cast<int>(kind)));
   }
   return Finish(kind, std::move(b), DensityOf(kind));
 }
@@ -461,10 +512,10 @@ const std::vector<ObjectKind>& ContainerKinds() {
 
 const std::vector<ObjectKind>& ObstacleKinds() {
   // Everyday objects and primitives; the large containers (pan, bin, basket) are place targets only.
-  static const std::vector<ObjectKind> kinds{
-      ObjectKind::Box,        ObjectKind::Can,      ObjectKind::Bottle, ObjectKind::Mug,
-      ObjectKind::Bowl,       ObjectKind::Cup,      ObjectKind::ConvexBlob, ObjectKind::Cylinder,
-      ObjectKind::Cone,       ObjectKind::Frustum,  ObjectKind::Capsule};
+  static const std::vector<ObjectKind> kinds{ObjectKind::Box,        ObjectKind::Can,      ObjectKind::Bottle,
+                                             ObjectKind::Mug,        ObjectKind::Bowl,     ObjectKind::Cup,
+                                             ObjectKind::ConvexBlob, ObjectKind::Cylinder, ObjectKind::Cone,
+                                             ObjectKind::Frustum,    ObjectKind::Capsule};
   return kinds;
 }
 

@@ -7,18 +7,29 @@
 #include <string>
 #include <vector>
 
-#include "geometry/mesh.h"
 #include "core/rng.h"
+#include "geometry/mesh.h"
 
 namespace wts {
 
 enum class ObjectKind {
   // graspable targets and everyday obstacles
-  Box, Can, Bottle, Mug, Bowl, Cup, ConvexBlob,
+  Box,
+  Can,
+  Bottle,
+  Mug,
+  Bowl,
+  Cup,
+  ConvexBlob,
   // primitive obstacles
-  Cylinder, Cone, Frustum, Capsule,
+  Cylinder,
+  Cone,
+  Frustum,
+  Capsule,
   // containers for placing
-  Pan, Bin, Basket,
+  Pan,
+  Bin,
+  Basket,
 };
 
 const char* ToString(ObjectKind kind);
@@ -26,17 +37,17 @@ ObjectKind ParseObjectKind(const std::string& name);  // throws InputError listi
 
 // Open-topped interior volume of a container, in frame O (for the place skill and its judge).
 struct ContainerOpening {
-  double rim_height = 0.0;          // z of the rim
-  double floor_height = 0.0;        // z of the inner floor
+  double rim_height = 0.0;             // z of the rim
+  double floor_height = 0.0;           // z of the inner floor
   Eigen::Vector2d half_extents{0, 0};  // inner half-size at the rim (x, y); a round one has equal halves
   bool round = true;
 };
 
 struct ObjectModel {
   ObjectKind kind = ObjectKind::Box;
-  TriMesh mesh;                      // closed, outward normals, frame O
-  std::vector<ConvexPart> parts;     // convex decomposition, frame O; their union covers the mesh
-  double mass = 0.1;                 // kg (from volume and a material density)
+  TriMesh mesh;                             // closed, outward normals, frame O
+  std::vector<ConvexPart> parts;            // convex decomposition, frame O; their union covers the mesh
+  double mass = 0.1;                        // kg (from volume and a material density)
   std::optional<ContainerOpening> opening;  // containers only
 };
 
@@ -44,9 +55,9 @@ struct ObjectModel {
 ObjectModel MakeObject(ObjectKind kind, Rng& rng);
 
 // Kinds used by the scene generator for each role.
-const std::vector<ObjectKind>& GraspableKinds();   // targets for the grasp skill (fit the 85 mm stroke)
-const std::vector<ObjectKind>& ContainerKinds();   // targets for the place skill
-const std::vector<ObjectKind>& ObstacleKinds();    // everyday objects and primitives
+const std::vector<ObjectKind>& GraspableKinds();  // targets for the grasp skill (fit the 85 mm stroke)
+const std::vector<ObjectKind>& ContainerKinds();  // targets for the place skill
+const std::vector<ObjectKind>& ObstacleKinds();   // everyday objects and primitives
 
 // A user mesh as an object: the mesh re-framed so it rests on z = 0 centred on its bounding box footprint,
 // and its convex hull as a single convex part (a user who has a convex decomposition passes its parts).

@@ -2,8 +2,9 @@
 // Scenes: a table, a target, obstacles and structures (drawer, shelf), and the six environment types of the
 // paper (Experimental Setup, Appendix C). A generated scene is a pure function of (EnvSpec, seed).
 //
-// World frame W (docs/architecture.md, "Frames"): origin at the centre of the table top, z up, x pointing away
-// from the robot. The robot base (Sawyer right_arm_base_link) is at kX_WB, behind the near edge of the table.
+// World frame W (docs/architecture.md, "Frames"): origin at the centre of the table top, z up, x pointing
+// away from the robot. The robot base (Sawyer right_arm_base_link) is at kX_WB, behind the near edge of the
+// table.
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -23,11 +24,11 @@ const char* ToString(Task task);
 Task ParseTask(const std::string& name);  // throws InputError
 
 struct EnvSpec {
-  int type = 1;                 // 1 target only; 2 +obstacles; 3 drawer; 4 drawer+obstacles; 5 shelf; 6 shelf+obstacles
+  int type = 1;  // 1 target only; 2 +obstacles; 3 drawer; 4 drawer+obstacles; 5 shelf; 6 shelf+obstacles
   Task task = Task::Grasp;
-  int min_obstacles = 6;        // env 2, 4, 6 (inclusive range, drawn uniformly)
+  int min_obstacles = 6;  // env 2, 4, 6 (inclusive range, drawn uniformly)
   int max_obstacles = 12;
-  double near_radius = 0.25;    // obstacles are placed within this distance of the target (m)
+  double near_radius = 0.25;  // obstacles are placed within this distance of the target (m)
   bool IsValid(std::string* why) const;
   bool HasObstacles() const { return type == 2 || type == 4 || type == 6; }
   bool HasDrawer() const { return type == 3 || type == 4; }
@@ -39,17 +40,17 @@ struct EnvSpec {
 struct Support {
   Isometry3 X_WS = Isometry3::Identity();
   Eigen::Vector2d half_extents{0, 0};
-  double clear_height = 1.0;    // free height above the surface (up to the next board or the drawer top)
-  int object = -1;              // index into Scene::objects of the object providing it
-  int part = -1;                // its convex part index (-1 = the whole object)
+  double clear_height = 1.0;  // free height above the surface (up to the next board or the drawer top)
+  int object = -1;            // index into Scene::objects of the object providing it
+  int part = -1;              // its convex part index (-1 = the whole object)
 };
 
 struct SceneObject {
-  std::string name;             // unique: "table", "target", "drawer", "shelf", "obstacle_3"
+  std::string name;  // unique: "table", "target", "drawer", "shelf", "obstacle_3"
   Role role = Role::Obstacle;
-  std::string kind;             // "mug", "drawer", "table", ... (ObjectKind names for objects)
+  std::string kind;  // "mug", "drawer", "table", ... (ObjectKind names for objects)
   Isometry3 X_WO = Isometry3::Identity();
-  ObjectModel model;            // mesh and convex parts in frame O
+  ObjectModel model;  // mesh and convex parts in frame O
 };
 
 struct Scene {
@@ -57,24 +58,24 @@ struct Scene {
   uint64_t seed = 0;
   std::vector<SceneObject> objects;  // objects[0] is the table, objects[1] the target
   int target = 1;
-  Support target_support;             // what the target rests on
-  std::vector<Support> supports;      // every support surface of the scene (table, drawer floor, boards)
+  Support target_support;         // what the target rests on
+  std::vector<Support> supports;  // every support surface of the scene (table, drawer floor, boards)
 
   const SceneObject& Target() const { return objects[target]; }
 };
 
 // Robot base pose in the world and the fixed head camera mount (see docs/architecture.md, "Frames").
-Isometry3 RobotBasePose();          // X_WB
-Vec3 TargetRegionCentre();          // where targets are centred on average (in W)
+Isometry3 RobotBasePose();  // X_WB
+Vec3 TargetRegionCentre();  // where targets are centred on average (in W)
 // Horizontal distance band from the robot's shoulder axis within which targets are placed (m).
 inline constexpr double kMinReach = 0.45;
 inline constexpr double kMaxReach = 0.85;
 
 struct GenerateOptions {
-  int max_attempts = 200;           // per placement
-  double clearance = 0.004;         // minimum gap between objects (m), checked with FCL on convex parts
-  bool check_visibility = true;     // require the target to be seen by the head camera
-  int min_visible_pixels = 60;      // in a 160 x 96 head render
+  int max_attempts = 200;        // per placement
+  double clearance = 0.004;      // minimum gap between objects (m), checked with FCL on convex parts
+  bool check_visibility = true;  // require the target to be seen by the head camera
+  int min_visible_pixels = 60;   // in a 160 x 96 head render
 };
 
 // Throws InputError for an invalid spec. Deterministic: same (spec, seed) -> identical scene.

@@ -15,12 +15,12 @@
 #include <numbers>
 #include <string>
 
+#include <fcl/geometry/shape/convex.h>
 #include <fcl/narrowphase/collision_object.h>
 #include <fcl/narrowphase/distance.h>
-#include <fcl/geometry/shape/convex.h>
 
-#include "geometry/camera.h"
 #include "core/error.h"
+#include "geometry/camera.h"
 #include "geometry/fcl_convex.h"
 #include "geometry/scene.h"
 #include "geometry/shapes.h"
@@ -29,26 +29,28 @@
 namespace wts {
 namespace {
 
-constexpr double kTableLength = 1.0;   // x, m
-constexpr double kTableWidth = 1.4;    // y, m
+constexpr double kTableLength = 1.0;  // x, m
+constexpr double kTableWidth = 1.4;   // y, m
 constexpr double kTableThickness = 0.04;
 constexpr double kTableMargin = 0.03;  // keep objects this far inside the table edges
 constexpr double kTargetGap = 0.025;   // obstacles keep this far from the target (the gripper needs room)
 constexpr double kStructureHeadroom = 0.08;       // room above a target on a shelf board (grasp)
 constexpr double kStructureHeadroomPlace = 0.30;  // room above a container on a shelf board (place)
-constexpr double kMinTargetVisibility = 0.4;  // of the target's sample points seen by the head camera
-constexpr double kAdjacentFraction = 0.5;  // obstacles on the target's support drawn just around it ...
-constexpr double kAdjacentBand = 0.08;     // ... within this of kTargetGap from its footprint (m)
-constexpr double kDrawerCoveredReach = 0.2;   // the target may stand this far (fraction) into the covered part
+constexpr double kMinTargetVisibility = 0.4;      // of the target's sample points seen by the head camera
+constexpr double kAdjacentFraction = 0.5;    // obstacles on the target's support drawn just around it ...
+constexpr double kAdjacentBand = 0.08;       // ... within this of kTargetGap from its footprint (m)
+constexpr double kDrawerCoveredReach = 0.2;  // the target may stand this far (fraction) into the covered part
 constexpr double kDrawerOverhangPlace[2] = {0.3, 0.8};  // place: the cabinet top over this much of the
 constexpr double kDrawerOverhangGrasp[2] = {0.0, 0.0};  // pulled-out drawer; grasp: flush (and no draw)
-constexpr double kDrawerSideRoom = 0.16;          // drawer width beyond the target's diameter (grasp)
-constexpr double kDrawerSideRoomPlace = 0.30;     // ... beyond the container's (place: obstacles beside it)
+constexpr double kDrawerSideRoom = 0.16;                // drawer width beyond the target's diameter (grasp)
+constexpr double kDrawerSideRoomPlace = 0.30;  // ... beyond the container's (place: obstacles beside it)
 constexpr uint64_t kPurposeScene = 0x5C3E;
 
 // Sawyer right_j1 (shoulder) axis position in the base frame (as in sawyer.urdf: j0 at z 0.08; j1 at
 // (0.081, 0.05, 0.237) from l0): the reach band is measured horizontally from it.
-Vec3 ShoulderW() { return RobotBasePose() * Vec3(0.081, 0.0, 0.317); }
+Vec3 ShoulderW() {
+  return RobotBasePose() * Vec3(0.081, 0.0, 0.317);
+}
 
 // ---- FCL geometry of a placed object ---------------------------------------------------------------
 struct PartGeometry {
@@ -143,7 +145,8 @@ struct Builder {
       const Vec3 p_W = target.X_WO * p_O;
       const Vec3 p_C = X_CW * p_W;
       if (p_C.z() <= head.min_depth) continue;
-      const double u = head.K.fx * p_C.x() / p_C.z() + head.K.cx, v = head.K.fy * p_C.y() / p_C.z() + head.K.cy;
+      const double u = head.K.fx * p_C.x() / p_C.z() + head.K.cx,
+                   v = head.K.fy * p_C.y() / p_C.z() + head.K.cy;
       if (u < 0 || v < 0 || u >= head.K.width || v >= head.K.height) continue;
       // Shorten the segment by 3 mm so the target's own supporting surface does not count as occluding it.
       const Vec3 end = p_W + (eye - p_W).normalized() * 0.003;
@@ -195,8 +198,10 @@ struct Builder {
         continue;
       }
       const double t = -num / den;
-      if (den < 0) t0 = std::max(t0, t);
-      else t1 = std::min(t1, t);
+      if (den < 0)
+        t0 = std::max(t0, t);
+      else
+        t1 = std::min(t1, t);
       if (t0 > t1) return false;
     }
     return true;
@@ -209,7 +214,9 @@ double FootprintRadius(const ObjectModel& m) {
   for (int i = 0; i < m.mesh.NumVertices(); ++i) r = std::max(r, m.mesh.V.col(i).head<2>().norm());
   return r;
 }
-double Height(const ObjectModel& m) { return m.mesh.V.row(2).maxCoeff(); }
+double Height(const ObjectModel& m) {
+  return m.mesh.V.row(2).maxCoeff();
+}
 
 // True if the rotated footprint rectangle (half sizes `half`, yaw, centre xy) lies inside the support.
 bool FootprintInside(const Support& s, const Eigen::Vector2d& centre_W, double radius) {
@@ -258,21 +265,29 @@ Eigen::Vector2d SampleReachablePoint(Rng& rng) {
   return Eigen::Vector2d(s.x() + rho * std::cos(phi), s.y() + rho * std::sin(phi));
 }
 
-double ReachDistance(const Vec3& p_W) { return (p_W - ShoulderW()).head<2>().norm(); }
+double ReachDistance(const Vec3& p_W) {
+  return (p_W - ShoulderW()).head<2>().norm();
+}
 
 }  // namespace
 
 // ----------------------------------------------------------------------------------------------------
 const char* ToString(Role role) {
   switch (role) {
-    case Role::Table: return "table";
-    case Role::Target: return "target";
-    case Role::Obstacle: return "obstacle";
-    case Role::Structure: return "structure";
+    case Role::Table:
+      return "table";
+    case Role::Target:
+      return "target";
+    case Role::Obstacle:
+      return "obstacle";
+    case Role::Structure:
+      return "structure";
   }
   return "?";
 }
-const char* ToString(Task task) { return task == Task::Grasp ? "grasp" : "place"; }
+const char* ToString(Task task) {
+  return task == Task::Grasp ? "grasp" : "place";
+}
 Task ParseTask(const std::string& name) {
   if (name == "grasp") return Task::Grasp;
   if (name == "place") return Task::Place;
@@ -284,7 +299,8 @@ bool EnvSpec::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (type < 1 || type > 6) return fail("env " + std::to_string(type) + ": expected an environment type 1..6");
+  if (type < 1 || type > 6)
+    return fail("env " + std::to_string(type) + ": expected an environment type 1..6");
   if (min_obstacles < 0 || max_obstacles < min_obstacles || max_obstacles > 30)
     return fail("obstacles " + std::to_string(min_obstacles) + ".." + std::to_string(max_obstacles) +
                 ": expected 0 <= min <= max <= 30");
@@ -293,8 +309,12 @@ bool EnvSpec::IsValid(std::string* why) const {
   return true;
 }
 
-Isometry3 RobotBasePose() { return MakePose(Vec3(-0.75, 0.0, 0.0)); }
-Vec3 TargetRegionCentre() { return Vec3(-0.05, 0.0, 0.0); }
+Isometry3 RobotBasePose() {
+  return MakePose(Vec3(-0.75, 0.0, 0.0));
+}
+Vec3 TargetRegionCentre() {
+  return Vec3(-0.05, 0.0, 0.0);
+}
 
 double ObjectDistance(const SceneObject& a, const SceneObject& b) {
   return PartsDistance(BuildGeometry(a), BuildGeometry(b), -1, std::numeric_limits<double>::infinity());
@@ -384,9 +404,9 @@ bool PlaceTargetAndStructure(Builder& b, Rng& rng) {
 // Candidate supports for obstacles with their sampling weights: the target's own support (near the target),
 // the other supports of the structure, and the table around the structure.
 struct SupportChoice {
-  int index;        // into scene.supports
+  int index;  // into scene.supports
   double weight;
-  bool near_target; // restrict to near_radius around the target
+  bool near_target;  // restrict to near_radius around the target
 };
 
 std::vector<SupportChoice> ObstacleSupports(const Scene& scene) {
@@ -395,9 +415,12 @@ std::vector<SupportChoice> ObstacleSupports(const Scene& scene) {
   for (size_t i = 0; i < scene.supports.size(); ++i) {
     const Support& s = scene.supports[i];
     const bool same = s.object == ts.object && s.part == ts.part;
-    if (same) out.push_back({static_cast<int>(i), 0.5, true});
-    else if (s.object == 0) out.push_back({static_cast<int>(i), 0.3, false});  // the table, around the structure
-    else out.push_back({static_cast<int>(i), 0.2 / std::max<size_t>(1, scene.supports.size() - 2), false});
+    if (same)
+      out.push_back({static_cast<int>(i), 0.5, true});
+    else if (s.object == 0)
+      out.push_back({static_cast<int>(i), 0.3, false});  // the table, around the structure
+    else
+      out.push_back({static_cast<int>(i), 0.2 / std::max<size_t>(1, scene.supports.size() - 2), false});
   }
   return out;
 }
@@ -428,7 +451,8 @@ void PlaceObstacles(Builder& b, Rng& rng) {
         // Surrounding the target: just outside its footprint, kTargetGap..+kAdjacentBand from it.
         const double phi = rng.Uniform(-std::numbers::pi, std::numbers::pi);
         const double d = target_radius + radius + rng.Uniform(kTargetGap, kTargetGap + kAdjacentBand);
-        p_W = Vec3(target_W.x() + d * std::cos(phi), target_W.y() + d * std::sin(phi), s.X_WS.translation().z());
+        p_W = Vec3(target_W.x() + d * std::cos(phi), target_W.y() + d * std::sin(phi),
+                   s.X_WS.translation().z());
       } else {
         const Vec3 p_S(rng.Uniform(-s.half_extents.x(), s.half_extents.x()),
                        rng.Uniform(-s.half_extents.y(), s.half_extents.y()), 0.0);
@@ -480,7 +504,7 @@ Scene GenerateScene(const EnvSpec& spec, uint64_t seed, const GenerateOptions& o
     return std::move(b.scene);
   }
   throw InternalError("GenerateScene(env " + std::to_string(spec.type) + ", seed " + std::to_string(seed) +
-                           "): no valid scene in " + std::to_string(options.max_attempts) + " draws");
+                      "): no valid scene in " + std::to_string(options.max_attempts) + " draws");
 }
 
 }  // namespace wts

@@ -1,6 +1,6 @@
 // scene.json + meshes/: a scene is saved as one JSON document (poses, roles, supports, convex parts inline)
-// plus one mesh file per object (OFF, through CGAL's IO). Loading validates every field and names the file and
-// the JSON path of anything wrong.
+// plus one mesh file per object (OFF, through CGAL's IO). Loading validates every field and names the file
+// and the JSON path of anything wrong.
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -33,7 +33,9 @@ Json SupportJson(const Support& s) {
               {"part", s.part}};
 }
 
-std::string MeshFileName(const SceneObject& o) { return "meshes/" + o.name + ".off"; }
+std::string MeshFileName(const SceneObject& o) {
+  return "meshes/" + o.name + ".off";
+}
 
 // ---- validated reading (geometry/json_io.h) plus the scene's own structures ----------------------
 struct Reader : JsonReader {
@@ -51,7 +53,8 @@ struct Reader : JsonReader {
       if (!f[i].is_array() || f[i].size() != 3) Fail(p, "expected 3 vertex indices");
       for (int k = 0; k < 3; ++k) {
         const int idx = Int(f[i][k], p);
-        if (idx < 0 || idx >= m.NumVertices()) Fail(p, "vertex index " + std::to_string(idx) + " out of range");
+        if (idx < 0 || idx >= m.NumVertices())
+          Fail(p, "vertex index " + std::to_string(idx) + " out of range");
         m.F(k, static_cast<Eigen::Index>(i)) = idx;
       }
     }
@@ -69,7 +72,6 @@ struct Reader : JsonReader {
   }
 };
 
-
 }  // namespace
 
 std::string SceneJson(const Scene& scene) {
@@ -77,9 +79,14 @@ std::string SceneJson(const Scene& scene) {
   for (const SceneObject& o : scene.objects) {
     Json parts = Json::array();
     for (const ConvexPart& p : o.model.parts) parts.push_back(MeshJson(p.hull));
-    Json jo{{"name", o.name},       {"role", ToString(o.role)},    {"kind", o.kind},
-            {"pose", PoseJson(o.X_WO)}, {"mass", o.model.mass},     {"mesh", MeshFileName(o)},
-            {"object_kind", ToString(o.model.kind)}, {"parts", parts}};
+    Json jo{{"name", o.name},
+            {"role", ToString(o.role)},
+            {"kind", o.kind},
+            {"pose", PoseJson(o.X_WO)},
+            {"mass", o.model.mass},
+            {"mesh", MeshFileName(o)},
+            {"object_kind", ToString(o.model.kind)},
+            {"parts", parts}};
     if (o.model.opening) {
       const ContainerOpening& op = *o.model.opening;
       jo["opening"] = Json{{"rim_height", op.rim_height},
@@ -124,7 +131,8 @@ Scene LoadScene(const fs::path& dir) {
   } catch (const Json::exception& e) {
     throw InputError(file.string() + ": not valid JSON: " + e.what());
   }
-  if (!doc.is_object() || doc.value("format", "") != kFormat) r.Fail("format", std::string("expected \"") + kFormat + "\"");
+  if (!doc.is_object() || doc.value("format", "") != kFormat)
+    r.Fail("format", std::string("expected \"") + kFormat + "\"");
   Scene scene;
   scene.spec.type = r.Int(r.At(doc, "env", ""), "env");
   scene.spec.task = ParseTask(r.String(r.At(doc, "task", ""), "task"));
@@ -159,7 +167,8 @@ Scene LoadScene(const fs::path& dir) {
       r.Fail(path + ".mesh", "must be a relative path inside the scene folder");
     o.model.mesh = ReadMesh(dir / mesh);  // throws naming the mesh file
     const Json& parts = r.At(jo, "parts", path);
-    if (!parts.is_array() || parts.empty()) r.Fail(path + ".parts", "expected a non-empty array of convex parts");
+    if (!parts.is_array() || parts.empty())
+      r.Fail(path + ".parts", "expected a non-empty array of convex parts");
     for (size_t k = 0; k < parts.size(); ++k) {
       const std::string pp = path + ".parts[" + std::to_string(k) + "]";
       TriMesh hull = r.Mesh(parts[k], pp);
@@ -171,7 +180,8 @@ Scene LoadScene(const fs::path& dir) {
       ContainerOpening c;
       c.rim_height = r.Number(r.At(op, "rim_height", path + ".opening"), path + ".opening.rim_height");
       c.floor_height = r.Number(r.At(op, "floor_height", path + ".opening"), path + ".opening.floor_height");
-      c.half_extents = r.Numbers(r.At(op, "half_extents", path + ".opening"), 2, path + ".opening.half_extents");
+      c.half_extents =
+          r.Numbers(r.At(op, "half_extents", path + ".opening"), 2, path + ".opening.half_extents");
       const Json& round = r.At(op, "round", path + ".opening");
       if (!round.is_boolean()) r.Fail(path + ".opening.round", "expected true or false");
       c.round = round.get<bool>();

@@ -71,7 +71,8 @@ TriMesh MakeRevolved(const std::vector<Eigen::Vector2d>& profile_rz, int segment
   }
   while (profile.size() > 1 && profile.back() == profile.front()) profile.pop_back();
   const int n = static_cast<int>(profile.size());
-  if (n < 3) throw InputError("revolved profile: expected at least 3 distinct points, got " + std::to_string(n));
+  if (n < 3)
+    throw InputError("revolved profile: expected at least 3 distinct points, got " + std::to_string(n));
 
   // Vertex layout: profile point i is a single pole vertex when r == 0, else a ring of `segments` vertices at
   // angles 2 pi k / segments about z. first[i] is the index of its first vertex.
@@ -126,7 +127,9 @@ TriMesh MakeCylinder(double radius, double height, int segments) {
   return MakeRevolved({{0.0, -h}, {radius, -h}, {radius, h}, {0.0, h}}, segments);
 }
 
-TriMesh MakeCone(double radius, double height, int segments) { return MakeFrustum(radius, 0.0, height, segments); }
+TriMesh MakeCone(double radius, double height, int segments) {
+  return MakeFrustum(radius, 0.0, height, segments);
+}
 
 TriMesh MakeCapsule(double radius, double length, int segments) {
   CheckPositive(radius, "capsule radius");
@@ -182,7 +185,8 @@ TriMesh MakeSphere(double radius, int subdivisions) {
     midpoint.clear();
     midpoint.reserve(static_cast<size_t>(mesh.F.cols()) * 3 / 2);
     auto middle = [&](int i, int j) {
-      const uint64_t key = (static_cast<uint64_t>(std::min(i, j)) << 32) | static_cast<uint32_t>(std::max(i, j));
+      const uint64_t key =
+          (static_cast<uint64_t>(std::min(i, j)) << 32) | static_cast<uint32_t>(std::max(i, j));
       auto [it, inserted] = midpoint.try_emplace(key, static_cast<int>(n_vertices));
       if (inserted) mesh.V.col(n_vertices++) = (mesh.V.col(i) + mesh.V.col(j)).normalized();
       return it->second;

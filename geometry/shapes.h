@@ -8,12 +8,13 @@
 
 namespace wts {
 
-TriMesh MakeBox(const Vec3& size);                                   // centred, edges along x y z
-TriMesh MakeCylinder(double radius, double height, int segments = 32);   // centred, axis z
+TriMesh MakeBox(const Vec3& size);                                      // centred, edges along x y z
+TriMesh MakeCylinder(double radius, double height, int segments = 32);  // centred, axis z
 TriMesh MakeFrustum(double r_bottom, double r_top, double height, int segments = 32);  // base at z=0
-TriMesh MakeCone(double radius, double height, int segments = 32);       // base at z=0, apex at z=height
-TriMesh MakeSphere(double radius, int subdivisions = 3);                 // icosphere, vertices on the sphere
-TriMesh MakeCapsule(double radius, double length, int segments = 24);    // centred, axis z, length between caps' centres
+TriMesh MakeCone(double radius, double height, int segments = 32);  // base at z=0, apex at z=height
+TriMesh MakeSphere(double radius, int subdivisions = 3);            // icosphere, vertices on the sphere
+TriMesh MakeCapsule(double radius, double length,
+                    int segments = 24);  // centred, axis z, length between caps' centres
 
 // Surface of revolution about z of a closed profile polygon in (r, z), r >= 0, listed counter-clockwise
 // in the (r, z) half-plane. Points with r == 0 become single poles. The result is closed and outward.

@@ -14,15 +14,23 @@ namespace wts {
 
 // The boards of MakeDrawer, in the order of StructureModel::model.parts.
 enum DrawerBoard : int {
-  kDrawerFloor = 0, kDrawerFront, kDrawerBack, kDrawerLeft, kDrawerRight,      // the drawer box
-  kCabinetLeft, kCabinetRight, kCabinetBack, kCabinetTop, kCabinetFrontPanel,  // the carcass
+  kDrawerFloor = 0,
+  kDrawerFront,
+  kDrawerBack,
+  kDrawerLeft,
+  kDrawerRight,  // the drawer box
+  kCabinetLeft,
+  kCabinetRight,
+  kCabinetBack,
+  kCabinetTop,
+  kCabinetFrontPanel,  // the carcass
   kDrawerBoards
 };
 
 struct StructureModel {
-  ObjectModel model;                 // mesh = union of the boards; parts = the boards
-  std::vector<Support> supports;     // in frame D (X_WS holds X_DS); object index unset
-  std::vector<int> interior;         // indices into supports of the inside surfaces (drawer floor, shelf levels)
+  ObjectModel model;              // mesh = union of the boards; parts = the boards
+  std::vector<Support> supports;  // in frame D (X_WS holds X_DS); object index unset
+  std::vector<int> interior;      // indices into supports of the inside surfaces (drawer floor, shelf levels)
   Eigen::Vector2d footprint_half{0, 0};  // outer half size (x, y) in D
 };
 

@@ -21,7 +21,8 @@ bool AdamOptions::IsValid(std::string* why) const {
   if (!(beta1 >= 0 && beta1 < 1)) return fail("adam: beta1 must be in [0, 1), got " + std::to_string(beta1));
   if (!(beta2 >= 0 && beta2 < 1)) return fail("adam: beta2 must be in [0, 1), got " + std::to_string(beta2));
   if (!(eps > 0)) return fail("adam: eps must be > 0, got " + std::to_string(eps));
-  if (!(weight_decay >= 0)) return fail("adam: weight_decay must be >= 0, got " + std::to_string(weight_decay));
+  if (!(weight_decay >= 0))
+    return fail("adam: weight_decay must be >= 0, got " + std::to_string(weight_decay));
   if (!(clip_grad_norm >= 0)) {
     return fail("adam: clip_grad_norm must be >= 0, got " + std::to_string(clip_grad_norm));
   }
@@ -47,7 +48,8 @@ double Adam<T>::Step(Eigen::Ref<Vector> p, const Eigen::Ref<const Vector>& g) {
   const double norm = std::sqrt(sq);
   if (!std::isfinite(norm)) throw InputError("adam: non-finite gradient (norm " + std::to_string(norm) + ")");
   double clip = 1;
-  if (options_.clip_grad_norm > 0 && norm > options_.clip_grad_norm) clip = options_.clip_grad_norm / (norm + 1e-6);
+  if (options_.clip_grad_norm > 0 && norm > options_.clip_grad_norm)
+    clip = options_.clip_grad_norm / (norm + 1e-6);
   ++step_;
   const double b1 = options_.beta1, b2 = options_.beta2;
   const double bc1 = 1 - std::pow(b1, static_cast<double>(step_));
@@ -91,8 +93,10 @@ void Adam<T>::SaveState(const std::string& path) const {
     out << h.dump() << "\n";
     std::vector<double> buf(static_cast<std::size_t>(m_.size()));
     for (const Vector* x : {&m_, &v_}) {
-      for (Eigen::Index i = 0; i < x->size(); ++i) buf[static_cast<std::size_t>(i)] = static_cast<double>((*x)[i]);
-      out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(double)));
+      for (Eigen::Index i = 0; i < x->size(); ++i)
+        buf[static_cast<std::size_t>(i)] = static_cast<double>((*x)[i]);
+      out.write(reinterpret_cast<const char*>(buf.data()),
+                static_cast<std::streamsize>(buf.size() * sizeof(double)));
     }
     out.close();
     if (!out) throw IoError(path + ": write failed");

@@ -15,8 +15,9 @@ struct AdamOptions {
   double beta1 = 0.9;
   double beta2 = 0.999;
   double eps = 1e-8;
-  double weight_decay = 0;    // decoupled (AdamW-style), 0 = off
-  double clip_grad_norm = 0;  // > 0: scale g by clip / (|g|_2 + 1e-6) when |g|_2 > clip (torch's rule); 0 = off
+  double weight_decay = 0;  // decoupled (AdamW-style), 0 = off
+  double clip_grad_norm =
+      0;  // > 0: scale g by clip / (|g|_2 + 1e-6) when |g|_2 > clip (torch's rule); 0 = off
   bool IsValid(std::string* why) const;
 };
 

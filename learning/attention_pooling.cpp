@@ -24,7 +24,8 @@ AttentionPoolingParams RegisterAttentionPooling(ParameterStore<T>& store, const 
 
 template <typename T>
 void AttentionPoolingForward(const T* P, const AttentionPoolingParams& p,
-                             const std::array<const MatrixRM<T>*, kNumNodeTypes>& x, AttentionPoolingCache<T>& c) {
+                             const std::array<const MatrixRM<T>*, kNumNodeTypes>& x,
+                             AttentionPoolingCache<T>& c) {
   c.r.setZero(p.C);
   for (int t = 0; t < kNumNodeTypes; ++t) {
     const Eigen::Index n = x[t]->rows();
@@ -40,9 +41,9 @@ void AttentionPoolingForward(const T* P, const AttentionPoolingParams& p,
 
 template <typename T>
 void AttentionPoolingBackward(const T* P, const AttentionPoolingParams& p,
-                              const std::array<const MatrixRM<T>*, kNumNodeTypes>& x, AttentionPoolingCache<T>& c,
-                              const Eigen::Matrix<T, Eigen::Dynamic, 1>& dr, T* G,
-                              const std::array<MatrixRM<T>*, kNumNodeTypes>& dx) {
+                              const std::array<const MatrixRM<T>*, kNumNodeTypes>& x,
+                              AttentionPoolingCache<T>& c, const Eigen::Matrix<T, Eigen::Dynamic, 1>& dr,
+                              T* G, const std::array<MatrixRM<T>*, kNumNodeTypes>& dx) {
   for (int t = 0; t < kNumNodeTypes; ++t) {
     const Eigen::Index n = x[t]->rows();
     if (n == 0) {
@@ -80,16 +81,16 @@ T BceWithLogits(T z, T y, T w, T* dl_dz) {
   return w * y * sp_neg + (T(1) - y) * sp;
 }
 
-#define WTS_INSTANTIATE(T)                                                                                    \
-  template AttentionPoolingParams RegisterAttentionPooling<T>(ParameterStore<T>&, const std::string&, int,    \
-                                                              int);                                           \
-  template void AttentionPoolingForward<T>(const T*, const AttentionPoolingParams&,                           \
-                                           const std::array<const MatrixRM<T>*, kNumNodeTypes>&,              \
-                                           AttentionPoolingCache<T>&);                                        \
-  template void AttentionPoolingBackward<T>(                                                                  \
-      const T*, const AttentionPoolingParams&, const std::array<const MatrixRM<T>*, kNumNodeTypes>&,          \
-      AttentionPoolingCache<T>&, const Eigen::Matrix<T, Eigen::Dynamic, 1>&, T*,                              \
-      const std::array<MatrixRM<T>*, kNumNodeTypes>&);                                                        \
+#define WTS_INSTANTIATE(T)                                                                                 \
+  template AttentionPoolingParams RegisterAttentionPooling<T>(ParameterStore<T>&, const std::string&, int, \
+                                                              int);                                        \
+  template void AttentionPoolingForward<T>(const T*, const AttentionPoolingParams&,                        \
+                                           const std::array<const MatrixRM<T>*, kNumNodeTypes>&,           \
+                                           AttentionPoolingCache<T>&);                                     \
+  template void AttentionPoolingBackward<T>(                                                               \
+      const T*, const AttentionPoolingParams&, const std::array<const MatrixRM<T>*, kNumNodeTypes>&,       \
+      AttentionPoolingCache<T>&, const Eigen::Matrix<T, Eigen::Dynamic, 1>&, T*,                           \
+      const std::array<MatrixRM<T>*, kNumNodeTypes>&);                                                     \
   template T BceWithLogits<T>(T, T, T, T*);
 WTS_INSTANTIATE(float)
 WTS_INSTANTIATE(double)

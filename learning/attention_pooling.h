@@ -21,24 +21,25 @@ AttentionPoolingParams RegisterAttentionPooling(ParameterStore<T>& store, const 
 
 template <typename T>
 struct AttentionPoolingCache {
-  std::array<MatrixRM<T>, kNumNodeTypes> g;  // (N_t, 1) gate logits
-  std::array<MatrixRM<T>, kNumNodeTypes> a;  // (N_t, 1) softmax weights
-  std::array<MatrixRM<T>, kNumNodeTypes> h;  // (N_t, C_out)
+  std::array<MatrixRM<T>, kNumNodeTypes> g;                // (N_t, 1) gate logits
+  std::array<MatrixRM<T>, kNumNodeTypes> a;                // (N_t, 1) softmax weights
+  std::array<MatrixRM<T>, kNumNodeTypes> h;                // (N_t, C_out)
   std::array<MatrixRM<T>, kNumNodeTypes> dh, dg, dx_gate;  // backward scratch, per type (fixed shapes)
-  Eigen::Matrix<T, Eigen::Dynamic, 1> r;     // (C_out)
+  Eigen::Matrix<T, Eigen::Dynamic, 1> r;                   // (C_out)
 };
 
 // x[t] (N_t, C) (a type may have no nodes: it contributes nothing) -> cache.r.
 template <typename T>
 void AttentionPoolingForward(const T* params, const AttentionPoolingParams& p,
-                             const std::array<const MatrixRM<T>*, kNumNodeTypes>& x, AttentionPoolingCache<T>& c);
+                             const std::array<const MatrixRM<T>*, kNumNodeTypes>& x,
+                             AttentionPoolingCache<T>& c);
 // d r (C_out) -> parameter gradients (accumulated) and dx[t] ASSIGNED (N_t, C) where not nullptr. Rules:
 //   dh_n = a_n dr;  da_n = h_n . dr;  dg_n = a_n (da_n - sum_k a_k da_k)  (the max is a constant).
 template <typename T>
 void AttentionPoolingBackward(const T* params, const AttentionPoolingParams& p,
-                              const std::array<const MatrixRM<T>*, kNumNodeTypes>& x, AttentionPoolingCache<T>& c,
-                              const Eigen::Matrix<T, Eigen::Dynamic, 1>& dr, T* grads,
-                              const std::array<MatrixRM<T>*, kNumNodeTypes>& dx);
+                              const std::array<const MatrixRM<T>*, kNumNodeTypes>& x,
+                              AttentionPoolingCache<T>& c, const Eigen::Matrix<T, Eigen::Dynamic, 1>& dr,
+                              T* grads, const std::array<MatrixRM<T>*, kNumNodeTypes>& dx);
 
 // Binary cross-entropy with logits and a positive-class weight w, stable for any z:
 //   l = w y softplus(-z) + (1 - y) softplus(z),  dl/dz = (1 - y) sigmoid(z) - w y sigmoid(-z).

@@ -19,7 +19,7 @@ class Stream {
   explicit Stream(uint64_t key) : key_(key) {}
   uint64_t Next() { return Mix64(key_ + 0x9E3779B97F4A7C15ull * ++count_); }
   double Unit() { return ToUnit(Next()); }  // uniform in [0, 1)
-  size_t Below(size_t n) {  // uniform in [0, n) up to a 2^-64 bias
+  size_t Below(size_t n) {                  // uniform in [0, n) up to a 2^-64 bias
     return static_cast<size_t>((static_cast<unsigned __int128>(Next()) * n) >> 64);
   }
   template <typename T>
@@ -41,7 +41,8 @@ std::vector<bool> SplitByScene(int num_scenes, double fraction, uint64_t seed) {
     throw InputError("validation_fraction " + std::to_string(fraction) + ": expected [0, 1)");
   std::vector<bool> val(static_cast<size_t>(num_scenes), false);
   if (fraction == 0.0 || num_scenes == 0) return val;
-  if (num_scenes < 2) throw InputError("a validation split needs at least 2 scenes, got " + std::to_string(num_scenes));
+  if (num_scenes < 2)
+    throw InputError("a validation split needs at least 2 scenes, got " + std::to_string(num_scenes));
   const int n_val = std::clamp(static_cast<int>(std::lround(fraction * num_scenes)), 1, num_scenes - 1);
   std::vector<int> order(static_cast<size_t>(num_scenes));
   std::iota(order.begin(), order.end(), 0);
@@ -50,8 +51,9 @@ std::vector<bool> SplitByScene(int num_scenes, double fraction, uint64_t seed) {
   return val;
 }
 
-std::vector<std::vector<BatchPart>> MakeBatches(const std::vector<TrainScene>& scenes, const std::vector<int>& train,
-                                                int batch_size, uint64_t seed, int epoch) {
+std::vector<std::vector<BatchPart>> MakeBatches(const std::vector<TrainScene>& scenes,
+                                                const std::vector<int>& train, int batch_size, uint64_t seed,
+                                                int epoch) {
   if (batch_size < 1) throw InputError("batch_size " + std::to_string(batch_size) + ": expected at least 1");
   std::vector<int> order = train;
   Stream(StreamKey({seed, kPurposeScenes, static_cast<uint64_t>(epoch)})).Shuffle(&order);

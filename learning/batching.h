@@ -27,8 +27,9 @@ struct BatchPart {
   int scene = 0;
   std::vector<int> samples;
 };
-std::vector<std::vector<BatchPart>> MakeBatches(const std::vector<TrainScene>& scenes, const std::vector<int>& train,
-                                                int batch_size, uint64_t seed, int epoch);
+std::vector<std::vector<BatchPart>> MakeBatches(const std::vector<TrainScene>& scenes,
+                                                const std::vector<int>& train, int batch_size, uint64_t seed,
+                                                int epoch);
 
 // The yaw augmentation's angle (rad) for `scene` in `epoch`: uniform in [-max_yaw, max_yaw], keyed by
 // (seed, epoch, scene) and so independent of threads.

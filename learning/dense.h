@@ -10,7 +10,7 @@ namespace wts::learning {
 // op(A) = A or A^T (trans_a), op(B) likewise; C must already have its size (rows of op(A), cols of op(B)).
 // beta == 0 overwrites C. Throws InternalError when the sizes do not match (a programming error).
 template <typename T>
-void Gemm(bool trans_a, bool trans_b, const Eigen::Ref<const MatrixRM<T>>& A, const Eigen::Ref<const MatrixRM<T>>& B,
-          T beta, Eigen::Ref<MatrixRM<T>> C);
+void Gemm(bool trans_a, bool trans_b, const Eigen::Ref<const MatrixRM<T>>& A,
+          const Eigen::Ref<const MatrixRM<T>>& B, T beta, Eigen::Ref<MatrixRM<T>> C);
 
 }  // namespace wts::learning

@@ -29,8 +29,8 @@ using RowArray = Eigen::Map<const Eigen::Array<T, 1, Eigen::Dynamic>>;
 
 // s[j] = sum_c att_c lrelu(a_c + B_jc), j < Ns;  a (C), B (Ns, C) row-major.
 template <typename T>
-WTS_EDGE_KERNEL void ScoreRow(const T* __restrict a, const T* __restrict B, const T* __restrict att, int C, int Ns,
-                              T slope, T* __restrict s) {
+WTS_EDGE_KERNEL void ScoreRow(const T* __restrict a, const T* __restrict B, const T* __restrict att, int C,
+                              int Ns, T slope, T* __restrict s) {
   for (int j = 0; j < Ns; ++j) {
     const T* __restrict b = B + static_cast<std::ptrdiff_t>(j) * C;
     T acc = 0;
@@ -126,7 +126,7 @@ Eigen::Matrix<T, 3, 1> MessageOffset(const MatrixRM<T>& alpha, const MatrixN3<T>
 template <typename T>
 void GatSourceForward(const T* P, const GatParams& p, const MatrixRM<T>& x, const MatrixN3<T>& pos,
                       MatrixRM<T>& XL, MatrixRM<T>& B) {
-  const auto Wl = p.lin_l_weight.Of(P);  // (C, c_src)
+  const auto Wl = p.lin_l_weight.Of(P);     // (C, c_src)
   const auto We = p.lin_edge_weight.Of(P);  // (C, 3)
   XL.resize(x.rows(), p.C);
   Gemm<T>(false, true, x, Wl, T(0), XL);  // x Wl^T
@@ -221,15 +221,16 @@ void GatAttentionBackward(const T* P, const GatParams& p, const MatrixRM<T>& A, 
   if (want_att) sc.d_att.setZero(C);
   for (Eigen::Index i = 0; i < Nd; ++i) {
     BackwardRow(A.row(i).data(), B.data(), att.data(), sc.d_alpha.row(i).data(), static_cast<int>(C),
-                static_cast<int>(Ns), slope, dA.row(i).data(), dB.data(), want_att ? sc.d_att.data() : nullptr);
+                static_cast<int>(Ns), slope, dA.row(i).data(), dB.data(),
+                want_att ? sc.d_att.data() : nullptr);
   }
   if (want_att) p.att.Vec(G) += sc.d_att;
 }
 
 template <typename T>
 void GatSourceBackward(const T* P, const GatParams& p, const MatrixRM<T>& x, const MatrixN3<T>& pos,
-                       const MatrixRM<T>& dXL, const MatrixRM<T>& dB, T* G, MatrixRM<T>* dx, MatrixN3<T>* dpos,
-                       GatScratch<T>& sc) {
+                       const MatrixRM<T>& dXL, const MatrixRM<T>& dB, T* G, MatrixRM<T>* dx,
+                       MatrixN3<T>* dpos, GatScratch<T>& sc) {
   sc.tmp.resize(dXL.rows(), dXL.cols());
   sc.tmp = dXL + dB;  // d XL_total (Ns, C): B = XL + pos W_e^T
   if (G != nullptr) {
@@ -269,7 +270,8 @@ HeteroGatParams RegisterHeteroGat(ParameterStore<T>& store, const std::string& p
 }
 
 template <typename T>
-void HeteroGatForward(const T* P, const HeteroGatParams& p, const HeteroGraphInput<T>& in, HeteroGatCache<T>& c) {
+void HeteroGatForward(const T* P, const HeteroGatParams& p, const HeteroGraphInput<T>& in,
+                      HeteroGatCache<T>& c) {
   for (int d = 0; d < kNumNodeTypes; ++d) c.out[d].setZero(in.x[d]->rows(), p.C);
   for (int s = 0; s < kNumNodeTypes; ++s) {
     if (in.x[s]->rows() == 0) continue;
@@ -285,8 +287,8 @@ void HeteroGatForward(const T* P, const HeteroGatParams& p, const HeteroGraphInp
 }
 
 template <typename T>
-void HeteroGatBackward(const T* P, const HeteroGatParams& p, const HeteroGraphInput<T>& in, HeteroGatCache<T>& c,
-                       const std::array<MatrixRM<T>, kNumNodeTypes>& d_out, T* G,
+void HeteroGatBackward(const T* P, const HeteroGatParams& p, const HeteroGraphInput<T>& in,
+                       HeteroGatCache<T>& c, const std::array<MatrixRM<T>, kNumNodeTypes>& d_out, T* G,
                        const std::array<MatrixRM<T>*, kNumNodeTypes>& dx,
                        const std::array<MatrixN3<T>*, kNumNodeTypes>& dpos) {
   for (int s = 0; s < kNumNodeTypes; ++s) {

@@ -58,8 +58,8 @@ void GatAttentionForward(const T* params, const GatParams& p, const MatrixRM<T>&
 
 template <typename T>
 struct GatScratch {
-  MatrixRM<T> d_alpha;  // (Nd, Ns)
-  MatrixRM<T> tmp;      // (N, C)
+  MatrixRM<T> d_alpha;                        // (Nd, Ns)
+  MatrixRM<T> tmp;                            // (N, C)
   Eigen::Matrix<T, Eigen::Dynamic, 1> d_att;  // (C)
 };
 // d_out (Nd, C) -> dA (Nd, C), dB (Ns, C), dXL (Ns, C) ASSIGNED (dXL = the message path only); att and
@@ -124,8 +124,8 @@ void HeteroGatForward(const T* params, const HeteroGatParams& p, const HeteroGra
 // d_out[t] (N_t, C) -> parameter gradients (accumulated), dx[t], dpos[t] ACCUMULATED where not nullptr.
 template <typename T>
 void HeteroGatBackward(const T* params, const HeteroGatParams& p, const HeteroGraphInput<T>& in,
-                       HeteroGatCache<T>& cache, const std::array<MatrixRM<T>, kNumNodeTypes>& d_out, T* grads,
-                       const std::array<MatrixRM<T>*, kNumNodeTypes>& dx,
+                       HeteroGatCache<T>& cache, const std::array<MatrixRM<T>, kNumNodeTypes>& d_out,
+                       T* grads, const std::array<MatrixRM<T>*, kNumNodeTypes>& dx,
                        const std::array<MatrixN3<T>*, kNumNodeTypes>& dpos);
 
 }  // namespace wts::learning

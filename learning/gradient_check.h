@@ -1,5 +1,6 @@
-// Central finite differences on any flat buffer (every backward pass is checked this way): step h_i = cbrt(eps) * max(|x_i|, 1),
-// numeric_i = (f(x + h_i e_i) - f(x - h_i e_i)) / (2 h_i), compared with an analytic gradient.
+// Central finite differences on any flat buffer (every backward pass is checked this way): step h_i =
+// cbrt(eps) * max(|x_i|, 1), numeric_i = (f(x + h_i e_i) - f(x - h_i e_i)) / (2 h_i), compared with an
+// analytic gradient.
 #pragma once
 
 #include <cmath>
@@ -30,8 +31,8 @@ struct GradientCheckResult {
 // f evaluates the scalar at the CURRENT contents of x (x is perturbed in place and restored). Checks every
 // entry, or `stride`-spaced entries starting at 0 (stride > 1 keeps big buffers fast).
 inline GradientCheckResult CheckGradient(const std::function<double()>& f, Eigen::Ref<Eigen::VectorXd> x,
-                                         const Eigen::Ref<const Eigen::VectorXd>& analytic, double abs_floor = 1e-6,
-                                         Eigen::Index stride = 1) {
+                                         const Eigen::Ref<const Eigen::VectorXd>& analytic,
+                                         double abs_floor = 1e-6, Eigen::Index stride = 1) {
   GradientCheckResult r;
   const double root = std::cbrt(std::numeric_limits<double>::epsilon());
   for (Eigen::Index i = 0; i < x.size(); i += stride) {

@@ -25,10 +25,11 @@ struct GraphModel<T>::Work : Workspace<T> {
   std::array<MatrixRM<T>, kNumNodeTypes> dx2, dx1;
   MatrixN3<T> dpos_robot;  // (R, 3)
   // gradients of the encoding's static quantities, accumulated over the samples of a scene
-  std::array<MatrixRM<T>, kNumClouds> d_out1_static;         // (N_d, G)
-  std::array<MatrixRM<T>, kNumClouds> dA_robot_src;          // d A of relation robot -> d, (N_d, G)
-  std::array<MatrixRM<T>, kNumClouds> dXL_robot_dst, dB_robot_dst;  // d XL, d B of relation s -> robot, (N_s, G)
-  std::array<MatrixRM<T>, kNumClouds> d_feat;                // (N_c, C)
+  std::array<MatrixRM<T>, kNumClouds> d_out1_static;  // (N_d, G)
+  std::array<MatrixRM<T>, kNumClouds> dA_robot_src;   // d A of relation robot -> d, (N_d, G)
+  std::array<MatrixRM<T>, kNumClouds> dXL_robot_dst,
+      dB_robot_dst;                            // d XL, d B of relation s -> robot, (N_s, G)
+  std::array<MatrixRM<T>, kNumClouds> d_feat;  // (N_c, C)
   std::array<std::array<GatRelationCache<T>, kNumClouds>, kNumClouds> static_grad;  // dA, dB, dXL of s -> d
 };
 
@@ -95,7 +96,8 @@ void GraphModel<T>::EncodeInto(const SceneClouds<T>& clouds, Work& w, GraphEncod
 }
 
 template <typename T>
-std::unique_ptr<SceneEncoding<T>> GraphModel<T>::Encode(const SceneClouds<T>& clouds, Workspace<T>& ws) const {
+std::unique_ptr<SceneEncoding<T>> GraphModel<T>::Encode(const SceneClouds<T>& clouds,
+                                                        Workspace<T>& ws) const {
   auto enc = std::make_unique<GraphEncoding<T>>();
   EncodeInto(clouds, AsWork(ws), *enc);
   return enc;
@@ -111,7 +113,8 @@ void GraphModel<T>::RobotPositions(const RobotInput<T>& robot, MatrixN3<T>& pos)
   if (!robot.keypoints.allFinite()) throw InputError("robot input: non-finite key point");
   pos.resize(static_cast<Eigen::Index>(robot_nodes_.size()), 3);
   for (std::size_t i = 0; i < robot_nodes_.size(); ++i) {
-    pos.row(static_cast<Eigen::Index>(i)) = robot.keypoints.row(robot_nodes_[i]) * static_cast<T>(this->sizes_.pos_scale);
+    pos.row(static_cast<Eigen::Index>(i)) =
+        robot.keypoints.row(robot_nodes_[i]) * static_cast<T>(this->sizes_.pos_scale);
   }
 }
 
@@ -185,7 +188,8 @@ void GraphModel<T>::RobotBackward(const GraphEncoding<T>& enc, T dlogit, Work& w
   HeteroGatBackward(P, gat2_, in2, w.gat2, w.dx2, Gr, {&w.dx1[0], &w.dx1[1], &w.dx1[2]},
                     {static_cast<MatrixN3<T>*>(nullptr), static_cast<MatrixN3<T>*>(nullptr), &w.dpos_robot});
   // ReLU: d pre1 = d x1 [pre1 > 0]   (in place in dx1)
-  for (int t = 0; t < kNumNodeTypes; ++t) w.dx1[t] = (w.pre1[t].array() > T(0)).select(w.dx1[t].array(), T(0));
+  for (int t = 0; t < kNumNodeTypes; ++t)
+    w.dx1[t] = (w.pre1[t].array() > T(0)).select(w.dx1[t].array(), T(0));
   // gat1, the robot relations
   for (int d = kT; d <= kO; ++d) {
     if (enc.num_nodes(d) == 0) continue;
@@ -289,8 +293,10 @@ T GraphModel<T>::Score(const SceneEncoding<T>& encoding, const RobotInput<T>& ro
 template <typename T>
 T GraphModel<T>::ForwardBackward(const SceneClouds<T>& clouds, std::span<const RobotInput<T>> robots,
                                  std::span<const T> labels, T pos_weight, T loss_scale,
-                                 Eigen::Ref<VectorX<T>> grad_accum, std::vector<T>* logits, Workspace<T>& ws) const {
-  ValidateTrainingBatch(robots.size(), labels, pos_weight, loss_scale, grad_accum.size(), this->store_.size());
+                                 Eigen::Ref<VectorX<T>> grad_accum, std::vector<T>* logits,
+                                 Workspace<T>& ws) const {
+  ValidateTrainingBatch(robots.size(), labels, pos_weight, loss_scale, grad_accum.size(),
+                        this->store_.size());
   Work& w = AsWork(ws);
   GraphEncoding<T>& enc = w.train_encoding;
   EncodeInto(clouds, w, enc);

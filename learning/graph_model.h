@@ -17,7 +17,7 @@ namespace wts::learning {
 
 template <typename T>
 struct GraphEncoding : SceneEncoding<T> {
-  const void* owner = nullptr;  // the model that made it (Score checks)
+  const void* owner = nullptr;                  // the model that made it (Score checks)
   std::array<MatrixN3<T>, kNumNodeTypes> pos;   // node positions (N_t, 3); robot: unused
   std::array<MatrixRM<T>, kNumNodeTypes> feat;  // node features (N_t, C); robot: one-hot (R, R)
   // gat1 static parts: rel[s][d].XL/B for s in {target, obstacle}; rel[s][d].A for d in {target, obstacle};
@@ -35,9 +35,9 @@ class GraphModel final : public ModelBase<T> {
   std::unique_ptr<SceneEncoding<T>> Encode(const SceneClouds<T>& clouds, Workspace<T>& ws) const override;
   T Score(const SceneEncoding<T>& encoding, const RobotInput<T>& robot, RobotGradient<T>* grad,
           Workspace<T>& ws) const override;
-  T ForwardBackward(const SceneClouds<T>& clouds, std::span<const RobotInput<T>> robots, std::span<const T> labels,
-                    T pos_weight, T loss_scale, Eigen::Ref<VectorX<T>> grad_accum, std::vector<T>* logits,
-                    Workspace<T>& ws) const override;
+  T ForwardBackward(const SceneClouds<T>& clouds, std::span<const RobotInput<T>> robots,
+                    std::span<const T> labels, T pos_weight, T loss_scale, Eigen::Ref<VectorX<T>> grad_accum,
+                    std::vector<T>* logits, Workspace<T>& ws) const override;
 
   struct Work;  // the workspace (graph_model.cpp)
 

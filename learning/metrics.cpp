@@ -30,7 +30,8 @@ std::optional<double> RocAuc(const std::vector<float>& scores, const std::vector
   long positives = 0;
   for (size_t i = 0; i < n; ++i) {
     if (labels[i] != 0.0f && labels[i] != 1.0f)
-      throw InputError("RocAuc: label " + std::to_string(labels[i]) + " at " + std::to_string(i) + " is not 0 or 1");
+      throw InputError("RocAuc: label " + std::to_string(labels[i]) + " at " + std::to_string(i) +
+                       " is not 0 or 1");
     if (std::isnan(scores[i])) throw InputError("RocAuc: score " + std::to_string(i) + " is NaN");
     positives += labels[i] == 1.0f;
   }
@@ -127,7 +128,8 @@ void SceneRankingMetrics(const std::vector<TrainScene>& scenes, const std::vecto
   stats.val_top1_chance = top1_scenes > 0 ? std::optional<double>(chance_sum / top1_scenes) : std::nullopt;
 }
 
-std::vector<std::vector<float>> PredictScenes(const AffordanceModel<float>& model, const std::vector<TrainScene>& scenes,
+std::vector<std::vector<float>> PredictScenes(const AffordanceModel<float>& model,
+                                              const std::vector<TrainScene>& scenes,
                                               const std::vector<int>& which, int threads) {
   const int t = std::max(1, std::min(threads, static_cast<int>(which.size())));
   std::vector<std::unique_ptr<Workspace<float>>> ws(static_cast<size_t>(t));

@@ -23,11 +23,11 @@ struct EpochStats {
   std::optional<double> val_auc;       // exact ROC AUC, ties count 1/2
   // Within-scene ranking over the validation scenes' viewing samples (TrainScene::extra left out): what
   // choosing a start by the model can gain over a random start in the same scene.
-  std::optional<double> val_scene_auc;  // mean per-scene ROC AUC over the scenes with both labels
-  int val_ranked_scenes = 0;            // how many scenes that mean is over
-  std::optional<double> val_top1;       // fraction of scenes whose best-scored sample succeeded
+  std::optional<double> val_scene_auc;    // mean per-scene ROC AUC over the scenes with both labels
+  int val_ranked_scenes = 0;              // how many scenes that mean is over
+  std::optional<double> val_top1;         // fraction of scenes whose best-scored sample succeeded
   std::optional<double> val_top1_chance;  // the same scenes' mean success fraction (a random pick)
-  double seconds = 0.0;                // this epoch (training + validation)
+  double seconds = 0.0;                   // this epoch (training + validation)
 };
 
 // Exact ROC AUC = P(score of a random positive > that of a random negative) + 1/2 P(equal), by average
@@ -51,7 +51,8 @@ double MeanBce(const std::vector<float>& logits, const std::vector<float>& label
 
 // Logits of every sample of `scenes[i]` for i in `which` (Encode once per scene, Score per sample), on
 // `threads` threads; result[k] = logits of scenes[which[k]].
-std::vector<std::vector<float>> PredictScenes(const AffordanceModel<float>& model, const std::vector<TrainScene>& scenes,
+std::vector<std::vector<float>> PredictScenes(const AffordanceModel<float>& model,
+                                              const std::vector<TrainScene>& scenes,
                                               const std::vector<int>& which, int threads);
 
 }  // namespace wts::learning

@@ -27,14 +27,16 @@ void ActivationForward(const ActivationSpec& act, const MatrixRM<T>& x, MatrixRM
       const T inv_sqrt2 = static_cast<T>(1.0 / std::numbers::sqrt2);
       const T* xp = x.data();
       T* yp = y.data();
-      for (Eigen::Index i = 0; i < x.size(); ++i) yp[i] = xp[i] * T(0.5) * (T(1) + std::erf(xp[i] * inv_sqrt2));
+      for (Eigen::Index i = 0; i < x.size(); ++i)
+        yp[i] = xp[i] * T(0.5) * (T(1) + std::erf(xp[i] * inv_sqrt2));
       break;
     }
   }
 }
 
 template <typename T>
-void ActivationBackward(const ActivationSpec& act, const MatrixRM<T>& x, const MatrixRM<T>& dy, MatrixRM<T>& dx) {
+void ActivationBackward(const ActivationSpec& act, const MatrixRM<T>& x, const MatrixRM<T>& dy,
+                        MatrixRM<T>& dx) {
   dx.resize(x.rows(), x.cols());
   switch (act.kind) {
     case Activation::kNone:
@@ -76,8 +78,7 @@ LinearParams RegisterLinear(ParameterStore<T>& store, const std::string& prefix,
 }
 
 template <typename T>
-void LinearForward(const T* params, const LinearParams& p, const MatrixRM<T>& x,
-                   MatrixRM<T>& y) {
+void LinearForward(const T* params, const LinearParams& p, const MatrixRM<T>& x, MatrixRM<T>& y) {
   const auto W = p.weight.Of(params);  // (out, in)
   const auto b = p.bias.Vec(params);   // (out)
   y.resize(x.rows(), p.out);
@@ -86,8 +87,8 @@ void LinearForward(const T* params, const LinearParams& p, const MatrixRM<T>& x,
 }
 
 template <typename T>
-void LinearBackward(const T* params, const LinearParams& p, const MatrixRM<T>& x,
-                    const MatrixRM<T>& dy, T* grads, MatrixRM<T>* dx) {
+void LinearBackward(const T* params, const LinearParams& p, const MatrixRM<T>& x, const MatrixRM<T>& dy,
+                    T* grads, MatrixRM<T>* dx) {
   if (grads != nullptr) {
     auto dW = p.weight.Of(grads);  // (out, in) += dy^T (out, N) x (N, in)
     Gemm<T>(true, false, dy, x, T(1), dW);
@@ -135,24 +136,25 @@ void MlpBackward(const T* params, const MlpParams& p, MlpCache<T>& c, const Matr
       LinearBackward(params, p.layers[ii], x, d_out, grads, dx);
     } else {
       LinearBackward(params, p.layers[ii], x, d_out, grads, &c.d_post[ii - 1]);
-      ActivationBackward(p.act, c.pre[ii - 1], c.d_post[ii - 1], c.d_pre[ii - 1]);  // d pre = d post act'(pre)
+      ActivationBackward(p.act, c.pre[ii - 1], c.d_post[ii - 1],
+                         c.d_pre[ii - 1]);  // d pre = d post act'(pre)
     }
   }
 }
 
 #define WTS_INSTANTIATE(T)                                                                                   \
-  template void ActivationForward<T>(const ActivationSpec&, const MatrixRM<T>&, MatrixRM<T>&);                \
-  template void ActivationBackward<T>(const ActivationSpec&, const MatrixRM<T>&, const MatrixRM<T>&,          \
+  template void ActivationForward<T>(const ActivationSpec&, const MatrixRM<T>&, MatrixRM<T>&);               \
+  template void ActivationBackward<T>(const ActivationSpec&, const MatrixRM<T>&, const MatrixRM<T>&,         \
                                       MatrixRM<T>&);                                                         \
-  template LinearParams RegisterLinear<T>(ParameterStore<T>&, const std::string&, int, int);                  \
-  template void LinearForward<T>(const T*, const LinearParams&, const MatrixRM<T>&,         \
-                                 MatrixRM<T>&);                                                              \
-  template void LinearBackward<T>(const T*, const LinearParams&, const MatrixRM<T>&,        \
-                                  const MatrixRM<T>&, T*, MatrixRM<T>*);                                     \
-  template MlpParams RegisterMlp<T>(ParameterStore<T>&, const std::string&, const std::vector<int>&,          \
+  template LinearParams RegisterLinear<T>(ParameterStore<T>&, const std::string&, int, int);                 \
+  template void LinearForward<T>(const T*, const LinearParams&, const MatrixRM<T>&, MatrixRM<T>&);           \
+  template void LinearBackward<T>(const T*, const LinearParams&, const MatrixRM<T>&, const MatrixRM<T>&, T*, \
+                                  MatrixRM<T>*);                                                             \
+  template MlpParams RegisterMlp<T>(ParameterStore<T>&, const std::string&, const std::vector<int>&,         \
                                     ActivationSpec);                                                         \
-  template void MlpForward<T>(const T*, const MlpParams&, MlpCache<T>&);                                      \
-  template void MlpBackward<T>(const T*, const MlpParams&, MlpCache<T>&, const MatrixRM<T>&, T*, MatrixRM<T>*);
+  template void MlpForward<T>(const T*, const MlpParams&, MlpCache<T>&);                                     \
+  template void MlpBackward<T>(const T*, const MlpParams&, MlpCache<T>&, const MatrixRM<T>&, T*,             \
+                               MatrixRM<T>*);
 WTS_INSTANTIATE(float)
 WTS_INSTANTIATE(double)
 #undef WTS_INSTANTIATE

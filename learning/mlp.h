@@ -25,7 +25,8 @@ template <typename T>
 void ActivationForward(const ActivationSpec& act, const MatrixRM<T>& x, MatrixRM<T>& y);
 // dx = dy * act'(x) elementwise (x = the pre-activation); dy and dx may alias.
 template <typename T>
-void ActivationBackward(const ActivationSpec& act, const MatrixRM<T>& x, const MatrixRM<T>& dy, MatrixRM<T>& dx);
+void ActivationBackward(const ActivationSpec& act, const MatrixRM<T>& x, const MatrixRM<T>& dy,
+                        MatrixRM<T>& dx);
 
 struct LinearParams {
   TensorRef weight;  // (out, in)
@@ -41,8 +42,8 @@ template <typename T>
 void LinearForward(const T* params, const LinearParams& p, const MatrixRM<T>& x, MatrixRM<T>& y);
 // dW += dy^T x, db += sum_n dy_n, dx = dy W (when dx != nullptr).
 template <typename T>
-void LinearBackward(const T* params, const LinearParams& p, const MatrixRM<T>& x,
-                    const MatrixRM<T>& dy, T* grads, MatrixRM<T>* dx);
+void LinearBackward(const T* params, const LinearParams& p, const MatrixRM<T>& x, const MatrixRM<T>& dy,
+                    T* grads, MatrixRM<T>* dx);
 
 // MLP(c0, ..., ck): Linear, act, ..., Linear (plain last). Names <prefix>.<i>.weight|bias.
 struct MlpParams {
@@ -57,11 +58,11 @@ MlpParams RegisterMlp(ParameterStore<T>& store, const std::string& prefix, const
 
 template <typename T>
 struct MlpCache {
-  MatrixRM<T> input;                 // (N, c0): the caller writes the input here, then calls MlpForward
-  std::vector<MatrixRM<T>> pre;      // pre[i] (N, c_{i+1}): layer i's output before the activation
-  std::vector<MatrixRM<T>> post;     // post[i] (N, c_{i+1}): after the activation (i < k-1)
-  std::vector<MatrixRM<T>> d_pre;    // d_pre[i] (N, c_{i+1}): backward scratch, one per layer (fixed shapes)
-  std::vector<MatrixRM<T>> d_post;   // d_post[i] (N, c_{i+1})
+  MatrixRM<T> input;                // (N, c0): the caller writes the input here, then calls MlpForward
+  std::vector<MatrixRM<T>> pre;     // pre[i] (N, c_{i+1}): layer i's output before the activation
+  std::vector<MatrixRM<T>> post;    // post[i] (N, c_{i+1}): after the activation (i < k-1)
+  std::vector<MatrixRM<T>> d_pre;   // d_pre[i] (N, c_{i+1}): backward scratch, one per layer (fixed shapes)
+  std::vector<MatrixRM<T>> d_post;  // d_post[i] (N, c_{i+1})
   const MatrixRM<T>& output() const { return pre.back(); }  // (N, ck)
 };
 

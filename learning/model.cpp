@@ -49,7 +49,7 @@ nlohmann::json YamlToJson(const YAML::Node& n, const std::string& where) {
 }  // namespace
 
 nlohmann::json ModelConfig::ToJson() const {
-  return {{"architecture", architecture}, {"preset", preset},           {"dof", dof},
+  return {{"architecture", architecture},   {"preset", preset},           {"dof", dof},
           {"num_keypoints", num_keypoints}, {"robot_nodes", robot_nodes}, {"overrides", overrides}};
 }
 
@@ -124,14 +124,16 @@ namespace {
 nlohmann::json ParameterTable(const ParameterStore<float>& store) {
   nlohmann::json a = nlohmann::json::array();
   for (const ParameterSpec& s : store.specs()) {
-    nlohmann::json shape = s.vector ? nlohmann::json::array({s.rows}) : nlohmann::json::array({s.rows, s.cols});
+    nlohmann::json shape =
+        s.vector ? nlohmann::json::array({s.rows}) : nlohmann::json::array({s.rows, s.cols});
     a.push_back({{"name", s.name}, {"shape", shape}});
   }
   return a;
 }
 }  // namespace
 
-void SaveCheckpoint(const std::string& path, const AffordanceModel<float>& model, const nlohmann::json& extra) {
+void SaveCheckpoint(const std::string& path, const AffordanceModel<float>& model,
+                    const nlohmann::json& extra) {
   const auto* base = dynamic_cast<const ModelBase<float>*>(&model);
   if (base == nullptr) throw InternalError(path + ": cannot checkpoint a model not made by MakeModel");
   const auto values = model.parameters();
@@ -189,7 +191,8 @@ std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path, 
   }
   const auto n = model->parameters().size();
   if (h.value("num_values", static_cast<long long>(-1)) != n) {
-    throw InputError(path + ": header num_values disagrees with the architecture (" + std::to_string(n) + ")");
+    throw InputError(path + ": header num_values disagrees with the architecture (" + std::to_string(n) +
+                     ")");
   }
   std::vector<float> buf(static_cast<std::size_t>(n));
   in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(float)));
@@ -197,7 +200,8 @@ std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path, 
     throw InputError(path + ": truncated checkpoint (" + std::to_string(in.gcount()) + " of " +
                      std::to_string(buf.size() * sizeof(float)) + " parameter bytes)");
   }
-  if (in.peek() != std::char_traits<char>::eof()) throw InputError(path + ": trailing bytes after the parameters");
+  if (in.peek() != std::char_traits<char>::eof())
+    throw InputError(path + ": trailing bytes after the parameters");
   auto values = model->parameters();
   for (Eigen::Index i = 0; i < n; ++i) values[i] = buf[static_cast<std::size_t>(i)];
   if (!values.allFinite()) throw InputError(path + ": non-finite parameter values");

@@ -56,7 +56,8 @@ struct ModelConfig {
   int num_keypoints = 8;               // R_all
   std::vector<int> robot_nodes;        // key point indices that become robot nodes (empty = all; graph-eef
                                        //  sets the gripper's)
-  nlohmann::json overrides = nlohmann::json::object();  // e.g. {"G": 64, "max2": 16}: per-field preset overrides
+  nlohmann::json overrides =
+      nlohmann::json::object();  // e.g. {"G": 64, "max2": 16}: per-field preset overrides
   nlohmann::json ToJson() const;
   static ModelConfig FromJson(const nlohmann::json& j);  // throws InputError naming the bad field
   static ModelConfig FromYamlFile(const std::string& path);
@@ -115,9 +116,11 @@ std::unique_ptr<AffordanceModel<T>> MakeModel(const ModelConfig& config, unsigne
 // Checkpoint: a JSON header line (format, architecture config, parameter names/shapes, plus `extra`: training
 // settings, dataset fingerprint, metrics) followed by the flat float32 parameter array. Written atomically
 // (core/file_io.h). Throws IoError when the file cannot be written.
-void SaveCheckpoint(const std::string& path, const AffordanceModel<float>& model, const nlohmann::json& extra);
+void SaveCheckpoint(const std::string& path, const AffordanceModel<float>& model,
+                    const nlohmann::json& extra);
 // Throws IoError naming the file when it cannot be opened, InputError for a truncated/corrupt file or a
 // header/architecture mismatch.
-std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path, nlohmann::json* header = nullptr);
+std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path,
+                                                       nlohmann::json* header = nullptr);
 
 }  // namespace wts::learning

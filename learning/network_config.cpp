@@ -59,19 +59,32 @@ NetworkSizes ResolveSizes(const ModelConfig& c) {
   for (auto it = c.overrides.begin(); it != c.overrides.end(); ++it) {
     const std::string& k = it.key();
     const nlohmann::json& v = it.value();
-    if (k == "ratio1") ReadOverride(v, k, &s.ratio1);
-    else if (k == "max1") ReadOverride(v, k, &s.max1);
-    else if (k == "r1") ReadOverride(v, k, &s.r1);
-    else if (k == "K1") ReadOverride(v, k, &s.K1);
-    else if (k == "ratio2") ReadOverride(v, k, &s.ratio2);
-    else if (k == "max2") ReadOverride(v, k, &s.max2);
-    else if (k == "r2") ReadOverride(v, k, &s.r2);
-    else if (k == "K2") ReadOverride(v, k, &s.K2);
-    else if (k == "a") ReadOverride(v, k, &s.a);
-    else if (k == "b") ReadOverride(v, k, &s.b);
-    else if (k == "C") ReadOverride(v, k, &s.C);
-    else if (k == "G") ReadOverride(v, k, &s.G);
-    else if (k == "pos_scale") ReadOverride(v, k, &s.pos_scale);
+    if (k == "ratio1")
+      ReadOverride(v, k, &s.ratio1);
+    else if (k == "max1")
+      ReadOverride(v, k, &s.max1);
+    else if (k == "r1")
+      ReadOverride(v, k, &s.r1);
+    else if (k == "K1")
+      ReadOverride(v, k, &s.K1);
+    else if (k == "ratio2")
+      ReadOverride(v, k, &s.ratio2);
+    else if (k == "max2")
+      ReadOverride(v, k, &s.max2);
+    else if (k == "r2")
+      ReadOverride(v, k, &s.r2);
+    else if (k == "K2")
+      ReadOverride(v, k, &s.K2);
+    else if (k == "a")
+      ReadOverride(v, k, &s.a);
+    else if (k == "b")
+      ReadOverride(v, k, &s.b);
+    else if (k == "C")
+      ReadOverride(v, k, &s.C);
+    else if (k == "G")
+      ReadOverride(v, k, &s.G);
+    else if (k == "pos_scale")
+      ReadOverride(v, k, &s.pos_scale);
     else if (k == "position_messages") {
       if (!v.is_boolean())
         throw InputError("model config: overrides.position_messages must be true or false");
@@ -90,9 +103,16 @@ NetworkSizes ResolveSizes(const ModelConfig& c) {
   if (!(s.r1 > 0) || !(s.r2 > 0)) throw InputError("model config: radii r1 and r2 must be > 0");
   if (!(s.pos_scale > 0 && s.pos_scale <= 1e4))
     throw InputError("model config: pos_scale must be in (0, 1e4] (units per metre)");
-  for (auto [v, n] : {std::pair{s.max1, "max1"}, {s.K1, "K1"}, {s.max2, "max2"}, {s.K2, "K2"}, {s.a, "a"},
-                      {s.b, "b"}, {s.C, "C"}, {s.G, "G"}}) {
-    if (v < 1) throw InputError(std::string("model config: ") + n + " must be >= 1, got " + std::to_string(v));
+  for (auto [v, n] : {std::pair{s.max1, "max1"},
+                      {s.K1, "K1"},
+                      {s.max2, "max2"},
+                      {s.K2, "K2"},
+                      {s.a, "a"},
+                      {s.b, "b"},
+                      {s.C, "C"},
+                      {s.G, "G"}}) {
+    if (v < 1)
+      throw InputError(std::string("model config: ") + n + " must be >= 1, got " + std::to_string(v));
   }
   return s;
 }
@@ -118,7 +138,8 @@ void ValidateConfig(const ModelConfig& c) {
       throw InputError("model config: robot_nodes entry " + std::to_string(k) + " outside [0, " +
                        std::to_string(c.num_keypoints) + ")");
     }
-    if (!seen.insert(k).second) throw InputError("model config: robot_nodes entry " + std::to_string(k) + " repeated");
+    if (!seen.insert(k).second)
+      throw InputError("model config: robot_nodes entry " + std::to_string(k) + " repeated");
   }
   if (c.architecture == "graph-eef" && c.robot_nodes.empty()) {
     throw InputError("model config: graph-eef needs robot_nodes (the gripper's key point indices)");
@@ -196,7 +217,8 @@ void ValidateTrainingBatch(std::size_t num_robots, std::span<const T> labels, T 
 template <typename T>
 void CloudEncoderForward(const T* P, const CloudEncoderParams& p, const NetworkSizes& s,
                          const SceneClouds<T>& clouds, CloudEncoderCache<T>& c,
-                         std::array<MatrixN3<T>, kNumClouds>& pos, std::array<MatrixRM<T>, kNumClouds>& feat) {
+                         std::array<MatrixN3<T>, kNumClouds>& pos,
+                         std::array<MatrixRM<T>, kNumClouds>& feat) {
   ValidateClouds(clouds);
   const MatrixX3<T>* cl[kNumClouds] = {&clouds.target, &clouds.obstacle};
   if (s.pos_scale != 1.0) {
@@ -232,15 +254,14 @@ void CloudEncoderBackward(const T* P, const CloudEncoderParams& p, CloudEncoderC
   }
 }
 
-#define WTS_INSTANTIATE(T)                                                                                    \
-  template CloudEncoderParams RegisterCloudEncoder<T>(ParameterStore<T>&, const NetworkSizes&);               \
-  template void ValidateClouds<T>(const SceneClouds<T>&);                                                     \
-  template void ValidateTrainingBatch<T>(std::size_t, std::span<const T>, T, T, Eigen::Index, std::size_t);   \
-  template void CloudEncoderForward<T>(const T*, const CloudEncoderParams&, const NetworkSizes&,              \
-                                       const SceneClouds<T>&, CloudEncoderCache<T>&,                          \
-                                       std::array<MatrixN3<T>, kNumClouds>&,                                  \
-                                       std::array<MatrixRM<T>, kNumClouds>&);                                 \
-  template void CloudEncoderBackward<T>(const T*, const CloudEncoderParams&, CloudEncoderCache<T>&,           \
+#define WTS_INSTANTIATE(T)                                                                                  \
+  template CloudEncoderParams RegisterCloudEncoder<T>(ParameterStore<T>&, const NetworkSizes&);             \
+  template void ValidateClouds<T>(const SceneClouds<T>&);                                                   \
+  template void ValidateTrainingBatch<T>(std::size_t, std::span<const T>, T, T, Eigen::Index, std::size_t); \
+  template void CloudEncoderForward<T>(                                                                     \
+      const T*, const CloudEncoderParams&, const NetworkSizes&, const SceneClouds<T>&,                      \
+      CloudEncoderCache<T>&, std::array<MatrixN3<T>, kNumClouds>&, std::array<MatrixRM<T>, kNumClouds>&);   \
+  template void CloudEncoderBackward<T>(const T*, const CloudEncoderParams&, CloudEncoderCache<T>&,         \
                                         const std::array<MatrixRM<T>, kNumClouds>&, T*);
 WTS_INSTANTIATE(float)
 WTS_INSTANTIATE(double)

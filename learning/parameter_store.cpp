@@ -8,7 +8,8 @@
 namespace wts::learning {
 
 template <typename T>
-TensorRef ParameterStore<T>::Add(const std::string& name, int rows, int cols, bool vector, ParameterInit init) {
+TensorRef ParameterStore<T>::Add(const std::string& name, int rows, int cols, bool vector,
+                                 ParameterInit init) {
   if (rows <= 0 || cols <= 0) {
     throw InternalError("parameter " + name + ": bad shape (" + std::to_string(rows) + ", " +
                         std::to_string(cols) + ")");

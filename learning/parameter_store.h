@@ -29,7 +29,8 @@ template <typename T>
 class ParameterStore {
  public:
   // Registers a (rows, cols) matrix or an n-vector; returns where it lives. Names must be unique.
-  TensorRef AddMatrix(const std::string& name, int rows, int cols, ParameterInit init = ParameterInit::kGlorot);
+  TensorRef AddMatrix(const std::string& name, int rows, int cols,
+                      ParameterInit init = ParameterInit::kGlorot);
   TensorRef AddVector(const std::string& name, int n, ParameterInit init = ParameterInit::kZeros);
 
   // Fills every tensor in registration order from one seeded stream (the same values for float and double).

@@ -11,8 +11,8 @@ struct PointNetModel<T>::Work : Workspace<T> {
   PointNetEncoding<T> train_encoding;
   std::array<MatrixN3<T>, kNumClouds> pos;
   std::array<MatrixRM<T>, kNumClouds> feat;
-  MlpCache<T> head;       // input (S, 2C + D)
-  MatrixRM<T> dy, dx;     // (S, 1), (S, 2C + D)
+  MlpCache<T> head;                            // input (S, 2C + D)
+  MatrixRM<T> dy, dx;                          // (S, 1), (S, 2C + D)
   std::array<MatrixRM<T>, kNumClouds> d_feat;  // (M2, C)
 };
 
@@ -58,7 +58,8 @@ void PointNetModel<T>::EncodeInto(const SceneClouds<T>& clouds, Work& w, PointNe
 }
 
 template <typename T>
-std::unique_ptr<SceneEncoding<T>> PointNetModel<T>::Encode(const SceneClouds<T>& clouds, Workspace<T>& ws) const {
+std::unique_ptr<SceneEncoding<T>> PointNetModel<T>::Encode(const SceneClouds<T>& clouds,
+                                                           Workspace<T>& ws) const {
   auto enc = std::make_unique<PointNetEncoding<T>>();
   EncodeInto(clouds, AsPointNetWork(ws), *enc);
   return enc;
@@ -88,8 +89,8 @@ void PointNetModel<T>::RobotFeature(const RobotInput<T>& robot, MatrixRM<T>& inp
 }
 
 template <typename T>
-T PointNetModel<T>::Score(const SceneEncoding<T>& encoding, const RobotInput<T>& robot, RobotGradient<T>* grad,
-                          Workspace<T>& ws) const {
+T PointNetModel<T>::Score(const SceneEncoding<T>& encoding, const RobotInput<T>& robot,
+                          RobotGradient<T>* grad, Workspace<T>& ws) const {
   const auto* enc = dynamic_cast<const PointNetEncoding<T>*>(&encoding);
   if (enc == nullptr || enc->owner != this) {
     throw InternalError("pointnet model: the scene encoding was made by another model");
@@ -112,7 +113,8 @@ T PointNetModel<T>::Score(const SceneEncoding<T>& encoding, const RobotInput<T>&
     } else {
       for (std::size_t i = 0; i < robot_nodes_.size(); ++i) {
         grad->dlogit_dkeypoints.row(robot_nodes_[i]) +=
-            w.dx.block(0, off + 3 * static_cast<Eigen::Index>(i), 1, 3) * static_cast<T>(this->sizes_.pos_scale);
+            w.dx.block(0, off + 3 * static_cast<Eigen::Index>(i), 1, 3) *
+            static_cast<T>(this->sizes_.pos_scale);
       }
     }
   }
@@ -124,7 +126,8 @@ T PointNetModel<T>::ForwardBackward(const SceneClouds<T>& clouds, std::span<cons
                                     std::span<const T> labels, T pos_weight, T loss_scale,
                                     Eigen::Ref<VectorX<T>> grad_accum, std::vector<T>* logits,
                                     Workspace<T>& ws) const {
-  ValidateTrainingBatch(robots.size(), labels, pos_weight, loss_scale, grad_accum.size(), this->store_.size());
+  ValidateTrainingBatch(robots.size(), labels, pos_weight, loss_scale, grad_accum.size(),
+                        this->store_.size());
   Work& w = AsPointNetWork(ws);
   PointNetEncoding<T>& enc = w.train_encoding;
   EncodeInto(clouds, w, enc);

@@ -11,9 +11,9 @@ namespace wts::learning {
 
 template <typename T>
 struct PointNetEncoding : SceneEncoding<T> {
-  const void* owner = nullptr;  // the model that made it (Score checks)
-  VectorX<T> global;                              // (2C) [f_target, f_obstacle]
-  std::array<IndexVector, kNumClouds> argmax;     // (C) winning node per channel (-1: empty cloud)
+  const void* owner = nullptr;                 // the model that made it (Score checks)
+  VectorX<T> global;                           // (2C) [f_target, f_obstacle]
+  std::array<IndexVector, kNumClouds> argmax;  // (C) winning node per channel (-1: empty cloud)
 };
 
 template <typename T>
@@ -24,9 +24,9 @@ class PointNetModel final : public ModelBase<T> {
   std::unique_ptr<SceneEncoding<T>> Encode(const SceneClouds<T>& clouds, Workspace<T>& ws) const override;
   T Score(const SceneEncoding<T>& encoding, const RobotInput<T>& robot, RobotGradient<T>* grad,
           Workspace<T>& ws) const override;
-  T ForwardBackward(const SceneClouds<T>& clouds, std::span<const RobotInput<T>> robots, std::span<const T> labels,
-                    T pos_weight, T loss_scale, Eigen::Ref<VectorX<T>> grad_accum, std::vector<T>* logits,
-                    Workspace<T>& ws) const override;
+  T ForwardBackward(const SceneClouds<T>& clouds, std::span<const RobotInput<T>> robots,
+                    std::span<const T> labels, T pos_weight, T loss_scale, Eigen::Ref<VectorX<T>> grad_accum,
+                    std::vector<T>* logits, Workspace<T>& ws) const override;
 
   struct Work;
 

@@ -10,8 +10,8 @@ template <typename T>
 void FarthestPointSampling(const MatrixN3<T>& pos, int M, IndexVector& out, std::vector<T>& d) {
   const int N = static_cast<int>(pos.rows());
   if (M < 1 || M > N) {
-    throw InternalError("farthest point sampling: M = " + std::to_string(M) + " with N = " +
-                        std::to_string(N) + " points");
+    throw InternalError("farthest point sampling: M = " + std::to_string(M) +
+                        " with N = " + std::to_string(N) + " points");
   }
   out.resize(M);
   d.assign(N, std::numeric_limits<T>::infinity());  // min squared distance to the chosen set
@@ -142,14 +142,14 @@ void SetAbstractionBackward(const T* params, const SetAbstractionParams& p, SetA
   }
 }
 
-#define WTS_INSTANTIATE(T)                                                                                    \
-  template void FarthestPointSampling<T>(const MatrixN3<T>&, int, IndexVector&, std::vector<T>&);             \
-  template void BallQuery<T>(const MatrixN3<T>&, const MatrixN3<T>&, T, int, IndexMatrix&);                   \
-  template SetAbstractionParams RegisterSetAbstraction<T>(ParameterStore<T>&, const std::string&, int,        \
-                                                          const std::vector<int>&, double, int);              \
-  template void SetAbstractionForward<T>(const T*, const SetAbstractionParams&, const MatrixN3<T>&,           \
-                                         const MatrixRM<T>*, int, SetAbstractionCache<T>&);                   \
-  template void SetAbstractionBackward<T>(const T*, const SetAbstractionParams&, SetAbstractionCache<T>&,     \
+#define WTS_INSTANTIATE(T)                                                                                \
+  template void FarthestPointSampling<T>(const MatrixN3<T>&, int, IndexVector&, std::vector<T>&);         \
+  template void BallQuery<T>(const MatrixN3<T>&, const MatrixN3<T>&, T, int, IndexMatrix&);               \
+  template SetAbstractionParams RegisterSetAbstraction<T>(ParameterStore<T>&, const std::string&, int,    \
+                                                          const std::vector<int>&, double, int);          \
+  template void SetAbstractionForward<T>(const T*, const SetAbstractionParams&, const MatrixN3<T>&,       \
+                                         const MatrixRM<T>*, int, SetAbstractionCache<T>&);               \
+  template void SetAbstractionBackward<T>(const T*, const SetAbstractionParams&, SetAbstractionCache<T>&, \
                                           const MatrixRM<T>&, T*, MatrixRM<T>*);
 WTS_INSTANTIATE(float)
 WTS_INSTANTIATE(double)

@@ -26,11 +26,11 @@ CheckpointSelection ParseCheckpointSelection(const std::string& name);
 
 struct TrainOptions {
   int epochs = 10;
-  int batch_size = 64;                 // samples per batch (batching.h: how scenes group)
-  uint64_t seed = 0;                   // split and shuffles
-  double validation_fraction = 0.2;    // of the scenes (rounded, at least 1 scene each side when > 0)
-  double pos_weight = 0.0;             // <= 0: negatives / positives of the training split
-  AdamOptions adam;                    // lr 1e-4 by default (paper)
+  int batch_size = 64;               // samples per batch (batching.h: how scenes group)
+  uint64_t seed = 0;                 // split and shuffles
+  double validation_fraction = 0.2;  // of the scenes (rounded, at least 1 scene each side when > 0)
+  double pos_weight = 0.0;           // <= 0: negatives / positives of the training split
+  AdamOptions adam;                  // lr 1e-4 by default (paper)
   CheckpointSelection selection = CheckpointSelection::Auc;  // what picks the best epoch (above)
   // Yaw augmentation (rad, 0 = off): each training scene of each epoch is turned about the robot base's z
   // axis by an angle drawn uniformly in [-yaw_augmentation, yaw_augmentation] (keyed by seed, epoch and
@@ -39,9 +39,9 @@ struct TrainOptions {
   // the base z axis (Sawyer's and Panda's do; the caller checks it, `wts train --yaw-augmentation`) and
   // the table is not in the clouds. Validation scenes are never turned. docs/learning.md "Yaw augmentation".
   double yaw_augmentation = 0.0;
-  int threads = 1;                     // scenes of a batch in parallel; results do not depend on it
-  bool progress = true;                // per-epoch line on stderr (+ a bar within the epoch on a terminal)
-  std::string checkpoint;              // best checkpoint path (SaveCheckpoint, atomic); empty = none
+  int threads = 1;         // scenes of a batch in parallel; results do not depend on it
+  bool progress = true;    // per-epoch line on stderr (+ a bar within the epoch on a terminal)
+  std::string checkpoint;  // best checkpoint path (SaveCheckpoint, atomic); empty = none
   nlohmann::json checkpoint_extra = nlohmann::json::object();  // merged into the header's `extra`
   // Resumable training: empty = off. Otherwise, after every epoch the training state is written to
   // `state` (current parameters, a checkpoint whose header holds the epoch, the summary so far and the
@@ -53,8 +53,7 @@ struct TrainOptions {
   // files are kept when training completes; delete them to start over.
   std::string state;
   bool IsValid(std::string* why) const;
-  nlohmann::json ToJson() const;       // the settings (not checkpoint_extra)
+  nlohmann::json ToJson() const;  // the settings (not checkpoint_extra)
 };
-
 
 }  // namespace wts::learning

@@ -15,8 +15,12 @@ std::string Fixed(double x, int digits) {
   std::snprintf(buf, sizeof buf, "%.*f", digits, x);
   return buf;
 }
-std::string OptFixed(const std::optional<double>& x, int digits) { return x ? Fixed(*x, digits) : "n/a"; }
-nlohmann::json OptJson(const std::optional<double>& x) { return x ? nlohmann::json(*x) : nlohmann::json(nullptr); }
+std::string OptFixed(const std::optional<double>& x, int digits) {
+  return x ? Fixed(*x, digits) : "n/a";
+}
+nlohmann::json OptJson(const std::optional<double>& x) {
+  return x ? nlohmann::json(*x) : nlohmann::json(nullptr);
+}
 
 }  // namespace
 
@@ -62,7 +66,8 @@ nlohmann::json TrainSummary::ToJson() const {
 
 TrainSummary TrainSummary::FromJson(const nlohmann::json& j) {
   auto at = [](const nlohmann::json& o, const char* key) -> const nlohmann::json& {
-    if (!o.is_object() || !o.contains(key)) throw InputError(std::string("train summary: missing field ") + key);
+    if (!o.is_object() || !o.contains(key))
+      throw InputError(std::string("train summary: missing field ") + key);
     return o.at(key);
   };
   auto opt = [&](const nlohmann::json& o, const char* key) -> std::optional<double> {
@@ -113,23 +118,26 @@ std::string TrainSummary::BriefReport() const {
   std::ostringstream s;
   const EpochStats* b = best();
   s << "best epoch " << best_epoch << " of " << epochs.size();
-  if (b) s << ": val accuracy " << OptFixed(b->val_accuracy, 3) << ", AUC " << OptFixed(b->val_auc, 3)
-           << ", within-scene AUC " << OptFixed(b->val_scene_auc, 3) << " (" << b->val_ranked_scenes
-           << " scenes), top-1 " << OptFixed(b->val_top1, 3) << " vs chance " << OptFixed(b->val_top1_chance, 3)
-           << ", val loss " << OptFixed(b->val_loss, 4);
-  s << "; majority " << Fixed(majority_accuracy, 3) << "; " << train_scenes << " + " << val_scenes << " scenes, "
-    << train_samples << " + " << val_samples << " samples; " << Fixed(train_seconds, 1) << " s (best after "
-    << Fixed(time_to_best, 1) << " s)";
+  if (b)
+    s << ": val accuracy " << OptFixed(b->val_accuracy, 3) << ", AUC " << OptFixed(b->val_auc, 3)
+      << ", within-scene AUC " << OptFixed(b->val_scene_auc, 3) << " (" << b->val_ranked_scenes
+      << " scenes), top-1 " << OptFixed(b->val_top1, 3) << " vs chance " << OptFixed(b->val_top1_chance, 3)
+      << ", val loss " << OptFixed(b->val_loss, 4);
+  s << "; majority " << Fixed(majority_accuracy, 3) << "; " << train_scenes << " + " << val_scenes
+    << " scenes, " << train_samples << " + " << val_samples << " samples; " << Fixed(train_seconds, 1)
+    << " s (best after " << Fixed(time_to_best, 1) << " s)";
   return s.str();
 }
 
 std::string EpochReport(const EpochStats& stats, int epochs) {
-  const char* format = "epoch %d/%d: loss %.4f, val loss %s, acc %s, AUC %s, scene AUC %s, top-1 %s/%s, %.1f s";
+  const char* format =
+      "epoch %d/%d: loss %.4f, val loss %s, acc %s, AUC %s, scene AUC %s, top-1 %s/%s, %.1f s";
   auto print = [&](char* out, size_t size) {
-    return std::snprintf(out, size, format, stats.epoch, epochs, stats.train_loss, OptFixed(stats.val_loss, 4).c_str(),
-                         OptFixed(stats.val_accuracy, 3).c_str(), OptFixed(stats.val_auc, 3).c_str(),
-                         OptFixed(stats.val_scene_auc, 3).c_str(), OptFixed(stats.val_top1, 2).c_str(),
-                         OptFixed(stats.val_top1_chance, 2).c_str(), stats.seconds);
+    return std::snprintf(out, size, format, stats.epoch, epochs, stats.train_loss,
+                         OptFixed(stats.val_loss, 4).c_str(), OptFixed(stats.val_accuracy, 3).c_str(),
+                         OptFixed(stats.val_auc, 3).c_str(), OptFixed(stats.val_scene_auc, 3).c_str(),
+                         OptFixed(stats.val_top1, 2).c_str(), OptFixed(stats.val_top1_chance, 2).c_str(),
+                         stats.seconds);
   };
   std::string line(static_cast<size_t>(print(nullptr, 0)), '\0');
   print(line.data(), line.size() + 1);

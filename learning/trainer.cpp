@@ -22,9 +22,13 @@ namespace wts::learning {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double SecondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double SecondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
-bool AllFinite(const MatrixX3<float>& m) { return m.allFinite(); }
+bool AllFinite(const MatrixX3<float>& m) {
+  return m.allFinite();
+}
 
 // Validates the scenes against the model's input sizes (one line naming the scene and what is wrong).
 void CheckScenes(const AffordanceModel<float>& model, const std::vector<TrainScene>& scenes) {
@@ -35,19 +39,23 @@ void CheckScenes(const AffordanceModel<float>& model, const std::vector<TrainSce
     if (!AllFinite(s.clouds.target)) fail("non-finite value in the target cloud");
     if (!AllFinite(s.clouds.obstacle)) fail("non-finite value in the obstacle cloud");
     if (s.robots.size() != s.labels.size())
-      fail(std::to_string(s.robots.size()) + " robot inputs but " + std::to_string(s.labels.size()) + " labels");
+      fail(std::to_string(s.robots.size()) + " robot inputs but " + std::to_string(s.labels.size()) +
+           " labels");
     if (!s.extra.empty() && s.extra.size() != s.labels.size())
-      fail(std::to_string(s.extra.size()) + " extra flags but " + std::to_string(s.labels.size()) + " labels");
+      fail(std::to_string(s.extra.size()) + " extra flags but " + std::to_string(s.labels.size()) +
+           " labels");
     for (size_t i = 0; i < s.robots.size(); ++i) {
       const RobotInput<float>& r = s.robots[i];
       const std::string which = "sample " + std::to_string(i) + ": ";
       if (r.q.size() != config.dof)
-        fail(which + "expected " + std::to_string(config.dof) + " joint values, got " + std::to_string(r.q.size()));
+        fail(which + "expected " + std::to_string(config.dof) + " joint values, got " +
+             std::to_string(r.q.size()));
       if (r.keypoints.rows() != config.num_keypoints)
         fail(which + "expected " + std::to_string(config.num_keypoints) + " key points, got " +
              std::to_string(r.keypoints.rows()));
       if (!r.q.allFinite() || !r.keypoints.allFinite()) fail(which + "non-finite joint value or key point");
-      if (s.labels[i] != 0.0f && s.labels[i] != 1.0f) fail(which + "label " + std::to_string(s.labels[i]) + " is not 0 or 1");
+      if (s.labels[i] != 0.0f && s.labels[i] != 1.0f)
+        fail(which + "label " + std::to_string(s.labels[i]) + " is not 0 or 1");
     }
   }
 }
@@ -64,8 +72,8 @@ class ProgressBar {
     const int filled = total_ > 0 ? kWidth * done / total_ : kWidth;
     std::string bar(static_cast<size_t>(filled), '=');
     bar.resize(kWidth, ' ');
-    std::fprintf(stderr, "\r\033[Kepoch %d/%d [%s] %d/%d batches, loss %.4f", epoch_, epochs_, bar.c_str(), done, total_,
-                 loss);
+    std::fprintf(stderr, "\r\033[Kepoch %d/%d [%s] %d/%d batches, loss %.4f", epoch_, epochs_, bar.c_str(),
+                 done, total_, loss);
     std::fflush(stderr);
   }
   void Clear() {
@@ -78,11 +86,13 @@ class ProgressBar {
   Clock::time_point last_ = Clock::now() - std::chrono::seconds(1);
 };
 
-// The split (SplitByScene) into `train` and `val`, and the summary's counts, pos_weight and majority accuracy.
-TrainSummary SplitScenes(const std::vector<TrainScene>& scenes, const TrainOptions& options, std::vector<int>* train,
-                         std::vector<int>* val) {
+// The split (SplitByScene) into `train` and `val`, and the summary's counts, pos_weight and majority
+// accuracy.
+TrainSummary SplitScenes(const std::vector<TrainScene>& scenes, const TrainOptions& options,
+                         std::vector<int>* train, std::vector<int>* val) {
   TrainSummary summary;
-  const std::vector<bool> is_val = SplitByScene(static_cast<int>(scenes.size()), options.validation_fraction, options.seed);
+  const std::vector<bool> is_val =
+      SplitByScene(static_cast<int>(scenes.size()), options.validation_fraction, options.seed);
   for (size_t i = 0; i < scenes.size(); ++i) (is_val[i] ? *val : *train).push_back(static_cast<int>(i));
   for (int i : *train)
     for (float y : scenes[static_cast<size_t>(i)].labels) {
@@ -103,9 +113,10 @@ TrainSummary SplitScenes(const std::vector<TrainScene>& scenes, const TrainOptio
     summary.pos_weight = options.pos_weight;
   } else {
     if (summary.train_positives == 0 || train_negatives == 0)
-      throw InputError("the training split has " + std::to_string(summary.train_positives) + " positives and " +
-                       std::to_string(train_negatives) +
-                       " negatives: the default pos_weight (negatives / positives) needs both; set pos_weight");
+      throw InputError(
+          "the training split has " + std::to_string(summary.train_positives) + " positives and " +
+          std::to_string(train_negatives) +
+          " negatives: the default pos_weight (negatives / positives) needs both; set pos_weight");
     summary.pos_weight = static_cast<double>(train_negatives) / static_cast<double>(summary.train_positives);
   }
   const long n = val->empty() ? summary.train_samples : summary.val_samples;
@@ -118,8 +129,8 @@ TrainSummary SplitScenes(const std::vector<TrainScene>& scenes, const TrainOptio
 // batch and reused across batches and epochs.
 class EpochTrainer {
  public:
-  EpochTrainer(AffordanceModel<float>& model, const std::vector<TrainScene>& scenes, const TrainOptions& options,
-               double pos_weight)
+  EpochTrainer(AffordanceModel<float>& model, const std::vector<TrainScene>& scenes,
+               const TrainOptions& options, double pos_weight)
       : model_(model),
         scenes_(scenes),
         options_(options),
@@ -201,8 +212,8 @@ class EpochTrainer {
     }
     VectorX<float>& g = slot_grad_[k];
     g.setZero();
-    slot_loss_[k] = model_.ForwardBackward(*clouds, robots, labels, pos_weight_, loss_scale, g, &slot_logits_[k],
-                                           *ws_[static_cast<size_t>(thread)]);
+    slot_loss_[k] = model_.ForwardBackward(*clouds, robots, labels, pos_weight_, loss_scale, g,
+                                           &slot_logits_[k], *ws_[static_cast<size_t>(thread)]);
   }
 
   AffordanceModel<float>& model_;
@@ -260,9 +271,11 @@ class BestEpoch {
   double loss_ = 0.0;
 };
 
-// The validation metrics of the epoch's model over the scenes of `val` into `stats` (nothing without a split).
-void Validate(const AffordanceModel<float>& model, const std::vector<TrainScene>& scenes, const std::vector<int>& val,
-              const TrainOptions& options, double pos_weight, EpochStats& stats) {
+// The validation metrics of the epoch's model over the scenes of `val` into `stats` (nothing without a
+// split).
+void Validate(const AffordanceModel<float>& model, const std::vector<TrainScene>& scenes,
+              const std::vector<int>& val, const TrainOptions& options, double pos_weight,
+              EpochStats& stats) {
   if (val.empty()) return;
   try {
     ValidationMetrics(scenes, val, PredictScenes(model, scenes, val, options.threads), pos_weight, stats);
@@ -276,7 +289,8 @@ void Validate(const AffordanceModel<float>& model, const std::vector<TrainScene>
 void SaveBest(const AffordanceModel<float>& model, const TrainOptions& options, const TrainSummary& summary,
               int epoch) {
   if (options.checkpoint.empty()) return;
-  nlohmann::json extra = options.checkpoint_extra.is_object() ? options.checkpoint_extra : nlohmann::json::object();
+  nlohmann::json extra =
+      options.checkpoint_extra.is_object() ? options.checkpoint_extra : nlohmann::json::object();
   extra["training"] = options.ToJson();
   extra["summary"] = summary.ToJson();
   extra["epoch"] = epoch;
@@ -285,7 +299,8 @@ void SaveBest(const AffordanceModel<float>& model, const TrainOptions& options, 
 
 }  // namespace
 
-TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>& scenes, const TrainOptions& options) {
+TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>& scenes,
+                   const TrainOptions& options) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("train options: " + why);
   if (scenes.empty()) throw InputError("no training scenes");

@@ -30,6 +30,7 @@ namespace wts::learning {
 // inputs of the model's sizes), splits, trains for options.epochs, and leaves the model holding the best
 // epoch's parameters. The checkpoint (if any) is written after every new best epoch and once more at the
 // end (best parameters; header extra = checkpoint_extra + {"training": options, "summary": summary}).
-TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>& scenes, const TrainOptions& options);
+TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>& scenes,
+                   const TrainOptions& options);
 
 }  // namespace wts::learning

@@ -19,8 +19,8 @@ namespace wts::learning {
 
 // The settings a resumed run must share with the state: TrainOptions::ToJson without threads and epochs (a
 // resume may extend the training), the scene and sample counts, the parameter count and the model config.
-nlohmann::json ResumeSettings(const TrainOptions& options, const AffordanceModel<float>& model, std::size_t num_scenes,
-                              const TrainSummary& summary);
+nlohmann::json ResumeSettings(const TrainOptions& options, const AffordanceModel<float>& model,
+                              std::size_t num_scenes, const TrainSummary& summary);
 
 // Where training continues: the first epoch to run and the training time of the epochs before it.
 struct ResumePoint {

@@ -7,16 +7,17 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "methods/ours.h"
 #include "perception/point_cloud.h"
 #include "sim/dataset.h"
 #include "sim/episode.h"
 #include "sim/execution.h"
-#include "methods/ours.h"
 
 namespace wts {
 
 RobotOptions KeypointSetOptions(const std::string& set, const std::string& what) {
-  if (set != "links" && set != "links+gripper") throw InputError(what + " " + set + ": expected links or links+gripper");
+  if (set != "links" && set != "links+gripper")
+    throw InputError(what + " " + set + ": expected links or links+gripper");
   RobotOptions options;
   options.gripper_keypoints = set == "links+gripper";
   return options;
@@ -24,7 +25,7 @@ RobotOptions KeypointSetOptions(const std::string& set, const std::string& what)
 
 RobotModel LearningRobot(const std::string& name, const RobotOptions& options) {
   RobotModel model = RobotModel::Shipped(name, options);  // InputError for an unknown name
-  model.X_WB = Isometry3::Identity();  // FK in the base frame B
+  model.X_WB = Isometry3::Identity();                     // FK in the base frame B
   return model;
 }
 
@@ -35,7 +36,8 @@ std::string ModelFile::Field(const char* key) const {
 
 RobotOptions ModelFile::KeypointOptions() const {
   const std::string set = Field("keypoints");
-  return KeypointSetOptions(set.empty() ? std::string(kDefaultKeypoints) : set, "--model " + path + ": keypoints");
+  return KeypointSetOptions(set.empty() ? std::string(kDefaultKeypoints) : set,
+                            "--model " + path + ": keypoints");
 }
 
 ModelFile LoadModelFile(const std::string& path) {
@@ -54,21 +56,26 @@ ModelFile LoadModelFile(const std::string& path) {
 
 void CheckModelFitsRobot(const std::string& path, const learning::AffordanceModel<float>& model,
                          const RobotModel& robot) {
-  if (model.config().dof != robot.nq() || model.config().num_keypoints != static_cast<int>(robot.keypoints().size()))
+  if (model.config().dof != robot.nq() ||
+      model.config().num_keypoints != static_cast<int>(robot.keypoints().size()))
     throw InputError("--model " + path + ": made for " + std::to_string(model.config().dof) + " joints and " +
-                     std::to_string(model.config().num_keypoints) + " key points, robot " + robot.name() + " has " +
-                     std::to_string(robot.nq()) + " and " + std::to_string(robot.keypoints().size()));
+                     std::to_string(model.config().num_keypoints) + " key points, robot " + robot.name() +
+                     " has " + std::to_string(robot.nq()) + " and " +
+                     std::to_string(robot.keypoints().size()));
 }
 
-MethodModel LoadMethodModel(const std::string& path, const std::string& skill, const RobotSource& robot_args) {
+MethodModel LoadMethodModel(const std::string& path, const std::string& skill,
+                            const RobotSource& robot_args) {
   ModelFile file = LoadModelFile(path);
   MethodModel m{LoadRobot(robot_args, file.KeypointOptions()), nullptr};
   const RobotModel& robot = m.robot;
   const std::string trained_skill = file.Field("skill"), robot_name = file.Field("robot");
   if (!trained_skill.empty() && trained_skill != skill)
-    throw InputError("--model " + path + ": trained for skill " + trained_skill + ", this run's --skill is " + skill);
+    throw InputError("--model " + path + ": trained for skill " + trained_skill + ", this run's --skill is " +
+                     skill);
   if (!robot_name.empty() && robot_name != robot.name())
-    throw InputError("--model " + path + ": trained for robot " + robot_name + ", this run's robot is " + robot.name());
+    throw InputError("--model " + path + ": trained for robot " + robot_name + ", this run's robot is " +
+                     robot.name());
   CheckModelFitsRobot(path, *file.model, robot);
   m.model = std::move(file.model);
   return m;
@@ -83,12 +90,14 @@ learning::RobotInput<T> MakeRobotInput(const RobotModel& model_B, RobotData* dat
   model_B.CheckConfiguration(q);  // InputError("expected 7 joint values, got 6") / non-finite
   ForwardKinematics(model_B, data, q);
   learning::RobotInput<T> in;
-  in.q = q.cast<T>();                                              // (nq)
+  in.q = q.cast<T>();                                               // (nq)
   in.keypoints = data->keypoints_W.transpose().template cast<T>();  // (R_all, 3), W = B here
   return in;
 }
-template learning::RobotInput<float> MakeRobotInput<float>(const RobotModel&, RobotData*, const Eigen::VectorXd&);
-template learning::RobotInput<double> MakeRobotInput<double>(const RobotModel&, RobotData*, const Eigen::VectorXd&);
+template learning::RobotInput<float> MakeRobotInput<float>(const RobotModel&, RobotData*,
+                                                           const Eigen::VectorXd&);
+template learning::RobotInput<double> MakeRobotInput<double>(const RobotModel&, RobotData*,
+                                                             const Eigen::VectorXd&);
 
 std::vector<int> GripperKeypointIndices(const RobotModel& model) {
   std::vector<int> indices;
@@ -200,8 +209,8 @@ LearningData LoadLearningData(const std::vector<std::string>& files, const std::
     data.fingerprints.push_back(DatasetFingerprint(file));
   }
   if (data.samples == 0)
-    throw InputError("--data: no samples in scenes with target points (" + std::to_string(data.skipped_scenes) +
-                     " scenes skipped without target points)");
+    throw InputError("--data: no samples in scenes with target points (" +
+                     std::to_string(data.skipped_scenes) + " scenes skipped without target points)");
   return data;
 }
 
@@ -210,16 +219,19 @@ learning::SceneClouds<float> ObserveSceneClouds(const Scene& scene, const std::s
   model.X_WB = RobotBasePose();  // as in every episode (sim/episode.h)
   const EpisodeOptions options = DefaultEpisodeOptions(scene.spec.type, scene.spec.task);
   // As CollectScene / RunEpisode: for place the fingers hold the default object (TaskModel in episode.cpp).
-  if (scene.spec.task == Task::Place) model.SetFingerOpening(std::min(DefaultHeld().width, model.max_finger_opening()));
+  if (scene.spec.task == Task::Place)
+    model.SetFingerOpening(std::min(DefaultHeld().width, model.max_finger_opening()));
   const TrueWorld world(scene);
   const InitialObservation init = ObserveScene(model, world, options, false, key);
-  if (!init.ok) throw InputError("the scene's target is not visible from the head camera (" + init.reason + ")");
+  if (!init.ok)
+    throw InputError("the scene's target is not visible from the head camera (" + init.reason + ")");
   SegmentedCloud stored;
   VoxelDownsample(init.observation.cloud, CollectOptions{}.dataset_voxel, &stored);
   std::vector<Eigen::Vector3f> target, obstacle;
   for (size_t i = 0; i < stored.Size(); ++i) {
     if (stored.labels[i] == Role::Target) target.push_back(stored.points[i]);
-    if (stored.labels[i] == Role::Obstacle || stored.labels[i] == Role::Structure) obstacle.push_back(stored.points[i]);
+    if (stored.labels[i] == Role::Obstacle || stored.labels[i] == Role::Structure)
+      obstacle.push_back(stored.points[i]);
   }
   if (target.empty()) throw InputError("the scene's target has no points after down-sampling");
   learning::SceneClouds<float> clouds;

@@ -24,18 +24,18 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "robot/kinematics.h"
-#include "robot/robot_model.h"
-#include "robot/robot_source.h"
 #include "geometry/scene.h"
 #include "learning/model.h"
 #include "learning/train_scene.h"
+#include "robot/kinematics.h"
+#include "robot/robot_model.h"
+#include "robot/robot_source.h"
 
 namespace wts {
 
 // The robot key point sets a model can be trained with (`wts train --keypoints`, recorded in the checkpoint
-// header's extra "keypoints"): "links", the links' centres of mass (the paper's 8), and "links+gripper", those
-// and the three of RobotOptions::gripper_keypoints (tool point, open fingertips; docs/network.md).
+// header's extra "keypoints"): "links", the links' centres of mass (the paper's 8), and "links+gripper",
+// those and the three of RobotOptions::gripper_keypoints (tool point, open fingertips; docs/network.md).
 inline constexpr const char* kDefaultKeypoints = "links";
 // The robot options that give `set`'s key points. InputError "<what> <set>: expected links or links+gripper".
 RobotOptions KeypointSetOptions(const std::string& set, const std::string& what = "--keypoints");
@@ -51,7 +51,8 @@ struct ModelFile {
   nlohmann::json extra = nlohmann::json::object();
   std::string Field(const char* key) const;  // a string field of extra, "" when absent
   // The robot options of the key points it was trained with (extra "keypoints"; "links" when absent: a
-  // checkpoint without the field was trained on the links). InputError "--model PATH: keypoints <set>: expected ..." for an unknown set.
+  // checkpoint without the field was trained on the links). InputError "--model PATH: keypoints <set>:
+  // expected ..." for an unknown set.
   RobotOptions KeypointOptions() const;
 };
 // InputError "--model PATH: no such file" or "--model: <why>" for a file that is not a checkpoint.
@@ -85,12 +86,12 @@ struct LearningData {
   int num_keypoints = 0;
   std::string keypoints = kDefaultKeypoints;  // the key point set
   std::vector<std::string> files;
-  std::vector<uint64_t> fingerprints;   // DatasetFingerprint of each file
+  std::vector<uint64_t> fingerprints;  // DatasetFingerprint of each file
   std::vector<learning::TrainScene> scenes;
-  long samples = 0, positives = 0;      // over the kept scenes
-  int skipped_scenes = 0;               // without target points (see above)
+  long samples = 0, positives = 0;  // over the kept scenes
+  int skipped_scenes = 0;           // without target points (see above)
   long skipped_samples = 0;
-  nlohmann::json ToJson() const;        // files, fingerprints (16 hex digits), counts (not the scenes)
+  nlohmann::json ToJson() const;  // files, fingerprints (16 hex digits), counts (not the scenes)
 };
 
 // Reads every scene of every file (in order: file, then scene index). `skill` must match every file's

@@ -8,16 +8,16 @@
 #include <utility>
 #include <vector>
 
-#include "robot/collision.h"
 #include "core/error.h"
 #include "core/json_writer.h"
-#include "robot/kinematics.h"
-#include "perception/point_cloud.h"
 #include "core/rng.h"
 #include "core/stopwatch.h"
-#include "robot/viewing.h"
 #include "optimize/affordance_objective.h"
 #include "optimize/start_problem.h"
+#include "perception/point_cloud.h"
+#include "robot/collision.h"
+#include "robot/kinematics.h"
+#include "robot/viewing.h"
 
 namespace wts {
 namespace {
@@ -63,7 +63,8 @@ bool OursOptions::IsValid(std::string* why) const {
   std::string problem_why;
   if (!problem.IsValid(&problem_why)) return fail(problem_why + ", got " + std::to_string(start_radius));
   if (candidates < starts || candidates > 10000)
-    return fail("candidates must be in starts.." + std::to_string(10000) + ", got " + std::to_string(candidates));
+    return fail("candidates must be in starts.." + std::to_string(10000) + ", got " +
+                std::to_string(candidates));
   StartOptimizerOptions o = optimizer;
   o.max_starts = starts;
   std::string inner;
@@ -89,8 +90,9 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
   SegmentedCloud stored;
   VoxelDownsample(in.observation.cloud, CollectOptions{}.dataset_voxel, &stored);
   learning::SceneClouds<float> clouds;
-  clouds.target = ToBaseFrame(PointsOf(stored, {Role::Target}), in.model.X_WB);                     // (N_t, 3)
-  clouds.obstacle = ToBaseFrame(PointsOf(stored, {Role::Obstacle, Role::Structure}), in.model.X_WB);  // (N_o, 3)
+  clouds.target = ToBaseFrame(PointsOf(stored, {Role::Target}), in.model.X_WB);  // (N_t, 3)
+  clouds.obstacle =
+      ToBaseFrame(PointsOf(stored, {Role::Obstacle, Role::Structure}), in.model.X_WB);  // (N_o, 3)
   if (clouds.target.rows() == 0) {
     choice.reason = "target_not_visible";
     return d;
@@ -102,7 +104,8 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
   // 2. Starts: viewing configurations free in the perceived world (planner margin), as Naive draws them;
   //    the `starts` best-scoring of `candidates` (ties: the earlier drawn) are optimised from.
   const AffordanceObjective<float> objective(in.model, model, *encoding);
-  std::vector<Eigen::VectorXd> drawn = SampleViewingStarts(in, target_W, options.candidates, kPurposeOursStarts);
+  std::vector<Eigen::VectorXd> drawn =
+      SampleViewingStarts(in, target_W, options.candidates, kPurposeOursStarts);
   d.candidates_drawn = static_cast<int>(drawn.size());
   if (drawn.empty()) {
     choice.reason = "no_start_found";
@@ -200,7 +203,9 @@ std::string OursDetail::ToJson(StartSolverType solver) const {
   for (const StartResult& r : summary.runs) iterations_total += r.iterations;
   JsonObjectWriter json;
   json.String("solver", optimized ? wts::ToString(solver) : "none");
-  json.String("status", starts_drawn == 0 ? "no_start" : !optimized ? "not_optimized" : wts::ToString(summary.status));
+  json.String("status", starts_drawn == 0 ? "no_start"
+                        : !optimized      ? "not_optimized"
+                                          : wts::ToString(summary.status));
   json.String("reason", choice.ok ? summary.reason : choice.reason);
   json.Integer("starts", starts_drawn).Integer("feasible_runs", summary.feasible_runs);
   json.Integer("chosen_run", chosen_run);
@@ -215,7 +220,8 @@ std::string OursDetail::ToJson(StartSolverType solver) const {
   return json.Finish();
 }
 
-StartSelector SelectOurs(std::shared_ptr<const learning::AffordanceModel<float>> model, const OursOptions& options) {
+StartSelector SelectOurs(std::shared_ptr<const learning::AffordanceModel<float>> model,
+                         const OursOptions& options) {
   if (!model) throw InputError("ours: no affordance model given");
   std::string why;
   if (!options.IsValid(&why)) throw InputError("ours options: " + why);

@@ -38,15 +38,15 @@ StartOptimizerOptions OursOptimizerDefaults();
 
 struct OursOptions {
   StartOptimizerOptions optimizer = OursOptimizerDefaults();  // solver (Ipopt, the paper's, or Ceres), its
-                                    //  limits; max_starts is set to `starts`
-  int starts = 3;                   // viewing configurations optimised from (paper: 3) ...
-  int candidates = 16;              // ... the best-scoring of this many drawn (= starts: the paper's, no ranking)
-  bool fallback_to_start = true;    // no optimised start usable: take the best-scoring drawn start itself
-                                    // (free in the perceived world and viewing the target by construction)
-  double start_radius = 0.2;        // rad, > 0: each joint stays within this of its start (StartProblemOptions;
-                                    // 0: none, the paper's; docs/results.md "Ours vs Naive" for why 0.2)
-  bool optimize = true;             // false: the best-scoring drawn start itself, no optimisation (the
-                                    // ranking-only ablation; `wts eval --solver none`)
+                                                              //  limits; max_starts is set to `starts`
+  int starts = 3;       // viewing configurations optimised from (paper: 3) ...
+  int candidates = 16;  // ... the best-scoring of this many drawn (= starts: the paper's, no ranking)
+  bool fallback_to_start = true;  // no optimised start usable: take the best-scoring drawn start itself
+                                  // (free in the perceived world and viewing the target by construction)
+  double start_radius = 0.2;      // rad, > 0: each joint stays within this of its start (StartProblemOptions;
+                                  // 0: none, the paper's; docs/results.md "Ours vs Naive" for why 0.2)
+  bool optimize = true;           // false: the best-scoring drawn start itself, no optimisation (the
+                                  // ranking-only ablation; `wts eval --solver none`)
   bool IsValid(std::string* why) const;
 };
 
@@ -54,17 +54,17 @@ struct OursOptions {
 // the episode JSON carries as "method_detail").
 struct OursDetail {
   StartChoice choice;
-  int candidates_drawn = 0;         // viewing configurations the sampler returned (<= options.candidates)
-  int starts_drawn = 0;             // of them optimised from: the best-scoring (<= options.starts)
+  int candidates_drawn = 0;             // viewing configurations the sampler returned (<= options.candidates)
+  int starts_drawn = 0;                 // of them optimised from: the best-scoring (<= options.starts)
   std::vector<Eigen::VectorXd> starts;  // those starts, in run order (summary.runs[i] began at starts[i])
   std::vector<double> start_logits;     // their logits
-  bool optimized = true;            // false: options.optimize was off (ranking only; solver "none" in JSON)
-  bool fallback = false;            // the choice is starts[0] itself (no optimised start was usable) ...
-  std::string fallback_reason;      // ... because of this ("optimizer:infeasible", ...)
-  StartOptimizerSummary summary;    // per-start runs, status, reason
-  int chosen_run = -1;              // index into summary.runs of the chosen start, -1 if none
-  double encode_ms = 0.0;           // clouds -> SceneEncoding
-  double start_logit = 0.0;         // the logit at the chosen run's start configuration (NaN if none)
+  bool optimized = true;          // false: options.optimize was off (ranking only; solver "none" in JSON)
+  bool fallback = false;          // the choice is starts[0] itself (no optimised start was usable) ...
+  std::string fallback_reason;    // ... because of this ("optimizer:infeasible", ...)
+  StartOptimizerSummary summary;  // per-start runs, status, reason
+  int chosen_run = -1;            // index into summary.runs of the chosen start, -1 if none
+  double encode_ms = 0.0;         // clouds -> SceneEncoding
+  double start_logit = 0.0;       // the logit at the chosen run's start configuration (NaN if none)
   // One JSON object, one line, for the episode row:
   // {"solver":"ipopt","status":"converged","reason":"...","starts":3,"feasible_runs":3,"chosen_run":0,
   //  "logit":0.29,"start_logit":0.07,"max_violation":0,"worst_constraint":"","iterations":40,
@@ -79,10 +79,11 @@ struct OursDetail {
 OursDetail SelectOursDetailed(const MethodInput& input, const learning::AffordanceModel<float>& model,
                               const OursOptions& options);
 
-// A StartSelector for RunEpisode: SelectOursDetailed(...).choice with detail_json = its ToJson. The model is shared read-only by the
-// episodes' threads (each selection has its own Workspace). Throws InputError for a null model, invalid
-// options or a model whose dof / key point count differs from the shipped robot it is used with (at
-// selection).
-StartSelector SelectOurs(std::shared_ptr<const learning::AffordanceModel<float>> model, const OursOptions& options);
+// A StartSelector for RunEpisode: SelectOursDetailed(...).choice with detail_json = its ToJson. The model is
+// shared read-only by the episodes' threads (each selection has its own Workspace). Throws InputError for a
+// null model, invalid options or a model whose dof / key point count differs from the shipped robot it is
+// used with (at selection).
+StartSelector SelectOurs(std::shared_ptr<const learning::AffordanceModel<float>> model,
+                         const OursOptions& options);
 
 }  // namespace wts

@@ -7,14 +7,15 @@
 namespace wts {
 
 template <typename T>
-AffordanceObjective<T>::AffordanceObjective(const RobotModel& robot, const learning::AffordanceModel<T>& model,
+AffordanceObjective<T>::AffordanceObjective(const RobotModel& robot,
+                                            const learning::AffordanceModel<T>& model,
                                             const learning::SceneEncoding<T>& encoding)
     : robot_(robot), model_(model), encoding_(encoding), data_(robot), workspace_(model.MakeWorkspace()) {
   const learning::ModelConfig& config = model.config();
   const int nk = static_cast<int>(robot.keypoints().size());
   if (config.dof != robot.nq())
-    throw InputError("affordance objective: the model expects dof " + std::to_string(config.dof) + ", robot " +
-                     robot.name() + " has " + std::to_string(robot.nq()) + " joints");
+    throw InputError("affordance objective: the model expects dof " + std::to_string(config.dof) +
+                     ", robot " + robot.name() + " has " + std::to_string(robot.nq()) + " joints");
   if (config.num_keypoints != nk)
     throw InputError("affordance objective: the model expects " + std::to_string(config.num_keypoints) +
                      " key points, robot " + robot.name() + " has " + std::to_string(nk));
@@ -29,9 +30,11 @@ double AffordanceObjective<T>::Evaluate(const Eigen::VectorXd& q, Eigen::VectorX
   ForwardKinematics(robot_, &data_, q);
   const Isometry3 X_BW = robot_.X_WB.inverse();
   const int nk = static_cast<int>(input_.keypoints.rows());
-  for (int k = 0; k < nk; ++k) input_.keypoints.row(k) = (X_BW * data_.keypoints_W.col(k)).transpose().template cast<T>();
+  for (int k = 0; k < nk; ++k)
+    input_.keypoints.row(k) = (X_BW * data_.keypoints_W.col(k)).transpose().template cast<T>();
   input_.q = q.cast<T>();
-  const double logit = static_cast<double>(model_.Score(encoding_, input_, grad ? &gradient_ : nullptr, *workspace_));
+  const double logit =
+      static_cast<double>(model_.Score(encoding_, input_, grad ? &gradient_ : nullptr, *workspace_));
   if (grad == nullptr) return logit;
   ComputeKeypointJacobians(robot_, &data_);
   grad->resize(q.size());

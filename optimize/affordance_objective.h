@@ -7,10 +7,10 @@
 // encoding's clouds must be in the base frame too, learning/model.h).
 #include <memory>
 
-#include "robot/kinematics.h"
-#include "robot/robot_model.h"
 #include "learning/model.h"
 #include "optimize/start_problem.h"
+#include "robot/kinematics.h"
+#include "robot/robot_model.h"
 
 namespace wts {
 

@@ -16,10 +16,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double SecondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double SecondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 // softplus(x) = log(1 + e^x), stable for any x.
-double Softplus(double x) { return std::max(x, 0.0) + std::log1p(std::exp(-std::abs(x))); }
+double Softplus(double x) {
+  return std::max(x, 0.0) + std::log1p(std::exp(-std::abs(x)));
+}
 // sigmoid(x) = 1 / (1 + e^-x), stable for any x.
 double Sigmoid(double x) {
   if (x >= 0) return 1.0 / (1.0 + std::exp(-x));
@@ -36,23 +40,32 @@ bool CeresStartOptions::IsValid(std::string* why) const {
   };
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (!(max_time_s > 0 && std::isfinite(max_time_s))) return fail("max_time_s must be finite and > 0");
-  if (!(initial_weight > 0 && std::isfinite(initial_weight))) return fail("initial_weight must be finite and > 0");
-  if (!(weight_factor > 1 && std::isfinite(weight_factor))) return fail("weight_factor must be finite and > 1");
-  if (!(max_weight >= initial_weight && std::isfinite(max_weight))) return fail("max_weight must be finite and >= initial_weight");
+  if (!(initial_weight > 0 && std::isfinite(initial_weight)))
+    return fail("initial_weight must be finite and > 0");
+  if (!(weight_factor > 1 && std::isfinite(weight_factor)))
+    return fail("weight_factor must be finite and > 1");
+  if (!(max_weight >= initial_weight && std::isfinite(max_weight)))
+    return fail("max_weight must be finite and >= initial_weight");
   if (!(function_tolerance >= 0 && gradient_tolerance >= 0 && parameter_tolerance >= 0))
     return fail("function/gradient/parameter tolerances must be >= 0");
   return true;
 }
 
-StartCostFunction::StartCostFunction(const StartProblem& problem, StartProblemData* data, bool gradient_with_value)
-    : problem_(problem), data_(data), gradient_with_value_(gradient_with_value),
-      cache_q_(problem.nq()), cache_grad_(problem.nq()), cache_c_(problem.num_constraints()),
+StartCostFunction::StartCostFunction(const StartProblem& problem, StartProblemData* data,
+                                     bool gradient_with_value)
+    : problem_(problem),
+      data_(data),
+      gradient_with_value_(gradient_with_value),
+      cache_q_(problem.nq()),
+      cache_grad_(problem.nq()),
+      cache_c_(problem.num_constraints()),
       cache_dc_dq_(problem.num_constraints(), problem.nq()) {
   set_num_residuals(1 + problem.num_constraints());
   mutable_parameter_block_sizes()->push_back(problem.nq());
 }
 
-bool StartCostFunction::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+bool StartCostFunction::Evaluate(double const* const* parameters, double* residuals,
+                                 double** jacobians) const {
   const int nq = problem_.nq(), m = problem_.num_constraints();
   const Eigen::Map<const Eigen::VectorXd> q(parameters[0], nq);  // (nq)
   const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
@@ -81,7 +94,8 @@ bool StartCostFunction::Evaluate(double const* const* parameters, double* residu
       ++gradient_evaluations_;
       // Kept for a Jacobian call at this point (Ceres asks again at an accepted trial point, and at the
       // start of each penalty round); copies into buffers sized once: no allocation.
-      cache_q_ = q, cache_s_ = s, cache_grad_ = data_->score_grad, cache_c_ = data_->c, cache_dc_dq_ = data_->dc_dq;
+      cache_q_ = q, cache_s_ = s, cache_grad_ = data_->score_grad, cache_c_ = data_->c,
+      cache_dc_dq_ = data_->dc_dq;
       cache_valid_ = true;
     }
   }
@@ -92,7 +106,8 @@ bool StartCostFunction::Evaluate(double const* const* parameters, double* residu
   // r_i = sqrt(w) max(0, -c_i)  =>  dr_i/dq = -sqrt(w) dc_i/dq where c_i < 0, else 0.
   for (int i = 0; i < m; ++i) residuals[1 + i] = sqrt_weight_ * std::max(0.0, -(*c)[i]);
   if (!want_jacobian) return true;
-  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jacobians[0], 1 + m, nq);  // (1 + m, nq)
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jacobians[0], 1 + m,
+                                                                                       nq);  // (1 + m, nq)
   const double scale = r0 > 0.0 ? -Sigmoid(-s) / r0 : 0.0;
   J.row(0) = scale * grad->transpose();
   for (int i = 0; i < m; ++i) {
@@ -166,7 +181,8 @@ StartResult CeresStartSolver::Solve(const StartProblem& problem, const Eigen::Ve
     const double violation = problem.MaxViolation(q, *data);
     if (violation <= tolerance) {
       result.status = summary.termination_type == ceres::NO_CONVERGENCE
-                          ? (SecondsSince(t0) >= options_.max_time_s ? StartStatus::TimeLimit : StartStatus::IterationLimit)
+                          ? (SecondsSince(t0) >= options_.max_time_s ? StartStatus::TimeLimit
+                                                                     : StartStatus::IterationLimit)
                           : StartStatus::Converged;
       break;
     }

@@ -16,17 +16,17 @@
 namespace wts {
 
 struct CeresStartOptions {
-  int max_iterations = 500;       // Levenberg-Marquardt iterations, summed over the penalty rounds
-  double max_time_s = 0.5;        // wall-clock cap over all rounds
-  double initial_weight = 1e4;    // w of the first round (residual units: m or rad): 1 cm costs 0.5, like
-                                  //  the objective; 1e2 first let the arm sink in and end in a worse optimum
-  double weight_factor = 10.0;    // w *= this after a round that leaves a violation
-  double max_weight = 1e8;        // last round's w
-  double function_tolerance = 1e-7;    // Ceres' convergence tests (per round); 1e-10 ran out of iterations
-                                       //  in round 2 on real scenes (docs/optimize.md)
+  int max_iterations = 500;     // Levenberg-Marquardt iterations, summed over the penalty rounds
+  double max_time_s = 0.5;      // wall-clock cap over all rounds
+  double initial_weight = 1e4;  // w of the first round (residual units: m or rad): 1 cm costs 0.5, like
+                                //  the objective; 1e2 first let the arm sink in and end in a worse optimum
+  double weight_factor = 10.0;  // w *= this after a round that leaves a violation
+  double max_weight = 1e8;      // last round's w
+  double function_tolerance = 1e-7;  // Ceres' convergence tests (per round); 1e-10 ran out of iterations
+                                     //  in round 2 on real scenes (docs/optimize.md)
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
-  bool dogleg = false;            // Powell's dogleg instead of Levenberg-Marquardt (see docs/optimize.md)
+  bool dogleg = false;  // Powell's dogleg instead of Levenberg-Marquardt (see docs/optimize.md)
   // A residual-only evaluation (Ceres' trial point) also computes the Jacobians and keeps them for a
   // Jacobian request at that point. Off: measured, Ceres 2.1 (bounded LM) never asks for the Jacobian at a
   // point it evaluated residual-only, so this only adds backward passes (bench_optimize: x1.09-1.16 time).
@@ -68,7 +68,8 @@ class CeresStartSolver final : public StartSolver {
   // Throws InputError for invalid options (naming the field).
   explicit CeresStartSolver(const CeresStartOptions& options = {});
   const char* name() const override { return "ceres"; }
-  StartResult Solve(const StartProblem& problem, const Eigen::VectorXd& q_start, StartProblemData* data) override;
+  StartResult Solve(const StartProblem& problem, const Eigen::VectorXd& q_start,
+                    StartProblemData* data) override;
 
  private:
   CeresStartOptions options_;

@@ -28,25 +28,44 @@ double MsSince(Clock::time_point t0) {
 
 const char* IpoptStatusName(Ipopt::ApplicationReturnStatus s) {
   switch (s) {
-    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
-    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
-    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
-    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
-    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
-    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
-    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
-    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
-    case Ipopt::Restoration_Failed: return "Restoration_Failed";
-    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
-    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
-    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
-    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
-    case Ipopt::Invalid_Option: return "Invalid_Option";
-    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
-    case Ipopt::Unrecoverable_Exception: return "Unrecoverable_Exception";
-    case Ipopt::NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
-    case Ipopt::Insufficient_Memory: return "Insufficient_Memory";
-    case Ipopt::Internal_Error: return "Internal_Error";
+    case Ipopt::Solve_Succeeded:
+      return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level:
+      return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected:
+      return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small:
+      return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates:
+      return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop:
+      return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found:
+      return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded:
+      return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed:
+      return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation:
+      return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      return "Maximum_CpuTime_Exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom:
+      return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::Invalid_Problem_Definition:
+      return "Invalid_Problem_Definition";
+    case Ipopt::Invalid_Option:
+      return "Invalid_Option";
+    case Ipopt::Invalid_Number_Detected:
+      return "Invalid_Number_Detected";
+    case Ipopt::Unrecoverable_Exception:
+      return "Unrecoverable_Exception";
+    case Ipopt::NonIpopt_Exception_Thrown:
+      return "NonIpopt_Exception_Thrown";
+    case Ipopt::Insufficient_Memory:
+      return "Insufficient_Memory";
+    case Ipopt::Internal_Error:
+      return "Internal_Error";
   }
   return "unknown";
 }
@@ -55,14 +74,21 @@ const char* IpoptStatusName(Ipopt::ApplicationReturnStatus s) {
 // announces a new point with new_x, and asks for f, grad f, c and dc/dq at it in any order.
 class StartTnlp final : public Ipopt::TNLP {
  public:
-  StartTnlp(const StartProblem& problem, StartProblemData* data, const Eigen::VectorXd& q0, Clock::time_point deadline,
-            const IpoptStartOptions& options)
-      : problem_(problem), data_(data), q0_(q0), x_(q0), best_x_(q0), deadline_(deadline), options_(options),
+  StartTnlp(const StartProblem& problem, StartProblemData* data, const Eigen::VectorXd& q0,
+            Clock::time_point deadline, const IpoptStartOptions& options)
+      : problem_(problem),
+        data_(data),
+        q0_(q0),
+        x_(q0),
+        best_x_(q0),
+        deadline_(deadline),
+        options_(options),
         best_feasible_x_(q0) {
     problem_.StartBounds(q0_, &lower_, &upper_);
   }
 
-  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& index_style) override {
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
+                    IndexStyleEnum& index_style) override {
     n = problem_.nq();
     m = problem_.num_constraints();
     nnz_jac_g = n * m;  // dense (m, nq), row-major
@@ -77,8 +103,8 @@ class StartTnlp final : public Ipopt::TNLP {
     return true;
   }
 
-  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number*, Number*, Index, bool init_lambda,
-                          Number*) override {
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number*, Number*, Index,
+                          bool init_lambda, Number*) override {
     if (!init_x || init_z || init_lambda) return false;  // only x is warm-started
     for (Index i = 0; i < n; ++i) x[i] = q0_[i];
     return true;
@@ -150,8 +176,8 @@ class StartTnlp final : public Ipopt::TNLP {
     finalized_ = true;
   }
 
-  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number, Number, Number,
-                             Number, Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number, Number, Number, Number, Number,
+                             Number, Number, Number, Index, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
     if (Clock::now() > deadline_) {
@@ -257,7 +283,8 @@ bool IpoptStartOptions::IsValid(std::string* why) const {
   if (!(acceptable_tolerance >= tolerance)) return fail("acceptable_tolerance must be >= tolerance");
   if (lbfgs_history < 1) return fail("lbfgs_history must be >= 1");
   if (stall_iterations < 0) return fail("stall_iterations must be >= 0");
-  if (!(stall_tolerance >= 0 && std::isfinite(stall_tolerance))) return fail("stall_tolerance must be finite and >= 0");
+  if (!(stall_tolerance >= 0 && std::isfinite(stall_tolerance)))
+    return fail("stall_tolerance must be finite and >= 0");
   if (!(constraint_tolerance > 0)) return fail("constraint_tolerance must be > 0");
   if (print_level < 0 || print_level > 12) return fail("print_level must be in [0, 12]");
   return true;
@@ -278,7 +305,8 @@ IpoptStartSolver::IpoptStartSolver(const IpoptStartOptions& options) : options_(
   o.SetNumericValue("acceptable_tol", options_.acceptable_tolerance);
   o.SetNumericValue("constr_viol_tol", options_.constraint_tolerance);
   o.SetNumericValue("acceptable_constr_viol_tol", options_.constraint_tolerance);
-  o.SetStringValue("mu_strategy", "monotone");  // adaptive mu stalled on the flat toy problems (docs/optimize.md)
+  o.SetStringValue("mu_strategy",
+                   "monotone");  // adaptive mu stalled on the flat toy problems (docs/optimize.md)
   o.SetIntegerValue("mumps_mem_percent", 5);  // MUMPS' default 1000 % workspace costs page faults here
   const Ipopt::ApplicationReturnStatus status = impl_->app->Initialize();
   if (status != Ipopt::Solve_Succeeded)
@@ -291,9 +319,11 @@ StartResult IpoptStartSolver::Solve(const StartProblem& problem, const Eigen::Ve
                                     StartProblemData* data) {
   problem.CheckStart(q_start);
   const Clock::time_point t0 = Clock::now();
-  const auto deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.max_time_s));
+  const auto deadline =
+      t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.max_time_s));
   Ipopt::SmartPtr<StartTnlp> nlp = new StartTnlp(problem, data, problem.Clamp(q_start), deadline, options_);
-  const Ipopt::ApplicationReturnStatus status = impl_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+  const Ipopt::ApplicationReturnStatus status =
+      impl_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
 
   StartResult result;
   if (status == Ipopt::Maximum_Iterations_Exceeded || status == Ipopt::Maximum_CpuTime_Exceeded)
@@ -302,7 +332,8 @@ StartResult IpoptStartSolver::Solve(const StartProblem& problem, const Eigen::Ve
   result.evaluations = nlp->evaluations();
   result.gradient_evaluations = nlp->gradient_evaluations();
   result.constraint_evaluations = nlp->constraint_evaluations();
-  result.message = std::string("ipopt: ") + (nlp->stalled() ? "stalled (logit gain below stall_tolerance)" : IpoptStatusName(status));
+  result.message = std::string("ipopt: ") +
+                   (nlp->stalled() ? "stalled (logit gain below stall_tolerance)" : IpoptStatusName(status));
   if (!nlp->bad().empty()) result.message += "; " + nlp->bad();
   FinishStartResult(problem, nlp->finalized() ? nlp->result() : problem.Clamp(q_start), data, &result);
   result.ms = MsSince(t0);

@@ -8,7 +8,9 @@
 
 namespace wts {
 
-const char* ToString(StartSolverType type) { return type == StartSolverType::Ipopt ? "ipopt" : "ceres"; }
+const char* ToString(StartSolverType type) {
+  return type == StartSolverType::Ipopt ? "ipopt" : "ceres";
+}
 
 StartSolverType ParseStartSolverType(const std::string& name) {
   if (name == "ipopt") return StartSolverType::Ipopt;
@@ -35,8 +37,8 @@ bool StartOptimizerOptions::IsValid(std::string* why) const {
 
 std::string StartOptimizerSummary::BriefReport() const {
   char buf[160];
-  std::snprintf(buf, sizeof(buf), "%s: %d of %zu starts feasible, best %d, %.2f ms", ToString(status), feasible_runs,
-                runs.size(), best, ms);
+  std::snprintf(buf, sizeof(buf), "%s: %d of %zu starts feasible, best %d, %.2f ms", ToString(status),
+                feasible_runs, runs.size(), best, ms);
   std::string out = buf;
   if (best >= 0) {
     std::snprintf(buf, sizeof(buf), ", score %.6g", runs[best].score);
@@ -58,7 +60,8 @@ StartOptimizer::StartOptimizer(const StartProblem& problem, const StartOptimizer
 
 StartOptimizer::~StartOptimizer() = default;
 
-StartResult StartOptimizer::Optimize(const std::vector<Eigen::VectorXd>& starts, StartOptimizerSummary* summary) {
+StartResult StartOptimizer::Optimize(const std::vector<Eigen::VectorXd>& starts,
+                                     StartOptimizerSummary* summary) {
   StartOptimizerSummary local;
   StartOptimizerSummary& s = summary ? *summary : local;
   s = StartOptimizerSummary();

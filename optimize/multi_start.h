@@ -23,7 +23,7 @@ StartSolverType ParseStartSolverType(const std::string& name);
 
 struct StartOptimizerOptions {
   StartSolverType solver = StartSolverType::Ipopt;  // the paper's
-  int max_starts = 3;                 // starts used (the first max_starts given); the paper uses 3
+  int max_starts = 3;  // starts used (the first max_starts given); the paper uses 3
   IpoptStartOptions ipopt;
   CeresStartOptions ceres;
   bool IsValid(std::string* why) const;
@@ -31,12 +31,12 @@ struct StartOptimizerOptions {
 
 struct StartOptimizerSummary {
   StartStatus status = StartStatus::Error;
-  std::string reason;                 // why no start was chosen, or the chosen run's message
-  std::vector<StartResult> runs;      // one per start tried, in order
-  int best = -1;                      // index into runs of the chosen result, -1 if none was feasible
+  std::string reason;             // why no start was chosen, or the chosen run's message
+  std::vector<StartResult> runs;  // one per start tried, in order
+  int best = -1;                  // index into runs of the chosen result, -1 if none was feasible
   int feasible_runs = 0;
-  double ms = 0.0;                    // wall time of all solves
-  std::string BriefReport() const;    // one line
+  double ms = 0.0;                  // wall time of all solves
+  std::string BriefReport() const;  // one line
 };
 
 class StartOptimizer {

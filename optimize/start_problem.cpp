@@ -14,24 +14,32 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-bool Finite(double v) { return std::isfinite(v); }
+bool Finite(double v) {
+  return std::isfinite(v);
+}
 
 }  // namespace
 
 const char* ToString(ClearanceAggregation aggregation) {
   switch (aggregation) {
-    case ClearanceAggregation::PerPair: return "per_pair";
-    case ClearanceAggregation::PerCuboidSoftMin: return "per_cuboid_softmin";
+    case ClearanceAggregation::PerPair:
+      return "per_pair";
+    case ClearanceAggregation::PerCuboidSoftMin:
+      return "per_cuboid_softmin";
   }
   return "unknown";
 }
 
 const char* ToString(ConstraintKind kind) {
   switch (kind) {
-    case ConstraintKind::Clearance: return "clearance";
-    case ConstraintKind::CameraAngle: return "camera_angle";
-    case ConstraintKind::CameraMinDistance: return "camera_min_distance";
-    case ConstraintKind::CameraMaxDistance: return "camera_max_distance";
+    case ConstraintKind::Clearance:
+      return "clearance";
+    case ConstraintKind::CameraAngle:
+      return "camera_angle";
+    case ConstraintKind::CameraMinDistance:
+      return "camera_min_distance";
+    case ConstraintKind::CameraMaxDistance:
+      return "camera_max_distance";
   }
   return "unknown";
 }
@@ -51,12 +59,15 @@ bool StartProblemOptions::IsValid(std::string* why) const {
   };
   if (!(joint_margin >= 0 && Finite(joint_margin))) return fail("joint_margin must be finite and >= 0");
   if (!Finite(clearance_margin)) return fail("clearance_margin must be finite");
-  if (!(softmin_temperature > 0 && Finite(softmin_temperature))) return fail("softmin_temperature must be > 0");
+  if (!(softmin_temperature > 0 && Finite(softmin_temperature)))
+    return fail("softmin_temperature must be > 0");
   if (!(sphere_overshoot > 0 && Finite(sphere_overshoot))) return fail("sphere_overshoot must be > 0");
   if (!(min_distance >= 0 && max_distance >= min_distance && Finite(max_distance)))
     return fail("camera distance range must be 0 <= min_distance <= max_distance");
-  if (!(max_axis_angle_deg >= 0 && max_axis_angle_deg < 90)) return fail("max_axis_angle_deg must be in [0, 90)");
-  if (!(feasibility_tolerance > 0 && Finite(feasibility_tolerance))) return fail("feasibility_tolerance must be > 0");
+  if (!(max_axis_angle_deg >= 0 && max_axis_angle_deg < 90))
+    return fail("max_axis_angle_deg must be in [0, 90)");
+  if (!(feasibility_tolerance > 0 && Finite(feasibility_tolerance)))
+    return fail("feasibility_tolerance must be > 0");
   if (!(start_radius >= 0 && Finite(start_radius))) return fail("start_radius must be finite and >= 0");
   return true;
 }
@@ -79,9 +90,13 @@ StartProblemData::StartProblemData(const StartProblem& problem)
   dc_dq.setZero();
 }
 
-StartProblem::StartProblem(const RobotModel& model, const StartObjective& objective, std::vector<Cuboid> cuboids,
-                           const Vec3& target_centroid_W, const StartProblemOptions& options)
-    : model_(&model), objective_(&objective), cuboids_(std::move(cuboids)), target_W_(target_centroid_W),
+StartProblem::StartProblem(const RobotModel& model, const StartObjective& objective,
+                           std::vector<Cuboid> cuboids, const Vec3& target_centroid_W,
+                           const StartProblemOptions& options)
+    : model_(&model),
+      objective_(&objective),
+      cuboids_(std::move(cuboids)),
+      target_W_(target_centroid_W),
       options_(options) {
   std::string why;
   if (!options_.IsValid(&why)) throw InputError("start problem options: " + why);
@@ -89,7 +104,8 @@ StartProblem::StartProblem(const RobotModel& model, const StartObjective& object
   for (size_t j = 0; j < cuboids_.size(); ++j) {
     const Cuboid& c = cuboids_[j];
     if (!c.X_WB.matrix().allFinite() || !c.half_extents.allFinite() || (c.half_extents.array() < 0).any())
-      throw InputError("start problem: cuboid " + std::to_string(j) + " has a non-finite pose or bad half extents");
+      throw InputError("start problem: cuboid " + std::to_string(j) +
+                       " has a non-finite pose or bad half extents");
   }
   const int nq = model.nq();
   lower_ = model.lower().array() + options_.joint_margin;
@@ -125,11 +141,15 @@ std::string StartProblem::ConstraintName(int i) const {
   const ConstraintInfo& info = info_[i];
   switch (info.kind) {
     case ConstraintKind::Clearance:
-      if (info.link >= 0) return "clearance " + model_->links()[info.link].name + " / cuboid " + std::to_string(info.cuboid);
+      if (info.link >= 0)
+        return "clearance " + model_->links()[info.link].name + " / cuboid " + std::to_string(info.cuboid);
       return "clearance robot / cuboid " + std::to_string(info.cuboid);
-    case ConstraintKind::CameraAngle: return "camera angle";
-    case ConstraintKind::CameraMinDistance: return "camera min distance";
-    case ConstraintKind::CameraMaxDistance: return "camera max distance";
+    case ConstraintKind::CameraAngle:
+      return "camera angle";
+    case ConstraintKind::CameraMinDistance:
+      return "camera min distance";
+    case ConstraintKind::CameraMaxDistance:
+      return "camera max distance";
   }
   return "unknown";
 }
@@ -138,13 +158,15 @@ double StartProblem::Score(const Eigen::VectorXd& q, bool with_gradient, StartPr
   return objective_->Evaluate(q, with_gradient ? &data->score_grad : nullptr);
 }
 
-void StartProblem::EvaluateConstraints(const Eigen::VectorXd& q, bool with_jacobian, StartProblemData* data) const {
+void StartProblem::EvaluateConstraints(const Eigen::VectorXd& q, bool with_jacobian,
+                                       StartProblemData* data) const {
   ForwardKinematics(*model_, &data->robot, q);
   const int n_links = static_cast<int>(spheres_.links.size());
   const int n_cuboids = static_cast<int>(cuboids_.size());
   int row = 0;
   if (n_cuboids > 0 && options_.aggregation == ClearanceAggregation::PerPair) {
-    ComputeClearance(*model_, data->robot, spheres_, cuboids_, with_jacobian, &data->clearance, &data->jacobian);
+    ComputeClearance(*model_, data->robot, spheres_, cuboids_, with_jacobian, &data->clearance,
+                     &data->jacobian);
     const Eigen::VectorXd& g = data->clearance.g;  // (n_links * n_cuboids), entry k * n_cuboids + j
     {
       for (int k = 0; k < n_links; ++k) {
@@ -166,7 +188,7 @@ void StartProblem::EvaluateConstraints(const Eigen::VectorXd& q, bool with_jacob
     const std::vector<LinkSphere>& spheres = spheres_.spheres;
     const int n_spheres = static_cast<int>(spheres.size());
     const double tau = options_.softmin_temperature;
-    Eigen::MatrixXd& d = data->sphere_distance;     // (n_spheres, n_cuboids)
+    Eigen::MatrixXd& d = data->sphere_distance;      // (n_spheres, n_cuboids)
     Eigen::Matrix3Xd& grad = data->sphere_gradient;  // (3, n_spheres * n_cuboids), column s * n_cuboids + j
     Vec3 gradient;
     for (int s = 0; s < n_spheres; ++s) {
@@ -176,7 +198,7 @@ void StartProblem::EvaluateConstraints(const Eigen::VectorXd& q, bool with_jacob
         grad.col(s * n_cuboids + j) = gradient;
       }
     }
-    Eigen::MatrixXd& w = data->sphere_weight;        // (n_spheres, n_cuboids) normalised softmin weights
+    Eigen::MatrixXd& w = data->sphere_weight;  // (n_spheres, n_cuboids) normalised softmin weights
     for (int j = 0; j < n_cuboids; ++j, ++row) {
       const double m = d.col(j).minCoeff();
       w.col(j) = (-(d.col(j).array() - m) / tau).exp();
@@ -201,14 +223,15 @@ void StartProblem::EvaluateConstraints(const Eigen::VectorXd& q, bool with_jacob
   if (options_.camera_constraints) AddCameraRows(q, with_jacobian, row, data);
 }
 
-void StartProblem::AddCameraRows(const Eigen::VectorXd& q, bool with_jacobian, int row, StartProblemData* data) const {
+void StartProblem::AddCameraRows(const Eigen::VectorXd& q, bool with_jacobian, int row,
+                                 StartProblemData* data) const {
   // Camera frame C from FK: p_WC its origin, z_W its optical axis (frame z, as in EvaluateView).
   const int cam = model_->wrist_camera_link();
   const Isometry3& X_WC = data->robot.X_WL[cam];
   const Vec3 p_WC = X_WC.translation();
   const Vec3 z_W = X_WC.linear().col(2);
-  const Vec3 v_W = target_W_ - p_WC;               // camera -> centroid
-  const double d = std::max(v_W.norm(), 1e-9);    // distance (m)
+  const Vec3 v_W = target_W_ - p_WC;            // camera -> centroid
+  const double d = std::max(v_W.norm(), 1e-9);  // distance (m)
   const double zv = z_W.dot(v_W);
   const double cos_theta = zv / d;
   data->c[row] = (cos_theta - cos_max_) / sin_max_;
@@ -216,18 +239,19 @@ void StartProblem::AddCameraRows(const Eigen::VectorXd& q, bool with_jacobian, i
   data->c[row + 2] = options_.max_distance - d;
   if (!with_jacobian) return;
   PointJacobian(*model_, data->robot, cam, Vec3::Zero(), &data->jacobian);
-  const auto Jv = data->jacobian.topRows<3>();     // (3, nq) d p_WC / dq
-  const auto Jw = data->jacobian.bottomRows<3>();  // (3, nq) angular velocity columns: d z_W / dq_i = w_i x z_W
+  const auto Jv = data->jacobian.topRows<3>();  // (3, nq) d p_WC / dq
+  const auto Jw =
+      data->jacobian.bottomRows<3>();  // (3, nq) angular velocity columns: d z_W / dq_i = w_i x z_W
   // dv/dq = -Jv;  dd/dq = (v/d)^T dv/dq;
   // d(z.v)/dq_i = (w_i x z).v + z.dv_i = w_i.(z x v) - z.Jv_i;
   // d cos/dq = d(z.v)/dq / d - (z.v) / d^2 * dd/dq.
   // Written straight into the rows (no temporaries): row + 1 holds dd/dq, row the angle's derivative.
-  auto dd = data->dc_dq.row(row + 1);                                   // (1, nq)
-  auto dcos = data->dc_dq.row(row);                                     // (1, nq)
+  auto dd = data->dc_dq.row(row + 1);  // (1, nq)
+  auto dcos = data->dc_dq.row(row);    // (1, nq)
   dd.noalias() = -(v_W / d).transpose() * Jv;
-  dcos.noalias() = z_W.cross(v_W).transpose() * Jw;                     // d(z.v)/dq, first term
-  dcos.noalias() -= z_W.transpose() * Jv;                               //           second term
-  dcos = (dcos / d - (zv / (d * d)) * dd) / sin_max_;                   // coefficient-wise: no aliasing
+  dcos.noalias() = z_W.cross(v_W).transpose() * Jw;    // d(z.v)/dq, first term
+  dcos.noalias() -= z_W.transpose() * Jv;              //           second term
+  dcos = (dcos / d - (zv / (d * d)) * dd) / sin_max_;  // coefficient-wise: no aliasing
   data->dc_dq.row(row + 2) = -dd;
   (void)q;
 }
@@ -252,9 +276,12 @@ double StartProblem::MaxViolation(const Eigen::VectorXd& q, const StartProblemDa
   return v;
 }
 
-Eigen::VectorXd StartProblem::Clamp(const Eigen::VectorXd& q) const { return q.cwiseMax(lower_).cwiseMin(upper_); }
+Eigen::VectorXd StartProblem::Clamp(const Eigen::VectorXd& q) const {
+  return q.cwiseMax(lower_).cwiseMin(upper_);
+}
 
-void StartProblem::StartBounds(const Eigen::VectorXd& q_start, Eigen::VectorXd* lower, Eigen::VectorXd* upper) const {
+void StartProblem::StartBounds(const Eigen::VectorXd& q_start, Eigen::VectorXd* lower,
+                               Eigen::VectorXd* upper) const {
   *lower = lower_;
   *upper = upper_;
   const double r = options_.start_radius;
@@ -266,7 +293,8 @@ void StartProblem::StartBounds(const Eigen::VectorXd& q_start, Eigen::VectorXd* 
 
 void StartProblem::CheckStart(const Eigen::VectorXd& q, const std::string& what) const {
   if (q.size() != nq())
-    throw InputError(what + ": expected " + std::to_string(nq()) + " joint values, got " + std::to_string(q.size()));
+    throw InputError(what + ": expected " + std::to_string(nq()) + " joint values, got " +
+                     std::to_string(q.size()));
   for (int i = 0; i < q.size(); ++i) {
     if (!std::isfinite(q[i])) {
       std::ostringstream s;

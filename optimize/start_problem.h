@@ -17,9 +17,9 @@
 
 #include <Eigen/Core>
 
+#include "perception/cuboid.h"
 #include "robot/clearance.h"
 #include "robot/kinematics.h"
-#include "perception/cuboid.h"
 #include "robot/robot_model.h"
 #include "robot/viewing.h"
 
@@ -41,7 +41,7 @@ class StartObjective {
 
 // How the link-cuboid clearances become constraints (see docs/optimize.md for the measurements).
 enum class ClearanceAggregation {
-  PerPair,           // one constraint per (moving link, cuboid): g_lj - margin >= 0 (exact, ~n_links x more rows)
+  PerPair,  // one constraint per (moving link, cuboid): g_lj - margin >= 0 (exact, ~n_links x more rows)
   PerCuboidSoftMin,  // one per cuboid over ALL link spheres s: softmin_s(d_sj) - margin >= 0 with
                      //  d_sj = SDF_j(c_s) - r_s and softmin = -tau log sum_s exp(-d_sj / tau) <= min_s d_sj:
                      //  conservative (by at most tau log n_spheres, ~tau log k for k near-equidistant
@@ -50,8 +50,8 @@ enum class ClearanceAggregation {
 const char* ToString(ClearanceAggregation aggregation);
 
 struct StartProblemOptions {
-  double joint_margin = 0.02;          // rad (m for prismatic) inside each joint limit
-  double clearance_margin = 0.01;      // m, required clearance between every link sphere and every cuboid
+  double joint_margin = 0.02;      // rad (m for prismatic) inside each joint limit
+  double clearance_margin = 0.01;  // m, required clearance between every link sphere and every cuboid
   ClearanceAggregation aggregation = ClearanceAggregation::PerCuboidSoftMin;
   double softmin_temperature = 0.005;  // m, tau of PerCuboidSoftMin
   double sphere_overshoot = 0.01;      // m, ApproximateWithSpheres' max_overshoot for the link sphere cover
@@ -86,16 +86,16 @@ class StartProblem;
 struct StartProblemData {
   explicit StartProblemData(const StartProblem& problem);
 
-  RobotData robot;                                      // FK of the last q given to EvaluateConstraints
-  ClearanceResult clearance;                            // (n_links * n_cuboids) link-cuboid clearances
-  Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;    // (6, nq) point Jacobian scratch
-  Eigen::VectorXd c;                                    // (m) constraint values, feasible when >= 0
-  Eigen::MatrixXd dc_dq;                                // (m, nq) constraint Jacobian
-  Eigen::VectorXd score_grad;                           // (nq) ds/dq
-  Eigen::MatrixXd sphere_distance;                      // (n_spheres, n_cuboids) PerCuboidSoftMin: d_sj
-  Eigen::Matrix3Xd sphere_gradient;                     // (3, n_spheres * n_cuboids) grad SDF_j at sphere s
-  Eigen::MatrixXd sphere_weight;                        // (n_spheres, n_cuboids) softmin weights
-  Eigen::VectorXd q;                                    // (nq) scratch for solver callbacks
+  RobotData robot;                                    // FK of the last q given to EvaluateConstraints
+  ClearanceResult clearance;                          // (n_links * n_cuboids) link-cuboid clearances
+  Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;  // (6, nq) point Jacobian scratch
+  Eigen::VectorXd c;                                  // (m) constraint values, feasible when >= 0
+  Eigen::MatrixXd dc_dq;                              // (m, nq) constraint Jacobian
+  Eigen::VectorXd score_grad;                         // (nq) ds/dq
+  Eigen::MatrixXd sphere_distance;                    // (n_spheres, n_cuboids) PerCuboidSoftMin: d_sj
+  Eigen::Matrix3Xd sphere_gradient;                   // (3, n_spheres * n_cuboids) grad SDF_j at sphere s
+  Eigen::MatrixXd sphere_weight;                      // (n_spheres, n_cuboids) softmin weights
+  Eigen::VectorXd q;                                  // (nq) scratch for solver callbacks
 };
 
 class StartProblem {

@@ -17,18 +17,24 @@ void AppendMessage(StartResult* result, const std::string& text) {
 
 const char* ToString(StartStatus status) {
   switch (status) {
-    case StartStatus::Converged: return "converged";
-    case StartStatus::Infeasible: return "infeasible";
-    case StartStatus::IterationLimit: return "iteration_limit";
-    case StartStatus::TimeLimit: return "time_limit";
-    case StartStatus::Error: return "error";
+    case StartStatus::Converged:
+      return "converged";
+    case StartStatus::Infeasible:
+      return "infeasible";
+    case StartStatus::IterationLimit:
+      return "iteration_limit";
+    case StartStatus::TimeLimit:
+      return "time_limit";
+    case StartStatus::Error:
+      return "error";
   }
   return "unknown";
 }
 
 std::string StartResult::BriefReport() const {
   char buf[256];
-  std::snprintf(buf, sizeof(buf), "%s: score %.6g, max violation %.3g%s%s, %d iterations, %d evaluations, %.2f ms",
+  std::snprintf(buf, sizeof(buf),
+                "%s: score %.6g, max violation %.3g%s%s, %d iterations, %d evaluations, %.2f ms",
                 ToString(status), score, max_violation, worst_constraint.empty() ? "" : " at ",
                 worst_constraint.c_str(), iterations, evaluations, ms);
   return std::string(buf) + (message.empty() ? "" : " (" + message + ")");

@@ -23,18 +23,18 @@ const char* ToString(StartStatus status);
 
 struct StartResult {
   StartStatus status = StartStatus::Error;
-  std::string message;          // the reason, e.g. "ipopt: Solve_Succeeded" or "objective is nan at ..."
-  Eigen::VectorXd q;            // (nq) the final configuration (the clamped start if the solver never moved)
-  double score = 0.0;           // s(q) at the result, re-evaluated (the logit for the affordance)
-  double objective = 0.0;       // the minimised -s(q)
-  double max_violation = 0.0;   // max over constraints of max(0, -c_i) and the bound excess
-  std::string worst_constraint; // name of the most violated constraint ("" when none is violated)
-  int iterations = 0;           // solver iterations (Ceres: summed over the penalty rounds)
-  int evaluations = 0;          // objective evaluations (value, with or without the gradient)
-  int gradient_evaluations = 0; // of those, with the gradient ds/dq
-  int constraint_evaluations = 0;  // constraint evaluations (values, with or without the Jacobian)
-  double ms = 0.0;              // wall time of the solve
-  bool feasible = false;        // max_violation <= the problem's feasibility tolerance and q finite
+  std::string message;           // the reason, e.g. "ipopt: Solve_Succeeded" or "objective is nan at ..."
+  Eigen::VectorXd q;             // (nq) the final configuration (the clamped start if the solver never moved)
+  double score = 0.0;            // s(q) at the result, re-evaluated (the logit for the affordance)
+  double objective = 0.0;        // the minimised -s(q)
+  double max_violation = 0.0;    // max over constraints of max(0, -c_i) and the bound excess
+  std::string worst_constraint;  // name of the most violated constraint ("" when none is violated)
+  int iterations = 0;            // solver iterations (Ceres: summed over the penalty rounds)
+  int evaluations = 0;           // objective evaluations (value, with or without the gradient)
+  int gradient_evaluations = 0;  // of those, with the gradient ds/dq
+  int constraint_evaluations = 0;   // constraint evaluations (values, with or without the Jacobian)
+  double ms = 0.0;                  // wall time of the solve
+  bool feasible = false;            // max_violation <= the problem's feasibility tolerance and q finite
   std::string BriefReport() const;  // one line
 };
 
@@ -53,7 +53,8 @@ class StartSolver {
   StartSolver(const StartSolver&) = delete;
   StartSolver& operator=(const StartSolver&) = delete;
   virtual const char* name() const = 0;
-  virtual StartResult Solve(const StartProblem& problem, const Eigen::VectorXd& q_start, StartProblemData* data) = 0;
+  virtual StartResult Solve(const StartProblem& problem, const Eigen::VectorXd& q_start,
+                            StartProblemData* data) = 0;
 
  protected:
   StartSolver() = default;

@@ -14,8 +14,14 @@ double QuadraticObjective::Evaluate(const Eigen::VectorXd& q, Eigen::VectorXd* g
 
 PointGoalObjective::PointGoalObjective(const RobotModel& model, int link, const Vec3& p_L, const Vec3& goal_W,
                                        double posture_weight)
-    : model_(model), link_(link), p_L_(p_L), goal_W_(goal_W), lambda_(posture_weight), q_home_(model.Home()),
-      data_(model), J_(6, model.nq()) {
+    : model_(model),
+      link_(link),
+      p_L_(p_L),
+      goal_W_(goal_W),
+      lambda_(posture_weight),
+      q_home_(model.Home()),
+      data_(model),
+      J_(6, model.nq()) {
   if (link < 0 || link >= static_cast<int>(model.links().size()))
     throw InputError("point goal objective: link index " + std::to_string(link) + " out of range");
 }
@@ -36,8 +42,12 @@ double PointGoalObjective::Evaluate(const Eigen::VectorXd& q, Eigen::VectorXd* g
 
 KeypointFieldObjective::KeypointFieldObjective(const RobotModel& model, std::vector<Vec3> target_W,
                                                std::vector<Vec3> obstacle_W, const Weights& weights)
-    : model_(model), target_(std::move(target_W)), obstacle_(std::move(obstacle_W)), w_(weights),
-      q_home_(model.Home()), data_(model) {
+    : model_(model),
+      target_(std::move(target_W)),
+      obstacle_(std::move(obstacle_W)),
+      w_(weights),
+      q_home_(model.Home()),
+      data_(model) {
   if (target_.empty()) throw InputError("keypoint field objective: no target points");
   if (!(w_.sigma > 0)) throw InputError("keypoint field objective: sigma must be > 0");
 }

@@ -6,9 +6,9 @@
 
 #include <Eigen/Core>
 
+#include "optimize/start_problem.h"
 #include "robot/kinematics.h"
 #include "robot/robot_model.h"
-#include "optimize/start_problem.h"
 
 namespace wts {
 
@@ -43,15 +43,17 @@ class PointGoalObjective final : public StartObjective {
 };
 
 // A smooth affordance-like field over the robot's key points with the per-call cost of a small network:
-//   s(q) = sum_k [ a sum_t exp(-|K_k - t|^2 / 2 sigma^2) / N_t  -  b sum_o exp(-|K_k - o|^2 / 2 sigma^2) / N_o ]
+//   s(q) = sum_k [ a sum_t exp(-|K_k - t|^2 / 2 sigma^2) / N_t  -  b sum_o exp(-|K_k - o|^2 / 2 sigma^2) /
+//   N_o ]
 //          - c |q - q_home|^2 / nq
 // over the key points K_k(q) (W), target points t (N_t) and obstacle points o (N_o), with gradient
-// ds/dq = sum_k (ds/dK_k)^T J_k, ds/dK_k = sum_p -w_p exp(.) (K_k - p) / sigma^2, plus -2 c (q - q_home) / nq.
+// ds/dq = sum_k (ds/dK_k)^T J_k, ds/dK_k = sum_p -w_p exp(.) (K_k - p) / sigma^2, plus -2 c (q - q_home) /
+// nq.
 class KeypointFieldObjective final : public StartObjective {
  public:
   struct Weights {
     double target = 4.0, obstacle = 1.0, posture = 0.1;  // a, b, c
-    double sigma = 0.15;                                  // m
+    double sigma = 0.15;                                 // m
   };
   KeypointFieldObjective(const RobotModel& model, std::vector<Vec3> target_W, std::vector<Vec3> obstacle_W,
                          const Weights& weights);

@@ -57,7 +57,8 @@ SegmentedCloud ReadCloudPly(const std::filesystem::path& file) {
   if (!count_seen) throw InputError(name + ": no 'element vertex' line");
   const size_t body = end + std::strlen("end_header\n");
   if (bytes.size() - body != count * kRecordBytes)
-    throw InputError(name + ": expected " + std::to_string(count) + " wts cloud records, the file size disagrees");
+    throw InputError(name + ": expected " + std::to_string(count) +
+                     " wts cloud records, the file size disagrees");
   SegmentedCloud cloud;
   cloud.points.resize(count);
   cloud.labels.resize(count);
@@ -66,7 +67,9 @@ SegmentedCloud ReadCloudPly(const std::filesystem::path& file) {
   for (size_t i = 0; i < count; ++i, p += kRecordBytes) {
     std::memcpy(cloud.points[i].data(), p, 3 * sizeof(float));
     const uint8_t label = static_cast<uint8_t>(p[12]);
-    if (label > 3) throw InputError(name + ": vertex " + std::to_string(i) + ": label " + std::to_string(label) + " is not 0..3");
+    if (label > 3)
+      throw InputError(name + ": vertex " + std::to_string(i) + ": label " + std::to_string(label) +
+                       " is not 0..3");
     cloud.labels[i] = static_cast<PointLabel>(label);
     std::memcpy(&cloud.segments[i], p + 13, sizeof(uint16_t));
   }

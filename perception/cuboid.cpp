@@ -189,8 +189,8 @@ std::vector<Cuboid> EstimateCuboids(const SegmentedCloud& cloud, const CuboidOpt
     int segment = std::numeric_limits<int>::max();
     for (const uint32_t i : table) segment = std::min(segment, static_cast<int>(cloud.segments[i]));
     const YawBox box = FitYawBox(cloud, table, &xy);
-    cuboids.push_back(MakeCuboid(box.rect, top - options.table_thickness, top, options.padding, Role::Table,
-                                 segment));
+    cuboids.push_back(
+        MakeCuboid(box.rect, top - options.table_thickness, top, options.padding, Role::Table, segment));
   }
   for (size_t s = 0; s < by_segment.size(); ++s) {
     const std::vector<uint32_t>& indices = by_segment[s];
@@ -206,7 +206,8 @@ std::vector<Cuboid> EstimateCuboids(const SegmentedCloud& cloud, const CuboidOpt
     YawBox box = FitYawBox(cloud, indices, &xy);
     if (options.trim_fraction > 0)
       box = TrimmedYawBox(cloud, indices, options.trim_fraction, min_points, box, &trim, &xy);
-    cuboids.push_back(MakeCuboid(box.rect, box.z_min, box.z_max, options.padding, label, static_cast<int>(s)));
+    cuboids.push_back(
+        MakeCuboid(box.rect, box.z_min, box.z_max, options.padding, label, static_cast<int>(s)));
   }
   return cuboids;
 }

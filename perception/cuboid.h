@@ -19,10 +19,10 @@ struct Cuboid {
 };
 
 struct CuboidOptions {
-  int min_points = 10;              // segments with fewer points give no cuboid
-  double table_thickness = 0.04;    // the table cuboid extends this far below the fitted top
-  double padding = 0.0;             // added to every half extent
-  double trim_fraction = 0.03;      // obstacle/structure boxes: outlier trim per axis (0 = every point)
+  int min_points = 10;            // segments with fewer points give no cuboid
+  double table_thickness = 0.04;  // the table cuboid extends this far below the fitted top
+  double padding = 0.0;           // added to every half extent
+  double trim_fraction = 0.03;    // obstacle/structure boxes: outlier trim per axis (0 = every point)
 };
 
 // The table (from its points: top plane height and footprint) and one minimum-area gravity-aligned box per

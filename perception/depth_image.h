@@ -11,7 +11,7 @@ struct DepthImage {
   std::vector<uint16_t> segment;     // (H*W) 0 = nothing hit, else 1 + index into Raycaster::Segments()
   std::vector<float> cos_incidence;  // (H*W) |cos| of the angle between the ray and the surface normal
 
-  void Resize(int w, int h) {        // reuses capacity (first touch of fresh memory is slow)
+  void Resize(int w, int h) {  // reuses capacity (first touch of fresh memory is slow)
     width = w;
     height = h;
     depth.assign(static_cast<size_t>(w) * h, 0.0f);

@@ -12,7 +12,8 @@
 
 // Conventions of this file:
 // - Noise::None is exact: the image is left untouched, grazing dropout included.
-// - Grazing dropout removes a return whose |cos incidence| < sin(grazing_drop_deg). For Kinect it is applied to
+// - Grazing dropout removes a return whose |cos incidence| < sin(grazing_drop_deg). For Kinect it is applied
+// to
 //   the clean depth before the pixel shift (a surface seen at grazing gives no return to resample from).
 // - A return whose model sigma is infinite (exactly grazing, only possible with dropout off) or whose noisy
 //   depth is <= 0 becomes "no return" (0); nothing is clamped.
@@ -35,7 +36,8 @@ enum StreamTag : uint64_t {
 };
 
 // Nguyen, Izadi, Lovell 2012: sigma_z = 0.0012 + 0.0019 (z - 0.4)^2 for theta up to 60 deg (also used below
-// 10 deg, where they did not measure), plus 0.0001/sqrt(z) * theta^2 / (pi/2 - theta)^2 beyond 60 deg. z in m.
+// 10 deg, where they did not measure), plus 0.0001/sqrt(z) * theta^2 / (pi/2 - theta)^2 beyond 60 deg. z in
+// m.
 double NguyenSigma(double z, double theta) {
   double sigma = 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4);
   if (theta > std::numbers::pi / 3.0) {
@@ -52,10 +54,14 @@ double StereoSigma(const NoiseOptions& o, const CameraIntrinsics& K, double z) {
 
 double ModelSigma(const NoiseOptions& o, const CameraIntrinsics& K, double z, double theta) {
   switch (o.model) {
-    case NoiseModel::None: return 0.0;
-    case NoiseModel::Gaussian: return NguyenSigma(z, theta);
-    case NoiseModel::Stereo: return StereoSigma(o, K, z);
-    case NoiseModel::Kinect: return std::numeric_limits<double>::quiet_NaN();
+    case NoiseModel::None:
+      return 0.0;
+    case NoiseModel::Gaussian:
+      return NguyenSigma(z, theta);
+    case NoiseModel::Stereo:
+      return StereoSigma(o, K, z);
+    case NoiseModel::Kinect:
+      return std::numeric_limits<double>::quiet_NaN();
   }
   return std::numeric_limits<double>::quiet_NaN();
 }
@@ -81,10 +87,10 @@ void CheckImage(const DepthImage& image, const char* what) {
 
 // Reused per-thread buffers (the first touch of freshly mapped memory is slow).
 struct NoiseWorkspace {
-  std::vector<float> depth;       // (H*W) clean depth after dropout (Kinect)
-  std::vector<uint16_t> ids;      // (H*W) original segment ids
-  std::vector<uint8_t> dist;      // (H*W) 4-connected distance to the nearest boundary pixel, capped
-  std::vector<uint16_t> other;    // (H*W) the label across that boundary
+  std::vector<float> depth;     // (H*W) clean depth after dropout (Kinect)
+  std::vector<uint16_t> ids;    // (H*W) original segment ids
+  std::vector<uint8_t> dist;    // (H*W) 4-connected distance to the nearest boundary pixel, capped
+  std::vector<uint16_t> other;  // (H*W) the label across that boundary
 };
 NoiseWorkspace& Workspace() {
   thread_local NoiseWorkspace workspace;
@@ -108,7 +114,8 @@ float ShiftedSample(const std::vector<float>& z, int width, int height, double s
   return z[static_cast<size_t>(vn) * width + un];
 }
 
-// simkinect step 2, in cm: Z' = 35130 / round(35130 / round(Z) + N(0,1)/6 + 0.5). z in m, returns m (0 = none).
+// simkinect step 2, in cm: Z' = 35130 / round(35130 / round(Z) + N(0,1)/6 + 0.5). z in m, returns m (0 =
+// none).
 float KinectQuantise(double z, double normal) {
   constexpr double kDisparityScale = 35130.0;  // simkinect's disparity constant (depth in cm)
   const double z_cm = std::round(z * 100.0);
@@ -122,10 +129,14 @@ float KinectQuantise(double z, double normal) {
 
 const char* ToString(NoiseModel model) {
   switch (model) {
-    case NoiseModel::None: return "none";
-    case NoiseModel::Gaussian: return "gaussian";
-    case NoiseModel::Stereo: return "stereo";
-    case NoiseModel::Kinect: return "kinect";
+    case NoiseModel::None:
+      return "none";
+    case NoiseModel::Gaussian:
+      return "gaussian";
+    case NoiseModel::Stereo:
+      return "stereo";
+    case NoiseModel::Kinect:
+      return "kinect";
   }
   return "unknown";
 }
@@ -138,14 +149,15 @@ NoiseModel ParseNoiseModel(const std::string& name) {
 }
 
 double AxialSigma(const NoiseOptions& options, const CameraIntrinsics& K, double z, double theta) {
-  if (!(z > 0 && std::isfinite(z))) throw InputError("AxialSigma: depth must be finite and > 0, got " +
-                                                     std::to_string(z));
-  if (!(theta >= 0 && theta <= kHalfPi)) throw InputError("AxialSigma: incidence angle must be in [0, pi/2], got " +
-                                                          std::to_string(theta));
+  if (!(z > 0 && std::isfinite(z)))
+    throw InputError("AxialSigma: depth must be finite and > 0, got " + std::to_string(z));
+  if (!(theta >= 0 && theta <= kHalfPi))
+    throw InputError("AxialSigma: incidence angle must be in [0, pi/2], got " + std::to_string(theta));
   return ModelSigma(options, K, z, theta);
 }
 
-void ApplyDepthNoise(const NoiseOptions& options, const CameraIntrinsics& K, uint64_t key, DepthImage* image) {
+void ApplyDepthNoise(const NoiseOptions& options, const CameraIntrinsics& K, uint64_t key,
+                     DepthImage* image) {
   CheckOptions(options);
   CheckImage(*image, "ApplyDepthNoise");
   if (options.model == NoiseModel::None) return;

@@ -103,7 +103,8 @@ std::vector<uint16_t> ReadPng16(const fs::path& file, int* width, int* height) {
   out.resize(static_cast<size_t>(w) * h);
   for (int v = 0; v < h; ++v) {
     png_read_row(png, row.data(), nullptr);
-    for (int u = 0; u < w; ++u) out[static_cast<size_t>(v) * w + u] = static_cast<uint16_t>(row[2 * u] << 8 | row[2 * u + 1]);
+    for (int u = 0; u < w; ++u)
+      out[static_cast<size_t>(v) * w + u] = static_cast<uint16_t>(row[2 * u] << 8 | row[2 * u + 1]);
   }
   png_destroy_read_struct(&png, &info, nullptr);
   *width = w;

@@ -7,7 +7,8 @@
 namespace wts {
 
 // 16-bit grayscale PNG (big-endian samples as PNG requires), atomic.
-void WritePng16(const std::filesystem::path& file, int width, int height, const std::vector<uint16_t>& pixels);
+void WritePng16(const std::filesystem::path& file, int width, int height,
+                const std::vector<uint16_t>& pixels);
 // 8-bit RGB PNG, pixels (H*W*3), atomic.
 void WritePngRgb(const std::filesystem::path& file, int width, int height, const std::vector<uint8_t>& rgb);
 // Reads a 16-bit grayscale PNG back (for tests and tools). Throws InputError naming the file.

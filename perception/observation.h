@@ -11,9 +11,9 @@
 #include <octomap/OcTree.h>
 
 #include "geometry/camera.h"
+#include "perception/cuboid.h"
 #include "perception/depth_noise.h"
 #include "perception/occupancy.h"
-#include "perception/cuboid.h"
 #include "perception/point_cloud.h"
 #include "perception/raycaster.h"
 
@@ -45,26 +45,26 @@ std::vector<Cuboid> UnseenAbove(const DepthImage& image, const std::vector<Cuboi
                                 const UnseenOptions& options);
 
 struct ObserveOptions {
-  NoiseOptions noise;               // model None by default; the CLI defaults to the paper's (kinect)
-  double voxel = 0.005;             // fused cloud down-sampling (m); 0 = keep every point
+  NoiseOptions noise;    // model None by default; the CLI defaults to the paper's (kinect)
+  double voxel = 0.005;  // fused cloud down-sampling (m); 0 = keep every point
   CuboidOptions cuboids;
   UnseenOptions unseen;  // appended to the cuboids: what the first camera's top border cuts off
   OccupancyOptions occupancy;
   bool build_occupancy = true;
-  int threads = 0;                  // ray casting threads (0 = all cores)
+  int threads = 0;  // ray casting threads (0 = all cores)
 };
 
 struct CameraView {
   DepthCamera camera;
-  DepthImage image;                 // after noise and segmentation distortion
-  SegmentedCloud cloud;             // back-projected, full resolution
+  DepthImage image;      // after noise and segmentation distortion
+  SegmentedCloud cloud;  // back-projected, full resolution
 };
 
 struct Observation {
   std::vector<CameraView> views;
-  SegmentedCloud cloud;             // fused and down-sampled
-  std::vector<Cuboid> cuboids;      // table first, then obstacles and structure boards, then the unseen
-                                    // regions above what the first camera's top border cuts (UnseenAbove)
+  SegmentedCloud cloud;         // fused and down-sampled
+  std::vector<Cuboid> cuboids;  // table first, then obstacles and structure boards, then the unseen
+                                // regions above what the first camera's top border cuts (UnseenAbove)
   std::unique_ptr<octomap::OcTree> occupancy;
   double render_ms = 0, noise_ms = 0, cloud_ms = 0, cuboid_ms = 0, occupancy_ms = 0;
 };

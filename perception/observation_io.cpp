@@ -7,9 +7,9 @@
 
 #include "core/error.h"
 #include "core/file_io.h"
-#include "perception/image_io.h"
-#include "geometry/json_io.h"
 #include "core/rng.h"
+#include "geometry/json_io.h"
+#include "perception/image_io.h"
 
 namespace wts {
 
@@ -68,12 +68,24 @@ std::vector<uint8_t> ColourSegments(const DepthImage& image, const std::vector<S
     if (s == 0 || s > segments.size()) continue;
     uint8_t c[3] = {0, 0, 0};
     switch (segments[s - 1].role) {
-      case Role::Table: c[0] = c[1] = c[2] = 150; break;
-      case Role::Target: c[0] = 40; c[1] = 200; c[2] = 60; break;
-      case Role::Structure: c[0] = 150; c[1] = 100; c[2] = 50 + 20 * (segments[s - 1].part % 5); break;
+      case Role::Table:
+        c[0] = c[1] = c[2] = 150;
+        break;
+      case Role::Target:
+        c[0] = 40;
+        c[1] = 200;
+        c[2] = 60;
+        break;
+      case Role::Structure:
+        c[0] = 150;
+        c[1] = 100;
+        c[2] = 50 + 20 * (segments[s - 1].part % 5);
+        break;
       case Role::Obstacle: {
         const uint64_t h = Mix64(static_cast<uint64_t>(s));
-        c[0] = 30 + h % 60; c[1] = 60 + (h >> 8) % 100; c[2] = 160 + (h >> 16) % 90;
+        c[0] = 30 + h % 60;
+        c[1] = 60 + (h >> 8) % 100;
+        c[2] = 160 + (h >> 16) % 90;
         break;
       }
     }
@@ -86,7 +98,8 @@ void WriteHeadImages(const std::filesystem::path& dir, const DepthImage& image,
                      const std::vector<SegmentInfo>& segments) {
   std::vector<uint16_t> depth_mm(image.depth.size());  // (H * W) millimetres, 0 = no return
   for (size_t i = 0; i < depth_mm.size(); ++i)
-    depth_mm[i] = static_cast<uint16_t>(std::lround(std::min(65.535f, std::max(0.0f, image.depth[i])) * 1000.0f));
+    depth_mm[i] =
+        static_cast<uint16_t>(std::lround(std::min(65.535f, std::max(0.0f, image.depth[i])) * 1000.0f));
   WritePng16(dir / "head_depth.png", image.width, image.height, depth_mm);
   WritePng16(dir / "head_segments.png", image.width, image.height, image.segment);
   WritePngRgb(dir / "head_segments_color.png", image.width, image.height, ColourSegments(image, segments));

@@ -8,8 +8,8 @@
 
 #include <octomap/OcTree.h>
 
-#include "perception/depth_image.h"
 #include "perception/cuboid.h"
+#include "perception/depth_image.h"
 #include "perception/raycaster.h"
 
 namespace wts {

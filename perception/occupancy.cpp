@@ -22,7 +22,8 @@ std::unique_ptr<octomap::OcTree> BuildOccupancy(const std::vector<SensorView>& v
   }
   if (std::isnan(options.max_range)) throw InputError("BuildOccupancy: max_range is NaN");
   // OctoMap reads a negative range as "unlimited"; so do we for any range <= 0 or infinite.
-  const double max_range = options.max_range > 0.0 && std::isfinite(options.max_range) ? options.max_range : -1.0;
+  const double max_range =
+      options.max_range > 0.0 && std::isfinite(options.max_range) ? options.max_range : -1.0;
 
   auto tree = std::make_unique<octomap::OcTree>(options.resolution);
   SegmentedCloud downsampled;  // reused across views
@@ -54,7 +55,8 @@ std::unique_ptr<octomap::OcTree> BuildOccupancy(const std::vector<SensorView>& v
       scan.push_back(p.x(), p.y(), p.z());
     }
     if (scan.size() == 0) continue;
-    const octomap::point3d origin(static_cast<float>(view.origin_W.x()), static_cast<float>(view.origin_W.y()),
+    const octomap::point3d origin(static_cast<float>(view.origin_W.x()),
+                                  static_cast<float>(view.origin_W.y()),
                                   static_cast<float>(view.origin_W.z()));
     // discretize=true casts one ray per end voxel instead of per point: much faster at 1 cm (a 640x480
     // cloud: 0.03-0.39 s instead of 0.26-0.66 s).
@@ -67,11 +69,13 @@ std::unique_ptr<octomap::OcTree> BuildOccupancy(const std::vector<SensorView>& v
 void WriteOccupancy(const octomap::OcTree& tree, const std::string& file) {
   WriteAtomicWith(file, [&](const std::filesystem::path& temporary) {
     // OctoMap's .bt format: a text header, then the node data. We write the header ourselves rather than call
-    // writeBinaryConst, because Debian's liboctomap prints " done." on stderr from it (our commands keep stderr
-    // for errors). The tree is not pruned first (writeBinary would modify it).
+    // writeBinaryConst, because Debian's liboctomap prints " done." on stderr from it (our commands keep
+    // stderr for errors). The tree is not pruned first (writeBinary would modify it).
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out << "# Octomap OcTree binary file\n# (feel free to add / change comments, but leave the first line as it is!)\n#\n"
-        << "id " << tree.getTreeType() << "\nsize " << tree.size() << "\nres " << tree.getResolution() << "\ndata\n";
+    out << "# Octomap OcTree binary file\n# (feel free to add / change comments, but leave the first line as "
+           "it is!)\n#\n"
+        << "id " << tree.getTreeType() << "\nsize " << tree.size() << "\nres " << tree.getResolution()
+        << "\ndata\n";
     if (!out || !tree.writeBinaryData(out) || !out.flush()) throw IoError(file + ": cannot write the octree");
   });
 }

@@ -12,12 +12,12 @@
 namespace wts {
 
 struct OccupancyOptions {
-  double resolution = 0.01;      // m
-  double max_range = 3.0;        // m from the sensor; longer rays are clipped (free space only)
-  double downsample = 0.01;      // voxel size applied to each view before insertion (0 = none)
-  bool include_target = true;    // the target is an obstacle for transit; the skill handles the approach
-  bool include_table = false;    // the table is a known cuboid; its ~10^4 surface voxels would only slow FCL
-                                 // and its rays dominate the insertion time (free space carving)
+  double resolution = 0.01;    // m
+  double max_range = 3.0;      // m from the sensor; longer rays are clipped (free space only)
+  double downsample = 0.01;    // voxel size applied to each view before insertion (0 = none)
+  bool include_target = true;  // the target is an obstacle for transit; the skill handles the approach
+  bool include_table = false;  // the table is a known cuboid; its ~10^4 surface voxels would only slow FCL
+                               // and its rays dominate the insertion time (free space carving)
 };
 
 struct SensorView {

@@ -34,10 +34,10 @@ void CheckLabel(const SegmentedCloud& cloud, size_t i, const char* where) {
 }
 
 // ---- voxel keys -------------------------------------------------------------------------------------
-// A voxel is the integer triple floor(p / voxel), each within [-2^20, 2^20). For sorting, the triple is packed
-// relative to the cloud's minimum cell, x in the high bits, then y, then z, each in just enough bits: integer
-// order of the packed key = lexicographic order of the triple, and the radix sort makes only as many passes
-// as the cloud's extent needs (2 for a 1 m scene at 1 cm).
+// A voxel is the integer triple floor(p / voxel), each within [-2^20, 2^20). For sorting, the triple is
+// packed relative to the cloud's minimum cell, x in the high bits, then y, then z, each in just enough bits:
+// integer order of the packed key = lexicographic order of the triple, and the radix sort makes only as many
+// passes as the cloud's extent needs (2 for a 1 m scene at 1 cm).
 constexpr double kCellLimit = 1 << 20;
 
 struct KeyedIndex {
@@ -163,10 +163,12 @@ SegmentedCloud BackProject(const DepthImage& image, const DepthCamera& camera,
   }
   const size_t num_pixels = static_cast<size_t>(image.width) * image.height;
   if (image.depth.size() != num_pixels || image.segment.size() != num_pixels) {
-    throw InputError("BackProject: image buffers do not match its size " + std::to_string(image.width) +
-                     "x" + std::to_string(image.height));
+    throw InputError("BackProject: image buffers do not match its size " + std::to_string(image.width) + "x" +
+                     std::to_string(image.height));
   }
-  auto valid = [&](size_t i) { return image.depth[i] > 0.0f && std::isfinite(image.depth[i]) && image.segment[i] > 0; };
+  auto valid = [&](size_t i) {
+    return image.depth[i] > 0.0f && std::isfinite(image.depth[i]) && image.segment[i] > 0;
+  };
   size_t count = 0;
   for (size_t i = 0; i < num_pixels; ++i) {
     if (!valid(i)) continue;
@@ -273,8 +275,8 @@ void VoxelDownsample(const SegmentedCloud& cloud, double voxel, SegmentedCloud* 
       ++label_count[static_cast<size_t>(cloud.labels[i])];
     }
     // Majority label (ties to the smallest), then the majority segment among the points with that label.
-    const size_t label = static_cast<size_t>(
-        std::max_element(label_count.begin(), label_count.end()) - label_count.begin());
+    const size_t label =
+        static_cast<size_t>(std::max_element(label_count.begin(), label_count.end()) - label_count.begin());
     votes.clear();
     for (const uint32_t i : group) {
       if (static_cast<size_t>(cloud.labels[i]) == label) votes.push_back(cloud.segments[i]);

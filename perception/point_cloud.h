@@ -7,8 +7,8 @@
 #include <Eigen/Core>
 
 #include "geometry/camera.h"
-#include "perception/depth_image.h"
 #include "geometry/scene.h"
+#include "perception/depth_image.h"
 
 namespace wts {
 
@@ -17,9 +17,9 @@ struct SegmentInfo;
 using PointLabel = Role;  // table / target / obstacle / structure
 
 struct SegmentedCloud {
-  std::vector<Eigen::Vector3f> points;   // (N) world frame, m
-  std::vector<PointLabel> labels;        // (N)
-  std::vector<uint16_t> segments;        // (N) segment id (1 + index into the segment table)
+  std::vector<Eigen::Vector3f> points;  // (N) world frame, m
+  std::vector<PointLabel> labels;       // (N)
+  std::vector<uint16_t> segments;       // (N) segment id (1 + index into the segment table)
 
   size_t Size() const { return points.size(); }
   size_t Count(PointLabel label) const;

@@ -26,7 +26,7 @@ class EmbreeDevice {
   EmbreeDevice() : device_(rtcNewDevice(nullptr)) {
     if (!device_) {
       throw InternalError("Embree: rtcNewDevice failed (error code " +
-                               std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
+                          std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
     }
     rtcSetDeviceErrorFunction(device_, &EmbreeDevice::Record, this);
   }
@@ -41,9 +41,9 @@ class EmbreeDevice {
     const RTCError code = rtcGetDeviceError(device_);
     if (code == RTC_ERROR_NONE) return;
     std::lock_guard<std::mutex> lock(mutex_);
-    throw InternalError("Embree: " + what + ": " +
-                             (last_message_.empty() ? "error code " + std::to_string(static_cast<int>(code))
-                                                    : last_message_));
+    throw InternalError(
+        "Embree: " + what + ": " +
+        (last_message_.empty() ? "error code " + std::to_string(static_cast<int>(code)) : last_message_));
   }
 
  private:
@@ -202,8 +202,8 @@ void AttachMesh(RTCScene scene, const TriMesh& mesh, const Isometry3& X_WO, unsi
   GeometryHandle geometry(rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE));
   device.Check("rtcNewGeometry for " + what);
   auto* p_W = static_cast<float*>(rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0,
-                                                           RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                           static_cast<size_t>(mesh.NumVertices())));
+                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                          static_cast<size_t>(mesh.NumVertices())));
   auto* tri = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_INDEX, 0,
                                                              RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
                                                              static_cast<size_t>(mesh.NumFaces())));
@@ -269,7 +269,8 @@ using ConstLanesMap = Eigen::Map<const Lanes, Eigen::Aligned64>;
 
 // (16) tile column and row of each lane.
 const Lanes& LaneColumns() {
-  static const Lanes columns = Lanes::NullaryExpr([](Eigen::Index k) { return static_cast<float>(k % kTile); });
+  static const Lanes columns =
+      Lanes::NullaryExpr([](Eigen::Index k) { return static_cast<float>(k % kTile); });
   return columns;
 }
 const Lanes& LaneRows() {
@@ -331,17 +332,19 @@ void RenderTileRow(RTCScene scene, const uint8_t* prone_segment, const RayFrame&
     dir_z = f.z_axis[2] + x * f.x_axis[2] + y * f.y_axis[2];
     tfar.setConstant(f.max_depth);
     rtcIntersect16(valid, scene, &context, &packet);
-    // |cos| = |n.d| / (|n| |d|) from the unnormalised geometric normal (stale or NaN in lanes that missed: unused).
+    // |cos| = |n.d| / (|n| |d|) from the unnormalised geometric normal (stale or NaN in lanes that missed:
+    // unused).
     LanesMap cos_lanes(cos_incidence);
-    cos_lanes = (ng_x * dir_x + ng_y * dir_y + ng_z * dir_z).abs() /
-                ((ng_x.square() + ng_y.square() + ng_z.square()) *
-                 (dir_x.square() + dir_y.square() + dir_z.square())).sqrt();
+    cos_lanes =
+        (ng_x * dir_x + ng_y * dir_y + ng_z * dir_z).abs() /
+        ((ng_x.square() + ng_y.square() + ng_z.square()) * (dir_x.square() + dir_y.square() + dir_z.square()))
+            .sqrt();
     uint8_t any_prone = 0;
     for (int k = 0; k < 16; ++k) {
       const unsigned geom = packet.hit.geomID[k];
       const bool hit = geom != RTC_INVALID_GEOMETRY_ID;
       depth[k] = (hit && tfar[k] >= f.min_depth) ? tfar[k] : 0.0f;  // too close: no return, segment kept
-      segment[k] = static_cast<uint16_t>(geom + 1);                  // a miss (~0u) wraps to 0
+      segment[k] = static_cast<uint16_t>(geom + 1);                 // a miss (~0u) wraps to 0
       cos_incidence[k] = hit ? cos_incidence[k] : 0.0f;
       any_prone |= prone_segment[segment[k]];
     }
@@ -404,8 +407,8 @@ Raycaster::Raycaster(const Scene& scene) : impl_(std::make_unique<Impl>()) {
     if (segments_.size() >= kMaxSegments) {
       throw InputError("scene has more than " + std::to_string(kMaxSegments) + " segments");
     }
-    const std::string what = "scene object '" + object.name + "'" +
-                             (part >= 0 ? " part " + std::to_string(part) : std::string());
+    const std::string what =
+        "scene object '" + object.name + "'" + (part >= 0 ? " part " + std::to_string(part) : std::string());
     AttachMesh(impl_->scene.get(), mesh, object.X_WO, static_cast<unsigned>(segments_.size()), what,
                &triangles);
     segments_.push_back(SegmentInfo{object_index, part, object.role});

@@ -9,16 +9,16 @@
 #include <vector>
 
 #include "geometry/camera.h"
-#include "perception/depth_image.h"
 #include "geometry/scene.h"
+#include "perception/depth_image.h"
 
 namespace wts {
 
 // What a segment id stands for. Objects are one segment each; structures (drawer, shelf) are one segment
 // per board (convex part), as an unknown-object segmenter splits furniture into planar pieces.
 struct SegmentInfo {
-  int object = -1;   // index into Scene::objects
-  int part = -1;     // convex part index for structures, -1 for whole objects
+  int object = -1;  // index into Scene::objects
+  int part = -1;    // convex part index for structures, -1 for whole objects
   Role role = Role::Obstacle;
 };
 

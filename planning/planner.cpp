@@ -34,8 +34,8 @@
 #include <ompl/util/Console.h>
 
 #include "core/error.h"
-#include "robot/kinematics.h"
 #include "core/rng.h"
+#include "robot/kinematics.h"
 
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
@@ -44,11 +44,16 @@ namespace wts {
 
 const char* ToString(PlanStatus status) {
   switch (status) {
-    case PlanStatus::Solved: return "solved";
-    case PlanStatus::InvalidStart: return "invalid_start";
-    case PlanStatus::InvalidGoal: return "invalid_goal";
-    case PlanStatus::Timeout: return "timeout";
-    case PlanStatus::Failed: return "failed";
+    case PlanStatus::Solved:
+      return "solved";
+    case PlanStatus::InvalidStart:
+      return "invalid_start";
+    case PlanStatus::InvalidGoal:
+      return "invalid_goal";
+    case PlanStatus::Timeout:
+      return "timeout";
+    case PlanStatus::Failed:
+      return "failed";
   }
   return "unknown";
 }
@@ -58,16 +63,22 @@ bool PlanOptions::IsValid(std::string* why) const {
     if (why) *why = message;
     return false;
   };
-  if (!(std::isfinite(timeout) && timeout > 0)) return fail("timeout must be > 0 s, got " + std::to_string(timeout));
+  if (!(std::isfinite(timeout) && timeout > 0))
+    return fail("timeout must be > 0 s, got " + std::to_string(timeout));
   if (max_checks <= 0) return fail("max_checks must be > 0, got " + std::to_string(max_checks));
-  if (!(std::isfinite(margin) && margin >= 0)) return fail("margin must be >= 0 m, got " + std::to_string(margin));
-  if (!(resolution > 0 && resolution <= 1)) return fail("resolution must be in (0, 1], got " + std::to_string(resolution));
+  if (!(std::isfinite(margin) && margin >= 0))
+    return fail("margin must be >= 0 m, got " + std::to_string(margin));
+  if (!(resolution > 0 && resolution <= 1))
+    return fail("resolution must be in (0, 1], got " + std::to_string(resolution));
   if (!(std::isfinite(range) && range >= 0)) return fail("range must be >= 0, got " + std::to_string(range));
-  if (!(std::isfinite(max_step) && max_step > 0)) return fail("max_step must be > 0 rad, got " + std::to_string(max_step));
+  if (!(std::isfinite(max_step) && max_step > 0))
+    return fail("max_step must be > 0 rad, got " + std::to_string(max_step));
   if (!(std::isfinite(verify_step) && verify_step >= 0))
     return fail("verify_step must be >= 0 rad, got " + std::to_string(verify_step));
-  if (shortcut_attempts < 0) return fail("shortcut_attempts must be >= 0, got " + std::to_string(shortcut_attempts));
-  if (resolution_retries < 0) return fail("resolution_retries must be >= 0, got " + std::to_string(resolution_retries));
+  if (shortcut_attempts < 0)
+    return fail("shortcut_attempts must be >= 0, got " + std::to_string(shortcut_attempts));
+  if (resolution_retries < 0)
+    return fail("resolution_retries must be >= 0, got " + std::to_string(resolution_retries));
   return true;
 }
 
@@ -170,7 +181,8 @@ class WtsStateSampler : public ob::StateSampler {
     double* x = Values(state);
     const double* c = Values(near);
     for (size_t j = 0; j < bounds_.low.size(); ++j)
-      x[j] = stream_.Uniform(std::max(bounds_.low[j], c[j] - distance), std::min(bounds_.high[j], c[j] + distance));
+      x[j] = stream_.Uniform(std::max(bounds_.low[j], c[j] - distance),
+                             std::min(bounds_.high[j], c[j] + distance));
   }
   void sampleGaussian(ob::State* state, const ob::State* mean, double std_dev) override {
     double* x = Values(state);
@@ -181,15 +193,17 @@ class WtsStateSampler : public ob::StateSampler {
 
  private:
   static double* Values(ob::State* s) { return s->as<ob::RealVectorStateSpace::StateType>()->values; }
-  static const double* Values(const ob::State* s) { return s->as<ob::RealVectorStateSpace::StateType>()->values; }
+  static const double* Values(const ob::State* s) {
+    return s->as<ob::RealVectorStateSpace::StateType>()->values;
+  }
   ob::RealVectorBounds bounds_;
   Rng stream_;
 };
 
 // Straight-segment validity at `step` (L2, rad), endpoints assumed valid. Bisection order (as OMPL's
 // DiscreteMotionValidator) so that a collision in the middle is found early.
-bool SegmentValid(ConfigurationChecker& checker, const Eigen::VectorXd& a, const Eigen::VectorXd& b, double step,
-                  Eigen::VectorXd* scratch) {
+bool SegmentValid(ConfigurationChecker& checker, const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                  double step, Eigen::VectorXd* scratch) {
   const int n = static_cast<int>(std::ceil((b - a).norm() / step));
   if (n < 2) return true;
   std::vector<std::pair<int, int>> queue{{1, n - 1}};
@@ -206,7 +220,8 @@ bool SegmentValid(ConfigurationChecker& checker, const Eigen::VectorXd& a, const
 
 // Random shortcuts between waypoints, then a pass dropping waypoints whose neighbours see each other.
 // Never lengthens the path (triangle inequality).
-void Shortcut(ConfigurationChecker& checker, double step, int attempts, Rng& rng, std::vector<Eigen::VectorXd>* path) {
+void Shortcut(ConfigurationChecker& checker, double step, int attempts, Rng& rng,
+              std::vector<Eigen::VectorXd>* path) {
   Eigen::VectorXd scratch(checker.model().nq());
   auto& p = *path;
   for (int attempt = 0; attempt < attempts && p.size() > 2; ++attempt) {
@@ -238,7 +253,9 @@ std::vector<Eigen::VectorXd> Interpolate(const std::vector<Eigen::VectorXd>& pat
   return out;
 }
 
-std::string ContactText(const Contact& c) { return c.link + " with " + c.object + (c.self ? " (self)" : ""); }
+std::string ContactText(const Contact& c) {
+  return c.link + " with " + c.object + (c.self ? " (self)" : "");
+}
 
 // Empty if q is within the limits, else "joint right_j3 = 3.2 outside [-3.04, 3.04]".
 std::string LimitViolation(const RobotModel& model, const Eigen::VectorXd& q) {
@@ -274,9 +291,11 @@ void RunRrtConnect(ConfigurationChecker& checker, const Eigen::VectorXd& from, c
   // Sampler streams keyed by (seed, attempt, allocation index within this call): no process history.
   auto allocations = std::make_shared<std::atomic<uint64_t>>(0);
   const uint64_t seed = options.seed;
-  space->setStateSamplerAllocator([seed, attempt, allocations](const ob::StateSpace* s) -> ob::StateSamplerPtr {
-    return std::make_shared<WtsStateSampler>(s, StreamKey({kPurposePlanSampler, seed, attempt, allocations->fetch_add(1)}));
-  });
+  space->setStateSamplerAllocator(
+      [seed, attempt, allocations](const ob::StateSpace* s) -> ob::StateSamplerPtr {
+        return std::make_shared<WtsStateSampler>(
+            s, StreamKey({kPurposePlanSampler, seed, attempt, allocations->fetch_add(1)}));
+      });
 
   auto si = std::make_shared<ob::SpaceInformation>(space);
   si->setStateValidityChecker(std::make_shared<OmplValidityChecker>(si, &checker));
@@ -329,13 +348,15 @@ void RunRrtConnect(ConfigurationChecker& checker, const Eigen::VectorXd& from, c
   const auto& states = pdef->getSolutionPath()->as<og::PathGeometric>()->getStates();
   result->path.clear();
   for (const ob::State* s : states)
-    result->path.push_back(Eigen::Map<const Eigen::VectorXd>(s->as<ob::RealVectorStateSpace::StateType>()->values, nq));
+    result->path.push_back(
+        Eigen::Map<const Eigen::VectorXd>(s->as<ob::RealVectorStateSpace::StateType>()->values, nq));
   result->status = PlanStatus::Solved;
 }
 
 // Empty if every waypoint of the interpolated path and every segment between them (at `step`) is valid,
 // else what failed first.
-std::string FirstInvalid(ConfigurationChecker& checker, const std::vector<Eigen::VectorXd>& path, double step) {
+std::string FirstInvalid(ConfigurationChecker& checker, const std::vector<Eigen::VectorXd>& path,
+                         double step) {
   Eigen::VectorXd scratch(checker.model().nq());
   Contact contact;
   for (size_t i = 0; i < path.size(); ++i) {
@@ -376,7 +397,8 @@ PlanResult PlanPath(const RobotModel& model, const CollisionWorld& perceived, co
     const std::string limits = LimitViolation(model, *q);
     if (!limits.empty()) return finish(status, std::string(which) + ": " + limits);
     Contact contact;
-    if (!checker.Valid(*q, &contact)) return finish(status, std::string(which) + " in collision: " + ContactText(contact));
+    if (!checker.Valid(*q, &contact))
+      return finish(status, std::string(which) + " in collision: " + ContactText(contact));
   }
 
   // A few attempts, each at half the previous resolution, in case the interpolated path fails the final check
@@ -406,15 +428,18 @@ PlanResult PlanPath(const RobotModel& model, const CollisionWorld& perceived, co
     }
     result.reason = "interpolated path invalid: " + invalid;
   }
-  return finish(PlanStatus::Failed, result.reason + " (after " + std::to_string(options.resolution_retries + 1) +
+  return finish(PlanStatus::Failed, result.reason + " (after " +
+                                        std::to_string(options.resolution_retries + 1) +
                                         " attempts at finer resolutions)");
 }
 
-Trajectory TimeParameterize(const RobotModel& model, const std::vector<Eigen::VectorXd>& path, double velocity_scale) {
+Trajectory TimeParameterize(const RobotModel& model, const std::vector<Eigen::VectorXd>& path,
+                            double velocity_scale) {
   if (!(std::isfinite(velocity_scale) && velocity_scale > 0))
     throw InputError("TimeParameterize: velocity_scale must be > 0, got " + std::to_string(velocity_scale));
   const Eigen::VectorXd& vmax = model.velocity_limits();
-  if ((vmax.array() <= 0).any()) throw InputError("TimeParameterize: " + model.source() + ": a joint velocity limit is <= 0");
+  if ((vmax.array() <= 0).any())
+    throw InputError("TimeParameterize: " + model.source() + ": a joint velocity limit is <= 0");
   Trajectory trajectory;
   for (size_t i = 0; i < path.size(); ++i) {
     try {
@@ -425,7 +450,8 @@ Trajectory TimeParameterize(const RobotModel& model, const std::vector<Eigen::Ve
     double t = 0;
     if (i > 0) {
       // Slowest joint sets the segment time: max_j |dq_j| / (scale vmax_j).
-      const double dt = ((path[i] - path[i - 1]).cwiseAbs().array() / (velocity_scale * vmax.array())).maxCoeff();
+      const double dt =
+          ((path[i] - path[i - 1]).cwiseAbs().array() / (velocity_scale * vmax.array())).maxCoeff();
       t = trajectory.t.back() + dt;
     }
     trajectory.t.push_back(t);
@@ -438,7 +464,8 @@ Eigen::VectorXd Trajectory::At(double time) const {
   if (q.empty()) throw InputError("Trajectory::At: empty trajectory");
   if (!(time > t.front())) return q.front();  // also NaN
   if (time >= t.back()) return q.back();
-  const size_t i = static_cast<size_t>(std::upper_bound(t.begin(), t.end(), time) - t.begin());  // t[i-1] <= time < t[i]
+  const size_t i =
+      static_cast<size_t>(std::upper_bound(t.begin(), t.end(), time) - t.begin());  // t[i-1] <= time < t[i]
   const double dt = t[i] - t[i - 1];
   const double s = dt > 0 ? (time - t[i - 1]) / dt : 1.0;
   return q[i - 1] + (q[i] - q[i - 1]) * s;

@@ -12,24 +12,31 @@ namespace wts {
 namespace {
 
 // Largest half spacing h of sphere centres along an axis of radius r such that sqrt(r^2 + h^2) - r <= o.
-double MaxHalfSpacing(double r, double o) { return std::sqrt((r + o) * (r + o) - r * r); }
+double MaxHalfSpacing(double r, double o) {
+  return std::sqrt((r + o) * (r + o) - r * r);
+}
 
 // Number of equal intervals of length <= 2 h covering a length L (at least 1).
-int Intervals(double L, double h) { return std::max(1, static_cast<int>(std::ceil(L / (2.0 * h) - 1e-12))); }
+int Intervals(double L, double h) {
+  return std::max(1, static_cast<int>(std::ceil(L / (2.0 * h) - 1e-12)));
+}
 
-void AddSphere(int link, const Isometry3& X_LS, const Vec3& p_S, double radius, std::vector<LinkSphere>* model) {
+void AddSphere(int link, const Isometry3& X_LS, const Vec3& p_S, double radius,
+               std::vector<LinkSphere>* model) {
   model->push_back(LinkSphere{link, X_LS * p_S, radius});
 }
 
 void CheckOvershoot(double max_overshoot) {
   if (!(max_overshoot > 0.0) || !std::isfinite(max_overshoot)) {
-    throw InputError("sphere cover: max_overshoot must be finite and > 0, got " + std::to_string(max_overshoot));
+    throw InputError("sphere cover: max_overshoot must be finite and > 0, got " +
+                     std::to_string(max_overshoot));
   }
 }
 
 }  // namespace
 
-void AppendShapeSpheres(const LinkShape& shape, int link, double max_overshoot, std::vector<LinkSphere>* model) {
+void AppendShapeSpheres(const LinkShape& shape, int link, double max_overshoot,
+                        std::vector<LinkSphere>* model) {
   CheckOvershoot(max_overshoot);
   const double o = max_overshoot;
   const Isometry3& X = shape.X_LS;
@@ -42,7 +49,8 @@ void AppendShapeSpheres(const LinkShape& shape, int link, double max_overshoot, 
       const double r = shape.size.x(), L = shape.size.y();
       const int k = Intervals(L, MaxHalfSpacing(r, o));
       const double h = L / (2.0 * k);
-      for (int i = 0; i < k; ++i) AddSphere(link, X, Vec3(0, 0, -L / 2 + (2 * i + 1) * h), std::hypot(r, h), model);
+      for (int i = 0; i < k; ++i)
+        AddSphere(link, X, Vec3(0, 0, -L / 2 + (2 * i + 1) * h), std::hypot(r, h), model);
       return;
     }
     case ShapeType::Capsule: {
@@ -55,7 +63,8 @@ void AppendShapeSpheres(const LinkShape& shape, int link, double max_overshoot, 
       }
       const int k = Intervals(L, MaxHalfSpacing(r, o));
       const double h = L / (2.0 * k);
-      for (int i = 0; i <= k; ++i) AddSphere(link, X, Vec3(0, 0, -L / 2 + 2 * i * h), std::hypot(r, h), model);
+      for (int i = 0; i <= k; ++i)
+        AddSphere(link, X, Vec3(0, 0, -L / 2 + 2 * i * h), std::hypot(r, h), model);
       return;
     }
     case ShapeType::Box: {

@@ -12,8 +12,8 @@
 
 #include <Eigen/Core>
 
-#include "robot/kinematics.h"
 #include "perception/cuboid.h"
+#include "robot/kinematics.h"
 #include "robot/robot_model.h"
 
 namespace wts {
@@ -25,9 +25,9 @@ struct LinkSphere {
 };
 
 struct SphereModel {
-  std::vector<LinkSphere> spheres;     // grouped by link
-  std::vector<int> links;              // links that have spheres, in order
-  std::vector<int> first, count;       // per entry of `links`: range in `spheres`
+  std::vector<LinkSphere> spheres;  // grouped by link
+  std::vector<int> links;           // links that have spheres, in order
+  std::vector<int> first, count;    // per entry of `links`: range in `spheres`
 };
 
 // Covers every collision primitive of every MOVING link (RobotLink::moves; a fixed link's clearance does not
@@ -47,9 +47,9 @@ void AppendShapeSpheres(const LinkShape& shape, int link, double max_overshoot, 
 double CuboidSignedDistance(const Cuboid& cuboid, const Vec3& p_W, Vec3* gradient_W = nullptr);
 
 struct ClearanceResult {
-  Eigen::VectorXd g;                   // (n_links * n_cuboids), entry l * n_cuboids + j
-  Eigen::MatrixXd dg_dq;               // (n_links * n_cuboids, nq), filled if requested
-  Eigen::VectorXi sphere;              // (n_links * n_cuboids) index of the minimising sphere
+  Eigen::VectorXd g;       // (n_links * n_cuboids), entry l * n_cuboids + j
+  Eigen::MatrixXd dg_dq;   // (n_links * n_cuboids, nq), filled if requested
+  Eigen::VectorXi sphere;  // (n_links * n_cuboids) index of the minimising sphere
 };
 
 // After ForwardKinematics(model, data, q). Allocation-free when `result` already has the right sizes.

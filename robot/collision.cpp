@@ -42,14 +42,20 @@ struct Tag {
   int index = -1;
 };
 
-const Tag& TagOf(const fcl::CollisionObjectd* o) { return *static_cast<const Tag*>(o->getUserData()); }
+const Tag& TagOf(const fcl::CollisionObjectd* o) {
+  return *static_cast<const Tag*>(o->getUserData());
+}
 
 const char* LabelPrefix(PointLabel label) {
   switch (label) {
-    case Role::Table: return "table";
-    case Role::Target: return "target";
-    case Role::Obstacle: return "obstacle";
-    case Role::Structure: return "structure";
+    case Role::Table:
+      return "table";
+    case Role::Target:
+      return "target";
+    case Role::Obstacle:
+      return "obstacle";
+    case Role::Structure:
+      return "structure";
   }
   return "cuboid";
 }
@@ -104,8 +110,8 @@ CollisionWorld CollisionWorld::FromScene(const Scene& scene) {
   return world;
 }
 
-CollisionWorld CollisionWorld::FromObservation(const std::vector<Cuboid>& cuboids, const octomap::OcTree* tree,
-                                               Occupancy occupancy) {
+CollisionWorld CollisionWorld::FromObservation(const std::vector<Cuboid>& cuboids,
+                                               const octomap::OcTree* tree, Occupancy occupancy) {
   auto impl = std::make_shared<Impl>();
   std::unordered_map<std::string, int> uses;  // names stay unique even if two cuboids share a label/segment
   for (size_t i = 0; i < cuboids.size(); ++i) {
@@ -126,7 +132,8 @@ CollisionWorld CollisionWorld::FromObservation(const std::vector<Cuboid>& cuboid
   if (tree != nullptr && occupancy == Occupancy::OcTree) {
     auto copy = std::make_shared<const octomap::OcTree>(*tree);
     impl->names.push_back("octree");
-    impl->Add(std::make_shared<fcl::OcTreed>(copy), Isometry3::Identity(), static_cast<int>(impl->names.size()) - 1);
+    impl->Add(std::make_shared<fcl::OcTreed>(copy), Isometry3::Identity(),
+              static_cast<int>(impl->names.size()) - 1);
   } else if (tree != nullptr) {
     // One axis-aligned box per occupied leaf, sharing one geometry per leaf size (leaves merge when pruned).
     impl->names.push_back("octree");
@@ -146,7 +153,9 @@ CollisionWorld CollisionWorld::FromObservation(const std::vector<Cuboid>& cuboid
   return world;
 }
 
-int CollisionWorld::NumObjects() const { return static_cast<int>(impl_->names.size()); }
+int CollisionWorld::NumObjects() const {
+  return static_cast<int>(impl_->names.size());
+}
 
 const std::string& CollisionWorld::ObjectName(int i) const {
   if (i < 0 || i >= NumObjects()) {
@@ -178,10 +187,10 @@ struct RobotCollider::Impl {
   };
 
   std::vector<Shape> shapes;
-  std::vector<Tag> tags;                          // (n_shapes), user data of the world objects
-  std::vector<int> links;                         // links with shapes, not ignored
-  std::vector<int> link_first, link_count;        // (n_links) their range in `shapes` (grouped by link)
-  std::vector<fcl::AABBd> link_aabb;              // (n_links) union of the exact shapes' AABBs, per query
+  std::vector<Tag> tags;                    // (n_shapes), user data of the world objects
+  std::vector<int> links;                   // links with shapes, not ignored
+  std::vector<int> link_first, link_count;  // (n_links) their range in `shapes` (grouped by link)
+  std::vector<fcl::AABBd> link_aabb;        // (n_links) union of the exact shapes' AABBs, per query
   std::vector<SelfPair> self_pairs;
   std::vector<char> ignored_object;               // (world NumObjects)
   fcl::DynamicAABBTreeCollisionManagerd manager;  // the inflated shapes
@@ -232,7 +241,8 @@ struct RobotCollider::Impl {
     return true;  // early exit
   }
 
-  static bool DistanceCallback(fcl::CollisionObjectd* o1, fcl::CollisionObjectd* o2, void* cdata, double& dist) {
+  static bool DistanceCallback(fcl::CollisionObjectd* o1, fcl::CollisionObjectd* o2, void* cdata,
+                               double& dist) {
     auto* self = static_cast<Impl*>(cdata);
     fcl::CollisionObjectd *world = nullptr, *robot = nullptr;
     if (!Order(o1, o2, &world, &robot)) return false;
@@ -245,7 +255,7 @@ struct RobotCollider::Impl {
       self->hit_shape = TagOf(robot).index;
       self->hit_object = object;
     }
-    dist = self->min_distance;  // lets the traversal prune farther pairs
+    dist = self->min_distance;         // lets the traversal prune farther pairs
     return self->min_distance <= 0.0;  // in collision: stop
   }
 
@@ -299,7 +309,8 @@ int ActuatedJointsBetween(const RobotModel& model, int a, int b) {
 }
 }  // namespace
 
-RobotCollider::RobotCollider(const RobotModel& model, const CollisionWorld& world, const CollisionOptions& options)
+RobotCollider::RobotCollider(const RobotModel& model, const CollisionWorld& world,
+                             const CollisionOptions& options)
     : model_(model), world_(world), options_(options), impl_(std::make_unique<Impl>()) {
   Impl& im = *impl_;
   if (!(options.self_margin >= 0.0) || !std::isfinite(options.self_margin)) {
@@ -325,7 +336,8 @@ RobotCollider::RobotCollider(const RobotModel& model, const CollisionWorld& worl
       s.link = l;
       s.X_LS = shape.X_LS;
       s.world_object = std::make_unique<fcl::CollisionObjectd>(MakeFclShape(shape, options.margin));
-      if (options.margin > 0.0) s.self_object = std::make_unique<fcl::CollisionObjectd>(MakeFclShape(shape, 0.0));
+      if (options.margin > 0.0)
+        s.self_object = std::make_unique<fcl::CollisionObjectd>(MakeFclShape(shape, 0.0));
       im.shapes.push_back(std::move(s));
     }
   }
@@ -358,7 +370,8 @@ RobotCollider::RobotCollider(const RobotModel& model, const CollisionWorld& worl
                             {},
                             ActuatedJointsBetween(model, la, lb) >= 3 ? options.self_margin : 0.0};
         for (int i = 0; i < im.link_count[ka]; ++i) {
-          for (int j = 0; j < im.link_count[kb]; ++j) pair.shapes.emplace_back(im.link_first[ka] + i, im.link_first[kb] + j);
+          for (int j = 0; j < im.link_count[kb]; ++j)
+            pair.shapes.emplace_back(im.link_first[ka] + i, im.link_first[kb] + j);
         }
         im.self_pairs.push_back(std::move(pair));
       }

@@ -13,10 +13,10 @@
 
 #include <octomap/OcTree.h>
 
-#include "robot/kinematics.h"
-#include "perception/cuboid.h"
-#include "robot/robot_model.h"
 #include "geometry/scene.h"
+#include "perception/cuboid.h"
+#include "robot/kinematics.h"
+#include "robot/robot_model.h"
 
 namespace wts {
 
@@ -32,11 +32,11 @@ class CollisionWorld {
                                         Occupancy occupancy = Occupancy::OcTree);
   CollisionWorld();
   ~CollisionWorld();
-  CollisionWorld(const CollisionWorld&);             // cheap: shares the immutable FCL data
+  CollisionWorld(const CollisionWorld&);  // cheap: shares the immutable FCL data
   CollisionWorld& operator=(const CollisionWorld&);
 
-  int NumObjects() const;                  // scene objects, or cuboids (+1 for the OcTree)
-  const std::string& ObjectName(int i) const;  // "table", "obstacle_3", "structure_5", "octree"
+  int NumObjects() const;                         // scene objects, or cuboids (+1 for the OcTree)
+  const std::string& ObjectName(int i) const;     // "table", "obstacle_3", "structure_5", "octree"
   int FindObject(const std::string& name) const;  // -1 if absent
 
   struct Impl;
@@ -47,15 +47,15 @@ class CollisionWorld {
 };
 
 struct CollisionOptions {
-  double margin = 0.0;               // robot shapes inflated by this much (m) against the WORLD: the planner's
-                                     // safety margin (self-collision uses the exact shapes)
-  bool self_collision = true;        // check link pairs not in RobotModel::allowed_collisions()
-  double self_margin = 0.0;          // m: of those, pairs with at least three actuated joints between them
-                                     // (e.g. the arm's elbow and forearm against the head, the pedestal or
-                                     // the shoulder) count as colliding when closer than this. Nearer pairs
-                                     // sit within a few mm by design (right_l5 / right_hand at 5 mm). 0 =
-                                     // touching only
-  bool world = true;                 // check against the world (InCollision; MinDistance always does)
+  double margin = 0.0;         // robot shapes inflated by this much (m) against the WORLD: the planner's
+                               // safety margin (self-collision uses the exact shapes)
+  bool self_collision = true;  // check link pairs not in RobotModel::allowed_collisions()
+  double self_margin = 0.0;    // m: of those, pairs with at least three actuated joints between them
+                               // (e.g. the arm's elbow and forearm against the head, the pedestal or
+                               // the shoulder) count as colliding when closer than this. Nearer pairs
+                               // sit within a few mm by design (right_l5 / right_hand at 5 mm). 0 =
+                               // touching only
+  bool world = true;           // check against the world (InCollision; MinDistance always does)
   std::vector<std::string> ignore_objects;  // world objects never reported (e.g. the held object); names
                                             // absent from the world are fine
   std::vector<std::string> ignore_links;    // robot links never checked (e.g. the fingers while grasping);
@@ -63,8 +63,8 @@ struct CollisionOptions {
 };
 
 struct Contact {
-  std::string link;                  // robot link
-  std::string object;                // world object name, or the other link for self-collision
+  std::string link;    // robot link
+  std::string object;  // world object name, or the other link for self-collision
   bool self = false;
 };
 

@@ -26,7 +26,8 @@ std::shared_ptr<fcl::CollisionGeometryd> MakeFclShape(const LinkShape& shape, do
     case ShapeType::Capsule:
       return std::make_shared<fcl::Capsuled>(shape.size.x() + m, shape.size.y());
     case ShapeType::Box:
-      return std::make_shared<fcl::Boxd>(shape.size.x() + 2 * m, shape.size.y() + 2 * m, shape.size.z() + 2 * m);
+      return std::make_shared<fcl::Boxd>(shape.size.x() + 2 * m, shape.size.y() + 2 * m,
+                                         shape.size.z() + 2 * m);
   }
   throw InputError("unknown link shape type " + std::to_string(static_cast<int>(shape.type)));
 }

@@ -16,10 +16,14 @@ namespace wts {
 
 const char* ToString(IkStatus status) {
   switch (status) {
-    case IkStatus::Converged: return "converged";
-    case IkStatus::MaxIterations: return "max_iterations";
-    case IkStatus::JointLimits: return "joint_limits";
-    case IkStatus::Unreachable: return "unreachable";
+    case IkStatus::Converged:
+      return "converged";
+    case IkStatus::MaxIterations:
+      return "max_iterations";
+    case IkStatus::JointLimits:
+      return "joint_limits";
+    case IkStatus::Unreachable:
+      return "unreachable";
   }
   return "unknown";
 }
@@ -88,7 +92,8 @@ bool Converged(const IkProblem& p, const PoseError& err) {
 
 // Weighted score for choosing the best attempt.
 double Score(const IkProblem& p, const PoseError& err) {
-  return p.options.position_weight * err.position + (p.options.use_rotation ? p.options.rotation_weight * err.rotation : 0.0);
+  return p.options.position_weight * err.position +
+         (p.options.use_rotation ? p.options.rotation_weight * err.rotation : 0.0);
 }
 
 // One damped least-squares descent from q (in place). Returns the final error.
@@ -153,7 +158,8 @@ double Reach(const IkProblem& p, Vec3* first_origin_W) {
 }  // namespace
 
 IkResult SolveIk(const RobotModel& model, RobotData* data, int link, const Isometry3& X_LF,
-                 const Isometry3& X_WF_target, const Eigen::VectorXd& q_seed, Rng& rng, const IkOptions& options) {
+                 const Isometry3& X_WF_target, const Eigen::VectorXd& q_seed, Rng& rng,
+                 const IkOptions& options) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("IkOptions: " + why);
   if (link < 0 || link >= static_cast<int>(model.links().size())) {
@@ -193,7 +199,8 @@ IkResult SolveIk(const RobotModel& model, RobotData* data, int link, const Isome
     if (Converged(problem, best)) {
       result.status = IkStatus::Converged;
     } else {
-      // Did the best attempt end pressed against a limit? Then the limits, not the iteration budget, stopped it.
+      // Did the best attempt end pressed against a limit? Then the limits, not the iteration budget, stopped
+      // it.
       const bool at_limit = ((result.q - model.lower()).array().abs() < 1e-9).any() ||
                             ((model.upper() - result.q).array().abs() < 1e-9).any();
       result.status = at_limit ? IkStatus::JointLimits : IkStatus::MaxIterations;

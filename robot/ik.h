@@ -15,12 +15,12 @@ const char* ToString(IkStatus status);
 
 struct IkOptions {
   int max_iterations = 150;
-  int restarts = 8;                 // random restarts after the first attempt from q_seed
-  double position_tolerance = 1e-4; // m
-  double rotation_tolerance = 1e-3; // rad
-  double damping = 1e-2;            // Levenberg-Marquardt damping (scaled by the error)
+  int restarts = 8;                                     // random restarts after the first attempt from q_seed
+  double position_tolerance = 1e-4;                     // m
+  double rotation_tolerance = 1e-3;                     // rad
+  double damping = 1e-2;                                // Levenberg-Marquardt damping (scaled by the error)
   double position_weight = 1.0, rotation_weight = 0.3;  // rotation error in rad counts as this many metres
-  bool use_rotation = true;         // false: position only
+  bool use_rotation = true;                             // false: position only
   // Optional: only the optical axis (frame z) direction is constrained, roll about it is free.
   bool free_roll = false;
   bool IsValid(std::string* why) const;

@@ -11,14 +11,14 @@ namespace wts {
 struct RobotData {
   explicit RobotData(const RobotModel& model);
 
-  Eigen::VectorXd q;                      // (nq) last configuration given to ForwardKinematics
-  std::vector<Isometry3> X_WL;            // (n_links) link poses
-  std::vector<Vec3> axis_W;               // (n_joints) joint axes in W (zero for fixed joints)
-  std::vector<Vec3> origin_W;             // (n_joints) joint origins in W
-  Eigen::Matrix3Xd keypoints_W;           // (3, K) key point positions
-  Eigen::MatrixXd keypoint_jacobians;     // (3K, nq) stacked d p_k / d q, rows 3k..3k+2 for key point k
+  Eigen::VectorXd q;                           // (nq) last configuration given to ForwardKinematics
+  std::vector<Isometry3> X_WL;                 // (n_links) link poses
+  std::vector<Vec3> axis_W;                    // (n_joints) joint axes in W (zero for fixed joints)
+  std::vector<Vec3> origin_W;                  // (n_joints) joint origins in W
+  Eigen::Matrix3Xd keypoints_W;                // (3, K) key point positions
+  Eigen::MatrixXd keypoint_jacobians;          // (3K, nq) stacked d p_k / d q, rows 3k..3k+2 for key point k
   Eigen::Matrix<double, 6, Eigen::Dynamic> J;  // (6, nq) scratch for FrameJacobian
-  std::vector<int> chain_scratch;         // reused by FrameJacobian
+  std::vector<int> chain_scratch;              // reused by FrameJacobian
 };
 
 // Computes X_WL for every link, joint axes and origins, and the key point positions.
@@ -33,11 +33,15 @@ void PointJacobian(const RobotModel& model, const RobotData& data, int link, con
                    Eigen::Matrix<double, 6, Eigen::Dynamic>* J);
 
 // Conveniences (after ForwardKinematics).
-inline const Isometry3& LinkPose(const RobotData& data, int link) { return data.X_WL[link]; }
+inline const Isometry3& LinkPose(const RobotData& data, int link) {
+  return data.X_WL[link];
+}
 inline Isometry3 WristCameraPose(const RobotModel& model, const RobotData& data) {
   return data.X_WL[model.wrist_camera_link()];
 }
-inline Isometry3 ToolPose(const RobotModel& model, const RobotData& data) { return data.X_WL[model.tool_link()]; }
+inline Isometry3 ToolPose(const RobotModel& model, const RobotData& data) {
+  return data.X_WL[model.tool_link()];
+}
 
 // Whether turning joint 0 by an angle turns every key point by that angle about the world z axis through
 // the world origin, FK checked at a few configurations (1e-9 m). With X_WB = identity (the learning models'

@@ -35,9 +35,13 @@ constexpr double kContinuousRange = 2.0 * std::numbers::pi;
 // Shapes closer than this at the home configuration are an allowed (touching) pair.
 constexpr double kTouchDistance = 1e-3;
 
-[[noreturn]] void Fail(const std::string& source, const std::string& what) { throw InputError(source + ": " + what); }
+[[noreturn]] void Fail(const std::string& source, const std::string& what) {
+  throw InputError(source + ": " + what);
+}
 
-std::string Quoted(const std::string& name) { return "'" + name + "'"; }
+std::string Quoted(const std::string& name) {
+  return "'" + name + "'";
+}
 
 // ---- parsing with urdfdom -------------------------------------------------------------------------------
 
@@ -81,7 +85,9 @@ urdf::ModelInterfaceSharedPtr ParseUrdf(const std::string& xml, const std::strin
   return model;
 }
 
-Vec3 ToVec3(const urdf::Vector3& v) { return Vec3(v.x, v.y, v.z); }
+Vec3 ToVec3(const urdf::Vector3& v) {
+  return Vec3(v.x, v.y, v.z);
+}
 
 Isometry3 ToIsometry(const urdf::Pose& pose) {
   const Eigen::Quaterniond q(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z);
@@ -98,15 +104,19 @@ bool PositiveFinite(const Vec3& v, int n) {
 // How many entries of LinkShape::size a shape type uses: sphere (r), cylinder and capsule (r, length), box.
 int SizeCount(ShapeType type) {
   switch (type) {
-    case ShapeType::Sphere: return 1;
+    case ShapeType::Sphere:
+      return 1;
     case ShapeType::Cylinder:
-    case ShapeType::Capsule: return 2;
-    case ShapeType::Box: return 3;
+    case ShapeType::Capsule:
+      return 2;
+    case ShapeType::Box:
+      return 3;
   }
   return 3;
 }
 
-// Adds the link pair (i, j) to the allowed collisions unless it is there or i == j; keeps no order (sort after).
+// Adds the link pair (i, j) to the allowed collisions unless it is there or i == j; keeps no order (sort
+// after).
 void AddAllowedPair(std::vector<std::pair<int, int>>* allowed, int i, int j) {
   const std::pair<int, int> pair(std::min(i, j), std::max(i, j));
   if (pair.first != pair.second && std::find(allowed->begin(), allowed->end(), pair) == allowed->end())
@@ -163,15 +173,25 @@ RobotJoint ToJoint(const urdf::Joint& in, const std::string& source) {
   joint.name = in.name;
   joint.X_PJ = ToIsometry(in.parent_to_joint_origin_transform);
   switch (in.type) {
-    case urdf::Joint::FIXED: joint.type = JointType::Fixed; return joint;
-    case urdf::Joint::REVOLUTE: joint.type = JointType::Revolute; break;
-    case urdf::Joint::CONTINUOUS: joint.type = JointType::Continuous; break;
-    case urdf::Joint::PRISMATIC: joint.type = JointType::Prismatic; break;
-    default: Fail(source, where + ": only fixed, revolute, continuous and prismatic joints are supported");
+    case urdf::Joint::FIXED:
+      joint.type = JointType::Fixed;
+      return joint;
+    case urdf::Joint::REVOLUTE:
+      joint.type = JointType::Revolute;
+      break;
+    case urdf::Joint::CONTINUOUS:
+      joint.type = JointType::Continuous;
+      break;
+    case urdf::Joint::PRISMATIC:
+      joint.type = JointType::Prismatic;
+      break;
+    default:
+      Fail(source, where + ": only fixed, revolute, continuous and prismatic joints are supported");
   }
   if (in.mimic) Fail(source, where + ": mimic joints are not supported");
   const Vec3 axis = ToVec3(in.axis);
-  if (!axis.allFinite() || axis.norm() < 1e-12) Fail(source, where + ": axis must be a finite non-zero vector");
+  if (!axis.allFinite() || axis.norm() < 1e-12)
+    Fail(source, where + ": axis must be a finite non-zero vector");
   joint.axis_J = axis.normalized();
   if (joint.type == JointType::Continuous) {
     joint.lower = -kContinuousRange;
@@ -193,14 +213,15 @@ RobotJoint ToJoint(const urdf::Joint& in, const std::string& source) {
 
 // Depth-first pre-order from the root: parents always come before children (links and joints), children
 // in urdfdom's order (by joint name).
-void AddSubtree(const urdf::Link& in, int parent_joint, const std::string& source, std::vector<RobotLink>* links,
-                std::vector<RobotJoint>* joints) {
+void AddSubtree(const urdf::Link& in, int parent_joint, const std::string& source,
+                std::vector<RobotLink>* links, std::vector<RobotJoint>* joints) {
   const int index = static_cast<int>(links->size());
   links->push_back(ToLink(in, source));
   links->back().parent_joint = parent_joint;
   for (const auto& child_joint : in.child_joints) {
-    auto it = std::find_if(in.child_links.begin(), in.child_links.end(),
-                           [&](const urdf::LinkSharedPtr& l) { return l && l->name == child_joint->child_link_name; });
+    auto it = std::find_if(in.child_links.begin(), in.child_links.end(), [&](const urdf::LinkSharedPtr& l) {
+      return l && l->name == child_joint->child_link_name;
+    });
     if (it == in.child_links.end()) continue;
     RobotJoint joint = ToJoint(*child_joint, source);
     joint.parent_link = index;
@@ -217,17 +238,22 @@ void AddSubtree(const urdf::Link& in, int parent_joint, const std::string& sourc
 double HalfExtent(const LinkShape& shape, const Vec3& u_L) {
   const Vec3 u_S = shape.X_LS.linear().transpose() * u_L;
   switch (shape.type) {
-    case ShapeType::Sphere: return shape.size[0];
-    case ShapeType::Box: return 0.5 * u_S.cwiseAbs().dot(shape.size);
+    case ShapeType::Sphere:
+      return shape.size[0];
+    case ShapeType::Box:
+      return 0.5 * u_S.cwiseAbs().dot(shape.size);
     case ShapeType::Cylinder:
-      return shape.size[0] * std::sqrt(std::max(0.0, 1.0 - u_S.z() * u_S.z())) + 0.5 * shape.size[1] * std::abs(u_S.z());
-    case ShapeType::Capsule: return shape.size[0] + 0.5 * shape.size[1] * std::abs(u_S.z());
+      return shape.size[0] * std::sqrt(std::max(0.0, 1.0 - u_S.z() * u_S.z())) +
+             0.5 * shape.size[1] * std::abs(u_S.z());
+    case ShapeType::Capsule:
+      return shape.size[0] + 0.5 * shape.size[1] * std::abs(u_S.z());
   }
   return 0.0;
 }
 
 // Extreme coordinate of a link's shapes along u_W (max if sign = +1, min if -1), at pose X_WL.
-double ShapesExtreme(const std::vector<LinkShape>& shapes, const Isometry3& X_WL, const Vec3& u_W, double sign) {
+double ShapesExtreme(const std::vector<LinkShape>& shapes, const Isometry3& X_WL, const Vec3& u_W,
+                     double sign) {
   double best = -sign * std::numeric_limits<double>::infinity();
   const Vec3 u_L = X_WL.linear().transpose() * u_W;
   for (const LinkShape& shape : shapes) {
@@ -285,7 +311,8 @@ bool FixedToParent(const RobotModel& m, int link) {
 std::vector<int> GripperLinks(const RobotModel& m, const RobotOptions& options) {
   std::vector<int> gripper;
   if (!options.gripper_links.empty()) {
-    for (const std::string& name : options.gripper_links) gripper.push_back(OptionLink(m, name, "gripper_links"));
+    for (const std::string& name : options.gripper_links)
+      gripper.push_back(OptionLink(m, name, "gripper_links"));
   } else if (m.tool_link() >= 0) {
     int top = m.tool_link();
     while (FixedToParent(m, top) && FixedToParent(m, m.ParentLink(top))) top = m.ParentLink(top);
@@ -301,14 +328,16 @@ std::vector<int> GripperLinks(const RobotModel& m, const RobotOptions& options) 
   return gripper;
 }
 
-// Key points at link centres of mass: the listed links, else the default rule of RobotOptions::keypoint_links.
+// Key points at link centres of mass: the listed links, else the default rule of
+// RobotOptions::keypoint_links.
 std::vector<KeyPoint> CentreOfMassKeypoints(const RobotModel& m, const RobotOptions& options) {
   std::vector<KeyPoint> keypoints;
   const auto add_keypoint = [&](int link) {
     keypoints.push_back(KeyPoint{m.links()[link].name, link, m.links()[link].com_L});
   };
   if (!options.keypoint_links.empty()) {
-    for (const std::string& name : options.keypoint_links) add_keypoint(OptionLink(m, name, "keypoint_links"));
+    for (const std::string& name : options.keypoint_links)
+      add_keypoint(OptionLink(m, name, "keypoint_links"));
     return keypoints;
   }
   for (int j : m.actuated()) {
@@ -318,8 +347,8 @@ std::vector<KeyPoint> CentreOfMassKeypoints(const RobotModel& m, const RobotOpti
   for (int l : m.gripper_links()) {
     if (m.links()[l].mass > 0 && (heaviest < 0 || m.links()[l].mass > m.links()[heaviest].mass)) heaviest = l;
   }
-  const bool listed = std::any_of(keypoints.begin(), keypoints.end(),
-                                  [&](const KeyPoint& k) { return k.link == heaviest; });
+  const bool listed =
+      std::any_of(keypoints.begin(), keypoints.end(), [&](const KeyPoint& k) { return k.link == heaviest; });
   if (heaviest >= 0 && !listed) add_keypoint(heaviest);
   return keypoints;
 }
@@ -362,7 +391,8 @@ RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string&
   m.head_camera_ = OptionLink(m, options.head_camera_frame, "head_camera_frame");
   m.gripper_links_ = GripperLinks(m, options);
   m.keypoints_ = CentreOfMassKeypoints(m, options);
-  if (m.keypoints_.empty()) Fail(source, "no key points (no moving link has mass; set RobotOptions::keypoint_links)");
+  if (m.keypoints_.empty())
+    Fail(source, "no key points (no moving link has mass; set RobotOptions::keypoint_links)");
   m.home_ = HomeConfiguration(m, options);
 
   RobotData data(m);
@@ -411,7 +441,8 @@ void RobotModel::SetUpFingers(const std::vector<std::string>& finger_links, cons
   if (finger_links_.empty()) return;
   if (finger_links_.size() != 2) Fail(source_, "RobotOptions::finger_links must name 0 or 2 links");
   const int a = finger_links_[0], b = finger_links_[1];
-  const Vec3 a_to_b = ShapesCentre(links_[b].shapes, data.X_WL[b]) - ShapesCentre(links_[a].shapes, data.X_WL[a]);
+  const Vec3 a_to_b =
+      ShapesCentre(links_[b].shapes, data.X_WL[b]) - ShapesCentre(links_[a].shapes, data.X_WL[a]);
   for (int f : {a, b}) {
     const Vec3 y_W = data.X_WL[f].linear().col(1);
     const double toward_other = (f == a ? 1.0 : -1.0) * a_to_b.dot(y_W);
@@ -420,8 +451,9 @@ void RobotModel::SetUpFingers(const std::vector<std::string>& finger_links, cons
   const Vec3 u_W = data.X_WL[b].linear() * finger_outward_L_[1];  // from a toward b
   max_opening_ = ShapesExtreme(links_[b].shapes, data.X_WL[b], u_W, -1.0) -
                  ShapesExtreme(links_[a].shapes, data.X_WL[a], u_W, +1.0);
-  if (!(max_opening_ > 0)) Fail(source_, "finger links " + Quoted(links_[a].name) + " and " +
-                                             Quoted(links_[b].name) + " overlap: no open gap between them");
+  if (!(max_opening_ > 0))
+    Fail(source_, "finger links " + Quoted(links_[a].name) + " and " + Quoted(links_[b].name) +
+                      " overlap: no open gap between them");
   finger_opening_ = max_opening_;
 }
 
@@ -476,7 +508,8 @@ RobotModel RobotModel::Shipped(const std::string& name, const RobotOptions& opti
       with_home.home = (Eigen::VectorXd(7) << 0, -0.785, 0, -2.356, 0, 1.571, 0.785).finished();  // "ready"
     }
   }
-  if (name == "sawyer" && with_home.allowed_pairs.empty()) with_home.allowed_pairs = {{"right_arm_base_link", "right_l1"}};
+  if (name == "sawyer" && with_home.allowed_pairs.empty())
+    with_home.allowed_pairs = {{"right_arm_base_link", "right_l1"}};
   return FromUrdfString(ShippedUrdf(name), name + ".urdf", with_home);
 }
 
@@ -491,7 +524,8 @@ std::string RobotModel::ShippedUrdf(const std::string& name) {
 std::vector<KeyPoint> RobotModel::GripperKeypoints() const {
   std::vector<KeyPoint> out;
   for (const KeyPoint& k : keypoints_) {
-    if (std::find(gripper_links_.begin(), gripper_links_.end(), k.link) != gripper_links_.end()) out.push_back(k);
+    if (std::find(gripper_links_.begin(), gripper_links_.end(), k.link) != gripper_links_.end())
+      out.push_back(k);
   }
   return out;
 }
@@ -514,7 +548,9 @@ int RobotModel::LinkIndex(const std::string& name) const {
   return link;
 }
 
-Eigen::VectorXd RobotModel::Home() const { return home_; }
+Eigen::VectorXd RobotModel::Home() const {
+  return home_;
+}
 
 void RobotModel::SetFingerOpening(double gap) {
   if (!(gap >= 0 && gap <= max_opening_)) {
@@ -526,7 +562,8 @@ void RobotModel::SetFingerOpening(double gap) {
   for (size_t f = 0; f < finger_links_.size(); ++f) {
     std::vector<LinkShape>& shapes = links_[finger_links_[f]].shapes;
     for (size_t s = 0; s < shapes.size(); ++s) {
-      shapes[s].X_LS.translation() = finger_shapes_open_[f][s].X_LS.translation() - inward * finger_outward_L_[f];
+      shapes[s].X_LS.translation() =
+          finger_shapes_open_[f][s].X_LS.translation() - inward * finger_outward_L_[f];
     }
   }
   finger_opening_ = gap;

@@ -22,7 +22,8 @@ enum class JointType { Fixed, Revolute, Continuous, Prismatic };
 enum class ShapeType { Sphere, Cylinder, Capsule, Box };
 struct LinkShape {
   ShapeType type = ShapeType::Sphere;
-  Vec3 size = Vec3::Zero();   // sphere: (r, 0, 0); cylinder, capsule: (r, length, 0); box: (x, y, z) full sizes
+  Vec3 size =
+      Vec3::Zero();  // sphere: (r, 0, 0); cylinder, capsule: (r, length, 0); box: (x, y, z) full sizes
   Isometry3 X_LS = Isometry3::Identity();
 };
 
@@ -32,45 +33,45 @@ struct RobotLink {
   double mass = 0.0;          // kg
   Vec3 com_L = Vec3::Zero();  // centre of mass in L
   std::vector<LinkShape> shapes;
-  bool moves = false;         // its pose depends on q
+  bool moves = false;  // its pose depends on q
 };
 
 struct RobotJoint {
   std::string name;
   JointType type = JointType::Fixed;
   int parent_link = -1, child_link = -1;
-  Isometry3 X_PJ = Isometry3::Identity();  // joint frame in the parent link frame (URDF <origin>)
-  Vec3 axis_J = Vec3::UnitZ();             // unit axis in the joint frame
+  Isometry3 X_PJ = Isometry3::Identity();     // joint frame in the parent link frame (URDF <origin>)
+  Vec3 axis_J = Vec3::UnitZ();                // unit axis in the joint frame
   double lower = 0, upper = 0, velocity = 0;  // rad (m), rad/s (m/s)
-  int q_index = -1;                        // position in q; -1 for fixed joints
+  int q_index = -1;                           // position in q; -1 for fixed joints
 };
 
 struct KeyPoint {
-  std::string name;           // the link's name
+  std::string name;  // the link's name
   int link = -1;
-  Vec3 p_L = Vec3::Zero();    // position in the link frame (the link's centre of mass by default)
+  Vec3 p_L = Vec3::Zero();  // position in the link frame (the link's centre of mass by default)
 };
 
 struct RobotOptions {
   // Links whose centres of mass are the key points, in order. Empty = the default rule: the child link of
-  // every actuated joint (q order) that has mass > 0, then the heaviest gripper link (see gripper_links) if it
-  // has mass > 0. 8 for both shipped robots: right_l0..right_l6 + gripper_base (Sawyer), panda_link1..7 +
+  // every actuated joint (q order) that has mass > 0, then the heaviest gripper link (see gripper_links) if
+  // it has mass > 0. 8 for both shipped robots: right_l0..right_l6 + gripper_base (Sawyer), panda_link1..7 +
   // panda_hand (Panda). Massless links (fingers, frames) and lighter gripper attachments (the camera housing)
   // are not key points by default.
   std::vector<std::string> keypoint_links;
-  // Also three key points that fix the gripper's pose, after the ones above: the tool frame's origin and, with
-  // two finger links, each open fingertip (the tool point moved half the maximal opening along the finger's
-  // outward direction), named "<tool frame>", "<finger link>_tip". The links' centres of mass leave the roll
-  // about the approach axis out and the axis itself nearly so (docs/network.md "Robot key points").
+  // Also three key points that fix the gripper's pose, after the ones above: the tool frame's origin and,
+  // with two finger links, each open fingertip (the tool point moved half the maximal opening along the
+  // finger's outward direction), named "<tool frame>", "<finger link>_tip". The links' centres of mass leave
+  // the roll about the approach axis out and the axis itself nearly so (docs/network.md "Robot key points").
   bool gripper_keypoints = false;
-  std::string tool_frame = "tool_center_point";       // the grasp point between the fingertips
+  std::string tool_frame = "tool_center_point";  // the grasp point between the fingertips
   std::string wrist_camera_frame = "wrist_camera_optical";
   std::string head_camera_frame = "head_camera_optical";
   std::vector<std::string> finger_links = {"left_finger", "right_finger"};  // moved by SetFingerOpening
-  std::vector<std::string> gripper_links;   // links that make up the gripper (for "eef only" key points);
-                                            // empty = the highest link reached from the tool frame's link
-                                            // through fixed joints only (right_hand, panda_link8), and all
-                                            // its descendants
+  std::vector<std::string> gripper_links;  // links that make up the gripper (for "eef only" key points);
+                                           // empty = the highest link reached from the tool frame's link
+                                           // through fixed joints only (right_hand, panda_link8), and all
+                                           // its descendants
   // Home configuration (nq values within the limits); empty = the limit midpoints. Shipped() fills it unless
   // given: Panda's named "ready" pose; for Sawyer a raised, retracted pose (tool 34 cm above the table),
   // deliberately not its "neutral" pose, which holds the hand among the obstacles on the table.
@@ -98,8 +99,8 @@ class RobotModel {
   const std::string& source() const { return source_; }
   int nq() const { return static_cast<int>(actuated_.size()); }
   const std::vector<RobotLink>& links() const { return links_; }
-  const std::vector<RobotJoint>& joints() const { return joints_; }   // topological order (parents first)
-  const std::vector<int>& actuated() const { return actuated_; }      // joint indices in q order
+  const std::vector<RobotJoint>& joints() const { return joints_; }  // topological order (parents first)
+  const std::vector<int>& actuated() const { return actuated_; }     // joint indices in q order
   const std::vector<KeyPoint>& keypoints() const { return keypoints_; }
   std::vector<KeyPoint> GripperKeypoints() const;  // the key points on gripper links (Table 3 "eef only")
   int LinkIndex(const std::string& name) const;    // throws InputError("<source>: no link named ...")
@@ -121,12 +122,13 @@ class RobotModel {
   // Pose of the root link in the world (W); FK results are in W. Default identity.
   Isometry3 X_WB = Isometry3::Identity();
 
-  // Actuated joints (indices into joints(), root first) whose motion moves `link`: the columns of its Jacobian.
+  // Actuated joints (indices into joints(), root first) whose motion moves `link`: the columns of its
+  // Jacobian.
   const std::vector<int>& support_joints(int link) const { return support_[link]; }
 
-  // Link pairs (i < j, both with collision shapes) never checked for self-collision: parent-child pairs, pairs
-  // with no moving joint between them (rigidly connected), and pairs whose shapes touch (within 1 mm) or
-  // overlap at q = home with the fingers open. Sorted.
+  // Link pairs (i < j, both with collision shapes) never checked for self-collision: parent-child pairs,
+  // pairs with no moving joint between them (rigidly connected), and pairs whose shapes touch (within 1 mm)
+  // or overlap at q = home with the fingers open. Sorted.
   const std::vector<std::pair<int, int>>& allowed_collisions() const { return allowed_; }
 
   // Finger opening (gap between the pads, m): moves the collision shapes of the finger links along their
@@ -139,7 +141,8 @@ class RobotModel {
   // A rigidly attached object (e.g. the held object of the place task): `shape` is added to `link`'s
   // collision shapes, and the pairs (link, t) for t in `touching` (the links it rests against: the gripper)
   // become allowed collisions. Throws InputError for a link out of range or a finger link (SetFingerOpening
-  // owns their shapes), or a shape size that is not positive and finite. Not thread-safe, like SetFingerOpening.
+  // owns their shapes), or a shape size that is not positive and finite. Not thread-safe, like
+  // SetFingerOpening.
   void AttachShape(int link, const LinkShape& shape, const std::vector<int>& touching);
 
   // Throws InputError("expected 7 joint values, got 6") or naming a non-finite value.
@@ -151,7 +154,8 @@ class RobotModel {
   void IndexJoints();
   void SetUpFingers(const std::vector<std::string>& finger_links, const RobotData& data);
   void AddGripperKeypoints(const RobotData& data);
-  void FindAllowedCollisions(const std::vector<std::pair<std::string, std::string>>& extra, const RobotData& data);
+  void FindAllowedCollisions(const std::vector<std::pair<std::string, std::string>>& extra,
+                             const RobotData& data);
 
   std::string name_, source_;
   std::vector<RobotLink> links_;

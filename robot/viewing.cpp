@@ -1,10 +1,10 @@
 #include "robot/viewing.h"
 
 #include <algorithm>
-#include <numbers>
-#include <utility>
 #include <cmath>
+#include <numbers>
 #include <string>
+#include <utility>
 
 #include "core/error.h"
 
@@ -46,7 +46,8 @@ bool SegmentHitsBox(const Vec3& a_W, const Vec3& b_W, const Cuboid& box) {
   return true;
 }
 
-double VisibleFraction(const Vec3& eye, const std::vector<Eigen::Vector3f>& pts, const std::vector<Cuboid>& boxes) {
+double VisibleFraction(const Vec3& eye, const std::vector<Eigen::Vector3f>& pts,
+                       const std::vector<Cuboid>& boxes) {
   if (boxes.empty() || pts.empty()) return 1.0;
   const size_t stride = std::max<size_t>(1, pts.size() / 24);
   int seen = 0, checked = 0;
@@ -59,7 +60,8 @@ double VisibleFraction(const Vec3& eye, const std::vector<Eigen::Vector3f>& pts,
     bool blocked = false;
     for (const Cuboid& c : boxes) {
       if (c.label == Role::Table || c.label == Role::Target) continue;
-      if (c.Contains(p, 0.01)) continue;  // a box around the point itself (coarse structure boxes) says nothing
+      if (c.Contains(p, 0.01))
+        continue;  // a box around the point itself (coarse structure boxes) says nothing
       if (SegmentHitsBox(eye, end, c)) {
         blocked = true;
         break;
@@ -77,10 +79,13 @@ bool ViewingOptions::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (!(min_distance > 0 && max_distance >= min_distance)) return fail("viewing distance range must be 0 < min <= max");
-  if (!(max_axis_angle_deg > 0 && max_axis_angle_deg < 90)) return fail("max_axis_angle_deg must be in (0, 90)");
+  if (!(min_distance > 0 && max_distance >= min_distance))
+    return fail("viewing distance range must be 0 < min <= max");
+  if (!(max_axis_angle_deg > 0 && max_axis_angle_deg < 90))
+    return fail("max_axis_angle_deg must be in (0, 90)");
   if (!(min_in_image >= 0 && min_in_image <= 1)) return fail("min_in_image must be in [0, 1]");
-  if (!(min_elevation_deg > -90 && min_elevation_deg < 89)) return fail("min_elevation_deg must be in (-90, 89)");
+  if (!(min_elevation_deg > -90 && min_elevation_deg < 89))
+    return fail("min_elevation_deg must be in (-90, 89)");
   if (max_attempts < 1) return fail("max_attempts must be >= 1");
   if (!(min_visible >= 0 && min_visible <= 1)) return fail("min_visible must be in [0, 1]");
   if (home_seeds < 0 || !(home_seed_spread >= 0)) return fail("home_seeds and home_seed_spread must be >= 0");
@@ -119,7 +124,8 @@ std::vector<Eigen::VectorXd> SampleViewingConfigurations(const RobotModel& model
                                                          int n, Rng& rng, const ViewingOptions& options) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("viewing options: " + why);
-  if (target_points_W.empty()) throw InputError("viewing configurations: the target cloud is empty (nothing segmented as target)");
+  if (target_points_W.empty())
+    throw InputError("viewing configurations: the target cloud is empty (nothing segmented as target)");
   for (const Eigen::Vector3f& p : target_points_W)
     if (!p.allFinite()) throw InputError("viewing configurations: the target cloud has a non-finite point");
   if (n < 0) throw InputError("viewing configurations: count " + std::to_string(n) + " is negative");
@@ -144,10 +150,12 @@ std::vector<Eigen::VectorXd> SampleViewingConfigurations(const RobotModel& model
     const double azimuth = robot_azimuth + rng.Uniform(-75.0, 75.0) * kDeg;
     const double elevation = rng.Uniform(options.min_elevation_deg, 80.0) * kDeg;
     const double distance = rng.Uniform(options.min_distance, options.max_distance);
-    const Vec3 d(std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
+    const Vec3 d(std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth),
+                 std::sin(elevation));
     const Vec3 eye = centroid + distance * d;
     // Optical axis at most half the allowed angle off the centroid direction, so IK slack stays inside.
-    const Vec3 z_C = Tilt(-d, rng.Uniform(0.0, 0.5 * options.max_axis_angle_deg) * kDeg, rng.Uniform(-M_PI, M_PI));
+    const Vec3 z_C =
+        Tilt(-d, rng.Uniform(0.0, 0.5 * options.max_axis_angle_deg) * kDeg, rng.Uniform(-M_PI, M_PI));
     Isometry3 X_WF = LookAt(eye, eye + z_C, std::abs(z_C.z()) > 0.99 ? Vec3::UnitX() : Vec3::UnitZ());
     // Posture bias: first from home plus a little noise without restarts (natural, elbow-up postures the
     // planner reaches easily), then from the last solution with the random restarts.
@@ -155,7 +163,8 @@ std::vector<Eigen::VectorXd> SampleViewingConfigurations(const RobotModel& model
     for (int k = 0; k < options.home_seeds && r.status != IkStatus::Converged; ++k) {
       Eigen::VectorXd seed = model.Home();
       for (int i = 0; i < seed.size(); ++i)
-        seed[i] = std::clamp(seed[i] + options.home_seed_spread * rng.Normal(), model.lower()[i], model.upper()[i]);
+        seed[i] =
+            std::clamp(seed[i] + options.home_seed_spread * rng.Normal(), model.lower()[i], model.upper()[i]);
       IkOptions local = ik;
       local.restarts = 0;
       r = SolveIk(model, &data, link, X_LF, X_WF, seed, rng, local);

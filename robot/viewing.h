@@ -7,12 +7,12 @@
 
 #include <Eigen/Core>
 
+#include "core/rng.h"
 #include "geometry/camera.h"
+#include "perception/cuboid.h"
 #include "robot/collision.h"
 #include "robot/ik.h"
 #include "robot/kinematics.h"
-#include "perception/cuboid.h"
-#include "core/rng.h"
 
 namespace wts {
 
@@ -22,26 +22,26 @@ struct ViewingOptions {
   double min_in_image = 0.9;         // fraction of target points that must project inside the image
   double min_elevation_deg = 15.0;   // camera at least this far above the target's horizontal plane
   CameraIntrinsics wrist = D435Intrinsics(424, 240);
-  int max_attempts = 60;             // camera poses tried per requested configuration
+  int max_attempts = 60;  // camera poses tried per requested configuration
   // Line of sight: with occluders given (the perceived cuboids), at least min_visible of up to 24 target
   // points (evenly strided) must be seen from the camera centre without the segment crossing an occluder
   // (the table and target cuboids are ignored, and so are boxes containing the point itself; the segment's
   // last 1.5 cm too, where it meets the surface).
   std::vector<Cuboid> occluders;
   double min_visible = 0.5;
-  int home_seeds = 2;                // IK first from home + home_seed_spread N(0, 1) per joint (no restarts)
-  double home_seed_spread = 0.3;     // rad
+  int home_seeds = 2;             // IK first from home + home_seed_spread N(0, 1) per joint (no restarts)
+  double home_seed_spread = 0.3;  // rad
   IkOptions ik;
   bool IsValid(std::string* why) const;
 };
 
 // How well configuration q views the target (after ForwardKinematics).
 struct ViewQuality {
-  double distance = 0;               // m
+  double distance = 0;  // m
   double axis_angle_deg = 0;
-  double in_image = 0;               // fraction of target points inside the wrist image
-  double visible = 1;                // fraction of checked target points in line of sight (1 without occluders)
-  bool ok = false;                   // all within the options' ranges
+  double in_image = 0;  // fraction of target points inside the wrist image
+  double visible = 1;   // fraction of checked target points in line of sight (1 without occluders)
+  bool ok = false;      // all within the options' ranges
 };
 ViewQuality EvaluateView(const RobotModel& model, const RobotData& data,
                          const std::vector<Eigen::Vector3f>& target_points_W, const ViewingOptions& options);

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package wts needs to build, test and benchmark (the whole stack of the paper's
-# design), so the set-up never changes shape as later modules arrive. Idempotent: when everything is already
+# Installs every Debian 12 package wts needs to build, test and benchmark (the whole stack: one list for every
+# folder; docs/dependencies.md says which folder uses what). Idempotent: when everything is already
 # installed it only checks (no apt-get update, no network) and returns in about a second.
 #
 #   bash scripts/setup.sh            # build + test + bench dependencies
@@ -11,7 +11,7 @@ set -euo pipefail
 
 PACKAGES=(
   # toolchain
-  build-essential cmake ninja-build ccache pkg-config git
+  build-essential cmake ninja-build ccache pkg-config git clang-format
   # geometry and sensing
   libcgal-dev libgmp-dev libmpfr-dev libembree-dev libtbb-dev libeigen3-dev liboctomap-dev libpng-dev
   # robot, collision, physics, planning

@@ -15,8 +15,11 @@
 namespace wts {
 namespace {
 
-// ---- rays and surface samples on the target mesh (frame O) --------------------------------------------------
-Vec3 FaceVertex(const TriMesh& m, int f, int k) { return m.V.col(m.F(k, f)); }
+// ---- rays and surface samples on the target mesh (frame O)
+// --------------------------------------------------
+Vec3 FaceVertex(const TriMesh& m, int f, int k) {
+  return m.V.col(m.F(k, f));
+}
 
 Vec3 FaceNormal(const TriMesh& m, int f) {
   const Vec3 a = FaceVertex(m, f, 0);
@@ -64,7 +67,8 @@ struct SurfaceSampler {
   // A point on face *face, area-weighted.
   Vec3 Sample(Rng& rng, int* face) const {
     const double r = rng.Uniform() * cumulative.back();
-    const int f = static_cast<int>(std::upper_bound(cumulative.begin(), cumulative.end(), r) - cumulative.begin());
+    const int f =
+        static_cast<int>(std::upper_bound(cumulative.begin(), cumulative.end(), r) - cumulative.begin());
     *face = std::min(f, mesh.NumFaces() - 1);
     const double s = std::sqrt(rng.Uniform()), t = rng.Uniform();
     const Vec3 a = FaceVertex(mesh, *face, 0), b = FaceVertex(mesh, *face, 1), c = FaceVertex(mesh, *face, 2);
@@ -98,7 +102,8 @@ Vec3 StructureInward(const Scene& scene) {
 // Preferred approach directions (W): top-down, horizontal away from the robot, and, for a target inside a
 // structure, into the structure through its open front, horizontal and tilted down by each of
 // GraspOracleOptions::structure_tilts_deg.
-std::vector<Vec3> PreferredApproaches(const Vec3& toward_W, const Vec3& inward_W, const GraspOracleOptions& o) {
+std::vector<Vec3> PreferredApproaches(const Vec3& toward_W, const Vec3& inward_W,
+                                      const GraspOracleOptions& o) {
   std::vector<Vec3> out = {-Vec3::UnitZ(), toward_W};
   if (inward_W.squaredNorm() > 0.5) {
     for (const double tilt_deg : o.structure_tilts_deg) {
@@ -120,8 +125,11 @@ class CandidateBuilder {
  public:
   CandidateBuilder(const SceneObject& target, const Vec3& inward_W, double max_width,
                    const GraspOracleOptions& options)
-      : target_(target), options_(options), max_width_(max_width),
-        cos_cone_(std::cos(options.friction_cone_deg * std::numbers::pi / 180.0)), inward_(inward_W) {
+      : target_(target),
+        options_(options),
+        max_width_(max_width),
+        cos_cone_(std::cos(options.friction_cone_deg * std::numbers::pi / 180.0)),
+        inward_(inward_W) {
     toward_ = target.X_WO.translation() - RobotBasePose().translation();
     toward_.z() = 0.0;
     toward_ = toward_.norm() > 1e-9 ? toward_.normalized() : Vec3::UnitX();
@@ -233,8 +241,8 @@ std::vector<Candidate> AntipodalCandidates(const SceneObject& target, const Vec3
     const Vec3& d = preferred_O[i % preferred_O.size()];
     const Vec3 e1 = d.unitOrthogonal(), e2 = d.cross(e1);
     const double phi = rng.Uniform() * std::numbers::pi;
-    const Vec3 y = std::cos(phi) * e1 + std::sin(phi) * e2;     // closing axis, perpendicular to d
-    const Vec3 w = y.cross(d);                                   // the third axis
+    const Vec3 y = std::cos(phi) * e1 + std::sin(phi) * e2;  // closing axis, perpendicular to d
+    const Vec3 w = y.cross(d);                               // the third axis
     const Vec3 centre = bounds.center() + 0.5 * reach * (rng.Uniform(-1, 1) * d + rng.Uniform(-1, 1) * w);
     const Vec3 o = centre - reach * y;
     double t1 = 0.0, t2 = 0.0;

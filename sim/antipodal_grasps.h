@@ -19,24 +19,24 @@
 namespace wts {
 
 struct GraspOracleOptions {
-  int num_samples = 300;               // surface points sampled on the target (area-weighted)
-  int num_directed_samples = 300;      // lines crossing the target with the closing axis perpendicular to a
-                                       // preferred approach (in turn: from above, away from the robot, and
-                                       // into a structure, see structure_tilts_deg)
-  int num_approach_angles = 12;        // approach directions about the contact axis per antipodal pair, evenly
-                                       // spaced from the most top-down one (12: top-down and horizontal included)
-  double friction_cone_deg = 15.0;     // half-angle between each contact normal and the contact axis
-  double clearance = 0.005;            // per side: width <= max_finger_opening - 2 clearance
-  double min_width = 0.004;            // thinner pairs are ignored (m)
-  double open_margin = 0.02;           // fingers opened to width + this for the collision checks
-  double pregrasp_distance = 0.10;     // pre-grasp pose this far back along -z (tool frame)
-  double short_pregrasp_distance = 0.05;  // fallback when that approach collides (under a drawer top, a board);
-                                          // 0 = none
-  int approach_checks = 5;             // poses checked on the approach (pre-grasp included)
-  double gripper_margin = 0.0;         // gripper shapes inflated by this much against the world (m)
-  int max_grasps = 40;                 // at most this many collision-free grasps returned
-  double dedup_distance = 0.01;        // grasps closer than this (m) with approaches within dedup_angle_deg
-  double dedup_angle_deg = 15.0;       //   of a better one are dropped
+  int num_samples = 300;           // surface points sampled on the target (area-weighted)
+  int num_directed_samples = 300;  // lines crossing the target with the closing axis perpendicular to a
+                                   // preferred approach (in turn: from above, away from the robot, and
+                                   // into a structure, see structure_tilts_deg)
+  int num_approach_angles = 12;    // approach directions about the contact axis per antipodal pair, evenly
+                                   // spaced from the most top-down one (12: top-down and horizontal included)
+  double friction_cone_deg = 15.0;        // half-angle between each contact normal and the contact axis
+  double clearance = 0.005;               // per side: width <= max_finger_opening - 2 clearance
+  double min_width = 0.004;               // thinner pairs are ignored (m)
+  double open_margin = 0.02;              // fingers opened to width + this for the collision checks
+  double pregrasp_distance = 0.10;        // pre-grasp pose this far back along -z (tool frame)
+  double short_pregrasp_distance = 0.05;  // fallback when that approach collides (under a drawer top, a
+                                          // board); 0 = none
+  int approach_checks = 5;                // poses checked on the approach (pre-grasp included)
+  double gripper_margin = 0.0;            // gripper shapes inflated by this much against the world (m)
+  int max_grasps = 40;                    // at most this many collision-free grasps returned
+  double dedup_distance = 0.01;   // grasps closer than this (m) with approaches within dedup_angle_deg
+  double dedup_angle_deg = 15.0;  //   of a better one are dropped
   // Score = antipodal_weight * cos(worst normal angle) + top_weight * (approach . -z_W)
   //       + side_weight * (approach . horizontal direction from the robot base to the grasp)
   //       + camera_up_weight * (x_T . z_W)   (the wrist camera sits on +x_T: prefer it up, off the support).

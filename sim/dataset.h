@@ -47,8 +47,8 @@
 
 #include <Eigen/Core>
 
-#include "perception/cuboid.h"
 #include "geometry/scene.h"
+#include "perception/cuboid.h"
 
 namespace wts {
 

@@ -13,9 +13,9 @@
 
 #include "core/error.h"
 #include "core/json_writer.h"
-#include "robot/kinematics.h"
 #include "core/rng.h"
 #include "core/stopwatch.h"
+#include "robot/kinematics.h"
 
 namespace wts {
 namespace {
@@ -27,7 +27,8 @@ constexpr uint64_t kBit63 = 1ull << 63;
 
 constexpr JsonNumberFormat kFixed4{true, 4};  // "%.4f": result lines and collection settings
 
-std::unique_ptr<Skill> MakeSkill(const RobotModel& model, const EpisodeOptions& options, const HeldObject& held) {
+std::unique_ptr<Skill> MakeSkill(const RobotModel& model, const EpisodeOptions& options,
+                                 const HeldObject& held) {
   ScriptedSkillOptions s = options.skill;
   if (s.gripper_points_T.empty()) s.gripper_points_T = GripperPointsT(model);
   if (options.env.task == Task::Grasp) return MakeScriptedGraspSkill(s);
@@ -129,12 +130,14 @@ Vec3 Centroid(const std::vector<Eigen::Vector3f>& points) {
 
 uint64_t TrainSceneSeed(uint64_t seed, int env, Task task, int scene_index) {
   return StreamKey({seed, kPurposeTrainScene, static_cast<uint64_t>(env), static_cast<uint64_t>(task),
-                    static_cast<uint64_t>(scene_index)}) & ~kBit63;
+                    static_cast<uint64_t>(scene_index)}) &
+         ~kBit63;
 }
 
 uint64_t EvalSceneSeed(uint64_t seed, int env, Task task, int episode, int attempt) {
   return StreamKey({seed, kPurposeEvalScene, static_cast<uint64_t>(env), static_cast<uint64_t>(task),
-                    static_cast<uint64_t>(episode), static_cast<uint64_t>(attempt)}) | kBit63;
+                    static_cast<uint64_t>(episode), static_cast<uint64_t>(attempt)}) |
+         kBit63;
 }
 
 bool EpisodeOptions::IsValid(std::string* why) const {
@@ -151,7 +154,8 @@ bool EpisodeOptions::IsValid(std::string* why) const {
   if (head_width < 8 || head_height < 8 || wrist_width < 8 || wrist_height < 8)
     return fail("camera resolutions must be at least 8 x 8");
   if (max_scene_attempts < 1) return fail("max_scene_attempts must be >= 1");
-  if (!(home_clearance >= 0.0) || !std::isfinite(home_clearance)) return fail("home_clearance must be >= 0 and finite");
+  if (!(home_clearance >= 0.0) || !std::isfinite(home_clearance))
+    return fail("home_clearance must be >= 0 and finite");
   if (!(start_self_margin >= 0.0 && start_self_margin <= 0.2))
     return fail("start_self_margin must be in [0, 0.2] m");
   if (select_attempts < 1) return fail("select_attempts must be >= 1");
@@ -164,7 +168,7 @@ EpisodeOptions DefaultEpisodeOptions(int env, Task task) {
   o.env.task = task;
   o.observe.noise.model = NoiseModel::Kinect;
   o.execution.noise.model = NoiseModel::Kinect;
-  o.observe.threads = 1;  // parallelism is over episodes
+  o.observe.threads = 1;      // parallelism is over episodes
   if (task == Task::Place) {  // the held box reaches ~10 cm ahead of the fingers: view from further back
     o.viewing.min_distance = 0.35;
     o.viewing.max_distance = 0.55;
@@ -172,8 +176,8 @@ EpisodeOptions DefaultEpisodeOptions(int env, Task task) {
   return o;
 }
 
-InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world, const EpisodeOptions& options,
-                                bool build_occupancy, uint64_t key) {
+InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world,
+                                const EpisodeOptions& options, bool build_occupancy, uint64_t key) {
   const auto t0 = std::chrono::steady_clock::now();
   InitialObservation out;
   const DepthCamera head = HeadCamera(options.head_width, options.head_height);
@@ -217,8 +221,9 @@ CollisionOptions StartCollisionOptions(const EpisodeOptions& options) {
   return c;
 }
 
-std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in, const std::vector<Eigen::Vector3f>& target_W,
-                                                 int count, uint64_t purpose) {
+std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in,
+                                                 const std::vector<Eigen::Vector3f>& target_W, int count,
+                                                 uint64_t purpose) {
   RobotCollider collider(in.model, in.perceived, StartCollisionOptions(in.options));
   Rng rng({in.key, purpose});
   ViewingOptions viewing = in.options.viewing;
@@ -228,10 +233,16 @@ std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in, const st
 
 std::string EpisodeResult::ToJson() const {
   JsonObjectWriter json;
-  json.String("method", method).Integer("env", env).String("task", ToString(task)).Integer("episode", episode);
-  json.Integer("scene_seed", scene_seed).Integer("scene_attempts", scene_attempts).String("target_kind", target_kind);
+  json.String("method", method)
+      .Integer("env", env)
+      .String("task", ToString(task))
+      .Integer("episode", episode);
+  json.Integer("scene_seed", scene_seed)
+      .Integer("scene_attempts", scene_attempts)
+      .String("target_kind", target_kind);
   json.Bool("success", success).String("reason", reason);
-  json.Numbers("q_start", std::span<const double>(q_start.data(), static_cast<size_t>(q_start.size())), kFixed4);
+  json.Numbers("q_start", std::span<const double>(q_start.data(), static_cast<size_t>(q_start.size())),
+               kFixed4);
   if (!method_detail.empty()) json.Raw("method_detail", method_detail);
   if (!judge_detail.empty()) json.Raw("judge", judge_detail);
   if (!plan_detail.empty()) json.String("plan_detail", plan_detail);
@@ -309,8 +320,8 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   const CollisionWorld perceived = CollisionWorld::FromObservation(
       init.observation.cuboids, init.observation.occupancy.get(), CollisionWorld::Occupancy::LeafBoxes);
   const auto ts = std::chrono::steady_clock::now();
-  const StartChoice choice =
-      select(MethodInput{plan_model, init.observation, perceived, q_home, options, StreamKey({key, kPurposeSelect})});
+  const StartChoice choice = select(MethodInput{plan_model, init.observation, perceived, q_home, options,
+                                                StreamKey({key, kPurposeSelect})});
   r.select_ms = MsSince(ts);
   r.method_detail = choice.detail_json;
   if (!choice.ok) return done(false, choice.reason.empty() ? "no_start_found" : choice.reason);
@@ -355,13 +366,15 @@ bool CollectOptions::IsValid(std::string* why) const {
     return false;
   };
   if (configs_per_scene < 0) return fail("configs_per_scene must be >= 0");
-  if (!(extra_negative_fraction >= 0 && extra_negative_fraction <= 10)) return fail("extra_negative_fraction must be in [0, 10]");
+  if (!(extra_negative_fraction >= 0 && extra_negative_fraction <= 10))
+    return fail("extra_negative_fraction must be in [0, 10]");
   if (!(away_angle_deg > 0 && away_angle_deg < 180)) return fail("away_angle_deg must be in (0, 180)");
   if (!(dataset_voxel >= 0)) return fail("dataset_voxel must be >= 0");
   return true;
 }
 
-SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options, uint64_t seed, int scene_index) {
+SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options, uint64_t seed,
+                         int scene_index) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("collect options: " + why);
   if (scene_index < 0) throw InputError("scene index " + std::to_string(scene_index) + " is negative");
@@ -400,7 +413,8 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
                                     2 * options.configs_per_scene, rng, viewing);
     std::vector<Eigen::VectorXd> starts;
     for (const auto& q : candidates)
-      if (static_cast<int>(starts.size()) < options.configs_per_scene && executor.Free(q, false)) starts.push_back(q);
+      if (static_cast<int>(starts.size()) < options.configs_per_scene && executor.Free(q, false))
+        starts.push_back(q);
     for (size_t j = 0; j < starts.size(); ++j) {
       const uint64_t skill_key = options.skill_noise_salt == 0
                                      ? StreamKey({key, kPurposeSkill, j})
@@ -410,7 +424,8 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
     }
   }
   // Extra negatives: collision-free configurations with the wrist camera facing away from the target.
-  const int extra = static_cast<int>(std::lround(options.extra_negative_fraction * options.configs_per_scene));
+  const int extra =
+      static_cast<int>(std::lround(options.extra_negative_fraction * options.configs_per_scene));
   const Vec3 aim = record.target_points.empty() ? TargetRegionCentre() : Centroid(record.target_points);
   Rng away({key, kPurposeAway});
   RobotData data(task_model);

@@ -9,8 +9,8 @@
 //
 // Seeds. Evaluation and training scenes are keyed from disjoint spaces: EvalSceneSeed sets bit 63,
 // TrainSceneSeed clears it, so no evaluation scene can be a training scene whatever the seeds. An episode's
-// every random draw is keyed by (seed, env, task, episode index, purpose): results do not depend on the thread
-// count or the split of the work.
+// every random draw is keyed by (seed, env, task, episode index, purpose): results do not depend on the
+// thread count or the split of the work.
 #include <cstdint>
 #include <functional>
 #include <initializer_list>
@@ -19,12 +19,12 @@
 
 #include <Eigen/Core>
 
-#include "robot/collision.h"
-#include "perception/observation.h"
-#include "robot/robot_model.h"
 #include "geometry/scene.h"
-#include "robot/viewing.h"
+#include "perception/observation.h"
 #include "planning/planner.h"
+#include "robot/collision.h"
+#include "robot/robot_model.h"
+#include "robot/viewing.h"
 #include "sim/dataset.h"
 #include "sim/execution.h"
 #include "sim/scene_validation.h"
@@ -32,27 +32,27 @@
 
 namespace wts {
 
-uint64_t TrainSceneSeed(uint64_t seed, int env, Task task, int scene_index);             // bit 63 clear
-uint64_t EvalSceneSeed(uint64_t seed, int env, Task task, int episode, int attempt);     // bit 63 set
+uint64_t TrainSceneSeed(uint64_t seed, int env, Task task, int scene_index);          // bit 63 clear
+uint64_t EvalSceneSeed(uint64_t seed, int env, Task task, int episode, int attempt);  // bit 63 set
 
 struct EpisodeOptions {
-  EnvSpec env;                             // type and task (+ clutter ranges)
+  EnvSpec env;  // type and task (+ clutter ranges)
   ExecutionOptions execution;
-  ScriptedSkillOptions skill;              // held_bounds_T is filled from the held object for place
-  ObserveOptions observe;                  // noise: the paper's (kinect) by default, see DefaultEpisodeOptions
-  int head_width = 424, head_height = 240;    // observation cameras (the skill's own stream is execution.wrist)
+  ScriptedSkillOptions skill;  // held_bounds_T is filled from the held object for place
+  ObserveOptions observe;      // noise: the paper's (kinect) by default, see DefaultEpisodeOptions
+  int head_width = 424, head_height = 240;  // observation cameras (the skill's own stream is execution.wrist)
   int wrist_width = 424, wrist_height = 240;
-  ViewingOptions viewing;                  // the start-configuration sampler (and the initial view)
+  ViewingOptions viewing;  // the start-configuration sampler (and the initial view)
   PlanOptions plan;
-  ValidateOptions oracle;                  // evaluation scenes must pass ValidateScene
-  bool validate_scenes = true;             // evaluation only
-  int max_scene_attempts = 40;             // scenes generated per episode until one validates
+  ValidateOptions oracle;       // evaluation scenes must pass ValidateScene
+  bool validate_scenes = true;  // evaluation only
+  int max_scene_attempts = 40;  // scenes generated per episode until one validates
   // Evaluation scenes keep everything this far (m) from the robot at home (with the held object for place):
   // the planner's margin (1 cm) plus two 1 cm OcTree voxels. Closer, the perceived world cannot tell the
   // parked arm from the furniture, and the plan from home starts in collision (plan_failed:invalid_start).
   double home_clearance = 0.03;
-  int select_attempts = 4;                 // Naive: viewing configurations tried (each must also be free in
-                                           // the perceived world)
+  int select_attempts = 4;  // Naive: viewing configurations tried (each must also be free in
+                            // the perceived world)
   // Starts (Naive's and Ours's drawn ones, and Ours's optimised one) keep the robot's link pairs that are
   // three or more actuated joints apart this far (m) apart (CollisionOptions::self_margin): a start that
   // grazes the robot's own head leaves the skill's first steps no room (docs/results.md, "A self margin for
@@ -71,11 +71,11 @@ struct InitialObservation {
   bool ok = false;
   std::string reason;
   Observation observation;
-  Eigen::VectorXd q_view;                  // where the wrist camera looked from (empty if none)
+  Eigen::VectorXd q_view;  // where the wrist camera looked from (empty if none)
   double ms = 0.0;
 };
-InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world, const EpisodeOptions& options,
-                                bool build_occupancy, uint64_t key);
+InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world,
+                                const EpisodeOptions& options, bool build_occupancy, uint64_t key);
 
 // The points of `cloud` whose label is one of `roles`, in cloud order.
 std::vector<Eigen::Vector3f> PointsOf(const SegmentedCloud& cloud, std::initializer_list<Role> roles);
@@ -86,17 +86,17 @@ Vec3 Centroid(const std::vector<Eigen::Vector3f>& points);
 struct MethodInput {
   const RobotModel& model;
   const Observation& observation;
-  const CollisionWorld& perceived;         // cuboids + OcTree
+  const CollisionWorld& perceived;  // cuboids + OcTree
   const Eigen::VectorXd& q_home;
   const EpisodeOptions& options;
-  uint64_t key;                            // the method's own random stream
+  uint64_t key;  // the method's own random stream
 };
 struct StartChoice {
   bool ok = false;
-  std::string reason;                      // e.g. "no_start_found"
+  std::string reason;  // e.g. "no_start_found"
   Eigen::VectorXd q;
-  std::string detail_json;                 // "" or one JSON object: what the method did (e.g. Ours' solver
-                                           // status, logit, constraint violation), copied into the episode
+  std::string detail_json;  // "" or one JSON object: what the method did (e.g. Ours' solver
+                            // status, logit, constraint violation), copied into the episode
 };
 using StartSelector = std::function<StartChoice(const MethodInput&)>;
 // How a start is checked against the perceived world, by both methods: the planner's margin to the world
@@ -104,47 +104,48 @@ using StartSelector = std::function<StartChoice(const MethodInput&)>;
 CollisionOptions StartCollisionOptions(const EpisodeOptions& options);
 // `count` configurations whose wrist camera sees target_W past the observation's cuboids, free in the
 // perceived world under StartCollisionOptions (the viewing sampler, drawn from the stream (in.key, purpose)).
-std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in, const std::vector<Eigen::Vector3f>& target_W,
-                                                 int count, uint64_t purpose);
+std::vector<Eigen::VectorXd> SampleViewingStarts(const MethodInput& in,
+                                                 const std::vector<Eigen::Vector3f>& target_W, int count,
+                                                 uint64_t purpose);
 struct EpisodeResult {
   std::string method;
   int env = 1;
   Task task = Task::Grasp;
   int episode = 0;
   uint64_t scene_seed = 0;
-  int scene_attempts = 0;                  // scenes generated until one validated
-  std::string target_kind;                 // the target's ObjectKind name ("mug", "bowl", ...)
+  int scene_attempts = 0;   // scenes generated until one validated
+  std::string target_kind;  // the target's ObjectKind name ("mug", "bowl", ...)
   bool success = false;
-  std::string reason;                      // "success" or the failure: "no_valid_scene", "target_not_visible",
-                                           // "no_start_found", "plan_failed:<status>",
-                                           // "path_collision:<link>:<object>", "skill_collision:<link>:<object>",
-                                           // "grasp_slipped", "empty_grasp", "missed_container", ...
+  std::string reason;  // "success" or the failure: "no_valid_scene", "target_not_visible",
+                       // "no_start_found", "plan_failed:<status>",
+                       // "path_collision:<link>:<object>", "skill_collision:<link>:<object>",
+                       // "grasp_slipped", "empty_grasp", "missed_container", ...
   Eigen::VectorXd q_start;
-  std::string method_detail;               // StartChoice::detail_json ("" for Naive: no method_detail field)
-  std::string judge_detail;                // StageResult::judge_detail: the Bullet judge's final state ("" if none ran)
-  std::string plan_detail;                 // PlanResult::reason when the plan failed (e.g. "start in collision:
-                                           // right_l5 with structure_7"), else ""
+  std::string method_detail;  // StartChoice::detail_json ("" for Naive: no method_detail field)
+  std::string judge_detail;   // StageResult::judge_detail: the Bullet judge's final state ("" if none ran)
+  std::string plan_detail;    // PlanResult::reason when the plan failed (e.g. "start in collision:
+                              // right_l5 with structure_7"), else ""
   int skill_steps = 0;
   long path_waypoints = 0;
   double validate_ms = 0, observe_ms = 0, select_ms = 0, plan_ms = 0, path_ms = 0, skill_ms = 0, judge_ms = 0,
          total_ms = 0;
-  std::string ToJson() const;              // one line
+  std::string ToJson() const;  // one line
 };
 
 // What one episode saw and did that its EpisodeResult does not carry (for `wts demo`: images, cloud, path),
 // filled by RunEpisode as far as the episode got when a trace is given. Only copies: the episode is the same
 // with or without it.
 struct EpisodeTrace {
-  bool has_scene = false;            // scene and segments: the validated scene (the last attempt's if none)
+  bool has_scene = false;  // scene and segments: the validated scene (the last attempt's if none)
   Scene scene;
-  std::vector<SegmentInfo> segments; // its segment table: segment id s (> 0) is segments[s - 1]
-  bool observed = false;             // the initial observation (also when it failed: target not visible)
-  std::vector<CameraView> views;     // head first, then the wrist at q_view when there was one
-  SegmentedCloud cloud;              // fused, down-sampled: what the method saw
+  std::vector<SegmentInfo> segments;  // its segment table: segment id s (> 0) is segments[s - 1]
+  bool observed = false;              // the initial observation (also when it failed: target not visible)
+  std::vector<CameraView> views;      // head first, then the wrist at q_view when there was one
+  SegmentedCloud cloud;               // fused, down-sampled: what the method saw
   std::vector<Cuboid> cuboids;
-  Eigen::VectorXd q_view;            // the initial wrist view (empty if none)
-  Eigen::VectorXd q_home;            // (nq) where the plan starts
-  bool planned = false;              // plan: home -> the chosen start, in the perceived world
+  Eigen::VectorXd q_view;  // the initial wrist view (empty if none)
+  Eigen::VectorXd q_home;  // (nq) where the plan starts
+  bool planned = false;    // plan: home -> the chosen start, in the perceived world
   PlanResult plan;
 };
 
@@ -175,18 +176,19 @@ int ClearUnseenAroundRobot(const RobotModel& model, const Eigen::VectorXd& q, do
 // plans from q_home = model.Home(), executes, runs the scripted skill, judges. model.X_WB must be
 // RobotBasePose(). Deterministic in (options, seed, episode).
 EpisodeResult RunEpisode(const std::string& method, const StartSelector& select, const RobotModel& model,
-                         const EpisodeOptions& options, uint64_t seed, int episode, EpisodeTrace* trace = nullptr);
+                         const EpisodeOptions& options, uint64_t seed, int episode,
+                         EpisodeTrace* trace = nullptr);
 
 // ---- rollouts ------------------------------------------------------------------------------------------
 struct CollectOptions {
-  EpisodeOptions episode;                  // env, skill, observation, viewing sampler, execution
-  int configs_per_scene = 10;              // paper: 10 per scene
+  EpisodeOptions episode;      // env, skill, observation, viewing sampler, execution
+  int configs_per_scene = 10;  // paper: 10 per scene
   // Extra negatives (paper, Appendix B.2): this fraction of each scene's samples are collision-free
   // configurations whose wrist camera faces away from the target (optical axis > away_angle_deg off the
   // direction to it), labelled 0 with reason "facing_away" without a rollout.
   double extra_negative_fraction = 0.2;
   double away_angle_deg = 60.0;
-  double dataset_voxel = 0.01;             // stored clouds down-sampled to this (m)
+  double dataset_voxel = 0.01;  // stored clouds down-sampled to this (m)
   // 0: the skill's wrist noise of every dataset. Another value draws other wrist noise for the SAME scenes,
   // observations and starts, so that two collections differ only in it: how repeatable a label is
   // (`wts collect --skill-noise-salt`, docs/results.md).
@@ -198,7 +200,8 @@ struct CollectOptions {
 // (viewing configurations on the true world, the robot collision-free), roll the skill out from each, label.
 // Scenes where the head camera sees no target get an observation of what was seen and only extra negatives.
 // Deterministic in (options, seed, scene_index).
-SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options, uint64_t seed, int scene_index);
+SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options, uint64_t seed,
+                         int scene_index);
 
 // The collection settings as canonical JSON (the dataset header's settings_json).
 std::string CollectSettingsJson(const CollectOptions& options, uint64_t seed, int scenes);

@@ -10,17 +10,17 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Geometry>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 
-#include "perception/depth_noise.h"
 #include "core/error.h"
-#include "robot/fcl_shapes.h"
-#include "robot/kinematics.h"
 #include "core/rng.h"
 #include "core/stopwatch.h"
+#include "perception/depth_noise.h"
+#include "robot/fcl_shapes.h"
+#include "robot/kinematics.h"
 #include "sim/place_oracle.h"
 
 namespace wts {
@@ -64,14 +64,23 @@ std::vector<Vec3> GripperPointsT(const RobotModel& model) {
     for (const LinkShape& shape : model.links()[l].shapes) {
       Vec3 half = Vec3::Zero();
       switch (shape.type) {
-        case ShapeType::Sphere: half = Vec3::Constant(shape.size.x()); break;
-        case ShapeType::Cylinder: half = Vec3(shape.size.x(), shape.size.x(), 0.5 * shape.size.y()); break;
-        case ShapeType::Capsule: half = Vec3(shape.size.x(), shape.size.x(), 0.5 * shape.size.y() + shape.size.x()); break;
-        case ShapeType::Box: half = 0.5 * shape.size; break;
+        case ShapeType::Sphere:
+          half = Vec3::Constant(shape.size.x());
+          break;
+        case ShapeType::Cylinder:
+          half = Vec3(shape.size.x(), shape.size.x(), 0.5 * shape.size.y());
+          break;
+        case ShapeType::Capsule:
+          half = Vec3(shape.size.x(), shape.size.x(), 0.5 * shape.size.y() + shape.size.x());
+          break;
+        case ShapeType::Box:
+          half = 0.5 * shape.size;
+          break;
       }
       const Isometry3 X_TS = X_TW * data.X_WL[l] * shape.X_LS;
       for (int k = 0; k < 8; ++k)
-        out.push_back(X_TS * Vec3((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(), (k & 4 ? 1 : -1) * half.z()));
+        out.push_back(X_TS * Vec3((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(),
+                                  (k & 4 ? 1 : -1) * half.z()));
     }
   }
   return out;
@@ -80,7 +89,8 @@ std::vector<Vec3> GripperPointsT(const RobotModel& model) {
 Eigen::AlignedBox3d HeldBoundsT(const HeldObject& held) {
   const Eigen::AlignedBox3d b = held.model.mesh.Bounds();
   Eigen::AlignedBox3d out;
-  for (int k = 0; k < 8; ++k) out.extend(held.X_TH * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)));
+  for (int k = 0; k < 8; ++k)
+    out.extend(held.X_TH * b.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)));
   return out;
 }
 
@@ -111,9 +121,11 @@ namespace {
 class AttachedObject {
  public:
   AttachedObject() = default;
-  AttachedObject(const ObjectModel& model, const Isometry3& X_TO, int skip_owner) : X_TO_(X_TO), skip_(skip_owner) {
+  AttachedObject(const ObjectModel& model, const Isometry3& X_TO, int skip_owner)
+      : X_TO_(X_TO), skip_(skip_owner) {
     for (const ConvexPart& part : model.parts)
-      parts_.push_back(std::make_unique<fcl::CollisionObjectd>(MakeFclConvex(part.hull), Isometry3::Identity()));
+      parts_.push_back(
+          std::make_unique<fcl::CollisionObjectd>(MakeFclConvex(part.hull), Isometry3::Identity()));
   }
   bool Empty() const { return parts_.empty(); }
   // Index of the first scene object hit with the tool at X_WT, or -1.
@@ -159,18 +171,18 @@ struct Executor::Impl {
   Task task;
   ExecutionOptions options;
   RobotData data;
-  std::unique_ptr<RobotCollider> all;      // every link vs every object
-  std::unique_ptr<RobotCollider> body;     // all but the fingers vs every object (fingers may touch the target)
+  std::unique_ptr<RobotCollider> all;   // every link vs every object
+  std::unique_ptr<RobotCollider> body;  // all but the fingers vs every object (fingers may touch the target)
   std::unique_ptr<RobotCollider> fingers;  // the fingers vs everything but the target
   std::unique_ptr<RobotCollider> carry;    // every link vs everything but the target (carrying it)
   AttachedObject held;                     // place: the held object
   bool has_held = false;
   HeldObject held_object;
-  AttachedObject carried;                  // grasp lift: the target, rigidly with the tool
+  AttachedObject carried;  // grasp lift: the target, rigidly with the tool
   bool carrying = false;
   double carry_start_z = 0.0;
-  Eigen::VectorXd lever;                   // (nq)
-  Eigen::VectorXd posture;                 // the skill's start configuration
+  Eigen::VectorXd lever;    // (nq)
+  Eigen::VectorXd posture;  // the skill's start configuration
   Eigen::Matrix<double, 6, Eigen::Dynamic> J;
   DepthImage image, crop;
   std::vector<Eigen::Vector3f> target_points;
@@ -190,7 +202,8 @@ struct Executor::Impl {
     f.self_collision = false;
     f.ignore_objects = {world.target_name()};
     for (const RobotLink& link : model.links())
-      if (!link.shapes.empty() && std::find(finger_names.begin(), finger_names.end(), link.name) == finger_names.end())
+      if (!link.shapes.empty() &&
+          std::find(finger_names.begin(), finger_names.end(), link.name) == finger_names.end())
         f.ignore_links.push_back(link.name);
     fingers = std::make_unique<RobotCollider>(model, world.collision(), f);
     CollisionOptions c;
@@ -260,7 +273,8 @@ struct Executor::Impl {
     return FreeHere(allow, contact);
   }
 
-  bool MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, bool allow, Contact* contact, long* checks) {
+  bool MotionFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b, bool allow, Contact* contact,
+                  long* checks) {
     const double travel = ((b - a).cwiseAbs().array() * lever.array()).sum();
     const int n = std::max(1, static_cast<int>(std::ceil(travel / options.check_resolution)));
     for (int k = 1; k <= n; ++k) {
@@ -290,7 +304,8 @@ struct Executor::Impl {
           u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
         }
     if (u1 < 0) return;
-    const int m = options.noise.boundary_px + 4 + static_cast<int>(std::ceil(4 * options.noise.kinect_shift_px));
+    const int m =
+        options.noise.boundary_px + 4 + static_cast<int>(std::ceil(4 * options.noise.kinect_shift_px));
     u0 = std::max(0, u0 - m), v0 = std::max(0, v0 - m);
     u1 = std::min(image.width - 1, u1 + m), v1 = std::min(image.height - 1, v1 + m);
     crop.Resize(u1 - u0 + 1, v1 - v0 + 1);
@@ -357,7 +372,9 @@ Executor::Executor(const RobotModel& model, const TrueWorld& world, Task task, c
     : impl_(std::make_unique<Impl>(model, world, task, held, options)) {}
 Executor::~Executor() = default;
 
-const Eigen::VectorXd& Executor::lever_arms() const { return impl_->lever; }
+const Eigen::VectorXd& Executor::lever_arms() const {
+  return impl_->lever;
+}
 
 bool Executor::Free(const Eigen::VectorXd& q, bool allow_target_contact, Contact* contact) {
   return impl_->Free(q, allow_target_contact, contact);
@@ -486,15 +503,16 @@ StageResult Executor::RunSkill(Skill& skill, const Eigen::VectorXd& q_start, uin
     const auto tj = std::chrono::steady_clock::now();
     LiftOptions lift = m.options.lift;
     lift.lift_height = m.options.lift_height;
-    const LiftResult judged = LiftTest(m.world.scene(), m.world.target_index(), X_WT, m.options.gripper, lift);
+    const LiftResult judged =
+        LiftTest(m.world.scene(), m.world.target_index(), X_WT, m.options.gripper, lift);
     r.judge_ms = MsSince(tj);
     r.judge_detail = ToJson(judged);
     return finish(judged.held, judged.held ? "success" : judged.reason);
   }
   if (action.gripper != GripperCommand::Open) return finish(false, "wrong_gripper_action");
   const auto tj = std::chrono::steady_clock::now();
-  const PlaceResult judged =
-      DropTest(m.world.scene(), m.world.target_index(), m.held_object.model, X_WT * m.held_object.X_TH, m.options.drop);
+  const PlaceResult judged = DropTest(m.world.scene(), m.world.target_index(), m.held_object.model,
+                                      X_WT * m.held_object.X_TH, m.options.drop);
   r.judge_ms = MsSince(tj);
   r.judge_detail = ToJson(judged);
   return finish(judged.inside, judged.inside ? "success" : judged.reason);

@@ -27,12 +27,12 @@
 #include <Eigen/Core>
 
 #include "geometry/camera.h"
-#include "robot/collision.h"
-#include "perception/depth_noise.h"
 #include "geometry/objects.h"
-#include "perception/raycaster.h"
-#include "robot/robot_model.h"
 #include "geometry/scene.h"
+#include "perception/depth_noise.h"
+#include "perception/raycaster.h"
+#include "robot/collision.h"
+#include "robot/robot_model.h"
 #include "sim/physics.h"
 #include "sim/skill.h"
 
@@ -45,7 +45,7 @@ class TrueWorld {
   const Scene& scene() const { return scene_; }
   const Raycaster& raycaster() const { return raycaster_; }
   const CollisionWorld& collision() const { return collision_; }
-  int target_index() const { return 1; }   // scene.h: objects[1] is the target
+  int target_index() const { return 1; }  // scene.h: objects[1] is the target
   const std::string& target_name() const { return scene_.objects[1].name; }
 
   struct Parts;  // every convex part as an FCL object (held and carried objects are checked against them)
@@ -74,18 +74,18 @@ Eigen::AlignedBox3d HeldBoundsT(const HeldObject& held);
 std::vector<Vec3> GripperPointsT(const RobotModel& model);
 
 struct ExecutionOptions {
-  double control_rate = 30.0;              // Hz (paper: 30 Hz)
-  double check_resolution = 0.01;          // m: largest motion of any robot point between collision checks
-  double damping = 0.03;                   // damped least squares: J^T (J J^T + damping^2 I)^-1
-  double posture_gain = 1.0;               // 1/s: null-space pull towards the start configuration
-  double velocity_scale = 1.0;             // joint speeds capped at this x the URDF limits
-  double max_skill_time = 10.0;            // s; past it: "skill_timeout"
+  double control_rate = 30.0;      // Hz (paper: 30 Hz)
+  double check_resolution = 0.01;  // m: largest motion of any robot point between collision checks
+  double damping = 0.03;           // damped least squares: J^T (J J^T + damping^2 I)^-1
+  double posture_gain = 1.0;       // 1/s: null-space pull towards the start configuration
+  double velocity_scale = 1.0;     // joint speeds capped at this x the URDF limits
+  double max_skill_time = 10.0;    // s; past it: "skill_timeout"
   CameraIntrinsics wrist = D435Intrinsics(212, 120);  // the skill's wrist stream (a quarter of 848 x 480)
-  NoiseOptions noise;                      // depth noise + segmentation distortion of the wrist stream
-  double lift_height = 0.10;               // m, arm lift after closing (grasp)
+  NoiseOptions noise;         // depth noise + segmentation distortion of the wrist stream
+  double lift_height = 0.10;  // m, arm lift after closing (grasp)
   GripperGeometry gripper;
-  LiftOptions lift;                        // Bullet lift test (grasp)
-  DropOptions drop;                        // Bullet drop test (place)
+  LiftOptions lift;  // Bullet lift test (grasp)
+  DropOptions drop;  // Bullet drop test (place)
   bool IsValid(std::string* why) const;
 };
 
@@ -93,13 +93,13 @@ struct ExecutionOptions {
 struct StageResult {
   bool ok = false;
   std::string reason;
-  Contact contact;                         // the offending pair when a collision ended the stage
-  long checks = 0;                         // configurations collision-checked
-  int steps = 0;                           // control steps (skill)
-  double ms = 0.0;                         // wall time of the stage
-  double judge_ms = 0.0;                   // of which Bullet (skill)
-  std::string judge_detail;                // the judge's final state, a JSON object ("" when no judge ran)
-  Eigen::VectorXd q_final;                 // where the stage ended
+  Contact contact;           // the offending pair when a collision ended the stage
+  long checks = 0;           // configurations collision-checked
+  int steps = 0;             // control steps (skill)
+  double ms = 0.0;           // wall time of the stage
+  double judge_ms = 0.0;     // of which Bullet (skill)
+  std::string judge_detail;  // the judge's final state, a JSON object ("" when no judge ran)
+  Eigen::VectorXd q_final;   // where the stage ended
   Isometry3 X_WT_final = Isometry3::Identity();
 };
 

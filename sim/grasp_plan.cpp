@@ -20,8 +20,8 @@ struct LiftCandidate {
 };
 
 // The lifts tried after closing, in order: straight up lift_height; straight up by lower heights (steps of
-// lift_step down to min_lift_height) for a target under a drawer top or the next shelf board; then backing out
-// along the reverse approach (horizontal part) by retreat_distance while rising min_lift_height.
+// lift_step down to min_lift_height) for a target under a drawer top or the next shelf board; then backing
+// out along the reverse approach (horizontal part) by retreat_distance while rising min_lift_height.
 std::vector<LiftCandidate> LiftCandidates(const Grasp& grasp, const ArmOracleOptions& o) {
   std::vector<LiftCandidate> out;
   out.push_back({MakePose(Vec3(0, 0, o.lift_height)) * grasp.X_WT, LiftKind::Up});
@@ -67,10 +67,15 @@ class ArmPlanner {
  public:
   ArmPlanner(const Scene& scene, int target_index, const RobotModel& model, const CollisionWorld& world,
              const ArmOracleOptions& options, Rng& rng)
-      : scene(scene), target_index(target_index), model(model), options(options), rng(rng),
+      : scene(scene),
+        target_index(target_index),
+        model(model),
+        options(options),
+        rng(rng),
         all_(model, world, AllOptions(options)),
         no_target_(model, world, NoTargetOptions(options, scene.objects[target_index].name)),
-        arm_only_(model, world, ArmOnlyOptions(model, options)), data(model) {}
+        arm_only_(model, world, ArmOnlyOptions(model, options)),
+        data(model) {}
   ArmPlanner(const ArmPlanner&) = delete;
   ArmPlanner& operator=(const ArmPlanner&) = delete;
 
@@ -80,10 +85,13 @@ class ArmPlanner {
   }
   // Holding the target: the gripper links ignore it, the other links do not.
   ConfigCheck FreeHolding() {
-    return [this](const Eigen::VectorXd& q) { return oracle::CollisionReason(&data, q, {&no_target_, &arm_only_}); };
+    return [this](const Eigen::VectorXd& q) {
+      return oracle::CollisionReason(&data, q, {&no_target_, &arm_only_});
+    };
   }
   // Joint-space segment checks: interpolation_checks + 1 configurations from (excluding) q_from to q_to.
-  std::string SegmentFree(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_to, const ConfigCheck& check) const {
+  std::string SegmentFree(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_to,
+                          const ConfigCheck& check) const {
     for (int k = 1; k <= options.interpolation_checks + 1; ++k) {
       const double s = static_cast<double>(k) / (options.interpolation_checks + 1);
       if (std::string r = check((1.0 - s) * q_from + s * q_to); !r.empty()) return r;
@@ -93,8 +101,8 @@ class ArmPlanner {
   // A straight tool motion from q_from (at X_from) to X_to, orientation kept, in options.track_steps steps:
   // each step's IK from the previous step's solution, without restarts (the same IK branch), each joint-space
   // segment checked with `check`. Fills *path with the configurations (q_from first); false on failure.
-  bool Track(const Eigen::VectorXd& q_from, const Isometry3& X_from, const Isometry3& X_to, const ConfigCheck& check,
-             std::vector<Eigen::VectorXd>* path, std::string* reason) {
+  bool Track(const Eigen::VectorXd& q_from, const Isometry3& X_from, const Isometry3& X_to,
+             const ConfigCheck& check, std::vector<Eigen::VectorXd>* path, std::string* reason) {
     IkOptions local_ik = options.ik;
     local_ik.restarts = 0;
     path->assign(1, q_from);
@@ -102,7 +110,8 @@ class ArmPlanner {
     for (int k = 1; k <= steps; ++k) {
       Isometry3 X = X_to;
       X.translation() = X_from.translation() + (X_to.translation() - X_from.translation()) * k / steps;
-      const IkResult r = SolveIk(model, &data, model.tool_link(), Isometry3::Identity(), X, path->back(), rng, local_ik);
+      const IkResult r =
+          SolveIk(model, &data, model.tool_link(), Isometry3::Identity(), X, path->back(), rng, local_ik);
       if (r.status != IkStatus::Converged || !model.WithinLimits(r.q)) {
         *reason = "ik_failed:track";
         return false;
@@ -144,8 +153,8 @@ bool PlanApproach(ArmPlanner& arm, ArmGraspPlan* plan) {
     return false;
   plan->stage = "grasp";
   const ConfigCheck free_holding = arm.FreeHolding();
-  if (arm.options.track_steps > 0 &&
-      arm.Track(plan->q_pregrasp, grasp.X_WT_pregrasp, grasp.X_WT, free_holding, &plan->approach_path, &plan->reason)) {
+  if (arm.options.track_steps > 0 && arm.Track(plan->q_pregrasp, grasp.X_WT_pregrasp, grasp.X_WT,
+                                               free_holding, &plan->approach_path, &plan->reason)) {
     plan->q_grasp = plan->approach_path.back();
     return true;
   }
@@ -162,7 +171,8 @@ bool PlanApproach(ArmPlanner& arm, ArmGraspPlan* plan) {
 class CarriedTarget {
  public:
   CarriedTarget(const ArmPlanner& arm, const Grasp& grasp, const oracle::WorldParts& parts)
-      : arm_(arm), parts_(parts),
+      : arm_(arm),
+        parts_(parts),
         X_TO_(grasp.X_WT.inverse() * arm.scene.objects[arm.target_index].X_WO),
         held_(oracle::ConvexPartObjects(arm.scene.objects[arm.target_index].model.parts)),
         z_grasp_(grasp.X_WT.translation().z()) {}
@@ -201,7 +211,9 @@ bool PlanLift(ArmPlanner& arm, ArmGraspPlan* plan) {
     ForwardKinematics(arm.model, &arm.data, q);
     return carried.Hit(ToolPose(arm.model, arm.data));
   };
-  const ConfigCheck lifted = [&](const Eigen::VectorXd& q) { return arm.SegmentFree(plan->q_grasp, q, carrying); };
+  const ConfigCheck lifted = [&](const Eigen::VectorXd& q) {
+    return arm.SegmentFree(plan->q_grasp, q, carrying);
+  };
   oracle::FloatingGripper gripper(arm.model, GraspOracleOptions{});
   std::string first_reason;
   for (const LiftCandidate& c : LiftCandidates(grasp, arm.options)) {
@@ -248,8 +260,8 @@ ArmGraspPlan PlanGraspOnce(const Scene& scene, int target_index, const RobotMode
 }  // namespace
 
 ArmGraspPlan PlanGraspWithArm(const Scene& scene, int target_index, const RobotModel& model,
-                              const CollisionWorld& world, const Grasp& grasp, const ArmOracleOptions& options,
-                              Rng& rng) {
+                              const CollisionWorld& world, const Grasp& grasp,
+                              const ArmOracleOptions& options, Rng& rng) {
   oracle::CheckTargetIndex(scene, target_index);
   ArmGraspPlan first = PlanGraspOnce(scene, target_index, model, world, grasp, options, rng);
   const double distance = (grasp.X_WT.translation() - grasp.X_WT_pregrasp.translation()).norm();

@@ -19,12 +19,12 @@
 namespace wts {
 
 struct ArmOracleOptions {
-  IkOptions ik;                        // restarts within SolveIk
-  int ik_attempts = 6;                 // per pose: one SolveIk call from the previous pose's configuration (home
-                                       // for the first), one from each posture seed (below), then
-                                       // ik_attempts - 1 alternately from home + k seed_spread N(0, 1) per joint
-                                       // and uniform in the limits, until a solution passes the collision checks
-  double seed_spread = 0.4;            // rad
+  IkOptions ik;              // restarts within SolveIk
+  int ik_attempts = 6;       // per pose: one SolveIk call from the previous pose's configuration (home
+                             // for the first), one from each posture seed (below), then
+                             // ik_attempts - 1 alternately from home + k seed_spread N(0, 1) per joint
+                             // and uniform in the limits, until a solution passes the collision checks
+  double seed_spread = 0.4;  // rad
   // Posture seeds, tried (after the first seed, before the random ones) for every pose: joint vectors whose
   // first joint is RELATIVE to the azimuth of the tool target about the base's z axis (entries whose size is
   // not the model's nq are skipped). The defaults are Sawyer postures (elbow up, forearm down, hand pitched
@@ -36,7 +36,7 @@ struct ArmOracleOptions {
       {-0.89, -0.92, 0.82, 2.60, 0.11, -0.97, -1.93},
       {-0.09, 0.49, -1.10, -1.45, 2.98, -2.52, 3.44},
   };
-  double lift_height = 0.10;           // m straight up after closing
+  double lift_height = 0.10;  // m straight up after closing
   // When that lift collides (a target under a drawer top or the next shelf board, its clear height small):
   // straight up by lift_height - k lift_step down to min_lift_height, then backing out retreat_distance along
   // the approach reversed (its horizontal part) while rising min_lift_height. Every lift is checked like the
@@ -45,8 +45,8 @@ struct ArmOracleOptions {
   double min_lift_height = 0.03;
   double lift_step = 0.02;
   double retreat_distance = 0.10;
-  bool check_held = true;              // the carried target (rigid in the tool) checked along the lift
-  int interpolation_checks = 4;        // joint-space configurations checked per segment (below)
+  bool check_held = true;        // the carried target (rigid in the tool) checked along the lift
+  int interpolation_checks = 4;  // joint-space configurations checked per segment (below)
   // The approach (pre-grasp -> grasp) and the lift are first TRACKED: the straight tool line in track_steps
   // steps, each step's IK from the previous solution without restarts, every joint-space segment checked with
   // interpolation_checks configurations. If that fails: IK for the end pose from any seed, the single joint-
@@ -56,20 +56,20 @@ struct ArmOracleOptions {
   // this far back along the approach instead (within the floating gripper's checked approach), if shorter.
   // 0 = none.
   double short_pregrasp_distance = 0.05;
-  double margin = 0.0;                 // robot shapes inflated against the world (m)
+  double margin = 0.0;  // robot shapes inflated against the world (m)
 };
 
 enum class LiftKind : uint8_t { Up, ShortUp, Retreat };  // lift_height up; less; backing out (see above)
 
 struct ArmGraspPlan {
   bool ok = false;
-  std::string reason;                  // "", "ik_failed:pregrasp", "arm_collision:<link>:<object>", ...
-  std::string stage;                   // where it failed: "pregrasp", "grasp", "lift"; "" when ok
+  std::string reason;  // "", "ik_failed:pregrasp", "arm_collision:<link>:<object>", ...
+  std::string stage;   // where it failed: "pregrasp", "grasp", "lift"; "" when ok
   Grasp grasp;
   Eigen::VectorXd q_pregrasp, q_grasp, q_lift;
   // The checked joint-space polylines (both ends included): q_pregrasp ... q_grasp and q_grasp ... q_lift.
   std::vector<Eigen::VectorXd> approach_path, lift_path;
-  LiftKind lift = LiftKind::Up;        // which lift q_lift reaches
+  LiftKind lift = LiftKind::Up;                 // which lift q_lift reaches
   Isometry3 X_WT_lift = Isometry3::Identity();  // its tool pose
 };
 
@@ -84,7 +84,7 @@ struct ArmGraspPlan {
 // NOTE: a plan with a fallback lift (lift != LiftKind::Up) proves the grasp reachable and liftable clear of
 // the structure, not that the 10 cm straight lift of sim/execution (ExecutionOptions::lift_height) is.
 ArmGraspPlan PlanGraspWithArm(const Scene& scene, int target_index, const RobotModel& model,
-                              const CollisionWorld& world, const Grasp& grasp, const ArmOracleOptions& options,
-                              Rng& rng);
+                              const CollisionWorld& world, const Grasp& grasp,
+                              const ArmOracleOptions& options, Rng& rng);
 
 }  // namespace wts

@@ -97,11 +97,11 @@ struct Site {
 };
 
 // ---- shapes and types ---------------------------------------------------------------------------------
-Handle VlenStringType(const Site& site);                         // variable-length UTF-8 strings
+Handle VlenStringType(const Site& site);                           // variable-length UTF-8 strings
 Handle Space(const Site& site, const std::vector<hsize_t>& dims);  // empty dims = scalar
-hsize_t Count(const std::vector<hsize_t>& dims);                  // product of the dims
+hsize_t Count(const std::vector<hsize_t>& dims);                   // product of the dims
 std::vector<hsize_t> Dims(hid_t space, const Site& site);
-std::string ShapeText(const std::vector<hsize_t>& dims);          // "(3, 4)"
+std::string ShapeText(const std::vector<hsize_t>& dims);  // "(3, 4)"
 
 // ---- writing ------------------------------------------------------------------------------------------
 // A dataset (named by the last component of site.path) or attribute of `dims` (empty = scalar) written

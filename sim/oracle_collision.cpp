@@ -12,7 +12,9 @@
 namespace wts::oracle {
 namespace {
 
-bool AabbOverlap(const fcl::AABBd& a, const fcl::AABBd& b) { return a.overlap(b); }
+bool AabbOverlap(const fcl::AABBd& a, const fcl::AABBd& b) {
+  return a.overlap(b);
+}
 
 bool Collide(const fcl::CollisionObjectd& a, const fcl::CollisionObjectd& b) {
   fcl::CollisionRequestd request;
@@ -83,8 +85,8 @@ FloatingGripper::FloatingGripper(const RobotModel& model, const GraspOracleOptio
       Shape g{s, X_TL * s.X_LS, 0.0};
       if (finger) g.outward = g.X_TS.translation().y() >= 0 ? 1.0 : -1.0;
       shapes_.push_back(g);
-      objects_.push_back(
-          std::make_unique<fcl::CollisionObjectd>(MakeFclShape(s, options.gripper_margin), Isometry3::Identity()));
+      objects_.push_back(std::make_unique<fcl::CollisionObjectd>(MakeFclShape(s, options.gripper_margin),
+                                                                 Isometry3::Identity()));
     }
   }
 }

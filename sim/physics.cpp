@@ -10,8 +10,8 @@
 
 #include <Eigen/Eigenvalues>
 
-#include <btBulletDynamicsCommon.h>
 #include <LinearMath/btConvexHullComputer.h>
+#include <btBulletDynamicsCommon.h>
 
 #include "core/error.h"
 #include "core/json_writer.h"
@@ -22,9 +22,15 @@ namespace {
 constexpr double kGravity = 9.81;
 constexpr double kTableBoxThickness = 0.5;  // m: the table top becomes a box this thick (top face kept)
 
-bool Finite(double v) { return std::isfinite(v); }
-bool Positive(double v) { return Finite(v) && v > 0.0; }
-bool NonNegative(double v) { return Finite(v) && v >= 0.0; }
+bool Finite(double v) {
+  return std::isfinite(v);
+}
+bool Positive(double v) {
+  return Finite(v) && v > 0.0;
+}
+bool NonNegative(double v) {
+  return Finite(v) && v >= 0.0;
+}
 
 bool Fail(std::string* why, const std::string& text) {
   if (why) *why = text;
@@ -32,21 +38,30 @@ bool Fail(std::string* why, const std::string& text) {
 }
 
 bool PhysicsValid(const PhysicsOptions& o, std::string* why) {
-  if (!Positive(o.time_step) || o.time_step > 0.05) return Fail(why, "physics.time_step must be in (0, 0.05]");
-  if (o.solver_iterations < 1 || o.solver_iterations > 1000) return Fail(why, "physics.solver_iterations out of [1, 1000]");
+  if (!Positive(o.time_step) || o.time_step > 0.05)
+    return Fail(why, "physics.time_step must be in (0, 0.05]");
+  if (o.solver_iterations < 1 || o.solver_iterations > 1000)
+    return Fail(why, "physics.solver_iterations out of [1, 1000]");
   if (!NonNegative(o.margin) || o.margin > 0.01) return Fail(why, "physics.margin must be in [0, 0.01]");
-  if (!NonNegative(o.object_friction) || !NonNegative(o.support_friction)) return Fail(why, "physics friction must be >= 0");
-  if (!NonNegative(o.restitution) || o.restitution > 1.0) return Fail(why, "physics.restitution must be in [0, 1]");
+  if (!NonNegative(o.object_friction) || !NonNegative(o.support_friction))
+    return Fail(why, "physics friction must be >= 0");
+  if (!NonNegative(o.restitution) || o.restitution > 1.0)
+    return Fail(why, "physics.restitution must be in [0, 1]");
   return true;
 }
 
-btVector3 ToBt(const Vec3& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
-Vec3 FromBt(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
+btVector3 ToBt(const Vec3& v) {
+  return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z()));
+}
+Vec3 FromBt(const btVector3& v) {
+  return Vec3(v.x(), v.y(), v.z());
+}
 
 btTransform ToBt(const Isometry3& X) {
   const Mat3 R = X.linear();
-  btMatrix3x3 basis(btScalar(R(0, 0)), btScalar(R(0, 1)), btScalar(R(0, 2)), btScalar(R(1, 0)), btScalar(R(1, 1)),
-                    btScalar(R(1, 2)), btScalar(R(2, 0)), btScalar(R(2, 1)), btScalar(R(2, 2)));
+  btMatrix3x3 basis(btScalar(R(0, 0)), btScalar(R(0, 1)), btScalar(R(0, 2)), btScalar(R(1, 0)),
+                    btScalar(R(1, 1)), btScalar(R(1, 2)), btScalar(R(2, 0)), btScalar(R(2, 1)),
+                    btScalar(R(2, 2)));
   return btTransform(basis, ToBt(Vec3(X.translation())));
 }
 
@@ -198,8 +213,8 @@ class World {
     if (!Positive(model.mass)) throw InputError(what + ": mass must be > 0");
     btCollisionShape* shape = Compound(model, frame.X_OC.inverse());
     if (!shape) throw InputError(what + ": no convex geometry (empty parts and mesh)");
-    btRigidBody* body = AddBody(shape, X_WO * frame.X_OC, model.mass, frame.principal_inertia,
-                                options_.object_friction);
+    btRigidBody* body =
+        AddBody(shape, X_WO * frame.X_OC, model.mass, frame.principal_inertia, options_.object_friction);
     body->setActivationState(DISABLE_DEACTIVATION);
     return body;
   }
@@ -249,8 +264,9 @@ class World {
       shape->setMargin(btScalar(std::max(std::min<double>(margin, double(shift)), 0.2 * margin)));
     } else {  // the raw points (polyhedral clipping ignores the margin; else flat or degenerate)
       for (int i = 0; i < V_O.cols(); ++i) {
-        shape->addPoint(btVector3(btScalar(coords[3 * i]), btScalar(coords[3 * i + 1]), btScalar(coords[3 * i + 2])),
-                        false);
+        shape->addPoint(
+            btVector3(btScalar(coords[3 * i]), btScalar(coords[3 * i + 1]), btScalar(coords[3 * i + 2])),
+            false);
       }
       shape->setMargin(btScalar(margin));
     }
@@ -271,7 +287,9 @@ class World {
   std::vector<std::unique_ptr<btRigidBody>> bodies_;
 };
 
-Isometry3 BodyPose(const btRigidBody* body) { return FromBt(body->getWorldTransform()); }
+Isometry3 BodyPose(const btRigidBody* body) {
+  return FromBt(body->getWorldTransform());
+}
 
 void SetKinematicPose(btRigidBody* body, const Isometry3& X_W) {
   body->getMotionState()->setWorldTransform(ToBt(X_W));
@@ -282,7 +300,9 @@ double SmoothStep(double s) {
   return s * s * (3.0 - 2.0 * s);
 }
 
-int Steps(double seconds, double dt) { return static_cast<int>(std::ceil(seconds / dt - 1e-9)); }
+int Steps(double seconds, double dt) {
+  return static_cast<int>(std::ceil(seconds / dt - 1e-9));
+}
 
 void CheckIndex(const Scene& scene, int index, const char* what) {
   if (index < 0 || index >= static_cast<int>(scene.objects.size())) {
@@ -306,10 +326,12 @@ bool LiftOptions::IsValid(std::string* why) const {
   if (!Finite(initial_opening)) return Fail(why, "lift.initial_opening must be finite");
   if (!Positive(close_speed)) return Fail(why, "lift.close_speed must be > 0");
   if (!NonNegative(squeeze) || squeeze > 0.02) return Fail(why, "lift.squeeze must be in [0, 0.02]");
-  if (!Finite(pad_stiffness) || !NonNegative(pad_damping)) return Fail(why, "lift pad stiffness/damping invalid");
+  if (!Finite(pad_stiffness) || !NonNegative(pad_damping))
+    return Fail(why, "lift pad stiffness/damping invalid");
   if (!NonNegative(contact_tolerance)) return Fail(why, "lift.contact_tolerance must be >= 0");
   if (!NonNegative(settle_time) || settle_time > 10) return Fail(why, "lift.settle_time must be in [0, 10]");
-  if (!Finite(lift_height) || !Positive(lift_time) || lift_time > 10) return Fail(why, "lift height/time invalid");
+  if (!Finite(lift_height) || !Positive(lift_time) || lift_time > 10)
+    return Fail(why, "lift height/time invalid");
   if (!NonNegative(hold_time) || hold_time > 10) return Fail(why, "lift.hold_time must be in [0, 10]");
   if (!Finite(min_rise)) return Fail(why, "lift.min_rise must be finite");
   return true;
@@ -318,8 +340,10 @@ bool LiftOptions::IsValid(std::string* why) const {
 bool DropOptions::IsValid(std::string* why) const {
   if (!PhysicsValid(physics, why)) return false;
   if (!Positive(max_time) || max_time > 60) return Fail(why, "drop.max_time must be in (0, 60]");
-  if (!NonNegative(rest_time) || rest_time > max_time) return Fail(why, "drop.rest_time must be in [0, max_time]");
-  if (!Positive(rest_linear_speed) || !Positive(rest_angular_speed)) return Fail(why, "drop rest speeds must be > 0");
+  if (!NonNegative(rest_time) || rest_time > max_time)
+    return Fail(why, "drop.rest_time must be in [0, max_time]");
+  if (!Positive(rest_linear_speed) || !Positive(rest_angular_speed))
+    return Fail(why, "drop rest speeds must be > 0");
   if (!NonNegative(floor_tolerance)) return Fail(why, "drop.floor_tolerance must be >= 0");
   if (!NonNegative(rim_tolerance)) return Fail(why, "drop.rim_tolerance must be >= 0");
   if (!NonNegative(rolling_friction) || rolling_friction > 0.1)
@@ -329,8 +353,8 @@ bool DropOptions::IsValid(std::string* why) const {
   return true;
 }
 
-LiftResult LiftTest(const Scene& scene, int object_index, const Isometry3& X_WT, const GripperGeometry& gripper,
-                    const LiftOptions& options) {
+LiftResult LiftTest(const Scene& scene, int object_index, const Isometry3& X_WT,
+                    const GripperGeometry& gripper, const LiftOptions& options) {
   CheckIndex(scene, object_index, "LiftTest");
   std::string why;
   if (!gripper.IsValid(&why) || !options.IsValid(&why)) throw InputError("LiftTest: " + why);
@@ -446,14 +470,15 @@ std::string ToJson(const PlaceResult& r) {
       .Finish();
 }
 
-PlaceResult DropTest(const Scene& scene, int container_index, const ObjectModel& held, const Isometry3& X_WO_release,
-                     const DropOptions& options) {
+PlaceResult DropTest(const Scene& scene, int container_index, const ObjectModel& held,
+                     const Isometry3& X_WO_release, const DropOptions& options) {
   CheckIndex(scene, container_index, "DropTest");
   std::string why;
   if (!options.IsValid(&why)) throw InputError("DropTest: " + why);
   if (!X_WO_release.matrix().allFinite()) throw InputError("DropTest: X_WO_release is not finite");
   const SceneObject& container = scene.objects[container_index];
-  if (!container.model.opening) throw InputError("DropTest: object " + container.name + " has no container opening");
+  if (!container.model.opening)
+    throw InputError("DropTest: object " + container.name + " has no container opening");
   const ContainerOpening& opening = *container.model.opening;
 
   World world(options.physics);
@@ -488,7 +513,8 @@ PlaceResult DropTest(const Scene& scene, int container_index, const ObjectModel&
   // inside even though its centre of mass is above the rim.
   const Isometry3 X_CO = container.X_WO.inverse() * result.X_WO_final;
   result.bottom_z = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < held.mesh.V.cols(); ++i) result.bottom_z = std::min(result.bottom_z, (X_CO * Vec3(held.mesh.V.col(i))).z());
+  for (int i = 0; i < held.mesh.V.cols(); ++i)
+    result.bottom_z = std::min(result.bottom_z, (X_CO * Vec3(held.mesh.V.col(i))).z());
   const bool in_height = result.bottom_z <= opening.rim_height - options.rim_tolerance &&
                          result.p_CM.z() >= opening.floor_height - options.floor_tolerance;
   result.in_opening = in_footprint && in_height;

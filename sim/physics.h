@@ -28,19 +28,19 @@ namespace wts {
 // y = closing axis (pads at +-y), x = y cross z. The tool centre point (origin of T) lies midway between the
 // pad centres; the pads' centres lie on the y axis of T.
 struct GripperGeometry {
-  double pad_length = 0.022;      // along tool x
-  double pad_thickness = 0.00635; // along tool y (closing axis)
-  double pad_height = 0.0375;     // along tool z (approach)
-  double max_opening = 0.085;     // stroke: largest gap between the pads' inner faces
+  double pad_length = 0.022;       // along tool x
+  double pad_thickness = 0.00635;  // along tool y (closing axis)
+  double pad_height = 0.0375;      // along tool z (approach)
+  double max_opening = 0.085;      // stroke: largest gap between the pads' inner faces
   bool IsValid(std::string* why) const;
 };
 
 struct PhysicsOptions {
-  double time_step = 1.0 / 240.0;   // s, fixed
-  int solver_iterations = 150;      // the pinch between two kinematic pads needs many (<= 80 lets boxes slip)
-  double margin = 0.001;            // collision margin (m); hulls are shrunk by it
-  double object_friction = 0.8;     // Bullet multiplies the two bodies' coefficients
-  double support_friction = 0.8;    // static scene objects
+  double time_step = 1.0 / 240.0;  // s, fixed
+  int solver_iterations = 150;     // the pinch between two kinematic pads needs many (<= 80 lets boxes slip)
+  double margin = 0.001;           // collision margin (m); hulls are shrunk by it
+  double object_friction = 0.8;    // Bullet multiplies the two bodies' coefficients
+  double support_friction = 0.8;   // static scene objects
   double restitution = 0.0;
   // Polyhedral contact clipping (full face-face manifolds every step; hulls keep their true size, the margin
   // is ignored by the clipping). Off: GJK contacts, hulls shrunk by the margin.
@@ -49,30 +49,30 @@ struct PhysicsOptions {
 
 struct LiftOptions {
   PhysicsOptions physics;
-  double initial_opening = -1.0;    // gap between the pads' inner faces at the start; < 0 = max_opening
-  bool close = true;                // false: the pads stay at initial_opening ("open fingers")
-  double close_speed = 0.05;        // m/s per pad
-  double squeeze = 0.0015;          // extra closing per pad after its contact (models the grip force); >= 0
-  double pad_stiffness = 2e4;       // N/m: pad contacts are springs, grip ~ stiffness x squeeze (30 N); 0 = rigid
-  double pad_damping = 100.0;       // N s/m
-  double contact_tolerance = 0.0002;// a pad touches when a contact point is nearer than this (m)
-  double settle_time = 0.1;         // s of simulation before closing (the object settles on its support)
-  double lift_height = 0.10;        // m along world +z
-  double lift_time = 1.0;           // s (smooth-step profile)
-  double hold_time = 0.5;           // s
-  double min_rise = 0.08;           // the object must have risen this much to be "held"
+  double initial_opening = -1.0;  // gap between the pads' inner faces at the start; < 0 = max_opening
+  bool close = true;              // false: the pads stay at initial_opening ("open fingers")
+  double close_speed = 0.05;      // m/s per pad
+  double squeeze = 0.0015;        // extra closing per pad after its contact (models the grip force); >= 0
+  double pad_stiffness = 2e4;  // N/m: pad contacts are springs, grip ~ stiffness x squeeze (30 N); 0 = rigid
+  double pad_damping = 100.0;  // N s/m
+  double contact_tolerance = 0.0002;  // a pad touches when a contact point is nearer than this (m)
+  double settle_time = 0.1;           // s of simulation before closing (the object settles on its support)
+  double lift_height = 0.10;          // m along world +z
+  double lift_time = 1.0;             // s (smooth-step profile)
+  double hold_time = 0.5;             // s
+  double min_rise = 0.08;             // the object must have risen this much to be "held"
   bool IsValid(std::string* why) const;
 };
 
 struct LiftResult {
   bool held = false;
-  std::string reason;               // "held", "grasp_slipped", "empty_grasp"
+  std::string reason;                            // "held", "grasp_slipped", "empty_grasp"
   Isometry3 X_WO_final = Isometry3::Identity();  // the judged object's final pose (frame O)
-  double lift_distance = 0.0;       // rise of the object's centre of mass during lift + hold (m)
-  double final_gap = 0.0;           // gap between the pads' inner faces at the end (m)
-  bool touched_left = false;        // pad at +y of T made contact while closing
-  bool touched_right = false;       // pad at -y of T
-  double sim_time = 0.0;            // simulated seconds
+  double lift_distance = 0.0;                    // rise of the object's centre of mass during lift + hold (m)
+  double final_gap = 0.0;                        // gap between the pads' inner faces at the end (m)
+  bool touched_left = false;                     // pad at +y of T made contact while closing
+  bool touched_right = false;                    // pad at -y of T
+  double sim_time = 0.0;                         // simulated seconds
   int steps = 0;
 };
 
@@ -100,14 +100,14 @@ struct DropOptions {
 
 struct PlaceResult {
   bool inside = false;
-  std::string reason;               // "inside", "missed_container", "not_at_rest"
+  std::string reason;  // "inside", "missed_container", "not_at_rest"
   bool at_rest = false;
   Isometry3 X_WO_final = Isometry3::Identity();  // the held object's final pose (frame O)
-  Vec3 p_CM = Vec3::Zero();         // its final centre of mass in the container's frame O
-  double bottom_z = 0.0;            // its final lowest point, z in the container's frame O
-  bool in_opening = false;          // its final pose is inside the opening (what `inside` needs besides at_rest)
-  double final_speed = 0.0;         // m/s, its centre of mass at the last step
-  double final_angular_speed = 0.0; // rad/s
+  Vec3 p_CM = Vec3::Zero();                      // its final centre of mass in the container's frame O
+  double bottom_z = 0.0;                         // its final lowest point, z in the container's frame O
+  bool in_opening = false;   // its final pose is inside the opening (what `inside` needs besides at_rest)
+  double final_speed = 0.0;  // m/s, its centre of mass at the last step
+  double final_angular_speed = 0.0;  // rad/s
   double sim_time = 0.0;
   int steps = 0;
 };
@@ -117,8 +117,8 @@ struct PlaceResult {
 std::string ToJson(const LiftResult& r);
 std::string ToJson(const PlaceResult& r);
 
-// `held` is released (zero velocity) at X_WO_release into the static scene. Throws InputError for a bad index,
-// a container without an opening, invalid options or an object without convex geometry.
+// `held` is released (zero velocity) at X_WO_release into the static scene. Throws InputError for a bad
+// index, a container without an opening, invalid options or an object without convex geometry.
 PlaceResult DropTest(const Scene& scene, int container_index, const ObjectModel& held,
                      const Isometry3& X_WO_release, const DropOptions& options = {});
 

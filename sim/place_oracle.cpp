@@ -12,7 +12,9 @@
 
 namespace wts {
 
-ObjectModel DefaultHeldObject() { return ObjectFromMesh(MakeBox(Vec3(0.05, 0.05, 0.08))); }
+ObjectModel DefaultHeldObject() {
+  return ObjectFromMesh(MakeBox(Vec3(0.05, 0.05, 0.08)));
+}
 
 namespace {
 // Tool frame closing along y_H with approach z_T, `below_top` under the held object's top.
@@ -26,11 +28,16 @@ Isometry3 HoldPose(const ObjectModel& held, const Vec3& z_T, double below_top) {
 }
 }  // namespace
 
-Isometry3 TopDownHoldPose(const ObjectModel& held) { return HoldPose(held, -Vec3::UnitZ(), 0.02); }
-Isometry3 SideHoldPose(const ObjectModel& held) { return HoldPose(held, Vec3::UnitX(), 0.025); }
+Isometry3 TopDownHoldPose(const ObjectModel& held) {
+  return HoldPose(held, -Vec3::UnitZ(), 0.02);
+}
+Isometry3 SideHoldPose(const ObjectModel& held) {
+  return HoldPose(held, Vec3::UnitX(), 0.025);
+}
 
-PlacePlan PlacePose(const Scene& scene, int container_index, const RobotModel& model, const CollisionWorld& world,
-                    const PlaceOracleOptions& options, const ArmOracleOptions& arm_options, Rng& rng) {
+PlacePlan PlacePose(const Scene& scene, int container_index, const RobotModel& model,
+                    const CollisionWorld& world, const PlaceOracleOptions& options,
+                    const ArmOracleOptions& arm_options, Rng& rng) {
   oracle::CheckTargetIndex(scene, container_index);
   PlacePlan plan;
   const SceneObject& container = scene.objects[container_index];
@@ -40,7 +47,8 @@ PlacePlan PlacePose(const Scene& scene, int container_index, const RobotModel& m
   }
   const ObjectModel held = options.held ? *options.held : DefaultHeldObject();
   const std::vector<Isometry3> holds =
-      options.X_HT ? std::vector<Isometry3>{*options.X_HT} : std::vector<Isometry3>{TopDownHoldPose(held), SideHoldPose(held)};
+      options.X_HT ? std::vector<Isometry3>{*options.X_HT}
+                   : std::vector<Isometry3>{TopDownHoldPose(held), SideHoldPose(held)};
   oracle::FclObjects held_parts = oracle::ConvexPartObjects(held.parts);
   const oracle::WorldParts parts(scene);
   CollisionOptions collision;
@@ -72,7 +80,9 @@ PlacePlan PlacePose(const Scene& scene, int container_index, const RobotModel& m
     const oracle::ConfigCheck free = [&](const Eigen::VectorXd& c) {
       return oracle::CollisionReason(&data, c, {&collider});
     };
-    if (!oracle::SolveToolIk(model, &data, X_WT, model.Home(), arm_options, free, "place", rng, &q, &plan.reason)) continue;
+    if (!oracle::SolveToolIk(model, &data, X_WT, model.Home(), arm_options, free, "place", rng, &q,
+                             &plan.reason))
+      continue;
     plan.ok = true;
     plan.reason.clear();
     plan.X_WT = X_WT;

@@ -18,20 +18,20 @@ struct ValidateOptions {
   GraspOracleOptions grasp;
   ArmOracleOptions arm;
   PlaceOracleOptions place;
-  int max_grasps_tried = 15;           // K: the first K grasps are tried with the arm
+  int max_grasps_tried = 15;  // K: the first K grasps are tried with the arm
   // A plan whose lift is a fallback (ArmOracleOptions: shorter, or backing out) is kept, but up to this many
   // further grasps (within the first K) are tried for one with the full straight lift, which wins.
   int full_lift_tries = 5;
-  uint64_t seed = 0;                   // the oracle's own stream: Rng({scene.seed, seed, ...})
+  uint64_t seed = 0;  // the oracle's own stream: Rng({scene.seed, seed, ...})
 };
 
 struct OracleResult {
   bool feasible = false;
-  std::string reason;                  // "" when feasible; else the last failure ("no_antipodal_grasp", ...)
+  std::string reason;  // "" when feasible; else the last failure ("no_antipodal_grasp", ...)
   int grasps_found = 0, grasps_tried = 0;
-  std::vector<std::string> failures;   // grasp task: "<stage>/<reason>" of each failed tried grasp, in order
-  ArmGraspPlan grasp_plan;             // grasp task, when feasible
-  PlacePlan place_plan;                // place task
+  std::vector<std::string> failures;  // grasp task: "<stage>/<reason>" of each failed tried grasp, in order
+  ArmGraspPlan grasp_plan;            // grasp task, when feasible
+  PlacePlan place_plan;               // place task
 };
 
 // Grasp task: some of the first K grasps is reachable and collision-free. Place task: the place pose is.

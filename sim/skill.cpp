@@ -15,7 +15,6 @@
 namespace wts {
 namespace {
 
-
 // Rotation vector of R (axis * angle), angle in [0, pi].
 Vec3 RotationVector(const Mat3& R) {
   const Eigen::AngleAxisd aa(R);
@@ -168,10 +167,12 @@ class ScriptedGrasp final : public ScriptedSkill {
   SkillAction Act(const SkillObservation& obs) override {
     SkillAction act;
     if (!Track(obs, &act)) return act;
-    if (at_pregrasp_) frozen_ = true;  // the final approach is blind (the goal is fixed from the pre-grasp on)
+    if (at_pregrasp_)
+      frozen_ = true;  // the final approach is blind (the goal is fixed from the pre-grasp on)
     Isometry3 pre = goal_;
     pre.translation() -= o_.pregrasp_distance * goal_.linear().col(2);
-    if (!at_pregrasp_ && (Reached(obs.X_WT, pre, 0.01, 0.08) || pre_stall_.Stalled(obs.X_WT, pre, obs.time, o_))) {
+    if (!at_pregrasp_ &&
+        (Reached(obs.X_WT, pre, 0.01, 0.08) || pre_stall_.Stalled(obs.X_WT, pre, obs.time, o_))) {
       if (too_wide_) {  // seen from close by, still wider than the stroke
         act.give_up = true;
         act.reason = "target_too_wide";
@@ -229,13 +230,15 @@ class ScriptedGrasp final : public ScriptedSkill {
       const Vec3 h(view_.x(), view_.y(), 0);
       const double elevation = std::asin(std::clamp(-view_.z(), -1.0, 1.0));
       if (zhi - zlo > o_.tall_height && elevation > o_.max_tall_elevation && h.norm() > 1e-3)
-        view_ = std::cos(o_.max_tall_elevation) * h.normalized() - std::sin(o_.max_tall_elevation) * Vec3::UnitZ();
+        view_ = std::cos(o_.max_tall_elevation) * h.normalized() -
+                std::sin(o_.max_tall_elevation) * Vec3::UnitZ();
       seen_ = true;
     }
     // Closing axis: horizontal, across the narrow side of the visible footprint's minimum-area rectangle (a
     // box's face normal); for round footprints, across the view. The approach is the view turned about the
     // vertical just enough to be normal to that axis; if nothing fits the stroke that way, tilted towards
-    // top-down (approach_tilt_step steps up to max_approach_tilt) with the closing axis searched normal to it.
+    // top-down (approach_tilt_step steps up to max_approach_tilt) with the closing axis searched normal to
+    // it.
     double width = 0;
     Vec3 axis = Vec3::UnitY();
     {
@@ -252,7 +255,10 @@ class ScriptedGrasp final : public ScriptedSkill {
       const bool vertical_view = h_view.norm() < 1e-3;
       if (vertical_view) h_view = u1;
       h_view.normalize();
-      struct Candidate { Vec3 h; double w; };
+      struct Candidate {
+        Vec3 h;
+        double w;
+      };
       std::vector<Candidate> candidates;
       const auto rv = ExtentAlong(pts, h_view, 0.04);
       if (std::max(w1, w2) < 1.15 * std::min(w1, w2)) candidates.push_back({h_view, rv.second - rv.first});
@@ -274,7 +280,8 @@ class ScriptedGrasp final : public ScriptedSkill {
       for (double tilt = 0; tilt <= o_.max_approach_tilt + 1e-9; tilt += o_.approach_tilt_step) {
         const double t = std::min(tilt, down);
         const Vec3 rot_axis = view_.cross(-Vec3::UnitZ());
-        const Vec3 d_t = rot_axis.norm() < 1e-6 ? view_ : Vec3(Eigen::AngleAxisd(t, rot_axis.normalized()) * view_);
+        const Vec3 d_t =
+            rot_axis.norm() < 1e-6 ? view_ : Vec3(Eigen::AngleAxisd(t, rot_axis.normalized()) * view_);
         double w = 0;
         const Vec3 a_t = BestAxis(pts, d_t, usable, &w);
         if (w < best) best = w, best_d = d_t, best_axis = a_t;
@@ -308,12 +315,14 @@ class ScriptedGrasp final : public ScriptedSkill {
         sum[side] += b.dot(q);
         ++count[side];
       }
-      if (count[0] > 0 && count[1] > 0) cb = std::clamp(0.5 * (sum[0] / count[0] + sum[1] / count[1]), blo, bhi);
+      if (count[0] > 0 && count[1] > 0)
+        cb = std::clamp(0.5 * (sum[0] / count[0] + sum[1] / count[1]), blo, bhi);
     }
     proj_.clear();
     for (const auto& p : pts) {
       const Vec3 q = p.cast<double>();
-      if (std::abs(a.dot(q) - ca) <= 0.5 * o_.max_opening && std::abs(b.dot(q) - cb) <= o_.gripper_half_length)
+      if (std::abs(a.dot(q) - ca) <= 0.5 * o_.max_opening &&
+          std::abs(b.dot(q) - cb) <= o_.gripper_half_length)
         proj_.push_back(d.dot(q));
     }
     double front;
@@ -322,7 +331,8 @@ class ScriptedGrasp final : public ScriptedSkill {
     } else {
       front = extent(d).first;
     }
-    // The palm (wider than the pads' footprint) stops palm_clearance short of the visible surface ahead of it.
+    // The palm (wider than the pads' footprint) stops palm_clearance short of the visible surface ahead of
+    // it.
     double along = front + o_.finger_reach;
     proj_.clear();
     for (const auto& p : pts) {
@@ -330,7 +340,8 @@ class ScriptedGrasp final : public ScriptedSkill {
       if (std::abs(a.dot(q) - ca) <= o_.palm_half_width && std::abs(b.dot(q) - cb) <= o_.palm_half_length)
         proj_.push_back(d.dot(q));
     }
-    if (proj_.size() >= 5) along = std::min(along, Extent(&proj_, 0.02).first + o_.palm_offset - o_.palm_clearance);
+    if (proj_.size() >= 5)
+      along = std::min(along, Extent(&proj_, 0.02).first + o_.palm_offset - o_.palm_clearance);
     Vec3 g = ca * a + cb * b + along * d;
     Mat3 R;
     R.col(2) = d;
@@ -346,8 +357,8 @@ class ScriptedGrasp final : public ScriptedSkill {
       for (const Vec3& p : o_.gripper_points_T) lowest = std::min(lowest, g.z() + R.row(2).dot(p));
     } else {
       const double half_open = 0.5 * o_.max_opening + 0.01;
-      lowest = g.z() - o_.gripper_half_height * std::abs(R(2, 2)) - o_.gripper_half_length * std::abs(R(2, 0)) -
-               half_open * std::abs(R(2, 1));
+      lowest = g.z() - o_.gripper_half_height * std::abs(R(2, 2)) -
+               o_.gripper_half_length * std::abs(R(2, 0)) - half_open * std::abs(R(2, 1));
     }
     const double floor = zlo + o_.support_clearance;
     if (lowest < floor) g.z() += floor - lowest;
@@ -378,7 +389,8 @@ class ScriptedPlace final : public ScriptedSkill {
     // Over the opening first (a hover point higher up), then down to the release height.
     Isometry3 hover = goal_;  // back along the approach (straight up for a vertical one)
     hover.translation() -= o_.hover_height * goal_.linear().col(2);
-    if (!above_ && (Reached(obs.X_WT, hover, 0.015, 0.1) || hover_stall_.Stalled(obs.X_WT, hover, obs.time, o_)))
+    if (!above_ &&
+        (Reached(obs.X_WT, hover, 0.015, 0.1) || hover_stall_.Stalled(obs.X_WT, hover, obs.time, o_)))
       above_ = true;
     if (above_ && (Reached(obs.X_WT, goal_, o_.position_tolerance, o_.rotation_tolerance) ||
                    stall_.Stalled(obs.X_WT, goal_, obs.time, o_))) {
@@ -405,7 +417,8 @@ class ScriptedPlace final : public ScriptedSkill {
       const double horizontal = d.head<2>().norm();
       double elevation = horizontal < 1e-6 ? 0.5 * std::numbers::pi : std::atan2(-d.z(), horizontal);
       elevation = std::clamp(elevation, o_.min_release_elevation, 0.5 * std::numbers::pi);
-      const Eigen::Vector2d u = horizontal < 1e-6 ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(d.head<2>() / horizontal);
+      const Eigen::Vector2d u =
+          horizontal < 1e-6 ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(d.head<2>() / horizontal);
       const Vec3 z(std::cos(elevation) * u.x(), std::cos(elevation) * u.y(), -std::sin(elevation));
       Vec3 x = X_WT.linear().col(0) - X_WT.linear().col(0).dot(z) * z;
       if (x.norm() < 1e-3) x = X_WT.linear().col(1).cross(z);
@@ -419,7 +432,8 @@ class ScriptedPlace final : public ScriptedSkill {
     // circle (RimCentre), else over the visible container's horizontal box centre.
     const Eigen::AlignedBox3d& h = o_.held_bounds_T;
     double lowest = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < 8; ++k) lowest = std::min(lowest, (R_ * h.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k))).z());
+    for (int k = 0; k < 8; ++k)
+      lowest = std::min(lowest, (R_ * h.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k))).z());
     const Vec3 c_R = R_ * h.center();
     Vec3 c_W(0.5 * (box.min().x() + box.max().x()), 0.5 * (box.min().y() + box.max().y()), 0.0);
     Vec3 rim;
@@ -501,7 +515,8 @@ bool ScriptedSkillOptions::IsValid(std::string* why) const {
   if (!(position_tolerance > 0 && rotation_tolerance > 0)) return fail("tolerances must be positive");
   if (min_points < 1) return fail("min_points must be >= 1");
   if (!(max_blind_time >= 0)) return fail("max_blind_time must be >= 0");
-  if (!(max_opening > 2 * width_clearance && width_clearance >= 0)) return fail("max_opening must exceed 2 x width_clearance");
+  if (!(max_opening > 2 * width_clearance && width_clearance >= 0))
+    return fail("max_opening must exceed 2 x width_clearance");
   if (!(finger_reach >= 0 && support_clearance >= 0 && gripper_half_height >= 0 && gripper_half_length >= 0))
     return fail("gripper extents and clearances must be >= 0");
   if (!(pregrasp_distance >= 0)) return fail("pregrasp_distance must be >= 0");
@@ -528,7 +543,8 @@ std::unique_ptr<Skill> MakeScriptedGraspSkill(const ScriptedSkillOptions& option
 std::unique_ptr<Skill> MakeScriptedPlaceSkill(const ScriptedSkillOptions& options) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("place skill options: " + why);
-  if (options.held_bounds_T.isEmpty()) throw InputError("place skill options: held_bounds_T is empty (no held object)");
+  if (options.held_bounds_T.isEmpty())
+    throw InputError("place skill options: held_bounds_T is empty (no held object)");
   return std::make_unique<ScriptedPlace>(options);
 }
 

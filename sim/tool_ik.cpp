@@ -15,7 +15,8 @@ std::string ContactReason(const Contact& c) {
 
 // The posture seeds for a tool target at p_W: each of options.posture_seeds with its first joint turned by
 // the azimuth of p_W about the base's z axis (those with the wrong size are skipped).
-std::vector<Eigen::VectorXd> PostureSeeds(const RobotModel& model, const Vec3& p_W, const ArmOracleOptions& options) {
+std::vector<Eigen::VectorXd> PostureSeeds(const RobotModel& model, const Vec3& p_W,
+                                          const ArmOracleOptions& options) {
   std::vector<Eigen::VectorXd> out;
   const Vec3 p_B = model.X_WB.inverse() * p_W;
   const double azimuth = std::atan2(p_B.y(), p_B.x());
@@ -32,7 +33,8 @@ std::vector<Eigen::VectorXd> PostureSeeds(const RobotModel& model, const Vec3& p
 
 }  // namespace
 
-std::string CollisionReason(RobotData* data, const Eigen::VectorXd& q, std::initializer_list<RobotCollider*> colliders) {
+std::string CollisionReason(RobotData* data, const Eigen::VectorXd& q,
+                            std::initializer_list<RobotCollider*> colliders) {
   for (RobotCollider* c : colliders) {
     Contact contact;
     if (c->InCollision(data, q, &contact)) return ContactReason(contact);
@@ -41,11 +43,12 @@ std::string CollisionReason(RobotData* data, const Eigen::VectorXd& q, std::init
 }
 
 bool SolveToolIk(const RobotModel& model, RobotData* data, const Isometry3& X_WT, const Eigen::VectorXd& seed,
-                 const ArmOracleOptions& options, const ConfigCheck& check, const std::string& stage, Rng& rng,
-                 Eigen::VectorXd* q, std::string* reason) {
+                 const ArmOracleOptions& options, const ConfigCheck& check, const std::string& stage,
+                 Rng& rng, Eigen::VectorXd* q, std::string* reason) {
   *reason = "ik_failed:" + stage;
   const auto attempt_from = [&](const Eigen::VectorXd& start) {
-    const IkResult r = SolveIk(model, data, model.tool_link(), Isometry3::Identity(), X_WT, start, rng, options.ik);
+    const IkResult r =
+        SolveIk(model, data, model.tool_link(), Isometry3::Identity(), X_WT, start, rng, options.ik);
     if (r.status != IkStatus::Converged || !model.WithinLimits(r.q)) return false;
     if (std::string why = check(r.q); !why.empty()) {
       *reason = std::move(why);

@@ -1,8 +1,8 @@
 #pragma once
 // The tiny graph model the tests train, score and checkpoint: the small preset with every size cut down, so a
 // forward pass takes microseconds. Shared by the sim and the command-line tests.
-#include "robot/robot_model.h"
 #include "learning/model.h"
+#include "robot/robot_model.h"
 
 namespace wts::test_support {
 
@@ -12,8 +12,8 @@ inline learning::ModelConfig TinyGraphConfig(const RobotModel& robot) {
   c.preset = "small";
   c.dof = robot.nq();
   c.num_keypoints = static_cast<int>(robot.keypoints().size());
-  c.overrides = {{"a", 4}, {"b", 5}, {"C", 6}, {"G", 5}, {"max1", 10}, {"max2", 4},
-                 {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
+  c.overrides = {{"a", 4},    {"b", 5},  {"C", 6},  {"G", 5},     {"max1", 10},
+                 {"max2", 4}, {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
   return c;
 }
 

@@ -1,8 +1,9 @@
 #include "learning/kernels/sgemm.h"
 
 // Eigen's heap blocks made in here (GEMM packing beyond the stack limit) are freed in here, so they may use
-// Eigen's own aligned scheme whatever the rest of the project uses: with a 64-byte packet target, plain malloc
-// (EIGEN_MALLOC_ALREADY_ALIGNED=1, set project-wide by the sanitizer build) would give under-aligned blocks.
+// Eigen's own aligned scheme whatever the rest of the project uses: with a 64-byte packet target, plain
+// malloc (EIGEN_MALLOC_ALREADY_ALIGNED=1, set project-wide by the sanitizer build) would give under-aligned
+// blocks.
 #undef EIGEN_MALLOC_ALREADY_ALIGNED
 #define EIGEN_MALLOC_ALREADY_ALIGNED 0
 #include <Eigen/Core>
@@ -19,9 +20,10 @@ using ConstView = Eigen::Map<const Matrix, Eigen::Unaligned, Eigen::OuterStride<
 using View = Eigen::Map<Matrix, Eigen::Unaligned, Eigen::OuterStride<>>;
 }  // namespace
 
-extern "C" __attribute__((visibility("default"))) void wts_sgemm(int trans_a, int trans_b, int m, int n, int k,
-                                                                 const float* A, int lda, const float* B, int ldb,
-                                                                 float beta, float* C, int ldc) {
+extern "C" __attribute__((visibility("default"))) void wts_sgemm(int trans_a, int trans_b, int m, int n,
+                                                                 int k, const float* A, int lda,
+                                                                 const float* B, int ldb, float beta,
+                                                                 float* C, int ldc) {
   if (m <= 0 || n <= 0) return;
   View c(C, m, n, Eigen::OuterStride<>(ldc));
   if (k < 0) k = 0;
@@ -32,4 +34,6 @@ extern "C" __attribute__((visibility("default"))) void wts_sgemm(int trans_a, in
   wts::learning::ScaleAddProduct(trans_a != 0, trans_b != 0, a, b, beta, c);
 }
 
-extern "C" __attribute__((visibility("default"))) const char* wts_sgemm_target() { return WTS_SGEMM_TARGET; }
+extern "C" __attribute__((visibility("default"))) const char* wts_sgemm_target() {
+  return WTS_SGEMM_TARGET;
+}

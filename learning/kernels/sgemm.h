@@ -10,8 +10,8 @@ extern "C" {
 // op(A) is (m x k): A itself (trans_a == 0, A is m x k) or A^T (A is k x m); op(B) is (k x n) likewise.
 // beta == 0 ignores C's old values (NaN included). The result does not depend on the arrays' alignment and
 // the summation order is fixed by (m, n, k): the same call gives the same bits on any thread.
-void wts_sgemm(int trans_a, int trans_b, int m, int n, int k, const float* A, int lda, const float* B, int ldb,
-               float beta, float* C, int ldc);
+void wts_sgemm(int trans_a, int trans_b, int m, int n, int k, const float* A, int lda, const float* B,
+               int ldb, float beta, float* C, int ldc);
 // The -march flag the library was built with ("" for the compiler's default), for benchmark reports.
 const char* wts_sgemm_target();
 }

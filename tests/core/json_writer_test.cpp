@@ -26,7 +26,10 @@ TEST(JsonWriterTest, StringEscapesQuoteBackslashAndControlCharacters) {
 
 TEST(JsonWriterTest, StringPassesUtf8AndReplacesInvalidBytes) {
   EXPECT_EQ(JsonString("caf\xc3\xa9 \xe2\x82\xac"), "\"caf\xc3\xa9 \xe2\x82\xac\"");
-  EXPECT_EQ(JsonString("a\xff" "b"), "\"a\xef\xbf\xbd" "b\"");
+  EXPECT_EQ(JsonString("a\xff"
+                       "b"),
+            "\"a\xef\xbf\xbd"
+            "b\"");
 }
 
 TEST(JsonWriterTest, NumbersUseTheFormatAndNullForNonFinite) {
@@ -57,10 +60,11 @@ TEST(JsonWriterTest, ObjectFieldsInOrder) {
                                .Raw("detail", inner)
                                .Number("x", 0.5, kGeneral5)
                                .Finish();
-  EXPECT_EQ(line,
-            "{\"method\":\"na\\\"ive\",\"env\":3,\"seed\":18446744073709551615,\"steps\":-7,\"success\":false,"
-            "\"held\":true,\"q\":[0.2500,null,-1.0000],\"none\":[],\"head\":[640,480],\"detail\":{\"ms\":2.0000},"
-            "\"x\":0.5}");
+  EXPECT_EQ(
+      line,
+      "{\"method\":\"na\\\"ive\",\"env\":3,\"seed\":18446744073709551615,\"steps\":-7,\"success\":false,"
+      "\"held\":true,\"q\":[0.2500,null,-1.0000],\"none\":[],\"head\":[640,480],\"detail\":{\"ms\":2.0000},"
+      "\"x\":0.5}");
   EXPECT_EQ(JsonObjectWriter().Finish(), "{}");
 }
 

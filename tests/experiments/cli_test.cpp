@@ -26,8 +26,8 @@ fs::path TempDir(const std::string& name) {
 TEST(CliScene, WritesEveryFileForAllEnvTypes) {
   for (int env = 1; env <= 6; ++env) {
     const fs::path dir = TempDir("env" + std::to_string(env));
-    const wts_test::Output r = wts_test::Wts("scene --env " + std::to_string(env) + " --seed 5 --out " + dir.string() +
-                            " --width 160 --height 120");
+    const wts_test::Output r = wts_test::Wts("scene --env " + std::to_string(env) + " --seed 5 --out " +
+                                             dir.string() + " --width 160 --height 120");
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_EQ(r.err, "") << "stderr is for errors only";  // OctoMap and others print progress if not muted
     for (const char* f : {"scene.json", "head_depth.png", "head_segments.png", "cloud.ply", "cuboids.json",

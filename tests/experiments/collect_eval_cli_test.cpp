@@ -14,8 +14,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "robot/robot_model.h"
 #include "geometry/scene.h"
+#include "robot/robot_model.h"
 #include "sim/dataset.h"
 #include "sim/episode.h"
 #include "wts_cli.h"
@@ -23,20 +23,21 @@
 namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
-using wts_test::Output;
-using wts_test::Slurp;
-using wts_test::Wts;
 using wts_test::ExpectOneLineError;
 using wts_test::Hex;
 using wts_test::LastLine;
 using wts_test::Lines;
+using wts_test::Output;
+using wts_test::Slurp;
 using wts_test::WriteText;
+using wts_test::Wts;
 
 class CollectEvalCli : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("wts_collect_eval_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    dir_ = fs::temp_directory_path() /
+           ("wts_collect_eval_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -58,8 +59,8 @@ TEST_F(CollectEvalCli, CollectDatasetDoesNotDependOnThreads) {
   EXPECT_EQ(f1, f2) << "the dataset must not depend on --threads";
 
   const json s = LastLine(b);
-  for (const char* key : {"out", "scenes", "samples", "positives", "negatives", "extra_negatives", "resumed_scenes",
-                          "reasons", "seconds"})
+  for (const char* key : {"out", "scenes", "samples", "positives", "negatives", "extra_negatives",
+                          "resumed_scenes", "reasons", "seconds"})
     EXPECT_TRUE(s.contains(key)) << key << " in " << s.dump();
   EXPECT_EQ(s["scenes"], 2);
   EXPECT_EQ(s["resumed_scenes"], 0);
@@ -111,9 +112,7 @@ TEST_F(CollectEvalCli, InterruptedCollectResumesToTheSameDataset) {
 
   // A .partial of other settings is refused, not mixed in.
   const fs::path other = dir_ / "other.h5";
-  {
-    wts::DatasetWriter writer = wts::DatasetWriter::Create(other, header);
-  }
+  { wts::DatasetWriter writer = wts::DatasetWriter::Create(other, header); }
   const Output m = Wts(kCollectArgs + " --threads 2 --extra-negatives 0.5 --out " + other.string());
   EXPECT_EQ(m.code, 2) << m.err;
   EXPECT_EQ(std::count(m.err.begin(), m.err.end(), '\n'), 1) << m.err;
@@ -133,7 +132,8 @@ TEST_F(CollectEvalCli, EvalWritesOneLinePerEpisodeAndResumes) {
     EXPECT_EQ(j["episode"], e) << "sorted by episode";
   }
   const json s = LastLine(o);
-  for (const char* key : {"method", "skill", "env", "seed", "episodes", "success_rate", "failures", "episode_ms_median"})
+  for (const char* key :
+       {"method", "skill", "env", "seed", "episodes", "success_rate", "failures", "episode_ms_median"})
     EXPECT_TRUE(s.contains(key)) << key << " in " << s.dump();
   EXPECT_EQ(s["episodes"], 3);
   EXPECT_EQ(s["method"], "naive");
@@ -146,7 +146,8 @@ TEST_F(CollectEvalCli, EvalWritesOneLinePerEpisodeAndResumes) {
 
   // Resume: a .partial holding episodes 0 and 2 and a torn line; only episode 1 is run again.
   const fs::path again = dir_ / "again.jsonl";
-  WriteText(again.string() + ".partial", lines[0] + "\n" + lines[2] + "\n" + lines[1].substr(0, lines[1].size() / 2));
+  WriteText(again.string() + ".partial",
+            lines[0] + "\n" + lines[2] + "\n" + lines[1].substr(0, lines[1].size() / 2));
   const Output r = Wts(args + " --out " + again.string());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(LastLine(r)["resumed_episodes"], 2) << r.out;
@@ -165,12 +166,14 @@ TEST_F(CollectEvalCli, BadInputIsOneLineExitTwo) {
   ExpectOneLineError("collect --env 7 --scenes 1 --out " + out, "--env: Value 7");
   ExpectOneLineError("collect --skill pour --env 1 --scenes 1 --out " + out, "--skill: pour");
   ExpectOneLineError("collect --env 1 --scenes 0 --out " + out, "--scenes: Value 0");
-  ExpectOneLineError("collect --env 1 --scenes 1 --configs-per-scene 0 --out " + out, "--configs-per-scene: Value 0");
+  ExpectOneLineError("collect --env 1 --scenes 1 --configs-per-scene 0 --out " + out,
+                     "--configs-per-scene: Value 0");
   ExpectOneLineError("collect --env 1 --scenes 1 --threads -1 --out " + out, "--threads: Value -1");
   ExpectOneLineError("collect --env 1 --scenes 1 --extra-negatives 2 --out " + out, "--extra-negatives 2");
   ExpectOneLineError("collect --env 1 --scenes 1 --noise fancy --out " + out, "fancy");
   ExpectOneLineError("eval --method pour --env 1 --episodes 1 --out " + res, "--method: pour");
-  ExpectOneLineError("eval --method ours --env 1 --episodes 1 --out " + res, "--model");  // ours needs a model
+  ExpectOneLineError("eval --method ours --env 1 --episodes 1 --out " + res,
+                     "--model");  // ours needs a model
   ExpectOneLineError("eval --skill pour --env 1 --episodes 1 --out " + res, "--skill: pour");
   ExpectOneLineError("eval --env 7 --episodes 1 --out " + res, "--env: Value 7");
   ExpectOneLineError("eval --env 1 --episodes 0 --out " + res, "--episodes: Value 0");
@@ -201,7 +204,8 @@ TEST_F(CollectEvalCli, BadInputIsOneLineExitTwo) {
   EXPECT_FALSE(fs::exists(done.string() + ".partial"));
   // A .partial of another run is refused, not mixed in.
   const fs::path mixed = dir_ / "mixed.jsonl";
-  WriteText(mixed.string() + ".partial", "{\"method\":\"naive\",\"env\":1,\"task\":\"grasp\",\"episode\":0}\n");
+  WriteText(mixed.string() + ".partial",
+            "{\"method\":\"naive\",\"env\":1,\"task\":\"grasp\",\"episode\":0}\n");
   ExpectOneLineError("eval --env 2 --episodes 1 --out " + mixed.string(), "\"env\" is 1");
   EXPECT_FALSE(fs::exists(mixed));
   WriteText(res, "{}\n");

@@ -15,10 +15,10 @@
 #include <nlohmann/json.hpp>
 
 #include "core/file_io.h"
-#include "perception/image_io.h"
-#include "robot/robot_model.h"
 #include "learning/model.h"
 #include "methods/naive.h"
+#include "perception/image_io.h"
+#include "robot/robot_model.h"
 #include "sim/episode.h"
 #include "wts_cli.h"
 
@@ -28,15 +28,15 @@ using nlohmann::json;
 using wts_test::ExpectOneLineError;
 using wts_test::Output;
 using wts_test::Slurp;
-using wts_test::Wts;
 using wts_test::WriteTinyModel;
-
+using wts_test::Wts;
 
 class DemoCli : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("wts_demo_cli_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    dir_ = fs::temp_directory_path() /
+           ("wts_demo_cli_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     WriteTinyModel(dir_ / "tiny.wtsm", "grasp");
@@ -62,8 +62,8 @@ TEST_F(DemoCli, OneEpisodeWritesEveryFileAndAReport) {
     start = json::parse(Slurp(out / "start.json"));
     if (start["ok"].get<bool>()) break;
   }
-  for (const char* f : {"head_depth.png", "head_segments.png", "head_segments_color.png", "cloud.ply", "cuboids.json",
-                        "start.json", "path.json", "result.json", "scene.json"})
+  for (const char* f : {"head_depth.png", "head_segments.png", "head_segments_color.png", "cloud.ply",
+                        "cuboids.json", "start.json", "path.json", "result.json", "scene.json"})
     EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
   EXPECT_TRUE(fs::is_directory(out / "meshes"));
   int width = 0, height = 0;
@@ -92,7 +92,8 @@ TEST_F(DemoCli, OneEpisodeWritesEveryFileAndAReport) {
   const double logit = start["logit"], p = start["p"];
   EXPECT_NEAR(p, 1.0 / (1.0 + std::exp(-logit)), 1e-12);
   ASSERT_EQ(result["q_start"].size(), 7u);  // the episode's q* (4 decimals in the line)
-  for (int i = 0; i < 7; ++i) EXPECT_NEAR(result["q_start"][i].get<double>(), start["q"][i].get<double>(), 1e-4) << i;
+  for (int i = 0; i < 7; ++i)
+    EXPECT_NEAR(result["q_start"][i].get<double>(), start["q"][i].get<double>(), 1e-4) << i;
   ASSERT_GE(start["runs"].size(), 1u);
   // The chosen run's start logit is the detail's start_logit (or, falling back, the best start is q*).
   if (start["fallback"].get<bool>()) {
@@ -103,7 +104,8 @@ TEST_F(DemoCli, OneEpisodeWritesEveryFileAndAReport) {
   }
   // Runs are optimised from the best-scoring drawn starts, best first.
   for (size_t i = 1; i < start["runs"].size(); ++i)
-    EXPECT_GE(start["runs"][i - 1]["start_logit"].get<double>(), start["runs"][i]["start_logit"].get<double>());
+    EXPECT_GE(start["runs"][i - 1]["start_logit"].get<double>(),
+              start["runs"][i]["start_logit"].get<double>());
   for (const json& run : start["runs"]) {
     EXPECT_EQ(run["start"].size(), 7u);
     EXPECT_TRUE(run["start_logit"].is_number());
@@ -115,7 +117,8 @@ TEST_F(DemoCli, OneEpisodeWritesEveryFileAndAReport) {
   if (path["planned"].get<bool>() && path["status"] == "solved") {
     ASSERT_GE(path["waypoints"].size(), 2u);
     EXPECT_EQ(path["waypoints"].back().size(), 7u);
-    for (int i = 0; i < 7; ++i) EXPECT_NEAR(path["waypoints"].back()[i].get<double>(), start["q"][i].get<double>(), 1e-9);
+    for (int i = 0; i < 7; ++i)
+      EXPECT_NEAR(path["waypoints"].back()[i].get<double>(), start["q"][i].get<double>(), 1e-9);
     EXPECT_EQ(result["path_waypoints"], path["waypoints"].size());
   }
   EXPECT_NE(o.out.find("env 1"), std::string::npos) << o.out;
@@ -138,9 +141,12 @@ TEST_F(DemoCli, BadInputIsOneLineExitTwo) {
     EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
   }
   ExpectOneLineError("demo --model " + (dir_ / "none.wtsm").string() + " --out " + out, "none.wtsm");
-  ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --env 9 --out " + out, "--env: Value 9");
-  ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --skill place --out " + out, "skill grasp");
-  ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --solver snopt --out " + out, "snopt");
+  ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --env 9 --out " + out,
+                     "--env: Value 9");
+  ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --skill place --out " + out,
+                     "skill grasp");
+  ExpectOneLineError("demo --model " + (dir_ / "tiny.wtsm").string() + " --solver snopt --out " + out,
+                     "snopt");
   EXPECT_FALSE(fs::exists(out));
 }
 

@@ -14,29 +14,29 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "robot/robot_model.h"
 #include "learning/model.h"
+#include "robot/robot_model.h"
 #include "wts_cli.h"
 
 namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
-using wts_test::Output;
-using wts_test::Slurp;
-using wts_test::Wts;
-using wts_test::WriteTinyModel;
 using wts_test::ExpectOneLineError;
 using wts_test::Hex;
 using wts_test::LastLine;
 using wts_test::Lines;
+using wts_test::Output;
+using wts_test::Slurp;
 using wts_test::WriteText;
-
+using wts_test::WriteTinyModel;
+using wts_test::Wts;
 
 class OursCli : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("wts_ours_cli_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    dir_ = fs::temp_directory_path() /
+           ("wts_ours_cli_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     WriteTinyModel(dir_ / "tmp.wtsm", "grasp");
@@ -61,8 +61,8 @@ TEST_F(OursCli, EvalWritesOneLinePerEpisodeAndTheSummary) {
     ASSERT_TRUE(j["reason"].is_string());
     // A start was chosen (q_start filled) unless the episode failed before or at selection.
     const std::string reason = j["reason"];
-    if (j["success"].get<bool>() || reason.rfind("plan_failed", 0) == 0 || reason.rfind("path_collision", 0) == 0 ||
-        reason.rfind("skill_collision", 0) == 0) {
+    if (j["success"].get<bool>() || reason.rfind("plan_failed", 0) == 0 ||
+        reason.rfind("path_collision", 0) == 0 || reason.rfind("skill_collision", 0) == 0) {
       EXPECT_EQ(j["q_start"].size(), 7u) << lines[e];
     }
   }
@@ -88,8 +88,8 @@ TEST_F(OursCli, BadInputIsOneLineExitTwo) {
   ExpectOneLineError(base + " --model " + model + " --starts 0", "--starts: Value 0");
   ExpectOneLineError(base + " --model " + model + " --max-time 0", "--max-time");
   ExpectOneLineError(base + " --model " + model + " --start-radius -0.1", "--start-radius");
-  ExpectOneLineError("eval --method naive --skill grasp --env 2 --episodes 1 --model " + model + " --out " + out,
-                     "--model");
+  ExpectOneLineError(
+      "eval --method naive --skill grasp --env 2 --episodes 1 --model " + model + " --out " + out, "--model");
   EXPECT_FALSE(fs::exists(out + ".partial"));
   EXPECT_FALSE(fs::exists(out));
 }

@@ -14,7 +14,6 @@ namespace fs = std::filesystem;
 using wts_test::Output;
 using wts_test::Wts;
 
-
 class RobotCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -60,7 +59,8 @@ TEST_F(RobotCli, ViewsThenPlanToOne) {
   const auto views = nlohmann::json::parse(v.out);
   ASSERT_GE(views["found"].get<int>(), 1);
   std::string goal;
-  for (const auto& x : views["configurations"][0]["q"]) goal += (goal.empty() ? "" : ",") + std::to_string(x.get<double>());
+  for (const auto& x : views["configurations"][0]["q"])
+    goal += (goal.empty() ? "" : ",") + std::to_string(x.get<double>());
   const Output p = Wts("plan --scene " + dir_.string() + " --from home --to " + goal + " --timeout 2");
   ASSERT_EQ(p.code, 0) << p.err;
   EXPECT_EQ(p.err, "") << "stderr is for errors only";

@@ -3,7 +3,8 @@
 // merged file is exactly the shards' lines sorted by episode; collect: the same dataset content, header
 // included), a .partial of another shard is refused, and bad --shard values and bad merges (missing,
 // duplicate, mixed settings, unsharded or unfinished inputs) are one line, exit 2.
-// CI-sized: 4 env-1 episodes (no scene validation) in 2 shards; 3 env-1 scenes x 2 configurations in 2 shards.
+// CI-sized: 4 env-1 episodes (no scene validation) in 2 shards; 3 env-1 scenes x 2 configurations in 2
+// shards.
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,8 +28,8 @@ using wts_test::LastLine;
 using wts_test::Lines;
 using wts_test::Output;
 using wts_test::Slurp;
-using wts_test::Wts;
 using wts_test::WriteText;
+using wts_test::Wts;
 
 const std::string kEval = "eval --method naive --skill grasp --env 1 --episodes 4 --no-validate";
 const std::string kCollect = "collect --skill grasp --env 1 --scenes 3 --configs-per-scene 2";
@@ -45,14 +46,14 @@ class ShardCli : public ::testing::Test {
       runs_->push_back(Wts(args));
       return runs_->back();
     };
-    run(kEval + " --seed 1 --threads 2 --out " + P("whole.jsonl"));                  // 0
-    run(kEval + " --seed 1 --threads 1 --shard 0/2 --out " + P("s0.jsonl"));          // 1
-    run(kEval + " --seed 1 --threads 2 --shard 1/2 --out " + P("s1.jsonl"));          // 2
-    run(kEval + " --seed 2 --threads 1 --shard 1/2 --out " + P("s1_seed2.jsonl"));    // 3
-    run(kCollect + " --seed 3 --threads 2 --out " + P("whole.h5"));                   // 4
-    run(kCollect + " --seed 3 --threads 2 --shard 0/2 --out " + P("s0.h5"));          // 5
-    run(kCollect + " --seed 3 --threads 1 --shard 1/2 --out " + P("s1.h5"));          // 6
-    run(kCollect + " --seed 4 --threads 1 --shard 1/2 --out " + P("s1_seed4.h5"));    // 7
+    run(kEval + " --seed 1 --threads 2 --out " + P("whole.jsonl"));                 // 0
+    run(kEval + " --seed 1 --threads 1 --shard 0/2 --out " + P("s0.jsonl"));        // 1
+    run(kEval + " --seed 1 --threads 2 --shard 1/2 --out " + P("s1.jsonl"));        // 2
+    run(kEval + " --seed 2 --threads 1 --shard 1/2 --out " + P("s1_seed2.jsonl"));  // 3
+    run(kCollect + " --seed 3 --threads 2 --out " + P("whole.h5"));                 // 4
+    run(kCollect + " --seed 3 --threads 2 --shard 0/2 --out " + P("s0.h5"));        // 5
+    run(kCollect + " --seed 3 --threads 1 --shard 1/2 --out " + P("s1.h5"));        // 6
+    run(kCollect + " --seed 4 --threads 1 --shard 1/2 --out " + P("s1_seed4.h5"));  // 7
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -60,7 +61,8 @@ class ShardCli : public ::testing::Test {
     delete runs_;
   }
   void SetUp() override {
-    for (size_t i = 0; i < runs_->size(); ++i) ASSERT_EQ((*runs_)[i].code, 0) << "run " << i << ": " << (*runs_)[i].err;
+    for (size_t i = 0; i < runs_->size(); ++i)
+      ASSERT_EQ((*runs_)[i].code, 0) << "run " << i << ": " << (*runs_)[i].err;
   }
   static std::string P(const std::string& name) { return (*dir_ / name).string(); }
   static const Output& Run(size_t i) { return (*runs_)[i]; }
@@ -110,7 +112,8 @@ TEST_F(ShardCli, MergedEvalShardsEqualTheUnshardedRun) {
   const std::vector<std::string> lines = Lines(Slurp(merged));
   ASSERT_EQ(lines.size(), whole.size());
   ASSERT_EQ(whole.size(), 4u);
-  for (size_t e = 0; e < whole.size(); ++e) EXPECT_EQ(WithoutTimings(lines[e]), WithoutTimings(whole[e])) << "episode " << e;
+  for (size_t e = 0; e < whole.size(); ++e)
+    EXPECT_EQ(WithoutTimings(lines[e]), WithoutTimings(whole[e])) << "episode " << e;
   EXPECT_FALSE(fs::exists(merged + ".tmp"));
 
   // The unsharded eval's summary, key for key, apart from the run's own facts.
@@ -186,11 +189,12 @@ TEST_F(ShardCli, CollectShardsMergeToTheUnshardedDataset) {
   const wts::DatasetReader r(merged);
   EXPECT_EQ(r.header(), whole.header()) << "settings_json without the shard, byte for byte";
   ASSERT_EQ(r.NumScenes(), 3);
-  for (int k = 0; k < 3; ++k) EXPECT_EQ(wts::Fingerprint(r.ReadScene(k)), wts::Fingerprint(whole.ReadScene(k))) << k;
+  for (int k = 0; k < 3; ++k)
+    EXPECT_EQ(wts::Fingerprint(r.ReadScene(k)), wts::Fingerprint(whole.ReadScene(k))) << k;
   EXPECT_EQ(wts::DatasetFingerprint(merged), wts::DatasetFingerprint(P("whole.h5")));
   const Json a = LastLine(Run(4)), b = LastLine(m);
-  for (const char* key : {"skill", "env", "seed", "scenes", "configs_per_scene", "samples", "positives", "negatives",
-                          "extra_negatives", "reasons", "fingerprint"})
+  for (const char* key : {"skill", "env", "seed", "scenes", "configs_per_scene", "samples", "positives",
+                          "negatives", "extra_negatives", "reasons", "fingerprint"})
     EXPECT_EQ(b[key], a[key]) << key;
   EXPECT_EQ(b["fingerprint"], Hex(wts::DatasetFingerprint(merged)));
 }
@@ -209,7 +213,8 @@ TEST_F(ShardCli, BadShardValuesAreOneLineExitTwo) {
     ExpectOneLineError(kEval + " --seed 1 --shard=" + v + " --out " + res, "--shard " + v);
     ExpectOneLineError(kCollect + " --seed 3 --shard=" + v + " --out " + h5, "--shard " + v);
   }
-  ExpectOneLineError(kEval + " --seed 1 --shard 4/5 --out " + res, "--shard 4/5");  // 4 episodes: shard 4 has none
+  ExpectOneLineError(kEval + " --seed 1 --shard 4/5 --out " + res,
+                     "--shard 4/5");  // 4 episodes: shard 4 has none
   ExpectOneLineError(kCollect + " --seed 3 --shard 3/4 --out " + h5, "--shard 3/4");
   EXPECT_FALSE(fs::exists(res + ".partial"));
   EXPECT_FALSE(fs::exists(h5 + ".partial"));
@@ -220,7 +225,8 @@ TEST_F(ShardCli, BadMergesAreOneLineExitTwo) {
   const std::string s0 = P("s0.jsonl"), s1 = P("s1.jsonl");
   ExpectOneLineError("merge --out " + out + " " + s0, "shard 1/2 missing");
   ExpectOneLineError("merge --out " + out + " " + s0 + " " + s0 + " " + s1, "given twice");
-  ExpectOneLineError("merge --out " + out + " " + s0 + " " + P("s1_seed2.jsonl"), "\"seed\" is 2 here, 1 there");
+  ExpectOneLineError("merge --out " + out + " " + s0 + " " + P("s1_seed2.jsonl"),
+                     "\"seed\" is 2 here, 1 there");
   ExpectOneLineError("merge --out " + out + " " + P("whole.jsonl"), "not the output of wts eval --shard");
   // An unfinished shard: one episode line dropped, or a torn last line.
   const std::vector<std::string> lines = Lines(Slurp(s1));
@@ -237,7 +243,8 @@ TEST_F(ShardCli, BadMergesAreOneLineExitTwo) {
 
   ExpectOneLineError("merge --out " + h5 + " " + P("s1.h5"), "shard 0/2 missing");
   ExpectOneLineError("merge --out " + h5 + " " + P("s0.h5") + " " + P("s0.h5"), "given twice");
-  ExpectOneLineError("merge --out " + h5 + " " + P("s0.h5") + " " + P("s1_seed4.h5"), "\"seed\" is 4 here, 3 there");
+  ExpectOneLineError("merge --out " + h5 + " " + P("s0.h5") + " " + P("s1_seed4.h5"),
+                     "\"seed\" is 4 here, 3 there");
   ExpectOneLineError("merge --out " + h5 + " " + P("whole.h5"), "no \"shard\"");
   EXPECT_FALSE(fs::exists(h5));
   EXPECT_FALSE(fs::exists(h5 + ".partial"));

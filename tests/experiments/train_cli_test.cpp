@@ -1,7 +1,7 @@
 // wts train | score end to end on a tiny dataset made with `wts collect` (3 scenes x 4 configurations, env 2)
 // and a tiny network (--config with overrides): the checkpoint records the architecture, preset, options,
-// dataset fingerprints and summary; the parameters do not depend on --threads; scoring prints the logit, p and
-// a d logit / d q that matches central differences (double precision); bad input is one line, exit 2.
+// dataset fingerprints and summary; the parameters do not depend on --threads; scoring prints the logit, p
+// and a d logit / d q that matches central differences (double precision); bad input is one line, exit 2.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -23,14 +23,14 @@
 namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
-using wts_test::Output;
-using wts_test::Slurp;
-using wts_test::Wts;
 using wts_test::ExpectOneLineError;
 using wts_test::Hex;
 using wts_test::LastLine;
 using wts_test::Lines;
+using wts_test::Output;
+using wts_test::Slurp;
 using wts_test::WriteText;
+using wts_test::Wts;
 
 std::string QArg(const std::vector<double>& q) {
   std::string s = "--q=";
@@ -58,7 +58,8 @@ wts::SceneRecord Record(int index, bool with_target) {
   r.scene_seed = static_cast<uint64_t>(index);
   for (int i = 0; i < 30 && with_target; ++i)
     r.target_points.push_back(Eigen::Vector3f(0.01f * (i % 5), 0.01f * (i / 5), 0.05f + 0.001f * index));
-  for (int i = 0; i < 20; ++i) r.obstacle_points.push_back(Eigen::Vector3f(0.2f + 0.01f * (i % 4), 0.1f, 0.01f * (i / 4)));
+  for (int i = 0; i < 20; ++i)
+    r.obstacle_points.push_back(Eigen::Vector3f(0.2f + 0.01f * (i % 4), 0.1f, 0.01f * (i / 4)));
   for (int s = 0; s < 4; ++s) {
     Eigen::VectorXd q = Eigen::VectorXd::Zero(7);
     q[0] = 0.1 * s - 0.15;
@@ -68,8 +69,8 @@ wts::SceneRecord Record(int index, bool with_target) {
   return r;
 }
 
-void WriteDataset(const fs::path& path, const std::string& skill, const std::vector<wts::SceneRecord>& records,
-                  bool validate = true) {
+void WriteDataset(const fs::path& path, const std::string& skill,
+                  const std::vector<wts::SceneRecord>& records, bool validate = true) {
   wts::DatasetWriter writer = wts::DatasetWriter::Create(path, Header(skill));
   for (size_t i = 0; i < records.size(); ++i)
     writer.WriteSceneForTesting(static_cast<int>(i), records[i], {true, validate});
@@ -83,20 +84,22 @@ class TrainCli : public ::testing::Test {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     data_ = dir_ / "g2.h5";
-    const Output c = Wts("collect --skill grasp --env 2 --scenes 3 --configs-per-scene 4 --seed 3 --threads 2 --out " +
-                         data_.string());
+    const Output c =
+        Wts("collect --skill grasp --env 2 --scenes 3 --configs-per-scene 4 --seed 3 --threads 2 --out " +
+            data_.string());
     collect_ok_ = c.code == 0;
     collect_err_ = c.err;
     config_ = dir_ / "tiny.yaml";
-    WriteText(config_, "preset: small\noverrides: {max1: 16, K1: 8, max2: 4, K2: 8, a: 8, b: 8, C: 16, G: 16}\n");
+    WriteText(config_,
+              "preset: small\noverrides: {max1: 16, K1: 8, max2: 4, K2: 8, a: 8, b: 8, C: 16, G: 16}\n");
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   void SetUp() override { ASSERT_TRUE(collect_ok_) << collect_err_; }
 
   static std::string TrainArgs(const std::string& model, const fs::path& out, int threads) {
     return "train --data " + data_.string() + " --model " + model + " --config " + config_.string() +
-           " --epochs 2 --batch 5 --seed 4 --lr 1e-3 --val-fraction 0.34 --pos-weight 1 --threads " + std::to_string(threads) +
-           " --out " + out.string();
+           " --epochs 2 --batch 5 --seed 4 --lr 1e-3 --val-fraction 0.34 --pos-weight 1 --threads " +
+           std::to_string(threads) + " --out " + out.string();
   }
 
   static fs::path dir_, data_, config_;
@@ -117,9 +120,9 @@ TEST_F(TrainCli, TrainsRecordsEverythingAndDoesNotDependOnThreads) {
   EXPECT_NE(a.err.find("epoch 2/2: loss"), std::string::npos) << a.err;
 
   const json s = LastLine(b);
-  for (const char* key : {"best_epoch", "val_accuracy", "val_auc", "val_scene_auc", "val_top1", "val_top1_chance",
-                          "majority_accuracy", "train_seconds", "time_to_best",
-                          "samples", "scenes", "train_scenes", "val_scenes", "pos_weight", "parameters"})
+  for (const char* key : {"best_epoch", "val_accuracy", "val_auc", "val_scene_auc", "val_top1",
+                          "val_top1_chance", "majority_accuracy", "train_seconds", "time_to_best", "samples",
+                          "scenes", "train_scenes", "val_scenes", "pos_weight", "parameters"})
     EXPECT_TRUE(s.contains(key)) << key << " in " << s.dump();
   const wts::DatasetReader reader(data_);
   long samples = 0, kept_scenes = 0;
@@ -184,7 +187,8 @@ TEST_F(TrainCli, GripperKeyPointsAreRecordedAndUsedByScoreAndEval) {
   EXPECT_EQ(header["extra"]["keypoints"], "links+gripper");
   const Output e = Wts(TrainArgs("graph-eef", eef, 2) + " --keypoints links+gripper");
   ASSERT_EQ(e.code, 0) << e.err;
-  EXPECT_EQ(wts::learning::LoadCheckpoint(eef.string())->config().robot_nodes, (std::vector<int>{7, 8, 9, 10}));
+  EXPECT_EQ(wts::learning::LoadCheckpoint(eef.string())->config().robot_nodes,
+            (std::vector<int>{7, 8, 9, 10}));
 
   ASSERT_EQ(Wts("scene --env 2 --seed 5 --width 160 --height 120 --out " + scene.string()).code, 0);
   const Output sc = Wts("score --model " + out.string() + " --scene " + scene.string() +
@@ -192,8 +196,8 @@ TEST_F(TrainCli, GripperKeyPointsAreRecordedAndUsedByScoreAndEval) {
   ASSERT_EQ(sc.code, 0) << sc.err;
   EXPECT_EQ(LastLine(sc)["dlogit_dq"].size(), 7u);
   const fs::path res = dir_ / "kg_eval.jsonl";
-  const Output ev = Wts("eval --method ours --model " + out.string() + " --skill grasp --env 1 --episodes 1 --seed 2 --out " +
-                        res.string());
+  const Output ev = Wts("eval --method ours --model " + out.string() +
+                        " --skill grasp --env 1 --episodes 1 --seed 2 --out " + res.string());
   ASSERT_EQ(ev.code, 0) << ev.err;
   EXPECT_EQ(LastLine(ev)["episodes"], 1);
 
@@ -325,7 +329,8 @@ TEST_F(TrainCli, ScorePrintsLogitAndAGradientThatMatchesFiniteDifferences) {
 
   // Sawyer neutral-ish posture; q +- h e_i for every joint in one call (the scene is encoded once).
   const std::vector<double> q0 = {0.1, -0.9, 0.05, 1.6, -0.1, 0.85, 3.3};
-  std::string args = "score --double --model " + model.string() + " --scene " + scene.string() + " " + QArg(q0);
+  std::string args =
+      "score --double --model " + model.string() + " --scene " + scene.string() + " " + QArg(q0);
   std::vector<double> steps(7);
   for (int i = 0; i < 7; ++i) {
     steps[i] = std::cbrt(std::numeric_limits<double>::epsilon()) * std::max(std::abs(q0[i]), 1.0);
@@ -396,10 +401,13 @@ TEST_F(TrainCli, BadTrainInputIsOneLineExitTwo) {
   ExpectOneLineError("train --data " + data + " --model graph --epochs 0 --out " + out, "--epochs: Value 0");
   ExpectOneLineError("train --data " + data + " --model graph --batch 0" + tail, "--batch: Value 0");
   ExpectOneLineError("train --data " + data + " --model graph --threads -1" + tail, "--threads: Value -1");
-  ExpectOneLineError("train --data " + data + " --model graph --clip-grad-norm -1" + tail, "--clip-grad-norm");
+  ExpectOneLineError("train --data " + data + " --model graph --clip-grad-norm -1" + tail,
+                     "--clip-grad-norm");
   ExpectOneLineError("train --data " + data + " --model graph --weight-decay 2" + tail, "--weight-decay");
-  ExpectOneLineError("train --data " + (dir_ / "missing.h5").string() + " --model graph" + tail, "missing.h5");
-  ExpectOneLineError("train --data " + data + " --skill place --model graph" + tail, "a grasp dataset, expected place");
+  ExpectOneLineError("train --data " + (dir_ / "missing.h5").string() + " --model graph" + tail,
+                     "missing.h5");
+  ExpectOneLineError("train --data " + data + " --skill place --model graph" + tail,
+                     "a grasp dataset, expected place");
 
   // Skills mixed across --data files.
   const fs::path place = dir_ / "place.h5";
@@ -423,8 +431,9 @@ TEST_F(TrainCli, BadTrainInputIsOneLineExitTwo) {
   // A bad model settings file.
   const fs::path yaml = dir_ / "bad.yaml";
   WriteText(yaml, "preset: small\noverrides: {Q: 3}\n");
-  ExpectOneLineError("train --data " + data + " --model graph --epochs 1 --config " + yaml.string() + " --out " + out,
-                     "unknown override");
+  ExpectOneLineError(
+      "train --data " + data + " --model graph --epochs 1 --config " + yaml.string() + " --out " + out,
+      "unknown override");
   // An existing --out is never overwritten.
   WriteText(out, "keep");
   ExpectOneLineError("train --data " + data + " --model graph" + tail, "exists");
@@ -435,8 +444,8 @@ TEST_F(TrainCli, BadTrainInputIsOneLineExitTwo) {
 TEST_F(TrainCli, ScenesWithoutTargetPointsAreSkipped) {
   const fs::path data = dir_ / "skip.h5", out = dir_ / "skip.wtsm";
   WriteDataset(data, "grasp", {Record(0, true), Record(1, false), Record(2, true), Record(3, true)});
-  const Output o = Wts("train --data " + data.string() + " --model pointnet-cartesian --config " + config_.string() +
-                       " --epochs 1 --val-fraction 0.34 --out " + out.string());
+  const Output o = Wts("train --data " + data.string() + " --model pointnet-cartesian --config " +
+                       config_.string() + " --epochs 1 --val-fraction 0.34 --out " + out.string());
   ASSERT_EQ(o.code, 0) << o.err;
   EXPECT_NE(o.err.find("skipped 1 scenes without target points (4 samples)"), std::string::npos) << o.err;
   const json s = LastLine(o);
@@ -449,7 +458,8 @@ TEST_F(TrainCli, BadScoreInputIsOneLineExitTwo) {
   const fs::path model = dir_ / "bad_score.wtsm", scene = dir_ / "bad_scene";
   ASSERT_EQ(Wts(TrainArgs("pointnet-joint", model, 2)).code, 0);
   const std::string q = "--q=0,0,0,1,0,0,0";
-  ExpectOneLineError("score --model " + model.string() + " --scene " + (dir_ / "nowhere").string() + " " + q, "--scene");
+  ExpectOneLineError("score --model " + model.string() + " --scene " + (dir_ / "nowhere").string() + " " + q,
+                     "--scene");
   fs::create_directories(scene);
   ExpectOneLineError("score --model " + model.string() + " --scene " + scene.string() + " --q=0,0,0,1,0,0",
                      "expected 7 joint values, got 6");
@@ -457,9 +467,12 @@ TEST_F(TrainCli, BadScoreInputIsOneLineExitTwo) {
                      "'x' is not a number");
   const fs::path fake = dir_ / "fake.wtsm";
   WriteText(fake, "{\"format\": \"something else\"}\n");
-  ExpectOneLineError("score --model " + fake.string() + " --scene " + scene.string() + " " + q, "not a wts checkpoint");
-  ExpectOneLineError("score --model " + data_.string() + " --scene " + scene.string() + " " + q, "not a wts checkpoint");
-  ExpectOneLineError("score --model " + model.string() + " --scene " + scene.string() + " " + q, "scene.json");
+  ExpectOneLineError("score --model " + fake.string() + " --scene " + scene.string() + " " + q,
+                     "not a wts checkpoint");
+  ExpectOneLineError("score --model " + data_.string() + " --scene " + scene.string() + " " + q,
+                     "not a wts checkpoint");
+  ExpectOneLineError("score --model " + model.string() + " --scene " + scene.string() + " " + q,
+                     "scene.json");
 }
 
 }  // namespace

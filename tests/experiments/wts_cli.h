@@ -15,8 +15,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "robot/robot_model.h"
 #include "learning/model.h"
+#include "robot/robot_model.h"
 #include "tests/tiny_model.h"
 
 namespace wts_test {
@@ -43,7 +43,8 @@ inline Output Wts(const std::string& args) {
   const std::string tag = std::to_string(::getpid()) + "_" + std::to_string(counter++);
   const auto dir = std::filesystem::temp_directory_path();
   const auto out = dir / ("wts_cli_out_" + tag), err = dir / ("wts_cli_err_" + tag);
-  const int status = std::system((std::string(WTS_EXE) + " " + args + " >" + out.string() + " 2>" + err.string()).c_str());
+  const int status =
+      std::system((std::string(WTS_EXE) + " " + args + " >" + out.string() + " 2>" + err.string()).c_str());
   Output o{WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(out), Slurp(err)};
   std::filesystem::remove(out);
   std::filesystem::remove(err);
@@ -84,7 +85,8 @@ inline std::string Hex(uint64_t x) {
 inline void WriteTinyModel(const std::filesystem::path& path, const std::string& skill) {
   const wts::RobotModel robot = wts::RobotModel::Shipped("sawyer");
   const auto model = wts::learning::MakeModel<float>(wts::test_support::TinyGraphConfig(robot), 3);
-  wts::learning::SaveCheckpoint(path.string(), *model, {{"skill", skill}, {"robot", "sawyer"}, {"preset", "small"}});
+  wts::learning::SaveCheckpoint(path.string(), *model,
+                                {{"skill", skill}, {"robot", "sawyer"}, {"preset", "small"}});
 }
 
 // `wts <args>` fails with exit code `code` and exactly one line on stderr that contains `needle`.

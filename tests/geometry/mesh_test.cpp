@@ -12,17 +12,18 @@
 #include <tuple>
 
 #include "core/error.h"
+#include "core/rng.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_io.h"
-#include "core/rng.h"
 #include "geometry/shapes.h"
 
 namespace wts {
 namespace {
 
-
 // Area of the regular n-gon inscribed in a circle of radius r (the cross-section MakeRevolved produces).
-double PolygonArea(double r, int n) { return 0.5 * n * r * r * std::sin(2.0 * std::numbers::pi / n); }
+double PolygonArea(double r, int n) {
+  return 0.5 * n * r * r * std::sin(2.0 * std::numbers::pi / n);
+}
 
 void ExpectClosedOutward(const TriMesh& mesh, const std::string& what) {
   const MeshReport report = InspectMesh(mesh);
@@ -35,7 +36,8 @@ void ExpectClosedOutward(const TriMesh& mesh, const std::string& what) {
 void ExpectClean(const TriMesh& mesh, const std::string& what) {
   std::set<std::tuple<double, double, double>> seen;
   for (int i = 0; i < mesh.NumVertices(); ++i) {
-    EXPECT_TRUE(seen.emplace(mesh.V(0, i), mesh.V(1, i), mesh.V(2, i)).second) << what << ": duplicate vertex " << i;
+    EXPECT_TRUE(seen.emplace(mesh.V(0, i), mesh.V(1, i), mesh.V(2, i)).second)
+        << what << ": duplicate vertex " << i;
   }
   for (int f = 0; f < mesh.NumFaces(); ++f) {
     const Vec3 a = mesh.V.col(mesh.F(0, f)), b = mesh.V.col(mesh.F(1, f)), c = mesh.V.col(mesh.F(2, f));
@@ -96,7 +98,8 @@ TEST(ShapeTest, RevolvedSolidsMatchPolygonalClosedForms) {
     ExpectClean(frustum, "frustum");
     EXPECT_NEAR(SignedVolume(frustum), h / 3.0 * (a1 + a2 + std::sqrt(a1 * a2)), 1e-15);
   }
-  EXPECT_NEAR(SignedVolume(MakeCylinder(r, h, 256)), std::numbers::pi * r * r * h, 1e-3 * std::numbers::pi * r * r * h);
+  EXPECT_NEAR(SignedVolume(MakeCylinder(r, h, 256)), std::numbers::pi * r * r * h,
+              1e-3 * std::numbers::pi * r * r * h);
 }
 
 TEST(ShapeTest, CapsuleIsClosedAndNearTheClosedForm) {
@@ -203,8 +206,8 @@ TEST(MeshTest, ConvexHullOfCubeCornersAndInteriorPoints) {
   Eigen::Matrix3Xd points(3, 8 + 100);
   points.leftCols(8) = MakeBox(Vec3(1, 1, 1)).V;
   Rng rng(7);
-  for (int i = 8; i < points.cols(); ++i) points.col(i) << rng.Uniform(-0.49, 0.49), rng.Uniform(-0.49, 0.49),
-      rng.Uniform(-0.49, 0.49);
+  for (int i = 8; i < points.cols(); ++i)
+    points.col(i) << rng.Uniform(-0.49, 0.49), rng.Uniform(-0.49, 0.49), rng.Uniform(-0.49, 0.49);
   const TriMesh hull = ConvexHull(points);
   EXPECT_EQ(hull.NumVertices(), 8);
   ExpectClosedOutward(hull, "hull");
@@ -248,7 +251,10 @@ class MeshIoTest : public ::testing::Test {
 };
 
 // A mesh whose coordinates need all 17 digits.
-TriMesh TestMesh() { return MakeCylinder(0.05, 0.1, 16).Transformed(MakePose(Vec3(1.0 / 3.0, std::sqrt(2.0), -std::numbers::pi))); }
+TriMesh TestMesh() {
+  return MakeCylinder(0.05, 0.1, 16)
+      .Transformed(MakePose(Vec3(1.0 / 3.0, std::sqrt(2.0), -std::numbers::pi)));
+}
 
 TEST_F(MeshIoTest, RoundTripsIndexedFormatsExactly) {
   const TriMesh mesh = TestMesh();
@@ -299,7 +305,8 @@ TEST_F(MeshIoTest, MergesAnUnindexedSoupIntoAClosedMesh) {
       const Vec3 p = box.V.col(box.F(k, f));
       obj += "v " + std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
     }
-    obj += "f " + std::to_string(3 * f + 1) + " " + std::to_string(3 * f + 2) + " " + std::to_string(3 * f + 3) + "\n";
+    obj += "f " + std::to_string(3 * f + 1) + " " + std::to_string(3 * f + 2) + " " +
+           std::to_string(3 * f + 3) + "\n";
   }
   WriteBytes(Path("soup.obj"), obj);
   const TriMesh back = ReadMesh(Path("soup.obj"));
@@ -341,11 +348,14 @@ TEST_F(MeshIoTest, MalformedFilesThrowInputErrorNamingTheFile) {
   ExpectReadError(Path("nan.obj"));
   WriteBytes(Path("huge.off"), "OFF\n2000000000 2000000000 0\n0 0 0\n");
   ExpectReadError(Path("huge.off"));
-  // Counts the file cannot hold must not turn into giant allocations (ASan caught CGAL sizing arrays from them).
-  WriteBytes(Path("huge.ply"), "ply\nformat ascii 1.0\nelement vertex 3000000000\nproperty float x\nproperty float y\n"
-                               "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n");
+  // Counts the file cannot hold must not turn into giant allocations (ASan caught CGAL sizing arrays from
+  // them).
+  WriteBytes(Path("huge.ply"),
+             "ply\nformat ascii 1.0\nelement vertex 3000000000\nproperty float x\nproperty float y\n"
+             "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n");
   ExpectReadError(Path("huge.ply"));
-  WriteBytes(Path("huge.stl"), std::string(80, 'x') + std::string("\xff\xff\xff\x7f", 4) + std::string(50, '\0'));
+  WriteBytes(Path("huge.stl"),
+             std::string(80, 'x') + std::string("\xff\xff\xff\x7f", 4) + std::string(50, '\0'));
   ExpectReadError(Path("huge.stl"));
   WriteBytes(Path("mesh.xyz"), "v 0 0 0\n");
   ExpectReadError(Path("mesh.xyz"));

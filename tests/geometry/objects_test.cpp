@@ -79,7 +79,8 @@ TEST(ObjectTest, EveryKindIsValidClosedAndCoveredByConvexParts) {
         EXPECT_GE(part.hull.Bounds().min().z(), -1e-9) << what << " part " << i;
       }
       for (int v = 0; v < model.mesh.NumVertices(); ++v) {
-        ASSERT_TRUE(InsideAnyPart(model, model.mesh.V.col(v), 1e-6)) << what << ": vertex " << v << " uncovered";
+        ASSERT_TRUE(InsideAnyPart(model, model.mesh.V.col(v), 1e-6))
+            << what << ": vertex " << v << " uncovered";
       }
     }
   }
@@ -106,7 +107,8 @@ TEST(ObjectTest, ContainersHaveOpeningsAndHollowInteriors) {
       const double z_mid = 0.5 * (o.floor_height + o.rim_height);
       for (double sx : {-0.5, 0.5}) {
         for (double sy : {-0.5, 0.5}) {
-          EXPECT_FALSE(InsideAnyPart(model, Vec3(sx * o.half_extents.x(), sy * o.half_extents.y(), z_mid), 0.0))
+          EXPECT_FALSE(
+              InsideAnyPart(model, Vec3(sx * o.half_extents.x(), sy * o.half_extents.y(), z_mid), 0.0))
               << what;
         }
       }
@@ -190,7 +192,8 @@ TEST(ObjectTest, ObjectFromMeshReframesOntoTheGround) {
   ASSERT_EQ(model.parts.size(), 1u);
   EXPECT_NEAR(SignedVolume(model.parts[0].hull), 0.006, 1e-12);
   EXPECT_NEAR(model.mass, 6.0, 1e-9);
-  for (int v = 0; v < model.mesh.NumVertices(); ++v) EXPECT_TRUE(model.parts[0].Contains(model.mesh.V.col(v), -1e-9));
+  for (int v = 0; v < model.mesh.NumVertices(); ++v)
+    EXPECT_TRUE(model.parts[0].Contains(model.mesh.V.col(v), -1e-9));
   EXPECT_THROW(ObjectFromMesh(TriMesh()), InputError);
 }
 

@@ -51,7 +51,8 @@ int VerticesInside(const SceneObject& a, const SceneObject& b) {
 
 bool InsideSupport(const Support& s, const Vec3& p_W, double tolerance) {
   const Vec3 p_S = s.X_WS.inverse() * p_W;
-  return std::abs(p_S.x()) <= s.half_extents.x() + tolerance && std::abs(p_S.y()) <= s.half_extents.y() + tolerance;
+  return std::abs(p_S.x()) <= s.half_extents.x() + tolerance &&
+         std::abs(p_S.y()) <= s.half_extents.y() + tolerance;
 }
 
 class SceneInvariants : public ::testing::TestWithParam<int> {};
@@ -114,7 +115,8 @@ TEST_P(SceneInvariants, FiftySeeds) {
       const double z = (o.X_WO * o.model.mesh.V.colwise().homogeneous()).row(2).minCoeff();
       bool on_support = false;
       for (const Support& sup : scene.supports)
-        on_support |= std::abs(sup.X_WS.translation().z() - z) < 1e-9 && InsideSupport(sup, o.X_WO.translation(), 0);
+        on_support |=
+            std::abs(sup.X_WS.translation().z() - z) < 1e-9 && InsideSupport(sup, o.X_WO.translation(), 0);
       EXPECT_TRUE(on_support) << o.name;
     }
     // Reachable in principle: inside the reach band from the shoulder.
@@ -123,8 +125,9 @@ TEST_P(SceneInvariants, FiftySeeds) {
     EXPECT_GE(reach, kMinReach);
     EXPECT_LE(reach, kMaxReach);
     // Visibility from the head camera is checked with the real renderer in tests/perception.
-    const int obstacles = static_cast<int>(std::count_if(scene.objects.begin(), scene.objects.end(),
-                                                         [](const SceneObject& o) { return o.role == Role::Obstacle; }));
+    const int obstacles =
+        static_cast<int>(std::count_if(scene.objects.begin(), scene.objects.end(),
+                                       [](const SceneObject& o) { return o.role == Role::Obstacle; }));
     if (env == 1 || env == 3 || env == 5) {
       EXPECT_EQ(obstacles, 0);
     }
@@ -145,7 +148,8 @@ TEST(SceneGenerate, PlaceDrawersHaveTheCabinetTopOverThePulledOutDrawer) {
   for (const Task task : {Task::Grasp, Task::Place}) {
     for (const int env : {3, 4}) {
       for (uint64_t seed = 0; seed < 10; ++seed) {
-        SCOPED_TRACE(std::string(ToString(task)) + " env " + std::to_string(env) + " seed " + std::to_string(seed));
+        SCOPED_TRACE(std::string(ToString(task)) + " env " + std::to_string(env) + " seed " +
+                     std::to_string(seed));
         const Scene scene = GenerateScene(EnvSpec{.type = env, .task = task}, seed);
         const SceneObject& drawer = scene.objects[scene.target_support.object];
         ASSERT_EQ(drawer.kind, "drawer");
@@ -165,7 +169,8 @@ TEST(SceneGenerate, PlaceDrawersHaveTheCabinetTopOverThePulledOutDrawer) {
         }
         // Whatever the top, the target stands in the drawer below it.
         const Eigen::AlignedBox3d top_box = boards[kCabinetTop].hull.Transformed(drawer.X_WO).Bounds();
-        const Eigen::AlignedBox3d target_box = scene.Target().model.mesh.Transformed(scene.Target().X_WO).Bounds();
+        const Eigen::AlignedBox3d target_box =
+            scene.Target().model.mesh.Transformed(scene.Target().X_WO).Bounds();
         EXPECT_LT(target_box.max().z(), top_box.min().z());
       }
     }
@@ -181,7 +186,8 @@ TEST(SceneIo, SaveLoadRoundTrip) {
     EXPECT_EQ(SceneJson(scene), SceneJson(loaded));
     ASSERT_EQ(loaded.objects.size(), scene.objects.size());
     for (size_t i = 0; i < scene.objects.size(); ++i)
-      EXPECT_NEAR(SignedVolume(loaded.objects[i].model.mesh), SignedVolume(scene.objects[i].model.mesh), 1e-9);
+      EXPECT_NEAR(SignedVolume(loaded.objects[i].model.mesh), SignedVolume(scene.objects[i].model.mesh),
+                  1e-9);
     if (task == Task::Place) {
       EXPECT_TRUE(loaded.Target().model.opening.has_value());
     }

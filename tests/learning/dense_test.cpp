@@ -33,7 +33,8 @@ MatrixRM<double> Reference(bool ta, bool tb, const MatrixRM<T>& A, const MatrixR
   for (int i = 0; i < m; ++i)
     for (int j = 0; j < n; ++j) {
       long double s = 0;
-      for (int l = 0; l < k; ++l) s += static_cast<long double>(ta ? A(l, i) : A(i, l)) * (tb ? B(j, l) : B(l, j));
+      for (int l = 0; l < k; ++l)
+        s += static_cast<long double>(ta ? A(l, i) : A(i, l)) * (tb ? B(j, l) : B(l, j));
       C(i, j) = static_cast<double>(s);
     }
   return C;
@@ -42,8 +43,8 @@ MatrixRM<double> Reference(bool ta, bool tb, const MatrixRM<T>& A, const MatrixR
 template <typename T>
 void CheckAllForms(double tol) {
   std::mt19937 rng(7);
-  const int shapes[][3] = {{1, 1, 1}, {1, 256, 256}, {8, 256, 256}, {19, 256, 35}, {64, 3, 256},
-                           {7, 13, 1}, {33, 1, 17}, {5, 64, 0}, {0, 4, 3}};
+  const int shapes[][3] = {{1, 1, 1},  {1, 256, 256}, {8, 256, 256}, {19, 256, 35}, {64, 3, 256},
+                           {7, 13, 1}, {33, 1, 17},   {5, 64, 0},    {0, 4, 3}};
   for (const auto& s : shapes) {
     const int m = s[0], n = s[1], k = s[2];
     for (int form = 0; form < 4; ++form) {
@@ -62,7 +63,8 @@ void CheckAllForms(double tol) {
       for (int i = 0; i < m; ++i)
         for (int j = 0; j < n; ++j) {
           const double scale = 1.0 + std::sqrt(static_cast<double>(k));
-          EXPECT_NEAR(C(i, j), C0(i, j) + ref(i, j), tol * scale) << m << "x" << n << "x" << k << " form " << form;
+          EXPECT_NEAR(C(i, j), C0(i, j) + ref(i, j), tol * scale)
+              << m << "x" << n << "x" << k << " form " << form;
           EXPECT_NEAR(D(i, j), ref(i, j), tol * scale) << m << "x" << n << "x" << k << " form " << form;
           EXPECT_NEAR(E(i, j), 0.5 * C0(i, j) + ref(i, j), tol * scale) << m << "x" << n << "x" << k;
         }
@@ -70,15 +72,20 @@ void CheckAllForms(double tol) {
   }
 }
 
-TEST(Gemm, FloatMatchesAPlainLoopInEveryForm) { CheckAllForms<float>(2e-6); }
-TEST(Gemm, DoubleMatchesAPlainLoopInEveryForm) { CheckAllForms<double>(1e-14); }
+TEST(Gemm, FloatMatchesAPlainLoopInEveryForm) {
+  CheckAllForms<float>(2e-6);
+}
+TEST(Gemm, DoubleMatchesAPlainLoopInEveryForm) {
+  CheckAllForms<double>(1e-14);
+}
 
 TEST(Gemm, RowsWithPaddingAreViewsNotCopies) {
   // A block of a wider matrix (outer stride > cols) as A, B and C.
   std::mt19937 rng(3);
   const MatrixRM<float> big_a = Random<float>(10, 40, rng), big_b = Random<float>(40, 50, rng);
   MatrixRM<float> big_c = MatrixRM<float>::Zero(12, 60);
-  Gemm<float>(false, false, big_a.block(1, 2, 6, 30), big_b.block(3, 4, 30, 20), 0.0f, big_c.block(2, 5, 6, 20));
+  Gemm<float>(false, false, big_a.block(1, 2, 6, 30), big_b.block(3, 4, 30, 20), 0.0f,
+              big_c.block(2, 5, 6, 20));
   const MatrixRM<float> a = big_a.block(1, 2, 6, 30), b = big_b.block(3, 4, 30, 20);
   const MatrixRM<double> ref = Reference<float>(false, false, a, b);
   for (int i = 0; i < 6; ++i)

@@ -37,8 +37,12 @@ Pts RandomPts(int n, std::mt19937_64& rng, double lo, double hi) {
   for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = u(rng);
   return m;
 }
-Eigen::Map<VectorXd> Flat(Mat& m) { return {m.data(), m.size()}; }
-Eigen::Map<VectorXd> Flat(Pts& m) { return {m.data(), m.size()}; }
+Eigen::Map<VectorXd> Flat(Mat& m) {
+  return {m.data(), m.size()};
+}
+Eigen::Map<VectorXd> Flat(Pts& m) {
+  return {m.data(), m.size()};
+}
 
 void ExpectGradient(const std::function<double()>& loss, Eigen::Ref<VectorXd> x, const VectorXd& analytic,
                     const std::string& what) {
@@ -84,7 +88,8 @@ TEST_P(MlpActivations, BackwardMatchesFiniteDifferences) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Activations, MlpActivations,
-                         ::testing::Values(ActivationSpec{Activation::kReLU, 0}, ActivationSpec{Activation::kLeakyReLU, 0.1},
+                         ::testing::Values(ActivationSpec{Activation::kReLU, 0},
+                                           ActivationSpec{Activation::kLeakyReLU, 0.1},
                                            ActivationSpec{Activation::kGELU, 0}));
 
 TEST(Activation, GeluIsTheExactErfForm) {
@@ -162,7 +167,8 @@ TEST(SetAbstraction, BackwardMatchesFiniteDifferences) {
   Mat dfeat = Mat::Zero(30, 2);
   SetAbstractionBackward(store.data(), sa, cache, R, grads.data(), &dfeat);
   ExpectGradient(loss, store.values(), grads, "set abstraction parameters");
-  ExpectGradient(loss, Flat(feat), Eigen::Map<VectorXd>(dfeat.data(), dfeat.size()), "set abstraction features");
+  ExpectGradient(loss, Flat(feat), Eigen::Map<VectorXd>(dfeat.data(), dfeat.size()),
+                 "set abstraction features");
 }
 
 TEST(GatV2, SingleRelationBackwardMatchesFiniteDifferences) {
@@ -291,7 +297,8 @@ TEST(HeteroGatV2, BackwardMatchesFiniteDifferencesWithAnEmptyType) {
     const HeteroGatParams p = RegisterHeteroGat(store, "gat1", {3, 3, 2}, 4);
     Randomise(store, 10);
     std::array<Mat, 3> x = {Random(4, 3, rng), Random(n_obstacle, 3, rng), Random(2, 2, rng)};
-    std::array<Pts, 3> pos = {RandomPts(4, rng, -1, 1), RandomPts(n_obstacle, rng, -1, 1), RandomPts(2, rng, -1, 1)};
+    std::array<Pts, 3> pos = {RandomPts(4, rng, -1, 1), RandomPts(n_obstacle, rng, -1, 1),
+                              RandomPts(2, rng, -1, 1)};
     std::array<Mat, 3> R = {Random(4, 4, rng), Random(n_obstacle, 4, rng), Random(2, 4, rng)};
     HeteroGraphInput<double> in;
     for (int t = 0; t < 3; ++t) {
@@ -366,8 +373,8 @@ TEST(BceWithLogits, ClosedFormStableAndDifferentiated) {
       double zz = z;
       Eigen::Map<VectorXd> zv(&zz, 1);
       const VectorXd a = VectorXd::Constant(1, d);
-      const auto r = CheckGradient([&] { return BceWithLogits(zz, y, w, static_cast<double*>(nullptr)); }, zv, a,
-                                   kAbsFloor);
+      const auto r = CheckGradient([&] { return BceWithLogits(zz, y, w, static_cast<double*>(nullptr)); }, zv,
+                                   a, kAbsFloor);
       EXPECT_LT(r.max_rel_error, kRelTol) << r.Report();
     }
   }

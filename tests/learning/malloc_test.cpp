@@ -1,5 +1,6 @@
-// Scoring allocates nothing after warm-up (no allocation in the hot path): malloc is counted (glibc: this program's malloc
-// forwards to __libc_malloc, which free() pairs with), Eigen's and operator new's allocations included.
+// Scoring allocates nothing after warm-up (no allocation in the hot path): malloc is counted (glibc: this
+// program's malloc forwards to __libc_malloc, which free() pairs with), Eigen's and operator new's
+// allocations included.
 #include <gtest/gtest.h>
 
 #include <cstddef>
@@ -67,7 +68,9 @@ TEST(Malloc, ScoreAllocatesNothingAfterWarmUp) {
   }
 }
 #else
-TEST(Malloc, ScoreAllocatesNothingAfterWarmUp) { GTEST_SKIP() << "malloc counting needs glibc without ASan"; }
+TEST(Malloc, ScoreAllocatesNothingAfterWarmUp) {
+  GTEST_SKIP() << "malloc counting needs glibc without ASan";
+}
 #endif
 
 }  // namespace

@@ -20,8 +20,8 @@ namespace {
 using Eigen::VectorXd;
 
 nlohmann::json TinyOverrides() {
-  return {{"a", 4}, {"b", 5}, {"C", 6}, {"G", 5}, {"max1", 10}, {"max2", 4},
-          {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
+  return {{"a", 4},    {"b", 5},  {"C", 6},  {"G", 5},     {"max1", 10},
+          {"max2", 4}, {"K1", 4}, {"K2", 3}, {"r1", 0.12}, {"r2", 0.3}};
 }
 
 // "graph+messages" is the graph model with position messages (docs/network.md "Position messages").
@@ -81,50 +81,51 @@ class EveryArchitecture : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EveryArchitecture, ScoreGradientMatchesFiniteDifferences) {
   const std::string arch = GetParam();
- for (const double pos_scale : {1.0, 10.0}) {  // metres, decimetres (NetworkSizes::pos_scale)
-  ModelConfig config = Tiny(arch);
-  config.overrides["pos_scale"] = pos_scale;
-  auto model = MakeModel<double>(config, 1);
-  Randomise(*model, 2);
-  auto ws = model->MakeWorkspace();
-  for (int n_obstacle : {25, 0}) {
-    const SceneClouds<double> scene = Scene<double>(40, n_obstacle, 3);
-    auto enc = model->Encode(scene, *ws);
-    RobotInput<double> robot = Robot<double>(4);
-    RobotGradient<double> grad;
-    const double logit = model->Score(*enc, robot, &grad, *ws);
-    EXPECT_TRUE(std::isfinite(logit));
-    EXPECT_EQ(model->Score(*enc, robot, nullptr, *ws), logit);
-    auto f = [&] { return model->Score(*enc, robot, nullptr, *ws); };
-    const std::string tag = arch + " with " + std::to_string(n_obstacle) + " obstacle points, pos_scale " +
-                            std::to_string(pos_scale);
-    Eigen::Map<VectorXd> k(robot.keypoints.data(), robot.keypoints.size());
-    const VectorXd dk = Eigen::Map<const VectorXd>(grad.dlogit_dkeypoints.data(), grad.dlogit_dkeypoints.size());
-    const GradientCheckResult rk = CheckGradient(f, k, dk, 1e-4);
-    EXPECT_LT(rk.max_rel_error, 1e-5) << tag << " d logit / d keypoints: " << rk.Report();
-    const GradientCheckResult rq = CheckGradient(f, robot.q, grad.dlogit_dq, 1e-4);
-    EXPECT_LT(rq.max_rel_error, 1e-5) << tag << " d logit / d q: " << rq.Report();
-    // each model reads what it should
-    if (arch == "pointnet-joint") {
-      EXPECT_EQ(dk.norm(), 0.0);
-      EXPECT_GT(grad.dlogit_dq.norm(), 0.0);
-    } else {
-      EXPECT_EQ(grad.dlogit_dq.norm(), 0.0);
-      EXPECT_GT(dk.norm(), 0.0);
-    }
-    if (arch == "graph+messages") {  // 18 relations (gat1, gat2), each with its message weight
-      int n = 0;
-      for (const std::string& name : model->parameter_names())
-        n += name.find(".lin_msg.weight") != std::string::npos;
-      EXPECT_EQ(n, 18);
-    }
-    if (arch == "graph-eef") {  // only key points 1 and 3 are robot nodes
-      EXPECT_EQ(grad.dlogit_dkeypoints.row(0).norm(), 0.0);
-      EXPECT_EQ(grad.dlogit_dkeypoints.row(2).norm(), 0.0);
-      EXPECT_GT(grad.dlogit_dkeypoints.row(3).norm(), 0.0);
+  for (const double pos_scale : {1.0, 10.0}) {  // metres, decimetres (NetworkSizes::pos_scale)
+    ModelConfig config = Tiny(arch);
+    config.overrides["pos_scale"] = pos_scale;
+    auto model = MakeModel<double>(config, 1);
+    Randomise(*model, 2);
+    auto ws = model->MakeWorkspace();
+    for (int n_obstacle : {25, 0}) {
+      const SceneClouds<double> scene = Scene<double>(40, n_obstacle, 3);
+      auto enc = model->Encode(scene, *ws);
+      RobotInput<double> robot = Robot<double>(4);
+      RobotGradient<double> grad;
+      const double logit = model->Score(*enc, robot, &grad, *ws);
+      EXPECT_TRUE(std::isfinite(logit));
+      EXPECT_EQ(model->Score(*enc, robot, nullptr, *ws), logit);
+      auto f = [&] { return model->Score(*enc, robot, nullptr, *ws); };
+      const std::string tag = arch + " with " + std::to_string(n_obstacle) + " obstacle points, pos_scale " +
+                              std::to_string(pos_scale);
+      Eigen::Map<VectorXd> k(robot.keypoints.data(), robot.keypoints.size());
+      const VectorXd dk =
+          Eigen::Map<const VectorXd>(grad.dlogit_dkeypoints.data(), grad.dlogit_dkeypoints.size());
+      const GradientCheckResult rk = CheckGradient(f, k, dk, 1e-4);
+      EXPECT_LT(rk.max_rel_error, 1e-5) << tag << " d logit / d keypoints: " << rk.Report();
+      const GradientCheckResult rq = CheckGradient(f, robot.q, grad.dlogit_dq, 1e-4);
+      EXPECT_LT(rq.max_rel_error, 1e-5) << tag << " d logit / d q: " << rq.Report();
+      // each model reads what it should
+      if (arch == "pointnet-joint") {
+        EXPECT_EQ(dk.norm(), 0.0);
+        EXPECT_GT(grad.dlogit_dq.norm(), 0.0);
+      } else {
+        EXPECT_EQ(grad.dlogit_dq.norm(), 0.0);
+        EXPECT_GT(dk.norm(), 0.0);
+      }
+      if (arch == "graph+messages") {  // 18 relations (gat1, gat2), each with its message weight
+        int n = 0;
+        for (const std::string& name : model->parameter_names())
+          n += name.find(".lin_msg.weight") != std::string::npos;
+        EXPECT_EQ(n, 18);
+      }
+      if (arch == "graph-eef") {  // only key points 1 and 3 are robot nodes
+        EXPECT_EQ(grad.dlogit_dkeypoints.row(0).norm(), 0.0);
+        EXPECT_EQ(grad.dlogit_dkeypoints.row(2).norm(), 0.0);
+        EXPECT_GT(grad.dlogit_dkeypoints.row(3).norm(), 0.0);
+      }
     }
   }
- }
 }
 
 // pos_scale s is a change of unit: the model with s on inputs x equals the model with 1 (same parameters) on
@@ -151,7 +152,9 @@ TEST_P(EveryArchitecture, PosScaleIsAChangeOfUnit) {
   const double ls = ms->Score(*ms->Encode(scene, *ws), robot, &gs, *ws);
   const double lp = mp->Score(*mp->Encode(scene_s, *wp), robot_s, &gp, *wp);
   EXPECT_NEAR(ls, lp, 1e-9 * std::max(1.0, std::abs(lp))) << arch;
-  EXPECT_LT((gs.dlogit_dkeypoints - s * gp.dlogit_dkeypoints).norm(), 1e-9 * std::max(1.0, gs.dlogit_dkeypoints.norm())) << arch;
+  EXPECT_LT((gs.dlogit_dkeypoints - s * gp.dlogit_dkeypoints).norm(),
+            1e-9 * std::max(1.0, gs.dlogit_dkeypoints.norm()))
+      << arch;
   EXPECT_LT((gs.dlogit_dq - gp.dlogit_dq).norm(), 1e-9 * std::max(1.0, gs.dlogit_dq.norm())) << arch;
 }
 
@@ -166,7 +169,8 @@ TEST_P(EveryArchitecture, ForwardBackwardMatchesFiniteDifferencesAndScore) {
   const double pos_weight = 2.0, loss_scale = 0.5;
   VectorXd grad = VectorXd::Zero(model->parameters().size());
   std::vector<double> logits;
-  const double bce = model->ForwardBackward(scene, robots, labels, pos_weight, loss_scale, grad, &logits, *ws);
+  const double bce =
+      model->ForwardBackward(scene, robots, labels, pos_weight, loss_scale, grad, &logits, *ws);
   ASSERT_EQ(logits.size(), 3u);
   // Score gives the same logits, and the returned loss is the unscaled BCE sum of them
   auto enc = model->Encode(scene, *ws);
@@ -257,8 +261,8 @@ TEST(Model, ParameterNamesFollowTheContract) {
   auto big = MakeModel<float>(paper, 0);
   // SA per cloud: MLP(3, 64, 64, 128) + MLP(131, 128, 128, 256); a GATv2 s -> d has C (c_s + c_d + 7)
   // values (C = 256; c = 256, 256, 8 for target, obstacle, robot); pooling 3 x (257 + 65792); head 257.
-  const long sa = 2 * ((3 * 64 + 64) + (64 * 64 + 64) + (64 * 128 + 128) + (131 * 128 + 128) + (128 * 128 + 128) +
-                       (128 * 256 + 256));
+  const long sa = 2 * ((3 * 64 + 64) + (64 * 64 + 64) + (64 * 128 + 128) + (131 * 128 + 128) +
+                       (128 * 128 + 128) + (128 * 256 + 256));
   const long gat1 = 256L * (2 * 3 * (256 + 256 + 8) + 9 * 7), gat2 = 256L * 9 * (512 + 7);
   EXPECT_EQ(big->parameters().size(), sa + gat1 + gat2 + 3 * (257 + 65792) + 257);
 }
@@ -290,17 +294,22 @@ TEST(Model, BadInputsAreClearErrors) {
   std::vector<RobotInput<double>> robots = {Robot<double>(3), Robot<double>(4)};
   VectorXd g = VectorXd::Zero(m->parameters().size());
   const std::vector<double> bad_label = {1.0, 2.0}, one_label = {1.0}, good = {1.0, 0.0};
-  EXPECT_NE(ErrorOf([&] { m->ForwardBackward(scene, robots, bad_label, 1.0, 1.0, g, nullptr, *ws); })
-                .find("label 1 is 2"),
+  EXPECT_NE(ErrorOf([&] {
+              m->ForwardBackward(scene, robots, bad_label, 1.0, 1.0, g, nullptr, *ws);
+            }).find("label 1 is 2"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] { m->ForwardBackward(scene, robots, one_label, 1.0, 1.0, g, nullptr, *ws); })
-                .find("2 robot inputs but 1 labels"),
+  EXPECT_NE(ErrorOf([&] {
+              m->ForwardBackward(scene, robots, one_label, 1.0, 1.0, g, nullptr, *ws);
+            }).find("2 robot inputs but 1 labels"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] { m->ForwardBackward(scene, robots, good, -1.0, 1.0, g, nullptr, *ws); }).find("pos_weight"),
+  EXPECT_NE(ErrorOf([&] {
+              m->ForwardBackward(scene, robots, good, -1.0, 1.0, g, nullptr, *ws);
+            }).find("pos_weight"),
             std::string::npos);
   VectorXd short_g = VectorXd::Zero(5);
-  EXPECT_NE(ErrorOf([&] { m->ForwardBackward(scene, robots, good, 1.0, 1.0, short_g, nullptr, *ws); })
-                .find("grad_accum has 5 entries"),
+  EXPECT_NE(ErrorOf([&] {
+              m->ForwardBackward(scene, robots, good, 1.0, 1.0, short_g, nullptr, *ws);
+            }).find("grad_accum has 5 entries"),
             std::string::npos);
 }
 
@@ -332,7 +341,8 @@ TEST(ModelConfig, JsonAndYamlWithClearErrors) {
   EXPECT_NE(ErrorOf([&] { ModelConfig::FromJson(j); }).find("robot_nodes entry 9"), std::string::npos);
   j = c.ToJson();
   j["robot_nodes"] = nlohmann::json::array();
-  EXPECT_NE(ErrorOf([&] { ModelConfig::FromJson(j); }).find("graph-eef needs robot_nodes"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ModelConfig::FromJson(j); }).find("graph-eef needs robot_nodes"),
+            std::string::npos);
 
   const std::string path = (std::filesystem::temp_directory_path() / "wts_model_config_test.yaml").string();
   {

@@ -71,7 +71,8 @@ class Block {
     for (const ParameterSpec& s : store.specs()) {
       const std::string key = "param:" + s.name;
       ASSERT_TRUE(Has(key)) << name_ << ": no " << key;
-      const std::vector<int> expected = s.vector ? std::vector<int>{s.rows} : std::vector<int>{s.rows, s.cols};
+      const std::vector<int> expected =
+          s.vector ? std::vector<int>{s.rows} : std::vector<int>{s.rows, s.cols};
       ASSERT_EQ(Shape(key), expected) << key;
       s.ref.Of(store.data()) = Get(key);
     }
@@ -84,14 +85,15 @@ class Block {
     double worst = 0;
     Eigen::Index at = 0;
     for (Eigen::Index i = 0; i < ref.size(); ++i) {
-      const double err = std::abs(ours.data()[i] - ref.data()[i]) / (kRelTol * std::abs(ref.data()[i]) + kAbsFloor);
+      const double err =
+          std::abs(ours.data()[i] - ref.data()[i]) / (kRelTol * std::abs(ref.data()[i]) + kAbsFloor);
       if (err > worst) {
         worst = err;
         at = i;
       }
     }
-    EXPECT_LE(worst, 1.0) << name_ << " " << key << ": entry " << at << " is " << ours.data()[at] << ", torch "
-                          << ref.data()[at];
+    EXPECT_LE(worst, 1.0) << name_ << " " << key << ": entry " << at << " is " << ours.data()[at]
+                          << ", torch " << ref.data()[at];
     ++compared_;
   }
   void ExpectParameterGradients(const ParameterStore<double>& store, const Eigen::VectorXd& grads) {
@@ -127,9 +129,9 @@ TEST(TorchReference, SetAbstraction) {
   const auto& cfg = b.config();
   const std::vector<int> mlp = cfg.at("mlp").get<std::vector<int>>();
   ParameterStore<double> store;
-  const SetAbstractionParams sa = RegisterSetAbstraction(store, cfg.at("prefix").get<std::string>(), mlp[0] - 3,
-                                                         std::vector<int>(mlp.begin() + 1, mlp.end()),
-                                                         cfg.at("r").get<double>(), cfg.at("K").get<int>());
+  const SetAbstractionParams sa = RegisterSetAbstraction(
+      store, cfg.at("prefix").get<std::string>(), mlp[0] - 3, std::vector<int>(mlp.begin() + 1, mlp.end()),
+      cfg.at("r").get<double>(), cfg.at("K").get<int>());
   b.LoadParameters(store);
   const Pts pos = b.GetPts("input:pos");
   const Mat feat = b.Get("input:feat");
@@ -222,7 +224,8 @@ TEST(TorchReference, AttentionPoolingAndHead) {
   const double* P = store.data();
   const double logit = head.weight.Of(P).row(0).dot(cache.r) + head.bias.Vec(P)[0];
   double dlogit = 0;
-  const double loss = BceWithLogits(logit, cfg.at("label").get<double>(), cfg.at("pos_weight").get<double>(), &dlogit);
+  const double loss =
+      BceWithLogits(logit, cfg.at("label").get<double>(), cfg.at("pos_weight").get<double>(), &dlogit);
   b.Expect("output:pooled", cache.r);
   b.Expect("output:logit", Mat::Constant(1, 1, logit));
   b.Expect("output:loss", Mat::Constant(1, 1, loss));

@@ -69,8 +69,9 @@ TEST(RocAuc, UndefinedAndBadInput) {
   EXPECT_THROW(RocAuc({NAN, 0.2f}, {0, 1}), std::runtime_error);
 }
 
-// Hand-computed: scene 0 ranks its one positive first; scene 1 ranks its two positives below its negative, and
-// its extra (facing-away) negative, scored lowest, is left out; scene 2 has no positive (top-1 and chance only).
+// Hand-computed: scene 0 ranks its one positive first; scene 1 ranks its two positives below its negative,
+// and its extra (facing-away) negative, scored lowest, is left out; scene 2 has no positive (top-1 and chance
+// only).
 TEST(SceneRankingMetrics, HandComputedValuesLeaveExtraSamplesOut) {
   std::vector<TrainScene> scenes(4);
   scenes[0].labels = {1, 0, 0};
@@ -92,7 +93,8 @@ TEST(SceneRankingMetrics, HandComputedValuesLeaveExtraSamplesOut) {
   EpochStats with_extra;
   SceneRankingMetrics(scenes, which, logits, with_extra);
   EXPECT_NEAR(*with_extra.val_scene_auc, (1.0 + 0.5) / 2.0, 1e-12);
-  EXPECT_THROW(SceneRankingMetrics(scenes, {0, 1}, logits, st), std::runtime_error);  // 3 logit lists, 2 scenes
+  EXPECT_THROW(SceneRankingMetrics(scenes, {0, 1}, logits, st),
+               std::runtime_error);  // 3 logit lists, 2 scenes
 }
 
 TEST(MeanBce, WeightedAndStable) {
@@ -101,13 +103,15 @@ TEST(MeanBce, WeightedAndStable) {
   EXPECT_NEAR(MeanBce({0.0f}, {0}, 2.5), ln2, 1e-12);        // negatives are not weighted
   EXPECT_NEAR(MeanBce({100.0f}, {0}, 1.0), 100.0, 1e-9);     // log(1 - sigmoid(100)) without overflow
   EXPECT_NEAR(MeanBce({-100.0f}, {1}, 3.0), 300.0, 1e-9);
-  EXPECT_NEAR(MeanBce({2.0f, -1.0f}, {1, 0}, 1.0), 0.5 * (std::log1p(std::exp(-2.0)) + std::log1p(std::exp(-1.0))), 1e-9);
+  EXPECT_NEAR(MeanBce({2.0f, -1.0f}, {1, 0}, 1.0),
+              0.5 * (std::log1p(std::exp(-2.0)) + std::log1p(std::exp(-1.0))), 1e-9);
   EXPECT_THROW(MeanBce({0.0f}, {}, 1.0), std::runtime_error);
 }
 
 // ---- split and batches -------------------------------------------------------------------------------
 TEST(SplitByScene, DeterministicInSeedWithTheRequestedFraction) {
-  const std::vector<bool> a = SplitByScene(50, 0.2, 7), b = SplitByScene(50, 0.2, 7), c = SplitByScene(50, 0.2, 8);
+  const std::vector<bool> a = SplitByScene(50, 0.2, 7), b = SplitByScene(50, 0.2, 7),
+                          c = SplitByScene(50, 0.2, 8);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c) << "another seed, another split";
   EXPECT_EQ(std::count(a.begin(), a.end(), true), 10);
@@ -125,7 +129,8 @@ TEST(SplitByScene, DeterministicInSeedWithTheRequestedFraction) {
 
 std::vector<TrainScene> CountingScenes(const std::vector<int>& samples_per_scene) {
   std::vector<TrainScene> scenes(samples_per_scene.size());
-  for (size_t i = 0; i < scenes.size(); ++i) scenes[i].labels.assign(static_cast<size_t>(samples_per_scene[i]), 0.0f);
+  for (size_t i = 0; i < scenes.size(); ++i)
+    scenes[i].labels.assign(static_cast<size_t>(samples_per_scene[i]), 0.0f);
   return scenes;
 }
 
@@ -139,9 +144,11 @@ TEST(MakeBatches, EveryTrainingSampleOncePerEpochScenesGrouped) {
     long in_batch = 0;
     std::set<int> batch_scenes;
     for (const BatchPart& p : batch) {
-      EXPECT_TRUE(std::find(train.begin(), train.end(), p.scene) != train.end()) << "validation scene " << p.scene;
+      EXPECT_TRUE(std::find(train.begin(), train.end(), p.scene) != train.end())
+          << "validation scene " << p.scene;
       EXPECT_TRUE(batch_scenes.insert(p.scene).second) << "a scene appears once per batch (one encoding)";
-      for (int s : p.samples) EXPECT_TRUE(seen.insert({p.scene, s}).second) << p.scene << ":" << s << " twice";
+      for (int s : p.samples)
+        EXPECT_TRUE(seen.insert({p.scene, s}).second) << p.scene << ":" << s << " twice";
       in_batch += static_cast<long>(p.samples.size());
     }
     EXPECT_LE(in_batch, 6);
@@ -218,7 +225,8 @@ ModelConfig TinyConfig(const std::string& architecture) {
   ModelConfig config;
   config.architecture = architecture;
   config.preset = "small";
-  config.overrides = {{"max1", 16}, {"K1", 8}, {"max2", 4}, {"K2", 8}, {"a", 8}, {"b", 8}, {"C", 16}, {"G", 16}};
+  config.overrides = {{"max1", 16}, {"K1", 8}, {"max2", 4}, {"K2", 8},
+                      {"a", 8},     {"b", 8},  {"C", 16},   {"G", 16}};
   return config;
 }
 
@@ -262,9 +270,11 @@ TEST(Train, LearnsASeparableProblem) {
   EXPECT_EQ(s.train_scenes + s.val_scenes, 30);
   EXPECT_EQ(s.val_scenes, 6);
   EXPECT_EQ(s.train_samples + s.val_samples, 240);
-  EXPECT_NEAR(s.pos_weight, static_cast<double>(s.train_samples - s.train_positives) / s.train_positives, 1e-12);
+  EXPECT_NEAR(s.pos_weight, static_cast<double>(s.train_samples - s.train_positives) / s.train_positives,
+              1e-12);
   EXPECT_NEAR(s.majority_accuracy,
-              static_cast<double>(std::max(s.val_positives, s.val_samples - s.val_positives)) / s.val_samples, 1e-12);
+              static_cast<double>(std::max(s.val_positives, s.val_samples - s.val_positives)) / s.val_samples,
+              1e-12);
   // The model holds the best epoch's parameters: its validation AUC is the best one.
   EXPECT_NEAR(ValidationAuc(*model, scenes, 0.2, 5), *s.best()->val_auc, 1e-12);
 }
@@ -415,7 +425,8 @@ TEST(Train, SelectsTheBestEpochByTheChosenMetric) {
 }
 
 TEST(Train, KeepsTheBestCheckpoint) {
-  const fs::path path = fs::temp_directory_path() / ("wts_trainer_test_" + std::to_string(::getpid()) + ".wtsm");
+  const fs::path path =
+      fs::temp_directory_path() / ("wts_trainer_test_" + std::to_string(::getpid()) + ".wtsm");
   const std::vector<TrainScene> scenes = SeparableScenes(10, 4, 3);
   const auto model = MakeModel<float>(TinyConfig("pointnet-joint"), 2);
   TrainOptions options = FastOptions(3, 2);
@@ -434,7 +445,8 @@ TEST(Train, KeepsTheBestCheckpoint) {
 
 TEST(Train, BadScenesAndOptionsAreOneClearError) {
   const auto model = MakeModel<float>(TinyConfig("graph"), 1);
-  auto expect_error = [&](const std::vector<TrainScene>& scenes, const TrainOptions& options, const std::string& needle) {
+  auto expect_error = [&](const std::vector<TrainScene>& scenes, const TrainOptions& options,
+                          const std::string& needle) {
     try {
       Train(*model, scenes, options);
       ADD_FAILURE() << "no error, expected " << needle;
@@ -468,7 +480,8 @@ TEST(Train, BadScenesAndOptionsAreOneClearError) {
 }
 
 TEST(Train, ResumesToTheSameParameters) {
-  const fs::path state = fs::temp_directory_path() / ("wts_trainer_state_" + std::to_string(::getpid()) + ".wtsm");
+  const fs::path state =
+      fs::temp_directory_path() / ("wts_trainer_state_" + std::to_string(::getpid()) + ".wtsm");
   const std::vector<TrainScene> scenes = SeparableScenes(10, 4, 6);
   const ModelConfig config = TinyConfig("graph");
   const auto straight = MakeModel<float>(config, 4);
@@ -483,7 +496,8 @@ TEST(Train, ResumesToTheSameParameters) {
   rest.state = state.string();
   const auto fresh = MakeModel<float>(config, 5);  // another initialisation: only the state can match
   const TrainSummary b = Train(*fresh, scenes, rest);
-  EXPECT_TRUE(fresh->parameters() == straight->parameters()) << "resumed training equals the uninterrupted run";
+  EXPECT_TRUE(fresh->parameters() == straight->parameters())
+      << "resumed training equals the uninterrupted run";
   ASSERT_EQ(b.epochs.size(), 3u);
   for (size_t e = 0; e < 3; ++e) EXPECT_EQ(a.epochs[e].train_loss, b.epochs[e].train_loss) << e;
   EXPECT_EQ(a.best_epoch, b.best_epoch);

@@ -32,7 +32,8 @@ TEST(Episode, SeedSpacesAreDisjointAndEpisodesDeterministic) {
   EXPECT_FALSE(a.reason.empty());
   EXPECT_NE(a.ToJson().find("\"episode\":0"), std::string::npos);
   EXPECT_EQ(a.judge_detail, b.judge_detail);
-  // The Bullet judge's final state is in the line exactly when it ran (the skill ended with the gripper action).
+  // The Bullet judge's final state is in the line exactly when it ran (the skill ended with the gripper
+  // action).
   const bool judged = a.reason == "success" || a.reason == "grasp_slipped" || a.reason == "empty_grasp";
   EXPECT_EQ(!a.judge_detail.empty(), judged) << a.reason;
   EXPECT_EQ(a.ToJson().find("\"judge\":{\"reason\":") != std::string::npos, judged) << a.ToJson();

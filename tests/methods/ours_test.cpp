@@ -1,11 +1,11 @@
-// The paper's method (methods/ours.h) on a real env-2 observation with an untrained (freshly initialised, tiny)
-// affordance model that went through a checkpoint file: the start is within the joint limits, free in the
-// perceived world, and the wrist camera sees the target from it; the same input gives the same start, and
+// The paper's method (methods/ours.h) on a real env-2 observation with an untrained (freshly initialised,
+// tiny) affordance model that went through a checkpoint file: the start is within the joint limits, free in
+// the perceived world, and the wrist camera sees the target from it; the same input gives the same start, and
 // misuse is an InputError.
 #include <unistd.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -13,15 +13,15 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "robot/collision.h"
 #include "core/error.h"
-#include "robot/kinematics.h"
 #include "core/rng.h"
 #include "geometry/scene.h"
-#include "robot/viewing.h"
 #include "learning/model.h"
-#include "sim/episode.h"
 #include "methods/ours.h"
+#include "robot/collision.h"
+#include "robot/kinematics.h"
+#include "robot/viewing.h"
+#include "sim/episode.h"
 #include "tests/tiny_model.h"
 
 namespace wts {
@@ -38,8 +38,9 @@ class OursTest : public ::testing::Test {
     const Scene scene = GenerateScene(options_->env, EvalSceneSeed(1, 2, Task::Grasp, 0, 0));
     const TrueWorld world(scene);
     init_ = new InitialObservation(ObserveScene(*robot_, world, *options_, true, StreamKey({1, 2, 0})));
-    perceived_ = new CollisionWorld(CollisionWorld::FromObservation(
-        init_->observation.cuboids, init_->observation.occupancy.get(), CollisionWorld::Occupancy::LeafBoxes));
+    perceived_ = new CollisionWorld(CollisionWorld::FromObservation(init_->observation.cuboids,
+                                                                    init_->observation.occupancy.get(),
+                                                                    CollisionWorld::Occupancy::LeafBoxes));
     const fs::path dir = fs::temp_directory_path() / ("wts_ours_test_" + std::to_string(::getpid()));
     fs::create_directories(dir);
     const std::string path = (dir / "tiny.wtsm").string();
@@ -89,7 +90,8 @@ class OursTest : public ::testing::Test {
     EXPECT_FALSE(collider.InCollision(&data, q, &contact));
     ViewingOptions viewing = options_->viewing;
     viewing.occluders = init_->observation.cuboids;
-    const ViewQuality view = EvaluateView(*robot_, data, init_->observation.cloud.Points(Role::Target), viewing);
+    const ViewQuality view =
+        EvaluateView(*robot_, data, init_->observation.cloud.Points(Role::Target), viewing);
     EXPECT_TRUE(view.ok) << "distance " << view.distance << " angle " << view.axis_angle_deg << " in image "
                          << view.in_image << " visible " << view.visible;
     // The chosen run is the feasible one reported, and its logit is the model's at q.
@@ -195,7 +197,8 @@ TEST_F(OursTest, StartsAreTheBestScoringCandidatesAndTheBestIsTheFallback) {
   EXPECT_THROW(SelectOursDetailed(Input(11), *model_, bad), InputError);
 }
 
-// The trust region: each joint of the chosen optimum is within start_radius of the start it was optimised from.
+// The trust region: each joint of the chosen optimum is within start_radius of the start it was optimised
+// from.
 TEST_F(OursTest, TheOptimumStaysWithinTheStartRadius) {
   ASSERT_TRUE(init_->ok) << init_->reason;
   for (const double radius : {0.05, 0.2}) {

@@ -1,6 +1,6 @@
-// The learned-affordance adapter: d logit / dq through FK and the key point Jacobians (plus the direct q term)
-// against central finite differences, for an analytic model with known derivatives and for the real graph and
-// pointnet-joint networks; and the adapter plugged into a solve. Built only with wts::learning.
+// The learned-affordance adapter: d logit / dq through FK and the key point Jacobians (plus the direct q
+// term) against central finite differences, for an analytic model with known derivatives and for the real
+// graph and pointnet-joint networks; and the adapter plugged into a solve. Built only with wts::learning.
 
 #include "optimize/affordance_objective.h"
 
@@ -60,10 +60,10 @@ class AnalyticModel final : public AffordanceModel<double> {
     }
     return logit + params_.segment(3 * R, config_.dof).dot(robot.q);
   }
-  double ForwardBackward(const learning::SceneClouds<double>& clouds, std::span<const learning::RobotInput<double>> robots,
-                         std::span<const double> labels, double pos_weight, double loss_scale,
-                         Eigen::Ref<VectorX<double>> grad_accum, std::vector<double>* logits,
-                         learning::Workspace<double>& ws) const override {
+  double ForwardBackward(const learning::SceneClouds<double>& clouds,
+                         std::span<const learning::RobotInput<double>> robots, std::span<const double> labels,
+                         double pos_weight, double loss_scale, Eigen::Ref<VectorX<double>> grad_accum,
+                         std::vector<double>* logits, learning::Workspace<double>& ws) const override {
     // BCEWithLogits: dl/dz = (1 - y) sigmoid(z) - w y (1 - sigmoid(z)); dz/dparams = (K, q, sum |K - c|^2).
     const int R = config_.num_keypoints;
     const Eigen::Vector3d c(0.1, 0.0, 0.2);
@@ -125,7 +125,8 @@ TEST(AffordanceObjective, ChainRuleMatchesFiniteDifferencesForAnAnalyticModel) {
   const auto encoding = model.Encode({}, *ws);
   const AffordanceObjective<double> objective(robot, model, *encoding);
   Rng rng(4);
-  for (int trial = 0; trial < 5; ++trial) EXPECT_LT(GradientError(objective, RandomConfiguration(robot, rng)), 1e-7);
+  for (int trial = 0; trial < 5; ++trial)
+    EXPECT_LT(GradientError(objective, RandomConfiguration(robot, rng)), 1e-7);
   // The key points reach the model in the base frame: with K_B the logit is the same whatever X_WB.
   RobotModel moved = robot;
   moved.X_WB = MakePose(Vec3(2, -1, 0.5), RotationRpy(0.3, 0.2, -1.0));
@@ -138,8 +139,10 @@ learning::SceneClouds<double> RandomClouds(Rng& rng, int nt, int no) {
   learning::SceneClouds<double> clouds;
   clouds.target.resize(nt, 3);
   clouds.obstacle.resize(no, 3);
-  for (int i = 0; i < nt; ++i) clouds.target.row(i) << 0.75 + rng.Uniform(-0.04, 0.04), rng.Uniform(-0.04, 0.04), rng.Uniform(0, 0.1);
-  for (int i = 0; i < no; ++i) clouds.obstacle.row(i) << 0.75 + rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3), rng.Uniform(0, 0.2);
+  for (int i = 0; i < nt; ++i)
+    clouds.target.row(i) << 0.75 + rng.Uniform(-0.04, 0.04), rng.Uniform(-0.04, 0.04), rng.Uniform(0, 0.1);
+  for (int i = 0; i < no; ++i)
+    clouds.obstacle.row(i) << 0.75 + rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3), rng.Uniform(0, 0.2);
   return clouds;
 }
 
@@ -157,7 +160,8 @@ TEST(AffordanceObjective, ChainRuleMatchesFiniteDifferencesForTheRealNetworks) {
     Rng rng(8);
     const auto encoding = model->Encode(RandomClouds(rng, 60, 120), *ws);
     const AffordanceObjective<double> objective(robot, *model, *encoding);
-    for (int trial = 0; trial < 3; ++trial) EXPECT_LT(GradientError(objective, RandomConfiguration(robot, rng)), 1e-6);
+    for (int trial = 0; trial < 3; ++trial)
+      EXPECT_LT(GradientError(objective, RandomConfiguration(robot, rng)), 1e-6);
   }
 }
 
@@ -199,4 +203,3 @@ TEST(AffordanceObjective, AMismatchedModelIsAClearError) {
 
 }  // namespace
 }  // namespace wts
-

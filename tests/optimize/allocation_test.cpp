@@ -66,7 +66,8 @@ TEST(Allocation, EvaluationsAllocateNothingAfterWarmUp) {
   const KeypointFieldObjective field(model, {Vec3(0, 0, 0.05)}, {Vec3(0.1, -0.2, 0.1)}, {});
   const PointGoalObjective point(model, model.tool_link(), Vec3::Zero(), Vec3(0, 0, 0.1), 0.01);
   const QuadraticObjective quadratic(model.Home());
-  for (ClearanceAggregation aggregation : {ClearanceAggregation::PerPair, ClearanceAggregation::PerCuboidSoftMin}) {
+  for (ClearanceAggregation aggregation :
+       {ClearanceAggregation::PerPair, ClearanceAggregation::PerCuboidSoftMin}) {
     SCOPED_TRACE(ToString(aggregation));
     StartProblemOptions options;
     options.aggregation = aggregation;
@@ -88,9 +89,12 @@ TEST(Allocation, EvaluationsAllocateNothingAfterWarmUp) {
     auto cost_jacobian = [&] { cost.Evaluate(parameters, residuals.data(), jacobians); };
     auto cost_residuals = [&] { cost.Evaluate(parameters, residuals.data(), nullptr); };
     const std::vector<std::pair<const char*, std::function<void()>>> calls = {
-        {"EvaluateConstraints with Jacobian", constraints_jacobian}, {"EvaluateConstraints", constraints},
-        {"KeypointFieldObjective gradient", field_gradient},        {"PointGoalObjective gradient", point_gradient},
-        {"QuadraticObjective gradient", quadratic_gradient},        {"StartCostFunction Jacobian", cost_jacobian},
+        {"EvaluateConstraints with Jacobian", constraints_jacobian},
+        {"EvaluateConstraints", constraints},
+        {"KeypointFieldObjective gradient", field_gradient},
+        {"PointGoalObjective gradient", point_gradient},
+        {"QuadraticObjective gradient", quadratic_gradient},
+        {"StartCostFunction Jacobian", cost_jacobian},
         {"StartCostFunction residuals", cost_residuals}};
     for (const auto& [name, call] : calls) {
       call();  // warm-up

@@ -1,9 +1,9 @@
 #pragma once
 // Shared by the optimize tests: the shipped Sawyer at the scene's base pose, and axis-aligned cuboids.
+#include "geometry/scene.h"
 #include "perception/cuboid.h"
 #include "perception/point_cloud.h"
 #include "robot/robot_model.h"
-#include "geometry/scene.h"
 
 namespace wts::optimize_test {
 

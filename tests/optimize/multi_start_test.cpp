@@ -27,7 +27,8 @@ class TwoBumps final : public StartObjective {
  public:
   TwoBumps(Eigen::VectorXd a, Eigen::VectorXd b, double h) : a_(std::move(a)), b_(std::move(b)), h_(h) {}
   double Evaluate(const Eigen::VectorXd& q, Eigen::VectorXd* grad) const override {
-    const double ea = std::exp(-0.5 * (q - a_).squaredNorm()), eb = h_ * std::exp(-0.5 * (q - b_).squaredNorm());
+    const double ea = std::exp(-0.5 * (q - a_).squaredNorm()),
+                 eb = h_ * std::exp(-0.5 * (q - b_).squaredNorm());
     if (grad) *grad = -(ea * (q - a_) + eb * (q - b_)) / (ea + eb);
     return std::log(ea + eb);
   }
@@ -75,7 +76,8 @@ TEST_P(MultiStart, UsesAtMostMaxStartsAndIsDeterministic) {
   const StartProblem problem(model, objective, {}, kTarget, Free());
   StartOptimizer optimizer(problem, Options());
   std::vector<Eigen::VectorXd> starts;
-  for (int i = 0; i < 5; ++i) starts.push_back(model.lower() + (0.2 + 0.12 * i) * (model.upper() - model.lower()));
+  for (int i = 0; i < 5; ++i)
+    starts.push_back(model.lower() + (0.2 + 0.12 * i) * (model.upper() - model.lower()));
   StartOptimizerSummary first, second;
   const StartResult r1 = optimizer.Optimize(starts, &first);
   StartOptimizer again(problem, Options());
@@ -123,7 +125,8 @@ TEST_P(MultiStart, NoStartIsAStatusAndABadStartAnError) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(IpoptAndCeres, MultiStart, ::testing::Values(StartSolverType::Ipopt, StartSolverType::Ceres),
+INSTANTIATE_TEST_SUITE_P(IpoptAndCeres, MultiStart,
+                         ::testing::Values(StartSolverType::Ipopt, StartSolverType::Ceres),
                          [](const auto& info) { return std::string(ToString(info.param)); });
 
 TEST(StartOptimizerOptions, ValidatesAndParses) {

@@ -8,15 +8,15 @@
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
-#include "robot/collision.h"
 #include "core/error.h"
 #include "core/rng.h"
+#include "fixtures.h"
 #include "geometry/scene.h"
-#include "robot/viewing.h"
 #include "optimize/ceres_solver.h"
 #include "optimize/ipopt_solver.h"
 #include "optimize/synthetic_objectives.h"
-#include "fixtures.h"
+#include "robot/collision.h"
+#include "robot/viewing.h"
 
 namespace wts {
 namespace {
@@ -24,7 +24,9 @@ namespace {
 using optimize_test::Box;
 using optimize_test::Sawyer;
 
-Cuboid Table() { return Box(Vec3(0, 0, -0.02), Vec3(0.5, 0.7, 0.02), Role::Table); }
+Cuboid Table() {
+  return Box(Vec3(0, 0, -0.02), Vec3(0.5, 0.7, 0.02), Role::Table);
+}
 
 const Vec3 kTarget(0.0, 0.0, 0.05);
 
@@ -92,12 +94,14 @@ TEST_P(Solvers, StopAtAnActiveJointBound) {
     }
 }
 
-// The trust region (StartProblemOptions::start_radius): a joint whose optimum is within the radius of the start
-// reaches it; one whose optimum is farther stops on the radius. Separable objective: the answer is the clamp.
+// The trust region (StartProblemOptions::start_radius): a joint whose optimum is within the radius of the
+// start reaches it; one whose optimum is farther stops on the radius. Separable objective: the answer is the
+// clamp.
 TEST_P(Solvers, StayWithinTheStartRadius) {
   const Eigen::VectorXd q0 = Inside(model, 0.5);
   Eigen::VectorXd q_star = q0;
-  const double offsets[] = {0.05, -0.15, 0.13, -0.02, 0.12, 0.0, -0.04};  // 3 beyond the radius, by 0.02-0.05 rad
+  const double offsets[] = {0.05, -0.15, 0.13, -0.02,
+                            0.12, 0.0,   -0.04};  // 3 beyond the radius, by 0.02-0.05 rad
   for (int i = 0; i < model.nq(); ++i) q_star[i] += offsets[i];
   const QuadraticObjective objective(q_star);
   StartProblemOptions options = NoCamera();
@@ -112,7 +116,8 @@ TEST_P(Solvers, StayWithinTheStartRadius) {
   EXPECT_EQ(r.status, StartStatus::Converged) << r.BriefReport();
   EXPECT_TRUE(r.feasible);
   for (int i = 0; i < model.nq(); ++i) {
-    EXPECT_NEAR(r.q[i], std::clamp(q_star[i], q0[i] - 0.1, q0[i] + 0.1), 1e-3) << "joint " << i << ": " << r.BriefReport();
+    EXPECT_NEAR(r.q[i], std::clamp(q_star[i], q0[i] - 0.1, q0[i] + 0.1), 1e-3)
+        << "joint " << i << ": " << r.BriefReport();
     EXPECT_LE(std::abs(r.q[i] - q0[i]), 0.1 + 1e-6) << "joint " << i;
   }
   // Without a radius the same solver reaches q_star: the radius, not the solver, stopped it.
@@ -122,7 +127,8 @@ TEST_P(Solvers, StayWithinTheStartRadius) {
 }
 
 TEST_P(Solvers, KeepTheClearanceMarginWhenPulledIntoABox) {
-  for (ClearanceAggregation aggregation : {ClearanceAggregation::PerPair, ClearanceAggregation::PerCuboidSoftMin}) {
+  for (ClearanceAggregation aggregation :
+       {ClearanceAggregation::PerPair, ClearanceAggregation::PerCuboidSoftMin}) {
     SCOPED_TRACE(ToString(aggregation));
     // The tool centre is pulled to the middle of a box on the table: the optimum presses against the box
     // with exactly the clearance margin left.
@@ -195,14 +201,16 @@ TEST_P(Solvers, ReportAnImpossibleCameraDistanceAsInfeasible) {
   EXPECT_FALSE(r.feasible);
   EXPECT_NE(r.status, StartStatus::Converged) << r.BriefReport();
   EXPECT_TRUE(r.status == StartStatus::Infeasible || r.status == StartStatus::IterationLimit ||
-              r.status == StartStatus::TimeLimit) << r.BriefReport();
+              r.status == StartStatus::TimeLimit)
+      << r.BriefReport();
   EXPECT_GT(r.max_violation, 3.0);
   EXPECT_NE(r.worst_constraint.find("camera"), std::string::npos) << r.worst_constraint;
 }
 
 TEST_P(Solvers, ReportABoxAroundTheWholeRobotAsInfeasible) {
   const QuadraticObjective objective(Inside(model, 0.5));
-  const StartProblem problem(model, objective, {Box(Vec3(-0.75, 0, 0.5), Vec3(2.5, 2.5, 2.5))}, kTarget, NoCamera());
+  const StartProblem problem(model, objective, {Box(Vec3(-0.75, 0, 0.5), Vec3(2.5, 2.5, 2.5))}, kTarget,
+                             NoCamera());
   StartProblemData data(problem);
   solver = MakeSolver(GetParam(), 40);
   const StartResult r = solver->Solve(problem, model.Home(), &data);
@@ -242,8 +250,8 @@ TEST_P(Solvers, RejectANanOrShortStart) {
 
 TEST_P(Solvers, AreDeterministic) {
   const PointGoalObjective objective(model, model.tool_link(), Vec3::Zero(), Vec3(0.0, 0.0, 0.1), kPosture);
-  const StartProblem problem(model, objective, {Table(), Box(Vec3(0.0, 0.0, 0.1), Vec3(0.08, 0.08, 0.1))}, kTarget,
-                             NoCamera());
+  const StartProblem problem(model, objective, {Table(), Box(Vec3(0.0, 0.0, 0.1), Vec3(0.08, 0.08, 0.1))},
+                             kTarget, NoCamera());
   StartProblemData data(problem);
   const StartResult a = solver->Solve(problem, model.Home(), &data);
   std::unique_ptr<StartSolver> other = MakeSolver(GetParam());
@@ -295,13 +303,14 @@ class WrongJacobianCost final : public ceres::CostFunction {
 TEST(CeresCost, AnalyticJacobiansPassGradientChecker) {
   const RobotModel model = Sawyer();
   const KeypointFieldObjective objective(model, {kTarget}, {Vec3(0.1, -0.2, 0.1)}, {});
-  for (ClearanceAggregation aggregation : {ClearanceAggregation::PerPair, ClearanceAggregation::PerCuboidSoftMin}) {
+  for (ClearanceAggregation aggregation :
+       {ClearanceAggregation::PerPair, ClearanceAggregation::PerCuboidSoftMin}) {
     SCOPED_TRACE(ToString(aggregation));
     StartProblemOptions options;
     options.aggregation = aggregation;
     options.clearance_margin = 0.3;  // large: many penalty rows are active (non-zero Jacobian rows)
-    const StartProblem problem(model, objective, {Table(), Box(Vec3(0.1, -0.2, 0.06), Vec3(0.04, 0.08, 0.06))},
-                               kTarget, options);
+    const StartProblem problem(
+        model, objective, {Table(), Box(Vec3(0.1, -0.2, 0.06), Vec3(0.04, 0.08, 0.06))}, kTarget, options);
     StartProblemData data(problem);
     StartCostFunction cost(problem, &data);
     cost.set_weight(1e3);
@@ -309,9 +318,11 @@ TEST(CeresCost, AnalyticJacobiansPassGradientChecker) {
     // GradientChecker differentiates with Ridders' extrapolation, from a first step of 1e-2 |x| by default:
     // 0.02 rad moves a link by centimetres, across the switches of the closest sphere. Start at 1e-4.
     numeric.ridders_relative_initial_step_size = 1e-4;
-    ceres::GradientChecker checker(&cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), numeric);
+    ceres::GradientChecker checker(&cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr),
+                                   numeric);
     WrongJacobianCost wrong(cost);
-    ceres::GradientChecker wrong_checker(&wrong, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), numeric);
+    ceres::GradientChecker wrong_checker(
+        &wrong, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), numeric);
     Rng rng(17);
     int active_rows = 0;
     StartProblemOptions zero_margin = options;
@@ -323,7 +334,8 @@ TEST(CeresCost, AnalyticJacobiansPassGradientChecker) {
       // max over faces has kinks), as near a feasible optimum; the 0.3 m margin makes penalties active.
       Eigen::VectorXd q(model.nq());
       do {
-        for (int i = 0; i < model.nq(); ++i) q[i] = rng.Uniform(model.lower()[i] + 0.2, model.upper()[i] - 0.2);
+        for (int i = 0; i < model.nq(); ++i)
+          q[i] = rng.Uniform(model.lower()[i] + 0.2, model.upper()[i] - 0.2);
         outside.EvaluateConstraints(q, false, &outside_data);
       } while (outside_data.c.head(outside.num_constraints() - 3).minCoeff() <= 0.0);
       const double* parameters[] = {q.data()};
@@ -337,13 +349,16 @@ TEST(CeresCost, AnalyticJacobiansPassGradientChecker) {
       const Eigen::MatrixXd& user = results.jacobians[0];
       const Eigen::MatrixXd& numeric = results.numeric_jacobians[0];
       ASSERT_EQ(user.rows(), cost.num_residuals());
-      EXPECT_LT(((user - numeric).array().abs() / numeric.array().abs().max(1.0)).maxCoeff(), 1e-6) << results.error_log;
+      EXPECT_LT(((user - numeric).array().abs() / numeric.array().abs().max(1.0)).maxCoeff(), 1e-6)
+          << results.error_log;
       for (int i = 1; i < cost.num_residuals(); ++i) active_rows += results.residuals[i] > 0;
       ceres::GradientChecker::ProbeResults wrong_results;
       EXPECT_FALSE(wrong_checker.Probe(parameters, 1e-6, &wrong_results));
       const Eigen::MatrixXd& wrong_user = wrong_results.jacobians[0];
       EXPECT_GT(((wrong_user - wrong_results.numeric_jacobians[0]).array().abs() /
-                 wrong_results.numeric_jacobians[0].array().abs().max(1.0)).maxCoeff(), 1e-2);
+                 wrong_results.numeric_jacobians[0].array().abs().max(1.0))
+                    .maxCoeff(),
+                1e-2);
     }
     EXPECT_GT(active_rows, 0) << "no penalty row was active: the test would not check them";
   }

@@ -7,11 +7,11 @@
 
 #include <gtest/gtest.h>
 
+#include "fixtures.h"
 #include "geometry/scene.h"
 #include "optimize/ceres_solver.h"
 #include "optimize/ipopt_solver.h"
 #include "optimize/synthetic_objectives.h"
-#include "fixtures.h"
 
 namespace wts {
 namespace {
@@ -28,9 +28,12 @@ struct BoxPull {
     o.camera_constraints = false;
     return o;
   }
-  StartProblem problem{model, objective,
-                       {Box(Vec3(0, 0, -0.02), Vec3(0.5, 0.7, 0.02), Role::Table), Box(Vec3(0, 0, 0.1), Vec3(0.05, 0.05, 0.1))},
-                       Vec3(0.0, 0.0, 0.05), Options()};
+  StartProblem problem{model,
+                       objective,
+                       {Box(Vec3(0, 0, -0.02), Vec3(0.5, 0.7, 0.02), Role::Table),
+                        Box(Vec3(0, 0, 0.1), Vec3(0.05, 0.05, 0.1))},
+                       Vec3(0.0, 0.0, 0.05),
+                       Options()};
 };
 
 IpoptStartOptions Ipopt(bool gradient_with_value, int stall_iterations = 0) {
@@ -99,9 +102,10 @@ TEST(Speedup, CachedCeresJacobiansEqualFreshOnes) {
   q2[3] -= 0.3;
   for (const Eigen::VectorXd* q : {&q1, &q2, &q2, &q1}) {
     const double* p[] = {q->data()};
-    ASSERT_TRUE(cached.Evaluate(p, rb.data(), nullptr));  // residuals only: the Jacobians are computed and kept
-    ASSERT_TRUE(cached.Evaluate(p, rb.data(), jac_b));    // served from the cache
-    ASSERT_TRUE(fresh.Evaluate(p, ra.data(), jac_a));  // without gradient_with_value: residuals + Jacobians
+    ASSERT_TRUE(
+        cached.Evaluate(p, rb.data(), nullptr));        // residuals only: the Jacobians are computed and kept
+    ASSERT_TRUE(cached.Evaluate(p, rb.data(), jac_b));  // served from the cache
+    ASSERT_TRUE(fresh.Evaluate(p, ra.data(), jac_a));   // without gradient_with_value: residuals + Jacobians
     for (int i = 0; i < nr; ++i) EXPECT_EQ(ra[i], rb[i]) << "residual " << i;
     for (int i = 0; i < nr * nq; ++i) EXPECT_EQ(ja[i], jb[i]) << "Jacobian entry " << i;
   }

@@ -38,7 +38,8 @@ Cuboid Box(const Vec3& centre, const Vec3& half, double yaw = 0.0, PointLabel la
 // The table top (W: top surface at z = 0) and two boxes on it.
 std::vector<Cuboid> TableAndBoxes() {
   return {Box(Vec3(0, 0, -0.02), Vec3(0.5, 0.7, 0.02), 0.0, Role::Table),
-          Box(Vec3(-0.1, 0.25, 0.1), Vec3(0.05, 0.06, 0.1), 0.4), Box(Vec3(0.1, -0.2, 0.06), Vec3(0.04, 0.08, 0.06))};
+          Box(Vec3(-0.1, 0.25, 0.1), Vec3(0.05, 0.06, 0.1), 0.4),
+          Box(Vec3(0.1, -0.2, 0.06), Vec3(0.04, 0.08, 0.06))};
 }
 
 const Vec3 kTarget(0.0, 0.0, 0.05);
@@ -93,13 +94,17 @@ class WrongGradientObjective final : public StartObjective {
 TEST(StartProblem, ConstraintJacobiansMatchFiniteDifferences) {
   const RobotModel model = Sawyer();
   const QuadraticObjective objective(model.Home());
-  for (ClearanceAggregation aggregation : {ClearanceAggregation::PerPair, ClearanceAggregation::PerCuboidSoftMin}) {
+  for (ClearanceAggregation aggregation :
+       {ClearanceAggregation::PerPair, ClearanceAggregation::PerCuboidSoftMin}) {
     SCOPED_TRACE(ToString(aggregation));
     StartProblemOptions options;
     options.aggregation = aggregation;
     const StartProblem problem(model, objective, TableAndBoxes(), kTarget, options);
     EXPECT_EQ(problem.num_constraints(),
-              (aggregation == ClearanceAggregation::PerPair ? static_cast<int>(problem.spheres().links.size()) : 1) * 3 + 3);
+              (aggregation == ClearanceAggregation::PerPair ? static_cast<int>(problem.spheres().links.size())
+                                                            : 1) *
+                      3 +
+                  3);
     Rng rng(11);
     for (int trial = 0; trial < 6; ++trial) {
       const Eigen::VectorXd q = trial == 0 ? model.Home() : RandomConfiguration(model, rng);
@@ -204,8 +209,8 @@ TEST(StartProblem, ViolationCountsBoundsAndNamesTheWorstConstraint) {
 TEST(StartProblem, BadInputIsAClearError) {
   const RobotModel model = Sawyer();
   const QuadraticObjective objective(model.Home());
-  auto expect_message = [&](const StartProblemOptions& options, const std::vector<Cuboid>& cuboids, const Vec3& target,
-                            const std::string& part) {
+  auto expect_message = [&](const StartProblemOptions& options, const std::vector<Cuboid>& cuboids,
+                            const Vec3& target, const std::string& part) {
     try {
       StartProblem problem(model, objective, cuboids, target, options);
       ADD_FAILURE() << "no exception, expected one naming " << part;

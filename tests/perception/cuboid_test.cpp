@@ -57,7 +57,9 @@ void SampleVisibleFaces(const TrueBox& box, const std::vector<Vec3>& eyes, doubl
   }
 }
 
-double Yaw(const Cuboid& c) { return std::atan2(c.X_WB.linear()(1, 0), c.X_WB.linear()(0, 0)); }
+double Yaw(const Cuboid& c) {
+  return std::atan2(c.X_WB.linear()(1, 0), c.X_WB.linear()(0, 0));
+}
 
 TEST(Cuboid, RotatedBoxFromTwoViewpoints) {
   const std::vector<Vec3> eyes = {Vec3(-0.6, -0.5, 0.8), Vec3(0.9, 0.4, 0.7)};
@@ -80,7 +82,8 @@ TEST(Cuboid, RotatedBoxFromTwoViewpoints) {
     EXPECT_LT(Yaw(c), quarter);
     const bool swapped = static_cast<int>(std::abs(turns)) % 2 == 1;
     const Vec3 expected = swapped ? Vec3(box.half.y(), box.half.x(), box.half.z()) : box.half;
-    EXPECT_LT((c.half_extents - expected).cwiseAbs().maxCoeff(), 0.005) << yaw << " " << c.half_extents.transpose();
+    EXPECT_LT((c.half_extents - expected).cwiseAbs().maxCoeff(), 0.005)
+        << yaw << " " << c.half_extents.transpose();
     EXPECT_TRUE(c.Contains(Vec3(box.x, box.y, 0.06)));
     EXPECT_FALSE(c.Contains(Vec3(box.x, box.y, 0.13)));
     EXPECT_TRUE(c.Contains(Vec3(box.x, box.y, 0.13), 0.02));

@@ -81,7 +81,8 @@ TEST(DepthNoiseTest, GaussianAndStereoStdMatchAxialSigma) {
         ApplyDepthNoise(Options(model), kK, 7, &noisy);
         const double sigma = AxialSigma(Options(model), kK, z, std::acos(static_cast<double>(cos_incidence)));
         const ErrorStats s = Measure(noisy, truth);
-        SCOPED_TRACE(std::string(ToString(model)) + " z=" + std::to_string(z) + " theta=" + std::to_string(theta_deg));
+        SCOPED_TRACE(std::string(ToString(model)) + " z=" + std::to_string(z) +
+                     " theta=" + std::to_string(theta_deg));
         EXPECT_EQ(s.returns, 400 * 400);
         EXPECT_NEAR(s.std, sigma, 0.1 * sigma);
         EXPECT_NEAR(s.mean, 0.0, 5.0 * sigma / 400.0);
@@ -191,7 +192,8 @@ DepthImage LabelImage() {
   DepthImage image = FlatImage(64, 64, 1.0f);
   for (int v = 0; v < 64; ++v) {
     for (int u = 0; u < 64; ++u) {
-      const bool outer = u >= 16 && u < 48 && v >= 16 && v < 48, inner = u >= 28 && u < 36 && v >= 28 && v < 36;
+      const bool outer = u >= 16 && u < 48 && v >= 16 && v < 48,
+                 inner = u >= 28 && u < 36 && v >= 28 && v < 36;
       image.segment[image.Index(u, v)] = inner ? 2 : outer ? 1 : 0;
     }
   }
@@ -205,7 +207,8 @@ bool InBand(const DepthImage& image, int u, int v, int band) {
     const int dx[] = {1, -1, 0, 0}, dy[] = {0, 0, 1, -1};
     for (int k = 0; k < 4; ++k) {
       const int nx = x + dx[k], ny = y + dy[k];
-      if (nx >= 0 && ny >= 0 && nx < image.width && ny < image.height && image.segment[image.Index(nx, ny)] != id) {
+      if (nx >= 0 && ny >= 0 && nx < image.width && ny < image.height &&
+          image.segment[image.Index(nx, ny)] != id) {
         return true;
       }
     }

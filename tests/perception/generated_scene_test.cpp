@@ -25,7 +25,8 @@ TEST_P(GeneratedSceneVisibility, TargetSeenByTheHeadCameraFiftySeeds) {
     const Raycaster caster(scene);
     caster.Render(head, &image, 1);
     int target_pixels = 0;
-    for (uint16_t id : image.segment) target_pixels += id > 0 && caster.Segments()[id - 1].role == Role::Target;
+    for (uint16_t id : image.segment)
+      target_pixels += id > 0 && caster.Segments()[id - 1].role == Role::Target;
     EXPECT_GE(target_pixels, 20);
   }
 }

@@ -1,8 +1,8 @@
 #include "perception/occupancy.h"
 
+#include <unistd.h>
 #include <filesystem>
 #include <string>
-#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -40,8 +40,8 @@ TEST(Occupancy, WallIsOccupiedFreeInFrontUnknownBehind) {
   EXPECT_EQ(At(*tree, 1.0, 0.2, -0.2), Cell::Occupied);
   EXPECT_EQ(At(*tree, 0.5, 0.0, 0.0), Cell::Free);
   EXPECT_EQ(At(*tree, 0.8, 0.1, 0.1), Cell::Free);
-  EXPECT_EQ(At(*tree, 1.5, 0.0, 0.0), Cell::Unknown);   // behind the wall
-  EXPECT_EQ(At(*tree, 0.5, 0.5, 0.0), Cell::Unknown);   // outside the viewing cone
+  EXPECT_EQ(At(*tree, 1.5, 0.0, 0.0), Cell::Unknown);  // behind the wall
+  EXPECT_EQ(At(*tree, 0.5, 0.5, 0.0), Cell::Unknown);  // outside the viewing cone
 }
 
 TEST(Occupancy, ExcludedTargetPointsAreNotInserted) {

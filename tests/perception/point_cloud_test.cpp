@@ -43,7 +43,9 @@ DepthImage PlaneImage(const DepthCamera& camera) {
   return image;
 }
 
-std::vector<SegmentInfo> TwoSegments() { return {{0, -1, Role::Table}, {2, -1, Role::Obstacle}}; }
+std::vector<SegmentInfo> TwoSegments() {
+  return {{0, -1, Role::Table}, {2, -1, Role::Obstacle}};
+}
 
 TEST(PointCloud, BackProjectPlaneLiesOnThePlaneWithLabels) {
   const DepthCamera camera = TestCamera();
@@ -117,7 +119,8 @@ TEST(VoxelDownsample, GridCountsCentroidsAndKeyOrder) {
   for (int i = 0; i < 8; ++i) {
     for (int j = 0; j < 8; ++j) {
       for (int k = 0; k < 8; ++k) {
-        AddPoint(&cloud, Eigen::Vector3f(-0.1f + (i + 0.5f) * 0.025f, (j + 0.5f) * 0.025f, (k + 0.5f) * 0.025f),
+        AddPoint(&cloud,
+                 Eigen::Vector3f(-0.1f + (i + 0.5f) * 0.025f, (j + 0.5f) * 0.025f, (k + 0.5f) * 0.025f),
                  Role::Obstacle, 4);
       }
     }
@@ -127,7 +130,8 @@ TEST(VoxelDownsample, GridCountsCentroidsAndKeyOrder) {
   ASSERT_EQ(down.labels.size(), 8u);
   ASSERT_EQ(down.segments.size(), 8u);
   for (int n = 0; n < 8; ++n) {  // key order: x slowest, z fastest
-    const Eigen::Vector3f expected((n & 4) ? 0.05f : -0.05f, (n & 2) ? 0.15f : 0.05f, (n & 1) ? 0.15f : 0.05f);
+    const Eigen::Vector3f expected((n & 4) ? 0.05f : -0.05f, (n & 2) ? 0.15f : 0.05f,
+                                   (n & 1) ? 0.15f : 0.05f);
     EXPECT_LT((down.points[n] - expected).norm(), 1e-6f) << "voxel " << n;
     EXPECT_EQ(down.labels[n], Role::Obstacle);
     EXPECT_EQ(down.segments[n], 4);
@@ -199,7 +203,8 @@ TEST(VoxelDownsample, IdenticalUnderInputPermutation) {
 
 TEST(VoxelDownsample, IdenticalUnderPermutationWhenFloatSumsAreInexact) {
   // One voxel of 64 points whose x values span 2^53: summed in double, the 62 tiny values vanish when added
-  // after `big` and count when added first, and the difference survives the rounding of the centroid to float.
+  // after `big` and count when added first, and the difference survives the rounding of the centroid to
+  // float.
   const float big = 1.0f + 0x1p-23f;
   const float medium = 0x1p-24f - 0x1p-48f;
   const float tiny = 0x1p-53f - 0x1p-76f;

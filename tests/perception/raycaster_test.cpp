@@ -46,7 +46,9 @@ DepthCamera CameraAlongX(int width, int height) {
   return camera;
 }
 
-Vec3 RayW(const DepthCamera& camera, int u, int v) { return camera.X_WC.linear() * camera.RayC(u, v); }
+Vec3 RayW(const DepthCamera& camera, int u, int v) {
+  return camera.X_WC.linear() * camera.RayC(u, v);
+}
 
 // A wall: the face x = distance of a 2 cm thick, 20 m wide box, rotated by `yaw` about z around that face's
 // centre. Returns the face's outward normal (towards the camera) in *n_W.
@@ -60,10 +62,10 @@ Scene WallScene(double distance, double yaw, Vec3* n_W = nullptr) {
 // Table, target, and a two-board structure (boards side by side), all seen from above.
 Scene SegmentScene() {
   Scene scene;
-  scene.objects.push_back(MakeSceneObject("table", Role::Table, MakeBox(Vec3(1.0, 0.8, 0.04)),
-                                          MakePose(Vec3(0, 0, -0.02))));
-  scene.objects.push_back(MakeSceneObject("target", Role::Target, MakeBox(Vec3(0.06, 0.06, 0.06)),
-                                          MakePose(Vec3(0, 0, 0.03))));
+  scene.objects.push_back(
+      MakeSceneObject("table", Role::Table, MakeBox(Vec3(1.0, 0.8, 0.04)), MakePose(Vec3(0, 0, -0.02))));
+  scene.objects.push_back(
+      MakeSceneObject("target", Role::Target, MakeBox(Vec3(0.06, 0.06, 0.06)), MakePose(Vec3(0, 0, 0.03))));
   SceneObject shelf = MakeSceneObject("shelf", Role::Structure, TriMesh(), MakePose(Vec3(0.3, 0, 0)));
   for (double y : {-0.25, 0.25}) {
     ConvexPart board;
@@ -134,12 +136,13 @@ TEST(RaycastTest, SphereMatchesRaySphereIntersection) {
   // Largest gap between the inscribed mesh and the sphere: r minus the smallest face-plane distance.
   double gap = 0.0;
   for (int f = 0; f < sphere.NumFaces(); ++f) {
-    const Vec3 a = sphere.V.col(sphere.F(0, f)), b = sphere.V.col(sphere.F(1, f)), c = sphere.V.col(sphere.F(2, f));
+    const Vec3 a = sphere.V.col(sphere.F(0, f)), b = sphere.V.col(sphere.F(1, f)),
+               c = sphere.V.col(sphere.F(2, f));
     gap = std::max(gap, r - std::abs((b - a).cross(c - a).normalized().dot(a)));
   }
-  // Along a ray at incidence cos the depth error is at most ~gap / cos. At subdivision 6 the gap is ~7e-6 m at
-  // the largest faces' centres (the mid-edge sag r (1 - cos(half edge angle)) is only ~4e-6), so the 1e-5 m
-  // closed-form check holds for cos >= 0.75; below that the per-pixel bound gap / cos is checked.
+  // Along a ray at incidence cos the depth error is at most ~gap / cos. At subdivision 6 the gap is ~7e-6 m
+  // at the largest faces' centres (the mid-edge sag r (1 - cos(half edge angle)) is only ~4e-6), so the 1e-5
+  // m closed-form check holds for cos >= 0.75; below that the per-pixel bound gap / cos is checked.
   ASSERT_LT(gap, 7.5e-6);
 
   const Raycaster raycaster(OneObjectScene(sphere, MakePose(c_W)));
@@ -179,8 +182,8 @@ TEST(RaycastTest, SegmentIdsNameTableTargetAndEachStructurePart) {
   const Raycaster raycaster(SegmentScene());
   const std::vector<SegmentInfo>& segments = raycaster.Segments();
   ASSERT_EQ(segments.size(), 4u);
-  const SegmentInfo expected[] = {{0, -1, Role::Table}, {1, -1, Role::Target}, {2, 0, Role::Structure},
-                                  {2, 1, Role::Structure}};
+  const SegmentInfo expected[] = {
+      {0, -1, Role::Table}, {1, -1, Role::Target}, {2, 0, Role::Structure}, {2, 1, Role::Structure}};
   for (size_t k = 0; k < 4; ++k) {
     EXPECT_EQ(segments[k].object, expected[k].object) << k;
     EXPECT_EQ(segments[k].part, expected[k].part) << k;
@@ -214,7 +217,8 @@ TEST(RaycastTest, SegmentIdsNameTableTargetAndEachStructurePart) {
 
 TEST(RaycastTest, ThreadCountDoesNotChangeTheImage) {
   Scene scene = SegmentScene();
-  scene.objects.push_back(MakeSceneObject("ball", Role::Obstacle, MakeSphere(0.05, 4), MakePose(Vec3(-0.2, 0.1, 0.05))));
+  scene.objects.push_back(
+      MakeSceneObject("ball", Role::Obstacle, MakeSphere(0.05, 4), MakePose(Vec3(-0.2, 0.1, 0.05))));
   const Raycaster raycaster(scene);
   const DepthCamera camera = CameraAbove(160, 120);
   DepthImage one, two, all;
@@ -294,8 +298,8 @@ TEST(RaycastTest, EqualDistanceHitsGoToTheSmallestSegmentId) {
 TEST(RaycastTest, AbuttingFacesAreNotTieProne) {
   Scene scene = SegmentScene();
   EXPECT_EQ(Raycaster(scene).NumTieProneSegments(), 0u);
-  scene.objects.push_back(MakeSceneObject("left", Role::Obstacle, MakeBox(Vec3(0.2, 0.2, 0.02)),
-                                          MakePose(Vec3(-0.3, 0.2, 0.3))));
+  scene.objects.push_back(
+      MakeSceneObject("left", Role::Obstacle, MakeBox(Vec3(0.2, 0.2, 0.02)), MakePose(Vec3(-0.3, 0.2, 0.3))));
   scene.objects.push_back(MakeSceneObject("right", Role::Obstacle, MakeBox(Vec3(0.2, 0.2, 0.02)),
                                           MakePose(Vec3(-0.1, 0.2, 0.3))));
   EXPECT_EQ(Raycaster(scene).NumTieProneSegments(), 0u);
@@ -306,7 +310,8 @@ TEST(RaycastTest, AbuttingFacesAreNotTieProne) {
 
 TEST(RaycastTest, PartialTilesAtOddSizesMatchSingleRays) {
   Scene scene = SegmentScene();
-  scene.objects.push_back(MakeSceneObject("ball", Role::Obstacle, MakeSphere(0.05, 4), MakePose(Vec3(-0.2, 0.1, 0.05))));
+  scene.objects.push_back(
+      MakeSceneObject("ball", Role::Obstacle, MakeSphere(0.05, 4), MakePose(Vec3(-0.2, 0.1, 0.05))));
   const Raycaster raycaster(scene);
   for (auto [w, h] : {std::pair{37, 23}, std::pair{5, 3}, std::pair{1, 1}}) {
     const DepthCamera camera = CameraAbove(w, h);
@@ -320,7 +325,8 @@ TEST(RaycastTest, PartialTilesAtOddSizesMatchSingleRays) {
         uint16_t segment = 99;
         const double t = raycaster.CastRay(camera.X_WC.translation(), RayW(camera, u, v), &segment);
         EXPECT_EQ(image.segment[i], segment) << w << "x" << h << " at " << u << "," << v;
-        EXPECT_NEAR(image.depth[i], std::isinf(t) ? 0.0 : t, 1e-5) << w << "x" << h << " at " << u << "," << v;
+        EXPECT_NEAR(image.depth[i], std::isinf(t) ? 0.0 : t, 1e-5)
+            << w << "x" << h << " at " << u << "," << v;
         hits += segment != 0;
       }
     }

@@ -5,12 +5,12 @@
 
 #include <gtest/gtest.h>
 
-#include "geometry/camera.h"
 #include "core/error.h"
-#include "perception/observation.h"
-#include "perception/raycaster.h"
+#include "geometry/camera.h"
 #include "geometry/scene.h"
 #include "geometry/transform.h"
+#include "perception/observation.h"
+#include "perception/raycaster.h"
 
 namespace wts {
 namespace {

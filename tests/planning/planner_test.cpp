@@ -11,11 +11,11 @@
 #include <gtest/gtest.h>
 #include <ompl/util/RandomNumbers.h>
 
-#include "robot/collision.h"
 #include "core/error.h"
-#include "robot/kinematics.h"
 #include "geometry/scene.h"
 #include "planning/planner.h"
+#include "robot/collision.h"
+#include "robot/kinematics.h"
 
 namespace wts {
 namespace {
@@ -54,18 +54,23 @@ double Length(const std::vector<Eigen::VectorXd>& path) {
 
 // Independent check: every waypoint and every segment at `step` rad per joint, with its own collider.
 // Returns an empty string when valid.
-std::string CheckPath(const RobotModel& model, const CollisionWorld& world, const std::vector<Eigen::VectorXd>& path,
-                      double step = 0.005) {
+std::string CheckPath(const RobotModel& model, const CollisionWorld& world,
+                      const std::vector<Eigen::VectorXd>& path, double step = 0.005) {
   RobotCollider collider(model, world, CollisionOptions{});  // margin 0
   RobotData data(model);
   Contact contact;
   for (size_t i = 0; i < path.size(); ++i) {
     if (!model.WithinLimits(path[i], 1e-12)) return "waypoint " + std::to_string(i) + " outside the limits";
-    const int n = i == 0 ? 1 : std::max(1, static_cast<int>(std::ceil((path[i] - path[i - 1]).cwiseAbs().maxCoeff() / step)));
+    const int n =
+        i == 0
+            ? 1
+            : std::max(1, static_cast<int>(std::ceil((path[i] - path[i - 1]).cwiseAbs().maxCoeff() / step)));
     for (int k = 1; k <= n; ++k) {
-      const Eigen::VectorXd q = i == 0 ? path[0] : Eigen::VectorXd(path[i - 1] + (path[i] - path[i - 1]) * (double(k) / n));
+      const Eigen::VectorXd q =
+          i == 0 ? path[0] : Eigen::VectorXd(path[i - 1] + (path[i] - path[i - 1]) * (double(k) / n));
       if (collider.InCollision(&data, q, &contact))
-        return "segment " + std::to_string(i) + " step " + std::to_string(k) + ": " + contact.link + " with " + contact.object;
+        return "segment " + std::to_string(i) + " step " + std::to_string(k) + ": " + contact.link +
+               " with " + contact.object;
     }
   }
   return "";
@@ -117,7 +122,8 @@ void ExpectWallAvoided(const RobotModel& model) {
   // Preconditions that make the problem meaningful: both ends free, the straight segment blocked.
   ASSERT_FALSE(Collides(model, p.world, p.from, options.margin));
   ASSERT_FALSE(Collides(model, p.world, p.to, options.margin));
-  ASSERT_FALSE(CheckPath(model, p.world, {p.from, p.to}).empty()) << "the wall does not block the straight segment";
+  ASSERT_FALSE(CheckPath(model, p.world, {p.from, p.to}).empty())
+      << "the wall does not block the straight segment";
 
   const PlanResult r = PlanPath(model, p.world, p.from, p.to, options);
   ASSERT_EQ(r.status, PlanStatus::Solved) << r.reason;
@@ -131,7 +137,9 @@ void ExpectWallAvoided(const RobotModel& model) {
   EXPECT_GT(r.validity_checks, 0);
 }
 
-TEST_F(PlannerTest, WallIsAvoidedAndPathIsValidWhenRechecked) { ExpectWallAvoided(model); }
+TEST_F(PlannerTest, WallIsAvoidedAndPathIsValidWhenRechecked) {
+  ExpectWallAvoided(model);
+}
 
 // The planner is robot-agnostic: the same problem on the shipped Panda.
 TEST(PlannerPanda, WallIsAvoidedAndPathIsValidWhenRechecked) {
@@ -163,18 +171,25 @@ void ExpectEndpointInCollision(const RobotModel& model, bool at_start) {
   const PlanResult r = PlanPath(model, world, p.from, p.to);
   EXPECT_EQ(r.status, at_start ? PlanStatus::InvalidStart : PlanStatus::InvalidGoal);
   std::smatch m;
-  const std::string pattern = std::string(at_start ? "start" : "goal") + " in collision: (\\S+) with obstacle_" +
-                              std::to_string(segment);
+  const std::string pattern = std::string(at_start ? "start" : "goal") +
+                              " in collision: (\\S+) with obstacle_" + std::to_string(segment);
   ASSERT_TRUE(std::regex_match(r.reason, m, std::regex(pattern))) << r.reason;
   EXPECT_GE(model.FindLink(m[1].str()), 0) << r.reason;
   EXPECT_TRUE(r.path.empty());
 }
 
-TEST_F(PlannerTest, StartInCollisionNamesTheLinkAndObject) { ExpectEndpointInCollision(model, true); }
-TEST_F(PlannerTest, GoalInCollisionNamesTheLinkAndObject) { ExpectEndpointInCollision(model, false); }
+TEST_F(PlannerTest, StartInCollisionNamesTheLinkAndObject) {
+  ExpectEndpointInCollision(model, true);
+}
+TEST_F(PlannerTest, GoalInCollisionNamesTheLinkAndObject) {
+  ExpectEndpointInCollision(model, false);
+}
 
-// Sawyer's own "neutral" pose (the hand low over the table), which the geometric set-ups below are built around.
-Eigen::VectorXd Neutral() { return (Eigen::VectorXd(7) << 0, -1.18, 0, 2.18, 0, 0.57, 3.3161).finished(); }
+// Sawyer's own "neutral" pose (the hand low over the table), which the geometric set-ups below are built
+// around.
+Eigen::VectorXd Neutral() {
+  return (Eigen::VectorXd(7) << 0, -1.18, 0, 2.18, 0, 0.57, 3.3161).finished();
+}
 
 TEST_F(PlannerTest, MarginMakesANearbyObstacleACollision) {
   const Eigen::VectorXd neutral = Neutral();
@@ -186,13 +201,15 @@ TEST_F(PlannerTest, MarginMakesANearbyObstacleACollision) {
   const Vec3 p_WT = ToolPose(model, data).translation();
   double free_z = p_WT.z();
   for (double z = p_WT.z(); z > p_WT.z() - 0.3; z -= 0.001) {  // highest top that does not touch at margin 0
-    const CollisionWorld w = CollisionWorld::FromObservation({Box(At(Vec3(p_WT.x(), p_WT.y(), z - 0.05)), Vec3(0.2, 0.2, 0.05), 0)}, nullptr);
+    const CollisionWorld w = CollisionWorld::FromObservation(
+        {Box(At(Vec3(p_WT.x(), p_WT.y(), z - 0.05)), Vec3(0.2, 0.2, 0.05), 0)}, nullptr);
     if (!Collides(model, w, neutral, 0.0)) {
       free_z = z - 0.005;
       break;
     }
   }
-  const CollisionWorld world = CollisionWorld::FromObservation({Box(At(Vec3(p_WT.x(), p_WT.y(), free_z - 0.05)), Vec3(0.2, 0.2, 0.05), 0)}, nullptr);
+  const CollisionWorld world = CollisionWorld::FromObservation(
+      {Box(At(Vec3(p_WT.x(), p_WT.y(), free_z - 0.05)), Vec3(0.2, 0.2, 0.05), 0)}, nullptr);
   const Eigen::VectorXd to = WithJoint(neutral, 0, 0.2);
   PlanOptions options;
   options.margin = 0.0;
@@ -242,13 +259,15 @@ TEST_F(PlannerTest, GoalThroughAClosedRingTimesOut) {
   RobotData data(model);
   ForwardKinematics(model, &data, goal);
   const Isometry3& X_WL4 = data.X_WL[model.LinkIndex("right_l4")];
-  // In the l4 frame: the forearm is along z, its visual envelope r = 0.058 about (0, 0.005); ring at z = 0.095.
+  // In the l4 frame: the forearm is along z, its visual envelope r = 0.058 about (0, 0.005); ring at z =
+  // 0.095.
   const double hole = 0.083, bar = 0.05, z = 0.095, thickness = 0.005;
   std::vector<Cuboid> ring;
   for (int side = 0; side < 4; ++side) {
     const double s = side % 2 == 0 ? 1.0 : -1.0;
     const bool along_x = side < 2;  // bars on +-y run along x, bars on +-x run along y
-    const Vec3 centre = along_x ? Vec3(0, 0.005 + s * (hole + bar / 2), z) : Vec3(s * (hole + bar / 2), 0.005, z);
+    const Vec3 centre =
+        along_x ? Vec3(0, 0.005 + s * (hole + bar / 2), z) : Vec3(s * (hole + bar / 2), 0.005, z);
     const Vec3 half = along_x ? Vec3(hole + bar, bar / 2, thickness) : Vec3(bar / 2, hole + bar, thickness);
     Isometry3 X_LB = Isometry3::Identity();
     X_LB.translation() = centre;
@@ -348,10 +367,10 @@ TEST_F(PlannerTest, ShortcuttingNeverLengthensThePath) {
 TEST_F(PlannerTest, TimeParameterizeRespectsVelocityLimitsExactly) {
   const Eigen::VectorXd a = model.Home();
   Eigen::VectorXd b = a, c = a;
-  b[0] += 0.5;   // j0 limits this segment (0.5 / 1.74)
+  b[0] += 0.5;  // j0 limits this segment (0.5 / 1.74)
   b[6] += 0.3;
   c = b;
-  c[4] -= 1.0;   // j4 (3.485 rad/s)
+  c[4] -= 1.0;  // j4 (3.485 rad/s)
   const double scale = 0.5;
   const Trajectory tr = TimeParameterize(model, {a, b, c}, scale);
   const Eigen::VectorXd& vmax = model.velocity_limits();
@@ -363,7 +382,8 @@ TEST_F(PlannerTest, TimeParameterizeRespectsVelocityLimitsExactly) {
   for (size_t i = 1; i < tr.t.size(); ++i) {
     const Eigen::ArrayXd speed = (tr.q[i] - tr.q[i - 1]).cwiseAbs().array() / (tr.t[i] - tr.t[i - 1]);
     EXPECT_TRUE((speed <= scale * vmax.array() * (1 + 1e-12)).all()) << "segment " << i;
-    EXPECT_NEAR((speed / (scale * vmax.array())).maxCoeff(), 1.0, 1e-12) << "segment " << i << " is not at the limit";
+    EXPECT_NEAR((speed / (scale * vmax.array())).maxCoeff(), 1.0, 1e-12)
+        << "segment " << i << " is not at the limit";
   }
   EXPECT_NEAR((tr.At(0.5 * tr.t[1]) - (a + b) / 2).norm(), 0.0, 1e-12);
   EXPECT_NEAR((tr.At(tr.t[1] + 0.25 * (tr.t[2] - tr.t[1])) - (0.75 * b + 0.25 * c)).norm(), 0.0, 1e-12);

@@ -17,7 +17,6 @@
 namespace wts {
 namespace {
 
-
 Cuboid MakeCuboid(const Vec3& centre, double yaw, const Vec3& half) {
   Cuboid c;
   c.X_WB = YawPose(centre.x(), centre.y(), centre.z(), yaw);
@@ -25,7 +24,9 @@ Cuboid MakeCuboid(const Vec3& centre, double yaw, const Vec3& half) {
   return c;
 }
 
-Vec3 RandomVec(Rng& rng, double lo, double hi) { return Vec3(rng.Uniform(lo, hi), rng.Uniform(lo, hi), rng.Uniform(lo, hi)); }
+Vec3 RandomVec(Rng& rng, double lo, double hi) {
+  return Vec3(rng.Uniform(lo, hi), rng.Uniform(lo, hi), rng.Uniform(lo, hi));
+}
 
 Vec3 RandomUnit(Rng& rng) {
   for (;;) {
@@ -105,7 +106,8 @@ TEST(ClearanceSdf, GradientMatchesCentralDifferences) {
   Rng rng(4);
   int compared = 0;
   for (int k = 0; k < 400; ++k) {
-    const Cuboid c = MakeCuboid(RandomVec(rng, -0.5, 0.5), rng.Uniform(-std::numbers::pi, std::numbers::pi), RandomVec(rng, 0.02, 0.2));
+    const Cuboid c = MakeCuboid(RandomVec(rng, -0.5, 0.5), rng.Uniform(-std::numbers::pi, std::numbers::pi),
+                                RandomVec(rng, 0.02, 0.2));
     const Vec3 p = c.X_WB.translation() + RandomVec(rng, -0.4, 0.4);
     // Skip points near the SDF's kinks (the medial planes inside, the face planes outside).
     const Vec3 q = (c.X_WB.inverse() * p).cwiseAbs() - c.half_extents;
@@ -122,8 +124,8 @@ TEST(ClearanceSdf, GradientMatchesCentralDifferences) {
   EXPECT_GT(compared, 300);
 }
 
-// The check above accepts the true gradient and reports deliberately wrong ones: the negated gradient, and one
-// component off by 1e-5.
+// The check above accepts the true gradient and reports deliberately wrong ones: the negated gradient, and
+// one component off by 1e-5.
 TEST(ClearanceSdf, GradientCheckRejectsAWrongGradient) {
   const Cuboid c = MakeCuboid(Vec3::Zero(), 0.3, Vec3(0.1, 0.2, 0.3));
   const Vec3 p(0.05, 0.01, 0.02);  // inside, nearest face +x
@@ -132,7 +134,8 @@ TEST(ClearanceSdf, GradientCheckRejectsAWrongGradient) {
   EXPECT_TRUE(SdfGradientMatches(c, p, gradient));
   const ::testing::AssertionResult negated = SdfGradientMatches(c, p, -gradient);
   EXPECT_FALSE(negated);
-  EXPECT_NE(std::string(negated.message()).find("central difference"), std::string::npos) << negated.message();
+  EXPECT_NE(std::string(negated.message()).find("central difference"), std::string::npos)
+      << negated.message();
   Vec3 off = gradient;
   off.z() += 1e-5;
   EXPECT_FALSE(SdfGradientMatches(c, p, off));
@@ -152,7 +155,8 @@ std::vector<Vec3> SurfaceSamples(const LinkShape& shape, Rng& rng, int n) {
         const double t = rng.Uniform(0, 2 * std::numbers::pi);
         const bool cap = i % 3 == 0;  // rims and caps included
         const double rho = cap ? r * std::sqrt(rng.Uniform()) : r;
-        out.emplace_back(rho * std::cos(t), rho * std::sin(t), cap ? (i % 2 ? half : -half) : rng.Uniform(-half, half));
+        out.emplace_back(rho * std::cos(t), rho * std::sin(t),
+                         cap ? (i % 2 ? half : -half) : rng.Uniform(-half, half));
         break;
       }
       case ShapeType::Capsule: {
@@ -187,11 +191,14 @@ double Overshoot(const LinkShape& shape, const LinkSphere& sphere) {
   const Vec3 c = shape.X_LS.inverse() * sphere.centre_L;
   const double r = shape.size.x(), half = 0.5 * shape.size.y();
   switch (shape.type) {
-    case ShapeType::Sphere: return c.norm() + sphere.radius - r;
-    case ShapeType::Cylinder: return std::hypot(c.x(), c.y()) + sphere.radius - r;  // radial (ends: see header)
+    case ShapeType::Sphere:
+      return c.norm() + sphere.radius - r;
+    case ShapeType::Cylinder:
+      return std::hypot(c.x(), c.y()) + sphere.radius - r;  // radial (ends: see header)
     case ShapeType::Capsule:
       return Vec3(c.x(), c.y(), std::max(std::abs(c.z()) - half, 0.0)).norm() + sphere.radius - r;
-    case ShapeType::Box: return (c.cwiseAbs() + Vec3::Constant(sphere.radius) - 0.5 * shape.size).maxCoeff();
+    case ShapeType::Box:
+      return (c.cwiseAbs() + Vec3::Constant(sphere.radius) - 0.5 * shape.size).maxCoeff();
   }
   return 0;
 }
@@ -199,12 +206,16 @@ double Overshoot(const LinkShape& shape, const LinkSphere& sphere) {
 TEST(SphereCover, EachPrimitiveIsContainedWithBoundedOvershoot) {
   Rng rng(8);
   LinkShape sphere{ShapeType::Sphere, Vec3(0.05, 0, 0), MakePose(Vec3(0.1, 0, 0))};
-  LinkShape cylinder{ShapeType::Cylinder, Vec3(0.06, 0.34, 0), MakePose(Vec3(0, 0.02, 0.1), RotationRpy(0.3, 1.0, 0))};
-  LinkShape disc{ShapeType::Cylinder, Vec3(0.143, 0.136, 0), MakePose(Vec3::Zero(), RotationRpy(0, std::numbers::pi / 2, 0))};
-  LinkShape capsule{ShapeType::Capsule, Vec3(0.04, 0.25, 0), MakePose(Vec3(0, 0, 0.2), RotationRpy(1.0, 0, 0.5))};
+  LinkShape cylinder{ShapeType::Cylinder, Vec3(0.06, 0.34, 0),
+                     MakePose(Vec3(0, 0.02, 0.1), RotationRpy(0.3, 1.0, 0))};
+  LinkShape disc{ShapeType::Cylinder, Vec3(0.143, 0.136, 0),
+                 MakePose(Vec3::Zero(), RotationRpy(0, std::numbers::pi / 2, 0))};
+  LinkShape capsule{ShapeType::Capsule, Vec3(0.04, 0.25, 0),
+                    MakePose(Vec3(0, 0, 0.2), RotationRpy(1.0, 0, 0.5))};
   LinkShape ball{ShapeType::Capsule, Vec3(0.04, 0.0, 0), Isometry3::Identity()};
   LinkShape box{ShapeType::Box, Vec3(0.075, 0.0848, 0.093), MakePose(Vec3(0, 0, 0.04))};
-  LinkShape plate{ShapeType::Box, Vec3(0.022, 0.00635, 0.0375), MakePose(Vec3(0, 0.05, 0.13), RotationRpy(0, 0, 0.4))};
+  LinkShape plate{ShapeType::Box, Vec3(0.022, 0.00635, 0.0375),
+                  MakePose(Vec3(0, 0.05, 0.13), RotationRpy(0, 0, 0.4))};
   for (double overshoot : {0.01, 0.003}) {
     for (const LinkShape& shape : {sphere, cylinder, disc, capsule, ball, box, plate}) {
       std::vector<LinkSphere> spheres;
@@ -239,7 +250,8 @@ TEST_P(SphereCoverRobot, CoversEveryMovingLinkPrimitive) {
   for (size_t k = 0; k < spheres.links.size(); ++k) {
     const int link = spheres.links[k];
     EXPECT_TRUE(model.links()[link].moves);
-    for (int s = spheres.first[k]; s < spheres.first[k] + spheres.count[k]; ++s) EXPECT_EQ(spheres.spheres[s].link, link);
+    for (int s = spheres.first[k]; s < spheres.first[k] + spheres.count[k]; ++s)
+      EXPECT_EQ(spheres.spheres[s].link, link);
     for (const LinkShape& shape : model.links()[link].shapes) {
       for (const Vec3& p_S : SurfaceSamples(shape, rng, 500)) {
         ASSERT_TRUE(Covered(spheres.spheres, spheres.first[k], spheres.count[k], shape.X_LS * p_S))
@@ -264,7 +276,8 @@ std::vector<Cuboid> WorkspaceCuboids(Rng& rng) {
   cuboids.push_back(table);
   for (int i = 0; i < 5; ++i) {
     cuboids.push_back(MakeCuboid(Vec3(rng.Uniform(-0.4, 0.4), rng.Uniform(-0.5, 0.5), rng.Uniform(0.03, 0.4)),
-                                 rng.Uniform(-std::numbers::pi, std::numbers::pi), RandomVec(rng, 0.03, 0.12)));
+                                 rng.Uniform(-std::numbers::pi, std::numbers::pi),
+                                 RandomVec(rng, 0.03, 0.12)));
   }
   return cuboids;
 }
@@ -306,7 +319,8 @@ TEST_P(ClearanceRobot, GradientMatchesCentralDifferences) {
         const double fd = (plus.g[row] - minus.g[row]) / (2 * e);
         const double err = std::abs(at.dg_dq(row, i) - fd);
         worst = std::max(worst, err);
-        EXPECT_LT(err, 1e-6) << "row " << row << " q" << i << " analytic " << at.dg_dq(row, i) << " fd " << fd;
+        EXPECT_LT(err, 1e-6) << "row " << row << " q" << i << " analytic " << at.dg_dq(row, i) << " fd "
+                             << fd;
         ++compared;
       }
     }
@@ -341,7 +355,8 @@ TEST_P(ClearanceRobot, NonPositiveExactlyWhenASphereReachesTheCuboid) {
         EXPECT_EQ(result.g[row], best);
         const LinkSphere& argmin = spheres.spheres[result.sphere[row]];
         EXPECT_EQ(argmin.link, spheres.links[k]);
-        EXPECT_DOUBLE_EQ(CuboidSignedDistance(cuboids[j], X_WL * argmin.centre_L) - argmin.radius, result.g[row]);
+        EXPECT_DOUBLE_EQ(CuboidSignedDistance(cuboids[j], X_WL * argmin.centre_L) - argmin.radius,
+                         result.g[row]);
         (reaches ? touching : clear)++;
       }
     }

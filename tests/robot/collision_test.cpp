@@ -10,11 +10,11 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
-#include "robot/kinematics.h"
-#include "perception/observation.h"
-#include "perception/occupancy.h"
 #include "core/rng.h"
 #include "geometry/shapes.h"
+#include "perception/observation.h"
+#include "perception/occupancy.h"
+#include "robot/kinematics.h"
 
 namespace wts {
 namespace {
@@ -114,8 +114,8 @@ bool LinkContains(const RobotModel& model, const RobotData& data, int link, cons
 TEST(CollisionTiny, BoxOnLinkCollidesAndNamesLinkAndObject) {
   const RobotModel model = TinyRobot();
   RobotData data(model);
-  const CollisionWorld world =
-      CollisionWorld::FromScene(SceneOf({BoxObject("obstacle_0", Vec3(0.06, 0.06, 0.06), YawPose(0, 0, 0.62, 0.3))}));
+  const CollisionWorld world = CollisionWorld::FromScene(
+      SceneOf({BoxObject("obstacle_0", Vec3(0.06, 0.06, 0.06), YawPose(0, 0, 0.62, 0.3))}));
   ASSERT_EQ(world.NumObjects(), 1);
   EXPECT_EQ(world.ObjectName(0), "obstacle_0");
   RobotCollider collider(model, world);
@@ -132,9 +132,9 @@ TEST(CollisionTiny, FarAwayIsFreeAndMarginMakesNearMissCollide) {
   const RobotModel model = TinyRobot();
   RobotData data(model);
   // 1 cm gap between the tip sphere (x <= 0.05) and the box face at x = 0.06.
-  const CollisionWorld world =
-      CollisionWorld::FromScene(SceneOf({BoxObject("near", Vec3(0.1, 0.1, 0.1), YawPose(0.11, 0, 0.6, 0)),
-                                         BoxObject("far", Vec3(0.3, 0.3, 0.3), YawPose(2.0, 1.0, 0.5, 0.7))}));
+  const CollisionWorld world = CollisionWorld::FromScene(
+      SceneOf({BoxObject("near", Vec3(0.1, 0.1, 0.1), YawPose(0.11, 0, 0.6, 0)),
+               BoxObject("far", Vec3(0.3, 0.3, 0.3), YawPose(2.0, 1.0, 0.5, 0.7))}));
   ForwardKinematics(model, &data, Q({0, 0}));
   {
     RobotCollider exact(model, world);
@@ -184,9 +184,9 @@ TEST(CollisionTiny, IgnoredLinksAndObjectsAreNotReported) {
   const RobotModel model = TinyRobot();
   RobotData data(model);
   // "on_tip" overlaps only the tip sphere; "on_arm" only the arm cylinder (x 0.02..0.06 at z 0.3).
-  const CollisionWorld world =
-      CollisionWorld::FromScene(SceneOf({BoxObject("on_tip", Vec3(0.1, 0.1, 0.1), YawPose(0, 0, 0.6, 0)),
-                                         BoxObject("on_arm", Vec3(0.04, 0.04, 0.04), YawPose(0.04, 0, 0.3, 0))}));
+  const CollisionWorld world = CollisionWorld::FromScene(
+      SceneOf({BoxObject("on_tip", Vec3(0.1, 0.1, 0.1), YawPose(0, 0, 0.6, 0)),
+               BoxObject("on_arm", Vec3(0.04, 0.04, 0.04), YawPose(0.04, 0, 0.3, 0))}));
   ForwardKinematics(model, &data, Q({0, 0}));
   Contact contact;
   {
@@ -235,14 +235,16 @@ TEST(CollisionPerceived, ObservationWorldNamesTheUnseenRegion) {
     ASSERT_FALSE(obs.cuboids.empty()) << "seed " << seed;
     ASSERT_EQ(obs.cuboids.back().segment, 0) << "seed " << seed;
     const CollisionWorld world = CollisionWorld::FromObservation(obs.cuboids, nullptr);
-    EXPECT_EQ(world.ObjectName(static_cast<int>(obs.cuboids.size()) - 1), "unseen_structure") << "seed " << seed;
+    EXPECT_EQ(world.ObjectName(static_cast<int>(obs.cuboids.size()) - 1), "unseen_structure")
+        << "seed " << seed;
   }
 }
 
 TEST(CollisionTiny, PerceivedWorldCuboidsAndOctree) {
   const RobotModel model = TinyRobot();
   RobotData data(model);
-  // A cuboid (obstacle segment 3, y 0.22..0.32) beside the tip and a wall of points at x = 0.22 turned into an OcTree.
+  // A cuboid (obstacle segment 3, y 0.22..0.32) beside the tip and a wall of points at x = 0.22 turned into
+  // an OcTree.
   Cuboid cuboid;
   cuboid.X_WB = YawPose(0, 0.27, 0.6, 0);
   cuboid.half_extents = Vec3(0.05, 0.05, 0.05);
@@ -321,8 +323,8 @@ TEST_P(CollisionShipped, HomeIsFreeAndABoxOnEachLinkCollidesNamingIt) {
   const RobotModel model = ShippedAtBase(GetParam());
   RobotData data(model);
   ForwardKinematics(model, &data, model.Home());
-  const CollisionWorld far = CollisionWorld::FromScene(
-      SceneOf({BoxObject("far", Vec3(0.2, 0.2, 0.2), YawPose(3.0, 3.0, 0.5, 0))}));
+  const CollisionWorld far =
+      CollisionWorld::FromScene(SceneOf({BoxObject("far", Vec3(0.2, 0.2, 0.2), YawPose(3.0, 3.0, 0.5, 0))}));
   RobotCollider free_collider(model, far);
   Contact contact;
   EXPECT_FALSE(free_collider.InCollision(data, &contact)) << contact.link << " vs " << contact.object;
@@ -331,15 +333,16 @@ TEST_P(CollisionShipped, HomeIsFreeAndABoxOnEachLinkCollidesNamingIt) {
     const RobotLink& link = model.links()[l];
     if (link.shapes.empty()) continue;
     const Vec3 p_W = data.X_WL[l] * link.shapes[0].X_LS.translation();
-    const CollisionWorld world = CollisionWorld::FromScene(
-        SceneOf({BoxObject("obstacle_1", Vec3(0.01, 0.01, 0.01), MakePose(p_W))}));
+    const CollisionWorld world =
+        CollisionWorld::FromScene(SceneOf({BoxObject("obstacle_1", Vec3(0.01, 0.01, 0.01), MakePose(p_W))}));
     RobotCollider collider(model, world);
     ASSERT_TRUE(collider.InCollision(data, &contact)) << link.name;
     EXPECT_EQ(contact.object, "obstacle_1");
     EXPECT_FALSE(contact.self);
     const int named = model.LinkIndex(contact.link);
     // Link shapes overlap at the joints: the reported link must reach the 1 cm box.
-    EXPECT_TRUE(named == l || LinkContains(model, data, named, p_W, 0.009)) << link.name << " reported as " << contact.link;
+    EXPECT_TRUE(named == l || LinkContains(model, data, named, p_W, 0.009))
+        << link.name << " reported as " << contact.link;
     CollisionOptions options;
     options.ignore_objects = {"obstacle_1"};
     RobotCollider ignoring(model, world, options);
@@ -355,8 +358,8 @@ TEST_P(CollisionShipped, ClosedFingersHitABoxBetweenOpenFingers) {
   ForwardKinematics(model, &data, model.Home());
   // A 2 cm cube at the tool centre point: between the open fingers (the gap is wider than 2 cm).
   ASSERT_GT(model.max_finger_opening(), 0.03);
-  const CollisionWorld world = CollisionWorld::FromScene(
-      SceneOf({BoxObject("held", Vec3(0.02, 0.02, 0.02), ToolPose(model, data))}));
+  const CollisionWorld world =
+      CollisionWorld::FromScene(SceneOf({BoxObject("held", Vec3(0.02, 0.02, 0.02), ToolPose(model, data))}));
   RobotCollider open(model, world);
   Contact contact;
   EXPECT_FALSE(open.InCollision(data, &contact)) << contact.link;
@@ -379,7 +382,8 @@ TEST(CollisionSawyer, FoldedArmSelfCollidesHomeDoesNot) {
   options.world = false;
   RobotCollider collider(model, CollisionWorld(), options);
   Contact contact;
-  EXPECT_FALSE(collider.InCollision(&data, model.Home(), &contact)) << contact.link << " vs " << contact.object;
+  EXPECT_FALSE(collider.InCollision(&data, model.Home(), &contact))
+      << contact.link << " vs " << contact.object;
   // Elbow folded back (j3 near its limit) with the wrist bent onto the upper arm.
   Eigen::VectorXd folded = model.Home();
   folded[3] = -2.9;
@@ -446,7 +450,8 @@ TEST(CollisionSawyer, TwoThreadsAgreeWithOneThread) {
       Contact c;
       const bool hit = collider.InCollision(&data, qs[i], &c);
       const double d = collider.MinDistance(data);
-      (*out)[i] = hit ? c.link + "|" + c.object + (c.self ? "|self" : "") : "free " + std::to_string(std::max(d, 0.0));
+      (*out)[i] = hit ? c.link + "|" + c.object + (c.self ? "|self" : "")
+                      : "free " + std::to_string(std::max(d, 0.0));
     }
   };
   std::vector<std::string> serial(qs.size()), parallel(qs.size());
@@ -465,10 +470,9 @@ TEST(CollisionSawyer, TwoThreadsAgreeWithOneThread) {
     EXPECT_EQ(serial[i], again[i]) << i;
     hits += serial[i].rfind("free", 0) != 0;
   }
-  EXPECT_GT(hits, 50);   // both outcomes well represented
+  EXPECT_GT(hits, 50);  // both outcomes well represented
   EXPECT_LT(hits, 950);
 }
-
 
 // The occupancy as leaf boxes in the broadphase covers the same volume as fcl::OcTree: identical verdicts on
 // configurations near an observed env-6 scene (FK + world only; self-collision off so the map decides).

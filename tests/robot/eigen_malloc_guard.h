@@ -14,7 +14,7 @@ struct EigenAssertion : std::logic_error {
 };
 }  // namespace wts_test
 
-#define eigen_assert(x)                                                              \
-  do {                                                                               \
+#define eigen_assert(x)                                                               \
+  do {                                                                                \
     if (!static_cast<bool>(x)) throw ::wts_test::EigenAssertion("eigen_assert: " #x); \
   } while (false)

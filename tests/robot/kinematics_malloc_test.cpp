@@ -12,8 +12,8 @@
 #include <new>
 #include <vector>
 
-#include "robot/kinematics.h"
 #include "core/rng.h"
+#include "robot/kinematics.h"
 
 namespace {
 std::atomic<long> g_new_calls{0};
@@ -30,12 +30,24 @@ void* CountedAlloc(std::size_t size, std::size_t align) {
 }  // namespace
 
 // The array, nothrow and sized-delete forms forward to these by default.
-void* operator new(std::size_t size) { return CountedAlloc(size, 0); }
-void* operator new(std::size_t size, std::align_val_t align) { return CountedAlloc(size, static_cast<std::size_t>(align)); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void* operator new(std::size_t size) {
+  return CountedAlloc(size, 0);
+}
+void* operator new(std::size_t size, std::align_val_t align) {
+  return CountedAlloc(size, static_cast<std::size_t>(align));
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
 
 namespace wts {
 namespace {
@@ -127,8 +139,8 @@ TEST(MallocTest, KinematicsAllocateNothing) {
             PointJacobian(model, data, link, Vec3(0.01, 0.02, 0.03), &data.J);
             checksum += data.J.sum() + LinkPose(data, link).translation().x();
           }
-          checksum += ToolPose(model, data).translation().y() + WristCameraPose(model, data).translation().z() +
-                      data.keypoint_jacobians.sum();
+          checksum += ToolPose(model, data).translation().y() +
+                      WristCameraPose(model, data).translation().z() + data.keypoint_jacobians.sum();
         }
       } catch (const wts_test::EigenAssertion&) {
         threw = true;

@@ -1,8 +1,8 @@
 // Forward kinematics against the robots' known poses (Sawyer at zero and at "neutral", Panda at zero), every
 // Jacobian against central finite differences, FK and Jacobians against Orocos KDL (peer), and inverse
 // kinematics.
-#include "robot/ik.h"
 #include "robot/kinematics.h"
+#include "robot/ik.h"
 
 #include <gtest/gtest.h>
 
@@ -31,7 +31,8 @@ Eigen::VectorXd RandomQ(const RobotModel& model, Rng& rng) {
 }
 
 // Max abs difference between an analytic Jacobian and central differences of f.
-double JacobianError(const Eigen::MatrixXd& analytic, const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& f,
+double JacobianError(const Eigen::MatrixXd& analytic,
+                     const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& f,
                      const Eigen::VectorXd& q) {
   return (analytic - NumericalJacobian(f, q)).cwiseAbs().maxCoeff();
 }
@@ -64,7 +65,8 @@ TEST(KinematicsTest, SawyerCheckValues) {
   Mat3 R;
   R << 0, 0, 1, -0.9848, -0.1736, 0, 0.1736, -0.9848, 0;
   EXPECT_LT((data.X_WL[hand].linear() - R).cwiseAbs().maxCoeff(), 1e-3) << data.X_WL[hand].linear();
-  ForwardKinematics(model, &data, (Eigen::VectorXd(7) << 0, -1.18, 0, 2.18, 0, 0.57, 3.3161).finished());  // neutral
+  ForwardKinematics(model, &data,
+                    (Eigen::VectorXd(7) << 0, -1.18, 0, 2.18, 0, 0.57, 3.3161).finished());  // neutral
   EXPECT_LT((data.X_WL[hand].translation() - Vec3(0.4496, 0.1603, 0.2158)).cwiseAbs().maxCoeff(), 1e-3);
   EXPECT_LT((data.X_WL[hand].linear().col(2) - Vec3(0.0008, 0, -1.0)).cwiseAbs().maxCoeff(), 1e-3);
   // The tool is 0.135 m beyond the flange along the approach direction; key point 7 is the gripper COM.
@@ -90,8 +92,9 @@ TEST(KinematicsTest, PointJacobianMatchesFiniteDifferences) {
     const RobotModel model = RobotModel::Shipped(name);
     RobotData data(model);
     Rng rng({7, 1});
-    const std::vector<int> links = {model.tool_link(), model.wrist_camera_link(), model.LinkIndex("left_finger"),
-                                    model.keypoints()[2].link, model.head_camera_link()};
+    const std::vector<int> links = {model.tool_link(), model.wrist_camera_link(),
+                                    model.LinkIndex("left_finger"), model.keypoints()[2].link,
+                                    model.head_camera_link()};
     double worst = 0;
     for (int trial = 0; trial < 20; ++trial) {
       const Eigen::VectorXd q = RandomQ(model, rng);
@@ -99,7 +102,8 @@ TEST(KinematicsTest, PointJacobianMatchesFiniteDifferences) {
       for (int link : links) {
         const Vec3 p_L(rng.Uniform(-0.1, 0.1), rng.Uniform(-0.1, 0.1), rng.Uniform(-0.1, 0.1));
         PointJacobian(model, data, link, p_L, &data.J);
-        worst = std::max(worst, JacobianError(data.J, PoseFunction{model, link, p_L, data.X_WL[link].linear()}, q));
+        worst = std::max(worst,
+                         JacobianError(data.J, PoseFunction{model, link, p_L, data.X_WL[link].linear()}, q));
       }
     }
     EXPECT_LT(worst, 1e-6) << name;
@@ -108,25 +112,26 @@ TEST(KinematicsTest, PointJacobianMatchesFiniteDifferences) {
 
 TEST(KinematicsTest, KeypointJacobiansMatchFiniteDifferences) {
   for (const char* name : kRobots) {
-   for (const bool gripper : {false, true}) {  // with the gripper-pose key points too (tool link, offset)
-    RobotOptions options;
-    options.gripper_keypoints = gripper;
-    const RobotModel model = RobotModel::Shipped(name, options);
-    RobotData data(model);
-    Rng rng({7, 2});
-    const auto keypoints = [&](const Eigen::VectorXd& q) {
-      RobotData d(model);
-      ForwardKinematics(model, &d, q);
-      return Eigen::VectorXd(d.keypoints_W.reshaped());
-    };
-    for (int trial = 0; trial < 20; ++trial) {
-      const Eigen::VectorXd q = RandomQ(model, rng);
-      ForwardKinematics(model, &data, q);
-      ComputeKeypointJacobians(model, &data);
-      ASSERT_EQ(data.keypoint_jacobians.rows(), gripper ? 33 : 24);
-      EXPECT_LT(JacobianError(data.keypoint_jacobians, keypoints, q), 1e-6) << name << " gripper " << gripper;
+    for (const bool gripper : {false, true}) {  // with the gripper-pose key points too (tool link, offset)
+      RobotOptions options;
+      options.gripper_keypoints = gripper;
+      const RobotModel model = RobotModel::Shipped(name, options);
+      RobotData data(model);
+      Rng rng({7, 2});
+      const auto keypoints = [&](const Eigen::VectorXd& q) {
+        RobotData d(model);
+        ForwardKinematics(model, &d, q);
+        return Eigen::VectorXd(d.keypoints_W.reshaped());
+      };
+      for (int trial = 0; trial < 20; ++trial) {
+        const Eigen::VectorXd q = RandomQ(model, rng);
+        ForwardKinematics(model, &data, q);
+        ComputeKeypointJacobians(model, &data);
+        ASSERT_EQ(data.keypoint_jacobians.rows(), gripper ? 33 : 24);
+        EXPECT_LT(JacobianError(data.keypoint_jacobians, keypoints, q), 1e-6)
+            << name << " gripper " << gripper;
+      }
     }
-   }
   }
 }
 
@@ -222,14 +227,17 @@ TEST(KdlPeerTest, FkAndJacobiansMatchKdl) {
         const Isometry3& X = data.X_WL[c.link];
         for (int r = 0; r < 3; ++r) {
           fk_error = std::max(fk_error, std::abs(X.translation()[r] - frame.p(r)));
-          for (int s = 0; s < 3; ++s) fk_error = std::max(fk_error, std::abs(X.linear()(r, s) - frame.M(r, s)));
+          for (int s = 0; s < 3; ++s)
+            fk_error = std::max(fk_error, std::abs(X.linear()(r, s) - frame.M(r, s)));
         }
-        // KDL's reference point is the tip origin, expressed in the base: ours with p_L = 0 (X_WB = identity).
+        // KDL's reference point is the tip origin, expressed in the base: ours with p_L = 0 (X_WB =
+        // identity).
         PointJacobian(model, data, c.link, Vec3::Zero(), &data.J);
         Eigen::MatrixXd ours = data.J;
         for (size_t i = 0; i < support.size(); ++i) {
           const int col = model.joints()[support[i]].q_index;
-          jac_error = std::max(jac_error, (ours.col(col) - jac.data.col(static_cast<Eigen::Index>(i))).cwiseAbs().maxCoeff());
+          jac_error = std::max(
+              jac_error, (ours.col(col) - jac.data.col(static_cast<Eigen::Index>(i))).cwiseAbs().maxCoeff());
           ours.col(col).setZero();
         }
         EXPECT_TRUE(ours.isZero(0.0));  // columns of joints that do not move the link
@@ -240,7 +248,8 @@ TEST(KdlPeerTest, FkAndJacobiansMatchKdl) {
   }
 }
 
-// ---- inverse kinematics ------------------------------------------------------------------------------------
+// ---- inverse kinematics
+// ------------------------------------------------------------------------------------
 
 TEST(IkTest, ConvergesToReachablePoses) {
   for (const char* name : kRobots) {
@@ -252,7 +261,8 @@ TEST(IkTest, ConvergesToReachablePoses) {
     for (int trial = 0; trial < trials; ++trial) {
       ForwardKinematics(model, &data, RandomQ(model, rng));
       const Isometry3 target = ToolPose(model, data);
-      const IkResult r = SolveIk(model, &data, model.tool_link(), Isometry3::Identity(), target, model.Home(), rng);
+      const IkResult r =
+          SolveIk(model, &data, model.tool_link(), Isometry3::Identity(), target, model.Home(), rng);
       EXPECT_TRUE(model.WithinLimits(r.q, 1e-12)) << name;
       if (r.status != IkStatus::Converged) continue;
       ++converged;
@@ -274,7 +284,8 @@ TEST(IkTest, PositionOnlyAndFreeRoll) {
   const Isometry3 target = WristCameraPose(model, data);
   IkOptions options;
   options.use_rotation = false;
-  IkResult r = SolveIk(model, &data, model.wrist_camera_link(), Isometry3::Identity(), target, model.Home(), rng, options);
+  IkResult r = SolveIk(model, &data, model.wrist_camera_link(), Isometry3::Identity(), target, model.Home(),
+                       rng, options);
   ASSERT_EQ(r.status, IkStatus::Converged) << ToString(r.status);
   EXPECT_LT((WristCameraPose(model, data).translation() - target.translation()).norm(), 1e-4);
   // Free roll: the optical axis matches, the roll about it may not.
@@ -282,7 +293,8 @@ TEST(IkTest, PositionOnlyAndFreeRoll) {
   options.free_roll = true;
   Isometry3 rolled = target;
   rolled.linear() = target.linear() * Eigen::AngleAxisd(1.0, Vec3::UnitZ()).toRotationMatrix();
-  r = SolveIk(model, &data, model.wrist_camera_link(), Isometry3::Identity(), rolled, model.Home(), rng, options);
+  r = SolveIk(model, &data, model.wrist_camera_link(), Isometry3::Identity(), rolled, model.Home(), rng,
+              options);
   ASSERT_EQ(r.status, IkStatus::Converged) << ToString(r.status);
   const Isometry3 X = WristCameraPose(model, data);
   EXPECT_LT((X.translation() - target.translation()).norm(), 1e-4);
@@ -295,8 +307,10 @@ TEST(IkTest, FarPoseIsNotConverged) {
     RobotData data(model);
     Rng rng({7, 8});
     const Isometry3 target = MakePose(Vec3(3.0, 0.0, 0.5));
-    const IkResult r = SolveIk(model, &data, model.tool_link(), Isometry3::Identity(), target, model.Home(), rng);
-    EXPECT_TRUE(r.status == IkStatus::Unreachable || r.status == IkStatus::MaxIterations) << ToString(r.status);
+    const IkResult r =
+        SolveIk(model, &data, model.tool_link(), Isometry3::Identity(), target, model.Home(), rng);
+    EXPECT_TRUE(r.status == IkStatus::Unreachable || r.status == IkStatus::MaxIterations)
+        << ToString(r.status);
     EXPECT_GT(r.position_error, 1.5);
     EXPECT_TRUE(model.WithinLimits(r.q));
   }
@@ -311,8 +325,8 @@ TEST(IkTest, InvalidOptions) {
   std::string why;
   EXPECT_FALSE(options.IsValid(&why));
   EXPECT_NE(why.find("max_iterations"), std::string::npos);
-  EXPECT_THROW(SolveIk(model, &data, model.tool_link(), Isometry3::Identity(), Isometry3::Identity(), model.Home(), rng,
-                       options),
+  EXPECT_THROW(SolveIk(model, &data, model.tool_link(), Isometry3::Identity(), Isometry3::Identity(),
+                       model.Home(), rng, options),
                InputError);
   EXPECT_THROW(SolveIk(model, &data, model.tool_link(), Isometry3::Identity(), Isometry3::Identity(),
                        Eigen::VectorXd::Zero(3), rng),

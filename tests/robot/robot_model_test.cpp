@@ -7,10 +7,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include "geometry/camera.h"
 #include "core/error.h"
-#include "robot/kinematics.h"
+#include "geometry/camera.h"
 #include "geometry/scene.h"
+#include "robot/kinematics.h"
 
 namespace wts {
 namespace {
@@ -19,8 +19,8 @@ namespace {
 std::string TinyUrdf(const std::string& joint_attributes, const std::string& joint_body) {
   return "<robot name='tiny'><link name='a'/><link name='b'><inertial><mass value='1'/>"
          "<inertia ixx='1' ixy='0' ixz='0' iyy='1' iyz='0' izz='1'/></inertial></link>"
-         "<joint name='j' " + joint_attributes + "><parent link='a'/><child link='b'/>" + joint_body +
-         "</joint></robot>";
+         "<joint name='j' " +
+         joint_attributes + "><parent link='a'/><child link='b'/>" + joint_body + "</joint></robot>";
 }
 const char* kRevoluteBody = "<axis xyz='0 0 1'/><limit lower='-1' upper='1' velocity='1' effort='1'/>";
 
@@ -42,7 +42,8 @@ void ExpectInputError(F&& f, std::initializer_list<std::string> parts) {
   } catch (const InputError& e) {
     const std::string what = e.what();
     EXPECT_EQ(what.find('\n'), std::string::npos) << what;
-    for (const std::string& part : parts) EXPECT_NE(what.find(part), std::string::npos) << what << " lacks " << part;
+    for (const std::string& part : parts)
+      EXPECT_NE(what.find(part), std::string::npos) << what << " lacks " << part;
   }
 }
 
@@ -56,10 +57,11 @@ TEST(RobotModelTest, LoadsSawyer) {
   const RobotModel model = RobotModel::Shipped("sawyer");
   EXPECT_EQ(model.name(), "sawyer");
   ASSERT_EQ(model.nq(), 7);
-  EXPECT_EQ(model.joint_names(), (std::vector<std::string>{"right_j0", "right_j1", "right_j2", "right_j3", "right_j4",
-                                                           "right_j5", "right_j6"}));
-  EXPECT_EQ(KeypointNames(model), (std::vector<std::string>{"right_l0", "right_l1", "right_l2", "right_l3", "right_l4",
-                                                            "right_l5", "right_l6", "gripper_base"}));
+  EXPECT_EQ(model.joint_names(), (std::vector<std::string>{"right_j0", "right_j1", "right_j2", "right_j3",
+                                                           "right_j4", "right_j5", "right_j6"}));
+  EXPECT_EQ(KeypointNames(model),
+            (std::vector<std::string>{"right_l0", "right_l1", "right_l2", "right_l3", "right_l4", "right_l5",
+                                      "right_l6", "gripper_base"}));
   EXPECT_EQ(model.links()[model.root_link()].name, "right_arm_base_link");
   EXPECT_EQ(model.links()[model.tool_link()].name, "tool_center_point");
   EXPECT_EQ(model.links()[model.wrist_camera_link()].name, "wrist_camera_optical");
@@ -81,8 +83,9 @@ TEST(RobotModelTest, LoadsPanda) {
   const RobotModel model = RobotModel::Shipped("panda");
   ASSERT_EQ(model.nq(), 7);
   EXPECT_EQ(model.joint_names().front(), "panda_joint1");
-  EXPECT_EQ(KeypointNames(model), (std::vector<std::string>{"panda_link1", "panda_link2", "panda_link3", "panda_link4",
-                                                            "panda_link5", "panda_link6", "panda_link7", "panda_hand"}));
+  EXPECT_EQ(KeypointNames(model),
+            (std::vector<std::string>{"panda_link1", "panda_link2", "panda_link3", "panda_link4",
+                                      "panda_link5", "panda_link6", "panda_link7", "panda_hand"}));
   EXPECT_DOUBLE_EQ(model.lower()[3], -3.0718);
   EXPECT_DOUBLE_EQ(model.upper()[5], 3.7525);
   EXPECT_DOUBLE_EQ(model.velocity_limits()[6], 2.61);
@@ -98,30 +101,36 @@ TEST(RobotModelTest, ShippedNamesAndUnknown) {
 TEST(RobotModelTest, MalformedUrdf) {
   ExpectInputError([] { RobotModel::FromUrdfString("<robot name='x'><link name='a'>", "bad.urdf"); },
                    {"bad.urdf", "malformed URDF"});
-  ExpectInputError([] { RobotModel::FromUrdfString("not xml at all", "junk.urdf"); }, {"junk.urdf", "malformed URDF"});
+  ExpectInputError([] { RobotModel::FromUrdfString("not xml at all", "junk.urdf"); },
+                   {"junk.urdf", "malformed URDF"});
 }
 
 TEST(RobotModelTest, JointWithMissingLink) {
-  const std::string xml = "<robot name='t'><link name='a'/><joint name='elbow' type='revolute'><parent link='a'/>"
-                          "<child link='ghost'/><axis xyz='0 0 1'/>"
-                          "<limit lower='-1' upper='1' velocity='1' effort='1'/></joint></robot>";
-  ExpectInputError([&] { RobotModel::FromUrdfString(xml, "ghost.urdf", BareOptions()); }, {"ghost.urdf", "ghost"});
+  const std::string xml =
+      "<robot name='t'><link name='a'/><joint name='elbow' type='revolute'><parent link='a'/>"
+      "<child link='ghost'/><axis xyz='0 0 1'/>"
+      "<limit lower='-1' upper='1' velocity='1' effort='1'/></joint></robot>";
+  ExpectInputError([&] { RobotModel::FromUrdfString(xml, "ghost.urdf", BareOptions()); },
+                   {"ghost.urdf", "ghost"});
 }
 
 TEST(RobotModelTest, NoActuatedJoints) {
-  ExpectInputError([] { RobotModel::FromUrdfString(TinyUrdf("type='fixed'", ""), "fixed.urdf", BareOptions()); },
-                   {"fixed.urdf", "no actuated joints"});
+  ExpectInputError(
+      [] { RobotModel::FromUrdfString(TinyUrdf("type='fixed'", ""), "fixed.urdf", BareOptions()); },
+      {"fixed.urdf", "no actuated joints"});
 }
 
 TEST(RobotModelTest, BadLimits) {
   const std::string body = "<axis xyz='0 0 1'/><limit lower='1' upper='-1' velocity='1' effort='1'/>";
-  ExpectInputError([&] { RobotModel::FromUrdfString(TinyUrdf("type='revolute'", body), "lim.urdf", BareOptions()); },
-                   {"lim.urdf", "'j'", "limits"});
+  ExpectInputError(
+      [&] { RobotModel::FromUrdfString(TinyUrdf("type='revolute'", body), "lim.urdf", BareOptions()); },
+      {"lim.urdf", "'j'", "limits"});
 }
 
 // The default key point rule without a gripper: the child of each actuated joint that has mass.
 TEST(RobotModelTest, DefaultKeypointsWithoutGripper) {
-  const RobotModel model = RobotModel::FromUrdfString(TinyUrdf("type='revolute'", kRevoluteBody), "r.urdf", BareOptions());
+  const RobotModel model =
+      RobotModel::FromUrdfString(TinyUrdf("type='revolute'", kRevoluteBody), "r.urdf", BareOptions());
   ASSERT_EQ(model.nq(), 1);
   EXPECT_EQ(KeypointNames(model), std::vector<std::string>{"b"});
   EXPECT_EQ(model.tool_link(), -1);
@@ -131,7 +140,8 @@ TEST(RobotModelTest, DefaultKeypointsWithoutGripper) {
 
 TEST(RobotModelTest, ContinuousJointGetsTwoTurns) {
   const std::string body = "<axis xyz='0 0 1'/><limit velocity='2' effort='1'/>";
-  const RobotModel model = RobotModel::FromUrdfString(TinyUrdf("type='continuous'", body), "c.urdf", BareOptions());
+  const RobotModel model =
+      RobotModel::FromUrdfString(TinyUrdf("type='continuous'", body), "c.urdf", BareOptions());
   ASSERT_EQ(model.nq(), 1);
   EXPECT_DOUBLE_EQ(model.lower()[0], -2 * M_PI);
   EXPECT_DOUBLE_EQ(model.upper()[0], 2 * M_PI);
@@ -146,7 +156,8 @@ TEST(RobotModelTest, GripperKeypointsFixTheGrippersPose) {
     options.gripper_keypoints = true;
     const RobotModel plain = RobotModel::Shipped(name), model = RobotModel::Shipped(name, options);
     ASSERT_EQ(model.keypoints().size(), plain.keypoints().size() + 3) << name;
-    for (size_t k = 0; k < plain.keypoints().size(); ++k) EXPECT_EQ(model.keypoints()[k].name, plain.keypoints()[k].name);
+    for (size_t k = 0; k < plain.keypoints().size(); ++k)
+      EXPECT_EQ(model.keypoints()[k].name, plain.keypoints()[k].name);
     const std::vector<KeyPoint>& kp = model.keypoints();
     const size_t t = plain.keypoints().size();
     EXPECT_EQ(kp[t].name, "tool_center_point");
@@ -159,7 +170,8 @@ TEST(RobotModelTest, GripperKeypointsFixTheGrippersPose) {
       q[model.nq() - 1] = model.Home()[model.nq() - 1] + roll;
       ForwardKinematics(model, &data, q);
       const Vec3 tool = data.X_WL[model.tool_link()].translation();
-      const Vec3 a = data.keypoints_W.col(static_cast<Eigen::Index>(t + 1)), b = data.keypoints_W.col(static_cast<Eigen::Index>(t + 2));
+      const Vec3 a = data.keypoints_W.col(static_cast<Eigen::Index>(t + 1)),
+                 b = data.keypoints_W.col(static_cast<Eigen::Index>(t + 2));
       EXPECT_LT((Vec3(data.keypoints_W.col(static_cast<Eigen::Index>(t))) - tool).norm(), 1e-12) << name;
       EXPECT_LT((0.5 * (a + b) - tool).norm(), 1e-9) << name;
       EXPECT_NEAR((a - b).norm(), model.max_finger_opening(), 1e-9) << name;
@@ -169,10 +181,12 @@ TEST(RobotModelTest, GripperKeypointsFixTheGrippersPose) {
     // Turning the last joint turns the line between the fingertips.
     q = model.Home();
     ForwardKinematics(model, &data, q);
-    const Vec3 d0 = data.keypoints_W.col(static_cast<Eigen::Index>(t + 1)) - data.keypoints_W.col(static_cast<Eigen::Index>(t + 2));
+    const Vec3 d0 = data.keypoints_W.col(static_cast<Eigen::Index>(t + 1)) -
+                    data.keypoints_W.col(static_cast<Eigen::Index>(t + 2));
     q[model.nq() - 1] += 0.7;
     ForwardKinematics(model, &data, q);
-    const Vec3 d1 = data.keypoints_W.col(static_cast<Eigen::Index>(t + 1)) - data.keypoints_W.col(static_cast<Eigen::Index>(t + 2));
+    const Vec3 d1 = data.keypoints_W.col(static_cast<Eigen::Index>(t + 1)) -
+                    data.keypoints_W.col(static_cast<Eigen::Index>(t + 2));
     EXPECT_NEAR(std::acos(std::clamp(d0.normalized().dot(d1.normalized()), -1.0, 1.0)), 0.7, 1e-6) << name;
   }
 }
@@ -180,7 +194,8 @@ TEST(RobotModelTest, GripperKeypointsFixTheGrippersPose) {
 TEST(RobotModelTest, UnknownFramesAndKeypointLinks) {
   RobotOptions options;
   options.tool_frame = "no_such_tool";
-  ExpectInputError([&] { RobotModel::Shipped("sawyer", options); }, {"sawyer.urdf", "'no_such_tool'", "tool_frame"});
+  ExpectInputError([&] { RobotModel::Shipped("sawyer", options); },
+                   {"sawyer.urdf", "'no_such_tool'", "tool_frame"});
   options = {};
   options.keypoint_links = {"right_l0", "right_l9"};
   ExpectInputError([&] { RobotModel::Shipped("sawyer", options); }, {"'right_l9'", "keypoint_links"});
@@ -222,10 +237,12 @@ double PadGap(const RobotModel& model) {
   const Isometry3 X_LR = data.X_WL[left].inverse() * data.X_WL[right];
   double inner_left = 1e9, inner_right = -1e9;  // in the left finger frame, whose +y points outward
   for (const LinkShape& s : model.links()[left].shapes) {
-    if (s.type == ShapeType::Box) inner_left = std::min(inner_left, s.X_LS.translation().y() - 0.5 * s.size.y());
+    if (s.type == ShapeType::Box)
+      inner_left = std::min(inner_left, s.X_LS.translation().y() - 0.5 * s.size.y());
   }
   for (const LinkShape& s : model.links()[right].shapes) {
-    if (s.type == ShapeType::Box) inner_right = std::max(inner_right, (X_LR * s.X_LS.translation()).y() + 0.5 * s.size.y());
+    if (s.type == ShapeType::Box)
+      inner_right = std::max(inner_right, (X_LR * s.X_LS.translation()).y() + 0.5 * s.size.y());
   }
   return inner_left - inner_right;
 }
@@ -263,12 +280,12 @@ TEST(RobotModelTest, AllowedCollisionPairs) {
     EXPECT_FALSE(model.links()[i].shapes.empty());
     EXPECT_FALSE(model.links()[j].shapes.empty());
   }
-  EXPECT_TRUE(Allowed(model, "right_l0", "right_l1"));           // parent-child
-  EXPECT_TRUE(Allowed(model, "right_l0", "head"));               // parent-child through the fixed head_pan
-  EXPECT_TRUE(Allowed(model, "right_arm_base_link", "pedestal")); // rigid
-  EXPECT_TRUE(Allowed(model, "right_l6", "gripper_base"));       // rigid (through right_hand)
-  EXPECT_TRUE(Allowed(model, "left_finger", "right_finger"));    // rigid
-  EXPECT_TRUE(Allowed(model, "gripper_base", "wrist_camera"));   // rigid
+  EXPECT_TRUE(Allowed(model, "right_l0", "right_l1"));             // parent-child
+  EXPECT_TRUE(Allowed(model, "right_l0", "head"));                 // parent-child through the fixed head_pan
+  EXPECT_TRUE(Allowed(model, "right_arm_base_link", "pedestal"));  // rigid
+  EXPECT_TRUE(Allowed(model, "right_l6", "gripper_base"));         // rigid (through right_hand)
+  EXPECT_TRUE(Allowed(model, "left_finger", "right_finger"));      // rigid
+  EXPECT_TRUE(Allowed(model, "gripper_base", "wrist_camera"));     // rigid
   EXPECT_FALSE(Allowed(model, "pedestal", "right_l4"));
   EXPECT_FALSE(Allowed(model, "right_l0", "gripper_base"));
   EXPECT_FALSE(Allowed(model, "head", "right_l5"));
@@ -283,11 +300,13 @@ TEST(RobotModelTest, HeadCameraMountMatchesHeadCamera) {
     ForwardKinematics(model, &data, model.Home());
     const Isometry3 X_WC = data.X_WL[model.head_camera_link()];
     const Isometry3 expected = HeadCamera().X_WC;
-    EXPECT_LT((X_WC.matrix() - expected.matrix()).cwiseAbs().maxCoeff(), 1e-6) << name << "\n" << X_WC.matrix();
+    EXPECT_LT((X_WC.matrix() - expected.matrix()).cwiseAbs().maxCoeff(), 1e-6) << name << "\n"
+                                                                               << X_WC.matrix();
   }
 }
 
-// The wrist camera looks along the approach direction, tilted toward the gripper axis, crossing it ~0.3 m out.
+// The wrist camera looks along the approach direction, tilted toward the gripper axis, crossing it ~0.3 m
+// out.
 TEST(RobotModelTest, WristCameraCrossesGripperAxis) {
   for (const char* name : {"sawyer", "panda"}) {
     const RobotModel model = RobotModel::Shipped(name);
@@ -298,8 +317,9 @@ TEST(RobotModelTest, WristCameraCrossesGripperAxis) {
     EXPECT_GT(z.z(), std::cos(20 * M_PI / 180)) << name;
     const double t = -o.x() / z.x();  // where the optical axis crosses the tool's x = 0 plane
     EXPECT_NEAR(o.y() + t * z.y(), 0.0, 1e-9) << name;
-    const Isometry3 X_FT = data.X_WL[model.FindLink(std::string(name) == "sawyer" ? "right_hand" : "panda_link8")].inverse() *
-                           data.X_WL[model.tool_link()];
+    const Isometry3 X_FT =
+        data.X_WL[model.FindLink(std::string(name) == "sawyer" ? "right_hand" : "panda_link8")].inverse() *
+        data.X_WL[model.tool_link()];
     EXPECT_NEAR(X_FT.translation().z() + o.z() + t * z.z(), 0.30, 1e-6) << name;
   }
 }

@@ -1,9 +1,9 @@
 // Viewing configurations: the wrist camera looks at the target, within limits, collision-free.
 #include <gtest/gtest.h>
 
-#include "robot/collision.h"
 #include "core/error.h"
 #include "perception/observation.h"
+#include "robot/collision.h"
 #include "robot/viewing.h"
 
 namespace wts {
@@ -49,7 +49,9 @@ TEST(Viewing, SawyerSeesTheTargetInClutter) {
   for (int env : {1, 4, 6}) ExpectViews("sawyer", env, 3);
 }
 
-TEST(Viewing, PandaToo) { ExpectViews("panda", 2, 4); }
+TEST(Viewing, PandaToo) {
+  ExpectViews("panda", 2, 4);
+}
 
 TEST(Viewing, EmptyTargetCloudIsAClearError) {
   RobotModel model = RobotModel::Shipped("sawyer");
@@ -61,7 +63,8 @@ TEST(Viewing, EmptyTargetCloudIsAClearError) {
   ViewingOptions bad;
   bad.min_distance = 0.6;
   bad.max_distance = 0.3;
-  EXPECT_THROW(SampleViewingConfigurations(model, collider, {Eigen::Vector3f(0, 0, 0)}, 3, rng, bad), InputError);
+  EXPECT_THROW(SampleViewingConfigurations(model, collider, {Eigen::Vector3f(0, 0, 0)}, 3, rng, bad),
+               InputError);
 }
 
 }  // namespace

@@ -11,12 +11,12 @@
 
 #include <gtest/gtest.h>
 
-#include "robot/collision.h"
 #include "core/error.h"
-#include "robot/kinematics.h"
 #include "geometry/objects.h"
 #include "geometry/scene.h"
 #include "geometry/shapes.h"
+#include "robot/collision.h"
+#include "robot/kinematics.h"
 
 namespace wts {
 namespace {
@@ -77,7 +77,8 @@ TEST(GraspOracle, AntipodalGraspsOnEveryGraspableKind) {
     for (uint64_t seed = 0; seed < 3; ++seed) {
       SCOPED_TRACE(std::string(ToString(kind)) + " seed " + std::to_string(seed));
       Rng object_rng({seed, 11});
-      const Scene scene = SceneWithTarget(MakeObject(kind, object_rng), kind, 0.4 * static_cast<double>(seed));
+      const Scene scene =
+          SceneWithTarget(MakeObject(kind, object_rng), kind, 0.4 * static_cast<double>(seed));
       Rng rng({seed, 12});
       const std::vector<Grasp> grasps = FindAntipodalGrasps(scene, 1, model, options, rng);
       ASSERT_FALSE(grasps.empty());
@@ -109,8 +110,10 @@ TEST(GraspOracle, AntipodalGraspsOnEveryGraspableKind) {
             << back;
         EXPECT_NEAR((g.X_WT.inverse() * g.X_WT_pregrasp.translation()).z(), -back, 1e-9);  // back along -z
         std::string hit;
-        EXPECT_FALSE(GripperInCollision(scene, model, g.X_WT, g.width + options.open_margin, options, &hit)) << hit;
-        EXPECT_FALSE(GripperInCollision(scene, model, g.X_WT_pregrasp, g.width + options.open_margin, options, &hit))
+        EXPECT_FALSE(GripperInCollision(scene, model, g.X_WT, g.width + options.open_margin, options, &hit))
+            << hit;
+        EXPECT_FALSE(
+            GripperInCollision(scene, model, g.X_WT_pregrasp, g.width + options.open_margin, options, &hit))
             << hit;
       }
     }
@@ -198,7 +201,8 @@ void ExpectMostFeasible(Task task) {
         ForwardKinematics(model, &data, r.grasp_plan.q_lift);
         EXPECT_LT((ToolPose(model, data).translation() - r.grasp_plan.X_WT_lift.translation()).norm(), 1e-3);
         EXPECT_EQ(r.grasp_plan.lift, LiftKind::Up);  // nothing above an open table's target
-        EXPECT_NEAR(ToolPose(model, data).translation().z() - r.grasp_plan.grasp.X_WT.translation().z(), 0.10, 1e-3);
+        EXPECT_NEAR(ToolPose(model, data).translation().z() - r.grasp_plan.grasp.X_WT.translation().z(), 0.10,
+                    1e-3);
       } else {
         ForwardKinematics(model, &data, r.place_plan.q);
         EXPECT_LT((ToolPose(model, data).translation() - r.place_plan.X_WT.translation()).norm(), 1e-3);
@@ -210,14 +214,19 @@ void ExpectMostFeasible(Task task) {
       }
     } else {
       EXPECT_FALSE(r.reason.empty());
-      std::printf("env 1 %s seed %d infeasible: %s\n", ToString(task), static_cast<int>(seed), r.reason.c_str());
+      std::printf("env 1 %s seed %d infeasible: %s\n", ToString(task), static_cast<int>(seed),
+                  r.reason.c_str());
     }
   }
   EXPECT_GE(feasible, 8);
 }
 
-TEST(GraspOracle, Env1GraspScenesAreFeasible) { ExpectMostFeasible(Task::Grasp); }
-TEST(GraspOracle, Env1PlaceScenesAreFeasible) { ExpectMostFeasible(Task::Place); }
+TEST(GraspOracle, Env1GraspScenesAreFeasible) {
+  ExpectMostFeasible(Task::Grasp);
+}
+TEST(GraspOracle, Env1PlaceScenesAreFeasible) {
+  ExpectMostFeasible(Task::Place);
+}
 
 TEST(GraspOracle, EnclosedTargetIsInfeasible) {
   const RobotModel& model = Sawyer();
@@ -262,7 +271,8 @@ void ExpectPlanCollisionFree(const Scene& scene, const RobotModel& model, const 
   no_target_options.ignore_objects = {scene.Target().name};
   RobotCollider no_target(model, world, no_target_options);
   CollisionOptions arm_only_options;  // the links not rigidly attached to the tool, the target included
-  arm_only_options.ignore_links = {"right_hand", "gripper_base", "left_finger", "right_finger", "wrist_camera"};
+  arm_only_options.ignore_links = {"right_hand", "gripper_base", "left_finger", "right_finger",
+                                   "wrist_camera"};
   arm_only_options.self_collision = false;
   RobotCollider arm_only(model, world, arm_only_options);
   Contact c;
@@ -301,7 +311,8 @@ void ExpectPlanCollisionFree(const Scene& scene, const RobotModel& model, const 
   carried.X_WO = p.X_WT_lift * p.grasp.X_WT.inverse() * carried.X_WO;
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     if (static_cast<int>(i) == scene.target) continue;
-    EXPECT_GT(ObjectDistance(carried, scene.objects[i]), 0.0) << "carried target vs " << scene.objects[i].name;
+    EXPECT_GT(ObjectDistance(carried, scene.objects[i]), 0.0)
+        << "carried target vs " << scene.objects[i].name;
   }
 }
 
@@ -361,7 +372,8 @@ TEST(GraspOracle, OuterPairsCloseOverTheCavity) {
     options.outer_pairs = outer;
     Rng rng(22);
     int across = 0;
-    for (const Grasp& g : FindAntipodalGrasps(scene, 1, model, options, rng)) across += g.width > 0.5 * diameter;
+    for (const Grasp& g : FindAntipodalGrasps(scene, 1, model, options, rng))
+      across += g.width > 0.5 * diameter;
     if (outer) {
       EXPECT_GT(across, 0);
     } else {

@@ -150,7 +150,8 @@ TEST(LiftTest, BoxesOfSeveralSizesAndYawsAreHeld) {
     for (double h : heights) {
       for (double yaw : yaws) {
         const Scene scene = SceneWith(BoxModel(Vec3(0.05, w, h)), YawPose(0.1, -0.1, 0, yaw));
-        const Isometry3 X_WT = YawPose(0.1, -0.1, std::min(0.5 * h, h - 0.019), yaw) * TopDownTool(Vec3::Zero());
+        const Isometry3 X_WT =
+            YawPose(0.1, -0.1, std::min(0.5 * h, h - 0.019), yaw) * TopDownTool(Vec3::Zero());
         const LiftResult r = LiftTest(scene, 1, X_WT);
         EXPECT_TRUE(r.held) << "w " << w << " h " << h << " yaw " << yaw << ": " << r.reason << " rise "
                             << r.lift_distance;
@@ -179,7 +180,8 @@ TEST(LiftTest, GeneratedScenesWithStructuresRunWithoutCrashing) {
     const Scene scene = GenerateScene(spec, 5);
     const Isometry3 X_WO = scene.Target().X_WO;
     const double h = scene.Target().model.mesh.Bounds().sizes().z();
-    const Isometry3 X_WT = X_WO * MakePose(Vec3(0, 0, std::min(0.5 * h, h - 0.019))) * TopDownTool(Vec3::Zero());
+    const Isometry3 X_WT =
+        X_WO * MakePose(Vec3(0, 0, std::min(0.5 * h, h - 0.019))) * TopDownTool(Vec3::Zero());
     const LiftResult r = LiftTest(scene, scene.target, X_WT);
     EXPECT_FALSE(r.reason.empty());
     EXPECT_TRUE(r.X_WO_final.matrix().allFinite());
@@ -283,7 +285,8 @@ TEST_F(DropTestFixture, LandsInside) {
   EXPECT_NEAR(r.p_CM.z(), bin_.opening->floor_height + 0.015, 0.004);
   EXPECT_TRUE(r.in_opening);
   EXPECT_LT(r.final_speed, DropOptions{}.rest_linear_speed);
-  EXPECT_EQ(ToJson(r).rfind("{\"reason\":\"inside\",\"in_opening\":true,\"final_speed\":", 0), 0u) << ToJson(r);
+  EXPECT_EQ(ToJson(r).rfind("{\"reason\":\"inside\",\"in_opening\":true,\"final_speed\":", 0), 0u)
+      << ToJson(r);
 }
 
 TEST_F(DropTestFixture, MissesToTheSide) {
@@ -304,7 +307,8 @@ TEST_F(DropTestFixture, NotAtRestWithinAShortCap) {
   // rim (not yet in the opening).
   EXPECT_GT(r.final_speed, DropOptions{}.rest_linear_speed);
   EXPECT_FALSE(r.in_opening);
-  EXPECT_NE(ToJson(r).find("\"reason\":\"not_at_rest\",\"in_opening\":false"), std::string::npos) << ToJson(r);
+  EXPECT_NE(ToJson(r).find("\"reason\":\"not_at_rest\",\"in_opening\":false"), std::string::npos)
+      << ToJson(r);
 }
 
 TEST_F(DropTestFixture, Deterministic) {
@@ -397,9 +401,9 @@ TEST(DropTest, BoxesRockingInBowlsComeToRestWithRollingResistance) {
   }
   std::printf("without resistance not_at_rest %d of %d (%d in the opening); with it inside %d\n", rocking, n,
               rocking_inside, settled);
-  EXPECT_GE(rocking, 8);                // measured: 16 of 80
+  EXPECT_GE(rocking, 8);  // measured: 16 of 80
   EXPECT_EQ(rocking_inside, rocking);
-  EXPECT_GE(settled, n - 5);            // measured: 76 of 80
+  EXPECT_GE(settled, n - 5);  // measured: 76 of 80
   EXPECT_LT(2 * (n - settled), rocking);
 }
 

@@ -7,13 +7,13 @@
 #include <string>
 #include <vector>
 
-#include "robot/collision.h"
 #include "core/error.h"
-#include "robot/kinematics.h"
-#include "geometry/objects.h"
 #include "core/rng.h"
+#include "geometry/objects.h"
 #include "geometry/scene.h"
 #include "geometry/shapes.h"
+#include "robot/collision.h"
+#include "robot/kinematics.h"
 #include "robot/viewing.h"
 #include "sim/episode.h"
 #include "sim/execution.h"
@@ -31,7 +31,8 @@ RobotModel Sawyer() {
 std::vector<Eigen::Vector3f> TargetVertices(const Scene& scene) {
   std::vector<Eigen::Vector3f> out;
   const SceneObject& t = scene.objects[1];
-  for (int i = 0; i < t.model.mesh.V.cols(); ++i) out.push_back((t.X_WO * Vec3(t.model.mesh.V.col(i))).cast<float>());
+  for (int i = 0; i < t.model.mesh.V.cols(); ++i)
+    out.push_back((t.X_WO * Vec3(t.model.mesh.V.col(i))).cast<float>());
   return out;
 }
 
@@ -91,7 +92,8 @@ TEST(GraspSkill, SucceedsFacingTheTargetAndCollidesWithABarAcrossItsApproach) {
       if (!run.ok) continue;
       EXPECT_EQ(run.reason, "success");
       EXPECT_GT(run.steps, 3);
-      // ...then put a 1.5 cm bar across the line from the tool to the target, halfway: same skill, same start.
+      // ...then put a 1.5 cm bar across the line from the tool to the target, halfway: same skill, same
+      // start.
       RobotData data(s.model);
       ForwardKinematics(s.model, &data, q);
       const Vec3 tcp = ToolPose(s.model, data).translation();
@@ -172,7 +174,8 @@ TEST(Executor, PathIntoTheTableIsAPathCollisionNamingIt) {
   ASSERT_FALSE(executor.Free(down, false));
   const StageResult r = executor.ExecutePath({model.Home(), down});
   EXPECT_FALSE(r.ok);
-  EXPECT_TRUE(r.reason.rfind("path_collision:", 0) == 0 || r.reason.rfind("self_collision:", 0) == 0) << r.reason;
+  EXPECT_TRUE(r.reason.rfind("path_collision:", 0) == 0 || r.reason.rfind("self_collision:", 0) == 0)
+      << r.reason;
   EXPECT_NE(r.reason.find(":" + r.contact.object), std::string::npos) << r.reason;
   EXPECT_THROW(executor.ExecutePath({}), InputError);
   EXPECT_THROW(executor.RunSkill(*MakeScriptedGraspSkill(), Eigen::VectorXd::Zero(3), 0), InputError);
@@ -207,10 +210,10 @@ TEST(PlaceSkill, ReleasesInsideAnOpenTableContainerFromSomeStart) {
   EXPECT_THROW(MakeScriptedPlaceSkill(no_held), InputError);
 }
 
-// The place skill on its own, its twist integrated on a free tool (no arm): a container rim (a ring of points)
-// seen from above is released into straight down; seen from the side, along the starting view direction,
-// clamped to min_release_elevation. Either way the held box's lowest corner ends drop_height over the rim,
-// its centre over the rim's centre.
+// The place skill on its own, its twist integrated on a free tool (no arm): a container rim (a ring of
+// points) seen from above is released into straight down; seen from the side, along the starting view
+// direction, clamped to min_release_elevation. Either way the held box's lowest corner ends drop_height over
+// the rim, its centre over the rim's centre.
 Isometry3 RunPlaceOnAFreeTool(const ScriptedSkillOptions& options, const Vec3& start, const Vec3& rim_centre,
                               double rim_z, int* steps) {
   std::vector<Eigen::Vector3f> ring;
@@ -239,7 +242,8 @@ Isometry3 RunPlaceOnAFreeTool(const ScriptedSkillOptions& options, const Vec3& s
     if (a.gripper == GripperCommand::Open || a.give_up) break;
     X_WT.translation() += dt * a.twist_W.head<3>();
     const Vec3 w = dt * a.twist_W.tail<3>();
-    if (w.norm() > 0) X_WT.linear() = (Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * X_WT.linear()).eval();
+    if (w.norm() > 0)
+      X_WT.linear() = (Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * X_WT.linear()).eval();
   }
   return X_WT;
 }
@@ -253,14 +257,16 @@ TEST(PlaceSkill, ReleaseApproachFollowsTheStartingViewClampedAndDropsOverTheRim)
   auto check_drop = [&](const Isometry3& X_WT) {
     double lowest = 1e9;
     for (int k = 0; k < 8; ++k)
-      lowest = std::min(lowest, (X_WT * options.held_bounds_T.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k))).z());
+      lowest = std::min(
+          lowest, (X_WT * options.held_bounds_T.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k))).z());
     EXPECT_NEAR(lowest, rim_z + options.drop_height, 0.015);
     const Vec3 c = X_WT * options.held_bounds_T.center();
     EXPECT_LT((c - rim_centre).head<2>().norm(), 0.015);
   };
   int steps = 0;
   // From straight above: the tool ends pointing down.
-  const Isometry3 above = RunPlaceOnAFreeTool(options, rim_centre + Vec3(0.01, 0, 0.45), rim_centre, rim_z, &steps);
+  const Isometry3 above =
+      RunPlaceOnAFreeTool(options, rim_centre + Vec3(0.01, 0, 0.45), rim_centre, rim_z, &steps);
   EXPECT_LT(steps, 600);
   EXPECT_GT(-above.linear().col(2).z(), std::cos(0.1));
   check_drop(above);
@@ -284,7 +290,8 @@ TEST(Episode, FailedPlanCarriesThePlannersReason) {
     c.q[0] = in.model.upper()[0] + 0.5;
     return c;
   };
-  const EpisodeResult r = RunEpisode("past_limit", past_limit, model, DefaultEpisodeOptions(1, Task::Grasp), 5, 0);
+  const EpisodeResult r =
+      RunEpisode("past_limit", past_limit, model, DefaultEpisodeOptions(1, Task::Grasp), 5, 0);
   EXPECT_EQ(r.reason, "plan_failed:invalid_goal");
   EXPECT_NE(r.plan_detail.find("goal"), std::string::npos) << r.plan_detail;
   EXPECT_NE(r.ToJson().find("\"plan_detail\":\"goal"), std::string::npos) << r.ToJson();
@@ -294,14 +301,16 @@ TEST(Episode, FailedPlanCarriesThePlannersReason) {
     c.q = in.q_home;
     return c;
   };
-  const EpisodeResult planned = RunEpisode("at_home", at_home, model, DefaultEpisodeOptions(1, Task::Grasp), 5, 0);
+  const EpisodeResult planned =
+      RunEpisode("at_home", at_home, model, DefaultEpisodeOptions(1, Task::Grasp), 5, 0);
   EXPECT_NE(planned.reason.rfind("plan_failed", 0), 0u) << planned.reason;  // home -> home plans
   EXPECT_TRUE(planned.plan_detail.empty()) << planned.plan_detail;
   EXPECT_EQ(planned.ToJson().find("plan_detail"), std::string::npos);
 }
 
 // The planner's robot for place carries the held object's box on the tool: it collides with a block just
-// below the fingers that the bare task robot misses, never with its own gripper; for grasp it is the task robot.
+// below the fingers that the bare task robot misses, never with its own gripper; for grasp it is the task
+// robot.
 TEST(Episode, PlanningModelCarriesTheHeldObjectForPlace) {
   const RobotModel model = Sawyer();
   const HeldObject held = DefaultHeld();
@@ -317,7 +326,8 @@ TEST(Episode, PlanningModelCarriesTheHeldObjectForPlace) {
   for (int g : model.gripper_links()) {
     if (g == tool) continue;
     const std::pair<int, int> pair(std::min(g, tool), std::max(g, tool));
-    EXPECT_TRUE(std::binary_search(place.allowed_collisions().begin(), place.allowed_collisions().end(), pair))
+    EXPECT_TRUE(
+        std::binary_search(place.allowed_collisions().begin(), place.allowed_collisions().end(), pair))
         << model.links()[g].name;
   }
 
@@ -331,7 +341,8 @@ TEST(Episode, PlanningModelCarriesTheHeldObjectForPlace) {
   // A 2 cm cube at the held box's far end (in the tool frame), placed in the world at home.
   RobotData home(model);
   ForwardKinematics(model, &home, model.Home());
-  // The centre of the box face farthest from the tool origin, pushed 5 mm out: the cube overlaps the box there.
+  // The centre of the box face farthest from the tool origin, pushed 5 mm out: the cube overlaps the box
+  // there.
   int k = 0;
   bounds.center().cwiseAbs().maxCoeff(&k);
   Vec3 far_T = bounds.center();
