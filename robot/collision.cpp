@@ -46,20 +46,6 @@ const Tag& TagOf(const fcl::CollisionObjectd* o) {
   return *static_cast<const Tag*>(o->getUserData());
 }
 
-const char* LabelPrefix(PointLabel label) {
-  switch (label) {
-    case Role::Table:
-      return "table";
-    case Role::Target:
-      return "target";
-    case Role::Obstacle:
-      return "obstacle";
-    case Role::Structure:
-      return "structure";
-  }
-  return "cuboid";
-}
-
 }  // namespace
 
 // ---- world --------------------------------------------------------------------------------------------
@@ -121,8 +107,8 @@ CollisionWorld CollisionWorld::FromObservation(const std::vector<Cuboid>& cuboid
     }
     // Segment 0: an unseen region (perception/observation.h UnseenAbove), not a segment's box.
     std::string name = c.label == Role::Table ? std::string("table")
-                       : c.segment == 0       ? std::string("unseen_") + LabelPrefix(c.label)
-                                        : std::string(LabelPrefix(c.label)) + "_" + std::to_string(c.segment);
+                       : c.segment == 0       ? std::string("unseen_") + ToString(c.label)
+                                        : std::string(ToString(c.label)) + "_" + std::to_string(c.segment);
     const int n = uses[name]++;
     if (n > 0) name += "_" + std::to_string(n);
     impl->names.push_back(name);

@@ -6,15 +6,14 @@
 
 #include "core/error.h"
 #include "robot/robot_model.h"
+#include "robot/robot_source.h"
 #include "sim/episode.h"
 
 namespace wts {
 namespace {
 
 RobotModel Sawyer() {
-  RobotModel model = RobotModel::Shipped("sawyer");
-  model.X_WB = RobotBasePose();
-  return model;
+  return LoadRobot(RobotSource{});  // the shipped Sawyer at RobotBasePose()
 }
 
 TEST(Episode, SeedSpacesAreDisjointAndEpisodesDeterministic) {

@@ -4,13 +4,12 @@
 #include "perception/cuboid.h"
 #include "perception/point_cloud.h"
 #include "robot/robot_model.h"
+#include "robot/robot_source.h"
 
 namespace wts::optimize_test {
 
 inline RobotModel Sawyer() {
-  RobotModel model = RobotModel::Shipped("sawyer");
-  model.X_WB = RobotBasePose();
-  return model;
+  return LoadRobot(RobotSource{});  // the shipped Sawyer at RobotBasePose()
 }
 
 inline Cuboid Box(const Vec3& centre, const Vec3& half, PointLabel label = Role::Obstacle) {

@@ -9,14 +9,13 @@
 #include "core/error.h"
 #include "geometry/scene.h"
 #include "optimize/synthetic_objectives.h"
+#include "robot/robot_source.h"
 
 namespace wts {
 namespace {
 
 RobotModel Sawyer() {
-  RobotModel model = RobotModel::Shipped("sawyer");
-  model.X_WB = RobotBasePose();
-  return model;
+  return LoadRobot(RobotSource{});  // the shipped Sawyer at RobotBasePose()
 }
 
 const Vec3 kTarget(0.0, 0.0, 0.05);

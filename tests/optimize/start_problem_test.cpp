@@ -14,6 +14,7 @@
 #include "core/rng.h"
 #include "geometry/scene.h"
 #include "optimize/synthetic_objectives.h"
+#include "robot/robot_source.h"
 #include "tests/finite_difference.h"
 
 namespace wts {
@@ -22,9 +23,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 RobotModel Sawyer() {
-  RobotModel model = RobotModel::Shipped("sawyer");
-  model.X_WB = RobotBasePose();
-  return model;
+  return LoadRobot(RobotSource{});  // the shipped Sawyer at RobotBasePose()
 }
 
 Cuboid Box(const Vec3& centre, const Vec3& half, double yaw = 0.0, PointLabel label = Role::Obstacle) {

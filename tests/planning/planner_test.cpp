@@ -16,14 +16,13 @@
 #include "planning/planner.h"
 #include "robot/collision.h"
 #include "robot/kinematics.h"
+#include "robot/robot_source.h"
 
 namespace wts {
 namespace {
 
 RobotModel Sawyer() {
-  RobotModel model = RobotModel::Shipped("sawyer");
-  model.X_WB = RobotBasePose();
-  return model;
+  return LoadRobot(RobotSource{});  // the shipped Sawyer at RobotBasePose()
 }
 
 // An obstacle cuboid (named "obstacle_<segment>" in the perceived world).

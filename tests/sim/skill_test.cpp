@@ -14,6 +14,7 @@
 #include "geometry/shapes.h"
 #include "robot/collision.h"
 #include "robot/kinematics.h"
+#include "robot/robot_source.h"
 #include "robot/viewing.h"
 #include "sim/episode.h"
 #include "sim/execution.h"
@@ -23,9 +24,7 @@ namespace wts {
 namespace {
 
 RobotModel Sawyer() {
-  RobotModel model = RobotModel::Shipped("sawyer");
-  model.X_WB = RobotBasePose();
-  return model;
+  return LoadRobot(RobotSource{});  // the shipped Sawyer at RobotBasePose()
 }
 
 std::vector<Eigen::Vector3f> TargetVertices(const Scene& scene) {
