@@ -348,9 +348,12 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
                     options.execution);
   const StageResult path = executor.ExecutePath(planned.path);
   r.path_ms = path.ms;
+  if (trace && !path.ok) trace->contact = path.contact;
   if (!path.ok) return done(false, path.reason);
   const std::unique_ptr<Skill> skill = MakeSkill(model, options, held);
-  const StageResult run = executor.RunSkill(*skill, path.q_final, StreamKey({key, kPurposeSkill}));
+  const StageResult run = executor.RunSkill(*skill, path.q_final, StreamKey({key, kPurposeSkill}),
+                                            trace ? &trace->skill_q : nullptr);
+  if (trace && !run.ok) trace->contact = run.contact;
   r.skill_ms = run.ms - run.judge_ms;
   r.judge_ms = run.judge_ms;
   r.judge_detail = run.judge_detail;

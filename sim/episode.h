@@ -132,9 +132,9 @@ struct EpisodeResult {
   std::string ToJson() const;  // one line
 };
 
-// What one episode saw and did that its EpisodeResult does not carry (for `wts demo`: images, cloud, path),
-// filled by RunEpisode as far as the episode got when a trace is given. Only copies: the episode is the same
-// with or without it.
+// What one episode saw and did that its EpisodeResult does not carry (for `wts demo` and `wts view`: images,
+// cloud, path, the skill's motion), filled by RunEpisode as far as the episode got when a trace is given.
+// Only copies: the episode is the same with or without it.
 struct EpisodeTrace {
   bool has_scene = false;  // scene and segments: the validated scene (the last attempt's if none)
   Scene scene;
@@ -147,6 +147,10 @@ struct EpisodeTrace {
   Eigen::VectorXd q_home;  // (nq) where the plan starts
   bool planned = false;    // plan: home -> the chosen start, in the perceived world
   PlanResult plan;
+
+  // The arm at every control step of the skill, its start first (empty if the skill never ran).
+  std::vector<Eigen::VectorXd> skill_q;
+  Contact contact;  // the offending pair when a collision ended the path or the skill (else empty names)
 };
 
 // The robot as the task has it: fingers closed on the held object for place (the executor's and the skill's).

@@ -432,7 +432,8 @@ StageResult Executor::ExecutePath(const std::vector<Eigen::VectorXd>& path) {
   return r;
 }
 
-StageResult Executor::RunSkill(Skill& skill, const Eigen::VectorXd& q_start, uint64_t key) {
+StageResult Executor::RunSkill(Skill& skill, const Eigen::VectorXd& q_start, uint64_t key,
+                               std::vector<Eigen::VectorXd>* trajectory) {
   Impl& m = *impl_;
   const auto t0 = std::chrono::steady_clock::now();
   CheckQ(m.model, q_start, "run skill");
@@ -441,6 +442,7 @@ StageResult Executor::RunSkill(Skill& skill, const Eigen::VectorXd& q_start, uin
   const double dt = 1.0 / m.options.control_rate;
   const int max_steps = static_cast<int>(std::ceil(m.options.max_skill_time * m.options.control_rate));
   Eigen::VectorXd q = q_start;
+  if (trajectory) trajectory->assign(1, q);
   auto finish = [&](bool ok, std::string reason) {
     r.ok = ok;
     r.reason = std::move(reason);
@@ -474,6 +476,7 @@ StageResult Executor::RunSkill(Skill& skill, const Eigen::VectorXd& q_start, uin
     if (!m.MotionFree(q, next, grasp, &r.contact, &r.checks))
       return finish(false, CollisionReason("skill_collision", r.contact));
     q = next;
+    if (trajectory) trajectory->push_back(q);
   }
   ForwardKinematics(m.model, &m.data, q);
   const Isometry3 X_WT = ToolPose(m.model, m.data);
@@ -498,6 +501,7 @@ StageResult Executor::RunSkill(Skill& skill, const Eigen::VectorXd& q_start, uin
         return finish(false, CollisionReason("skill_collision", r.contact));
       }
       q = next;
+      if (trajectory) trajectory->push_back(q);
     }
     m.carrying = false;
     const auto tj = std::chrono::steady_clock::now();

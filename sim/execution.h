@@ -124,8 +124,10 @@ class Executor {
   // Follows the path's waypoints (path.front() is where the robot is).
   StageResult ExecutePath(const std::vector<Eigen::VectorXd>& path);
   // Runs `skill` from q_start and judges it. `key` keys the wrist noise. Throws InputError for a q of the
-  // wrong size or outside the limits.
-  StageResult RunSkill(Skill& skill, const Eigen::VectorXd& q_start, uint64_t key);
+  // wrong size or outside the limits. When `trajectory` is given it receives the arm configuration at every
+  // control step, q_start first, the lift after a grasp included (a copy: the run is the same without it).
+  StageResult RunSkill(Skill& skill, const Eigen::VectorXd& q_start, uint64_t key,
+                       std::vector<Eigen::VectorXd>* trajectory = nullptr);
 
   // Largest distance from joint i's axis to anything it moves (m), the subdivision bound. Exposed for tests.
   const Eigen::VectorXd& lever_arms() const;
