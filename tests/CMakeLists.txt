@@ -41,3 +41,20 @@ if(TARGET wts_experiments_tests)
   target_compile_definitions(wts_experiments_tests PRIVATE WTS_EXE="$<TARGET_FILE:wts>")
   add_dependencies(wts_experiments_tests wts)
 endif()
+
+# The viewer page in a real browser: tests/viewer/browser_test.mjs runs `wts scene` and `wts view`, then opens
+# the page in Debian's headless Chromium through playwright-core (both from scripts/setup.sh; the script finds
+# viewer/node_modules from its own location). Without Node.js the test still exists and fails, so that a
+# machine without the viewer's tools cannot pass by skipping it.
+find_program(NODE node)
+if(NODE)
+  add_test(NAME Viewer.BrowserRendersASceneView
+           COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/tests/viewer/browser_test.mjs $<TARGET_FILE:wts>
+                   ${CMAKE_CURRENT_BINARY_DIR}/viewer_work)
+else()
+  add_test(NAME Viewer.BrowserRendersASceneView
+           COMMAND ${CMAKE_COMMAND} -E echo "viewer: node not found at configure time: install Node.js 20 and npm,"
+                   "run scripts/setup.sh and configure again")
+  set_tests_properties(Viewer.BrowserRendersASceneView PROPERTIES FAIL_REGULAR_EXPRESSION "node not found")
+endif()
+set_tests_properties(Viewer.BrowserRendersASceneView PROPERTIES TIMEOUT 120)
