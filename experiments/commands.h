@@ -27,5 +27,6 @@ Runner AddScoreCommand(
 Runner AddMergeCommand(CLI::App& app);    // wts merge: shard outputs of collect (.h5) or eval (.jsonl) -> one
 Runner AddDemoCommand(CLI::App& app);     // wts demo: one episode of the paper's method, its files and report
 Runner AddMetricsCommand(CLI::App& app);  // wts metrics: checkpoints on held-out datasets -> ranking metrics
+Runner AddViewCommand(CLI::App& app);     // wts view: a scene, demo or eval episode -> one HTML page
 
 }  // namespace wts::cli

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   runners["metrics"] = wts::cli::AddMetricsCommand(app);
   runners["merge"] = wts::cli::AddMergeCommand(app);
   runners["demo"] = wts::cli::AddDemoCommand(app);
+  runners["view"] = wts::cli::AddViewCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
