@@ -108,23 +108,8 @@ MethodModel LoadOursModel(const EvalArgs& a) {
 }
 
 OursOptions OursOptionsOf(const EvalArgs& a) {
-  OursOptions o;
-  if (a.solver == "none")
-    o.optimize = false;  // ranking only: the best-scoring drawn start
-  else
-    o.optimizer.solver = ParseStartSolverType(a.solver);  // InputError naming the value
-  if (a.candidates < a.starts)                            // each flag's own range is checked by its validator
-    throw InputError("--candidates " + std::to_string(a.candidates) + ": expected --starts (" +
-                     std::to_string(a.starts) + ")..1000");
-  o.starts = a.starts;
-  o.candidates = a.candidates;
-  o.start_radius = a.start_radius;
-  o.fallback_to_start = !a.no_fallback;
-  o.optimizer.ipopt.max_time_s = a.max_time;
-  o.optimizer.ceres.max_time_s = a.max_time;
-  std::string why;
-  if (!o.IsValid(&why)) throw InputError("--method ours: " + why);
-  return o;
+  return OursOptionsOf(
+      OursFlags{a.solver, a.starts, a.candidates, a.max_time, a.start_radius, a.no_fallback});
 }
 
 // The .partial's first line is {"eval_settings": <this>}: everything that determines the results (not

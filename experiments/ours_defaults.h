@@ -1,7 +1,11 @@
 #pragma once
 // The settings `wts eval --method ours` and `wts demo` run the paper's method with when no flag says
 // otherwise: OursOptions' (methods/ours.h), with a wall-clock safety limit of kOursMaxTimeS per local solve.
+#include <string>
+
+#include "core/error.h"
 #include "methods/ours.h"
+#include "optimize/multi_start.h"
 
 namespace wts::cli {
 
@@ -15,6 +19,37 @@ inline OursOptions CliOursOptions() {
   OursOptions o;
   o.optimizer.ipopt.max_time_s = kOursMaxTimeS;
   o.optimizer.ceres.max_time_s = kOursMaxTimeS;
+  return o;
+}
+
+// The --method ours flags shared by `wts eval` and `wts view --results` (which must re-run an episode exactly
+// as eval ran it). Their defaults are the commands' (CliOursOptions).
+struct OursFlags {
+  std::string solver;  // ipopt | ceres | none (ranking only: the best-scoring drawn start)
+  int starts = 0, candidates = 0;
+  double max_time = 0, start_radius = 0;  // s per start; rad (0 = no trust region)
+  bool no_fallback = false;
+};
+
+// OursOptions of the flags. Throws InputError naming the flag (each flag's own range is checked by its
+// validator; here the rules between flags and OursOptions::IsValid).
+inline OursOptions OursOptionsOf(const OursFlags& f) {
+  OursOptions o;
+  if (f.solver == "none")
+    o.optimize = false;
+  else
+    o.optimizer.solver = ParseStartSolverType(f.solver);  // InputError naming the value
+  if (f.candidates < f.starts)
+    throw InputError("--candidates " + std::to_string(f.candidates) + ": expected --starts (" +
+                     std::to_string(f.starts) + ")..1000");
+  o.starts = f.starts;
+  o.candidates = f.candidates;
+  o.start_radius = f.start_radius;
+  o.fallback_to_start = !f.no_fallback;
+  o.optimizer.ipopt.max_time_s = f.max_time;
+  o.optimizer.ceres.max_time_s = f.max_time;
+  std::string why;
+  if (!o.IsValid(&why)) throw InputError("--method ours: " + why);
   return o;
 }
 

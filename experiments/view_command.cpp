@@ -391,23 +391,8 @@ ordered_json EpisodeLine(const std::string& file, int episode) {
 
 // As `wts eval`'s options for --method ours.
 OursOptions OursOptionsOf(const ViewArgs& a) {
-  OursOptions o;
-  if (a.solver == "none")
-    o.optimize = false;
-  else
-    o.optimizer.solver = ParseStartSolverType(a.solver);
-  if (a.candidates < a.starts)
-    throw InputError("--candidates " + std::to_string(a.candidates) + ": expected --starts (" +
-                     std::to_string(a.starts) + ")..1000");
-  o.starts = a.starts;
-  o.candidates = a.candidates;
-  o.start_radius = a.start_radius;
-  o.fallback_to_start = !a.no_fallback;
-  o.optimizer.ipopt.max_time_s = a.max_time;
-  o.optimizer.ceres.max_time_s = a.max_time;
-  std::string why;
-  if (!o.IsValid(&why)) throw InputError("--method ours: " + why);
-  return o;
+  return OursOptionsOf(
+      OursFlags{a.solver, a.starts, a.candidates, a.max_time, a.start_radius, a.no_fallback});
 }
 
 EpisodeOptions EpisodeOptionsOf(const ViewArgs& a, int env, Task task) {
