@@ -245,8 +245,8 @@
     let table = null;
     const materials = {};
     Object.keys(MESH_COLORS).forEach(function (role) {
-      materials[role] = new THREE.MeshStandardMaterial({
-        color: MESH_COLORS[role], roughness: 0.85, metalness: 0.0, flatShading: true, side: THREE.DoubleSide,
+      materials[role] = new THREE.MeshLambertMaterial({
+        color: MESH_COLORS[role], flatShading: true, side: THREE.DoubleSide,
         // Pushed back in depth so cloud points, cuboid edges and the grid lying on a surface stay visible.
         polygonOffset: true, polygonOffsetFactor: 1, polygonOffsetUnits: 1,
       });
@@ -431,7 +431,7 @@
 
   function poseMaterial(pose, where) {
     if (pose.kind === 'home') return ghostMaterial(HOME_COLOR, 0.16);
-    if (pose.kind === 'chosen') return new THREE.MeshStandardMaterial({ color: CHOSEN_COLOR, roughness: 0.6, metalness: 0.1 });
+    if (pose.kind === 'chosen') return new THREE.MeshLambertMaterial({ color: CHOSEN_COLOR });
     if (pose.kind === 'candidate') {
       if (pose.p === null || pose.p === undefined) return ghostMaterial(NULL_P_COLOR, 0.25);
       const p = Math.min(1, Math.max(0, finiteNumber(pose.p, where + '.p')));
@@ -484,8 +484,8 @@
     const frames = parts.reduce(function (sum, p) { return sum + p.frames; }, 0);
     if (frames === 0) return null;
     // Drawn in front where it coincides with a static pose (a shared base link, the chosen start).
-    const material = new THREE.MeshStandardMaterial({
-      color: TRACK_COLOR, roughness: 0.55, metalness: 0.1, polygonOffset: true, polygonOffsetFactor: -1, polygonOffsetUnits: -4,
+    const material = new THREE.MeshLambertMaterial({
+      color: TRACK_COLOR, polygonOffset: true, polygonOffsetFactor: -1, polygonOffsetUnits: -4,
     });
     const inst = robotInstance(model, material);
     inst.group.name = 'track';
@@ -555,8 +555,8 @@
     if (!isObject(contact)) fail('contact', 'expected an object or null');
     const linkName = String(contact.link);
     const objectName = String(contact.object);
-    const material = new THREE.MeshStandardMaterial({
-      color: CONTACT_COLOR, emissive: 0x600000, roughness: 0.5, metalness: 0.0, side: THREE.DoubleSide,
+    const material = new THREE.MeshLambertMaterial({
+      color: CONTACT_COLOR, emissive: 0x600000, side: THREE.DoubleSide,
       polygonOffset: true, polygonOffsetFactor: -1, polygonOffsetUnits: -4,
     });
     const links = [];
