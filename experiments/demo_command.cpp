@@ -145,9 +145,10 @@ void WriteObservationFiles(const fs::path& dir, const EpisodeTrace& trace) {
     WriteHeadImages(dir, image, trace.segments);
     WriteCloudPly(trace.cloud, dir / "cloud.ply");
     WriteFileAtomic(dir / "cuboids.json", CuboidsJson(trace.cuboids));
+    if (trace.occupancy) WriteOccupancy(*trace.occupancy, (dir / "occupancy.bt").string());
   } else {
-    for (const char* f :
-         {"head_depth.png", "head_segments.png", "head_segments_color.png", "cloud.ply", "cuboids.json"})
+    for (const char* f : {"head_depth.png", "head_segments.png", "head_segments_color.png", "cloud.ply",
+                          "cuboids.json", "occupancy.bt"})
       RemoveStale(dir / f);
   }
 }

@@ -6,7 +6,7 @@
 // inlined) showing a `wts scene` folder, a `wts demo` folder, or one evaluation episode re-simulated:
 //   scene folder   the true scene, the head observation (cloud, cuboids, occupancy voxels, images) and the
 //                  robot at home
-//   demo folder    the same (no voxels: a demo keeps no occupancy), the robot at home, at q* (with p) and at
+//   demo folder    the same, the robot at home, at q* (with p) and at
 //                  every run's start and result, the planned path as an animation, the wrist camera at q*,
 //                  the first contact of a collision failure
 //   --results      episode K of a `wts eval` results file, run again with RunEpisode exactly as eval runs it
@@ -548,6 +548,7 @@ ordered_json ReplayData(const ViewArgs& a, const Replay& r, const ordered_json& 
   data["meshes"] = t.has_scene ? ViewMeshes(t.scene) : ordered_json::array();
   data["cloud"] = ViewCloud(t.cloud);
   data["cuboids"] = ViewCuboids(t.cuboids);
+  if (t.occupancy) data["voxels"] = ViewVoxels(*t.occupancy);
   const RobotModel robot =
       PlanningModel(r.robot, r.result.task, DefaultHeld());  // the held box drawn for place
   std::vector<ViewTrack> tracks;

@@ -314,6 +314,8 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
     trace->views = init.observation.views;
     trace->cloud = init.observation.cloud;
     trace->cuboids = init.observation.cuboids;
+    if (init.observation.occupancy)
+      trace->occupancy = std::make_shared<const octomap::OcTree>(*init.observation.occupancy);
     trace->q_view = init.q_view;
   }
   if (!init.ok) return done(false, init.reason);

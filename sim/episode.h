@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <functional>
 #include <initializer_list>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -143,9 +144,10 @@ struct EpisodeTrace {
   std::vector<CameraView> views;      // head first, then the wrist at q_view when there was one
   SegmentedCloud cloud;               // fused, down-sampled: what the method saw
   std::vector<Cuboid> cuboids;
-  Eigen::VectorXd q_view;  // the initial wrist view (empty if none)
-  Eigen::VectorXd q_home;  // (nq) where the plan starts
-  bool planned = false;    // plan: home -> the chosen start, in the perceived world
+  std::shared_ptr<const octomap::OcTree> occupancy;  // a copy of the observation's OcTree (null if none)
+  Eigen::VectorXd q_view;                            // the initial wrist view (empty if none)
+  Eigen::VectorXd q_home;                            // (nq) where the plan starts
+  bool planned = false;                              // plan: home -> the chosen start, in the perceived world
   PlanResult plan;
 
   // The arm at every control step of the skill, its start first (empty if the skill never ran).

@@ -144,7 +144,9 @@ TEST_F(ViewCli, DemoFolderPageCarriesTheStartsPathAndWristCamera) {
     ExpectArray(data["robot"]["tracks"][0]["link_poses"], "f32", 4);
   }
   EXPECT_EQ(data["cameras"].size(), start["q"].is_array() ? 2u : 1u);
-  EXPECT_FALSE(data.contains("voxels"));  // a demo keeps no occupancy
+  // The occupancy map the method planned in (the demo's occupancy.bt).
+  ASSERT_TRUE(data.contains("voxels"));
+  EXPECT_GT(data["voxels"]["centers"]["shape"][0].get<size_t>(), 0u);
 }
 
 TEST_F(ViewCli, ResultsEpisodeIsReSimulatedAndAnotherSeedIsRefused) {
