@@ -8,8 +8,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/bounds.h"
 #include "core/error.h"
 #include "experiments/commands.h"
+#include "experiments/flag_checks.h"
 #include "experiments/robot_args.h"
 #include "geometry/json_io.h"
 #include "geometry/scene.h"
@@ -26,6 +28,9 @@ namespace wts::cli {
 namespace fs = std::filesystem;
 
 namespace {
+
+// `wts views --count`: each configuration is sampled and stored, so the count bounds time and memory.
+constexpr int kMaxViewCount = 10000;
 
 // "q0,q1,...", or "home".
 Eigen::VectorXd ParseQ(const RobotModel& model, const std::string& text, const std::string& option) {
@@ -198,7 +203,9 @@ Runner AddPlanCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--timeout", a->options.timeout, "wall-clock safety limit per run (s)")
       ->capture_default_str();
-  cmd->add_option("--margin", a->options.margin, "safety margin around the robot (m)")->capture_default_str();
+  cmd->add_option("--margin", a->options.margin, "safety margin around the robot (m)")
+      ->capture_default_str()
+      ->check(RealIn(0.0, kMaxMargin, "[]"));
   cmd->add_option("--seed", a->options.seed, "planner seed")->capture_default_str();
   return [a] { RunPlan(*a); };
 }
@@ -208,7 +215,9 @@ Runner AddViewsCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("views", "viewing configurations: the wrist camera looks at the target");
   AddRobotOptions(cmd, &a->robot);
   cmd->add_option("--scene", a->scene, "scene folder written by `wts scene`")->required();
-  cmd->add_option("--count", a->count, "how many configurations")->capture_default_str();
+  cmd->add_option("--count", a->count, "how many configurations")
+      ->capture_default_str()
+      ->check(CLI::Range(0, kMaxViewCount));
   cmd->add_option("--seed", a->seed, "sampling seed")->capture_default_str();
   cmd->add_option("--world", a->world, "collision world: true (the scene) or perceived (cuboids + OcTree)")
       ->capture_default_str()

@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "core/bounds.h"
 #include "core/error.h"
 #include "core/file_io.h"
 #include "geometry/mesh_io.h"
@@ -202,10 +203,15 @@ void CheckSoup(const std::string& name, const std::vector<CgalPoint>& points,
                const std::vector<Polygon>& polygons) {
   if (points.empty()) throw InputError(name + ": no vertices");
   if (polygons.empty()) throw InputError(name + ": no faces");
-  for (const CgalPoint& p : points) {
+  for (size_t i = 0; i < points.size(); ++i) {
+    const CgalPoint& p = points[i];
     if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
       throw InputError(name + ": non-finite vertex coordinate");
     }
+    // Finite but huge coordinates are no scene object and break FCL and libccd downstream.
+    for (int k = 0; k < 3; ++k)
+      if (!(std::abs(p[k]) <= kMaxCoordinate))
+        CheckedCoordinate(p[k], name + ": vertex " + std::to_string(i) + " " + "xyz"[k]);
   }
   for (size_t f = 0; f < polygons.size(); ++f) {
     for (size_t idx : polygons[f]) {

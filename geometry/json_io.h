@@ -1,13 +1,16 @@
 #pragma once
 // JSON in and out for this project's files (scene.json, cuboids.json, CLI output): poses as xyz + a 3x3
 // rotation (row-major; exact round trip, unlike a quaternion) and a validating reader whose every accessor
-// names the file and the JSON path of anything wrong, as one line (InputError).
+// names the file and the JSON path of anything wrong, as one line (InputError). Positions, sizes and
+// integers go through the project's bounds (core/bounds.h).
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "core/bounds.h"
 #include "core/error.h"
 #include "geometry/scene.h"
 #include "geometry/transform.h"
@@ -51,9 +54,18 @@ struct JsonReader {
     if (!std::isfinite(x)) Fail(path, "not finite");
     return x;
   }
-  int Int(const Json& j, const std::string& path) const {
-    if (!j.is_number_integer()) Fail(path, "expected an integer");
-    return j.get<int>();
+  // An integer in [lo, hi] (default: any int), checked before narrowing.
+  int Int(const Json& j, const std::string& path, int lo = std::numeric_limits<int>::min(),
+          int hi = std::numeric_limits<int>::max()) const {
+    return CheckedInteger<int>(j, lo, hi, file + ": " + path);
+  }
+  // A position in metres within +-kMaxCoordinate.
+  double Coordinate(const Json& j, const std::string& path) const {
+    return CheckedCoordinate(Number(j, path), file + ": " + path);
+  }
+  // A half extent or height in metres within [0, kMaxSize].
+  double Size(const Json& j, const std::string& path) const {
+    return CheckedSize(Number(j, path), file + ": " + path);
   }
   std::string String(const Json& j, const std::string& path) const {
     if (!j.is_string()) Fail(path, "expected a string");
@@ -66,8 +78,21 @@ struct JsonReader {
     for (int i = 0; i < n; ++i) out[i] = Number(j[i], path + "[" + std::to_string(i) + "]");
     return out;
   }
+  // n numbers, each checked by `check` (Coordinate or Size).
+  template <class Check>
+  Eigen::VectorXd Checked(const Json& j, int n, const std::string& path, Check check) const {
+    const Eigen::VectorXd out = Numbers(j, n, path);
+    for (int i = 0; i < n; ++i) check(out[i], file + ": " + path + "[" + std::to_string(i) + "]");
+    return out;
+  }
+  Eigen::VectorXd Coordinates(const Json& j, int n, const std::string& path) const {
+    return Checked(j, n, path, CheckedCoordinate);
+  }
+  Eigen::VectorXd Sizes(const Json& j, int n, const std::string& path) const {
+    return Checked(j, n, path, CheckedSize);
+  }
   Isometry3 Pose(const Json& j, const std::string& path) const {
-    const Eigen::VectorXd t = Numbers(At(j, "xyz", path), 3, path + ".xyz");
+    const Eigen::VectorXd t = Coordinates(At(j, "xyz", path), 3, path + ".xyz");
     const Json& rows = At(j, "rotation", path);
     if (!rows.is_array() || rows.size() != 3) Fail(path + ".rotation", "expected 3 rows of 3 numbers");
     Mat3 R;

@@ -2,9 +2,12 @@
 // plus one mesh file per object (OFF, through CGAL's IO). Loading validates every field and names the file
 // and the JSON path of anything wrong.
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 
+#include "core/bounds.h"
 #include "core/error.h"
 #include "core/file_io.h"
 #include "geometry/json_io.h"
@@ -47,7 +50,8 @@ struct Reader : JsonReader {
     m.V.resize(3, static_cast<Eigen::Index>(v.size()));
     m.F.resize(3, static_cast<Eigen::Index>(f.size()));
     for (size_t i = 0; i < v.size(); ++i)
-      m.V.col(static_cast<Eigen::Index>(i)) = Numbers(v[i], 3, path + ".vertices[" + std::to_string(i) + "]");
+      m.V.col(static_cast<Eigen::Index>(i)) =
+          Coordinates(v[i], 3, path + ".vertices[" + std::to_string(i) + "]");
     for (size_t i = 0; i < f.size(); ++i) {
       const std::string p = path + ".faces[" + std::to_string(i) + "]";
       if (!f[i].is_array() || f[i].size() != 3) Fail(p, "expected 3 vertex indices");
@@ -63,11 +67,10 @@ struct Reader : JsonReader {
   Support SupportAt(const Json& j, const std::string& path, int num_objects) const {
     Support s;
     s.X_WS = Pose(At(j, "pose", path), path + ".pose");
-    s.half_extents = Numbers(At(j, "half_extents", path), 2, path + ".half_extents");
-    s.clear_height = Number(At(j, "clear_height", path), path + ".clear_height");
-    s.object = Int(At(j, "object", path), path + ".object");
-    s.part = Int(At(j, "part", path), path + ".part");
-    if (s.object < 0 || s.object >= num_objects) Fail(path + ".object", "index out of range");
+    s.half_extents = Sizes(At(j, "half_extents", path), 2, path + ".half_extents");
+    s.clear_height = Size(At(j, "clear_height", path), path + ".clear_height");
+    s.object = Int(At(j, "object", path), path + ".object", 0, num_objects - 1);
+    s.part = Int(At(j, "part", path), path + ".part", -1);  // -1: the whole object
     return s;
   }
 };
@@ -137,8 +140,7 @@ Scene LoadScene(const fs::path& dir) {
   scene.spec.type = r.Int(r.At(doc, "env", ""), "env");
   scene.spec.task = ParseTask(r.String(r.At(doc, "task", ""), "task"));
   const Json& seed = r.At(doc, "seed", "");
-  if (!seed.is_number_unsigned() && !seed.is_number_integer()) r.Fail("seed", "expected an integer");
-  scene.seed = seed.get<uint64_t>();
+  scene.seed = CheckedInteger<uint64_t>(seed, 0, std::numeric_limits<uint64_t>::max(), r.file + ": seed");
   const Json& spec = r.At(doc, "spec", "");
   scene.spec.min_obstacles = r.Int(r.At(spec, "min_obstacles", "spec"), "spec.min_obstacles");
   scene.spec.max_obstacles = r.Int(r.At(spec, "max_obstacles", "spec"), "spec.max_obstacles");
@@ -178,10 +180,11 @@ Scene LoadScene(const fs::path& dir) {
     if (jo.contains("opening")) {
       const Json& op = jo["opening"];
       ContainerOpening c;
-      c.rim_height = r.Number(r.At(op, "rim_height", path + ".opening"), path + ".opening.rim_height");
-      c.floor_height = r.Number(r.At(op, "floor_height", path + ".opening"), path + ".opening.floor_height");
+      c.rim_height = r.Coordinate(r.At(op, "rim_height", path + ".opening"), path + ".opening.rim_height");
+      c.floor_height =
+          r.Coordinate(r.At(op, "floor_height", path + ".opening"), path + ".opening.floor_height");
       c.half_extents =
-          r.Numbers(r.At(op, "half_extents", path + ".opening"), 2, path + ".opening.half_extents");
+          r.Sizes(r.At(op, "half_extents", path + ".opening"), 2, path + ".opening.half_extents");
       const Json& round = r.At(op, "round", path + ".opening");
       if (!round.is_boolean()) r.Fail(path + ".opening.round", "expected true or false");
       c.round = round.get<bool>();
@@ -190,8 +193,8 @@ Scene LoadScene(const fs::path& dir) {
     scene.objects.push_back(std::move(o));
   }
   const int n = static_cast<int>(scene.objects.size());
-  scene.target = r.Int(r.At(doc, "target", ""), "target");
-  if (scene.target < 0 || scene.target >= n || scene.objects[scene.target].role != Role::Target)
+  scene.target = r.Int(r.At(doc, "target", ""), "target", 0, n - 1);
+  if (scene.objects[scene.target].role != Role::Target)
     r.Fail("target", "must index an object whose role is target");
   scene.target_support = r.SupportAt(r.At(doc, "target_support", ""), "target_support", n);
   const Json& supports = r.At(doc, "supports", "");

@@ -1,9 +1,12 @@
 #include "perception/cloud_io.h"
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <string>
 
+#include "core/bounds.h"
 #include "core/error.h"
 #include "core/file_io.h"
 
@@ -50,13 +53,17 @@ SegmentedCloud ReadCloudPly(const std::filesystem::path& file) {
   bool count_seen = false;
   while (std::getline(header, line)) {
     if (line.rfind("element vertex ", 0) == 0) {
-      count = std::stoull(line.substr(15));
+      const std::string text = line.substr(15);
+      const bool digits =  // at most 18 digits: stoull cannot throw and count * kRecordBytes cannot wrap
+          !text.empty() && text.size() <= 18 && text.find_first_not_of("0123456789") == std::string::npos;
+      if (!digits) throw InputError(name + ": element vertex '" + text + "' is not a vertex count");
+      count = std::stoull(text);
       count_seen = true;
     }
   }
   if (!count_seen) throw InputError(name + ": no 'element vertex' line");
   const size_t body = end + std::strlen("end_header\n");
-  if (bytes.size() - body != count * kRecordBytes)
+  if ((bytes.size() - body) % kRecordBytes != 0 || (bytes.size() - body) / kRecordBytes != count)
     throw InputError(name + ": expected " + std::to_string(count) +
                      " wts cloud records, the file size disagrees");
   SegmentedCloud cloud;
@@ -66,6 +73,9 @@ SegmentedCloud ReadCloudPly(const std::filesystem::path& file) {
   const char* p = bytes.data() + body;
   for (size_t i = 0; i < count; ++i, p += kRecordBytes) {
     std::memcpy(cloud.points[i].data(), p, 3 * sizeof(float));
+    for (int k = 0; k < 3; ++k)  // the message is built only for a point out of bounds
+      if (!(std::abs(cloud.points[i][k]) <= kMaxCoordinate))
+        CheckedCoordinate(cloud.points[i][k], name + ": vertex " + std::to_string(i) + " " + "xyz"[k]);
     const uint8_t label = static_cast<uint8_t>(p[12]);
     if (label > 3)
       throw InputError(name + ": vertex " + std::to_string(i) + ": label " + std::to_string(label) +

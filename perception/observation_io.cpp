@@ -10,6 +10,7 @@
 #include "core/rng.h"
 #include "geometry/json_io.h"
 #include "perception/image_io.h"
+#include "perception/occupancy.h"
 
 namespace wts {
 
@@ -39,26 +40,17 @@ std::vector<Cuboid> ReadCuboids(const std::filesystem::path& path) {
     const Json& c = list[i];
     Cuboid cub;
     cub.label = r.RoleAt(r.At(c, "label", p), p + ".label");
-    cub.segment = c.contains("segment") ? r.Int(c["segment"], p + ".segment") : 0;
+    // Segment ids are the 16-bit ids of the segmentation image (0: none).
+    cub.segment = c.contains("segment") ? r.Int(c["segment"], p + ".segment", 0, 65535) : 0;
     cub.X_WB = r.Pose(r.At(c, "pose", p), p + ".pose");
-    cub.half_extents = r.Numbers(r.At(c, "half_extents", p), 3, p + ".half_extents");
-    if ((cub.half_extents.array() < 0).any()) r.Fail(p + ".half_extents", "negative");
+    cub.half_extents = r.Sizes(r.At(c, "half_extents", p), 3, p + ".half_extents");
     out.push_back(cub);
   }
   return out;
 }
 
 std::unique_ptr<octomap::OcTree> ReadOccupancy(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot read");
-  auto tree = std::make_unique<octomap::OcTree>(0.01);
-  // OctoMap's readBinary reports progress on std::cerr ("Reading binary octree type OcTree"); our commands
-  // keep stderr for errors only, so mute it for the call.
-  std::streambuf* saved = std::cerr.rdbuf(nullptr);
-  const bool ok = tree->readBinary(in);
-  std::cerr.rdbuf(saved);
-  if (!ok) throw InputError(path.string() + ": not an OctoMap binary (.bt) file");
-  return tree;
+  return ReadOccupancyBt(path);  // the header, the node data and the file's length checked (occupancy.h)
 }
 
 std::vector<uint8_t> ColourSegments(const DepthImage& image, const std::vector<SegmentInfo>& segments) {

@@ -2,7 +2,9 @@
 // OctoMap occupancy from segmented clouds with their sensor origins (free space carved along the rays),
 // for the motion planner. Insert down-sampled clouds: a full 640x480 head cloud at 1 cm costs 0.26-0.66 s
 // on this machine.
+#include <filesystem>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <octomap/OcTree.h>
@@ -30,5 +32,10 @@ std::unique_ptr<octomap::OcTree> BuildOccupancy(const std::vector<SensorView>& v
 
 // Writes the tree in OctoMap's binary format (.bt) atomically. Throws IoError naming the file.
 void WriteOccupancy(const octomap::OcTree& tree, const std::string& file);
+
+// Reads a .bt file, checked whole before OctoMap parses it: the header (id OcTree, res in [1e-4, 10] m, a
+// size), node data of exactly `size` nodes within the octree's 16 levels, nothing after it. Throws InputError
+// naming the file and what is wrong.
+std::unique_ptr<octomap::OcTree> ReadOccupancyBt(const std::filesystem::path& file);
 
 }  // namespace wts

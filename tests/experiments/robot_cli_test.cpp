@@ -11,6 +11,7 @@
 
 namespace {
 namespace fs = std::filesystem;
+using wts_test::ExpectOneLineError;
 using wts_test::Output;
 using wts_test::Wts;
 
@@ -68,6 +69,15 @@ TEST_F(RobotCli, ViewsThenPlanToOne) {
   ASSERT_EQ(plan["status"], "solved") << p.out;
   EXPECT_TRUE(plan.contains("plan_ms"));
   EXPECT_GE(plan["path"].size(), 2u);
+}
+
+// A margin of 1e308 m crashed FCL and a count of 1e9 exhausted memory: both are flag errors (exit 2).
+TEST_F(RobotCli, HugeMarginAndCountAreFlagErrors) {
+  const std::string scene = " --scene " + dir_.string();
+  ExpectOneLineError("plan" + scene + " --to home --margin 1e308", "--margin");
+  ExpectOneLineError("plan" + scene + " --to home --margin -0.1", "--margin");
+  ExpectOneLineError("views" + scene + " --count 1000000000", "--count");
+  ExpectOneLineError("views" + scene + " --count -1", "--count");
 }
 
 }  // namespace

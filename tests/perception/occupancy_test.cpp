@@ -2,7 +2,10 @@
 
 #include <unistd.h>
 #include <filesystem>
+#include <fstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -100,6 +103,62 @@ TEST(Occupancy, WriteRoundTripAndIoError) {
   } catch (const IoError& e) {
     EXPECT_NE(std::string(e.what()).find("map.bt"), std::string::npos) << e.what();
   }
+  std::filesystem::remove_all(dir);
+}
+
+std::string SlurpBytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// ReadOccupancyBt: the file WriteOccupancy wrote reads back; corrupted copies of it (cut short, another id,
+// size 0 or another size, an absurd resolution, bytes after the data) are one InputError naming the file.
+TEST(Occupancy, ReadRefusesCorruptedFiles) {
+  const auto tree = BuildOccupancy({WallView(Role::Obstacle)});
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("wts_occupancy_read_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path good = dir / "occupancy.bt", bad = dir / "bad.bt";
+  WriteOccupancy(*tree, good.string());
+  const auto read = ReadOccupancyBt(good);
+  EXPECT_EQ(read->size(), tree->size());
+  EXPECT_EQ(At(*read, 1.0, 0.0, 0.0), Cell::Occupied);
+  const auto empty = BuildOccupancy({});
+  WriteOccupancy(*empty, bad.string());
+  EXPECT_EQ(ReadOccupancyBt(bad)->size(), 0u) << "an empty map is a valid file";
+
+  const std::string bytes = SlurpBytes(good);
+  const std::string size_line = "size " + std::to_string(tree->size()) + "\n";
+  auto replaced = [&](const std::string& from, const std::string& to) {
+    std::string b = bytes;
+    const size_t at = b.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return at == std::string::npos ? b : b.replace(at, from.size(), to);
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {bytes.substr(0, bytes.size() / 2), "cut short"},
+      {bytes.substr(0, 40), "without its data line"},
+      {replaced("id OcTree\n", "id ColorOcTree\n"), "id ColorOcTree"},
+      {replaced("# Octomap", "# Something"), "first line"},
+      {replaced(size_line, "size 0\n"), "trailing bytes"},
+      {replaced(size_line, "size 7\n"), "size 7"},
+      {replaced(size_line, "size -3\n"), "size -3"},
+      {replaced("res 0.01\n", "res 1e9\n"), "res 1e9"},
+      {replaced("res 0.01\n", "res nan\n"), "res nan"},
+      {replaced("res 0.01\n", ""), "without res"},
+      {bytes + "x", "1 trailing bytes"},
+  };
+  for (const auto& [content, needle] : cases) {
+    std::ofstream(bad, std::ios::binary | std::ios::trunc) << content;
+    try {
+      ReadOccupancyBt(bad);
+      ADD_FAILURE() << "expected InputError: " << needle;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(bad.string()), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(ReadOccupancyBt(dir / "missing.bt"), InputError);
   std::filesystem::remove_all(dir);
 }
 
