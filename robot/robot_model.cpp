@@ -2,19 +2,25 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <numbers>
+#include <set>
 #include <sstream>
+#include <system_error>
 
 #include <console_bridge/console.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include "core/bounds.h"
 #include "core/error.h"
 #include "robot/fcl_shapes.h"
 #include "robot/kinematics.h"
@@ -41,6 +47,235 @@ constexpr double kTouchDistance = 1e-3;
 
 std::string Quoted(const std::string& name) {
   return "'" + name + "'";
+}
+
+// ---- strict reading of the URDF text ---------------------------------------------------------------------
+// urdfdom logs and skips what it cannot read: a collision whose radius is "nan" or "abc" disappears (with the
+// link's other collisions), an inertial whose mass is "nan" leaves the link massless (no key point), and a
+// link with two parent joints keeps only one of them. So the XML is read here first, strictly: every number
+// we use must parse fully as a finite value within its bounds, every <collision> must be a shape we model,
+// and every link has at most one parent joint and no cycle above it.
+
+// Robot-only bounds (lengths and offsets use core/bounds.h).
+constexpr double kMaxAngle = 1e3;      // rad: |rpy| of an origin; |joint limit| (rad or m)
+constexpr double kMaxMass = 1e4;       // kg per link
+constexpr double kMinAxisNorm = 1e-6;  // a joint axis is normalised: refuse near-zero ...
+constexpr double kMaxAxisNorm = 1e6;   // ... and huge (overflowing) vectors
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// What each number must be: finite, in [lo, hi] (lo excluded when `positive`); `unit` for the message.
+struct Bound {
+  double lo, hi;
+  bool positive;
+  const char* unit;
+};
+constexpr Bound kShapeSize{0.0, kMaxSize, true, "m"};
+constexpr Bound kOffset{-kMaxCoordinate, kMaxCoordinate, false, "m"};
+constexpr Bound kAngle{-kMaxAngle, kMaxAngle, false, "rad"};
+constexpr Bound kMass{0.0, kMaxMass, false, "kg"};
+constexpr Bound kFinite{-kInf, kInf, false, ""};
+constexpr Bound kLimit{-kMaxAngle, kMaxAngle, false, ""};
+constexpr Bound kNonNegative{0.0, kInf, false, ""};
+
+std::string ShowNumber(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+std::string Describe(const Bound& b) {
+  const std::string unit = *b.unit ? std::string(" ") + b.unit : std::string();
+  if (b.positive) return "a positive finite number (at most " + ShowNumber(b.hi) + unit + ")";
+  if (b.hi == kInf) return b.lo == 0 ? "a finite number >= 0" : "a finite number";
+  if (b.lo == -b.hi) return "a finite number within +-" + ShowNumber(b.hi) + unit;
+  return "a finite number in [" + ShowNumber(b.lo) + ", " + ShowNumber(b.hi) + "]" + unit;
+}
+
+bool Within(double v, const Bound& b) {
+  return std::isfinite(v) && v >= b.lo && v <= b.hi && !(b.positive && v <= b.lo);
+}
+
+// Exactly `count` whitespace-separated numbers, each read fully by std::from_chars (a leading '+' allowed);
+// false for junk, a wrong count or a value beyond double's range.
+bool ParseNumbers(const std::string& text, int count, double* out) {
+  const char* p = text.data();
+  const char* const end = p + text.size();
+  const auto space = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
+  int n = 0;
+  while (true) {
+    while (p < end && space(*p)) ++p;
+    if (p == end) return n == count;
+    if (n == count) return false;
+    if (*p == '+' && p + 1 < end && p[1] != '-') ++p;
+    const auto [next, ec] = std::from_chars(p, end, out[n]);
+    if (ec != std::errc() || (next < end && !space(*next))) return false;
+    ++n;
+    p = next;
+  }
+}
+
+// Checks attribute `name` of `e` (`count` numbers, each within `bound`) when present; a missing one is an
+// error only when `required`. `where` names the file and element ("<src>: link 'l0'"), `what` the part
+// ("collision sphere"). Returns whether the attribute is present; the numbers go to `out` (if given).
+bool CheckNumbers(const TiXmlElement& e, const char* name, int count, const Bound& bound, bool required,
+                  const std::string& where, const std::string& what, double* out = nullptr) {
+  const char* text = e.Attribute(name);
+  if (!text) {
+    if (required) throw InputError(where + ": " + what + " has no " + name);
+    return false;
+  }
+  double values[3];
+  bool ok = ParseNumbers(text, count, values);
+  for (int i = 0; ok && i < count; ++i) ok = Within(values[i], bound);
+  if (!ok) {
+    const std::string need =
+        count == 1 ? Describe(bound) : std::to_string(count) + " numbers, each " + Describe(bound);
+    throw InputError(where + ": " + what + " " + name + " '" + text + "' is not " + need);
+  }
+  if (out) std::copy(values, values + count, out);
+  return true;
+}
+
+void CheckOrigins(const TiXmlElement& parent, const std::string& where, const std::string& what) {
+  for (const TiXmlElement* o = parent.FirstChildElement("origin"); o; o = o->NextSiblingElement("origin")) {
+    CheckNumbers(*o, "xyz", 3, kOffset, false, where, what + " origin");
+    CheckNumbers(*o, "rpy", 3, kAngle, false, where, what + " origin");
+  }
+}
+
+// An inertial urdfdom keeps: a mass and all six inertia entries (else it drops the inertial).
+void CheckInertialXml(const TiXmlElement& inertial, const std::string& where) {
+  CheckOrigins(inertial, where, "inertial");
+  const TiXmlElement* mass = inertial.FirstChildElement("mass");
+  if (!mass) throw InputError(where + ": inertial has no <mass>");
+  CheckNumbers(*mass, "value", 1, kMass, true, where, "inertial mass");
+  const TiXmlElement* inertia = inertial.FirstChildElement("inertia");
+  if (!inertia) throw InputError(where + ": inertial has no <inertia>");
+  for (const char* entry : {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"})
+    CheckNumbers(*inertia, entry, 1, kFinite, true, where, "inertia");
+}
+
+// A collision urdfdom turns into a sphere, cylinder or box (what ToShape reads).
+void CheckCollisionXml(const TiXmlElement& collision, const std::string& where) {
+  CheckOrigins(collision, where, "collision");
+  const TiXmlElement* geometry = collision.FirstChildElement("geometry");
+  const TiXmlElement* shape = geometry ? geometry->FirstChildElement() : nullptr;
+  if (!shape) throw InputError(where + ": collision without geometry");
+  const std::string type = shape->ValueStr();
+  const std::string what = "collision " + type;
+  if (type == "sphere") {
+    CheckNumbers(*shape, "radius", 1, kShapeSize, true, where, what);
+  } else if (type == "cylinder") {
+    CheckNumbers(*shape, "radius", 1, kShapeSize, true, where, what);
+    CheckNumbers(*shape, "length", 1, kShapeSize, true, where, what);
+  } else if (type == "box") {
+    CheckNumbers(*shape, "size", 3, kShapeSize, true, where, what);
+  } else if (type == "mesh") {
+    throw InputError(where + ": mesh collision geometry is not supported (use sphere, cylinder or box)");
+  } else {
+    throw InputError(where + ": collision geometry <" + type +
+                     "> is not supported (use sphere, cylinder or box)");
+  }
+}
+
+void CheckJointXml(const TiXmlElement& joint, const std::string& where) {
+  CheckOrigins(joint, where, "joint");
+  for (const TiXmlElement* a = joint.FirstChildElement("axis"); a; a = a->NextSiblingElement("axis")) {
+    double axis[3];
+    if (CheckNumbers(*a, "xyz", 3, kFinite, false, where, "axis", axis)) {
+      const double norm = Vec3(axis[0], axis[1], axis[2]).norm();
+      if (!(norm >= kMinAxisNorm && norm <= kMaxAxisNorm)) {
+        throw InputError(where + ": axis xyz '" + a->Attribute("xyz") + "' has norm " + ShowNumber(norm) +
+                         ", not in [" + ShowNumber(kMinAxisNorm) + ", " + ShowNumber(kMaxAxisNorm) + "]");
+      }
+    }
+  }
+  for (const TiXmlElement* l = joint.FirstChildElement("limit"); l; l = l->NextSiblingElement("limit")) {
+    CheckNumbers(*l, "lower", 1, kLimit, false, where, "limit");
+    CheckNumbers(*l, "upper", 1, kLimit, false, where, "limit");
+    CheckNumbers(*l, "velocity", 1, kNonNegative, false, where, "limit");
+    CheckNumbers(*l, "effort", 1, kNonNegative, false, where, "limit");
+  }
+}
+
+// The `link` attribute of the first <tag> child of a joint ("" if absent: urdfdom reports it).
+std::string JointLink(const TiXmlElement& joint, const char* tag) {
+  const TiXmlElement* e = joint.FirstChildElement(tag);
+  const char* name = e ? e->Attribute("link") : nullptr;
+  return name ? name : "";
+}
+
+std::string NameOf(const TiXmlElement& e) {
+  const char* name = e.Attribute("name");
+  return name ? name : "";
+}
+
+// Every link has at most one parent joint, and following parents never returns to a link (urdfdom keeps one
+// of two parents, and drops a cycle apart from the root, silently).
+void CheckTreeXml(const TiXmlElement& robot, const std::string& source) {
+  std::map<std::string, std::pair<std::string, std::string>> parent;  // child link -> (joint, parent link)
+  for (const TiXmlElement* j = robot.FirstChildElement("joint"); j; j = j->NextSiblingElement("joint")) {
+    const std::string child = JointLink(*j, "child");
+    const auto [it, added] = parent.emplace(child, std::make_pair(NameOf(*j), JointLink(*j, "parent")));
+    if (!added && !child.empty()) {
+      Fail(source, "link " + Quoted(child) + " is the child of two joints, " + Quoted(it->second.first) +
+                       " and " + Quoted(NameOf(*j)));
+    }
+  }
+  std::set<std::string> reaches_root;  // links whose chain of parents is known to end
+  for (const auto& [start, unused] : parent) {
+    std::set<std::string> seen;
+    std::string link = start;
+    for (; parent.count(link) && !reaches_root.count(link); link = parent.at(link).second) {
+      if (!seen.insert(link).second) {
+        Fail(source, "link " + Quoted(link) + " is its own ancestor (its parent joint " +
+                         Quoted(parent.at(link).first) + " closes a cycle)");
+      }
+    }
+    reaches_root.insert(seen.begin(), seen.end());
+  }
+}
+
+// Reads the URDF text strictly (see above); returns the number of <collision> elements of each link, so
+// that the model built from urdfdom's output can be checked to hold all of them. Text that is not XML with
+// a <robot> root is left to urdfdom, which names the problem.
+std::map<std::string, size_t> CheckUrdfXml(const std::string& xml, const std::string& source) {
+  std::map<std::string, size_t> collisions;
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  const TiXmlElement* robot = doc.Error() ? nullptr : doc.FirstChildElement("robot");
+  if (!robot) return collisions;
+  for (const TiXmlElement* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
+    const std::string where = source + ": link " + Quoted(NameOf(*l));
+    for (const TiXmlElement* e = l->FirstChildElement("inertial"); e; e = e->NextSiblingElement("inertial"))
+      CheckInertialXml(*e, where);
+    size_t n = 0;
+    for (const TiXmlElement* e = l->FirstChildElement("collision"); e;
+         e = e->NextSiblingElement("collision")) {
+      CheckCollisionXml(*e, where);
+      ++n;
+    }
+    collisions[NameOf(*l)] = n;
+  }
+  for (const TiXmlElement* j = robot->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint"))
+    CheckJointXml(*j, source + ": joint " + Quoted(NameOf(*j)));
+  CheckTreeXml(*robot, source);
+  return collisions;
+}
+
+// Every link and every <collision> of the text is in the model (`collisions` from CheckUrdfXml): a backstop
+// for anything else urdfdom skips.
+void CheckAllRead(const std::vector<RobotLink>& links, const std::map<std::string, size_t>& collisions,
+                  const std::string& source) {
+  for (const auto& [name, count] : collisions) {
+    const auto it =
+        std::find_if(links.begin(), links.end(), [&](const RobotLink& l) { return l.name == name; });
+    if (it == links.end()) Fail(source, "link " + Quoted(name) + " is not connected to the root link");
+    if (it->shapes.size() != count) {
+      Fail(source, "link " + Quoted(name) + ": only " + std::to_string(it->shapes.size()) + " of its " +
+                       std::to_string(count) + " <collision> elements could be read");
+    }
+  }
 }
 
 // ---- parsing with urdfdom -------------------------------------------------------------------------------
@@ -190,8 +425,8 @@ RobotJoint ToJoint(const urdf::Joint& in, const std::string& source) {
   }
   if (in.mimic) Fail(source, where + ": mimic joints are not supported");
   const Vec3 axis = ToVec3(in.axis);
-  if (!axis.allFinite() || axis.norm() < 1e-12)
-    Fail(source, where + ": axis must be a finite non-zero vector");
+  if (!axis.allFinite() || !(axis.norm() >= kMinAxisNorm && axis.norm() <= kMaxAxisNorm))
+    Fail(source, where + ": axis must be a finite vector with norm in [1e-6, 1e6]");
   joint.axis_J = axis.normalized();
   if (joint.type == JointType::Continuous) {
     joint.lower = -kContinuousRange;
@@ -378,12 +613,14 @@ RobotModel RobotModel::FromUrdfFile(const std::filesystem::path& file, const Rob
 
 RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string& source,
                                       const RobotOptions& options) {
+  const std::map<std::string, size_t> collisions = CheckUrdfXml(xml, source);
   const urdf::ModelInterfaceSharedPtr urdf = ParseUrdf(xml, source);
   if (!urdf->getRoot()) Fail(source, "malformed URDF (no root link)");
   RobotModel m;
   m.name_ = urdf->getName();
   m.source_ = source;
   AddSubtree(*urdf->getRoot(), -1, source, &m.links_, &m.joints_);
+  CheckAllRead(m.links_, collisions, source);
   m.root_ = 0;
   m.IndexJoints();
   m.tool_ = OptionLink(m, options.tool_frame, "tool_frame");

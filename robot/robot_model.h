@@ -86,7 +86,9 @@ struct RobotOptions {
 class RobotModel {
  public:
   // Throw InputError naming the file (or source) and element: malformed XML, unknown frame, no actuated
-  // joints, a loop, a key point link that does not exist, bad limits.
+  // joints, a link with two parent joints or a cycle, a key point link that does not exist, bad limits, and
+  // any number urdfdom would skip or accept but that is not finite and within bounds (collision sizes,
+  // masses, inertias, origins, axes, limits), or a collision that is not a sphere, cylinder or box.
   static RobotModel FromUrdfFile(const std::filesystem::path& file, const RobotOptions& options = {});
   static RobotModel FromUrdfString(const std::string& xml, const std::string& source,
                                    const RobotOptions& options = {});

@@ -6,6 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
 
 #include "core/error.h"
 #include "geometry/camera.h"
@@ -322,6 +326,102 @@ TEST(RobotModelTest, WristCameraCrossesGripperAxis) {
         data.X_WL[model.tool_link()];
     EXPECT_NEAR(X_FT.translation().z() + o.z() + t * z.z(), 0.30, 1e-6) << name;
   }
+}
+
+// ---- strict reading: the shipped Sawyer URDF with one attribute spoiled --------------------------------
+
+// The shipped Sawyer URDF with the first `from` after `anchor` replaced by `to`.
+std::string SawyerWith(const std::string& anchor, const std::string& from, const std::string& to) {
+  std::string xml = RobotModel::ShippedUrdf("sawyer");
+  const size_t a = xml.find(anchor);
+  const size_t at = a == std::string::npos ? a : xml.find(from, a);
+  if (at == std::string::npos) {
+    ADD_FAILURE() << "no " << from << " after " << anchor;
+    return xml;
+  }
+  return xml.replace(at, from.size(), to);
+}
+
+void ExpectSawyerRefused(const std::string& xml, std::initializer_list<std::string> parts) {
+  ExpectInputError([&] { RobotModel::FromUrdfString(xml, "spoiled.urdf"); }, parts);
+}
+
+TEST(RobotModelTest, RefusesBadCollisionSizes) {
+  const std::string l4 = "<link name=\"right_l4\">", sphere = "<sphere radius=\"0.06\"/>";
+  for (const std::string radius : {"nan", "abc", "0.06 junk", "1e999", "inf", "-0.06", "0", "1e3", ""}) {
+    ExpectSawyerRefused(SawyerWith(l4, sphere, "<sphere radius=\"" + radius + "\"/>"),
+                        {"spoiled.urdf", "link 'right_l4'", "collision sphere radius '" + radius + "'",
+                         "positive finite number"});
+  }
+  ExpectSawyerRefused(SawyerWith(l4, sphere, "<sphere/>"),
+                      {"link 'right_l4'", "collision sphere has no radius"});
+  const std::string hand = "<link name=\"right_hand\">", cylinder = "length=\"0.03\"";
+  ExpectSawyerRefused(SawyerWith(hand, cylinder, "length=\"nan\""),
+                      {"link 'right_hand'", "collision cylinder length 'nan'"});
+  ExpectSawyerRefused(SawyerWith(hand, "radius=\"0.035\"", "radius=\"0x1p3\""),
+                      {"link 'right_hand'", "collision cylinder radius '0x1p3'"});
+  const std::string gripper = "<link name=\"gripper_base\">", box = "size=\"0.075 0.0848 0.093\"";
+  ExpectSawyerRefused(SawyerWith(gripper, box, "size=\"0.075 0.0848\""),
+                      {"link 'gripper_base'", "collision box size '0.075 0.0848'", "3 numbers"});
+  ExpectSawyerRefused(SawyerWith(gripper, box, "size=\"0.075 nan 0.093\""),
+                      {"link 'gripper_base'", "collision box size"});
+  ExpectSawyerRefused(SawyerWith(l4, sphere, "<capsule radius=\"0.06\" length=\"0.1\"/>"),
+                      {"link 'right_l4'", "<capsule> is not supported"});
+  ExpectSawyerRefused(SawyerWith(l4, "xyz=\"0 0.01 0.26\"", "xyz=\"0 nan 0.26\""),
+                      {"link 'right_l4'", "collision origin xyz '0 nan 0.26'"});
+}
+
+TEST(RobotModelTest, RefusesBadInertials) {
+  const std::string l4 = "<link name=\"right_l4\">";
+  for (const std::string mass : {"nan", "abc", "-1", "inf"}) {
+    ExpectSawyerRefused(SawyerWith(l4, "<mass value=\"1.1136\"/>", "<mass value=\"" + mass + "\"/>"),
+                        {"spoiled.urdf", "link 'right_l4'", "inertial mass value '" + mass + "'"});
+  }
+  ExpectSawyerRefused(SawyerWith(l4, "ixx=\"0.013557\"", "ixx=\"nan\""),
+                      {"link 'right_l4'", "inertia ixx 'nan'"});
+  ExpectSawyerRefused(SawyerWith(l4, "ixx=\"0.013557\" ", ""), {"link 'right_l4'", "inertia has no ixx"});
+  ExpectSawyerRefused(SawyerWith(l4, "xyz=\"-0.0018844 0.0069001 0.1341\"", "xyz=\"1e300 0 0\""),
+                      {"link 'right_l4'", "inertial origin xyz '1e300 0 0'"});
+}
+
+TEST(RobotModelTest, RefusesBadJointNumbers) {
+  const std::string j4 = "<joint name=\"right_j4\"";
+  for (const std::string axis : {"1e308 0 0", "1e-9 0 0", "0 0 0", "nan 0 1", "0 0 1 0"}) {
+    ExpectSawyerRefused(SawyerWith(j4, "<axis xyz=\"0 0 1\"/>", "<axis xyz=\"" + axis + "\"/>"),
+                        {"spoiled.urdf", "joint 'right_j4'", "axis xyz '" + axis + "'"});
+  }
+  ExpectSawyerRefused(SawyerWith(j4, "rpy=\"1.5707963267948966 0 0\"", "rpy=\"inf 0 0\""),
+                      {"joint 'right_j4'", "joint origin rpy 'inf 0 0'"});
+  ExpectSawyerRefused(SawyerWith(j4, "lower=\"-2.9761\"", "lower=\"-inf\""),
+                      {"joint 'right_j4'", "limit lower"});
+  ExpectSawyerRefused(SawyerWith(j4, "velocity=\"3.485\"", "velocity=\"-1\""),
+                      {"joint 'right_j4'", "limit velocity '-1'"});
+  ExpectSawyerRefused(SawyerWith(j4, "lower=\"-2.9761\"", "lower=\"3\""), {"joint 'right_j4'", "limits"});
+}
+
+TEST(RobotModelTest, RefusesALinkWithTwoParentsAndCycles) {
+  const std::string extra =
+      "<joint name=\"extra\" type=\"fixed\"><parent link=\"right_l0\"/><child link=\"right_l4\"/></joint>";
+  ExpectSawyerRefused(SawyerWith("</robot>", "</robot>", extra + "</robot>"),
+                      {"spoiled.urdf", "link 'right_l4'", "'right_j4'", "'extra'"});
+  // A cycle apart from the tree: urdfdom would keep the tree and drop the cycle's links.
+  const std::string cycle =
+      "<link name=\"p\"/><link name=\"q\"/>"
+      "<joint name=\"pq\" type=\"fixed\"><parent link=\"p\"/><child link=\"q\"/></joint>"
+      "<joint name=\"qp\" type=\"fixed\"><parent link=\"q\"/><child link=\"p\"/></joint>";
+  ExpectSawyerRefused(SawyerWith("</robot>", "</robot>", cycle + "</robot>"),
+                      {"spoiled.urdf", "cycle", "own ancestor"});
+}
+
+TEST(RobotModelTest, FileWithBadRadiusNamesTheFile) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("wts_robot_model_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path file = dir / "robot.urdf";
+  std::ofstream(file) << SawyerWith("<link name=\"right_l4\">", "radius=\"0.06\"", "radius=\"abc\"");
+  ExpectInputError([&] { RobotModel::FromUrdfFile(file); },
+                   {file.string(), "link 'right_l4'", "collision sphere radius 'abc'"});
+  std::filesystem::remove_all(dir);
 }
 
 TEST(RobotModel, AttachShapeAddsTheShapeAndAllowsItsContacts) {
