@@ -6,10 +6,14 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <set>
 #include <utility>
 
+#include <nlohmann/json.hpp>
+
 #include "core/error.h"
+#include "core/file_io.h"
 #include "core/rng.h"
 #include "sim/hdf5_io.h"
 
@@ -74,6 +78,20 @@ void WriteSamples(hid_t group, const Site& site, const std::vector<Sample>& samp
 
 // ---- reading ----------------------------------------------------------------------------------------
 
+bool IsSkillName(const std::string& skill) {
+  return skill == ToString(Task::Grasp) || skill == ToString(Task::Place);
+}
+
+bool IsJsonObject(const std::string& text) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  return !j.is_discarded() && j.is_object();
+}
+
+// The start of a value read from a file, for a message.
+std::string Excerpt(const std::string& value) {
+  return value.size() <= 40 ? value : value.substr(0, 40) + "...";
+}
+
 // The root attributes, checked (nq is read before joint_names, whose count it gives).
 DatasetHeader ReadHeader(hid_t file, const Site& root) {
   DatasetHeader h;
@@ -81,11 +99,15 @@ DatasetHeader ReadHeader(hid_t file, const Site& root) {
   if (h.format != kDatasetFormat)
     root.At("@format").Fail("format '" + h.format + "', expected '" + kDatasetFormat + "'");
   h.skill = ReadStringAttribute(file, root, "skill");
+  if (!IsSkillName(h.skill))
+    root.At("@skill").Fail("skill '" + Excerpt(h.skill) + "': expected grasp or place");
   h.robot = ReadStringAttribute(file, root, "robot");
   h.nq = ReadScalarAttribute<int32_t>(file, root, "nq", H5T_NATIVE_INT32);
   if (h.nq <= 0) root.At("@nq").Fail("nq " + std::to_string(h.nq) + " must be positive");
   h.joint_names = ReadStringsAttribute(file, root, "joint_names", static_cast<hsize_t>(h.nq));
   h.settings_json = ReadStringAttribute(file, root, "settings_json");
+  if (!IsJsonObject(h.settings_json))
+    root.At("@settings_json").Fail("'" + Excerpt(h.settings_json) + "' is not a JSON object");
   std::string why;
   if (!h.IsValid(&why)) root.Fail(why);
   return h;
@@ -162,11 +184,13 @@ bool DatasetHeader::IsValid(std::string* why) const {
     return false;
   };
   if (format != kDatasetFormat) return fail("format '" + format + "', expected '" + kDatasetFormat + "'");
-  if (skill.empty()) return fail("skill is empty");
+  if (!IsSkillName(skill)) return fail("skill '" + Excerpt(skill) + "': expected grasp or place");
   if (robot.empty()) return fail("robot is empty");
   if (nq <= 0) return fail("nq " + std::to_string(nq) + " must be positive");
   if (joint_names.size() != static_cast<size_t>(nq))
     return fail(std::to_string(joint_names.size()) + " joint names for nq " + std::to_string(nq));
+  if (!IsJsonObject(settings_json))
+    return fail("settings_json '" + Excerpt(settings_json) + "' is not a JSON object");
   return true;
 }
 
@@ -264,6 +288,114 @@ uint64_t DatasetFingerprint(const fs::path& file) {
   return Fingerprint(reader.header(), scenes);
 }
 
+// ---- reading a scene group --------------------------------------------------------------------------
+namespace {
+
+// What a scene group's "checksum" attribute holds: the run's header (its settings included), the scene's
+// index and its content, so that a scene changed on disk, moved to another index or taken from another run
+// does not match.
+uint64_t SceneChecksum(const DatasetHeader& header, int index, const SceneRecord& record) {
+  Hasher h(Fingerprint(header));
+  h.Add(static_cast<uint64_t>(static_cast<int64_t>(index)));
+  h.Add(Fingerprint(record));
+  return h.value();
+}
+
+void ReadClouds(hid_t g, const Site& site, SceneRecord* record) {
+  hsize_t rows = 0;
+  const std::pair<const char*, std::vector<Eigen::Vector3f>*> clouds[] = {
+      {"target_points", &record->target_points}, {"obstacle_points", &record->obstacle_points}};
+  for (const auto& [cloud, points] : clouds) {
+    const std::vector<float> flat = ReadRows<float>(g, site, cloud, H5T_NATIVE_FLOAT, {3}, "(N, 3)", &rows);
+    points->resize(rows);
+    for (hsize_t i = 0; i < rows; ++i)
+      (*points)[i] = Eigen::Vector3f(flat[3 * i], flat[3 * i + 1], flat[3 * i + 2]);
+  }
+}
+
+std::vector<Cuboid> ReadCuboids(hid_t g, const Site& site) {
+  hsize_t c = 0, rows = 0;
+  const auto centre = ReadRows<double>(g, site, "cuboid_centre", H5T_NATIVE_DOUBLE, {3}, "(C, 3)", &c);
+  const std::string c3 = "(" + std::to_string(c) + ", 3";
+  const auto rotation =
+      ReadRows<double>(g, site, "cuboid_rotation", H5T_NATIVE_DOUBLE, {3, 3}, c3 + ", 3)", &rows);
+  const auto half = ReadRows<double>(g, site, "cuboid_half_extents", H5T_NATIVE_DOUBLE, {3}, c3 + ")", &rows);
+  const auto label = ReadRows<uint8_t>(g, site, "cuboid_label", H5T_NATIVE_UINT8, {}, "(C)", &rows);
+  const auto segment = ReadRows<int32_t>(g, site, "cuboid_segment", H5T_NATIVE_INT32, {}, "(C)", &rows);
+  const std::pair<const char*, size_t> cuboid_sizes[] = {{"cuboid_rotation", rotation.size() / 9},
+                                                         {"cuboid_half_extents", half.size() / 3},
+                                                         {"cuboid_label", label.size()},
+                                                         {"cuboid_segment", segment.size()}};
+  for (const auto& [dataset, n] : cuboid_sizes)
+    if (n != c)
+      site.At(dataset).Fail(std::to_string(n) + " rows, expected " + std::to_string(c) + " (cuboid_centre)");
+  std::vector<Cuboid> cuboids(c);
+  for (hsize_t k = 0; k < c; ++k) {
+    Cuboid& b = cuboids[k];
+    Mat3 R_WB;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) R_WB(i, j) = rotation[9 * k + 3 * i + j];
+    b.X_WB = MakePose(Vec3(centre[3 * k], centre[3 * k + 1], centre[3 * k + 2]), R_WB);
+    b.half_extents = Vec3(half[3 * k], half[3 * k + 1], half[3 * k + 2]);
+    if (label[k] > static_cast<uint8_t>(Role::Structure))
+      site.At("cuboid_label").Fail("row " + std::to_string(k) + ": unknown role " + std::to_string(label[k]));
+    b.label = static_cast<Role>(label[k]);
+    b.segment = segment[k];
+  }
+  return cuboids;
+}
+
+std::vector<Sample> ReadSamples(hid_t g, const Site& site, hsize_t nq) {
+  hsize_t s = 0, rows = 0;
+  const auto q =
+      ReadRows<double>(g, site, "q", H5T_NATIVE_DOUBLE, {nq}, "(S, " + std::to_string(nq) + ")", &s);
+  const auto labels = ReadRows<int8_t>(g, site, "label", H5T_NATIVE_INT8, {},
+                                       "(" + std::to_string(s) + ") (one per q)", &rows);
+  if (rows != s)
+    site.At("label").Fail(std::to_string(rows) + " labels for " + std::to_string(s) + " rows of q");
+  const std::vector<std::string> reasons = ReadStringRows(g, site, "reason", s);
+  std::vector<Sample> samples(s);
+  for (hsize_t i = 0; i < s; ++i) {
+    Sample& sample = samples[i];
+    sample.q = Eigen::Map<const Eigen::VectorXd>(q.data() + i * nq, static_cast<Eigen::Index>(nq));
+    sample.label = labels[i];
+    sample.reason = reasons[i];
+  }
+  return samples;
+}
+
+// Reads and validates (IsValidRecord) the complete scene group `index` of `scenes` in `file`; *checksum is
+// its "checksum" attribute if it has one.
+SceneRecord ReadSceneGroup(hid_t scenes, const fs::path& file, int index, int nq,
+                           std::optional<uint64_t>* checksum) {
+  const Site site{file, SceneGroupPath(index), false};
+  const std::string name = site.path.substr(site.path.rfind('/') + 1);
+  if (!Exists(scenes, name.c_str())) site.Fail("missing group");
+  Handle group = site.Own(H5Gopen2(scenes, name.c_str(), H5P_DEFAULT), H5Gclose, "cannot open group");
+  const hid_t g = group.get();
+  if (!HasAttribute(g, "complete")) site.Fail("incomplete scene (no 'complete' attribute)");
+
+  SceneRecord record;
+  record.scene_seed = ReadScalarAttribute<uint64_t>(g, site, "scene_seed", H5T_NATIVE_UINT64);
+  record.env = ReadScalarAttribute<int32_t>(g, site, "env", H5T_NATIVE_INT32);
+  const std::string task = ReadStringAttribute(g, site, "task");
+  if (task != ToString(Task::Grasp) && task != ToString(Task::Place))
+    site.At("@task").Fail("task '" + Excerpt(task) + "': expected grasp or place");
+  record.task = ParseTask(task);
+  *checksum = std::nullopt;
+  if (HasAttribute(g, "checksum"))
+    *checksum = ReadScalarAttribute<uint64_t>(g, site, "checksum", H5T_NATIVE_UINT64);
+  ReadClouds(g, site, &record);
+  record.cuboids = ReadCuboids(g, site);
+  record.samples = ReadSamples(g, site, static_cast<hsize_t>(nq));
+
+  std::string why;
+  if (!IsValidRecord(record, nq, index, &why)) site.FileFail(why);
+  return record;
+}
+
+}  // namespace
+
 // ---- writer -----------------------------------------------------------------------------------------
 
 struct DatasetWriter::Impl {
@@ -299,6 +431,8 @@ struct DatasetWriter::Impl {
                                      record.scene_seed);
       WriteScalarAttribute<int32_t>(g, site, "env", H5T_NATIVE_INT32, H5T_STD_I32LE, record.env);
       WriteStringAttribute(g, site, "task", ToString(record.task));
+      WriteScalarAttribute<uint64_t>(g, site, "checksum", H5T_NATIVE_UINT64, H5T_STD_U64LE,
+                                     SceneChecksum(header, index, record));
       WritePoints(g, site, "target_points", record.target_points);
       WritePoints(g, site, "obstacle_points", record.obstacle_points);
       WriteCuboids(g, site, record.cuboids);
@@ -311,6 +445,23 @@ struct DatasetWriter::Impl {
     }
     site.Check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), "cannot flush");
     if (how.mark_complete) complete.insert(index);
+  }
+
+  // Resume: a complete scene must read back to the content its checksum was computed from.
+  void Verify(int index) const {
+    const Site site{Root().file, SceneGroupPath(index), false};
+    const std::string scene = "scene " + std::to_string(index) + ": ";
+    std::optional<uint64_t> checksum;
+    SceneRecord record;
+    try {
+      record = ReadSceneGroup(scenes.get(), site.file, index, header.nq, &checksum);
+    } catch (const InputError& e) {
+      throw InputError(std::string(e.what()) + " (cannot resume: delete it to start over)");
+    }
+    if (!checksum) site.FileFail(scene + "no checksum to verify it against: delete it to start over");
+    if (*checksum != SceneChecksum(header, index, record))
+      site.FileFail(scene +
+                    "content does not match its checksum (corrupted .partial): delete it to start over");
   }
 
   // Resume: read and compare the header, index the complete scenes, delete the incomplete ones.
@@ -336,6 +487,7 @@ struct DatasetWriter::Impl {
         done = HasAttribute(group.get(), "complete");
       }
       if (done) {
+        Verify(index);
         complete.insert(index);
       } else {
         Site{root.file, scenes_site.At(name).path, true}.Check(
@@ -449,10 +601,7 @@ void DatasetWriter::Finish() {
   root.Check(H5Fflush(w.file.get(), H5F_SCOPE_GLOBAL), "cannot flush");
   root.Check(H5Fclose(w.file.Release()), "cannot close");
   SyncFile(root.file);
-  std::error_code ec;
-  fs::rename(root.file, w.path, ec);
-  if (ec)
-    throw IoError(w.path.string() + ": cannot rename " + root.file.string() + " into place: " + ec.message());
+  RenameNoReplace(root.file, w.path);  // a finished dataset is never replaced (InputError if one appeared)
 }
 
 // ---- reader -----------------------------------------------------------------------------------------
@@ -512,78 +661,12 @@ SceneRecord DatasetReader::ReadScene(int index) const {
   const Site site{r.path, SceneGroupPath(index), false};
   if (index < 0 || index >= r.num_scenes)
     site.Fail("scene index out of range (" + std::to_string(r.num_scenes) + " scenes)");
-  const std::string name = site.path.substr(site.path.rfind('/') + 1);
-  if (!Exists(r.scenes.get(), name.c_str())) site.Fail("missing group");
-  Handle group = site.Own(H5Gopen2(r.scenes.get(), name.c_str(), H5P_DEFAULT), H5Gclose, "cannot open group");
-  const hid_t g = group.get();
-  if (!HasAttribute(g, "complete")) site.Fail("incomplete scene (no 'complete' attribute)");
-
-  SceneRecord record;
-  record.scene_seed = ReadScalarAttribute<uint64_t>(g, site, "scene_seed", H5T_NATIVE_UINT64);
-  record.env = ReadScalarAttribute<int32_t>(g, site, "env", H5T_NATIVE_INT32);
-  const std::string task = ReadStringAttribute(g, site, "task");
-  if (task != ToString(Task::Grasp) && task != ToString(Task::Place))
-    site.At("@task").Fail("task '" + task + "': expected grasp or place");
-  record.task = ParseTask(task);
-
-  hsize_t rows = 0;
-  const std::pair<const char*, std::vector<Eigen::Vector3f>*> clouds[] = {
-      {"target_points", &record.target_points}, {"obstacle_points", &record.obstacle_points}};
-  for (const auto& [cloud, points] : clouds) {
-    const std::vector<float> flat = ReadRows<float>(g, site, cloud, H5T_NATIVE_FLOAT, {3}, "(N, 3)", &rows);
-    points->resize(rows);
-    for (hsize_t i = 0; i < rows; ++i)
-      (*points)[i] = Eigen::Vector3f(flat[3 * i], flat[3 * i + 1], flat[3 * i + 2]);
-  }
-
-  hsize_t c = 0;
-  const auto centre = ReadRows<double>(g, site, "cuboid_centre", H5T_NATIVE_DOUBLE, {3}, "(C, 3)", &c);
-  const std::string c3 = "(" + std::to_string(c) + ", 3";
-  const auto rotation =
-      ReadRows<double>(g, site, "cuboid_rotation", H5T_NATIVE_DOUBLE, {3, 3}, c3 + ", 3)", &rows);
-  const auto half = ReadRows<double>(g, site, "cuboid_half_extents", H5T_NATIVE_DOUBLE, {3}, c3 + ")", &rows);
-  const auto label = ReadRows<uint8_t>(g, site, "cuboid_label", H5T_NATIVE_UINT8, {}, "(C)", &rows);
-  const auto segment = ReadRows<int32_t>(g, site, "cuboid_segment", H5T_NATIVE_INT32, {}, "(C)", &rows);
-  const std::pair<const char*, size_t> cuboid_sizes[] = {{"cuboid_rotation", rotation.size() / 9},
-                                                         {"cuboid_half_extents", half.size() / 3},
-                                                         {"cuboid_label", label.size()},
-                                                         {"cuboid_segment", segment.size()}};
-  for (const auto& [dataset, n] : cuboid_sizes)
-    if (n != c)
-      site.At(dataset).Fail(std::to_string(n) + " rows, expected " + std::to_string(c) + " (cuboid_centre)");
-  record.cuboids.resize(c);
-  for (hsize_t k = 0; k < c; ++k) {
-    Cuboid& b = record.cuboids[k];
-    Mat3 R_WB;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) R_WB(i, j) = rotation[9 * k + 3 * i + j];
-    b.X_WB = MakePose(Vec3(centre[3 * k], centre[3 * k + 1], centre[3 * k + 2]), R_WB);
-    b.half_extents = Vec3(half[3 * k], half[3 * k + 1], half[3 * k + 2]);
-    if (label[k] > static_cast<uint8_t>(Role::Structure))
-      site.At("cuboid_label").Fail("row " + std::to_string(k) + ": unknown role " + std::to_string(label[k]));
-    b.label = static_cast<Role>(label[k]);
-    b.segment = segment[k];
-  }
-
-  hsize_t s = 0;
-  const auto nq = static_cast<hsize_t>(r.header.nq);
-  const auto q =
-      ReadRows<double>(g, site, "q", H5T_NATIVE_DOUBLE, {nq}, "(S, " + std::to_string(nq) + ")", &s);
-  const auto labels = ReadRows<int8_t>(g, site, "label", H5T_NATIVE_INT8, {},
-                                       "(" + std::to_string(s) + ") (one per q)", &rows);
-  if (rows != s)
-    site.At("label").Fail(std::to_string(rows) + " labels for " + std::to_string(s) + " rows of q");
-  const std::vector<std::string> reasons = ReadStringRows(g, site, "reason", s);
-  record.samples.resize(s);
-  for (hsize_t i = 0; i < s; ++i) {
-    Sample& sample = record.samples[i];
-    sample.q = Eigen::Map<const Eigen::VectorXd>(q.data() + i * nq, static_cast<Eigen::Index>(nq));
-    sample.label = labels[i];
-    sample.reason = reasons[i];
-  }
-
-  std::string why;
-  if (!IsValidRecord(record, r.header.nq, index, &why)) site.FileFail(why);
+  std::optional<uint64_t> checksum;
+  SceneRecord record = ReadSceneGroup(r.scenes.get(), r.path, index, r.header.nq, &checksum);
+  // A scene without a checksum (from a writer that stored none) is read unverified.
+  if (checksum && *checksum != SceneChecksum(r.header, index, record))
+    site.FileFail("scene " + std::to_string(index) +
+                  ": content does not match its checksum (corrupted file)");
   return record;
 }
 

@@ -7,7 +7,8 @@
 //                          joint_names (nq strings), settings_json, num_scenes (int32, written by Finish)
 //   /scenes/<000042>       one group per scene, named by its zero-padded index (6 digits, wider past 999999);
 //                          attributes: scene_seed (uint64), env (int32, 1..6), task ("grasp" | "place"),
-//                          complete (int8 = 1, written last)
+//                          checksum (uint64: the header, the index and the content, hashed as the
+//                          Fingerprint is), complete (int8 = 1, written last)
 //     target_points        (N, 3) float32, world frame, m
 //     obstacle_points      (M, 3) float32, world frame, m (M = 0 for env 1: zero-sized datasets are fine)
 //     cuboid_centre        (C, 3) float64, X_WB translation, m
@@ -23,21 +24,24 @@
 // attribute is written last, and the file is flushed (H5Fflush) before WriteScene returns, so after a crash
 // every scene that WriteScene returned from is on disk and counted complete. DatasetWriter::Open on an
 // existing .partial checks that its header equals the new run's (InputError otherwise: resuming with other
-// settings would mix two datasets), deletes every scene group without "complete" (H5Ldelete), and lets the
-// caller skip the scenes HasScene reports. Finish() checks the complete scenes are exactly 0..K-1, writes
-// num_scenes, closes, fsyncs and renames the .partial over `path`: the final name only ever holds a finished
-// dataset. Scenes may be written in any order (parallel collection); the file content a reader sees, and the
-// Fingerprint, depend only on the records and their indices, not on the order or the thread count.
-// Limits: HDF5 1.10 has no journal. A process killed in the middle of a scene normally leaves the last flush
-// plus an incomplete group (dropped on resume), but a kill or power loss during a flush or a metadata cache
-// eviction can, rarely, leave a .partial HDF5 cannot open: Open then throws InputError naming it and saying
-// "delete it to start over".
-// Deleted groups leave unused space in the .partial (HDF5 does not reclaim it; h5repack does).
+// settings would mix two datasets), reads back every complete scene and refuses one whose content does not
+// give its checksum (a corrupted .partial would otherwise resume into another dataset), deletes every scene
+// group without "complete" (H5Ldelete), and lets the caller skip the scenes HasScene reports. Finish() checks
+// the complete scenes are exactly 0..K-1, writes num_scenes, closes, fsyncs and renames the .partial over
+// `path`: the final name only ever holds a finished dataset. Scenes may be written in any order (parallel
+// collection); the file content a reader sees, and the Fingerprint, depend only on the records and their
+// indices, not on the order or the thread count. Limits: HDF5 1.10 has no journal. A process killed in the
+// middle of a scene normally leaves the last flush plus an incomplete group (dropped on resume), but a kill
+// or power loss during a flush or a metadata cache eviction can, rarely, leave a .partial HDF5 cannot open:
+// Open then throws InputError naming it and saying "delete it to start over". Deleted groups leave unused
+// space in the .partial (HDF5 does not reclaim it; h5repack does).
 //
 // Threads: the serial HDF5 library is not thread-safe; every public function here takes one process-wide
 // lock, so workers may call WriteScene concurrently (the writes serialise; compute outside them).
 // Errors: one line naming the file and the HDF5 path, e.g.
-//   "a.h5: /scenes/000002/q: expected shape (S, 7), got (4, 6)". Bad or foreign files -> InputError,
+//   "a.h5: /scenes/000002/q: expected shape (S, 7), got (4, 6)". Every dataset and attribute is checked
+//   (datatype class, variable-length strings, shape, declared size against the file's size and a 2 GiB
+//   per-read budget) before anything is allocated or read. Bad or foreign files -> InputError,
 //   failures to create, write or rename -> IoError, misuse (duplicate scene, header mismatch) -> InputError.
 #include <cstdint>
 #include <filesystem>
@@ -82,7 +86,8 @@ struct DatasetHeader {
   // JSON text. Compared byte for byte on resume: the caller must produce it deterministically.
   std::string settings_json = "{}";
 
-  // format == kDatasetFormat, skill and robot non-empty, nq > 0, nq joint names.
+  // format == kDatasetFormat, skill "grasp" or "place", robot non-empty, nq > 0, nq joint names,
+  // settings_json a JSON object.
   bool IsValid(std::string* why) const;
   bool operator==(const DatasetHeader&) const = default;
 };
@@ -156,8 +161,8 @@ class DatasetReader {
   const std::filesystem::path& path() const;
   int NumScenes() const;
   // Reads and validates scene `index` in [0, NumScenes()): shapes (points (N, 3), q (S, nq), one label and
-  // reason per q, consistent cuboid datasets) and values (IsValidRecord). Throws InputError naming the file
-  // and the dataset path.
+  // reason per q, consistent cuboid datasets), values (IsValidRecord) and the checksum when the scene has
+  // one. Throws InputError naming the file and the dataset path.
   SceneRecord ReadScene(int index) const;
 
  private:

@@ -2,8 +2,13 @@
 #include "sim/hdf5_io.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <cstring>
+#include <limits>
+#include <map>
 #include <system_error>
 
 namespace wts::hdf5 {
@@ -48,6 +53,9 @@ hsize_t Count(const std::vector<hsize_t>& dims) {
 }
 
 std::vector<hsize_t> Dims(hid_t space, const Site& site) {
+  const H5S_class_t kind = H5Sget_simple_extent_type(space);
+  if (kind == H5S_NO_CLASS) site.Hdf5Fail("cannot read the shape");
+  if (kind == H5S_NULL) site.Fail("null dataspace (holds no value)");
   const int rank = H5Sget_simple_extent_ndims(space);
   if (rank < 0) site.Hdf5Fail("cannot read the shape");
   std::vector<hsize_t> dims(rank);
@@ -110,19 +118,208 @@ OpenedDataset OpenDataset(hid_t group, const Site& site, const char* name) {
   return d;
 }
 
-std::vector<std::string> ReadVlenStrings(const Site& site, hid_t space, size_t n,
+hsize_t FileBytes(const Site& site) {
+  std::error_code ec;
+  const uintmax_t bytes = fs::file_size(site.file, ec);
+  return ec ? 0 : static_cast<hsize_t>(bytes);
+}
+
+hsize_t CheckedCount(const Site& site, const std::vector<hsize_t>& dims, size_t file_bytes,
+                     size_t mem_bytes) {
+  if (file_bytes == 0 || mem_bytes == 0) site.Hdf5Fail("cannot read the datatype's size");
+  if (std::find(dims.begin(), dims.end(), hsize_t{0}) != dims.end()) return 0;
+  const hsize_t file_size = FileBytes(site);
+  const hsize_t limit = std::min(file_size / file_bytes, kMaxReadBytes / mem_bytes);
+  hsize_t n = 1;
+  for (hsize_t d : dims) {
+    if (n > limit / d) {
+      const std::string declared =
+          "declares shape " + ShapeText(dims) + " of " + std::to_string(file_bytes) + "-byte values: ";
+      if (file_size / file_bytes < kMaxReadBytes / mem_bytes)
+        site.Fail(declared + "more than the file's " + std::to_string(file_size) + " bytes can hold");
+      site.Fail(declared + "more than the " + std::to_string(kMaxReadBytes >> 30) + " GiB one read may take");
+    }
+    n *= d;
+  }
+  return n;
+}
+
+namespace {
+std::string ClassName(H5T_class_t c) {
+  switch (c) {
+    case H5T_INTEGER:
+      return "integer";
+    case H5T_FLOAT:
+      return "floating-point";
+    case H5T_STRING:
+      return "string";
+    case H5T_COMPOUND:
+      return "compound";
+    case H5T_ARRAY:
+      return "array";
+    case H5T_VLEN:
+      return "variable-length sequence";
+    default:
+      return "class " + std::to_string(static_cast<int>(c));
+  }
+}
+}  // namespace
+
+Handle CheckedType(const Site& site, hid_t type, H5T_class_t expected) {
+  Handle owned = site.Own(type, H5Tclose, "cannot read the datatype");
+  const H5T_class_t c = H5Tget_class(owned.get());
+  if (c == H5T_NO_CLASS) site.Hdf5Fail("cannot read the datatype");
+  if (c != expected)
+    site.Fail("expected " + ClassName(expected) + " values, got the " + ClassName(c) + " datatype");
+  return owned;
+}
+
+Handle CheckedVlenStringType(const Site& site, hid_t type) {
+  Handle stored = CheckedType(site, type, H5T_STRING);
+  if (site.Check(H5Tis_variable_str(stored.get()), "cannot read the datatype") == 0)
+    site.Fail("expected variable-length strings, got fixed-length ones");
+  return stored;
+}
+
+std::vector<std::string> ReadVlenStrings(const Site& site, hid_t file_type, hid_t space, hsize_t n,
                                          const std::function<herr_t(hid_t, void*)>& read) {
+  const Handle stored = CheckedVlenStringType(site, file_type);
+  const hssize_t points = site.Check(H5Sget_simple_extent_npoints(space), "cannot read the shape");
+  if (static_cast<hsize_t>(points) != n)
+    site.Fail(std::to_string(points) + " strings, expected " + std::to_string(n));
+  const hsize_t count = CheckedCount(site, {n}, H5Tget_size(stored.get()), sizeof(char*));
   Handle type = VlenStringType(site);
-  std::vector<char*> raw(n, nullptr);
-  if (n > 0) site.Check(read(type.get(), raw.data()), "cannot read strings");
-  std::vector<std::string> out(n);
-  for (size_t i = 0; i < n; ++i) out[i] = raw[i] ? raw[i] : "";
+  std::vector<char*> raw(count, nullptr);
+  if (count > 0) site.Check(read(type.get(), raw.data()), "cannot read strings");
+  std::vector<std::string> out(count);
+  for (size_t i = 0; i < count; ++i) out[i] = raw[i] ? raw[i] : "";
 #if H5_VERSION_GE(1, 12, 0)
-  if (n > 0) H5Treclaim(type.get(), space, H5P_DEFAULT, raw.data());
+  if (count > 0) H5Treclaim(type.get(), space, H5P_DEFAULT, raw.data());
 #else
-  if (n > 0) H5Dvlen_reclaim(type.get(), space, H5P_DEFAULT, raw.data());
+  if (count > 0) H5Dvlen_reclaim(type.get(), space, H5P_DEFAULT, raw.data());
 #endif
   return out;
+}
+
+// ---- global heaps ----------------------------------------------------------------------------------
+// HDF5 1.10 keeps variable-length strings in "global heap collections" and trusts their bytes: a corrupt
+// object size makes it copy past its buffers (a crash inside the library), and a string element whose
+// length or heap index disagrees with the heap reads as garbage or overflows the string it allocates. These
+// checks parse the collections from the file's bytes first (HDF5 file format, global heap version 1, for
+// files with 8-byte addresses and lengths, HDF5's default; other files are left to HDF5).
+namespace {
+
+// A read-only mapping of a whole file.
+class MappedFile {
+ public:
+  explicit MappedFile(const fs::path& file) {
+    const int fd = ::open(file.c_str(), O_RDONLY);
+    if (fd < 0) return;
+    struct stat st {};
+    if (::fstat(fd, &st) == 0 && st.st_size > 0) {
+      void* p = ::mmap(nullptr, static_cast<size_t>(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
+      if (p != MAP_FAILED) {
+        data_ = static_cast<const unsigned char*>(p);
+        size_ = static_cast<size_t>(st.st_size);
+      }
+    }
+    ::close(fd);
+  }
+  ~MappedFile() {
+    if (data_) ::munmap(const_cast<unsigned char*>(data_), size_);
+  }
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  const unsigned char* data() const { return data_; }
+  size_t size() const { return size_; }
+
+ private:
+  const unsigned char* data_ = nullptr;
+  size_t size_ = 0;
+};
+
+uint64_t LittleEndian(const unsigned char* p, int bytes) {
+  uint64_t v = 0;
+  for (int i = bytes - 1; i >= 0; --i) v = v << 8 | p[i];
+  return v;
+}
+
+constexpr size_t kObjectHeader = 16;  // index (2), reference count (2), reserved (4), size (8)
+
+// The objects (heap index -> size in bytes) of the collection at byte `at`; false if it is not a
+// well-formed collection that lies inside the file.
+bool ParseCollection(const MappedFile& m, size_t at, std::map<uint64_t, uint64_t>* objects) {
+  const unsigned char* d = m.data();
+  if (at >= m.size() || m.size() - at < 16 || std::memcmp(d + at, "GCOL", 4) != 0 || d[at + 4] != 1)
+    return false;
+  const uint64_t size = LittleEndian(d + at + 8, 8);
+  if (size < 16 || size > m.size() - at) return false;
+  const size_t end = at + size;
+  for (size_t q = at + 16; end - q >= kObjectHeader;) {
+    const uint64_t index = LittleEndian(d + q, 2), bytes = LittleEndian(d + q + 8, 8);
+    if (index == 0) return bytes <= end - q;  // the free space, last
+    if (bytes > end - q - kObjectHeader) return false;
+    const uint64_t need = kObjectHeader + ((bytes + 7) & ~uint64_t{7});
+    if (need > end - q) return false;
+    (*objects)[index] = bytes;
+    q += need;
+  }
+  return true;
+}
+
+// HDF5's default address and length sizes, the only layout parsed here.
+bool DefaultSizes(hid_t file) {
+  const hid_t fcpl = H5Fget_create_plist(file);
+  if (fcpl < 0) return false;
+  size_t addr = 0, len = 0;
+  const bool ok = H5Pget_sizes(fcpl, &addr, &len) >= 0 && addr == 8 && len == 8;
+  H5Pclose(fcpl);
+  return ok;
+}
+
+}  // namespace
+
+void CheckGlobalHeaps(hid_t file, const Site& site) {
+  if (!DefaultSizes(file)) return;
+  const MappedFile m(site.file);
+  if (!m.data()) site.FileFail("cannot read");
+  static const unsigned char kSignature[8] = {'G', 'C', 'O', 'L', 1, 0, 0, 0};
+  const unsigned char* d = m.data();
+  for (size_t at = 0; at + 8 <= m.size();) {
+    const void* hit = ::memmem(d + at, m.size() - at, kSignature, sizeof kSignature);
+    if (!hit) break;
+    at = static_cast<size_t>(static_cast<const unsigned char*>(hit) - d);
+    std::map<uint64_t, uint64_t> objects;
+    if (!ParseCollection(m, at, &objects))
+      site.FileFail("corrupt variable-length string heap at byte " + std::to_string(at));
+    at += 8;
+  }
+}
+
+void CheckVlenStringElements(hid_t dset, const Site& site, hsize_t n) {
+  const hid_t file = H5Iget_file_id(dset);
+  if (file < 0) site.Hdf5Fail("cannot find the file");
+  const bool parse = DefaultSizes(file);
+  H5Fclose(file);
+  const haddr_t offset = H5Dget_offset(dset);
+  H5Eclear2(H5E_DEFAULT);
+  if (!parse || offset == HADDR_UNDEF || n == 0) return;  // not contiguous, or nothing stored
+  const MappedFile m(site.file);
+  constexpr size_t kElement = 16;  // length (4), collection address (8), heap index (4)
+  if (!m.data() || offset > m.size() || n > (m.size() - offset) / kElement)
+    site.Fail("string data beyond the end of the file");
+  std::map<uint64_t, std::map<uint64_t, uint64_t>> collections;
+  for (hsize_t i = 0; i < n; ++i) {
+    const unsigned char* e = m.data() + offset + i * kElement;
+    const uint64_t length = LittleEndian(e, 4), at = LittleEndian(e + 4, 8), index = LittleEndian(e + 12, 4);
+    if (length == 0 && at == 0) continue;  // a null string
+    auto [it, fresh] = collections.try_emplace(at);
+    if (fresh && !ParseCollection(m, static_cast<size_t>(std::min<uint64_t>(at, m.size())), &it->second))
+      site.Fail("row " + std::to_string(i) + ": corrupt string heap at byte " + std::to_string(at));
+    const auto object = it->second.find(index);
+    if (object == it->second.end() || object->second != length)
+      site.Fail("row " + std::to_string(i) + ": string does not match its heap object (corrupt file)");
+  }
 }
 
 std::vector<std::string> ReadStringRows(hid_t group, const Site& parent, const char* name, hsize_t rows) {
@@ -130,7 +327,9 @@ std::vector<std::string> ReadStringRows(hid_t group, const Site& parent, const c
   const OpenedDataset d = OpenDataset(group, site, name);
   if (d.dims.size() != 1 || d.dims[0] != rows)
     site.Fail("expected shape (" + std::to_string(rows) + "), got " + ShapeText(d.dims));
-  return ReadVlenStrings(site, d.space.get(), rows, [&](hid_t type, void* buf) {
+  CheckedVlenStringType(site, H5Dget_type(d.dset.get()));
+  CheckVlenStringElements(d.dset.get(), site, rows);
+  return ReadVlenStrings(site, H5Dget_type(d.dset.get()), d.space.get(), rows, [&](hid_t type, void* buf) {
     return H5Dread(d.dset.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf);
   });
 }
@@ -152,7 +351,7 @@ std::vector<std::string> ReadStringsAttribute(hid_t loc, const Site& parent, con
   const Site site = parent.At("@" + std::string(name));
   Handle space;
   Handle attr = OpenAttribute(loc, site, name, count, &space);
-  return ReadVlenStrings(site, space.get(), std::max<hsize_t>(count, 1),
+  return ReadVlenStrings(site, H5Aget_type(attr.get()), space.get(), std::max<hsize_t>(count, 1),
                          [&](hid_t type, void* buf) { return H5Aread(attr.get(), type, buf); });
 }
 
@@ -167,6 +366,7 @@ std::vector<std::string> LinkNames(hid_t group, const Site& site) {
   for (hsize_t i = 0; i < info.nlinks; ++i) {
     const ssize_t n = H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
     if (n < 0) site.Hdf5Fail("cannot list the group");
+    if (static_cast<hsize_t>(n) > FileBytes(site)) site.Fail("a link name longer than the file");
     std::string name(static_cast<size_t>(n) + 1, '\0');
     site.Check(
         H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(), H5P_DEFAULT),
@@ -191,7 +391,9 @@ Handle OpenFile(const Site& site, unsigned flags) {
     site.FileFail("not an HDF5 file");
   }
   Handle fapl = FileAccess(site);
-  return site.Own(H5Fopen(site.file.c_str(), flags, fapl.get()), H5Fclose, "cannot open file");
+  Handle file = site.Own(H5Fopen(site.file.c_str(), flags, fapl.get()), H5Fclose, "cannot open file");
+  CheckGlobalHeaps(file.get(), site);
+  return file;
 }
 
 void SyncFile(const fs::path& file) {

@@ -9,6 +9,7 @@
 #include <functional>
 #include <mutex>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -130,6 +131,26 @@ struct OpenedDataset {
 };
 OpenedDataset OpenDataset(hid_t group, const Site& site, const char* name);
 
+// A corrupt file can declare any extent: no single read may need more memory than this.
+inline constexpr hsize_t kMaxReadBytes = hsize_t{2} << 30;  // 2 GiB
+
+// The size of site.file in bytes.
+hsize_t FileBytes(const Site& site);
+// The element count of `dims`, refused (InputError naming site and the declared shape) when the file cannot
+// hold that many elements of `file_bytes` each (>= 1) or when their `mem_bytes`-sized copies would exceed
+// kMaxReadBytes: checked before anything is allocated.
+hsize_t CheckedCount(const Site& site, const std::vector<hsize_t>& dims, size_t file_bytes, size_t mem_bytes);
+// The datatype `type` (owned here) of a dataset or attribute, refused unless of class `expected`
+// (H5T_INTEGER, H5T_FLOAT, H5T_STRING): a float stored where integers belong is not silently truncated.
+Handle CheckedType(const Site& site, hid_t type, H5T_class_t expected);
+
+// The HDF5 class an arithmetic T is read from.
+template <typename T>
+constexpr H5T_class_t ClassOf() {
+  static_assert(std::is_arithmetic_v<T>);
+  return std::is_floating_point_v<T> ? H5T_FLOAT : H5T_INTEGER;
+}
+
 // Reads the dataset `name` of `group` into a flat row-major vector. `trailing` are the required sizes of
 // every dimension but the first (the row count, returned in *rows); `shape` names them in the message.
 template <typename T>
@@ -140,20 +161,33 @@ std::vector<T> ReadRows(hid_t group, const Site& parent, const char* name, hid_t
   const std::vector<hsize_t>& dims = d.dims;
   if (dims.size() != trailing.size() + 1 || !std::equal(trailing.begin(), trailing.end(), dims.begin() + 1))
     site.Fail("expected shape " + shape + ", got " + ShapeText(dims));
+  const Handle type = CheckedType(site, H5Dget_type(d.dset.get()), ClassOf<T>());
+  const hsize_t n = CheckedCount(site, dims, H5Tget_size(type.get()), sizeof(T));
   *rows = dims[0];
-  std::vector<T> data(Count(dims));
+  std::vector<T> data(n);
   if (!data.empty())
     site.Check(H5Dread(d.dset.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), "cannot read");
   return data;
 }
 
-// Reads `n` variable-length strings with `read(type, buffer)` and frees HDF5's copies.
-std::vector<std::string> ReadVlenStrings(const Site& site, hid_t space, size_t n,
+// CheckedType for H5T_STRING that also refuses fixed-length strings.
+Handle CheckedVlenStringType(const Site& site, hid_t type);
+// Reads the `n` variable-length strings of the dataset or attribute whose datatype is `file_type` (owned
+// here) and dataspace `space` (n elements) with `read(type, buffer)`, and frees HDF5's copies. Refuses any
+// datatype but variable-length strings, and counts the file cannot hold, before reading.
+std::vector<std::string> ReadVlenStrings(const Site& site, hid_t file_type, hid_t space, hsize_t n,
                                          const std::function<herr_t(hid_t, void*)>& read);
+// HDF5 trusts the bytes of the heaps that hold variable-length strings and can crash on corrupt ones: these
+// parse them from the file first. CheckGlobalHeaps: every heap collection of `file` (site.file) is
+// well-formed. CheckVlenStringElements: each of the `n` strings of the contiguous dataset `dset` names an
+// existing heap object of its length. InputError naming the file (and the dataset) otherwise.
+void CheckGlobalHeaps(hid_t file, const Site& site);
+void CheckVlenStringElements(hid_t dset, const Site& site, hsize_t n);
 // The 1-D string dataset `name` of `group`, which must have `rows` entries.
 std::vector<std::string> ReadStringRows(hid_t group, const Site& parent, const char* name, hsize_t rows);
 
-// Attribute `name` of `loc`: checks it exists and has `count` elements (0 = scalar).
+// Attribute `name` of `loc`: checks it exists and has `count` elements (0 = scalar, which may also be
+// stored as one element of rank 1).
 Handle OpenAttribute(hid_t loc, const Site& site, const char* name, hsize_t count, Handle* space);
 std::vector<std::string> ReadStringsAttribute(hid_t loc, const Site& parent, const char* name, hsize_t count);
 std::string ReadStringAttribute(hid_t loc, const Site& parent, const char* name);
@@ -163,6 +197,7 @@ T ReadScalarAttribute(hid_t loc, const Site& parent, const char* name, hid_t mem
   const Site site = parent.At("@" + std::string(name));
   Handle space;
   Handle attr = OpenAttribute(loc, site, name, 0, &space);
+  CheckedType(site, H5Aget_type(attr.get()), ClassOf<T>());
   T value{};
   site.Check(H5Aread(attr.get(), mem, &value), "cannot read attribute");
   return value;
@@ -176,7 +211,8 @@ std::vector<std::string> LinkNames(hid_t group, const Site& site);
 // handle were still open. Default (earliest) format bounds: no superblock "open for writing" flag that would
 // stop a crashed .partial from being reopened.
 Handle FileAccess(const Site& site);
-// Opens site.file (InputError naming it if missing or not HDF5) with H5Fopen `flags`.
+// Opens site.file (InputError naming it if missing, not HDF5 or with corrupt string heaps) with H5Fopen
+// `flags`.
 Handle OpenFile(const Site& site, unsigned flags);
 // fsync of a closed file. Throws IoError.
 void SyncFile(const std::filesystem::path& file);

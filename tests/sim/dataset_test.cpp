@@ -12,6 +12,13 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+// The HDF5 C API, to corrupt files the way a foreign writer or a damaged disk would (libhdf5 is linked in
+// through wts_sim; Debian installs the serial headers under hdf5/serial).
+#if __has_include(<hdf5/serial/hdf5.h>)
+#include <hdf5/serial/hdf5.h>
+#else
+#include <hdf5.h>
+#endif
 
 #include "core/error.h"
 #include "core/rng.h"
@@ -373,6 +380,182 @@ TEST_F(DatasetTest, InvalidHeaderIsRefused) {
   std::string why;
   EXPECT_FALSE(h.IsValid(&why));
   EXPECT_NE(why.find("wts-rollouts-0"), std::string::npos) << why;
+  h = MakeHeader();
+  h.skill = "pour";
+  ExpectError<InputError>([&] { DatasetWriter::Create(File("h.h5"), h); }, {"h.h5", "skill 'pour'"});
+  h = MakeHeader("not json");
+  ExpectError<InputError>([&] { DatasetWriter::Create(File("h.h5"), h); }, {"h.h5", "settings_json"});
+}
+
+// ---- files changed behind the writer's back ---------------------------------------------------------
+
+// Opens `file` read-write, runs edit(file id), closes it.
+void EditFile(const fs::path& file, const std::function<void(hid_t)>& edit) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0) << file;
+  edit(f);
+  ASSERT_GE(H5Fclose(f), 0);
+}
+
+// Replaces the dataset at `path` by one of file type `type`, shape `dims`, written from `data` (memory
+// type `mem`) unless data is null (a declared extent with nothing stored).
+void ReplaceDataset(hid_t f, const char* path, hid_t mem, hid_t type, const std::vector<hsize_t>& dims,
+                    const void* data) {
+  ASSERT_GE(H5Ldelete(f, path, H5P_DEFAULT), 0) << path;
+  const hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+  const hid_t d = H5Dcreate2(f, path, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  ASSERT_GE(d, 0) << path;
+  if (data) {
+    EXPECT_GE(H5Dwrite(d, mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), 0);
+  }
+  H5Dclose(d);
+  H5Sclose(space);
+}
+
+// Replaces the root string attribute `name` by `value`.
+void ReplaceRootString(hid_t f, const char* name, const std::string& value) {
+  ASSERT_GE(H5Adelete(f, name), 0) << name;
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, H5T_VARIABLE);
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const hid_t a = H5Acreate2(f, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+  ASSERT_GE(a, 0) << name;
+  const char* p = value.c_str();
+  EXPECT_GE(H5Awrite(a, type, &p), 0);
+  H5Aclose(a);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+
+// The file offset of the raw data of the contiguous dataset at `path`.
+haddr_t DataOffset(const fs::path& file, const char* path) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const hid_t d = H5Dopen2(f, path, H5P_DEFAULT);
+  const haddr_t offset = H5Dget_offset(d);
+  H5Dclose(d);
+  H5Fclose(f);
+  return offset;
+}
+
+void FlipByte(const fs::path& file, haddr_t offset) {
+  std::fstream io(file, std::ios::in | std::ios::out | std::ios::binary);
+  io.seekg(static_cast<std::streamoff>(offset));
+  const char c = static_cast<char>(io.get());
+  io.seekp(static_cast<std::streamoff>(offset));
+  io.put(static_cast<char>(c ^ 0x01));
+}
+
+TEST_F(DatasetTest, FractionalLabelsAreRefused) {
+  const auto records = FourScenes();
+  const fs::path file = WriteAll("half.h5", records, {0, 1, 2, 3});
+  const std::vector<double> halves(records[0].samples.size(), 0.5);
+  EditFile(file, [&](hid_t f) {
+    ReplaceDataset(f, "/scenes/000000/label", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, {halves.size()},
+                   halves.data());
+  });
+  const DatasetReader reader(file);
+  ExpectError<InputError>([&] { reader.ReadScene(0); },
+                          {"half.h5", "/scenes/000000/label", "expected integer values", "floating-point"});
+  EXPECT_NO_THROW(reader.ReadScene(1));
+}
+
+TEST_F(DatasetTest, UnknownSkillAndNonJsonSettingsAreRefused) {
+  const auto records = FourScenes();
+  const fs::path pour = WriteAll("pour.h5", records, {0, 1, 2, 3});
+  EditFile(pour, [&](hid_t f) { ReplaceRootString(f, "skill", "pour"); });
+  ExpectError<InputError>([&] { DatasetReader reader(pour); },
+                          {"pour.h5", "/@skill", "'pour'", "grasp or place"});
+  const fs::path text = WriteAll("text.h5", records, {0, 1, 2, 3});
+  EditFile(text, [&](hid_t f) { ReplaceRootString(f, "settings_json", "not json"); });
+  ExpectError<InputError>([&] { DatasetReader reader(text); }, {"text.h5", "/@settings_json", "not a JSON"});
+}
+
+TEST_F(DatasetTest, StringsOfAnotherTypeAreRefused) {
+  const auto records = FourScenes();
+  const hsize_t s = records[0].samples.size();
+  const fs::path fixed = WriteAll("fixed.h5", records, {0, 1, 2, 3});
+  EditFile(fixed, [&](hid_t f) {
+    const hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, 4);
+    const std::string chars(4 * s, 'x');
+    ReplaceDataset(f, "/scenes/000000/reason", type, type, {s}, chars.data());
+    H5Tclose(type);
+  });
+  ExpectError<InputError>([&] { DatasetReader(fixed).ReadScene(0); },
+                          {"fixed.h5", "/scenes/000000/reason", "fixed-length"});
+  const fs::path numbers = WriteAll("numbers.h5", records, {0, 1, 2, 3});
+  const std::vector<int32_t> zeros(s, 0);
+  EditFile(numbers, [&](hid_t f) {
+    ReplaceDataset(f, "/scenes/000000/reason", H5T_NATIVE_INT32, H5T_STD_I32LE, {s}, zeros.data());
+  });
+  ExpectError<InputError>([&] { DatasetReader(numbers).ReadScene(0); },
+                          {"numbers.h5", "/scenes/000000/reason", "expected string values"});
+}
+
+// Both made HDF5 itself crash or overflow a buffer: a heap object claiming more bytes than its collection
+// holds, and a string element whose length disagrees with its heap object.
+TEST_F(DatasetTest, CorruptStringHeapsAreRefusedBeforeHdf5ReadsThem) {
+  const auto records = FourScenes();
+  const fs::path heap = WriteAll("heap.h5", records, {0, 1, 2, 3});
+  {
+    std::fstream io(heap, std::ios::in | std::ios::out | std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(io)), std::istreambuf_iterator<char>());
+    const size_t at = bytes.find("collision with obstacle_3");
+    ASSERT_NE(at, std::string::npos);
+    const uint64_t huge = uint64_t{1} << 40;
+    io.seekp(static_cast<std::streamoff>(at - 8));  // the object's size, just before its bytes
+    io.write(reinterpret_cast<const char*>(&huge), sizeof huge);
+  }
+  ExpectError<InputError>([&] { DatasetReader reader(heap); },
+                          {"heap.h5", "corrupt variable-length string heap"});
+
+  const fs::path element = WriteAll("element.h5", records, {0, 1, 2, 3});
+  FlipByte(element, DataOffset(element, "/scenes/000000/reason"));  // the first string's length
+  const DatasetReader reader(element);
+  ExpectError<InputError>([&] { reader.ReadScene(0); },
+                          {"element.h5", "/scenes/000000/reason", "row 0", "does not match its heap object"});
+  EXPECT_NO_THROW(reader.ReadScene(1));
+}
+
+TEST_F(DatasetTest, DeclaredExtentsBeyondTheFileAreRefusedBeforeAllocating) {
+  const auto records = FourScenes();
+  const fs::path file = WriteAll("huge.h5", records, {0, 1, 2, 3});
+  EditFile(file, [&](hid_t f) {
+    ReplaceDataset(f, "/scenes/000000/target_points", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, {hsize_t{1} << 40, 3},
+                   nullptr);
+  });
+  const DatasetReader reader(file);
+  ExpectError<InputError>([&] { reader.ReadScene(0); },
+                          {"huge.h5", "/scenes/000000/target_points", "declares shape (1099511627776, 3)",
+                           "more than the file's"});
+  EXPECT_NO_THROW(reader.ReadScene(1));
+}
+
+TEST_F(DatasetTest, CorruptedPartialIsNotResumed) {
+  const auto records = FourScenes();
+  {
+    DatasetWriter w = DatasetWriter::Create(File("run.h5"), MakeHeader());
+    w.WriteScene(0, records[0]);
+    w.WriteScene(1, records[1]);
+  }
+  const fs::path partial = File("run.h5.partial");
+  fs::copy_file(partial, File("copy.h5.partial"));
+  // The lowest byte of the first joint angle of scene 1: still a finite, valid value, another dataset.
+  FlipByte(partial, DataOffset(partial, "/scenes/000001/q"));
+  ExpectError<InputError>(
+      [&] { DatasetWriter::Open(File("run.h5"), MakeHeader()); },
+      {"run.h5.partial: scene 1: content does not match its checksum (corrupted .partial): "
+       "delete it to start over"});
+  // The same bytes, intact, resume.
+  EXPECT_EQ(DatasetWriter::Open(File("copy.h5"), MakeHeader()).CompleteScenes(), (std::vector<int>{0, 1}));
+}
+
+TEST_F(DatasetTest, CorruptedFinishedSceneIsRefused) {
+  const fs::path file = WriteAll("flip.h5", FourScenes(), {0, 1, 2, 3});
+  FlipByte(file, DataOffset(file, "/scenes/000002/target_points"));
+  const DatasetReader reader(file);
+  EXPECT_NO_THROW(reader.ReadScene(1));
+  ExpectError<InputError>([&] { reader.ReadScene(2); }, {"flip.h5", "scene 2", "checksum"});
 }
 
 }  // namespace
