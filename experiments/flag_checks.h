@@ -1,9 +1,12 @@
 #pragma once
-// A CLI11 validator for real-valued flags: CLI::Range is inclusive at both ends and lets "nan" through (every
-// comparison with NaN is false), so a flag such as --lr in (0, 1) needs this one. Integers use CLI::Range.
+// CLI11 validators the commands share. Real-valued flags: CLI::Range is inclusive at both ends and lets "nan"
+// through (every comparison with NaN is false), so a flag such as --lr in (0, 1) needs RealIn. Integers use
+// CLI::Range. Comma-separated file lists: FileList.
 #include <cmath>
 #include <cstdio>
 #include <string>
+
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -30,6 +33,32 @@ inline CLI::Validator RealIn(double lo, double hi, const char* bounds, const std
                       : "Value " + input + " not in " + interval + (note.empty() ? "" : " " + note);
       },
       "in " + interval);
+}
+
+// A comma-separated file list, split by us rather than by CLI11's delimiter, which drops empty items: so
+// "--data a.h5," or "--data ," is refused, naming the flag, before CLI11's other checks (a missing --model).
+inline std::vector<std::string> SplitFileList(const std::string& text) {
+  std::vector<std::string> items;
+  size_t start = 0;
+  for (size_t comma; (comma = text.find(',', start)) != std::string::npos; start = comma + 1)
+    items.push_back(text.substr(start, comma - start));
+  items.push_back(text.substr(start));
+  return items;
+}
+inline CLI::Validator FileList() {
+  return CLI::Validator(
+      [](std::string& text) {
+        for (const std::string& item : SplitFileList(text))
+          if (item.empty()) return std::string("empty file name");
+        return std::string();
+      },
+      "FILE[,FILE...]", "FileList");
+}
+inline std::vector<std::string> SplitFileLists(const std::vector<std::string>& args) {
+  std::vector<std::string> files;
+  for (const std::string& arg : args)
+    for (std::string& item : SplitFileList(arg)) files.push_back(std::move(item));
+  return files;
 }
 
 }  // namespace wts::cli

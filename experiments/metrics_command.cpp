@@ -24,6 +24,7 @@
 
 #include "core/error.h"
 #include "experiments/commands.h"
+#include "experiments/flag_checks.h"
 #include "learning/metrics.h"
 #include "methods/learning_data.h"
 
@@ -132,14 +133,18 @@ Runner AddMetricsCommand(CLI::App& app) {
       "metrics", "how well checkpoints rank starts on held-out rollout datasets (several: their mean logit)");
   cmd->add_option("--model", a->models, "affordance checkpoints (.wtsm), comma-separated")
       ->required()
-      ->delimiter(',');
+      ->check(FileList());
   cmd->add_option("--data", a->data, "rollout datasets (wts collect), comma-separated")
       ->required()
-      ->delimiter(',');
+      ->check(FileList());
   cmd->add_option("--threads", a->threads, "scenes in parallel (0 = every core)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));
-  return [a] { RunMetrics(*a); };
+  return [a] {
+    a->models = SplitFileLists(a->models);
+    a->data = SplitFileLists(a->data);
+    RunMetrics(*a);
+  };
 }
 
 }  // namespace wts::cli

@@ -66,6 +66,21 @@ Eigen::VectorXd ParseQ(const std::string& text, int nq) {
   return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
 }
 
+// How far --q may lie outside a joint's limits (rad or m): rounding in a value printed from a limit.
+constexpr double kLimitTolerance = 1e-6;
+
+// A configuration the robot cannot take is refused, naming --q and the joint: the model would score it
+// (1e308 gives a finite logit) but no start is there.
+void CheckWithinLimits(const RobotModel& robot, const Eigen::VectorXd& q, const std::string& text) {
+  for (Eigen::Index i = 0; i < q.size(); ++i) {
+    if (q[i] >= robot.lower()[i] - kLimitTolerance && q[i] <= robot.upper()[i] + kLimitTolerance) continue;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%g is outside its limits [%g, %g]", q[i], robot.lower()[i],
+                  robot.upper()[i]);
+    throw InputError("--q " + text + ": joint " + robot.joint_names()[static_cast<size_t>(i)] + ": " + buf);
+  }
+}
+
 // Encodes the scene once and prints one line per configuration.
 template <typename T>
 void ScoreAll(const learning::AffordanceModel<T>& model, const learning::SceneClouds<T>& clouds,
@@ -99,7 +114,10 @@ void RunScore(const ScoreArgs& a) {
   const RobotModel model_B = LearningRobot(robot, file.KeypointOptions());
   CheckModelFitsRobot(a.model, *model, model_B);
   std::vector<Eigen::VectorXd> qs;
-  for (const std::string& text : a.q) qs.push_back(ParseQ(text, model_B.nq()));
+  for (const std::string& text : a.q) {
+    qs.push_back(ParseQ(text, model_B.nq()));
+    CheckWithinLimits(model_B, qs.back(), text);
+  }
 
   const Scene scene = LoadScene(dir);  // InputError naming scene.json
   uint64_t seed = scene.seed;

@@ -26,8 +26,10 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/output_lock.h"
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
+#include "experiments/robot_args.h"
 #include "learning/model.h"
 #include "learning/network_config.h"
 #include "learning/train_options.h"
@@ -68,6 +70,8 @@ struct TrainArgs {
   std::string select = learning::ToString(Defaults().selection);
   std::string out;
   bool resume = false;
+  RobotArgs robot;           // when named, the datasets must have been recorded with it
+  bool robot_named = false;  // --robot or --urdf given
 };
 
 // The length unit wts train gives the network unless told (NetworkSizes::pos_scale): decimetres. In metres
@@ -124,6 +128,7 @@ learning::CheckpointSelection CheckFlags(const TrainArgs& a) {
     }
   }
   if (a.out.empty()) throw InputError("--out: expected a file name");
+  CheckFileNameText(a.out, "--out");
   const fs::path out(a.out);
   const std::string state = a.out + ".state";
   if (fs::exists(out) && !(a.resume && fs::exists(state)))
@@ -141,6 +146,20 @@ LearningData LoadData(const TrainArgs& a) {
     std::fprintf(stderr, "wts train: skipped %d scenes without target points (%ld samples)\n",
                  data.skipped_scenes, data.skipped_samples);
   return data;
+}
+
+// --robot / --urdf, when given, must name the robot the datasets were recorded with (the key points are
+// computed with that robot).
+void CheckRobotFlag(const TrainArgs& a, const LearningData& data) {
+  if (!a.robot_named) return;
+  const RobotModel robot = LoadRobot(a.robot, KeypointSetOptions(a.keypoints));  // InputError naming it
+  if (robot.name() == data.robot && robot.nq() == data.nq &&
+      static_cast<int>(robot.keypoints().size()) == data.num_keypoints)
+    return;
+  const std::string flag = a.robot.urdf.empty() ? "--robot " + a.robot.robot : "--urdf " + a.robot.urdf;
+  throw InputError(flag + ": robot " + robot.name() + " (" + std::to_string(robot.nq()) + " joints), but " +
+                   data.files.front() + " was recorded with robot " + data.robot + " (" +
+                   std::to_string(data.nq) + " joints)");
 }
 
 void CheckYawAugmentation(const TrainArgs& a, const LearningData& data) {
@@ -225,7 +244,9 @@ Json SummaryJson(const TrainArgs& a, const LearningData& data, const learning::M
 
 void RunTrain(const TrainArgs& a) {
   const learning::CheckpointSelection selection = CheckFlags(a);
+  const OutputLock lock(a.out);  // held to the end: no other run writes --out or its training state meanwhile
   const LearningData data = LoadData(a);
+  CheckRobotFlag(a, data);
   const learning::ModelConfig config = MakeConfig(a, data);
   CheckYawAugmentation(a, data);
   const std::unique_ptr<learning::AffordanceModel<float>> model = MakeModel(a, config);
@@ -249,7 +270,7 @@ Runner AddTrainCommand(CLI::App& app) {
       app.add_subcommand("train", "train the affordance model on rollout datasets -> a checkpoint");
   cmd->add_option("--data", a->data, "rollout datasets (wts collect), comma-separated")
       ->required()
-      ->delimiter(',');
+      ->check(FileList());
   cmd->add_option("--model", a->model, "graph | graph-eef | pointnet-joint | pointnet-cartesian")
       ->required()
       ->check(CLI::IsMember({"graph", "graph-eef", "pointnet-joint", "pointnet-cartesian"}));
@@ -313,7 +334,12 @@ Runner AddTrainCommand(CLI::App& app) {
   cmd->add_option("--out", a->out, "checkpoint file (.wtsm); the best epoch, written atomically")->required();
   cmd->add_flag("--resume", a->resume,
                 "keep a training state in <out>.state* and continue from it if it exists");
-  return [a] { RunTrain(*a); };
+  AddRobotOptions(cmd, &a->robot);
+  return [a, cmd] {
+    a->data = SplitFileLists(a->data);
+    a->robot_named = cmd->count("--robot") + cmd->count("--urdf") > 0;
+    RunTrain(*a);
+  };
 }
 
 }  // namespace wts::cli

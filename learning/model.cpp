@@ -1,11 +1,14 @@
 // ModelConfig (JSON/YAML), MakeModel and checkpoints (model.h).
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include <yaml-cpp/yaml.h>
 
+#include "core/bounds.h"
 #include "core/error.h"
 #include "core/file_io.h"
 #include "learning/graph_model.h"
@@ -46,6 +49,12 @@ nlohmann::json YamlToJson(const YAML::Node& n, const std::string& where) {
   }
   throw InputError(where + ": unsupported YAML node");
 }
+
+// A JSON integer as an int, range-checked before narrowing (4294967303 is refused, not read as 7); the
+// sizes' own bounds are ValidateConfig's.
+int AsInt(const nlohmann::json& v, const std::string& what) {
+  return CheckedInteger<int>(v, std::numeric_limits<int>::min(), std::numeric_limits<int>::max(), what);
+}
 }  // namespace
 
 nlohmann::json ModelConfig::ToJson() const {
@@ -70,16 +79,16 @@ ModelConfig ModelConfig::FromJson(const nlohmann::json& j) {
       c.preset = v.get<std::string>();
     } else if (k == "dof") {
       need(v.is_number_integer(), "an integer");
-      c.dof = v.get<int>();
+      c.dof = AsInt(v, "model config: dof");
     } else if (k == "num_keypoints") {
       need(v.is_number_integer(), "an integer");
-      c.num_keypoints = v.get<int>();
+      c.num_keypoints = AsInt(v, "model config: num_keypoints");
     } else if (k == "robot_nodes") {
       need(v.is_array(), "an array of integers");
       c.robot_nodes.clear();
       for (const auto& e : v) {
         need(e.is_number_integer(), "an array of integers");
-        c.robot_nodes.push_back(e.get<int>());
+        c.robot_nodes.push_back(AsInt(e, "model config: robot_nodes entry"));
       }
     } else if (k == "overrides") {
       need(v.is_object() || v.is_null(), "an object");
@@ -155,32 +164,87 @@ void SaveCheckpoint(const std::string& path, const AffordanceModel<float>& model
   });
 }
 
+namespace {
+const nlohmann::json& FieldOf(const nlohmann::json& h, const char* key) {
+  static const nlohmann::json kNull;
+  const auto it = h.find(key);
+  return it == h.end() ? kNull : *it;
+}
+
+// The header line, parsed and checked: format, dtype. InputError naming the file otherwise.
+nlohmann::json ReadHeaderLine(std::ifstream& in, const std::string& path, std::string* line) {
+  if (!std::getline(in, *line)) throw InputError(path + ": empty checkpoint");
+  nlohmann::json h;
+  try {
+    h = nlohmann::json::parse(*line);
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(path + ": not a wts checkpoint (the header line is not JSON)");
+  }
+  if (!h.is_object() || FieldOf(h, "format") != kCheckpointFormat) {
+    throw InputError(path + ": not a wts checkpoint (format is not " + std::string(kCheckpointFormat) + ")");
+  }
+  if (FieldOf(h, "dtype") != "float32-le")
+    throw InputError(path + ": dtype " + FieldOf(h, "dtype").dump() +
+                     " is not supported (expected \"float32-le\")");
+  return h;
+}
+
+// The values the header's parameter table declares (every shape dimension in [1, 2^31 - 1]); it must equal
+// num_values and the bytes after the header line / 4. Checked before the model is made, so a header that
+// declares more than the file holds allocates nothing.
+long long CheckDeclaredSize(const nlohmann::json& h, const std::string& path, std::uintmax_t payload_bytes) {
+  const long long num_values = CheckedInteger<long long>(
+      FieldOf(h, "num_values"), 0, std::numeric_limits<long long>::max(), path + ": num_values");
+  const nlohmann::json& table = FieldOf(h, "parameters");
+  if (!table.is_array()) throw InputError(path + ": parameters: expected an array of {name, shape}");
+  const std::uintmax_t available = payload_bytes / sizeof(float);
+  std::uintmax_t declared = 0;
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    const std::string what = path + ": parameters[" + std::to_string(i) + "].shape";
+    const nlohmann::json& shape = table[i].is_object() ? FieldOf(table[i], "shape") : nlohmann::json();
+    if (!shape.is_array() || shape.empty() || shape.size() > 2)
+      throw InputError(what + ": expected 1 or 2 sizes");
+    std::uintmax_t count = 1;
+    for (const nlohmann::json& d : shape)
+      count *= CheckedInteger<std::uintmax_t>(d, 1, std::numeric_limits<int>::max(), what);
+    declared += count;  // at most 2^62 per tensor; the sum stops growing once past the file's values
+    if (declared > available) break;
+  }
+  if (declared != static_cast<std::uintmax_t>(num_values))
+    throw InputError(path + ": header num_values " + std::to_string(num_values) +
+                     " disagrees with its parameter table (" +
+                     (declared > available ? "more than the file holds" : std::to_string(declared)) + ")");
+  const std::uintmax_t expected_bytes = static_cast<std::uintmax_t>(num_values) * sizeof(float);
+  if (declared > available || payload_bytes < expected_bytes)
+    throw InputError(path + ": truncated checkpoint (" + std::to_string(payload_bytes) + " of " +
+                     (declared > available ? "more" : std::to_string(expected_bytes)) + " parameter bytes)");
+  if (payload_bytes > expected_bytes) throw InputError(path + ": trailing bytes after the parameters");
+  return num_values;
+}
+}  // namespace
+
 std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path, nlohmann::json* header_out) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path + ": cannot open checkpoint");
+  std::error_code ec;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
+  if (ec) throw IoError(path + ": cannot read checkpoint size: " + ec.message());
   std::string line;
-  if (!std::getline(in, line)) throw InputError(path + ": empty checkpoint");
-  nlohmann::json h;
-  try {
-    h = nlohmann::json::parse(line);
-  } catch (const std::exception&) {
-    throw InputError(path + ": not a wts checkpoint (the header line is not JSON)");
-  }
-  if (!h.is_object() || !h.contains("format") || h["format"] != kCheckpointFormat) {
-    throw InputError(path + ": not a wts checkpoint (format is not " + std::string(kCheckpointFormat) + ")");
-  }
+  const nlohmann::json h = ReadHeaderLine(in, path, &line);
+  const std::uintmax_t header_bytes = line.size() + (in.eof() ? 0 : 1);
+  const long long num_values = CheckDeclaredSize(h, path, file_bytes - std::min(file_bytes, header_bytes));
   ModelConfig config;
   try {
-    config = ModelConfig::FromJson(h.at("config"));
+    config = ModelConfig::FromJson(FieldOf(h, "config"));
   } catch (const std::exception& e) {
     throw InputError(path + ": " + e.what());
   }
   auto model = MakeModel<float>(config, 0);
   const auto& store = dynamic_cast<const ModelBase<float>&>(*model).store();
   const nlohmann::json expected = ParameterTable(store);
-  const nlohmann::json& got = h.contains("parameters") ? h["parameters"] : nlohmann::json();
-  if (!got.is_array() || got.size() != expected.size()) {
-    throw InputError(path + ": header lists " + std::to_string(got.is_array() ? got.size() : 0) +
+  const nlohmann::json& got = FieldOf(h, "parameters");
+  if (got.size() != expected.size()) {
+    throw InputError(path + ": header lists " + std::to_string(got.size()) +
                      " parameter tensors, the architecture has " + std::to_string(expected.size()));
   }
   for (std::size_t i = 0; i < expected.size(); ++i) {
@@ -190,7 +254,7 @@ std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path, 
     }
   }
   const auto n = model->parameters().size();
-  if (h.value("num_values", static_cast<long long>(-1)) != n) {
+  if (num_values != n) {
     throw InputError(path + ": header num_values disagrees with the architecture (" + std::to_string(n) +
                      ")");
   }

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
+#include <tuple>
 
+#include "core/bounds.h"
 #include "core/error.h"
 
 namespace wts::learning {
@@ -26,6 +29,15 @@ nlohmann::json NetworkSizes::ToJson() const {
 }
 
 namespace {
+// Sane bounds on the sizes a config may declare (a YAML file or a checkpoint header), so that a corrupt or
+// hostile one is refused before the model allocates its parameters: at these bounds the largest
+// architecture has ~52 million parameters, 200 MB as float (the paper preset, widths 256: 2.4 million).
+constexpr int kMaxWidth = 1024;       // a, b, C, G
+constexpr int kMaxNeighbours = 1024;  // K1, K2
+constexpr int kMaxCentroids = 65536;  // max1, max2
+constexpr int kMaxDof = 256;          // joints of q
+constexpr int kMaxKeypoints = 1024;   // robot key points
+
 NetworkSizes Preset(const std::string& name) {
   NetworkSizes s;  // defaults = small
   if (name == "small") return s;
@@ -49,7 +61,9 @@ void ReadOverride(const nlohmann::json& v, const std::string& key, double* out) 
 }
 void ReadOverride(const nlohmann::json& v, const std::string& key, int* out) {
   if (!v.is_number_integer()) throw InputError("model config: overrides." + key + " must be an integer");
-  *out = v.get<int>();
+  // Range-checked before narrowing (4294967297 is not 1); the sizes' own bounds follow in ResolveSizes.
+  *out = CheckedInteger<int>(v, std::numeric_limits<int>::min(), std::numeric_limits<int>::max(),
+                             "model config: overrides." + key);
 }
 }  // namespace
 
@@ -100,19 +114,23 @@ NetworkSizes ResolveSizes(const ModelConfig& c) {
   };
   positive_ratio(s.ratio1, "ratio1");
   positive_ratio(s.ratio2, "ratio2");
-  if (!(s.r1 > 0) || !(s.r2 > 0)) throw InputError("model config: radii r1 and r2 must be > 0");
+  if (!(s.r1 > 0) || !(s.r2 > 0) || !std::isfinite(s.r1) || !std::isfinite(s.r2))
+    throw InputError("model config: radii r1 and r2 must be > 0 and finite");
   if (!(s.pos_scale > 0 && s.pos_scale <= 1e4))
     throw InputError("model config: pos_scale must be in (0, 1e4] (units per metre)");
-  for (auto [v, n] : {std::pair{s.max1, "max1"},
-                      {s.K1, "K1"},
-                      {s.max2, "max2"},
-                      {s.K2, "K2"},
-                      {s.a, "a"},
-                      {s.b, "b"},
-                      {s.C, "C"},
-                      {s.G, "G"}}) {
+  for (auto [v, n, max] : {std::tuple{s.max1, "max1", kMaxCentroids},
+                           {s.K1, "K1", kMaxNeighbours},
+                           {s.max2, "max2", kMaxCentroids},
+                           {s.K2, "K2", kMaxNeighbours},
+                           {s.a, "a", kMaxWidth},
+                           {s.b, "b", kMaxWidth},
+                           {s.C, "C", kMaxWidth},
+                           {s.G, "G", kMaxWidth}}) {
     if (v < 1)
       throw InputError(std::string("model config: ") + n + " must be >= 1, got " + std::to_string(v));
+    if (v > max)
+      throw InputError(std::string("model config: ") + n + " must be <= " + std::to_string(max) + ", got " +
+                       std::to_string(v));
   }
   return s;
 }
@@ -128,9 +146,12 @@ void ValidateConfig(const ModelConfig& c) {
     throw InputError("model config: overrides.position_messages needs a graph architecture, not " +
                      c.architecture);
   }
-  if (c.dof < 1) throw InputError("model config: dof must be >= 1, got " + std::to_string(c.dof));
-  if (c.num_keypoints < 1) {
-    throw InputError("model config: num_keypoints must be >= 1, got " + std::to_string(c.num_keypoints));
+  if (c.dof < 1 || c.dof > kMaxDof)
+    throw InputError("model config: dof must be in [1, " + std::to_string(kMaxDof) + "], got " +
+                     std::to_string(c.dof));
+  if (c.num_keypoints < 1 || c.num_keypoints > kMaxKeypoints) {
+    throw InputError("model config: num_keypoints must be in [1, " + std::to_string(kMaxKeypoints) +
+                     "], got " + std::to_string(c.num_keypoints));
   }
   std::set<int> seen;
   for (int k : c.robot_nodes) {

@@ -40,7 +40,25 @@ RobotOptions ModelFile::KeypointOptions() const {
                             "--model " + path + ": keypoints");
 }
 
+namespace {
+// Whether text is valid UTF-8, as JSON output needs (nlohmann's dump throws on anything else).
+bool IsUtf8(const std::string& text) {
+  try {
+    static_cast<void>(nlohmann::json(text).dump());
+    return true;
+  } catch (const nlohmann::json::exception&) {
+    return false;
+  }
+}
+}  // namespace
+
+void CheckFileNameText(const std::string& path, const std::string& option) {
+  if (path.empty()) throw InputError(option + ": empty file name");
+  if (!IsUtf8(path)) throw InputError(option + " " + path + ": the file name is not valid UTF-8");
+}
+
 ModelFile LoadModelFile(const std::string& path) {
+  CheckFileNameText(path, "--model");
   if (!std::filesystem::is_regular_file(path)) throw InputError("--model " + path + ": no such file");
   ModelFile f;
   f.path = path;
@@ -149,6 +167,7 @@ LearningData LoadLearningData(const std::vector<std::string>& files, const std::
   data.keypoints = keypoints;
   RobotModel model_B;
   std::unique_ptr<RobotData> robot_data;
+  for (const std::string& file : files) CheckFileNameText(file, "--data");
   for (const std::string& file : files) {
     const DatasetReader reader(file);  // InputError: missing, not HDF5, wrong format, unfinished, truncated
     const DatasetHeader& h = reader.header();

@@ -55,6 +55,9 @@ struct ModelFile {
   // expected ..." for an unknown set.
   RobotOptions KeypointOptions() const;
 };
+// InputError "<option>: empty file name" or "<option> PATH: the file name is not valid UTF-8" (the names
+// are written into JSON: summaries, checkpoint headers).
+void CheckFileNameText(const std::string& path, const std::string& option);
 // InputError "--model PATH: no such file" or "--model: <why>" for a file that is not a checkpoint.
 ModelFile LoadModelFile(const std::string& path);
 // InputError naming the file unless the model reads robot's joints and key points.

@@ -434,6 +434,17 @@ TEST_F(TrainCli, BadTrainInputIsOneLineExitTwo) {
   ExpectOneLineError(
       "train --data " + data + " --model graph --epochs 1 --config " + yaml.string() + " --out " + out,
       "unknown override");
+  // An empty item in --data names the flag before the missing --model.
+  ExpectOneLineError("train --data , --out " + out, "--data: empty file name");
+  ExpectOneLineError("train --data " + data + ", --model graph" + tail, "--data: empty file name");
+  // A file name that is not UTF-8 cannot be recorded in the JSON summary or header.
+  ExpectOneLineError(
+      "train --data " + data + " --model graph --config " + cfg + " --out " + (dir_ / "\xff.wtsm").string(),
+      "the file name is not valid UTF-8");
+  // The datasets' robot is sawyer: --robot panda is refused, naming both.
+  ExpectOneLineError(
+      "train --data " + data + " --model graph --robot panda" + tail,
+      "--robot panda: robot panda (7 joints), but " + data + " was recorded with robot sawyer");
   // An existing --out is never overwritten.
   WriteText(out, "keep");
   ExpectOneLineError("train --data " + data + " --model graph" + tail, "exists");
@@ -465,6 +476,11 @@ TEST_F(TrainCli, BadScoreInputIsOneLineExitTwo) {
                      "expected 7 joint values, got 6");
   ExpectOneLineError("score --model " + model.string() + " --scene " + scene.string() + " --q=0,0,x,1,0,0,0",
                      "'x' is not a number");
+  const std::string score = "score --model " + model.string() + " --scene " + scene.string();
+  ExpectOneLineError(score + " --q=1e308,0,0,1,0,0,0",
+                     "--q 1e308,0,0,1,0,0,0: joint right_j0: 1e+308 is outside its limits");
+  ExpectOneLineError(score + " --q=0,0,0,1,0,0,4.8", "joint right_j6");
+  ExpectOneLineError(score + " --q=0,0,0,1,0,0,1e999", "--q");
   const fs::path fake = dir_ / "fake.wtsm";
   WriteText(fake, "{\"format\": \"something else\"}\n");
   ExpectOneLineError("score --model " + fake.string() + " --scene " + scene.string() + " " + q,

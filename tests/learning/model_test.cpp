@@ -8,9 +8,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <thread>
 
+#include <unistd.h>
+
+#include "core/error.h"
 #include "learning/gradient_check.h"
 #include "learning/model.h"
 
@@ -424,6 +428,61 @@ TEST(Checkpoint, RoundTripAndErrors) {
   std::remove(path.c_str());
   std::remove(trunc.c_str());
   std::remove(other.c_str());
+}
+
+// A checkpoint whose header line is edited: the same parameter bytes after it.
+std::string EditedCheckpoint(const std::string& from, const std::string& to,
+                             const std::function<void(nlohmann::json&)>& edit) {
+  std::ifstream in(from, std::ios::binary);
+  std::string line;
+  std::getline(in, line);
+  const std::string rest((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  nlohmann::json h = nlohmann::json::parse(line);
+  edit(h);
+  std::ofstream out(to, std::ios::binary);
+  out << h.dump() << "\n" << rest;
+  return to;
+}
+
+// Hostile headers: declared sizes are checked against bounds and the file's length before anything is
+// allocated, integers before narrowing, and the dtype; each error names the file and the field.
+TEST(Checkpoint, HostileHeadersAreOneInputErrorNamingFileAndField) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("wts_checkpoint_hostile_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string good = (dir / "good.wtsm").string(), bad = (dir / "bad.wtsm").string();
+  SaveCheckpoint(good, *MakeModel<float>(Tiny("graph"), 3), {});
+  auto expect = [&](const std::function<void(nlohmann::json&)>& edit, const std::string& field) {
+    EditedCheckpoint(good, bad, edit);
+    try {
+      LoadCheckpoint(bad);
+      ADD_FAILURE() << "expected InputError for " << field;
+    } catch (const wts::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  expect([](nlohmann::json& h) { h["config"]["overrides"]["G"] = 1 << 30; }, "G must be <= 1024");
+  expect([](nlohmann::json& h) { h["config"]["num_keypoints"] = 1 << 28; }, "num_keypoints");
+  expect([](nlohmann::json& h) { h["config"]["dof"] = (1ll << 32) + 7; }, "dof: 4294967303");
+  expect([](nlohmann::json& h) { h["config"]["overrides"]["C"] = (1ll << 32) + 6; }, "overrides.C");
+  expect(
+      [](nlohmann::json& h) {
+        h["parameters"][0]["shape"] = {2000000000, 2000000000};
+      },
+      "more than the file holds");
+  expect([](nlohmann::json& h) { h["parameters"][0]["shape"] = {-1, 3}; }, "parameters[0].shape");
+  expect([](nlohmann::json& h) { h["num_values"] = 1ll << 40; }, "num_values");
+  expect([](nlohmann::json& h) { h["num_values"] = "many"; }, "num_values: expected an integer");
+  expect([](nlohmann::json& h) { h["dtype"] = "float64-le"; }, "dtype \"float64-le\"");
+  expect([](nlohmann::json& h) { h.erase("dtype"); }, "dtype null");
+  // Trailing bytes, and a header line with invalid UTF-8.
+  std::filesystem::copy_file(good, bad, std::filesystem::copy_options::overwrite_existing);
+  { std::ofstream(bad, std::ios::binary | std::ios::app) << "xyz"; }
+  EXPECT_NE(ErrorOf([&] { LoadCheckpoint(bad); }).find("trailing bytes"), std::string::npos);
+  { std::ofstream(bad, std::ios::binary) << "{\"format\": \"wts-checkpoint-1\", \"x\": \"\xff\"}\n"; }
+  EXPECT_NE(ErrorOf([&] { LoadCheckpoint(bad); }).find(bad), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
