@@ -1,6 +1,7 @@
 #include "core/file_io.h"
 
 #include <fcntl.h>
+#include <stdio.h>  // renameat2
 #include <unistd.h>
 
 #include <atomic>
@@ -42,16 +43,15 @@ void SyncFolder(const fs::path& dir) {
   ::close(fd);
 }
 
-}  // namespace
-
-void WriteAtomicWith(const fs::path& file, const std::function<void(const fs::path&)>& writer) {
+// Writes through a temporary, syncs it, then `place`(temporary) moves it to `file`; removes the temporary on
+// failure and syncs the folder on success.
+void WriteThroughTemporary(const fs::path& file, const std::function<void(const fs::path&)>& writer,
+                           const std::function<void(const fs::path&)>& place) {
   const fs::path tmp = TemporaryFor(file);
   try {
     writer(tmp);
     SyncFile(tmp, file);
-    std::error_code ec;
-    fs::rename(tmp, file, ec);
-    if (ec) throw IoError(file.string() + ": cannot rename into place: " + ec.message());
+    place(tmp);
   } catch (...) {
     std::error_code ignored;
     fs::remove(tmp, ignored);
@@ -60,14 +60,60 @@ void WriteAtomicWith(const fs::path& file, const std::function<void(const fs::pa
   SyncFolder(file.has_parent_path() ? file.parent_path() : fs::path("."));
 }
 
-void WriteFileAtomic(const fs::path& file, const std::string& bytes) {
-  WriteAtomicWith(file, [&](const fs::path& tmp) {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(file.string() + ": cannot open for writing: " + std::strerror(errno));
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) throw IoError(file.string() + ": write failed: " + std::strerror(errno));
+void WriteBytes(const fs::path& file, const fs::path& tmp, const std::string& bytes) {
+  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+  if (!out) throw IoError(file.string() + ": cannot open for writing: " + std::strerror(errno));
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  if (!out) throw IoError(file.string() + ": write failed: " + std::strerror(errno));
+}
+
+[[noreturn]] void ThrowExists(const fs::path& to) {
+  throw InputError(to.string() + ": exists (written meanwhile by another program): not replaced");
+}
+
+// link() + unlink(): for file systems without RENAME_NOREPLACE. link() never replaces an existing name.
+void LinkThenUnlink(const fs::path& from, const fs::path& to) {
+  if (::link(from.c_str(), to.c_str()) != 0) {
+    if (errno == EEXIST) ThrowExists(to);
+    throw IoError(to.string() + ": cannot move " + from.string() + " into place: " + std::strerror(errno));
+  }
+  if (::unlink(from.c_str()) != 0)
+    throw IoError(from.string() + ": cannot remove after linking it to " + to.string() + ": " +
+                  std::strerror(errno));
+}
+
+}  // namespace
+
+void WriteAtomicWith(const fs::path& file, const std::function<void(const fs::path&)>& writer) {
+  WriteThroughTemporary(file, writer, [&](const fs::path& tmp) {
+    std::error_code ec;
+    fs::rename(tmp, file, ec);
+    if (ec) throw IoError(file.string() + ": cannot rename into place: " + ec.message());
   });
+}
+
+void WriteFileAtomic(const fs::path& file, const std::string& bytes) {
+  WriteAtomicWith(file, [&](const fs::path& tmp) { WriteBytes(file, tmp, bytes); });
+}
+
+void RenameNoReplace(const fs::path& from, const fs::path& to) {
+  if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) != 0) {
+    const int err = errno;
+    if (err == EEXIST) ThrowExists(to);
+    if (err != EINVAL && err != ENOSYS)  // EINVAL, ENOSYS: the file system or kernel cannot refuse to replace
+      throw IoError(to.string() + ": cannot rename " + from.string() + " into place: " + std::strerror(err));
+    LinkThenUnlink(from, to);
+  }
+  SyncFolder(to.has_parent_path() ? to.parent_path() : fs::path("."));
+}
+
+void WriteAtomicNewWith(const fs::path& file, const std::function<void(const fs::path&)>& writer) {
+  WriteThroughTemporary(file, writer, [&](const fs::path& tmp) { RenameNoReplace(tmp, file); });
+}
+
+void WriteFileAtomicNew(const fs::path& file, const std::string& bytes) {
+  WriteAtomicNewWith(file, [&](const fs::path& tmp) { WriteBytes(file, tmp, bytes); });
 }
 
 std::string ReadFile(const fs::path& file) {

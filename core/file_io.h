@@ -14,6 +14,16 @@ void WriteFileAtomic(const std::filesystem::path& file, const std::string& bytes
 // temporary on failure. Throws IoError("<file>: <reason>") when the sync or the rename fails.
 void WriteAtomicWith(const std::filesystem::path& file,
                      const std::function<void(const std::filesystem::path&)>& writer);
+// As WriteFileAtomic / WriteAtomicWith, but never replaces an existing `file`: the temporary is moved into
+// place only if no file has that name (RenameNoReplace), so a finished output written by another process
+// meanwhile is kept. Throws InputError("<file>: exists: ...") then, IoError for the other failures.
+void WriteFileAtomicNew(const std::filesystem::path& file, const std::string& bytes);
+void WriteAtomicNewWith(const std::filesystem::path& file,
+                        const std::function<void(const std::filesystem::path&)>& writer);
+// Renames `from` to `to` atomically unless `to` exists (renameat2 RENAME_NOREPLACE; where the file system
+// cannot, link() then unlink() of `from`), and syncs the folder. Throws InputError("<to>: exists: ...") when
+// `to` exists, IoError("<to>: ...") for the other failures; `from` is left in place on failure.
+void RenameNoReplace(const std::filesystem::path& from, const std::filesystem::path& to);
 // Reads a whole file. Throws InputError("<file>: cannot read") if missing or unreadable.
 std::string ReadFile(const std::filesystem::path& file);
 

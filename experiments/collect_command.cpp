@@ -5,7 +5,9 @@
 // Training rollouts (sim/episode.h CollectScene) for scenes 0..K-1 into one HDF5 dataset (sim/dataset.h).
 // The run writes FILE.h5.partial, scene by scene (each flushed when written); a rerun with the same flags
 // resumes it, skipping the scenes already complete; Finish renames it to FILE.h5 once all K are in. A
-// finished FILE.h5 is never overwritten. The content depends only on the flags, not on --threads.
+// finished FILE.h5 is never overwritten. The run owns FILE.h5 throughout (core/output_lock.h): a second run
+// on the same --out is refused while the first runs. The content depends only on the flags, not on
+// --threads.
 // stderr: one progress line per scene; stdout: the summary JSON, one line, last.
 //
 // --shard i/N: only the scenes k with k % N == i (each scene's streams depend only on the flags and k, so its
@@ -26,6 +28,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/output_lock.h"
 #include "core/stopwatch.h"
 #include "experiments/commands.h"
 #include "experiments/robot_args.h"
@@ -107,6 +110,7 @@ void RunCollect(const CollectArgs& a) {
   if (a.out.empty()) throw InputError("--out: expected a file name");
   const Shard shard = a.shard.empty() ? Shard{} : ParseShard(a.shard);
   CheckShardNotEmpty(shard, a.scenes, "--scenes");
+  const OutputLock lock(out);  // held to the end: no other run writes <out> or its .partial meanwhile
   if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
   const RobotModel model = LoadRobot(a.robot);  // shared read-only by the workers (CollectScene takes const&)
 

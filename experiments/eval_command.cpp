@@ -6,12 +6,16 @@
 // (EpisodeResult::ToJson), in parallel over episodes; the results depend only on the flags, not on --threads.
 //
 // Resumable and atomic: results are appended to "<out>.partial" as they complete (flushed and synced per
-// line), after a first line {"eval_settings": {...}} naming the run. A rerun with the same flags reads the
-// .partial, skips the episodes it holds (a truncated last line, from a crash mid-write, is dropped) and runs
-// the rest; a .partial from other flags is refused. At the end every line, sorted by episode, is written to
-// <out> atomically (core/file_io.h WriteFileAtomic) and the .partial removed: <out> only ever holds a
-// finished run, and an existing <out> is never overwritten. stderr: one progress line per episode; stdout:
-// the summary JSON, one line, last.
+// line), after a first line {"eval_settings": {...}} naming the run. Each result line there is followed by a
+// tab and a 16-hex-digit checksum of (settings line, result line), so that a rerun continues only what this
+// run wrote: a rerun with the same flags reads the .partial, checks every line's checksum (an edited line,
+// or one of another run, is refused naming its line), skips the episodes it holds (a truncated last line,
+// from a crash mid-write, is dropped) and runs the rest; a .partial from other flags is refused. At the end
+// every line, sorted by episode and without its checksum, is written to <out> atomically, never replacing
+// an existing file (core/file_io.h WriteFileAtomicNew), and the .partial removed: <out> only ever holds a
+// finished run, and an existing <out> is never overwritten. The run owns <out> throughout
+// (core/output_lock.h): a second run on the same --out is refused while the first runs. stderr: one progress
+// line per episode; stdout: the summary JSON, one line, last.
 //
 // --method ours (methods/ours.h): the paper's method with the affordance checkpoint --model (from `wts
 // train`), which must be of this --skill (its header's "skill") and robot (its "robot"); the solver's
@@ -42,6 +46,7 @@
 
 #include "core/error.h"
 #include "core/file_io.h"
+#include "core/output_lock.h"
 #include "core/stopwatch.h"
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
@@ -134,9 +139,57 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
   return s;
 }
 
-// The results already in "<out>.partial": episode -> line. Drops a truncated last line (and rewrites the
-// file without it). Throws InputError for a .partial of another run (settings line, or a result's method,
-// env or task) or a corrupt line before the last.
+// A result line as the .partial holds it: the line, a tab and the 16-hex-digit FNV-1a hash of the settings
+// line, a newline byte and the result line. The hash ties each line to its bytes and to its run's settings.
+std::string ChecksumOf(const std::string& settings, const std::string& line) {
+  uint64_t h = 1469598103934665603ull;
+  auto add = [&h](unsigned char c) { h = (h ^ c) * 1099511628211ull; };
+  for (char c : settings) add(static_cast<unsigned char>(c));
+  add('\n');
+  for (char c : line) add(static_cast<unsigned char>(c));
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return hex;
+}
+
+std::string Sealed(const std::string& settings, const std::string& line) {
+  return line + "\t" + ChecksumOf(settings, line);
+}
+
+// The result line of a .partial line written by Sealed for `settings`; false when it has no checksum or the
+// checksum does not match.
+bool Unseal(const std::string& settings, const std::string& sealed, std::string* line) {
+  const size_t tab = sealed.rfind('\t');
+  if (tab == std::string::npos || sealed.size() - tab - 1 != 16) return false;
+  *line = sealed.substr(0, tab);
+  return sealed.compare(tab + 1, 16, ChecksumOf(settings, *line)) == 0;
+}
+
+// One line of the .partial (`where` names it) as JSON, and in *line the result line without its checksum
+// (the settings line as it is). Sets *torn for an unparsable last line (a crash mid-write); throws
+// InputError for a result line whose checksum does not match or an unparsable line before the last.
+nlohmann::json ParsePartialLine(const std::string& settings, const std::string& raw, const std::string& where,
+                                bool last, std::string* line, bool* torn) {
+  *line = raw;
+  nlohmann::json j = nlohmann::json::parse(raw, nullptr, /*allow_exceptions=*/false);
+  if (j.is_object() && j.contains("eval_settings")) return j;
+  const bool sealed = Unseal(settings, raw, line);
+  j = nlohmann::json::parse(*line, nullptr, /*allow_exceptions=*/false);
+  const bool object = !j.is_discarded() && j.is_object();
+  if (!object && last) {
+    *torn = true;
+    return j;
+  }
+  if (!sealed)
+    throw InputError(where +
+                     ": checksum does not match (edited or from another run): delete it to start over");
+  if (!object) throw InputError(where + ": not a JSON object: delete the file to start over");
+  return j;
+}
+
+// The results already in "<out>.partial": episode -> line (without its checksum). Drops a truncated last
+// line (and rewrites the file without it). Throws InputError for a .partial of another run (settings line,
+// a line's checksum, or a result's method, env or task) or a corrupt or edited line before the last.
 std::map<int, std::string> ReadPartial(const fs::path& partial, const std::string& settings,
                                        const EvalArgs& a, const Shard& shard) {
   const int episodes = a.episodes;
@@ -158,13 +211,12 @@ std::map<int, std::string> ReadPartial(const fs::path& partial, const std::strin
   const std::string name = partial.string();
   for (size_t n = 0; n < lines.size(); ++n) {
     const std::string where = name + ": line " + std::to_string(n + 1);
-    nlohmann::json j = nlohmann::json::parse(lines[n], nullptr, /*allow_exceptions=*/false);
-    if (j.is_discarded() || !j.is_object()) {
-      if (n + 1 == lines.size()) {  // a torn last line
-        dropped = true;
-        break;
-      }
-      throw InputError(where + ": not a JSON object: delete the file to start over");
+    std::string line;
+    bool torn = false;
+    nlohmann::json j = ParsePartialLine(settings, lines[n], where, n + 1 == lines.size(), &line, &torn);
+    if (torn) {
+      dropped = true;
+      break;
     }
     if (j.contains("eval_settings")) {
       if (n != 0) throw InputError(where + ": settings line after results: delete the file to start over");
@@ -192,7 +244,7 @@ std::map<int, std::string> ReadPartial(const fs::path& partial, const std::strin
     if (results.count(e))
       throw InputError(where + ": episode " + std::to_string(e) +
                        " appears twice: delete the file to start over");
-    results[e] = lines[n];
+    results[e] = line;
     kept.push_back(lines[n]);
   }
   if (dropped) {
@@ -203,10 +255,11 @@ std::map<int, std::string> ReadPartial(const fs::path& partial, const std::strin
   return results;
 }
 
-// Appends lines to the .partial, each flushed and synced before Append returns. Not thread-safe by itself.
+// Appends result lines to the .partial, each with its checksum (Sealed), flushed and synced before Append
+// returns. Not thread-safe by itself.
 class PartialLog {
  public:
-  explicit PartialLog(const fs::path& path) : path_(path) {
+  PartialLog(const fs::path& path, const std::string& settings) : path_(path), settings_(settings) {
     file_ = std::fopen(path.c_str(), "ab");
     if (!file_) throw IoError(path.string() + ": cannot open for appending: " + std::strerror(errno));
   }
@@ -216,7 +269,7 @@ class PartialLog {
   PartialLog(const PartialLog&) = delete;
   PartialLog& operator=(const PartialLog&) = delete;
   void Append(const std::string& line) {
-    const std::string bytes = line + "\n";
+    const std::string bytes = Sealed(settings_, line) + "\n";
     if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size() || std::fflush(file_) != 0)
       throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
     if (::fsync(::fileno(file_)) != 0)
@@ -232,6 +285,7 @@ class PartialLog {
 
  private:
   fs::path path_;
+  std::string settings_;
   FILE* file_ = nullptr;
 };
 
@@ -257,6 +311,7 @@ void RunEval(const EvalArgs& a) {
   const EpisodeOptions options = EpisodeOptionsOf(a);
   const int threads = ResolveThreads(a.threads);
   const fs::path out(a.out);
+  const OutputLock lock(out);  // held to the end: no other run writes <out> or its .partial meanwhile
   if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
   MethodModel ours;
   if (a.method == "ours") ours = LoadOursModel(a);
@@ -284,7 +339,7 @@ void RunEval(const EvalArgs& a) {
   for (int e = 0; e < a.episodes; ++e)
     if (shard.Has(e) && !lines.count(e)) todo.push_back(e);
 
-  PartialLog log(partial);
+  PartialLog log(partial, settings);
   std::mutex mutex;  // guards log, lines, outcomes and stderr
   ParallelFor(todo, threads, [&](int e) {
     const EpisodeResult r = RunEpisode(a.method, select, model, options, a.seed, e);
@@ -301,7 +356,7 @@ void RunEval(const EvalArgs& a) {
 
   std::string bytes = shard.active() ? settings + "\n" : "";  // a shard's record, for wts merge
   for (const auto& [e, line] : lines) bytes += line + "\n";   // std::map: sorted by episode
-  WriteFileAtomic(out, bytes);
+  WriteFileAtomicNew(out, bytes);  // refuses an <out> that appeared meanwhile (not a wts run: those lock)
   std::error_code ec;
   fs::remove(partial, ec);
   if (ec) throw IoError(partial.string() + ": cannot remove: " + ec.message());

@@ -3,13 +3,15 @@
 //   .jsonl (wts eval --shard): every input is a finished shard (its first line the settings line with
 //     "shard"), all with the same settings apart from the shard, the shards exactly 0..N-1 once each, each
 //     holding exactly its episodes k % N == i of 0..K-1. Writes the episode lines sorted by episode (no
-//     settings line: the unsharded <out> has none) to FILE atomically (core/file_io.h WriteFileAtomic) and
-//     prints the summary JSON line the unsharded `wts eval` prints (EvalSummaryLine; threads 1, resumed 0).
+//     settings line: the unsharded <out> has none) to FILE atomically, never replacing an existing file
+//     (core/file_io.h WriteFileAtomicNew), and prints the summary JSON line the unsharded `wts eval` prints
+//     (EvalSummaryLine; threads 1, resumed 0).
 //   .h5 (wts collect --shard): the same checks on the datasets' headers (equal apart from "shard" in
 //     settings_json) and scene counts, then the dataset of the unsharded run: scene k from shard k % N (its
 //     scene k / N, checked against the scene seed of k), header settings_json without the shard. Written like
 //     collect's (FILE.partial, resumable, renamed on Finish); prints collect's summary line.
-// FILE must not exist; every problem is one InputError line naming the file and what is wrong.
+// FILE must not exist; the run owns it throughout (core/output_lock.h: a second run on the same --out is
+// refused while the first runs); every problem is one InputError line naming the file and what is wrong.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -22,6 +24,7 @@
 
 #include "core/error.h"
 #include "core/file_io.h"
+#include "core/output_lock.h"
 #include "core/stopwatch.h"
 #include "experiments/commands.h"
 #include "experiments/run_summary.h"
@@ -143,7 +146,7 @@ void MergeEval(const fs::path& out, const std::vector<std::string>& inputs,
 
   std::string bytes;
   for (const auto& [e, line] : lines) bytes += line + "\n";  // sorted by episode, as the unsharded run writes
-  WriteFileAtomic(out, bytes);
+  WriteFileAtomicNew(out, bytes);  // refuses a FILE that appeared meanwhile (not a wts run: those lock)
   const std::string summary =
       EvalSummaryLine(base.dump(), outcomes, EvalRunFacts{0, out.string(), 1, MsSince(t0) / 1000.0});
   std::printf("%s\n", summary.c_str());
@@ -252,6 +255,7 @@ void RunMerge(const MergeArgs& a) {
     std::error_code ec;
     if (fs::equivalent(in, a.out, ec)) throw InputError(in + ": is --out");
   }
+  const OutputLock lock(a.out);  // held to the end: no other run writes FILE or its .partial meanwhile
   if (fs::exists(a.out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
   if (eval) {
     MergeEval(a.out, a.inputs, t0);

@@ -28,6 +28,7 @@ using wts_test::Hex;
 using wts_test::LastLine;
 using wts_test::Lines;
 using wts_test::Output;
+using wts_test::Sealed;
 using wts_test::Slurp;
 using wts_test::WriteText;
 using wts_test::Wts;
@@ -146,8 +147,12 @@ TEST_F(CollectEvalCli, EvalWritesOneLinePerEpisodeAndResumes) {
 
   // Resume: a .partial holding episodes 0 and 2 and a torn line; only episode 1 is run again.
   const fs::path again = dir_ / "again.jsonl";
-  WriteText(again.string() + ".partial",
-            lines[0] + "\n" + lines[2] + "\n" + lines[1].substr(0, lines[1].size() / 2));
+  const std::string settings =
+      R"({"eval_settings":{"method":"naive","skill":"grasp","env":1,"seed":1,"episodes":3,)"
+      R"("validate_scenes":true,"robot":"sawyer","urdf":""}})";
+  WriteText(again.string() + ".partial", settings + "\n" + Sealed(settings, lines[0]) + "\n" +
+                                             Sealed(settings, lines[2]) + "\n" +
+                                             lines[1].substr(0, lines[1].size() / 2));
   const Output r = Wts(args + " --out " + again.string());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(LastLine(r)["resumed_episodes"], 2) << r.out;
@@ -202,10 +207,17 @@ TEST_F(CollectEvalCli, BadInputIsOneLineExitTwo) {
   ExpectOneLineError(kCollectArgs + " --out " + done.string(), "exists");
   EXPECT_EQ(wts::DatasetFingerprint(done), before);
   EXPECT_FALSE(fs::exists(done.string() + ".partial"));
-  // A .partial of another run is refused, not mixed in.
+  // A .partial of another run is refused, not mixed in: a line without this run's checksum, and one with it
+  // that names another environment.
   const fs::path mixed = dir_ / "mixed.jsonl";
-  WriteText(mixed.string() + ".partial",
-            "{\"method\":\"naive\",\"env\":1,\"task\":\"grasp\",\"episode\":0}\n");
+  const std::string foreign = "{\"method\":\"naive\",\"env\":1,\"task\":\"grasp\",\"episode\":0}";
+  WriteText(mixed.string() + ".partial", foreign + "\n");
+  ExpectOneLineError("eval --env 2 --episodes 1 --out " + mixed.string(),
+                     "mixed.jsonl.partial: line 1: checksum does not match");
+  const std::string settings =
+      R"({"eval_settings":{"method":"naive","skill":"grasp","env":2,"seed":0,"episodes":1,)"
+      R"("validate_scenes":true,"robot":"sawyer","urdf":""}})";
+  WriteText(mixed.string() + ".partial", settings + "\n" + Sealed(settings, foreign) + "\n");
   ExpectOneLineError("eval --env 2 --episodes 1 --out " + mixed.string(), "\"env\" is 1");
   EXPECT_FALSE(fs::exists(mixed));
   WriteText(res, "{}\n");

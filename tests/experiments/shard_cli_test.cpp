@@ -27,6 +27,7 @@ using wts_test::Hex;
 using wts_test::LastLine;
 using wts_test::Lines;
 using wts_test::Output;
+using wts_test::Sealed;
 using wts_test::Slurp;
 using wts_test::WriteText;
 using wts_test::Wts;
@@ -132,7 +133,7 @@ TEST_F(ShardCli, MergedEvalShardsEqualTheUnshardedRun) {
 TEST_F(ShardCli, EvalShardResumesItsOwnPartial) {
   const std::string out = P("resumed_s1.jsonl");
   const std::vector<std::string> s1 = Lines(Slurp(P("s1.jsonl")));  // settings, episodes 1 and 3
-  WriteText(out + ".partial", s1[0] + "\n" + s1[2] + "\n");
+  WriteText(out + ".partial", s1[0] + "\n" + Sealed(s1[0], s1[2]) + "\n");
   const Output r = Wts(kEval + " --seed 1 --threads 1 --shard 1/2 --out " + out);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(LastLine(r)["resumed_episodes"], 1);
@@ -141,9 +142,9 @@ TEST_F(ShardCli, EvalShardResumesItsOwnPartial) {
   EXPECT_EQ(lines[0], s1[0]);
   EXPECT_EQ(WithoutTimings(lines[1]), WithoutTimings(s1[1]));
   EXPECT_EQ(lines[2], s1[2]) << "the resumed line is kept as it was";
-  // A .partial of this shard holding an episode of another one is refused.
+  // A .partial of this shard holding an episode of another one is refused (even with this run's checksum).
   const std::string bad = P("bad_s1.jsonl");
-  WriteText(bad + ".partial", s1[0] + "\n" + Lines(Slurp(P("s0.jsonl")))[1] + "\n");
+  WriteText(bad + ".partial", s1[0] + "\n" + Sealed(s1[0], Lines(Slurp(P("s0.jsonl")))[1]) + "\n");
   ExpectOneLineError(kEval + " --seed 1 --shard 1/2 --out " + bad, "not in --shard 1/2");
 }
 

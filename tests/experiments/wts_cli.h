@@ -80,6 +80,14 @@ inline std::string Hex(uint64_t x) {
   return buf;
 }
 
+// A result line as `wts eval` appends it to its .partial (experiments/eval_command.cpp): the line, a tab and
+// the 16-hex-digit FNV-1a hash of the settings line, a newline byte and the line.
+inline std::string Sealed(const std::string& settings, const std::string& line) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : settings + "\n" + line) h = (h ^ c) * 1099511628211ull;
+  return line + "\t" + Hex(h);
+}
+
 // A freshly initialised graph model (small preset, tiny overrides) for the shipped sawyer, checkpointed with
 // the header fields `wts train` writes (skill, robot, preset).
 inline void WriteTinyModel(const std::filesystem::path& path, const std::string& skill) {
