@@ -10,7 +10,6 @@
 #include <string>
 #include <utility>
 
-
 #include "core/error.h"
 
 namespace wts {

@@ -33,7 +33,8 @@ std::string OwnerPid(int fd) {
 // True when `fd` is still the file named `path`: an owner removes the lock file before releasing it, so a
 // lock taken on a removed file owns nothing and is retried on the file that name now holds.
 bool StillNamed(int fd, const fs::path& path) {
-  struct stat held {}, named {};
+  struct stat held {
+  }, named{};
   if (::fstat(fd, &held) != 0 || ::stat(path.c_str(), &named) != 0) return false;
   return held.st_dev == named.st_dev && held.st_ino == named.st_ino;
 }
