@@ -25,8 +25,8 @@ fs::path TemporaryFor(const fs::path& file) {
                 std::to_string(counter.fetch_add(1)));
 }
 
-// Flushes a file's contents to disk so that a rename never exposes a truncated file after a crash.
-void SyncFile(const fs::path& path, const fs::path& file) {
+// Flushes `path`'s contents to disk, errors naming `file`.
+void SyncAs(const fs::path& path, const fs::path& file) {
   const int fd = ::open(path.c_str(), O_RDONLY);
   if (fd < 0) throw IoError(file.string() + ": cannot open to sync: " + std::strerror(errno));
   const int rc = ::fsync(fd);
@@ -43,21 +43,24 @@ void SyncFolder(const fs::path& dir) {
   ::close(fd);
 }
 
-// Writes through a temporary, syncs it, then `place`(temporary) moves it to `file`; removes the temporary on
-// failure and syncs the folder on success.
+// Writes through a temporary, syncs it, then `place`(temporary) moves it to `file` (and syncs the folder);
+// removes the temporary on failure.
 void WriteThroughTemporary(const fs::path& file, const std::function<void(const fs::path&)>& writer,
                            const std::function<void(const fs::path&)>& place) {
   const fs::path tmp = TemporaryFor(file);
   try {
     writer(tmp);
-    SyncFile(tmp, file);
+    SyncAs(tmp, file);
     place(tmp);
   } catch (...) {
     std::error_code ignored;
     fs::remove(tmp, ignored);
     throw;
   }
-  SyncFolder(file.has_parent_path() ? file.parent_path() : fs::path("."));
+}
+
+fs::path FolderOf(const fs::path& file) {
+  return file.has_parent_path() ? file.parent_path() : fs::path(".");
 }
 
 void WriteBytes(const fs::path& file, const fs::path& tmp, const std::string& bytes) {
@@ -90,6 +93,7 @@ void WriteAtomicWith(const fs::path& file, const std::function<void(const fs::pa
     std::error_code ec;
     fs::rename(tmp, file, ec);
     if (ec) throw IoError(file.string() + ": cannot rename into place: " + ec.message());
+    SyncFolder(FolderOf(file));
   });
 }
 
@@ -105,7 +109,11 @@ void RenameNoReplace(const fs::path& from, const fs::path& to) {
       throw IoError(to.string() + ": cannot rename " + from.string() + " into place: " + std::strerror(err));
     LinkThenUnlink(from, to);
   }
-  SyncFolder(to.has_parent_path() ? to.parent_path() : fs::path("."));
+  SyncFolder(FolderOf(to));
+}
+
+void SyncFile(const fs::path& file) {
+  SyncAs(file, file);
 }
 
 void WriteAtomicNewWith(const fs::path& file, const std::function<void(const fs::path&)>& writer) {

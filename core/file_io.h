@@ -24,6 +24,8 @@ void WriteAtomicNewWith(const std::filesystem::path& file,
 // cannot, link() then unlink() of `from`), and syncs the folder. Throws InputError("<to>: exists: ...") when
 // `to` exists, IoError("<to>: ...") for the other failures; `from` is left in place on failure.
 void RenameNoReplace(const std::filesystem::path& from, const std::filesystem::path& to);
+// Flushes a closed file's contents to disk (before renaming it into place). Throws IoError naming it.
+void SyncFile(const std::filesystem::path& file);
 // Reads a whole file. Throws InputError("<file>: cannot read") if missing or unreadable.
 std::string ReadFile(const std::filesystem::path& file);
 

@@ -184,6 +184,17 @@ void WritePage(const ViewJson& data, const fs::path& out) {
 
 // A viewable PNG of a 16-bit depth image in millimetres (which a browser shows nearly black): 8-bit grey, the
 // nearest return white, the farthest dark grey, no return black. Written through `scratch` (a folder).
+// The bytes of an 8-bit RGB PNG of `rgb` (H * W * 3), encoded through a file in `scratch` (the PNG writer
+// writes files only).
+std::string RgbPng(const std::vector<uint8_t>& rgb, int width, int height, const fs::path& scratch) {
+  const fs::path file = scratch / "image.png";
+  WritePngRgb(file, width, height, rgb);
+  std::string bytes = ReadFile(file);
+  std::error_code ec;
+  fs::remove(file, ec);
+  return bytes;
+}
+
 std::string DepthPreviewPng(const std::vector<uint16_t>& mm, int width, int height, const fs::path& scratch) {
   uint16_t lo = 0xFFFF, hi = 0;
   for (uint16_t d : mm)
@@ -195,12 +206,7 @@ std::string DepthPreviewPng(const std::vector<uint16_t>& mm, int width, int heig
     const uint8_t g = static_cast<uint8_t>(std::lround(255.0 - 191.0 * t));
     rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = g;
   }
-  const fs::path file = scratch / "depth_preview.png";
-  WritePngRgb(file, width, height, rgb);
-  std::string bytes = ReadFile(file);
-  std::error_code ec;
-  fs::remove(file, ec);
-  return bytes;
+  return RgbPng(rgb, width, height, scratch);
 }
 
 // A scratch folder removed when it goes out of scope.
@@ -495,14 +501,11 @@ void CheckSameEpisode(const ViewArgs& a, const EpisodeResult& r, const ordered_j
                           : ": pass the flags the evaluation ran with (--seed, --model, --solver, ...)"));
 }
 
-// The PNGs of a view: the depth as a grey preview, the segments coloured by role, through a scratch folder.
+// The PNGs of a view: the depth as a grey preview, the segments coloured by role (as `wts demo` writes them).
 std::vector<ViewImage> ViewImages(const DepthImage& image, const std::vector<SegmentInfo>& segments,
                                   const fs::path& scratch) {
-  WriteHeadImages(scratch, image, segments);
-  int width = 0, height = 0;
-  const std::vector<uint16_t> mm = ReadPng16(scratch / "head_depth.png", &width, &height);
-  return {{"depth", DepthPreviewPng(mm, width, height, scratch)},
-          {"segments", ReadFile(scratch / "head_segments_color.png")}};
+  return {{"depth", DepthPreviewPng(DepthMillimetres(image), image.width, image.height, scratch)},
+          {"segments", RgbPng(ColourSegments(image, segments), image.width, image.height, scratch)}};
 }
 
 ordered_json ReplayCameras(const EpisodeTrace& trace) {

@@ -86,13 +86,17 @@ std::vector<uint8_t> ColourSegments(const DepthImage& image, const std::vector<S
   return rgb;
 }
 
-void WriteHeadImages(const std::filesystem::path& dir, const DepthImage& image,
-                     const std::vector<SegmentInfo>& segments) {
+std::vector<uint16_t> DepthMillimetres(const DepthImage& image) {
   std::vector<uint16_t> depth_mm(image.depth.size());  // (H * W) millimetres, 0 = no return
   for (size_t i = 0; i < depth_mm.size(); ++i)
     depth_mm[i] =
         static_cast<uint16_t>(std::lround(std::min(65.535f, std::max(0.0f, image.depth[i])) * 1000.0f));
-  WritePng16(dir / "head_depth.png", image.width, image.height, depth_mm);
+  return depth_mm;
+}
+
+void WriteHeadImages(const std::filesystem::path& dir, const DepthImage& image,
+                     const std::vector<SegmentInfo>& segments) {
+  WritePng16(dir / "head_depth.png", image.width, image.height, DepthMillimetres(image));
   WritePng16(dir / "head_segments.png", image.width, image.height, image.segment);
   WritePngRgb(dir / "head_segments_color.png", image.width, image.height, ColourSegments(image, segments));
 }

@@ -396,12 +396,4 @@ Handle OpenFile(const Site& site, unsigned flags) {
   return file;
 }
 
-void SyncFile(const fs::path& file) {
-  const int fd = ::open(file.c_str(), O_RDONLY);
-  if (fd < 0) throw IoError(file.string() + ": cannot open to sync");
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0) throw IoError(file.string() + ": fsync failed");
-}
-
 }  // namespace wts::hdf5

@@ -214,7 +214,5 @@ Handle FileAccess(const Site& site);
 // Opens site.file (InputError naming it if missing, not HDF5 or with corrupt string heaps) with H5Fopen
 // `flags`.
 Handle OpenFile(const Site& site, unsigned flags);
-// fsync of a closed file. Throws IoError.
-void SyncFile(const std::filesystem::path& file);
 
 }  // namespace wts::hdf5
