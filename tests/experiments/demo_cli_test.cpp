@@ -20,6 +20,7 @@
 #include "perception/image_io.h"
 #include "robot/robot_model.h"
 #include "sim/episode.h"
+#include "tests/test_folder.h"
 #include "wts_cli.h"
 
 namespace {
@@ -34,11 +35,7 @@ using wts_test::Wts;
 class DemoCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("wts_demo_cli_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = wts_test::FreshTestFolder("wts_demo_cli");
     WriteTinyModel(dir_ / "tiny.wtsm", "grasp");
   }
   void TearDown() override { fs::remove_all(dir_); }

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sim/dataset.h"
+#include "tests/test_folder.h"
 #include "wts_cli.h"
 
 extern char** environ;
@@ -83,13 +84,7 @@ std::vector<std::string> CompleteLines(const fs::path& file) {
 
 class OwnershipCli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("wts_ownership_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = wts_test::FreshTestFolder("wts_ownership"); }
   void TearDown() override { fs::remove_all(dir_); }
   std::string P(const std::string& name) const { return (dir_ / name).string(); }
   fs::path dir_;

@@ -17,6 +17,7 @@
 #include "geometry/scene.h"
 #include "perception/cloud_io.h"
 #include "perception/observation_io.h"
+#include "tests/test_folder.h"
 #include "wts_cli.h"
 
 namespace {
@@ -31,13 +32,7 @@ constexpr const char* kNoThree = "three.js is not installed";
 
 class ViewCli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("wts_view_cli_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = wts_test::FreshTestFolder("wts_view_cli"); }
   void TearDown() override { fs::remove_all(dir_); }
   fs::path dir_;
 };

@@ -16,6 +16,7 @@
 #include "core/file_io.h"
 #include "geometry/mesh_io.h"
 #include "geometry/scene.h"
+#include "tests/test_folder.h"
 
 namespace wts {
 namespace {
@@ -26,8 +27,7 @@ using nlohmann::json;
 class HostileScene : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("wts_hostile_scene_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
+    dir_ = wts_test::FreshTestFolder("wts_hostile_scene");
     SaveScene(GenerateScene(EnvSpec{.type = 1}, 1), dir_);
     good_ = ReadFile(dir_ / "scene.json");
   }

@@ -16,6 +16,7 @@
 #include "core/file_io.h"
 #include "perception/cloud_io.h"
 #include "perception/observation_io.h"
+#include "tests/test_folder.h"
 
 namespace wts {
 namespace {
@@ -25,11 +26,7 @@ using nlohmann::json;
 
 class HostileObservation : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("wts_hostile_observation_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = wts_test::FreshTestFolder("wts_hostile_observation"); }
   void TearDown() override { fs::remove_all(dir_); }
 
   static std::vector<Cuboid> Valid() {
