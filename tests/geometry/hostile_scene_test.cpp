@@ -16,6 +16,7 @@
 #include "core/file_io.h"
 #include "geometry/mesh_io.h"
 #include "geometry/scene.h"
+#include "tests/expect_input_error.h"
 #include "tests/test_folder.h"
 
 namespace wts {
@@ -41,15 +42,7 @@ class HostileScene : public ::testing::Test {
     ExpectLoadError("scene.json", field);
   }
   void ExpectLoadError(const std::string& file, const std::string& field) {
-    try {
-      LoadScene(dir_);
-      ADD_FAILURE() << "expected InputError naming " << field;
-    } catch (const InputError& e) {
-      const std::string msg = e.what();
-      EXPECT_NE(msg.find(file), std::string::npos) << msg;
-      EXPECT_NE(msg.find(field), std::string::npos) << msg;
-      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    }
+    wts_test::ExpectInputErrorNaming([&] { LoadScene(dir_); }, file, field);
   }
 
   fs::path dir_;

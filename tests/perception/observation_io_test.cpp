@@ -16,6 +16,7 @@
 #include "core/file_io.h"
 #include "perception/cloud_io.h"
 #include "perception/observation_io.h"
+#include "tests/expect_input_error.h"
 #include "tests/test_folder.h"
 
 namespace wts {
@@ -38,15 +39,7 @@ class HostileObservation : public ::testing::Test {
   }
   template <class Read>
   static void ExpectRefused(Read read, const std::string& file, const std::string& field) {
-    try {
-      read();
-      ADD_FAILURE() << "expected InputError naming " << field;
-    } catch (const InputError& e) {
-      const std::string msg = e.what();
-      EXPECT_NE(msg.find(file), std::string::npos) << msg;
-      EXPECT_NE(msg.find(field), std::string::npos) << msg;
-      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    }
+    wts_test::ExpectInputErrorNaming(read, file, field);
   }
   void ExpectCuboidsRefused(const std::function<void(json&)>& edit, const std::string& field) {
     json doc = json::parse(CuboidsJson(Valid()));
