@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -64,7 +65,12 @@ void ExpectArray(const json& a, const std::string& dtype, size_t width) {
 // The page of `view_args` (exit 0), or false when the build has no three.js.
 bool WritePage(const std::string& view_args, Output* o) {
   *o = Wts("view " + view_args);
-  if (o->code == 2 && o->err.find(kNoThree) != std::string::npos) return false;
+  if (o->code == 2 && o->err.find(kNoThree) != std::string::npos) {
+    // A developer's build without npm may skip; CI (CI set) installs three.js, so a skip there hides a broken
+    // set-up.
+    if (std::getenv("CI") != nullptr) ADD_FAILURE() << "CI without three.js: " << o->err;
+    return false;
+  }
   EXPECT_EQ(o->code, 0) << o->err;
   return true;
 }
