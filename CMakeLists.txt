@@ -24,13 +24,22 @@ if(CCACHE_PROGRAM AND WTS_USE_CCACHE)
   message(STATUS "wts: using ccache ${CCACHE_PROGRAM}")
 endif()
 
+option(WTS_FUZZ "Build the libFuzzer targets of fuzz/ (clang; every library instrumented for coverage)" OFF)
+
 if(WTS_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # Undefined behaviour stops the program (a report is a failure, not a warning in a passing test's log).
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   # Under ASan, Eigen 3.4 stops trusting malloc's alignment and switches to its own offset allocations;
   # system libraries built without ASan (OMPL, FCL) then free our Eigen buffers with plain free(): bad-free.
   # glibc's malloc is 16-byte aligned, which is what Eigen needs here, so keep the system's ABI.
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(WTS_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "WTS_FUZZ needs clang (libFuzzer): configure with the debug-sanitize preset")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 include(cmake/WtsArch.cmake)
@@ -60,4 +69,7 @@ if(WTS_BUILD_TESTS)
 endif()
 if(WTS_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(WTS_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -48,6 +48,12 @@ function(wts_embed_viewer out)
 endfunction()
 wts_embed_viewer(${WTS_VIEWER_FILES_CPP})
 
+# The subcommands as a library (wts_cli), so that the fuzz targets (fuzz/) reach the results readers and the
+# commands' own parsing; the program is main.cpp on top.
 file(GLOB WTS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_executable(wts ${WTS_CLI_SOURCES} ${WTS_VIEWER_FILES_CPP})
-target_link_libraries(wts PRIVATE wts::methods wts::sim wts::planning wts::robot CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb wts_warnings)
+list(REMOVE_ITEM WTS_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+add_library(wts_cli STATIC ${WTS_CLI_SOURCES} ${WTS_VIEWER_FILES_CPP})
+target_link_libraries(wts_cli PUBLIC wts::methods wts::sim wts::planning wts::robot CLI11::CLI11
+                      nlohmann_json::nlohmann_json TBB::tbb PRIVATE wts_warnings)
+add_executable(wts main.cpp)
+target_link_libraries(wts PRIVATE wts_cli wts_warnings)

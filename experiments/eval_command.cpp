@@ -51,6 +51,7 @@
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
 #include "experiments/ours_defaults.h"
+#include "experiments/results_file.h"
 #include "experiments/robot_args.h"
 #include "experiments/run_summary.h"
 #include "experiments/shard.h"
@@ -139,122 +140,6 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
   return s;
 }
 
-// A result line as the .partial holds it: the line, a tab and the 16-hex-digit FNV-1a hash of the settings
-// line, a newline byte and the result line. The hash ties each line to its bytes and to its run's settings.
-std::string ChecksumOf(const std::string& settings, const std::string& line) {
-  uint64_t h = 1469598103934665603ull;
-  auto add = [&h](unsigned char c) { h = (h ^ c) * 1099511628211ull; };
-  for (char c : settings) add(static_cast<unsigned char>(c));
-  add('\n');
-  for (char c : line) add(static_cast<unsigned char>(c));
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-  return hex;
-}
-
-std::string Sealed(const std::string& settings, const std::string& line) {
-  return line + "\t" + ChecksumOf(settings, line);
-}
-
-// The result line of a .partial line written by Sealed for `settings`; false when it has no checksum or the
-// checksum does not match.
-bool Unseal(const std::string& settings, const std::string& sealed, std::string* line) {
-  const size_t tab = sealed.rfind('\t');
-  if (tab == std::string::npos || sealed.size() - tab - 1 != 16) return false;
-  *line = sealed.substr(0, tab);
-  return sealed.compare(tab + 1, 16, ChecksumOf(settings, *line)) == 0;
-}
-
-// One line of the .partial (`where` names it) as JSON, and in *line the result line without its checksum
-// (the settings line as it is). Sets *torn for an unparsable last line (a crash mid-write); throws
-// InputError for a result line whose checksum does not match or an unparsable line before the last.
-nlohmann::json ParsePartialLine(const std::string& settings, const std::string& raw, const std::string& where,
-                                bool last, std::string* line, bool* torn) {
-  *line = raw;
-  nlohmann::json j = nlohmann::json::parse(raw, nullptr, /*allow_exceptions=*/false);
-  if (j.is_object() && j.contains("eval_settings")) return j;
-  const bool sealed = Unseal(settings, raw, line);
-  j = nlohmann::json::parse(*line, nullptr, /*allow_exceptions=*/false);
-  const bool object = !j.is_discarded() && j.is_object();
-  if (!object && last) {
-    *torn = true;
-    return j;
-  }
-  if (!sealed)
-    throw InputError(where +
-                     ": checksum does not match (edited or from another run): delete it to start over");
-  if (!object) throw InputError(where + ": not a JSON object: delete the file to start over");
-  return j;
-}
-
-// The results already in "<out>.partial": episode -> line (without its checksum). Drops a truncated last
-// line (and rewrites the file without it). Throws InputError for a .partial of another run (settings line,
-// a line's checksum, or a result's method, env or task) or a corrupt or edited line before the last.
-std::map<int, std::string> ReadPartial(const fs::path& partial, const std::string& settings,
-                                       const EvalArgs& a, const Shard& shard) {
-  const int episodes = a.episodes;
-  const std::string text = ReadFile(partial);
-  std::vector<std::string> lines;
-  size_t begin = 0;
-  bool dropped = false;
-  while (begin < text.size()) {
-    const size_t end = text.find('\n', begin);
-    if (end == std::string::npos) {  // no newline: the write of this line never finished
-      dropped = true;
-      break;
-    }
-    lines.push_back(text.substr(begin, end - begin));
-    begin = end + 1;
-  }
-  std::map<int, std::string> results;
-  std::vector<std::string> kept;
-  const std::string name = partial.string();
-  for (size_t n = 0; n < lines.size(); ++n) {
-    const std::string where = name + ": line " + std::to_string(n + 1);
-    std::string line;
-    bool torn = false;
-    nlohmann::json j = ParsePartialLine(settings, lines[n], where, n + 1 == lines.size(), &line, &torn);
-    if (torn) {
-      dropped = true;
-      break;
-    }
-    if (j.contains("eval_settings")) {
-      if (n != 0) throw InputError(where + ": settings line after results: delete the file to start over");
-      if (lines[n] != settings)
-        throw InputError(name + ": written by a run with other flags (" + lines[n] +
-                         "): rerun with the same flags, or delete it to start over");
-      kept.push_back(lines[n]);
-      continue;
-    }
-    if (!j.contains("episode") || !j["episode"].is_number_integer())
-      throw InputError(where + ": no integer \"episode\": delete the file to start over");
-    for (const auto& [key, want] :
-         {std::pair<std::string, nlohmann::json>{"method", a.method}, {"env", a.env}, {"task", a.skill}})
-      if (j.contains(key) && j[key] != want)
-        throw InputError(where + ": \"" + key + "\" is " + j[key].dump() + ", this run's is " + want.dump() +
-                         ": rerun with the same flags, or delete the file to start over");
-    const int e = j["episode"].get<int>();
-    if (e < 0 || e >= episodes)
-      throw InputError(where + ": episode " + std::to_string(e) + " outside 0.." +
-                       std::to_string(episodes - 1) + " (--episodes " + std::to_string(episodes) +
-                       "): delete the file to start over");
-    if (!shard.Has(e))
-      throw InputError(where + ": episode " + std::to_string(e) + " is not in --shard " + shard.ToString() +
-                       ": delete the file to start over");
-    if (results.count(e))
-      throw InputError(where + ": episode " + std::to_string(e) +
-                       " appears twice: delete the file to start over");
-    results[e] = line;
-    kept.push_back(lines[n]);
-  }
-  if (dropped) {
-    std::string rewritten;
-    for (const std::string& line : kept) rewritten += line + "\n";
-    WriteFileAtomic(partial, rewritten);
-  }
-  return results;
-}
-
 // Appends result lines to the .partial, each with its checksum (Sealed), flushed and synced before Append
 // returns. Not thread-safe by itself.
 class PartialLog {
@@ -326,7 +211,7 @@ void RunEval(const EvalArgs& a) {
   const int todo_total = shard.Size(a.episodes);  // this run's episodes
   std::map<int, std::string> lines;
   if (fs::exists(partial)) {
-    lines = ReadPartial(partial, settings, a, shard);
+    lines = ReadPartial(partial, settings, PartialExpectation{a.method, a.skill, a.env, a.episodes, shard});
     std::fprintf(stderr, "wts eval: resuming %s: %zu of %d episodes complete\n", partial.c_str(),
                  lines.size(), todo_total);
   } else {

@@ -37,6 +37,7 @@
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
 #include "experiments/ours_defaults.h"
+#include "experiments/results_file.h"
 #include "experiments/robot_args.h"
 #include "experiments/view_data.h"
 #include "geometry/camera.h"
@@ -363,38 +364,7 @@ void RunFolder(const ViewArgs& a) {
   WritePage(demo ? DemoFolderData(dir, robot) : SceneFolderData(dir, robot), out);
 }
 
-// ---- an evaluation episode
-// ------------------------------------------------------------------------------------ Episode K's line of a
-// `wts eval` results file (a shard's settings line skipped).
-ordered_json EpisodeLine(const std::string& file, int episode) {
-  const std::string text = ReadFile(file);
-  int lo = -1, hi = -1, n = 0;
-  size_t begin = 0;
-  while (begin < text.size()) {
-    size_t end = text.find('\n', begin);
-    if (end == std::string::npos) end = text.size();
-    const std::string line = text.substr(begin, end - begin);
-    begin = end + 1;
-    ++n;
-    if (line.empty()) continue;
-    ordered_json j = ordered_json::parse(line, nullptr, /*allow_exceptions=*/false);
-    if (j.is_discarded() || !j.is_object())
-      throw InputError(file + ": line " + std::to_string(n) + ": not a JSON object");
-    if (j.contains("eval_settings")) continue;
-    if (!j.contains("episode") || !j["episode"].is_number_integer() || !j.contains("method") ||
-        !j.contains("env") || !j.contains("task"))
-      throw InputError(file + ": line " + std::to_string(n) +
-                       ": not a wts eval result (method, env, task, episode)");
-    const int e = j["episode"].get<int>();
-    if (e == episode) return j;
-    lo = lo < 0 ? e : std::min(lo, e);
-    hi = std::max(hi, e);
-  }
-  throw InputError(
-      "--episode " + std::to_string(episode) + ": " + file + " has no such episode" +
-      (lo < 0 ? " (no results)" : " (episodes " + std::to_string(lo) + ".." + std::to_string(hi) + ")"));
-}
-
+// ---- an evaluation episode ----------------------------------------------------------------------------
 // As `wts eval`'s options for --method ours.
 OursOptions OursOptionsOf(const ViewArgs& a) {
   return OursOptionsOf(
