@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -22,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/bounds.h"
 #include "core/error.h"
 #include "core/file_io.h"
 #include "core/output_lock.h"
@@ -113,10 +115,10 @@ void MergeEval(const fs::path& out, const std::vector<std::string>& inputs,
     if (!first.is_object() || !first.contains("eval_settings"))
       throw InputError(name + ": line 1 is not {\"eval_settings\": ...}: not the output of wts eval --shard");
     const Shard shard = CheckShard(name, first["eval_settings"], n, inputs, &base, &by_index, &count);
-    if (!base.contains("episodes") || !base["episodes"].is_number_integer() || !base.contains("method") ||
-        !base.contains("env") || !base.contains("skill"))
-      throw InputError(name + ": settings line without \"episodes\", \"method\", \"env\" or \"skill\"");
-    const int episodes = base["episodes"].get<int>();
+    for (const char* key :
+         {"method", "skill", "env", "seed", "episodes", "validate_scenes"})  // the summary's
+      if (!base.contains(key)) throw InputError(name + ": settings line without \"" + key + "\"");
+    const int episodes = CheckedInteger<int>(base["episodes"], 1, 10000000, name + ": settings \"episodes\"");
     int held = 0;
     for (size_t l = 1; l < file_lines.size(); ++l) {
       const std::string where = name + ": line " + std::to_string(l + 1);
@@ -129,10 +131,14 @@ void MergeEval(const fs::path& out, const std::vector<std::string>& inputs,
         if (!j.contains(key) || j[key] != want)
           throw InputError(where + ": \"" + key + "\" is " + (j.contains(key) ? j[key].dump() : "absent") +
                            ", the settings' is " + want.dump());
-      const int e = j["episode"].get<int>();
-      if (e < 0 || e >= episodes || !shard.Has(e))
-        throw InputError(where + ": episode " + std::to_string(e) + " is not one of shard " +
-                         shard.ToString() + " of " + std::to_string(episodes) + " episodes");
+      const Json& episode = j["episode"];  // compared at 64 bits: 4294967297 is not episode 1
+      const bool inside = episode.is_number_unsigned()
+                              ? episode.get<uint64_t>() < static_cast<uint64_t>(episodes)
+                              : episode.get<int64_t>() >= 0 && episode.get<int64_t>() < episodes;
+      const int e = inside ? episode.get<int>() : -1;
+      if (!inside || !shard.Has(e))
+        throw InputError(where + ": episode " + episode.dump() + " is not one of shard " + shard.ToString() +
+                         " of " + std::to_string(episodes) + " episodes");
       if (lines.count(e)) throw InputError(where + ": episode " + std::to_string(e) + " appears twice");
       lines[e] = file_lines[l];
       outcomes[e] = EvalOutcomeOf(file_lines[l]);
@@ -181,10 +187,12 @@ void MergeCollect(const fs::path& out, const std::vector<std::string>& inputs,
                          "): not written by wts collect --shard");
       unsharded.settings_json = h.settings_json.substr(0, h.settings_json.size() - suffix.size()) + "}";
       header = unsharded;
-      if (!base.contains("scenes") || !base["scenes"].is_number_integer() || !base.contains("seed") ||
-          !base["seed"].is_number_unsigned() || !base.contains("env") || !base["env"].is_number_integer())
-        throw InputError(name + ": settings_json without integer \"scenes\", \"seed\" or \"env\"");
-      scenes = base["scenes"].get<int>();
+      for (const char* key : {"scenes", "seed", "env", "configs_per_scene"})  // the summary's
+        if (!base.contains(key) || !base[key].is_number_integer() ||
+            (std::string(key) == "seed" && !base[key].is_number_unsigned()))
+          throw InputError(name + ": settings_json without integer \"" + key + "\"");
+      scenes = CheckedInteger<int>(base["scenes"], 1, std::numeric_limits<int>::max(),
+                                   name + ": settings_json \"scenes\"");
     } else {
       for (const auto& [field, same] : {std::pair<const char*, bool>{"skill", h.skill == header.skill},
                                         {"robot", h.robot == header.robot},

@@ -50,10 +50,9 @@ std::string PackScene(const fs::path& dir) {
 }
 
 void Scenes(const fs::path& out, const fs::path& work) {
-  for (int type : {1, 2, 3, 5}) {
+  for (int type : {1, 3, 5}) {  // small scenes: each execution reads every byte
     EnvSpec spec;
     spec.type = type;
-    spec.min_obstacles = spec.max_obstacles = 2;
     const Scene scene = GenerateScene(spec, 7 + type);
     const fs::path dir = work / ("scene" + std::to_string(type));
     SaveScene(scene, dir);
@@ -109,7 +108,7 @@ void Checkpoints(const fs::path& out) {
   const RobotModel robot = RobotModel::Shipped("sawyer");
   learning::ModelConfig graph = test_support::TinyGraphConfig(robot);
   learning::ModelConfig pointnet = graph;
-  pointnet.architecture = "pointnet";
+  pointnet.architecture = "pointnet-joint";
   fs::create_directories(out / "checkpoint");
   for (const auto& [name, config] : {std::pair{"graph", graph}, std::pair{"pointnet", pointnet}}) {
     const auto model = learning::MakeModel<float>(config, 1);

@@ -16,9 +16,9 @@ add_library(wts::learning ALIAS wts_learning)
 target_include_directories(wts_learning PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(wts_learning PUBLIC wts::core Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE yaml-cpp wts_warnings wts_learning_kernels)
 # Let GCC vectorise the attention edge loops with its normal cost model (the -O2 default "very-cheap" model
-# skips loops that need an epilogue), and no errno from math functions (std::exp/std::erf in the softmax and
+# skips loops that need an epilogue; a GCC flag, not given to clang), and no errno from math functions (std::exp/std::erf in the softmax and
 # GELU loops), and `#pragma omp simd` reductions in the edge loops (no OpenMP runtime: -fopenmp-simd only honours the simd pragmas).
-target_compile_options(wts_learning PRIVATE -fvect-cost-model=dynamic -fno-math-errno -fopenmp-simd -fno-trapping-math)
+target_compile_options(wts_learning PRIVATE $<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic> $<$<CXX_COMPILER_ID:Clang>:-Wno-pass-failed> -fno-math-errno -fopenmp-simd -fno-trapping-math)
 # Eigen's GEMM takes its packing buffers from the stack up to this size (default 128 KiB) and from the heap
 # above it (the kernel library has the same limit for the float products; this one is for the double ones and
 # the small Eigen products left here); Score's products (<= ~150 x 256 x 256 floats) fit in 512 KiB, so scoring allocates nothing after

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "core/utf8.h"
 #include "methods/ours.h"
 #include "perception/point_cloud.h"
 #include "sim/dataset.h"
@@ -39,18 +40,6 @@ RobotOptions ModelFile::KeypointOptions() const {
   return KeypointSetOptions(set.empty() ? std::string(kDefaultKeypoints) : set,
                             "--model " + path + ": keypoints");
 }
-
-namespace {
-// Whether text is valid UTF-8, as JSON output needs (nlohmann's dump throws on anything else).
-bool IsUtf8(const std::string& text) {
-  try {
-    static_cast<void>(nlohmann::json(text).dump());
-    return true;
-  } catch (const nlohmann::json::exception&) {
-    return false;
-  }
-}
-}  // namespace
 
 void CheckFileNameText(const std::string& path, const std::string& option) {
   if (path.empty()) throw InputError(option + ": empty file name");

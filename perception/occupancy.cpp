@@ -112,7 +112,9 @@ BtHeader ParseBtHeader(const std::string& bytes, const std::string& file) {
     if (key == "data" && value.empty()) {
       if (h.id.empty() || !has_size || !has_res)
         throw InputError(file + ": .bt header without " + (h.id.empty() ? "id" : !has_size ? "size" : "res"));
-      h.data = static_cast<std::size_t>(in.tellg());
+      const std::streamoff data = in.tellg();  // -1 when the data line ends the file without its newline
+      if (data < 0) throw InputError(file + ": .bt data line without its newline (cut short?)");
+      h.data = static_cast<std::size_t>(data);
       return h;
     }
     if (value.empty() || (fields >> extra))

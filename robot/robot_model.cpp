@@ -22,6 +22,7 @@
 
 #include "core/bounds.h"
 #include "core/error.h"
+#include "core/utf8.h"
 #include "robot/fcl_shapes.h"
 #include "robot/kinematics.h"
 
@@ -241,6 +242,11 @@ void CheckTreeXml(const TiXmlElement& robot, const std::string& source) {
 // a <robot> root is left to urdfdom, which names the problem.
 std::map<std::string, size_t> CheckUrdfXml(const std::string& xml, const std::string& source) {
   std::map<std::string, size_t> collisions;
+  // TinyXML reads past the end of the text on a truncated UTF-8 sequence (and stops at a NUL byte).
+  const size_t bad = FirstInvalidUtf8(xml);
+  if (bad != std::string::npos)
+    Fail(source,
+         "byte " + std::to_string(bad) + ": not UTF-8 text (a URDF is XML in UTF-8, without NUL bytes)");
   TiXmlDocument doc;
   doc.Parse(xml.c_str());
   const TiXmlElement* robot = doc.Error() ? nullptr : doc.FirstChildElement("robot");
@@ -267,7 +273,9 @@ std::map<std::string, size_t> CheckUrdfXml(const std::string& xml, const std::st
 // for anything else urdfdom skips.
 void CheckAllRead(const std::vector<RobotLink>& links, const std::map<std::string, size_t>& collisions,
                   const std::string& source) {
-  for (const auto& [name, count] : collisions) {
+  for (const auto& entry : collisions) {
+    const std::string& name = entry.first;
+    const size_t count = entry.second;
     const auto it =
         std::find_if(links.begin(), links.end(), [&](const RobotLink& l) { return l.name == name; });
     if (it == links.end()) Fail(source, "link " + Quoted(name) + " is not connected to the root link");

@@ -37,7 +37,7 @@ if [[ ! -f $BUILD/CMakeCache.txt ]]; then cmake --preset debug-sanitize >/dev/nu
 cmake --build $BUILD --target wts_fuzz_seeds "${TARGETS[@]/#/fuzz_}"
 FUZZ=$BUILD/fuzz
 rm -rf "$FUZZ/seeds"
-"$FUZZ/wts_fuzz_seeds" "$FUZZ/seeds"
+"$FUZZ/wts_fuzz_seeds" "$FUZZ/seeds" >/dev/null  # (OctoMap prints a line on stdout)
 mkdir -p "$FUZZ/findings" "$FUZZ/logs"
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:symbolize=1}"

@@ -236,6 +236,19 @@ TEST_F(ShardCli, BadMergesAreOneLineExitTwo) {
   WriteText(P("torn.jsonl"), lines[0] + "\n" + lines[1] + "\n" + lines[2].substr(0, 10));
   ExpectOneLineError("merge --out " + out + " " + s0 + " " + P("torn.jsonl"), "newline");
   ExpectOneLineError("merge --out " + out + " " + s0 + " " + P("nothing.jsonl"), "nothing.jsonl");
+  // A settings line without a field the summary reports (found by fuzz_results: an exception escaped), and an
+  // episode of 2^32 + 1 that must not narrow to episode 1.
+  std::string no_validate = lines[0];
+  no_validate.replace(no_validate.find("\"validate_scenes\""), std::string("\"validate_scenes\"").size(),
+                      "\"validate_scenez\"");
+  WriteText(P("s1_no_validate.jsonl"), no_validate + "\n");
+  ExpectOneLineError("merge --out " + out + " " + P("s1_no_validate.jsonl"), "without \"validate_scenes\"");
+  std::string huge = lines[1];
+  const size_t at = huge.find("\"episode\":") + std::string("\"episode\":").size();
+  huge.replace(at, huge.find_first_not_of("0123456789", at) - at, "4294967297");
+  WriteText(P("s1_huge.jsonl"), lines[0] + "\n" + huge + "\n");
+  ExpectOneLineError("merge --out " + out + " " + s0 + " " + P("s1_huge.jsonl"),
+                     "episode 4294967297 is not one");
   ExpectOneLineError("merge --out " + P("x.txt") + " " + s0 + " " + s1, ".jsonl");
   ExpectOneLineError("merge --out " + out + " " + s0 + " " + P("s1.h5"), "s1.h5");
   WriteText(out, "keep\n");

@@ -147,6 +147,8 @@ TEST(Occupancy, ReadRefusesCorruptedFiles) {
       {replaced("res 0.01\n", "res nan\n"), "res nan"},
       {replaced("res 0.01\n", ""), "without res"},
       {bytes + "x", "1 trailing bytes"},
+      {bytes.substr(0, bytes.find("data\n") + 4),
+       "data line without its newline"},  // found by fuzz_occupancy
   };
   for (const auto& [content, needle] : cases) {
     std::ofstream(bad, std::ios::binary | std::ios::trunc) << content;

@@ -107,6 +107,14 @@ TEST(RobotModelTest, MalformedUrdf) {
                    {"bad.urdf", "malformed URDF"});
   ExpectInputError([] { RobotModel::FromUrdfString("not xml at all", "junk.urdf"); },
                    {"junk.urdf", "malformed URDF"});
+  // A truncated UTF-8 sequence at the end made TinyXML read past the text (found by fuzz_urdf); a NUL byte
+  // would hide the rest of the file from it.
+  const std::string sawyer = RobotModel::ShippedUrdf("sawyer");
+  ExpectInputError([&] { RobotModel::FromUrdfString(sawyer + "\xde\xde", "cut.urdf"); },
+                   {"cut.urdf", "byte " + std::to_string(sawyer.size()), "not UTF-8"});
+  ExpectInputError(
+      [&] { RobotModel::FromUrdfString(std::string("<robot name='x'>\0</robot>", 26), "nul.urdf"); },
+      {"nul.urdf", "byte 16", "NUL"});
 }
 
 TEST(RobotModelTest, JointWithMissingLink) {
