@@ -117,14 +117,9 @@ void Checkpoints(const fs::path& out) {
   }
 }
 
-void Datasets(const fs::path& out, const fs::path& work) {
-  const RobotModel robot = RobotModel::Shipped("sawyer");
-  DatasetHeader header;
-  header.skill = "grasp";
-  header.robot = robot.name();
-  header.nq = robot.nq();
-  header.joint_names = robot.joint_names();
-  header.settings_json = R"({"seed":1,"env":2})";
+// A finished two-scene dataset with these header settings, as the seed file `seed`.
+void Dataset(const fs::path& seed, const fs::path& work, const DatasetHeader& header,
+             const RobotModel& robot) {
   const fs::path file = work / "rollouts.h5";
   DatasetWriter writer = DatasetWriter::Create(file, header);
   for (int s = 0; s < 2; ++s) {
@@ -149,7 +144,24 @@ void Datasets(const fs::path& out, const fs::path& work) {
     writer.WriteScene(s, r);
   }
   writer.Finish();
-  Put(out / "dataset" / "two_scenes", ReadFile(file));
+  Put(seed, ReadFile(file));
+  fs::remove(file);
+}
+
+void Datasets(const fs::path& out, const fs::path& work) {
+  const RobotModel robot = RobotModel::Shipped("sawyer");
+  DatasetHeader header;
+  header.skill = "grasp";
+  header.robot = robot.name();
+  header.nq = robot.nq();
+  header.joint_names = robot.joint_names();
+  for (const char* settings : {R"({"seed":1,"env":2,"scenes":2,"configs_per_scene":3})",
+                               R"({"seed":1,"env":2,"scenes":2,"configs_per_scene":3,"shard":"0/1"})"}) {
+    header.settings_json = settings;
+    Dataset(
+        out / "dataset" / (header.settings_json.find("shard") == std::string::npos ? "two_scenes" : "shard"),
+        work, header, robot);
+  }
 }
 
 void Results(const fs::path& out) {

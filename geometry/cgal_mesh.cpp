@@ -122,6 +122,47 @@ TriMesh FanTriangulate(const std::vector<CgalPoint>& points, const std::vector<P
   return mesh;
 }
 
+// CGAL's ASCII OFF reader reads every number of a face line as a double and converts it to an index (the
+// first one: the face's vertex count) without a range check: a negative or huge number there is undefined
+// behaviour. So every number of the face lines of an ASCII OFF file must be a whole number in
+// [0, max(num_vertices, 2^20)); the reader and CheckSoup make the finer checks. A file whose layout this walk
+// does not follow (binary OFF, a header it does not know) is left to the reader.
+void CheckOffFaceNumbers(const std::filesystem::path& file, long long num_vertices) {
+  std::ifstream in(file, std::ios::in | std::ios::binary);
+  std::string line;
+  long long content = 0;  // non-empty lines seen: the keyword, the counts, the vertices, then the faces
+  long long line_number = 0;
+  const double limit = std::max<double>(static_cast<double>(num_vertices), 1 << 20);
+  while (std::getline(in, line)) {
+    ++line_number;
+    const size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream words(line);
+    std::string first;
+    if (!(words >> first)) continue;
+    ++content;
+    if (content == 1) {
+      if (first.find("OFF") == std::string::npos || line.find("BINARY") != std::string::npos) return;
+      std::string rest;
+      if (words >> rest) return;  // counts on the keyword's line: a layout left to the reader
+      continue;
+    }
+    if (content <= 2 + num_vertices) continue;
+    // The vertex count n, then n indices (a colour may follow: not checked).
+    std::istringstream face(line);
+    double n = 0;
+    for (long long k = 0; k <= static_cast<long long>(n) && face >> first; ++k) {
+      char* end = nullptr;
+      const double v = std::strtod(first.c_str(), &end);
+      if (end == first.c_str() || *end != '\0') break;  // not a number: the reader refuses it
+      if (!(v >= 0.0 && v < limit && v == std::floor(v)))
+        throw InputError(file.string() + ": line " + std::to_string(line_number) + ": face number " + first +
+                         " is not a vertex count or index");
+      if (k == 0) n = v;
+    }
+  }
+}
+
 // CGAL's OFF, PLY and binary STL readers size their arrays from the counts in the file's header before
 // reading the body, so a corrupt count (e.g. 4e9 vertices) becomes a multi-gigabyte allocation. Reject counts
 // that the file cannot possibly hold: every vertex takes at least 3 bytes and every face at least 2 in any
@@ -153,14 +194,21 @@ void CheckDeclaredCounts(const std::filesystem::path& file, MeshFormat format) {
     }
     if (counts[0] * 3 > bytes) fail(counts[0], "vertices");
     if (counts[1] * 2 > bytes) fail(counts[1], "faces");
+    CheckOffFaceNumbers(file, static_cast<long long>(counts[0]));
   } else if (format == MeshFormat::Ply) {
     std::string line;
+    bool element_seen = false;
     while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
       std::istringstream words(line);
       std::string keyword, element;
       double count = 0;
-      if (words >> keyword >> element >> count && keyword == "element" && count * 2 > bytes)
-        fail(count, element.c_str());
+      words >> keyword;
+      // CGAL's PLY reader adds a property to its last element without checking there is one.
+      if (keyword == "property" && !element_seen)
+        throw InputError(name + ": PLY header: property before any element");
+      if (keyword != "element") continue;
+      element_seen = true;
+      if (words >> element >> count && count * 2 > bytes) fail(count, element.c_str());
     }
   } else if (format == MeshFormat::Stl) {
     char header[84];
@@ -203,6 +251,10 @@ void CheckSoup(const std::string& name, const std::vector<CgalPoint>& points,
                const std::vector<Polygon>& polygons) {
   if (points.empty()) throw InputError(name + ": no vertices");
   if (polygons.empty()) throw InputError(name + ": no faces");
+  for (size_t f = 0; f < polygons.size(); ++f)  // a face of 1 or 2 vertices made a Surface_mesh loop forever
+    if (polygons[f].size() < 3)
+      throw InputError(name + ": face " + std::to_string(f) + " has " + std::to_string(polygons[f].size()) +
+                       " vertices (a face needs 3)");
   for (size_t i = 0; i < points.size(); ++i) {
     const CgalPoint& p = points[i];
     if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {

@@ -357,6 +357,21 @@ TEST_F(MeshIoTest, MalformedFilesThrowInputErrorNamingTheFile) {
   WriteBytes(Path("huge.stl"),
              std::string(80, 'x') + std::string("\xff\xff\xff\x7f", 4) + std::string(50, '\0'));
   ExpectReadError(Path("huge.stl"));
+  // Found by the fuzz targets: a face count or index CGAL's OFF reader converts without a range check
+  // (undefined behaviour), a PLY property before any element (CGAL indexed an empty list), an OBJ face of
+  // two vertices (the Surface_mesh built from it looped forever). A coloured OFF face still reads.
+  const std::string tetra = "OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
+  WriteBytes(Path("count.off"), tetra + "38888888888888888888888888888 0 1 2\n");
+  ExpectReadError(Path("count.off"));
+  WriteBytes(Path("negative.off"), tetra + "3 0 -1 2\n");
+  ExpectReadError(Path("negative.off"));
+  WriteBytes(Path("coloured.off"), tetra.substr(0, 4) + "4 4 0\n" + tetra.substr(10) +
+                                       "3 0 2 1 0.5 0.5 0.5\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  EXPECT_EQ(ReadMesh(Path("coloured.off")).F.cols(), 4);
+  WriteBytes(Path("early_property.ply"), "ply\nformat ascii 1.0\nproperty float x\nend_header\n");
+  ExpectReadError(Path("early_property.ply"));
+  WriteBytes(Path("two.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n");
+  ExpectReadError(Path("two.obj"));
   WriteBytes(Path("mesh.xyz"), "v 0 0 0\n");
   ExpectReadError(Path("mesh.xyz"));
   ExpectReadError(dir_ / "folder.obj");  // missing
