@@ -149,17 +149,22 @@ void CheckOffFaceNumbers(const std::filesystem::path& file, long long num_vertic
     }
     if (content <= 2 + num_vertices) continue;
     // The vertex count n, then n indices (a colour may follow: not checked).
+    // CGAL sizes the face from n before reading its indices: n must not exceed the indices on the line.
     std::istringstream face(line);
-    double n = 0;
-    for (long long k = 0; k <= static_cast<long long>(n) && face >> first; ++k) {
+    long long n = 0, k = 0;
+    for (; k <= n && face >> first; ++k) {
       char* end = nullptr;
       const double v = std::strtod(first.c_str(), &end);
       if (end == first.c_str() || *end != '\0') break;  // not a number: the reader refuses it
       if (!(v >= 0.0 && v < limit && v == std::floor(v)))
         throw InputError(file.string() + ": line " + std::to_string(line_number) + ": face number " + first +
                          " is not a vertex count or index");
-      if (k == 0) n = v;
+      if (k == 0) n = static_cast<long long>(v);
     }
+    if (k <= n)
+      throw InputError(file.string() + ": line " + std::to_string(line_number) + ": a face of " +
+                       std::to_string(n) + " vertices lists " + std::to_string(std::max(k - 1, 0LL)) +
+                       " indices");
   }
 }
 

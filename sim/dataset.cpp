@@ -118,9 +118,7 @@ void WriteHeader(hid_t file, const Site& root, const DatasetHeader& h) {
   WriteStringAttribute(file, root, "skill", h.skill);
   WriteStringAttribute(file, root, "robot", h.robot);
   WriteScalarAttribute<int32_t>(file, root, "nq", H5T_NATIVE_INT32, H5T_STD_I32LE, h.nq);
-  Handle type = VlenStringType(root);
-  const std::vector<const char*> names = CStrings(h.joint_names);
-  WriteAttribute(file, root, "joint_names", type.get(), type.get(), {names.size()}, names.data());
+  WriteStringsAttribute(file, root, "joint_names", h.joint_names);
   WriteStringAttribute(file, root, "settings_json", h.settings_json);
 }
 

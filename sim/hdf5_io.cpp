@@ -95,10 +95,30 @@ std::vector<const char*> CStrings(const std::vector<std::string>& strings) {
   return out;
 }
 
+// Attribute strings are fixed-length (NUL-padded UTF-8, as long as the longest value): reading them never
+// touches a heap, whose corrupt bytes libhdf5 would trust.
+Handle FixedStringType(const Site& site, size_t size) {
+  Handle type = site.Own(H5Tcopy(H5T_C_S1), H5Tclose, "cannot create string type");
+  site.Check(H5Tset_size(type.get(), std::max<size_t>(size, 1)), "cannot create string type");
+  site.Check(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), "cannot create string type");
+  site.Check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "cannot create string type");
+  return type;
+}
+
+void WriteStringsAttribute(hid_t loc, const Site& site, const char* name,
+                           const std::vector<std::string>& values, bool scalar) {
+  size_t size = 1;
+  for (const std::string& v : values) size = std::max(size, v.size());
+  std::vector<char> bytes(size * values.size(), '\0');
+  for (size_t i = 0; i < values.size(); ++i)
+    std::copy(values[i].begin(), values[i].end(), bytes.begin() + i * size);
+  Handle type = FixedStringType(site, size);
+  WriteAttribute(loc, site, name, type.get(), type.get(),
+                 scalar ? std::vector<hsize_t>{} : std::vector<hsize_t>{values.size()}, bytes.data());
+}
+
 void WriteStringAttribute(hid_t loc, const Site& site, const char* name, const std::string& value) {
-  Handle type = VlenStringType(site);
-  const char* p = value.c_str();
-  WriteAttribute(loc, site, name, type.get(), type.get(), {}, &p);
+  WriteStringsAttribute(loc, site, name, {value}, /*scalar=*/true);
 }
 
 bool Exists(hid_t loc, const char* name) {
@@ -303,7 +323,11 @@ void CheckVlenStringElements(hid_t dset, const Site& site, hsize_t n) {
   H5Fclose(file);
   const haddr_t offset = H5Dget_offset(dset);
   H5Eclear2(H5E_DEFAULT);
-  if (!parse || offset == HADDR_UNDEF || n == 0) return;  // not contiguous, or nothing stored
+  if (n == 0) return;
+  // The heap references can only be checked in wts's own layout; anything else is not read at all.
+  if (!parse)
+    site.Fail("string rows in a file of non-default HDF5 offset or length sizes (not written by wts)");
+  if (offset == HADDR_UNDEF) site.Fail("string rows not stored contiguously (not written by wts)");
   const MappedFile m(site.file);
   constexpr size_t kElement = 16;  // length (4), collection address (8), heap index (4)
   if (!m.data() || offset > m.size() || n > (m.size() - offset) / kElement)
@@ -351,8 +375,26 @@ std::vector<std::string> ReadStringsAttribute(hid_t loc, const Site& parent, con
   const Site site = parent.At("@" + std::string(name));
   Handle space;
   Handle attr = OpenAttribute(loc, site, name, count, &space);
-  return ReadVlenStrings(site, H5Aget_type(attr.get()), space.get(), std::max<hsize_t>(count, 1),
-                         [&](hid_t type, void* buf) { return H5Aread(attr.get(), type, buf); });
+  const Handle stored = CheckedType(site, H5Aget_type(attr.get()), H5T_STRING);
+  if (site.Check(H5Tis_variable_str(stored.get()), "cannot read the datatype") > 0)
+    site.Fail(
+        "expected fixed-length strings, got variable-length ones (written by an earlier wts: collect it "
+        "again)");
+  const size_t size = H5Tget_size(stored.get());
+  const hsize_t n = std::max<hsize_t>(count, 1);
+  const hsize_t points =
+      static_cast<hsize_t>(site.Check(H5Sget_simple_extent_npoints(space.get()), "cannot read the shape"));
+  if (points != n) site.Fail(std::to_string(points) + " strings, expected " + std::to_string(n));
+  CheckedCount(site, {n, static_cast<hsize_t>(size)}, 1, 1);  // n strings of `size` bytes: within the file
+  std::vector<char> bytes(n * size, '\0');
+  site.Check(H5Aread(attr.get(), stored.get(), bytes.data()),
+             "cannot read strings");  // as stored: no conversion
+  std::vector<std::string> out(n);
+  for (hsize_t i = 0; i < n; ++i) {
+    const char* begin = bytes.data() + i * size;
+    out[i].assign(begin, std::find(begin, begin + size, '\0'));
+  }
+  return out;
 }
 
 std::string ReadStringAttribute(hid_t loc, const Site& parent, const char* name) {

@@ -113,6 +113,10 @@ void WriteAttribute(hid_t loc, const Site& site, const char* name, hid_t mem, hi
                     const std::vector<hsize_t>& dims, const void* data);
 // Pointers to the strings' characters (valid while `strings` lives), for variable-length string writes.
 std::vector<const char*> CStrings(const std::vector<std::string>& strings);
+// String attributes are fixed-length, NUL-padded UTF-8 (no heap: see ReadStringsAttribute); `scalar` gives a
+// scalar dataspace (one value), else one of values.size().
+void WriteStringsAttribute(hid_t loc, const Site& site, const char* name,
+                           const std::vector<std::string>& values, bool scalar = false);
 void WriteStringAttribute(hid_t loc, const Site& site, const char* name, const std::string& value);
 
 template <typename T>
@@ -189,6 +193,8 @@ std::vector<std::string> ReadStringRows(hid_t group, const Site& parent, const c
 // Attribute `name` of `loc`: checks it exists and has `count` elements (0 = scalar, which may also be
 // stored as one element of rank 1).
 Handle OpenAttribute(hid_t loc, const Site& site, const char* name, hsize_t count, Handle* space);
+// Fixed-length strings only: libhdf5 reads variable-length attribute strings from a global heap whose bytes
+// it trusts (a corrupt one crashed it), and an attribute's stored bytes cannot be checked beforehand.
 std::vector<std::string> ReadStringsAttribute(hid_t loc, const Site& parent, const char* name, hsize_t count);
 std::string ReadStringAttribute(hid_t loc, const Site& parent, const char* name);
 

@@ -365,6 +365,8 @@ TEST_F(MeshIoTest, MalformedFilesThrowInputErrorNamingTheFile) {
   ExpectReadError(Path("count.off"));
   WriteBytes(Path("negative.off"), tetra + "3 0 -1 2\n");
   ExpectReadError(Path("negative.off"));
+  WriteBytes(Path("long_face.off"), tetra + "1000000 0 1 2\n");  // CGAL sized the face before reading it
+  ExpectReadError(Path("long_face.off"));
   WriteBytes(Path("coloured.off"), tetra.substr(0, 4) + "4 4 0\n" + tetra.substr(10) +
                                        "3 0 2 1 0.5 0.5 0.5\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
   EXPECT_EQ(ReadMesh(Path("coloured.off")).F.cols(), 4);

@@ -412,16 +412,17 @@ void ReplaceDataset(hid_t f, const char* path, hid_t mem, hid_t type, const std:
   H5Sclose(space);
 }
 
-// Replaces the root string attribute `name` by `value`.
-void ReplaceRootString(hid_t f, const char* name, const std::string& value) {
+// Replaces the root string attribute `name` by `value`, stored as wts stores it (fixed-length) unless
+// `variable`.
+void ReplaceRootString(hid_t f, const char* name, const std::string& value, bool variable = false) {
   ASSERT_GE(H5Adelete(f, name), 0) << name;
   const hid_t type = H5Tcopy(H5T_C_S1);
-  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_size(type, variable ? H5T_VARIABLE : std::max<size_t>(value.size(), 1));
   const hid_t space = H5Screate(H5S_SCALAR);
   const hid_t a = H5Acreate2(f, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
   ASSERT_GE(a, 0) << name;
   const char* p = value.c_str();
-  EXPECT_GE(H5Awrite(a, type, &p), 0);
+  EXPECT_GE(variable ? H5Awrite(a, type, &p) : H5Awrite(a, type, value.c_str()), 0);
   H5Aclose(a);
   H5Sclose(space);
   H5Tclose(type);
@@ -468,6 +469,12 @@ TEST_F(DatasetTest, UnknownSkillAndNonJsonSettingsAreRefused) {
   const fs::path text = WriteAll("text.h5", records, {0, 1, 2, 3});
   EditFile(text, [&](hid_t f) { ReplaceRootString(f, "settings_json", "not json"); });
   ExpectError<InputError>([&] { DatasetReader reader(text); }, {"text.h5", "/@settings_json", "not a JSON"});
+  // Attribute strings are fixed-length: libhdf5 reads variable-length ones from a heap it trusts (a corrupt
+  // one crashed it, found by fuzz_dataset), so they are refused before any is read.
+  const fs::path variable = WriteAll("variable.h5", records, {0, 1, 2, 3});
+  EditFile(variable, [&](hid_t f) { ReplaceRootString(f, "skill", "grasp", /*variable=*/true); });
+  ExpectError<InputError>([&] { DatasetReader reader(variable); },
+                          {"variable.h5", "/@skill", "expected fixed-length strings"});
 }
 
 TEST_F(DatasetTest, StringsOfAnotherTypeAreRefused) {
