@@ -19,7 +19,7 @@ wts_fuzz_target(cuboids cuboids_fuzz.cpp wts::perception)
 wts_fuzz_target(cloud cloud_fuzz.cpp wts::perception)
 wts_fuzz_target(occupancy occupancy_fuzz.cpp wts::perception)
 wts_fuzz_target(checkpoint checkpoint_fuzz.cpp wts::methods)
-wts_fuzz_target(dataset dataset_fuzz.cpp wts::sim)
+wts_fuzz_target(dataset dataset_fuzz.cpp wts_cli)
 wts_fuzz_target(results results_fuzz.cpp wts_cli)
 
 add_executable(wts_fuzz_seeds make_seeds.cpp)

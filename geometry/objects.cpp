@@ -274,7 +274,11 @@ Build MakeConvexBlobObject(Rng& rng) {
   // a point near the top guarantees the height (>= 1.4 c >= 4.2 cm, graspable).
   Eigen::Matrix3Xd points(3, n + 5);
   for (int i = 0; i < n; ++i) {
-    const Vec3 dir = Vec3(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
+    // z, y, x: sequenced, in the order GCC evaluated Vec3(rng.Normal(), ...) (argument order is unspecified).
+    const double nz = rng.Normal();
+    const double ny = rng.Normal();
+    const double nx = rng.Normal();
+    const Vec3 dir = Vec3(nx, ny, nz).normalized();
     points.col(i) = rng.Uniform(0.8, 1.0) * semi.cwiseProduct(dir) + Vec3(0, 0, 0.5 * semi.z());
     points(2, i) = std::max(points(2, i), 0.0);
   }

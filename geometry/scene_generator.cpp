@@ -454,8 +454,10 @@ void PlaceObstacles(Builder& b, Rng& rng) {
         p_W = Vec3(target_W.x() + d * std::cos(phi), target_W.y() + d * std::sin(phi),
                    s.X_WS.translation().z());
       } else {
-        const Vec3 p_S(rng.Uniform(-s.half_extents.x(), s.half_extents.x()),
-                       rng.Uniform(-s.half_extents.y(), s.half_extents.y()), 0.0);
+        // y, then x: sequenced, in the order GCC evaluated the constructor's arguments (unspecified order).
+        const double y = rng.Uniform(-s.half_extents.y(), s.half_extents.y());
+        const double x = rng.Uniform(-s.half_extents.x(), s.half_extents.x());
+        const Vec3 p_S(x, y, 0.0);
         p_W = s.X_WS * p_S;
       }
       const double reach = choices[c].near_target ? spec.near_radius : spec.near_radius + 0.20;

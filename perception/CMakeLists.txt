@@ -7,3 +7,6 @@ target_include_directories(wts_perception PUBLIC $<BUILD_INTERFACE:${PROJECT_SOU
 target_link_libraries(wts_perception
   PUBLIC wts::geometry wts::octomap
   PRIVATE wts::embree TBB::tbb PNG::PNG wts_warnings)
+# OctoMap's headers print progress ("Writing N nodes to output stream...") to stderr unless NDEBUG or this is
+# defined; the debug-sanitize build keeps NDEBUG off, and stderr is for errors.
+target_compile_definitions(wts_perception PUBLIC OCTOMAP_NODEBUGOUT)

@@ -154,8 +154,11 @@ std::vector<Eigen::VectorXd> SampleViewingConfigurations(const RobotModel& model
                  std::sin(elevation));
     const Vec3 eye = centroid + distance * d;
     // Optical axis at most half the allowed angle off the centroid direction, so IK slack stays inside.
-    const Vec3 z_C =
-        Tilt(-d, rng.Uniform(0.0, 0.5 * options.max_axis_angle_deg) * kDeg, rng.Uniform(-M_PI, M_PI));
+    // The axis's azimuth, then its tilt: sequenced, in the order GCC evaluated Tilt's arguments (unspecified
+    // order).
+    const double axis_phi = rng.Uniform(-M_PI, M_PI);
+    const double axis_tilt = rng.Uniform(0.0, 0.5 * options.max_axis_angle_deg) * kDeg;
+    const Vec3 z_C = Tilt(-d, axis_tilt, axis_phi);
     Isometry3 X_WF = LookAt(eye, eye + z_C, std::abs(z_C.z()) > 0.99 ? Vec3::UnitX() : Vec3::UnitZ());
     // Posture bias: first from home plus a little noise without restarts (natural, elbow-up postures the
     // planner reaches easily), then from the last solution with the random restarts.

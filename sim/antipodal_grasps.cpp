@@ -243,7 +243,11 @@ std::vector<Candidate> AntipodalCandidates(const SceneObject& target, const Vec3
     const double phi = rng.Uniform() * std::numbers::pi;
     const Vec3 y = std::cos(phi) * e1 + std::sin(phi) * e2;  // closing axis, perpendicular to d
     const Vec3 w = y.cross(d);                               // the third axis
-    const Vec3 centre = bounds.center() + 0.5 * reach * (rng.Uniform(-1, 1) * d + rng.Uniform(-1, 1) * w);
+    // The w offset, then the d offset: sequenced, in the order GCC evaluated the sum's operands
+    // (unspecified).
+    const double along_w = rng.Uniform(-1, 1);
+    const double along_d = rng.Uniform(-1, 1);
+    const Vec3 centre = bounds.center() + 0.5 * reach * (along_d * d + along_w * w);
     const Vec3 o = centre - reach * y;
     double t1 = 0.0, t2 = 0.0;
     const int f1 = CastRay(mesh, o, y, 0.0, &t1);

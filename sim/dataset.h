@@ -4,7 +4,9 @@
 //
 // Layout (inspect with `h5dump -A file.h5` for the header, `h5dump file.h5` for everything):
 //   /                      attributes: format ("wts-rollouts-1"), skill, robot, nq (int32),
-//                          joint_names (nq strings), settings_json, num_scenes (int32, written by Finish)
+//                          joint_names (nq strings), settings_json, num_scenes (int32, written by Finish);
+//                          every string attribute is fixed-length, NUL-padded UTF-8 (libhdf5 reads a
+//                          variable-length one from a heap whose bytes it trusts; such files are refused)
 //   /scenes/<000042>       one group per scene, named by its zero-padded index (6 digits, wider past 999999);
 //                          attributes: scene_seed (uint64), env (int32, 1..6), task ("grasp" | "place"),
 //                          checksum (uint64: the header, the index and the content, hashed as the
@@ -18,7 +20,8 @@
 //     cuboid_segment       (C) int32
 //     q                    (S, nq) float64, start configurations, rad
 //     label                (S) int8, 1 = the skill succeeded from q, 0 = it failed
-//     reason               (S) variable-length UTF-8 strings, why q failed ("" when label is 1 or unknown)
+//     reason               (S) variable-length UTF-8 strings, why q failed ("" when label is 1 or unknown),
+//                          stored contiguously; their heap references are checked in the file before reading
 //
 // Crash safety and resume. A run writes "<path>.partial"; each scene group is written, its "complete"
 // attribute is written last, and the file is flushed (H5Fflush) before WriteScene returns, so after a crash

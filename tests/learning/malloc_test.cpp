@@ -8,8 +8,9 @@
 #include <string>
 
 #include "learning/model.h"
+#include "tests/sanitizer.h"
 
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(__GLIBC__) && !WTS_UNDER_ASAN
 #define WTS_COUNT_MALLOC 1
 extern "C" void* __libc_malloc(std::size_t);
 namespace {

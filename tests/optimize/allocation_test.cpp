@@ -10,7 +10,9 @@
 
 #include <gtest/gtest.h>
 
-#if !defined(__SANITIZE_ADDRESS__)
+#include "tests/sanitizer.h"
+
+#if !WTS_UNDER_ASAN
 
 #include "geometry/scene.h"
 #include "optimize/ceres_solver.h"
@@ -106,4 +108,4 @@ TEST(Allocation, EvaluationsAllocateNothingAfterWarmUp) {
 }  // namespace
 }  // namespace wts
 
-#endif  // !__SANITIZE_ADDRESS__
+#endif  // !WTS_UNDER_ASAN

@@ -25,7 +25,10 @@ Cuboid MakeCuboid(const Vec3& centre, double yaw, const Vec3& half) {
 }
 
 Vec3 RandomVec(Rng& rng, double lo, double hi) {
-  return Vec3(rng.Uniform(lo, hi), rng.Uniform(lo, hi), rng.Uniform(lo, hi));
+  const double z = rng.Uniform(lo, hi);  // sequenced (z, y, x): the same draws under every compiler
+  const double y = rng.Uniform(lo, hi);
+  const double x = rng.Uniform(lo, hi);
+  return Vec3(x, y, z);
 }
 
 Vec3 RandomUnit(Rng& rng) {
@@ -275,9 +278,11 @@ std::vector<Cuboid> WorkspaceCuboids(Rng& rng) {
   table.label = Role::Table;
   cuboids.push_back(table);
   for (int i = 0; i < 5; ++i) {
-    cuboids.push_back(MakeCuboid(Vec3(rng.Uniform(-0.4, 0.4), rng.Uniform(-0.5, 0.5), rng.Uniform(0.03, 0.4)),
-                                 rng.Uniform(-std::numbers::pi, std::numbers::pi),
-                                 RandomVec(rng, 0.03, 0.12)));
+    // Sequenced, last argument first: the draws GCC's argument order made, under every compiler.
+    const Vec3 half_extents = RandomVec(rng, 0.03, 0.12);
+    const double yaw = rng.Uniform(-std::numbers::pi, std::numbers::pi);
+    const double z = rng.Uniform(0.03, 0.4), y = rng.Uniform(-0.5, 0.5), x = rng.Uniform(-0.4, 0.4);
+    cuboids.push_back(MakeCuboid(Vec3(x, y, z), yaw, half_extents));
   }
   return cuboids;
 }
