@@ -2,6 +2,8 @@
 // mesh inspection, and TriMesh <-> Surface_mesh conversion.
 #include "geometry/cgal_mesh.h"
 
+#include <cstdio>
+
 #include <CGAL/IO/OBJ.h>
 #include <CGAL/IO/OFF.h>
 #include <CGAL/IO/PLY.h>
@@ -14,6 +16,7 @@
 #include <CGAL/Polygon_mesh_processing/repair_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_faces.h>
+#include <CGAL/boost/graph/helpers.h>
 #include <CGAL/convex_hull_3.h>
 
 #include <algorithm>
@@ -179,9 +182,10 @@ void CheckDeclaredCounts(const std::filesystem::path& file, MeshFormat format) {
   if (ec) return;  // the reader reports unreadable files
   std::ifstream in(file, std::ios::in | std::ios::binary);
   auto fail = [&](double declared, const char* what) {
-    throw InputError(name + ": header declares " + std::to_string(static_cast<long long>(declared)) + " " +
-                     what + ", more than a " + std::to_string(static_cast<long long>(bytes)) +
-                     "-byte file can hold");
+    char shown[64];  // %.0f: a count like 5e24 has no long long
+    std::snprintf(shown, sizeof shown, "%.0f", declared);
+    throw InputError(name + ": header declares " + shown + " " + what + ", more than a " +
+                     std::to_string(static_cast<long long>(bytes)) + "-byte file can hold");
   };
   if (format == MeshFormat::Off) {
     std::string token;
@@ -201,20 +205,47 @@ void CheckDeclaredCounts(const std::filesystem::path& file, MeshFormat format) {
     if (counts[1] * 2 > bytes) fail(counts[1], "faces");
     CheckOffFaceNumbers(file, static_cast<long long>(counts[0]));
   } else if (format == MeshFormat::Ply) {
+    // The header line by line, strictly (CGAL's reader looped on a garbled one, and added a property to its
+    // last element without checking there was one): "ply", the format, then comment, obj_info, element
+    // NAME COUNT, property TYPE NAME, property list TYPE TYPE NAME, up to end_header.
     std::string line;
-    bool element_seen = false;
-    while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
+    bool element_seen = false, ended = false;
+    int n = 0;
+    auto bad = [&](const std::string& why) {
+      throw InputError(name + ": PLY header line " + std::to_string(n) + ": " + why);
+    };
+    while (!ended && std::getline(in, line)) {
+      ++n;
+      if (!line.empty() && line.back() == '\r') line.pop_back();
       std::istringstream words(line);
-      std::string keyword, element;
-      double count = 0;
-      words >> keyword;
-      // CGAL's PLY reader adds a property to its last element without checking there is one.
-      if (keyword == "property" && !element_seen)
-        throw InputError(name + ": PLY header: property before any element");
-      if (keyword != "element") continue;
-      element_seen = true;
-      if (words >> element >> count && count * 2 > bytes) fail(count, element.c_str());
+      std::vector<std::string> w;
+      for (std::string word; words >> word;) w.push_back(word);
+      const std::string keyword = w.empty() ? "" : w[0];
+      if (n == 1) {
+        if (line != "ply") bad("expected \"ply\"");
+      } else if (n == 2) {
+        if (w.size() != 3 || keyword != "format" ||
+            (w[1] != "ascii" && w[1] != "binary_little_endian" && w[1] != "binary_big_endian") ||
+            w[2] != "1.0")
+          bad("expected \"format ascii|binary_little_endian|binary_big_endian 1.0\"");
+      } else if (keyword == "comment" || keyword == "obj_info") {
+      } else if (keyword == "element") {
+        if (w.size() != 3 || w[2].find_first_not_of("0123456789") != std::string::npos || w[2].size() > 18)
+          bad("expected \"element NAME COUNT\"");
+        element_seen = true;
+        const double count = std::stod(w[2]);
+        if (count * 2 > bytes) fail(count, w[1].c_str());
+      } else if (keyword == "property") {
+        if (!element_seen) bad("property before any element");
+        if (!(w.size() == 3 || (w.size() == 5 && w[1] == "list")))
+          bad("expected \"property [list TYPE] TYPE NAME\"");
+      } else if (keyword == "end_header" && w.size() == 1) {
+        ended = true;
+      } else {
+        bad("unknown keyword \"" + keyword.substr(0, 32) + "\"");
+      }
     }
+    if (!ended) throw InputError(name + ": PLY header without end_header");
   } else if (format == MeshFormat::Stl) {
     char header[84];
     if (in.read(header, 84) && std::string(header, 5) != "solid") {
@@ -316,6 +347,13 @@ void OrientComponentsOutward(SurfaceMesh& sm) {
   sm.remove_property_map(component);
 }
 
+// The halfedge structure polygon_soup_to_polygon_mesh built must be whole: a soup it accepted once gave
+// a face whose halfedge cycle never closed, and walking it looped forever.
+void CheckConnectivity(const std::string& name, const SurfaceMesh& sm) {
+  if (!CGAL::is_valid_polygon_mesh(sm))
+    throw InputError(name + ": the faces do not form a valid polygon mesh");
+}
+
 TriMesh ReadMeshUnchecked(const std::filesystem::path& file, MeshFormat format) {
   const std::string name = file.string();
   std::vector<CgalPoint> points;
@@ -330,6 +368,7 @@ TriMesh ReadMeshUnchecked(const std::filesystem::path& file, MeshFormat format) 
   if (PMP::is_polygon_soup_a_polygon_mesh(polygons)) {
     SurfaceMesh sm;
     PMP::polygon_soup_to_polygon_mesh(points, polygons, sm);
+    CheckConnectivity(name, sm);
     if (CGAL::is_closed(sm)) {
       OrientComponentsOutward(sm);
       return FromSurfaceMesh(sm);
@@ -343,6 +382,7 @@ TriMesh ReadMeshUnchecked(const std::filesystem::path& file, MeshFormat format) 
   if (!PMP::is_polygon_soup_a_polygon_mesh(polygons)) return FanTriangulate(points, polygons);
   SurfaceMesh sm;
   PMP::polygon_soup_to_polygon_mesh(points, polygons, sm);
+  CheckConnectivity(name, sm);
   if (CGAL::is_closed(sm)) OrientComponentsOutward(sm);
   return FromSurfaceMesh(sm);
 }

@@ -372,6 +372,12 @@ TEST_F(MeshIoTest, MalformedFilesThrowInputErrorNamingTheFile) {
   EXPECT_EQ(ReadMesh(Path("coloured.off")).F.cols(), 4);
   WriteBytes(Path("early_property.ply"), "ply\nformat ascii 1.0\nproperty float x\nend_header\n");
   ExpectReadError(Path("early_property.ply"));
+  WriteBytes(Path("garbled.ply"), "ply\nformat ascii 0\nelement 0.05 -1.02\nend_header\n");  // CGAL looped
+  ExpectReadError(Path("garbled.ply"));
+  WriteBytes(Path("endless.ply"), "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n");
+  ExpectReadError(Path("endless.ply"));
+  WriteBytes(Path("huge_count.off"), "OFF\n5000000000000000000000000 1 0\n0 0 0\n");  // printed, not cast
+  ExpectReadError(Path("huge_count.off"));
   WriteBytes(Path("two.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n");
   ExpectReadError(Path("two.obj"));
   WriteBytes(Path("mesh.xyz"), "v 0 0 0\n");
