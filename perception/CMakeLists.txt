@@ -9,4 +9,4 @@ target_link_libraries(wts_perception
   PRIVATE wts::embree TBB::tbb PNG::PNG wts_warnings)
 # OctoMap's headers print progress ("Writing N nodes to output stream...") to stderr unless NDEBUG or this is
 # defined; the debug-sanitize build keeps NDEBUG off, and stderr is for errors.
-target_compile_definitions(wts_perception PUBLIC OCTOMAP_NODEBUGOUT)
+target_compile_definitions(wts_perception PRIVATE OCTOMAP_NODEBUGOUT)  # also robot/collision.cpp, sim/episode.cpp

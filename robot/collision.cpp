@@ -10,6 +10,10 @@
 // (the margin is a safety distance to uncertain obstacles; the robot's own geometry is exact) over the
 // precomputed list of link-pair shape pairs that are not allowed to touch, with a link-AABB pre-test (pairs
 // under a self margin: a distance query instead of a collision query).
+// This file instantiates OctoMap's writeBinaryData, whose header prints progress to stderr unless NDEBUG
+// or OCTOMAP_NODEBUGOUT is defined (perception/CMakeLists.txt defines it for the occupancy writer): stderr
+// is for errors, in the debug-sanitize build too.
+#define OCTOMAP_NODEBUGOUT
 #include "robot/collision.h"
 
 #include <algorithm>

@@ -42,6 +42,7 @@ mkdir -p "$FUZZ/findings" "$FUZZ/logs"
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:symbolize=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$PWD/fuzz/lsan.supp}"  # third-party leaks, each explained
 run_one() { # target -> its log; the exit status is libFuzzer's
   local t=$1
   mkdir -p "$FUZZ/corpus/$t"

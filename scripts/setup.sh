@@ -11,8 +11,8 @@
 set -euo pipefail
 
 PACKAGES=(
-  # toolchain
-  build-essential cmake ninja-build ccache pkg-config git clang-format
+  # toolchain (clang, its sanitizer and libFuzzer runtimes and llvm-symbolizer: the debug-sanitize preset)
+  build-essential cmake ninja-build ccache pkg-config git clang-format clang libclang-rt-14-dev llvm
   # geometry and sensing
   libcgal-dev libgmp-dev libmpfr-dev libembree-dev libtbb-dev libeigen3-dev liboctomap-dev libpng-dev
   # robot, collision, physics, planning

@@ -1,4 +1,8 @@
 // Episodes (observe, select, plan, execute, skill, judge) and training rollouts (see episode.h).
+// This file instantiates OctoMap's writeBinaryData, whose header prints progress to stderr unless NDEBUG
+// or OCTOMAP_NODEBUGOUT is defined (perception/CMakeLists.txt defines it for the occupancy writer): stderr
+// is for errors, in the debug-sanitize build too.
+#define OCTOMAP_NODEBUGOUT
 #include "sim/episode.h"
 
 #include <algorithm>
