@@ -2,6 +2,8 @@
 // writers (SaveScene, WriteMesh, the shipped URDFs, CuboidsJson, WriteCloudPly, WriteOccupancy,
 // SaveCheckpoint, DatasetWriter, EpisodeResult lines and their .partial seals), so that every seed is a file
 // the loaders accept. Deterministic: the same files every run.
+// OctoMap's writer, instantiated here, prints progress to stderr otherwise (as in robot/collision.cpp).
+#define OCTOMAP_NODEBUGOUT
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
