@@ -29,6 +29,7 @@
 #include "core/output_lock.h"
 #include "core/stopwatch.h"
 #include "experiments/commands.h"
+#include "experiments/results_file.h"
 #include "experiments/run_summary.h"
 #include "experiments/shard.h"
 #include "sim/dataset.h"
@@ -131,10 +132,8 @@ void MergeEval(const fs::path& out, const std::vector<std::string>& inputs,
         if (!j.contains(key) || j[key] != want)
           throw InputError(where + ": \"" + key + "\" is " + (j.contains(key) ? j[key].dump() : "absent") +
                            ", the settings' is " + want.dump());
-      const Json& episode = j["episode"];  // compared at 64 bits: 4294967297 is not episode 1
-      const bool inside = episode.is_number_unsigned()
-                              ? episode.get<uint64_t>() < static_cast<uint64_t>(episodes)
-                              : episode.get<int64_t>() >= 0 && episode.get<int64_t>() < episodes;
+      const Json& episode = j["episode"];
+      const bool inside = IsEpisodeOf(episode, episodes);
       const int e = inside ? episode.get<int>() : -1;
       if (!inside || !shard.Has(e))
         throw InputError(where + ": episode " + episode.dump() + " is not one of shard " + shard.ToString() +

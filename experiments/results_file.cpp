@@ -68,8 +68,7 @@ nlohmann::json ParsePartialLine(const std::string& settings, const std::string& 
 
 }  // namespace
 
-// ParsePartial's walk over the lines, with the old ReadPartial's checks.
-std::map<int, std::string> ParsePartial(const std::string& text, const std::string& partial,
+std::map<int, std::string> ParsePartial(const std::string& text, const std::string& name,
                                         const std::string& settings, const PartialExpectation& a,
                                         size_t* intact) {
   const int episodes = a.episodes;
@@ -86,7 +85,6 @@ std::map<int, std::string> ParsePartial(const std::string& text, const std::stri
   }
   *intact = begin;
   std::map<int, std::string> results;
-  const std::string& name = partial;
   for (size_t n = 0; n < lines.size(); ++n) {
     const std::string where = name + ": line " + std::to_string(n + 1);
     std::string line;
@@ -114,9 +112,7 @@ std::map<int, std::string> ParsePartial(const std::string& text, const std::stri
         throw InputError(where + ": \"" + key + "\" is " + j[key].dump() + ", this run's is " + want.dump() +
                          ": rerun with the same flags, or delete the file to start over");
     const nlohmann::json& episode = j["episode"];
-    const bool inside = episode.is_number_unsigned()
-                            ? episode.get<uint64_t>() < static_cast<uint64_t>(episodes)
-                            : episode.get<int64_t>() >= 0 && episode.get<int64_t>() < episodes;
+    const bool inside = IsEpisodeOf(episode, episodes);
     if (!inside)
       throw InputError(where + ": episode " + episode.dump() + " outside 0.." + std::to_string(episodes - 1) +
                        " (--episodes " + std::to_string(episodes) + "): delete the file to start over");

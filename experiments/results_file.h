@@ -2,6 +2,8 @@
 // Reading `wts eval` results: the checksummed lines of a run's "<out>.partial" (resume) and one episode's
 // line of a finished results file (`wts view --results`). Every line is checked before it is trusted; each
 // error is an InputError naming the file and line.
+#include <algorithm>
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -15,6 +17,15 @@ namespace wts::cli {
 // A result line as the .partial holds it: the line, a tab and the 16-hex-digit FNV-1a hash of the settings
 // line, a newline byte and the result line. The hash ties each line to its bytes and to its run's settings.
 std::string Sealed(const std::string& settings, const std::string& line);
+
+// Whether `episode` (a JSON integer, of any nlohmann::basic_json) is in 0..episodes-1, compared at 64 bits:
+// 4294967297 is not episode 1.
+template <class JsonT>
+bool IsEpisodeOf(const JsonT& episode, int episodes) {
+  return episode.is_number_unsigned()
+             ? episode.template get<uint64_t>() < static_cast<uint64_t>(std::max(episodes, 0))
+             : episode.template get<int64_t>() >= 0 && episode.template get<int64_t>() < episodes;
+}
 
 // What a resumed run expects of its .partial's result lines.
 struct PartialExpectation {

@@ -5,11 +5,9 @@
 #include <filesystem>
 #include <string>
 
-#include <CLI/CLI.hpp>
-
-#include "experiments/commands.h"
 #include "experiments/results_file.h"
 #include "fuzz/fuzz_support.h"
+#include "fuzz/merge_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   namespace fs = std::filesystem;
@@ -24,15 +22,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   for (int episode : {0, 3}) fuzz::Refusable([&] { cli::EpisodeLineOf(text, "fuzz.jsonl", episode); });
 
-  const fs::path in = fuzz::Scratch() / "shard.jsonl", out = fuzz::Scratch() / "merged.jsonl";
-  std::error_code ec;
-  fs::remove(out, ec);
+  const fs::path in = fuzz::Scratch() / "shard.jsonl";
   fuzz::WriteBytes(in, text);
-  CLI::App app;
-  const cli::Runner merge = cli::AddMergeCommand(app);
-  const std::string in_arg = in.string(), out_arg = "--out=" + out.string();
-  const char* argv[] = {"wts", "merge", out_arg.c_str(), in_arg.c_str()};
-  app.parse(4, const_cast<char**>(argv));
-  fuzz::Refusable(merge);
+  fuzz::MergeAsShard(in, fuzz::Scratch() / "merged.jsonl");
   return 0;
 }
