@@ -8,6 +8,14 @@
 #include "fuzz/merge_input.h"
 #include "sim/dataset.h"
 
+// libhdf5 sizes some metadata buffers from the file: a corrupt one asked malloc for 3.4e15 bytes. Outside the
+// sanitizer malloc returns NULL there, libhdf5 fails the read and wts refuses the file with an IoError; ASan
+// by default reports the request instead. Returning NULL keeps this target testing what a user runs. wts's
+// own allocations go through operator new, which then throws std::bad_alloc: still a finding.
+extern "C" const char* __asan_default_options() {
+  return "allocator_may_return_null=1";
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   namespace fs = std::filesystem;
   using namespace wts;

@@ -6,6 +6,8 @@
 
 #include <CGAL/IO/OBJ.h>
 #include <CGAL/IO/OFF.h>
+#include <CGAL/IO/OFF/File_header_OFF.h>
+#include <CGAL/IO/OFF/File_header_extended_OFF.h>
 #include <CGAL/IO/PLY.h>
 #include <CGAL/IO/STL.h>
 #include <CGAL/Polygon_mesh_processing/connected_components.h>
@@ -125,56 +127,105 @@ TriMesh FanTriangulate(const std::vector<CgalPoint>& points, const std::vector<P
   return mesh;
 }
 
-// CGAL's ASCII OFF reader reads every number of a face line as a double and converts it to an index (the
-// first one: the face's vertex count) without a range check: a negative or huge number there is undefined
-// behaviour. So every number of the face lines of an ASCII OFF file must be a whole number in
-// [0, max(num_vertices, 2^20)); the reader and CheckSoup make the finer checks. A file whose layout this walk
-// does not follow (binary OFF, a header it does not know) is left to the reader.
-void CheckOffFaceNumbers(const std::filesystem::path& file, long long num_vertices) {
+// CGAL's ASCII OFF reader trusts the numbers it reads: it sizes its arrays from the header's counts, converts
+// a face's vertex count and indices from double to size_t without a range check (undefined behaviour for
+// 3.9e49 or -1) and sizes the face from that count before reading it, and in a coloured (C) file it reads a
+// colour from entries a shorter line does not have. So the file is walked first exactly as CGAL's
+// File_scanner_OFF walks it (its own header parser, comment skipper and number reader, one line per vertex
+// and per face), and every number CGAL will convert is checked. Binary, SKEL, homogeneous (4OFF) and
+// n-dimensional files are refused: no mesh source wts knows writes them.
+void CheckOffFile(const std::filesystem::path& file, double bytes) {
+  const std::string name = file.string();
   std::ifstream in(file, std::ios::in | std::ios::binary);
+  CGAL::File_header_OFF header(false);
+  in >> header;
+  if (!in) return;  // no header the reader accepts: it fails cleanly
+  if (header.binary() || header.skel() || header.is_homogeneous() || header.n_dimensional())
+    throw InputError(name +
+                     ": binary, SKEL, homogeneous (4OFF) and n-dimensional OFF files are not supported");
+  const double vertices = static_cast<double>(header.size_of_vertices());
+  const double faces = static_cast<double>(header.size_of_facets());
+  auto too_many = [&](double declared, const char* what) {
+    char shown[64];  // %.0f: a count may have no long long
+    std::snprintf(shown, sizeof shown, "%.0f", declared);
+    throw InputError(name + ": header declares " + shown + " " + what + ", more than a " +
+                     std::to_string(static_cast<long long>(bytes)) + "-byte file can hold");
+  };
+  // Every vertex takes at least 6 bytes ("0 0 0\n", the last one without its newline), every face at least 2.
+  if (vertices * 6 > bytes + 1) too_many(vertices, "vertices");
+  if (faces * 2 > bytes) too_many(faces, "faces");
+  const double offset = static_cast<double>(header.index_offset());
+  const size_t coordinates = 3 + (header.has_normals() ? 3 : 0) + (header.has_textures() ? 2 : 0);
   std::string line;
-  long long content = 0;  // non-empty lines seen: the keyword, the counts, the vertices, then the faces
-  long long line_number = 0;
-  const double limit = std::max<double>(static_cast<double>(num_vertices), 1 << 20);
-  while (std::getline(in, line)) {
-    ++line_number;
+  std::vector<double> entries;
+  // One line as File_scanner_OFF reads it: comment lines skipped, then the line up to '#', every number on
+  // it.
+  auto read_line = [&]() {
+    in >> CGAL::skip_comment_OFF;
+    line.clear();
+    if (!std::getline(in, line)) return false;
     const size_t hash = line.find('#');
     if (hash != std::string::npos) line.resize(hash);
-    std::istringstream words(line);
-    std::string first;
-    if (!(words >> first)) continue;
-    ++content;
-    if (content == 1) {
-      if (first.find("OFF") == std::string::npos || line.find("BINARY") != std::string::npos) return;
-      std::string rest;
-      if (words >> rest) return;  // counts on the keyword's line: a layout left to the reader
-      continue;
+    std::istringstream numbers(line);
+    entries.clear();
+    for (double d; numbers >> CGAL::IO::iformat(d);) entries.push_back(d);
+    return true;
+  };
+  auto whole_in = [](double v, double lo, double hi) { return v >= lo && v < hi && v == std::floor(v); };
+  // A coloured file's colour: the same number of values on every line (CGAL reads one from a line that has
+  // none once an earlier line had one), an index into its 149-colour map, or RGB(A) as whole numbers in
+  // [0, 255] or fractions in [0, 1] (CGAL converts them to unsigned char unchecked).
+  long long colour_count = -1;
+  auto check_colour = [&](const char* what, long long i, size_t first) {
+    if (!header.has_colors()) return;
+    const long long count = static_cast<long long>(entries.size()) - static_cast<long long>(first);
+    const std::string where = name + ": " + what + " " + std::to_string(i);
+    if (count != 0 && count != 1 && count != 3 && count != 4)
+      throw InputError(where + ": " + std::to_string(std::max(count, 0LL)) +
+                       " colour values after its numbers (a colour has 0, 1, 3 or 4)");
+    if (colour_count >= 0 && count != colour_count)
+      throw InputError(where + ": " + std::to_string(count) + " colour values where the lines before have " +
+                       std::to_string(colour_count));
+    colour_count = count;
+    if (count == 1 && !whole_in(entries[first], 0, 149))
+      throw InputError(where + ": colour index is not a whole number in [0, 148]");
+    if (count >= 3) {
+      const bool whole = std::floor(entries[first]) == entries[first] &&
+                         std::floor(entries[first + 1]) == entries[first + 1] &&
+                         std::floor(entries[first + 2]) == entries[first + 2];
+      for (size_t k = first; k < first + 3; ++k)
+        if (!(entries[k] >= 0.0 && entries[k] <= (whole ? 255.0 : 1.0)))
+          throw InputError(where + ": colour value outside [0, 255] (whole numbers) or [0, 1] (fractions)");
     }
-    if (content <= 2 + num_vertices) continue;
-    // The vertex count n, then n indices (a colour may follow: not checked).
-    // CGAL sizes the face from n before reading its indices: n must not exceed the indices on the line.
-    std::istringstream face(line);
-    long long n = 0, k = 0;
-    for (; k <= n && face >> first; ++k) {
-      char* end = nullptr;
-      const double v = std::strtod(first.c_str(), &end);
-      if (end == first.c_str() || *end != '\0') break;  // not a number: the reader refuses it
-      if (!(v >= 0.0 && v < limit && v == std::floor(v)))
-        throw InputError(file.string() + ": line " + std::to_string(line_number) + ": face number " + first +
-                         " is not a vertex count or index");
-      if (k == 0) n = static_cast<long long>(v);
-    }
-    if (k <= n)
-      throw InputError(file.string() + ": line " + std::to_string(line_number) + ": a face of " +
-                       std::to_string(n) + " vertices lists " + std::to_string(std::max(k - 1, 0LL)) +
-                       " indices");
+  };
+  for (long long i = 0; i < static_cast<long long>(vertices); ++i) {
+    if (!read_line()) return;  // the reader fails at the same place
+    if (entries.size() < coordinates)
+      throw InputError(name + ": vertex " + std::to_string(i) + " has " + std::to_string(entries.size()) +
+                       " numbers, fewer than the " + std::to_string(coordinates) + " it needs");
+    check_colour("vertex", i, coordinates);
+  }
+  colour_count = -1;
+  for (long long f = 0; f < static_cast<long long>(faces); ++f) {
+    if (!read_line()) return;
+    const std::string where = name + ": face " + std::to_string(f);
+    if (entries.empty()) throw InputError(where + ": no vertex count");
+    if (!whole_in(entries[0], 0, static_cast<double>(entries.size())))
+      throw InputError(where + ": vertex count is not a whole number of at most the " +
+                       std::to_string(entries.size() - 1) + " numbers after it");
+    const size_t n = static_cast<size_t>(entries[0]);
+    for (size_t k = 1; k <= n; ++k)
+      if (!whole_in(entries[k], offset, offset + vertices))
+        throw InputError(where + ": vertex index is not a whole number in [0, " +
+                         std::to_string(static_cast<long long>(vertices)) + ")");
+    check_colour("face", f, n + 1);
   }
 }
 
 // CGAL's OFF, PLY and binary STL readers size their arrays from the counts in the file's header before
 // reading the body, so a corrupt count (e.g. 4e9 vertices) becomes a multi-gigabyte allocation. Reject counts
-// that the file cannot possibly hold: every vertex takes at least 3 bytes and every face at least 2 in any
-// encoding (50 bytes per triangle in binary STL).
+// that the file cannot possibly hold: every PLY element takes at least 2 bytes in any encoding, a binary STL
+// triangle 50 (OFF: CheckOffFile).
 void CheckDeclaredCounts(const std::filesystem::path& file, MeshFormat format) {
   const std::string name = file.string();
   std::error_code ec;
@@ -188,22 +239,7 @@ void CheckDeclaredCounts(const std::filesystem::path& file, MeshFormat format) {
                      std::to_string(static_cast<long long>(bytes)) + "-byte file can hold");
   };
   if (format == MeshFormat::Off) {
-    std::string token;
-    double counts[2] = {0, 0};
-    int found = 0;
-    while (found < 2 && in >> token) {
-      if (token[0] == '#') {
-        std::string rest;
-        std::getline(in, rest);
-        continue;
-      }
-      char* end = nullptr;
-      const double v = std::strtod(token.c_str(), &end);
-      if (end != token.c_str() && *end == '\0') counts[found++] = v;
-    }
-    if (counts[0] * 3 > bytes) fail(counts[0], "vertices");
-    if (counts[1] * 2 > bytes) fail(counts[1], "faces");
-    CheckOffFaceNumbers(file, static_cast<long long>(counts[0]));
+    CheckOffFile(file, bytes);
   } else if (format == MeshFormat::Ply) {
     // The header line by line, strictly (CGAL's reader looped on a garbled one, and added a property to its
     // last element without checking there was one): "ply", the format, then comment, obj_info, element
@@ -421,6 +457,10 @@ TriMesh FromSurfaceMesh(const SurfaceMesh& mesh) {
   if (!CGAL::is_triangle_mesh(mesh)) {
     triangulated = mesh;
     PMP::triangulate_faces(triangulated);
+    // Splitting a degenerate face of a (valid) repaired soup once left a face cycle that never closed: the
+    // degree loop below walked it forever.
+    if (!CGAL::is_valid_polygon_mesh(triangulated))
+      throw std::runtime_error("triangulating its faces broke the mesh's connectivity");
     source = &triangulated;
   }
   // Vertex indices may have gaps (removed elements): compact them in iteration order.

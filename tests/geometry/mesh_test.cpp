@@ -380,6 +380,46 @@ TEST_F(MeshIoTest, MalformedFilesThrowInputErrorNamingTheFile) {
   ExpectReadError(Path("huge_count.off"));
   WriteBytes(Path("two.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n");
   ExpectReadError(Path("two.obj"));
+  // CGAL's OFF reader walks lines after the counts, not the counts' line: edges glued to the first vertex
+  // shifted the faces by one line past a line-based check, and a face count of 1e17 reached its resize.
+  WriteBytes(Path("shifted.off"), "OFF\n4 1 0 0 0 0\n1 0 0\n0 1 0\n0 0 1\n100000000000000000 0 1 2\n");
+  ExpectReadError(Path("shifted.off"));
+  WriteBytes(Path("negative_count.off"), "OFF\n-5 1 0\n0 0 0\n3 0 1 2\n");
+  ExpectReadError(Path("negative_count.off"));
+  WriteBytes(Path("binary.off"), "OFF BINARY\n");
+  ExpectReadError(Path("binary.off"));
+  // A coloured (COFF) file: CGAL read a colour a later line did not have (out of bounds) and converted
+  // colour values to unsigned char unchecked. Consistent, in-range colours read.
+  const std::string coff = "COFF\n4 4 0\n0 0 0 255 0 0\n1 0 0 0 255 0\n0 1 0 0 0 255\n0 0 1 9 9 9\n";
+  const std::string faces = "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  WriteBytes(Path("coff.off"), coff + faces);
+  EXPECT_EQ(ReadMesh(Path("coff.off")).F.cols(), 4);
+  WriteBytes(Path("fraction.off"),
+             "COFF\n4 4 0\n0 0 0 .5 .5 .5 1\n1 0 0 0 1 .2 1\n0 1 0 0 0 .1 1\n"
+             "0 0 1 .3 .3 .3 1\n" +
+                 faces);
+  EXPECT_EQ(ReadMesh(Path("fraction.off")).F.cols(), 4);
+  WriteBytes(Path("missing_colour.off"), "COFF\n4 4 0\n0 0 0 255 0 0\n1 0 0\n0 1 0\n0 0 1\n" + faces);
+  ExpectReadError(Path("missing_colour.off"));
+  WriteBytes(Path("colour_range.off"),
+             "COFF\n4 4 0\n0 0 0 300 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n"
+             "0 0 1 0 0 0\n" +
+                 faces);
+  ExpectReadError(Path("colour_range.off"));
+  WriteBytes(Path("colour_index.off"), coff + "3 0 2 1 1e300\n3 0 1 3 1\n3 0 3 2 1\n3 1 2 3 1\n");
+  ExpectReadError(Path("colour_index.off"));
+  WriteBytes(Path("noff.off"), "NOFF\n4 4 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n0 0 1 0 0 1\n" + faces);
+  EXPECT_EQ(ReadMesh(Path("noff.off")).F.cols(), 4);
+  // Found by the fuzz targets: triangulating this repaired soup left a face cycle that never closed, and the
+  // conversion walking it looped forever.
+  WriteBytes(Path("broken_triangulation.obj"),
+             "v 0.00050000001 4 2\nf 6 8 1 7 3\nf 2 4 8\nv -0.050000000000000003 0.229999999999999999 0.02\n"
+             "v 0.050000000000000003 0.029999999999999999 0.0999999999999\n"
+             "v 0.050000000000000003 0.029999999999999999 -0.02\n"
+             "v -0.050000000000000003 -0.029999999999999999 0.02\nv 0.050000000000000.03 0.02\n"
+             "v -0.050000000000000003 0.029999999999999999 0.02\n"
+             "v 0.050000000000000004 0.029999999999999999 0.22");
+  ExpectReadError(Path("broken_triangulation.obj"));
   WriteBytes(Path("mesh.xyz"), "v 0 0 0\n");
   ExpectReadError(Path("mesh.xyz"));
   ExpectReadError(dir_ / "folder.obj");  // missing
