@@ -17,6 +17,7 @@ option(WTS_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(WTS_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(WTS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(WTS_USE_CCACHE "Use ccache when it is installed" ON)
+option(WTS_MPI "Use MPI when CMake finds it (mpirun -n N wts collect|eval|train)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM AND WTS_USE_CCACHE)

@@ -12,6 +12,19 @@ find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 
+# Open MPI (libopenmpi-dev) for `mpirun -n N wts collect|eval|train` (core/mpi.h). Optional: without it, or
+# with -DWTS_MPI=OFF, wts is the same program for one process.
+set(WTS_HAVE_MPI OFF)
+if(WTS_MPI)
+  find_package(MPI COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    set(WTS_HAVE_MPI ON)
+    message(STATUS "wts: MPI ${MPI_CXX_VERSION} (mpirun -n N wts collect|eval|train)")
+  else()
+    message(STATUS "wts: MPI not found: one process only (apt install libopenmpi-dev openmpi-bin)")
+  endif()
+endif()
+
 if(NOT TARGET wts::embree)
   add_library(wts_embree INTERFACE)
   target_link_libraries(wts_embree INTERFACE embree)

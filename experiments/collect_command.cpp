@@ -15,6 +15,9 @@
 // k = i + j * N of the run, and its header's settings_json is the unsharded one with "shard": "i/N" added
 // (a .partial of another shard is refused like one of other flags). `wts merge` joins the shards into the
 // unsharded run's dataset.
+//
+// Under mpirun (experiments/distributed.h): the ranks split the scenes into blocks and rank 0 writes the
+// merged dataset, equal to the single-process run's; --threads 0 means one thread per rank there.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -28,9 +31,11 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/mpi.h"
 #include "core/output_lock.h"
 #include "core/stopwatch.h"
 #include "experiments/commands.h"
+#include "experiments/distributed.h"
 #include "experiments/robot_args.h"
 #include "experiments/run_summary.h"
 #include "experiments/shard.h"
@@ -102,17 +107,45 @@ CollectOptions MakeCollectOptions(const CollectArgs& a) {
   return options;
 }
 
+// What every shard of a run shares: made once per process.
+struct CollectJob {
+  CollectOptions options;
+  int threads = 1;
+  RobotModel model;  // shared read-only by the workers (CollectScene takes const&)
+};
+
+void CollectShard(const CollectArgs& a, const CollectJob& job, const Shard& shard, const fs::path& out,
+                  bool print_summary);
+
 void RunCollect(const CollectArgs& a) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const fs::path out(a.out);
   const CollectOptions options = MakeCollectOptions(a);  // flags first: each error names its flag
-  const int threads = ResolveThreads(a.threads);
   if (a.out.empty()) throw InputError("--out: expected a file name");
+  const fs::path out(a.out);
+  if (mpi::Distributed()) {
+    if (!a.shard.empty()) throw InputError("--shard: not under mpirun (the ranks split the run themselves)");
+    const CollectJob job{options, a.threads == 0 ? 1 : a.threads, LoadRobot(a.robot)};  // one rank per core
+    RunBlocks(MergeKind::Collect, a.scenes, out, ".h5", [&](const Shard& block, const fs::path& file) {
+      CollectShard(a, job, block, file, /*print_summary=*/false);
+    });
+    return;
+  }
+  const int threads = ResolveThreads(a.threads);
   const Shard shard = a.shard.empty() ? Shard{} : ParseShard(a.shard);
   CheckShardNotEmpty(shard, a.scenes, "--scenes");
+  const CollectJob job{options, threads, LoadRobot(a.robot)};
+  CollectShard(a, job, shard, out, /*print_summary=*/true);
+}
+
+// The scenes of `shard` (all of them for an inactive one) into the dataset `out`.
+void CollectShard(const CollectArgs& a, const CollectJob& job, const Shard& shard, const fs::path& out,
+                  bool print_summary) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const CollectOptions& options = job.options;
+  const RobotModel& model = job.model;
+  const int threads = job.threads;
   const OutputLock lock(out);  // held to the end: no other run writes <out> or its .partial meanwhile
-  if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
-  const RobotModel model = LoadRobot(a.robot);  // shared read-only by the workers (CollectScene takes const&)
+  if (fs::exists(out))
+    throw InputError("--out " + out.string() + " exists: delete it or choose another --out");
 
   DatasetHeader header;
   header.skill = a.skill;
@@ -158,6 +191,7 @@ void RunCollect(const CollectArgs& a) {
     const DatasetReader reader(out);
     for (int j : resumed) counts[static_cast<size_t>(j)].Add(reader.ReadScene(j));
   }
+  if (!print_summary) return;
   CollectCounts total;
   for (const CollectCounts& c : counts) total.Add(c);
   const std::string summary =

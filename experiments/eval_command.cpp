@@ -27,6 +27,9 @@
 // refused like one of other flags), and a sharded <out> keeps the settings line as its first line, so that
 // `wts merge` can check the shards belong together; the merged file is then the unsharded run's <out>. The
 // summary's success_rate is over the shard's episodes ("shard_episodes").
+//
+// Under mpirun (experiments/distributed.h): the ranks split the episodes into blocks and rank 0 writes the
+// merged results, equal to the single-process run's; --threads 0 means one thread per rank there.
 #include <unistd.h>
 
 #include <algorithm>
@@ -46,9 +49,11 @@
 
 #include "core/error.h"
 #include "core/file_io.h"
+#include "core/mpi.h"
 #include "core/output_lock.h"
 #include "core/stopwatch.h"
 #include "experiments/commands.h"
+#include "experiments/distributed.h"
 #include "experiments/flag_checks.h"
 #include "experiments/ours_defaults.h"
 #include "experiments/results_file.h"
@@ -189,21 +194,53 @@ EpisodeOptions EpisodeOptionsOf(const EvalArgs& a) {
   return options;
 }
 
-void RunEval(const EvalArgs& a) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const Shard shard = a.shard.empty() ? Shard{} : ParseShard(a.shard);
-  CheckShardNotEmpty(shard, a.episodes, "--episodes");
+// What every shard of a run shares: made once per process.
+struct EvalJob {
+  EpisodeOptions options;
+  int threads = 1;
+  RobotModel model;  // shared read-only by the workers; for Ours, with the model's key points
+  StartSelector select;
+};
+
+EvalJob MakeEvalJob(const EvalArgs& a, int threads) {
   const EpisodeOptions options = EpisodeOptionsOf(a);
-  const int threads = ResolveThreads(a.threads);
-  const fs::path out(a.out);
-  const OutputLock lock(out);  // held to the end: no other run writes <out> or its .partial meanwhile
-  if (fs::exists(out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
   MethodModel ours;
   if (a.method == "ours") ours = LoadOursModel(a);
-  // The robot, shared read-only by the workers; for Ours, with the model's key points.
-  const RobotModel model = a.method == "ours" ? std::move(ours.robot) : LoadRobot(a.robot);
+  RobotModel model = a.method == "ours" ? std::move(ours.robot) : LoadRobot(a.robot);
   StartSelector select = SelectNaive;
   if (a.method == "ours") select = SelectOurs(std::move(ours.model), OursOptionsOf(a));
+  return EvalJob{options, threads, std::move(model), std::move(select)};
+}
+
+void EvalShard(const EvalArgs& a, const EvalJob& job, const Shard& shard, const fs::path& out,
+               bool print_summary);
+
+void RunEval(const EvalArgs& a) {
+  if (mpi::Distributed()) {
+    if (!a.shard.empty()) throw InputError("--shard: not under mpirun (the ranks split the run themselves)");
+    const EvalJob job = MakeEvalJob(a, a.threads == 0 ? 1 : a.threads);  // one rank per core
+    RunBlocks(MergeKind::Eval, a.episodes, a.out, ".jsonl", [&](const Shard& block, const fs::path& file) {
+      EvalShard(a, job, block, file, /*print_summary=*/false);
+    });
+    return;
+  }
+  const Shard shard = a.shard.empty() ? Shard{} : ParseShard(a.shard);
+  CheckShardNotEmpty(shard, a.episodes, "--episodes");
+  const EvalJob job = MakeEvalJob(a, ResolveThreads(a.threads));
+  EvalShard(a, job, shard, a.out, /*print_summary=*/true);
+}
+
+// The episodes of `shard` (all of them for an inactive one) into the results file `out`.
+void EvalShard(const EvalArgs& a, const EvalJob& job, const Shard& shard, const fs::path& out,
+               bool print_summary) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const EpisodeOptions& options = job.options;
+  const RobotModel& model = job.model;
+  const StartSelector& select = job.select;
+  const int threads = job.threads;
+  const OutputLock lock(out);  // held to the end: no other run writes <out> or its .partial meanwhile
+  if (fs::exists(out))
+    throw InputError("--out " + out.string() + " exists: delete it or choose another --out");
 
   const fs::path partial = out.string() + ".partial";
   const Json settings_object = Settings(a, shard, model);
@@ -245,6 +282,7 @@ void RunEval(const EvalArgs& a) {
   std::error_code ec;
   fs::remove(partial, ec);
   if (ec) throw IoError(partial.string() + ": cannot remove: " + ec.message());
+  if (!print_summary) return;
 
   const std::string line = EvalSummaryLine(
       settings_object.dump(), outcomes, EvalRunFacts{resumed, out.string(), threads, MsSince(t0) / 1000.0});

@@ -5,9 +5,27 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/mpi.h"
 #include "experiments/commands.h"
 
+namespace {
+
+// Under mpirun a failing rank stops every rank (the others would wait for it at the next collective call).
+int Exit(int code) {
+  if (wts::mpi::Distributed() && code != 0) wts::mpi::Abort(code);
+  wts::mpi::Finalize();
+  return code;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  try {
+    wts::mpi::Init(&argc, &argv);
+  } catch (const std::exception& e) {
+    std::cerr << "wts: error: " << e.what() << "\n";
+    return 3;
+  }
   CLI::App app{"wts: learn where to start simple skills in cluttered scenes (Vosylius & Johns, CoRL 2022)"};
   app.require_subcommand(1);
   std::map<std::string, wts::cli::Runner> runners;
@@ -26,26 +44,31 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
+    return Exit(app.exit(e));
   } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
+    return Exit(app.exit(e));
   } catch (const CLI::ParseError& e) {
     std::cerr << "wts: error: " << e.what() << "\n";
-    return 2;
+    return Exit(2);
   }
   for (CLI::App* sub : app.get_subcommands()) {
+    const std::string where = wts::mpi::Distributed() ? " (" + wts::mpi::RankLabel() + ")" : "";
     try {
-      runners.at(sub->get_name())();
+      const std::string name = sub->get_name();
+      if (wts::mpi::Distributed() && name != "collect" && name != "eval" && name != "train")
+        throw wts::InputError("mpirun: only collect, eval and train run on more than one process, not " +
+                              name);
+      runners.at(name)();
     } catch (const wts::InputError& e) {
-      std::cerr << "wts " << sub->get_name() << ": error: " << e.what() << "\n";
-      return 2;
+      std::cerr << "wts " << sub->get_name() << where << ": error: " << e.what() << "\n";
+      return Exit(2);
     } catch (const wts::IoError& e) {
-      std::cerr << "wts " << sub->get_name() << ": error: " << e.what() << "\n";
-      return 3;
+      std::cerr << "wts " << sub->get_name() << where << ": error: " << e.what() << "\n";
+      return Exit(3);
     } catch (const std::exception& e) {
-      std::cerr << "wts " << sub->get_name() << ": failed: " << e.what() << "\n";
-      return 1;
+      std::cerr << "wts " << sub->get_name() << where << ": failed: " << e.what() << "\n";
+      return Exit(1);
     }
   }
-  return 0;
+  return Exit(0);
 }

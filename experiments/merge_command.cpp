@@ -29,6 +29,7 @@
 #include "core/output_lock.h"
 #include "core/stopwatch.h"
 #include "experiments/commands.h"
+#include "experiments/merge.h"
 #include "experiments/results_file.h"
 #include "experiments/run_summary.h"
 #include "experiments/shard.h"
@@ -248,7 +249,6 @@ struct MergeArgs {
 };
 
 void RunMerge(const MergeArgs& a) {
-  const auto t0 = std::chrono::steady_clock::now();
   const bool eval = EndsWith(a.out, ".jsonl"), collect = EndsWith(a.out, ".h5");
   if (!eval && !collect)
     throw InputError("--out " + a.out +
@@ -258,20 +258,28 @@ void RunMerge(const MergeArgs& a) {
     if (!EndsWith(in, eval ? ".jsonl" : ".h5"))
       throw InputError(in + ": expected a " + std::string(eval ? ".jsonl" : ".h5") + " file like --out " +
                        a.out);
-    if (!fs::exists(in)) throw InputError(in + ": no such file");
-    std::error_code ec;
-    if (fs::equivalent(in, a.out, ec)) throw InputError(in + ": is --out");
   }
-  const OutputLock lock(a.out);  // held to the end: no other run writes FILE or its .partial meanwhile
-  if (fs::exists(a.out)) throw InputError("--out " + a.out + " exists: delete it or choose another --out");
-  if (eval) {
-    MergeEval(a.out, a.inputs, t0);
-  } else {
-    MergeCollect(a.out, a.inputs, t0);
-  }
+  MergeShardOutputs(eval ? MergeKind::Eval : MergeKind::Collect, a.out, a.inputs);
 }
 
 }  // namespace
+
+void MergeShardOutputs(MergeKind kind, const fs::path& out, const std::vector<std::string>& inputs) {
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const std::string& in : inputs) {
+    if (!fs::exists(in)) throw InputError(in + ": no such file");
+    std::error_code ec;
+    if (fs::equivalent(in, out, ec)) throw InputError(in + ": is --out");
+  }
+  const OutputLock lock(out);  // held to the end: no other run writes FILE or its .partial meanwhile
+  if (fs::exists(out))
+    throw InputError("--out " + out.string() + " exists: delete it or choose another --out");
+  if (kind == MergeKind::Eval) {
+    MergeEval(out, inputs, t0);
+  } else {
+    MergeCollect(out, inputs, t0);
+  }
+}
 
 Runner AddMergeCommand(CLI::App& app) {
   auto a = std::make_shared<MergeArgs>();

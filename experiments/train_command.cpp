@@ -13,6 +13,12 @@
 // or with a larger --epochs to extend a finished run; the result equals an uninterrupted run.
 // stderr: one line per epoch (and a progress bar on a terminal); stdout: the summary JSON, one line, last.
 // The trained parameters depend only on the flags and the data, not on --threads.
+//
+// Under mpirun (data parallel): each rank computes the gradients of its scenes of every batch (the batch's
+// k-th scene on rank k % N), and every rank sums all of them in the batch's scene order after a gather, so
+// the parameters are bit-identical to the single-process run's for any number of ranks; validation scenes are
+// split the same way. Rank 0 holds the lock, writes the checkpoint and the training state and prints; every
+// rank reads the state on --resume. --threads 0 means one thread per rank there.
 #include <cstdio>
 #include <filesystem>
 #include <limits>
@@ -26,6 +32,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/mpi.h"
 #include "core/output_lock.h"
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
@@ -142,7 +149,7 @@ learning::CheckpointSelection CheckFlags(const TrainArgs& a) {
 // The datasets, with a line on stderr for the scenes skipped; --yaw-augmentation must suit their robot.
 LearningData LoadData(const TrainArgs& a) {
   LearningData data = LoadLearningData(a.data, a.skill, a.keypoints);
-  if (data.skipped_scenes > 0)
+  if (data.skipped_scenes > 0 && mpi::Rank() == 0)
     std::fprintf(stderr, "wts train: skipped %d scenes without target points (%ld samples)\n",
                  data.skipped_scenes, data.skipped_samples);
   return data;
@@ -194,7 +201,8 @@ learning::TrainOptions MakeTrainOptions(const TrainArgs& a, learning::Checkpoint
   options.adam.weight_decay = a.weight_decay;
   options.yaw_augmentation = a.yaw_augmentation_deg * std::numbers::pi / 180.0;
   options.selection = selection;
-  options.threads = ResolveThreads(a.threads);
+  options.threads =
+      mpi::Distributed() && a.threads == 0 ? 1 : ResolveThreads(a.threads);  // one rank per core
   options.progress = true;
   options.checkpoint = a.out;
   if (a.resume) options.state = a.out + ".state";
@@ -244,18 +252,25 @@ Json SummaryJson(const TrainArgs& a, const LearningData& data, const learning::M
 
 void RunTrain(const TrainArgs& a) {
   const learning::CheckpointSelection selection = CheckFlags(a);
-  const OutputLock lock(a.out);  // held to the end: no other run writes --out or its training state meanwhile
+  // Held to the end: no other run writes --out or its training state meanwhile. Under mpirun rank 0 holds
+  // it and writes; every rank trains the same parameters.
+  std::optional<OutputLock> lock;
+  if (mpi::Rank() == 0) lock.emplace(a.out);
   const LearningData data = LoadData(a);
   CheckRobotFlag(a, data);
   const learning::ModelConfig config = MakeConfig(a, data);
   CheckYawAugmentation(a, data);
   const std::unique_ptr<learning::AffordanceModel<float>> model = MakeModel(a, config);
   const learning::TrainOptions options = MakeTrainOptions(a, selection, data, config);
-  std::fprintf(
-      stderr, "wts train: %s (%s), %zu parameters, %zu scenes, %ld samples (%ld positive), %d threads\n",
-      config.architecture.c_str(), config.preset.c_str(), static_cast<size_t>(model->parameters().size()),
-      data.scenes.size(), data.samples, data.positives, options.threads);
+  if (mpi::Rank() == 0)
+    std::fprintf(
+        stderr,
+        "wts train: %s (%s), %zu parameters, %zu scenes, %ld samples (%ld positive), %d threads x %d "
+        "processes\n",
+        config.architecture.c_str(), config.preset.c_str(), static_cast<size_t>(model->parameters().size()),
+        data.scenes.size(), data.samples, data.positives, options.threads, mpi::Size());
   const learning::TrainSummary summary = learning::Train(*model, data.scenes, options);
+  if (mpi::Rank() != 0) return;
   const Json j =
       SummaryJson(a, data, config, static_cast<size_t>(model->parameters().size()), summary, options.threads);
   std::printf("%s\n", j.dump().c_str());

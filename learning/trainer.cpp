@@ -7,11 +7,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "core/error.h"
+#include "core/mpi.h"
 #include "core/parallel_for.h"
 #include "learning/adam.h"
 #include "learning/batching.h"
@@ -146,7 +148,8 @@ class EpochTrainer {
     Eigen::Map<VectorX<float>> params = model_.parameters();
     const std::vector<std::vector<BatchPart>> batches =
         MakeBatches(scenes_, train, options_.batch_size, options_.seed, epoch);
-    ProgressBar bar(options_.progress, epoch, options_.epochs, static_cast<int>(batches.size()));
+    ProgressBar bar(options_.progress && mpi::Rank() == 0, epoch, options_.epochs,
+                    static_cast<int>(batches.size()));
     double loss_sum = 0.0;
     long loss_samples = 0;
     for (size_t b = 0; b < batches.size(); ++b) {
@@ -178,15 +181,49 @@ class EpochTrainer {
       slot_logits_.resize(n_parts);
       slot_loss_.resize(n_parts);
     }
-    wts::ParallelFor(static_cast<int>(n_parts), options_.threads, [&](int k, int thread) {
-      PartGradient(parts[static_cast<size_t>(k)], epoch, loss_scale, static_cast<size_t>(k), thread);
+    // Under mpirun, rank r computes the parts k with k % N == r (its i-th into slot i), and every rank then
+    // holds every part's gradient from the gather; alone, the process computes them all.
+    const int rank = mpi::Rank(), ranks = mpi::Size();
+    const int mine = (static_cast<int>(n_parts) - rank + ranks - 1) / ranks;
+    wts::ParallelFor(mine, options_.threads, [&](int i, int thread) {
+      const size_t k = static_cast<size_t>(rank + i * ranks);
+      PartGradient(parts[k], epoch, loss_scale, static_cast<size_t>(i), thread);
     });
-    // Sum in the batch's scene order (not completion order): identical for any thread count.
-    grad_ = slot_grad_[0];
-    double batch_loss = slot_loss_[0];
+    if (ranks == 1) {
+      // Sum in the batch's scene order (not completion order): identical for any thread count.
+      grad_ = slot_grad_[0];
+      double batch_loss = slot_loss_[0];
+      for (size_t k = 1; k < n_parts; ++k) {
+        grad_ += slot_grad_[k];
+        batch_loss += slot_loss_[k];
+      }
+      return batch_loss;
+    }
+    // The same sum, in the same order, of the gathered parts: identical for any number of ranks.
+    std::vector<float> local(static_cast<size_t>(mine) * (static_cast<size_t>(n_params_) + 2));
+    for (int i = 0; i < mine; ++i) {
+      float* at = local.data() + static_cast<size_t>(i) * (static_cast<size_t>(n_params_) + 2);
+      std::copy(slot_grad_[static_cast<size_t>(i)].data(),
+                slot_grad_[static_cast<size_t>(i)].data() + n_params_, at);
+      std::memcpy(at + n_params_, &slot_loss_[static_cast<size_t>(i)],
+                  sizeof(double));  // the loss, bit for bit
+    }
+    std::vector<size_t> offsets;
+    const std::vector<float> all = mpi::AllGather(local, &offsets);
+    auto part = [&](size_t k) {  // part k: rank k % N's (k / N)-th
+      return all.data() + offsets[k % static_cast<size_t>(ranks)] +
+             (k / static_cast<size_t>(ranks)) * (static_cast<size_t>(n_params_) + 2);
+    };
+    auto loss_of = [&](size_t k) {
+      double loss;
+      std::memcpy(&loss, part(k) + n_params_, sizeof(double));
+      return loss;
+    };
+    grad_ = Eigen::Map<const VectorX<float>>(part(0), n_params_);
+    double batch_loss = loss_of(0);
     for (size_t k = 1; k < n_parts; ++k) {
-      grad_ += slot_grad_[k];
-      batch_loss += slot_loss_[k];
+      grad_ += Eigen::Map<const VectorX<float>>(part(k), n_params_);
+      batch_loss += loss_of(k);
     }
     return batch_loss;
   }
@@ -271,6 +308,32 @@ class BestEpoch {
   double loss_ = 0.0;
 };
 
+// PredictScenes; under mpirun each rank predicts the scenes at positions v % N == rank of `which` and every
+// rank gets all of them from the gather (each scene's logits depend only on the model and the scene).
+std::vector<std::vector<float>> Predict(const AffordanceModel<float>& model,
+                                        const std::vector<TrainScene>& scenes, const std::vector<int>& which,
+                                        int threads) {
+  const size_t rank = static_cast<size_t>(mpi::Rank()), ranks = static_cast<size_t>(mpi::Size());
+  if (ranks == 1) return PredictScenes(model, scenes, which, threads);
+  std::vector<int> mine;
+  for (size_t v = rank; v < which.size(); v += ranks) mine.push_back(which[v]);
+  std::vector<float> local;
+  for (const std::vector<float>& logits : PredictScenes(model, scenes, mine, threads))
+    local.insert(local.end(), logits.begin(), logits.end());
+  std::vector<size_t> offsets;
+  const std::vector<float> all = mpi::AllGather(local, &offsets);
+  std::vector<std::vector<float>> out(which.size());
+  std::vector<size_t> at(offsets.begin(), offsets.end() - 1);  // each rank's next logit
+  for (size_t v = 0; v < which.size(); ++v) {
+    const size_t n = scenes[static_cast<size_t>(which[v])].robots.size();
+    size_t& from = at[v % ranks];
+    out[v].assign(all.begin() + static_cast<std::ptrdiff_t>(from),
+                  all.begin() + static_cast<std::ptrdiff_t>(from + n));
+    from += n;
+  }
+  return out;
+}
+
 // The validation metrics of the epoch's model over the scenes of `val` into `stats` (nothing without a
 // split).
 void Validate(const AffordanceModel<float>& model, const std::vector<TrainScene>& scenes,
@@ -278,7 +341,7 @@ void Validate(const AffordanceModel<float>& model, const std::vector<TrainScene>
               EpochStats& stats) {
   if (val.empty()) return;
   try {
-    ValidationMetrics(scenes, val, PredictScenes(model, scenes, val, options.threads), pos_weight, stats);
+    ValidationMetrics(scenes, val, Predict(model, scenes, val, options.threads), pos_weight, stats);
   } catch (const InputError& e) {
     throw InputError("validation at epoch " + std::to_string(stats.epoch) + ": " + e.what());
   }
@@ -288,7 +351,7 @@ void Validate(const AffordanceModel<float>& model, const std::vector<TrainScene>
 // checkpoint_extra + the settings, the summary and `epoch`.
 void SaveBest(const AffordanceModel<float>& model, const TrainOptions& options, const TrainSummary& summary,
               int epoch) {
-  if (options.checkpoint.empty()) return;
+  if (options.checkpoint.empty() || mpi::Rank() != 0) return;  // under mpirun, rank 0 writes
   nlohmann::json extra =
       options.checkpoint_extra.is_object() ? options.checkpoint_extra : nlohmann::json::object();
   extra["training"] = options.ToJson();
@@ -334,8 +397,8 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
       best_params = params;
       SaveBest(model, options, summary, epoch);
     }
-    state.Save(epoch, better, model, adam, summary);
-    if (options.progress) {
+    if (mpi::Rank() == 0) state.Save(epoch, better, model, adam, summary);  // every rank resumes from it
+    if (options.progress && mpi::Rank() == 0) {
       std::fprintf(stderr, "%s%s\n", EpochReport(stats, options.epochs).c_str(), better ? " (best)" : "");
       std::fflush(stderr);
     }

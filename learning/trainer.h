@@ -13,6 +13,11 @@
 // (given a model whose ForwardBackward does not depend on its Workspace's history). Every random draw
 // (split, shuffles) comes from wts-style keyed streams of `seed` (no <random> distributions).
 //
+// Processes (core/mpi.h, under mpirun). Rank r of N computes the scenes k % N == r of every batch into its
+// slots, the slots are gathered to every rank and summed there in the same scene order: the parameters are
+// bit-identical for any number of ranks too. Validation scenes are split and gathered the same way. Only
+// rank 0 writes (the checkpoint, the training state) and prints progress; every rank resumes from the state.
+//
 // Errors: InputError, one line naming the option, the scene (TrainScene::name) or the file; IoError for a
 // checkpoint or state file that cannot be read or written.
 #pragma once

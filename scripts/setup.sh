@@ -22,6 +22,8 @@ PACKAGES=(
   libceres-dev coinor-libipopt-dev
   # files, CLI, configs
   libhdf5-dev nlohmann-json3-dev libcli11-dev libyaml-cpp-dev
+  # more than one process: mpirun -n N wts collect|eval|train
+  libopenmpi-dev openmpi-bin
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # the viewer's browser test (tests/viewer): headless Chromium driven by playwright-core

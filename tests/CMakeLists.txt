@@ -40,6 +40,9 @@ wts_add_tests(experiments wts_cli)
 if(TARGET wts_experiments_tests)
   target_compile_definitions(wts_experiments_tests PRIVATE WTS_EXE="$<TARGET_FILE:wts>")
   add_dependencies(wts_experiments_tests wts)
+  if(WTS_HAVE_MPI)  # tests/experiments/mpi_cli_test.cpp runs the program under mpirun
+    target_compile_definitions(wts_experiments_tests PRIVATE WTS_MPIRUN="${MPIEXEC_EXECUTABLE}")
+  endif()
 endif()
 
 # The viewer page in a real browser: tests/viewer/browser_test.mjs runs `wts scene` and `wts view`, then opens
