@@ -17,7 +17,7 @@
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
 #include <CGAL/Polygon_mesh_processing/repair_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
-#include <CGAL/Polygon_mesh_processing/triangulate_faces.h>
+#include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 #include <CGAL/boost/graph/helpers.h>
 #include <CGAL/convex_hull_3.h>
 
@@ -31,6 +31,7 @@
 #include <numeric>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "core/bounds.h"
@@ -109,22 +110,104 @@ std::vector<Triangle> ToTriangles(const Eigen::Matrix3Xi& F) {
   return triangles;
 }
 
-// Fan triangulation of a polygon soup straight into a TriMesh: the fallback when the soup is not a polygon
-// mesh (non-manifold), where Surface_mesh cannot hold it.
-TriMesh FanTriangulate(const std::vector<CgalPoint>& points, const std::vector<Polygon>& polygons) {
+// A polygon's triangles, as positions in its ring of vertices, oriented as the ring. CGAL's hole-filling
+// triangulation of the closed polyline for up to 16 vertices: a dynamic programme over the polygon's own
+// vertices that skips degenerate triangles (PMP::triangulate_faces's constrained Delaunay triangulation in a
+// projection plane looped on, and crashed on, near-degenerate faces the fuzz targets made). A fan for larger
+// polygons (caps of round objects: convex, where a fan is exact) and when no triangulation without
+// degenerate triangles exists.
+std::vector<std::array<int, 3>> PolygonTriangles(const std::vector<CgalPoint>& ring) {
+  const int n = static_cast<int>(ring.size());
+  std::vector<std::array<int, 3>> triangles;
+  if (n > 3 && n <= 16) {
+    std::vector<std::tuple<int, int, int>> patch;
+    PMP::triangulate_hole_polyline(ring, std::back_inserter(patch),
+                                   CGAL::parameters::use_delaunay_triangulation(false));
+    if (static_cast<int>(patch.size()) == n - 2) {
+      for (const auto& [a, b, c] : patch) triangles.push_back({a, b, c});
+      return triangles;
+    }
+  }
+  for (int k = 2; k < n; ++k) triangles.push_back({0, k - 1, k});
+  return triangles;
+}
+
+// A polygon soup straight into a TriMesh, every polygon by PolygonTriangles: the fallback when the soup is
+// not a polygon mesh (non-manifold), where Surface_mesh cannot hold it.
+TriMesh TriangulateSoup(const std::vector<CgalPoint>& points, const std::vector<Polygon>& polygons) {
   TriMesh mesh;
   mesh.V.resize(3, static_cast<Eigen::Index>(points.size()));
   for (size_t i = 0; i < points.size(); ++i) mesh.V.col(i) << points[i].x(), points[i].y(), points[i].z();
-  Eigen::Index n_faces = 0;
-  for (const Polygon& p : polygons) n_faces += p.size() >= 3 ? static_cast<Eigen::Index>(p.size()) - 2 : 0;
-  mesh.F.resize(3, n_faces);
-  Eigen::Index f = 0;
+  std::vector<std::array<int, 3>> all;
+  std::vector<CgalPoint> ring;
   for (const Polygon& p : polygons) {
-    for (size_t k = 2; k < p.size(); ++k) {
-      mesh.F.col(f++) << static_cast<int>(p[0]), static_cast<int>(p[k - 1]), static_cast<int>(p[k]);
+    ring.clear();
+    for (size_t v : p) ring.push_back(points[v]);
+    for (const auto& [a, b, c] : PolygonTriangles(ring))
+      all.push_back({static_cast<int>(p[static_cast<size_t>(a)]), static_cast<int>(p[static_cast<size_t>(b)]),
+                     static_cast<int>(p[static_cast<size_t>(c)])});
+  }
+  mesh.F.resize(3, static_cast<Eigen::Index>(all.size()));
+  for (size_t f = 0; f < all.size(); ++f)
+    mesh.F.col(static_cast<Eigen::Index>(f)) << all[f][0], all[f][1], all[f][2];
+  return mesh;
+}
+
+// CGAL's OFF header parser estimates a halfedge count in int from the counts (a float-to-int and a signed
+// overflow for huge ones, found by the fuzz targets) and reads a binary file's counts unchecked, all before
+// anything can look at them. So the header is read as text first: the keyword (one of [ST][C][N]OFF; none
+// when the file starts with the vertex count, as CGAL allows), no BINARY, then the vertex, face and edge
+// counts as whole numbers the file can hold (a vertex takes at least 6 bytes, a face 2; at most 2^28 edges).
+// A count that is no number at all is left to CGAL's parser, which fails on it before that estimate.
+void CheckOffHeaderText(const std::filesystem::path& file, double bytes) {
+  const std::string name = file.string();
+  std::ifstream in(file, std::ios::in | std::ios::binary);
+  std::vector<std::string> tokens;
+  for (std::string token; tokens.size() < 5 && in >> token;) {
+    if (token[0] == '#') {
+      std::getline(in, token);
+      continue;
+    }
+    tokens.push_back(token);
+  }
+  if (tokens.empty()) return;  // CGAL fails on an empty file
+  auto number = [](const std::string& token, double* v) {
+    char* end = nullptr;
+    *v = std::strtod(token.c_str(), &end);
+    return end != token.c_str() && *end == '\0';
+  };
+  size_t first = 0;
+  double v = 0;
+  if (!number(tokens[0], &v)) {
+    const std::string& keyword = tokens[0];
+    size_t j = 0;
+    if (keyword.compare(0, 2, "ST") == 0) j += 2;
+    if (j < keyword.size() && keyword[j] == 'C') ++j;
+    if (j < keyword.size() && keyword[j] == 'N') ++j;
+    if (keyword.substr(j) != "OFF")
+      throw InputError(
+          name + ": OFF header keyword \"" + OneLine(keyword.substr(0, 16)) +
+          "\" is not one of OFF, COFF, NOFF, CNOFF, STOFF, STCOFF, STNOFF, STCNOFF (binary, SKEL, "
+          "4OFF and nOFF files are not supported)");
+    first = 1;
+    if (tokens.size() > 1 && tokens[1] == "BINARY")
+      throw InputError(name + ": binary OFF files are not supported (write it as ASCII OFF)");
+  }
+  const char* what[3] = {"vertices", "faces", "edges"};
+  const double limit[3] = {(bytes + 1) / 6, bytes / 2, static_cast<double>(1 << 28)};
+  for (size_t c = 0; c < 3 && first + c < tokens.size(); ++c) {
+    const std::string& token = tokens[first + c];
+    if (!number(token, &v)) return;  // not a number: CGAL's parser fails on it
+    if (!(v >= 0 && v == std::floor(v)))
+      throw InputError(name + ": OFF header: " + what[c] + " count " + OneLine(token.substr(0, 32)) +
+                       " is not a whole number");
+    if (v > limit[c]) {
+      char shown[64];  // %.0f: a count may have no long long
+      std::snprintf(shown, sizeof shown, "%.0f", v);
+      throw InputError(name + ": header declares " + shown + " " + what[c] + ", more than a " +
+                       std::to_string(static_cast<long long>(bytes)) + "-byte file can hold");
     }
   }
-  return mesh;
 }
 
 // CGAL's ASCII OFF reader trusts the numbers it reads: it sizes its arrays from the header's counts, converts
@@ -136,6 +219,7 @@ TriMesh FanTriangulate(const std::vector<CgalPoint>& points, const std::vector<P
 // n-dimensional files are refused: no mesh source wts knows writes them.
 void CheckOffFile(const std::filesystem::path& file, double bytes) {
   const std::string name = file.string();
+  CheckOffHeaderText(file, bytes);
   std::ifstream in(file, std::ios::in | std::ios::binary);
   CGAL::File_header_OFF header(false);
   in >> header;
@@ -415,7 +499,7 @@ TriMesh ReadMeshUnchecked(const std::filesystem::path& file, MeshFormat format) 
   if (polygons.empty()) throw InputError(name + ": no faces (all degenerate)");
   // Consistent orientation across shared edges; duplicates points where the soup is not manifold.
   PMP::orient_polygon_soup(points, polygons);
-  if (!PMP::is_polygon_soup_a_polygon_mesh(polygons)) return FanTriangulate(points, polygons);
+  if (!PMP::is_polygon_soup_a_polygon_mesh(polygons)) return TriangulateSoup(points, polygons);
   SurfaceMesh sm;
   PMP::polygon_soup_to_polygon_mesh(points, polygons, sm);
   CheckConnectivity(name, sm);
@@ -452,42 +536,33 @@ SurfaceMesh ToSurfaceMesh(const TriMesh& mesh) {
 }
 
 TriMesh FromSurfaceMesh(const SurfaceMesh& mesh) {
-  const SurfaceMesh* source = &mesh;
-  SurfaceMesh triangulated;
-  if (!CGAL::is_triangle_mesh(mesh)) {
-    triangulated = mesh;
-    PMP::triangulate_faces(triangulated);
-    // Splitting a degenerate face of a (valid) repaired soup once left a face cycle that never closed: the
-    // degree loop below walked it forever.
-    if (!CGAL::is_valid_polygon_mesh(triangulated))
-      throw std::runtime_error("triangulating its faces broke the mesh's connectivity");
-    source = &triangulated;
-  }
   // Vertex indices may have gaps (removed elements): compact them in iteration order.
-  std::vector<int> index(source->number_of_vertices() + source->number_of_removed_vertices(), -1);
+  std::vector<int> index(mesh.number_of_vertices() + mesh.number_of_removed_vertices(), -1);
   TriMesh out;
-  out.V.resize(3, static_cast<Eigen::Index>(source->number_of_vertices()));
+  out.V.resize(3, static_cast<Eigen::Index>(mesh.number_of_vertices()));
   int n = 0;
-  for (SurfaceMesh::Vertex_index v : source->vertices()) {
-    const CgalPoint& p = source->point(v);
+  for (SurfaceMesh::Vertex_index v : mesh.vertices()) {
+    const CgalPoint& p = mesh.point(v);
     out.V.col(n) << p.x(), p.y(), p.z();
     index[v.idx()] = n++;
   }
-  Eigen::Index n_faces = 0;
-  for (SurfaceMesh::Face_index f : source->faces()) {
-    n_faces += static_cast<Eigen::Index>(source->degree(f)) - 2;
-  }
-  out.F.resize(3, n_faces);
-  Eigen::Index k = 0;
-  for (SurfaceMesh::Face_index f : source->faces()) {
-    // A face triangulate_faces could not split (degenerate polygon) is fanned.
-    std::vector<int> ring;
-    for (SurfaceMesh::Vertex_index v : CGAL::vertices_around_face(source->halfedge(f), *source)) {
+  std::vector<std::array<int, 3>> triangles;
+  std::vector<int> ring;
+  std::vector<CgalPoint> points;
+  for (SurfaceMesh::Face_index f : mesh.faces()) {
+    ring.clear();
+    points.clear();
+    for (SurfaceMesh::Vertex_index v : CGAL::vertices_around_face(mesh.halfedge(f), mesh)) {
       ring.push_back(index[v.idx()]);
+      points.push_back(mesh.point(v));
     }
-    for (size_t j = 2; j < ring.size(); ++j) out.F.col(k++) << ring[0], ring[j - 1], ring[j];
+    for (const auto& [a, b, c] : PolygonTriangles(points))
+      triangles.push_back(
+          {ring[static_cast<size_t>(a)], ring[static_cast<size_t>(b)], ring[static_cast<size_t>(c)]});
   }
-  out.F.conservativeResize(3, k);
+  out.F.resize(3, static_cast<Eigen::Index>(triangles.size()));
+  for (size_t t = 0; t < triangles.size(); ++t)
+    out.F.col(static_cast<Eigen::Index>(t)) << triangles[t][0], triangles[t][1], triangles[t][2];
   return out;
 }
 

@@ -285,9 +285,10 @@ class BestEpoch {
     const std::optional<double> value = Metric(stats);
     bool better = first;
     if (!better) {
-      if (value && metric_)
-        better = *value > *metric_ || (*value == *metric_ && loss < loss_);
-      else if (value)
+      if (value && metric_) {
+        const double best = metric_.value_or(0.0);  // (value_or: GCC 12 saw *metric_ as maybe uninitialised)
+        better = *value > best || (*value == best && loss < loss_);
+      } else if (value)
         better = true;  // a defined AUC beats none
       else if (!metric_)
         better = loss < loss_;

@@ -7,8 +7,10 @@
 #include <unistd.h>
 
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <map>
+#include <string>
 #include <system_error>
 
 namespace wts::hdf5 {
@@ -422,12 +424,35 @@ std::vector<std::string> LinkNames(hid_t group, const Site& site) {
 Handle FileAccess(const Site& site) {
   Handle fapl = site.Own(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "cannot create file access properties");
   site.Check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG), "cannot set file access properties");
+  // The 1.8 file format or later: superblock version 2 and version 2 object headers, whose metadata libhdf5
+  // checksums and verifies on every read (OpenFile requires it).
+  site.Check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST),
+             "cannot set file access properties");
   return fapl;
+}
+
+// libhdf5 trusts the metadata of the older file format: a corrupted attribute name made it read past a heap
+// block (H5MM_strdup, found by the fuzz targets). Files in the 1.8 format or later carry checksums over their
+// superblock and object headers, which libhdf5 verifies before decoding them, so only those are opened; the
+// superblock's version byte is read here, before libhdf5 parses anything. wts writes no user block, so the
+// signature is at offset 0.
+void CheckFormatVersion(const Site& site) {
+  std::ifstream in(site.file, std::ios::in | std::ios::binary);
+  unsigned char head[9] = {};
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  static const unsigned char kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  if (in.gcount() != sizeof head || std::memcmp(head, kSignature, sizeof kSignature) != 0)
+    site.FileFail("not an HDF5 file written by wts (no HDF5 signature at its start)");
+  if (head[8] < 2)
+    site.FileFail("HDF5 superblock version " + std::to_string(head[8]) +
+                  ": written in the file format before 1.8, without metadata checksums (wts writes version 2 "
+                  "or later; collect the dataset again)");
 }
 
 Handle OpenFile(const Site& site, unsigned flags) {
   std::error_code ec;
   if (!fs::is_regular_file(site.file, ec)) site.FileFail("cannot read: no such file");
+  CheckFormatVersion(site);
   if (H5Fis_hdf5(site.file.c_str()) <= 0) {
     H5Eclear2(H5E_DEFAULT);
     site.FileFail("not an HDF5 file");

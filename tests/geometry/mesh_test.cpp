@@ -388,6 +388,13 @@ TEST_F(MeshIoTest, MalformedFilesThrowInputErrorNamingTheFile) {
   ExpectReadError(Path("negative_count.off"));
   WriteBytes(Path("binary.off"), "OFF BINARY\n");
   ExpectReadError(Path("binary.off"));
+  // CGAL's header parser estimated a halfedge count in int from counts like these (undefined behaviour).
+  WriteBytes(Path("huge_counts.off"), "OFF\n1500000000 1500000000 0\n0 0 0\n");
+  ExpectReadError(Path("huge_counts.off"));
+  WriteBytes(Path("huge_edges.off"), "OFF\n1 1 2000000000\n0 0 0\n1 0\n");
+  ExpectReadError(Path("huge_edges.off"));
+  WriteBytes(Path("homogeneous.off"), "4OFF\n4 1 0\n0 0 0 1\n1 0 0 1\n0 1 0 1\n0 0 1 1\n3 0 1 2\n");
+  ExpectReadError(Path("homogeneous.off"));
   // A coloured (COFF) file: CGAL read a colour a later line did not have (out of bounds) and converted
   // colour values to unsigned char unchecked. Consistent, in-range colours read.
   const std::string coff = "COFF\n4 4 0\n0 0 0 255 0 0\n1 0 0 0 255 0\n0 1 0 0 0 255\n0 0 1 9 9 9\n";
@@ -410,21 +417,46 @@ TEST_F(MeshIoTest, MalformedFilesThrowInputErrorNamingTheFile) {
   ExpectReadError(Path("colour_index.off"));
   WriteBytes(Path("noff.off"), "NOFF\n4 4 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n0 0 1 0 0 1\n" + faces);
   EXPECT_EQ(ReadMesh(Path("noff.off")).F.cols(), 4);
-  // Found by the fuzz targets: triangulating this repaired soup left a face cycle that never closed, and the
-  // conversion walking it looped forever.
-  WriteBytes(Path("broken_triangulation.obj"),
-             "v 0.00050000001 4 2\nf 6 8 1 7 3\nf 2 4 8\nv -0.050000000000000003 0.229999999999999999 0.02\n"
-             "v 0.050000000000000003 0.029999999999999999 0.0999999999999\n"
-             "v 0.050000000000000003 0.029999999999999999 -0.02\n"
-             "v -0.050000000000000003 -0.029999999999999999 0.02\nv 0.050000000000000.03 0.02\n"
-             "v -0.050000000000000003 0.029999999999999999 0.02\n"
-             "v 0.050000000000000004 0.029999999999999999 0.22");
-  ExpectReadError(Path("broken_triangulation.obj"));
   WriteBytes(Path("mesh.xyz"), "v 0 0 0\n");
   ExpectReadError(Path("mesh.xyz"));
   ExpectReadError(dir_ / "folder.obj");  // missing
   std::filesystem::create_directories(dir_ / "dir.obj");
   ExpectReadError(dir_ / "dir.obj");
+}
+
+// Polygons are triangulated by CGAL's hole filling over their own vertices (a fan only past 16 vertices):
+// correct for a non-convex face, where a fan from a vertex that does not see the others covers area outside
+// the face; and near-degenerate faces the fuzz targets made, on which PMP::triangulate_faces looped or
+// crashed, read.
+TEST_F(MeshIoTest, TriangulatesNonConvexAndNearDegeneratePolygons) {
+  // An L of area 3, its ring starting at (2, 1): the fan from there would cover (1.2, 1.8), outside the L.
+  WriteBytes(Path("l.obj"), "v 2 1 0\nv 1 1 0\nv 1 2 0\nv 0 2 0\nv 0 0 0\nv 2 0 0\nf 1 2 3 4 5 6\n");
+  const TriMesh l = ReadMesh(Path("l.obj"));
+  ASSERT_EQ(l.F.cols(), 4);
+  double area = 0;
+  for (Eigen::Index f = 0; f < l.F.cols(); ++f) {
+    const Eigen::Vector3d a = l.V.col(l.F(0, f)), b = l.V.col(l.F(1, f)), c = l.V.col(l.F(2, f));
+    const Eigen::Vector3d n = (b - a).cross(c - a);
+    area += 0.5 * n.norm();
+    EXPECT_GT(n.z(), 0) << "face " << f << " keeps the polygon's orientation";
+  }
+  EXPECT_NEAR(area, 3.0, 1e-12);
+  const std::string near_degenerate[] = {
+      "v 0.00050000001 4 2\nf 6 8 1 7 3\nf 2 4 8\nv -0.050000000000000003 0.229999999999999999 0.02\n"
+      "v 0.050000000000000003 0.029999999999999999 0.0999999999999\n"
+      "v 0.050000000000000003 0.029999999999999999 -0.02\n"
+      "v -0.050000000000000003 -0.029999999999999999 0.02\nv 0.050000000000000.03 0.02\n"
+      "v -0.050000000000000003 0.029999999999999999 0.02\nv 0.050000000000000004 0.029999999999999999 0.22",
+      "v 0.000500000000000.03 -0.029999999>99999999 0.02\nv -0.050000000000080003 0.229999999999999999 0.02\n"
+      "v 0.050000000000000003 0.029999999999999999 0.0999999999999 -0.52\n"
+      "v 0.050000000000000003 0.029999999999999999 -0.02\nv -0.050000000000000003 -0.029999999999999999 "
+      "0.02\n"
+      "v 0.050000000000000.03 -0.029999999499999999 0.02\nv -0.050000000000000003 0.029999999999999999 0.02\n"
+      "v 0.050000000000000013 0.029999999199999999 0.02\nf  5 6 8 1 7 3\nf  2 4 8"};
+  for (const std::string& text : near_degenerate) {
+    WriteBytes(Path("near_degenerate.obj"), text);
+    EXPECT_GT(ReadMesh(Path("near_degenerate.obj")).F.cols(), 0);
+  }
 }
 
 TEST_F(MeshIoTest, WriteErrors) {
