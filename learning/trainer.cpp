@@ -275,7 +275,7 @@ class BestEpoch {
   // Continues from a resumed summary's best epoch (none for a fresh summary).
   void Restore(const TrainSummary& summary) {
     if (const EpochStats* b = summary.best()) {
-      metric_ = Metric(*b);
+      SetMetric(Metric(*b));
       loss_ = b->val_loss.value_or(b->train_loss);
     }
   }
@@ -285,16 +285,15 @@ class BestEpoch {
     const std::optional<double> value = Metric(stats);
     bool better = first;
     if (!better) {
-      if (value && metric_) {
-        const double best = metric_.value_or(0.0);  // (value_or: GCC 12 saw *metric_ as maybe uninitialised)
-        better = *value > best || (*value == best && loss < loss_);
-      } else if (value)
+      if (value && has_metric_)
+        better = *value > metric_ || (*value == metric_ && loss < loss_);
+      else if (value)
         better = true;  // a defined AUC beats none
-      else if (!metric_)
+      else if (!has_metric_)
         better = loss < loss_;
     }
     if (better) {
-      metric_ = value;
+      SetMetric(value);
       loss_ = loss;
     }
     return better;
@@ -305,7 +304,12 @@ class BestEpoch {
     return selection_ == CheckpointSelection::SceneAuc ? e.val_scene_auc : e.val_auc;
   }
   CheckpointSelection selection_;
-  std::optional<double> metric_;
+  void SetMetric(std::optional<double> m) {
+    has_metric_ = m.has_value();
+    metric_ = m.value_or(0.0);
+  }
+  bool has_metric_ = false;  // (not an optional: GCC 12 warned its payload may be used uninitialised)
+  double metric_ = 0.0;
   double loss_ = 0.0;
 };
 
