@@ -118,15 +118,17 @@ void CollectShard(const CollectArgs& a, const CollectJob& job, const Shard& shar
                   bool print_summary);
 
 void RunCollect(const CollectArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
   const CollectOptions options = MakeCollectOptions(a);  // flags first: each error names its flag
   if (a.out.empty()) throw InputError("--out: expected a file name");
   const fs::path out(a.out);
   if (mpi::Distributed()) {
     if (!a.shard.empty()) throw InputError("--shard: not under mpirun (the ranks split the run themselves)");
     const CollectJob job{options, a.threads == 0 ? 1 : a.threads, LoadRobot(a.robot)};  // one rank per core
-    RunBlocks(MergeKind::Collect, a.scenes, out, ".h5", [&](const Shard& block, const fs::path& file) {
-      CollectShard(a, job, block, file, /*print_summary=*/false);
-    });
+    RunBlocks(MergeKind::Collect, a.scenes, out, ".h5", t0, job.threads,
+              [&](const Shard& block, const fs::path& file) {
+                CollectShard(a, job, block, file, /*print_summary=*/false);
+              });
     return;
   }
   const int threads = ResolveThreads(a.threads);

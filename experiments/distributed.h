@@ -10,6 +10,7 @@
 //
 // Load balance: a block is an interleaved sample of the run (every B-th index), so blocks cost about the same
 // although units differ by an order of magnitude; ranks get floor or ceil(B/N) blocks.
+#include <chrono>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -30,6 +31,7 @@ inline int BlockCount(int total) {
 // every rank, then on rank 0 merges the blocks into `out` (prints the run's summary line) and removes the
 // parts folder. `ext` is the blocks' extension (".h5", ".jsonl"). Throws InputError when `out` exists.
 void RunBlocks(MergeKind kind, int total, const std::filesystem::path& out, const std::string& ext,
+               std::chrono::steady_clock::time_point start, int threads,
                const std::function<void(const Shard& block, const std::filesystem::path& file)>& run_block);
 
 }  // namespace wts::cli

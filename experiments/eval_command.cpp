@@ -216,12 +216,14 @@ void EvalShard(const EvalArgs& a, const EvalJob& job, const Shard& shard, const 
                bool print_summary);
 
 void RunEval(const EvalArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
   if (mpi::Distributed()) {
     if (!a.shard.empty()) throw InputError("--shard: not under mpirun (the ranks split the run themselves)");
     const EvalJob job = MakeEvalJob(a, a.threads == 0 ? 1 : a.threads);  // one rank per core
-    RunBlocks(MergeKind::Eval, a.episodes, a.out, ".jsonl", [&](const Shard& block, const fs::path& file) {
-      EvalShard(a, job, block, file, /*print_summary=*/false);
-    });
+    RunBlocks(MergeKind::Eval, a.episodes, a.out, ".jsonl", t0, job.threads,
+              [&](const Shard& block, const fs::path& file) {
+                EvalShard(a, job, block, file, /*print_summary=*/false);
+              });
     return;
   }
   const Shard shard = a.shard.empty() ? Shard{} : ParseShard(a.shard);

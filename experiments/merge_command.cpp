@@ -96,7 +96,7 @@ void CheckEveryShard(const std::map<int, size_t>& by_index, int count) {
 
 // ---- eval shards (.jsonl) -------------------------------------------------------------------------------
 void MergeEval(const fs::path& out, const std::vector<std::string>& inputs,
-               std::chrono::steady_clock::time_point t0) {
+               std::chrono::steady_clock::time_point t0, int threads) {
   Json base;
   std::map<int, size_t> by_index;
   int count = 0;
@@ -154,14 +154,14 @@ void MergeEval(const fs::path& out, const std::vector<std::string>& inputs,
   for (const auto& [e, line] : lines) bytes += line + "\n";  // sorted by episode, as the unsharded run writes
   WriteFileAtomicNew(out, bytes);  // refuses a FILE that appeared meanwhile (not a wts run: those lock)
   const std::string summary =
-      EvalSummaryLine(base.dump(), outcomes, EvalRunFacts{0, out.string(), 1, MsSince(t0) / 1000.0});
+      EvalSummaryLine(base.dump(), outcomes, EvalRunFacts{0, out.string(), threads, MsSince(t0) / 1000.0});
   std::printf("%s\n", summary.c_str());
   std::fflush(stdout);
 }
 
 // ---- collect shards (.h5) -------------------------------------------------------------------------------
 void MergeCollect(const fs::path& out, const std::vector<std::string>& inputs,
-                  std::chrono::steady_clock::time_point t0) {
+                  std::chrono::steady_clock::time_point t0, int threads) {
   Json base;
   std::map<int, size_t> by_index;
   int count = 0;
@@ -234,7 +234,7 @@ void MergeCollect(const fs::path& out, const std::vector<std::string>& inputs,
   writer.Finish();
   const std::string summary =
       CollectSummaryLine(out, header.skill, header.settings_json, counts,
-                         CollectRunFacts{resumed, writer.NumDropped(), 1, MsSince(t0) / 1000.0});
+                         CollectRunFacts{resumed, writer.NumDropped(), threads, MsSince(t0) / 1000.0});
   std::printf("%s\n", summary.c_str());
   std::fflush(stdout);
 }
@@ -259,13 +259,14 @@ void RunMerge(const MergeArgs& a) {
       throw InputError(in + ": expected a " + std::string(eval ? ".jsonl" : ".h5") + " file like --out " +
                        a.out);
   }
-  MergeShardOutputs(eval ? MergeKind::Eval : MergeKind::Collect, a.out, a.inputs);
+  MergeShardOutputs(eval ? MergeKind::Eval : MergeKind::Collect, a.out, a.inputs,
+                    std::chrono::steady_clock::now(), 1);
 }
 
 }  // namespace
 
-void MergeShardOutputs(MergeKind kind, const fs::path& out, const std::vector<std::string>& inputs) {
-  const auto t0 = std::chrono::steady_clock::now();
+void MergeShardOutputs(MergeKind kind, const fs::path& out, const std::vector<std::string>& inputs,
+                       std::chrono::steady_clock::time_point start, int threads) {
   for (const std::string& in : inputs) {
     if (!fs::exists(in)) throw InputError(in + ": no such file");
     std::error_code ec;
@@ -275,9 +276,9 @@ void MergeShardOutputs(MergeKind kind, const fs::path& out, const std::vector<st
   if (fs::exists(out))
     throw InputError("--out " + out.string() + " exists: delete it or choose another --out");
   if (kind == MergeKind::Eval) {
-    MergeEval(out, inputs, t0);
+    MergeEval(out, inputs, start, threads);
   } else {
-    MergeCollect(out, inputs, t0);
+    MergeCollect(out, inputs, start, threads);
   }
 }
 

@@ -209,7 +209,10 @@ class EpochTrainer {
                   sizeof(double));  // the loss, bit for bit
     }
     std::vector<size_t> offsets;
+    const auto t_gather = Clock::now();
     const std::vector<float> all = mpi::AllGather(local, &offsets);
+    gather_seconds_ += SecondsSince(t_gather);
+    ++gathers_;
     auto part = [&](size_t k) {  // part k: rank k % N's (k / N)-th
       return all.data() + offsets[k % static_cast<size_t>(ranks)] +
              (k / static_cast<size_t>(ranks)) * (static_cast<size_t>(n_params_) + 2);
@@ -265,6 +268,10 @@ class EpochTrainer {
   std::vector<std::vector<float>> slot_labels_, slot_logits_;
   std::vector<double> slot_loss_;
   VectorX<float> grad_;  // (n_params) the batch gradient
+
+ public:
+  double gather_seconds_ = 0.0;  // under mpirun: the time in the gradients' gathers (waiting included)
+  long gathers_ = 0;
 };
 
 // The best epoch so far by TrainOptions::selection: the higher validation metric (pooled or within-scene
@@ -409,6 +416,13 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
     }
   }
   summary.train_seconds = start.seconds_before + SecondsSince(t_start);
+  if (mpi::Distributed() && options.progress && mpi::Rank() == 0 && trainer.gathers_ > 0) {
+    std::fprintf(
+        stderr, "%d processes: %ld gradient gathers (%zu parameters a scene), %.3f s in all (%.2f ms each)\n",
+        mpi::Size(), trainer.gathers_, static_cast<size_t>(model.parameters().size()),
+        trainer.gather_seconds_, 1000.0 * trainer.gather_seconds_ / static_cast<double>(trainer.gathers_));
+    std::fflush(stderr);
+  }
   params = best_params;
   SaveBest(model, options, summary, summary.best_epoch);
   return summary;

@@ -44,6 +44,12 @@ if(TARGET wts_experiments_tests)
     target_compile_definitions(wts_experiments_tests PRIVATE WTS_MPIRUN="${MPIEXEC_EXECUTABLE}")
   endif()
 endif()
+# The Slurm batch script outside Slurm, on 2 MPI processes, running a table script at a tiny scale.
+if(WTS_HAVE_MPI)
+  add_test(NAME Cluster.SbatchScriptRunsATableOnMpiProcesses
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cluster/sbatch_test.sh $<TARGET_FILE:wts>
+                   ${CMAKE_CURRENT_BINARY_DIR}/sbatch_work)
+endif()
 
 # The viewer page in a real browser: tests/viewer/browser_test.mjs runs `wts scene` and `wts view`, then opens
 # the page in Debian's headless Chromium through playwright-core (both from scripts/setup.sh; the script finds

@@ -5,6 +5,7 @@
 # beside them.
 #   experiments/scripts/affordance_table.sh [SCENES=50] [CONFIGS=10] [EPOCHS=40] [SEED=1] [OUT=out/affordance]
 #     environment: SKILLS="grasp place" ENVS="1 2 3 4 5 6" PAPER=0|1 LR=1e-3 THREADS=0
+#                  LAUNCHER="mpirun -n N" (or srun): collect and train on N processes (docs/cluster.md)
 #                  WTS=build/default/experiments/wts
 # LR: Adam's learning rate. The paper's 1e-4 learns too slowly on 480 training samples in 40 epochs (graph
 # small, grasp env 2: validation AUC 0.775 at epoch 42 against 0.834 at epoch 38 with 1e-3; docs/results.md).
@@ -18,6 +19,7 @@ OUT=${5:-out/affordance}
 SKILLS=${SKILLS:-"grasp place"}
 ENVS=${ENVS:-"1 2 3 4 5 6"}
 WTS=${WTS:-build/default/experiments/wts}
+read -ra launcher <<< "${LAUNCHER:-}"  # e.g. LAUNCHER="mpirun -n 16" or "srun" (docs/cluster.md)
 LR=${LR:-1e-3}
 THREADS=${THREADS:-0}
 MODELS="graph:small graph-eef:small pointnet-joint:small pointnet-cartesian:small"
@@ -27,7 +29,7 @@ for skill in $SKILLS; do
   for env in $ENVS; do
     data="$OUT/${skill}_env${env}.h5"
     if [[ ! -f "$data" ]]; then
-      "$WTS" collect --skill "$skill" --env "$env" --scenes "$SCENES" --configs-per-scene "$CONFIGS" \
+      "${launcher[@]}" "$WTS" collect --skill "$skill" --env "$env" --scenes "$SCENES" --configs-per-scene "$CONFIGS" \
         --seed "$SEED" --out "$data" 2>/dev/null | tail -n 1 > "$OUT/${skill}_env${env}.collect.json"
     fi
     for spec in $MODELS; do
@@ -35,7 +37,7 @@ for skill in $SKILLS; do
       preset=${spec##*:}
       name="$OUT/${skill}_env${env}_${model}_${preset}"
       if [[ ! -f "$name.summary.json" ]]; then
-        "$WTS" train --data "$data" --model "$model" --preset "$preset" --epochs "$EPOCHS" --batch 32 \
+        "${launcher[@]}" "$WTS" train --data "$data" --model "$model" --preset "$preset" --epochs "$EPOCHS" --batch 32 \
           --seed "$SEED" --lr "$LR" --threads "$THREADS" --out "$name.wtsm" --resume 2> "$name.log" | tail -n 1 > "$name.summary.json.tmp"
         mv "$name.summary.json.tmp" "$name.summary.json"
       fi

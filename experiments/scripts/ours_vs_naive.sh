@@ -8,7 +8,8 @@
 #   experiments/scripts/ours_vs_naive.sh [SCENES=50] [CONFIGS=10] [EPOCHS=40] [EPISODES=50] [OUT=out/ours_vs_naive]
 #     environment: SKILLS="grasp place" ENVS="1 2 3 4 5 6" SEEDS="1 2 3" WTS=build/default/experiments/wts
 #                  DATA_DIR=folder of existing <skill>_env<N>_seed<S>.h5 / .wtsm to reuse (default OUT)
-#                  PAPER_SCALE=1: 500 episodes and seeds 1..6 (the paper's); THREADS=0 (every core); LR=1e-3;
+#                  PAPER_SCALE=1: 500 episodes and seeds 1..6 (the paper's); THREADS=0 (every core; one per process under a launcher); LR=1e-3;
+#                  LAUNCHER="mpirun -n N" (or srun): collect, train and eval on N processes (docs/cluster.md);
 #                  CLIP=0 (wts train --clip-grad-norm); KEYPOINTS=links (--keypoints); POS_SCALE=0 (--pos-scale,
 #                  0 = wts train's default); SELECT=auc (wts train --select: auc | scene-auc); MESSAGES=1
 #                  (wts train --position-messages, docs/network.md "Position messages"; 0 = the paper's plain
@@ -28,6 +29,7 @@ SKILLS=${SKILLS:-"grasp place"}
 ENVS=${ENVS:-"1 2 3 4 5 6"}
 SEEDS=${SEEDS:-"1 2 3"}
 WTS=${WTS:-build/default/experiments/wts}
+read -ra launcher <<< "${LAUNCHER:-}"  # e.g. LAUNCHER="mpirun -n 16" or "srun" (docs/cluster.md)
 THREADS=${THREADS:-0}
 LR=${LR:-1e-3}  # Adam; the paper's 1e-4 is too slow for 40 epochs on 480 samples (affordance_table.sh)
 CLIP=${CLIP:-0}  # Adam's gradient-norm clip (0 = off, as for docs/results.md's table; 1 for larger datasets)
@@ -67,19 +69,19 @@ for skill in $SKILLS; do
       data="$DATA_DIR/$train_name.h5"
       model="$DATA_DIR/${train_name}_graph_small.wtsm"
       if [[ ! -f "$data" ]]; then
-        "$WTS" collect --skill "$skill" --env "$env" --scenes "$SCENES" --configs-per-scene "$CONFIGS" \
+        "${launcher[@]}" "$WTS" collect --skill "$skill" --env "$env" --scenes "$SCENES" --configs-per-scene "$CONFIGS" \
           --seed "$train_seed" --threads "$THREADS" --out "$data" 2> "$OUT/$train_name.collect.log" | tail -n 1 > "$OUT/$train_name.collect.json"
       fi
       # Trained: its summary is here, or a model without a training state (made elsewhere, e.g. in DATA_DIR).
       # A model beside a state may be an interrupted run's best epoch so far: train --resume continues it.
       if [[ ! -s "$OUT/$train_name.train.json" ]] && { [[ ! -f "$model" ]] || [[ -f "$model.state" ]]; }; then
-        "$WTS" train --data "$data" --model graph --preset small --epochs "$EPOCHS" --batch 32 --seed "$train_seed" \
+        "${launcher[@]}" "$WTS" train --data "$data" --model graph --preset small --epochs "$EPOCHS" --batch 32 --seed "$train_seed" \
           --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" --select "$SELECT" "${message_flag[@]}" --out "$model" --resume --threads "$THREADS" 2> "$OUT/$train_name.train.log" | tail -n 1 > "$OUT/$train_name.train.json.tmp"
         mv "$OUT/$train_name.train.json.tmp" "$OUT/$train_name.train.json"
       fi
-      run "$OUT/${name}_ours.summary.json" "$WTS" eval --method ours --model "$model" --skill "$skill" --env "$env" \
+      run "$OUT/${name}_ours.summary.json" "${launcher[@]}" "$WTS" eval --method ours --model "$model" --skill "$skill" --env "$env" \
         --episodes "$EPISODES" --seed "$seed" --threads "$THREADS" --out "$OUT/${name}_ours.jsonl"
-      run "$OUT/${name}_naive.summary.json" "$WTS" eval --method naive --skill "$skill" --env "$env" \
+      run "$OUT/${name}_naive.summary.json" "${launcher[@]}" "$WTS" eval --method naive --skill "$skill" --env "$env" \
         --episodes "$EPISODES" --seed "$seed" --threads "$THREADS" --out "$OUT/${name}_naive.jsonl"
     done
   done

@@ -12,6 +12,7 @@
 #   experiments/scripts/selection_ablation.sh [EPISODES=50] [DATA_DIR=out/ours_vs_naive] [OUT=out/selection_ablation]
 #     environment: SKILLS="grasp place" ENVS="1 2 3 4 5 6" SEEDS="1 2 3" VARIANTS="paper unbounded trust0.2
 #                  trust0.05 rank" WTS=build/default/experiments/wts THREADS=0
+#                  LAUNCHER="mpirun -n N" (or srun): the evaluations on N processes (docs/cluster.md)
 # A (skill, env, seed) without its model DATA_DIR/<skill>_env<N>_seed<S>_graph_small.wtsm is skipped.
 # Resumable: a finished evaluation is kept (eval resumes its .partial); re-run to continue.
 set -euo pipefail
@@ -23,6 +24,7 @@ ENVS=${ENVS:-"1 2 3 4 5 6"}
 SEEDS=${SEEDS:-"1 2 3"}
 VARIANTS=${VARIANTS:-"paper unbounded trust0.2 trust0.05 rank"}
 WTS=${WTS:-build/default/experiments/wts}
+read -ra launcher <<< "${LAUNCHER:-}"  # e.g. LAUNCHER="mpirun -n 16" or "srun" (docs/cluster.md)
 THREADS=${THREADS:-0}
 mkdir -p "$OUT"
 
@@ -47,7 +49,7 @@ for skill in $SKILLS; do
         name="$OUT/${skill}_env${env}_seed${seed}_${v}"
         if [[ ! -s "$name.summary.json" ]]; then
           # shellcheck disable=SC2046
-          "$WTS" eval --method ours --model "$model" $(flags "$v") --skill "$skill" --env "$env" \
+          "${launcher[@]}" "$WTS" eval --method ours --model "$model" $(flags "$v") --skill "$skill" --env "$env" \
             --episodes "$EPISODES" --seed "$seed" --threads "$THREADS" --out "$name.jsonl" 2> "$name.log" |
             tail -n 1 > "$name.summary.json.tmp"
           mv "$name.summary.json.tmp" "$name.summary.json"

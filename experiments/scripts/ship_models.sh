@@ -4,6 +4,7 @@
 #   experiments/scripts/ship_models.sh [SCENES=50] [CONFIGS=10] [EPOCHS=40] [SEED=1] [DATA=out/affordance]
 #     environment: SKILLS="grasp place" LR=1e-3 CLIP=1 (Adam's gradient-norm clip; without it lr 1e-3 collapsed to
 #                  a constant predictor on 2400 samples, docs/results.md) THREADS=0 WTS=build/default/experiments/wts
+#                  LAUNCHER="mpirun -n N" (or srun): collect and train on N processes (docs/cluster.md)
 #                  MODELS=models KEYPOINTS=links (wts train --keypoints) POS_SCALE=0 (--pos-scale; 0 = its default)
 #                  MESSAGES=0 (1: wts train --position-messages; the shipped models are plain: with it the
 #                  grasp model did worse, docs/results.md)
@@ -30,6 +31,7 @@ if [[ "$MESSAGES" == 1 ]]; then message_flag=(--position-messages); elif [[ "$ME
 fi
 THREADS=${THREADS:-0}
 WTS=${WTS:-build/default/experiments/wts}
+read -ra launcher <<< "${LAUNCHER:-}"  # e.g. LAUNCHER="mpirun -n 16" or "srun" (docs/cluster.md)
 MODELS=${MODELS:-models}
 mkdir -p "$DATA" "$MODELS"
 for skill in $SKILLS; do
@@ -37,7 +39,7 @@ for skill in $SKILLS; do
   for env in 1 2 3 4 5 6; do
     data="$DATA/${skill}_env${env}.h5"
     if [[ ! -f "$data" ]]; then
-      "$WTS" collect --skill "$skill" --env "$env" --scenes "$SCENES" --configs-per-scene "$CONFIGS" \
+      "${launcher[@]}" "$WTS" collect --skill "$skill" --env "$env" --scenes "$SCENES" --configs-per-scene "$CONFIGS" \
         --seed "$SEED" --out "$data" 2>/dev/null | tail -n 1 > "$DATA/${skill}_env${env}.collect.json"
     fi
     sets+=("$data")
@@ -45,7 +47,7 @@ for skill in $SKILLS; do
   out="$MODELS/${skill}_small.wtsm"
   work="$DATA/${skill}_all_graph_small"
   if [[ ! -f "$work.summary.json" ]]; then
-    "$WTS" train --data "$(IFS=,; echo "${sets[*]}")" --model graph --preset small --epochs "$EPOCHS" \
+    "${launcher[@]}" "$WTS" train --data "$(IFS=,; echo "${sets[*]}")" --model graph --preset small --epochs "$EPOCHS" \
       --batch 32 --seed "$SEED" --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" "${message_flag[@]}" --threads "$THREADS" --out "$work.wtsm" --resume 2> "$work.log" \
       | tail -n 1 > "$work.summary.json.tmp"
     mv "$work.summary.json.tmp" "$work.summary.json"

@@ -6,7 +6,8 @@
 # episode's "method_detail", methods/ours.cpp OursDetail::ToJson: "logit", "max_violation", "solve_ms"; the
 # medians over the episodes that report the value).
 #   experiments/scripts/solver_ablation.sh MODEL [SKILL=grasp] [EPISODES=50] [SEED=1] [OUT=out/solver_ablation]
-#     environment: ENVS="1 2 3 4 5 6" WTS=build/default/experiments/wts THREADS=0 (every core; the solve times
+#     environment: ENVS="1 2 3 4 5 6" WTS=build/default/experiments/wts LAUNCHER="mpirun -n N" (or srun: the evaluations on N
+#                  processes, docs/cluster.md) THREADS=0 (every core; the solve times
 #                  are per episode, so fewer threads than cores give cleaner timings)
 # Resumable: a finished evaluation is kept (eval resumes its .partial); re-run to continue.
 set -euo pipefail
@@ -21,6 +22,7 @@ SEED=${4:-1}
 OUT=${5:-out/solver_ablation}
 ENVS=${ENVS:-"1 2 3 4 5 6"}
 WTS=${WTS:-build/default/experiments/wts}
+read -ra launcher <<< "${LAUNCHER:-}"  # e.g. LAUNCHER="mpirun -n 16" or "srun" (docs/cluster.md)
 THREADS=${THREADS:-0}
 if [[ ! -f "$MODEL" ]]; then
   echo "$0: MODEL $MODEL: no such file" >&2
@@ -31,7 +33,7 @@ for env in $ENVS; do
   for solver in ipopt ceres; do
     name="$OUT/${SKILL}_env${env}_${solver}"
     if [[ ! -s "$name.summary.json" ]]; then
-      "$WTS" eval --method ours --model "$MODEL" --solver "$solver" --skill "$SKILL" --env "$env" \
+      "${launcher[@]}" "$WTS" eval --method ours --model "$MODEL" --solver "$solver" --skill "$SKILL" --env "$env" \
         --episodes "$EPISODES" --seed "$SEED" --threads "$THREADS" --out "$name.jsonl" 2> "$name.log" |
         tail -n 1 > "$name.summary.json.tmp"
       mv "$name.summary.json.tmp" "$name.summary.json"

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# experiments/cluster/table.sbatch outside Slurm on 2 MPI processes, at a tiny scale: the Ours vs Naive
+# script runs every collect, train and eval through the launcher and writes its table with both rows.
+#   tests/cluster/sbatch_test.sh WTS_EXE WORK_DIR
+set -euo pipefail
+WTS_EXE=$1
+WORK=$2
+ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
+rm -rf "$WORK"
+mkdir -p "$WORK"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1  # CI containers run as root
+cd "$ROOT"
+SLURM_NTASKS=2 LAUNCHER="mpirun --oversubscribe -n 2" SKILLS=grasp ENVS=2 SEEDS=1 WTS="$WTS_EXE" \
+  bash experiments/cluster/table.sbatch 4 3 1 2 "$WORK/out" 2> "$WORK/stderr.log" ||
+  { echo "table.sbatch failed:"; tail -n 20 "$WORK/stderr.log"; exit 1; }
+csv="$WORK/out/table.csv"
+[[ -s "$csv" ]] || { echo "no $csv"; exit 1; }
+for method in ours naive; do
+  grep -q "^$method,grasp,2," "$csv" || { echo "no $method row in $csv:"; cat "$csv"; exit 1; }
+done
+grep -q "on 2 processes" "$WORK/stderr.log" || { echo "the job line is missing"; exit 1; }
+# The launcher really split the run: the processes' merge left no blocks behind, and train saw 2 processes.
+grep -q "x 2 processes" "$WORK/out/grasp_env2_seed1.train.log" ||
+  { echo "train did not run on 2 processes:"; cat "$WORK/out/grasp_env2_seed1.train.log"; exit 1; }
+if compgen -G "$WORK/out/*.parts" > /dev/null; then echo "blocks left behind"; exit 1; fi
+echo "table.sbatch: ok"
