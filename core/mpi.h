@@ -9,6 +9,7 @@
 // them (learning/trainer.cpp). Determinism is kept by the layout, not by the transport: every unit of work
 // depends only on the flags and its index, and every sum is taken in a fixed order on every rank.
 #include <cstddef>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -41,7 +42,7 @@ std::vector<T> AllGather(const std::vector<T>& mine, std::vector<size_t>* offset
   std::vector<size_t> byte_offsets;
   const std::vector<char> all = AllGatherBytes(mine.data(), mine.size() * sizeof(T), &byte_offsets);
   std::vector<T> out(all.size() / sizeof(T));
-  if (!all.empty()) __builtin_memcpy(out.data(), all.data(), all.size());
+  if (!all.empty()) std::memcpy(out.data(), all.data(), all.size());
   offsets->resize(byte_offsets.size());
   for (size_t r = 0; r < byte_offsets.size(); ++r) (*offsets)[r] = byte_offsets[r] / sizeof(T);
   return out;

@@ -209,8 +209,11 @@ class EpochTrainer {
                   sizeof(double));  // the loss, bit for bit
     }
     std::vector<size_t> offsets;
+    const auto t_wait = Clock::now();
+    mpi::Barrier();  // (only to tell the wait for the slowest rank from the transfer in the report)
     const auto t_gather = Clock::now();
     const std::vector<float> all = mpi::AllGather(local, &offsets);
+    wait_seconds_ += std::chrono::duration<double>(t_gather - t_wait).count();
     gather_seconds_ += SecondsSince(t_gather);
     ++gathers_;
     auto part = [&](size_t k) {  // part k: rank k % N's (k / N)-th
@@ -270,7 +273,8 @@ class EpochTrainer {
   VectorX<float> grad_;  // (n_params) the batch gradient
 
  public:
-  double gather_seconds_ = 0.0;  // under mpirun: the time in the gradients' gathers (waiting included)
+  // Under mpirun: the time waiting for the slowest rank before each gather, and in the gathers themselves.
+  double wait_seconds_ = 0.0, gather_seconds_ = 0.0;
   long gathers_ = 0;
 };
 
@@ -417,10 +421,13 @@ TrainSummary Train(AffordanceModel<float>& model, const std::vector<TrainScene>&
   }
   summary.train_seconds = start.seconds_before + SecondsSince(t_start);
   if (mpi::Distributed() && options.progress && mpi::Rank() == 0 && trainer.gathers_ > 0) {
+    const double steps = static_cast<double>(trainer.gathers_);
     std::fprintf(
-        stderr, "%d processes: %ld gradient gathers (%zu parameters a scene), %.3f s in all (%.2f ms each)\n",
-        mpi::Size(), trainer.gathers_, static_cast<size_t>(model.parameters().size()),
-        trainer.gather_seconds_, 1000.0 * trainer.gather_seconds_ / static_cast<double>(trainer.gathers_));
+        stderr,
+        "%d processes, %ld steps: %.2f ms a step waiting for the slowest rank, %.2f ms in the gather of "
+        "the scenes' gradients (%zu parameters each)\n",
+        mpi::Size(), trainer.gathers_, 1000.0 * trainer.wait_seconds_ / steps,
+        1000.0 * trainer.gather_seconds_ / steps, static_cast<size_t>(model.parameters().size()));
     std::fflush(stderr);
   }
   params = best_params;
