@@ -190,7 +190,7 @@ void CheckOffHeaderText(const std::filesystem::path& file, double bytes) {
           "\" is not one of OFF, COFF, NOFF, CNOFF, STOFF, STCOFF, STNOFF, STCNOFF (binary, SKEL, "
           "4OFF and nOFF files are not supported)");
     first = 1;
-    if (tokens.size() > 1 && tokens[1] == "BINARY")
+    if (tokens.size() > 1 && tokens[1].compare(0, 6, "BINARY") == 0)  // CGAL reads the letters only
       throw InputError(name + ": binary OFF files are not supported (write it as ASCII OFF)");
   }
   const char* what[3] = {"vertices", "faces", "edges"};
@@ -306,6 +306,97 @@ void CheckOffFile(const std::filesystem::path& file, double bytes) {
   }
 }
 
+// A PLY property type: its size in bytes (0: not a PLY type) and kind.
+struct PlyType {
+  int size = 0;
+  bool floating = false, is_signed = false;
+};
+PlyType PlyTypeOf(const std::string& t) {
+  if (t == "char" || t == "int8") return {1, false, true};
+  if (t == "uchar" || t == "uint8") return {1, false, false};
+  if (t == "short" || t == "int16") return {2, false, true};
+  if (t == "ushort" || t == "uint16") return {2, false, false};
+  if (t == "int" || t == "int32") return {4, false, true};
+  if (t == "uint" || t == "uint32") return {4, false, false};
+  if (t == "float" || t == "float32") return {4, true, true};
+  if (t == "double" || t == "float64") return {8, true, true};
+  return {};
+}
+struct PlyProperty {
+  bool list = false;
+  PlyType count, value;  // count: a list's
+};
+struct PlyElement {
+  std::string name;
+  long long count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+// CGAL's PLY reader sizes every list from the count it reads (casting a negative one to a huge size_t) and
+// allocates before reading the items: a corrupt count became an allocation of gigabytes (found by the fuzz
+// targets). So the body is walked first as the reader walks it, element by element and property by property
+// (ASCII: one number a value, read with >> as CGAL does, so every value must be one whole number of its type;
+// binary: the type's bytes), and every list count must be a whole number of at most 2^20 items that the rest
+// of the file can hold. Where the file ends early the walk stops: the reader fails there too.
+void CheckPlyBody(const std::string& name, std::istream& in, const std::string& encoding,
+                  const std::vector<PlyElement>& elements, double bytes) {
+  const bool ascii = encoding == "ascii", big = encoding == "binary_big_endian";
+  const double body = bytes - static_cast<double>(in.tellg());
+  double used = 0;  // binary: bytes read so far
+  std::string token;
+  for (const PlyElement& e : elements) {
+    for (long long item = 0; item < e.count; ++item) {
+      for (const PlyProperty& p : e.properties) {
+        const std::string where =
+            name + ": PLY element " + OneLine(e.name.substr(0, 32)) + " " + std::to_string(item);
+        // One value of type t: false at the end of the file.
+        auto value = [&](const PlyType& t, double* v) {
+          if (ascii) {
+            if (!(in >> token)) return false;
+            // Plain decimal numbers only (no hex, inf or nan, which CGAL's number reader takes differently),
+            // integers within their type (CGAL's >> would wrap or fail): then CGAL reads the same values.
+            char* end = nullptr;
+            *v = std::strtod(token.c_str(), &end);
+            const bool plain =
+                token.find_first_not_of(t.floating ? "+-0123456789.eE" : "+-0123456789") == std::string::npos;
+            const double lo = t.is_signed ? -std::ldexp(1.0, 8 * t.size - 1) : 0.0;
+            const double hi =
+                t.is_signed ? std::ldexp(1.0, 8 * t.size - 1) - 1 : std::ldexp(1.0, 8 * t.size) - 1;
+            if (end == token.c_str() || *end != '\0' || !plain || (!t.floating && !(*v >= lo && *v <= hi)))
+              throw InputError(where + ": \"" + OneLine(token.substr(0, 32)) + "\" is not a " +
+                               (t.floating ? "decimal number" : "whole number of its type"));
+            return true;
+          }
+          unsigned char b[8];
+          if (!in.read(reinterpret_cast<char*>(b), t.size)) return false;
+          used += t.size;
+          if (t.floating) return true;  // a count is an integer type (header check)
+          uint64_t u = 0;
+          for (int k = 0; k < t.size; ++k) u |= uint64_t{b[big ? t.size - 1 - k : k]} << (8 * k);
+          if (t.is_signed && t.size < 8 && (u >> (8 * t.size - 1)) != 0) u |= ~uint64_t{0} << (8 * t.size);
+          *v = t.is_signed ? static_cast<double>(static_cast<int64_t>(u)) : static_cast<double>(u);
+          return true;
+        };
+        double v = 0;
+        if (!p.list) {
+          if (!value(p.value, &v)) return;
+          continue;
+        }
+        if (!value(p.count, &v)) return;
+        const double left = ascii ? body : body - used;
+        if (!(v >= 0 && v <= (1 << 20) && v * (ascii ? 2 : p.value.size) <= left + 1)) {
+          char shown[64];
+          std::snprintf(shown, sizeof shown, "%.0f", v);
+          throw InputError(where + ": a list of " + shown + " items, more than the file holds");
+        }
+        const long long items = static_cast<long long>(v);
+        for (long long k = 0; k < items; ++k)
+          if (!value(p.value, &v)) return;
+      }
+    }
+  }
+}
+
 // CGAL's OFF, PLY and binary STL readers size their arrays from the counts in the file's header before
 // reading the body, so a corrupt count (e.g. 4e9 vertices) becomes a multi-gigabyte allocation. Reject counts
 // that the file cannot possibly hold: every PLY element takes at least 2 bytes in any encoding, a binary STL
@@ -329,8 +420,10 @@ void CheckDeclaredCounts(const std::filesystem::path& file, MeshFormat format) {
     // last element without checking there was one): "ply", the format, then comment, obj_info, element
     // NAME COUNT, property TYPE NAME, property list TYPE TYPE NAME, up to end_header.
     std::string line;
-    bool element_seen = false, ended = false;
+    bool ended = false;
     int n = 0;
+    std::string encoding;
+    std::vector<PlyElement> elements;
     auto bad = [&](const std::string& why) {
       throw InputError(name + ": PLY header line " + std::to_string(n) + ": " + why);
     };
@@ -348,17 +441,29 @@ void CheckDeclaredCounts(const std::filesystem::path& file, MeshFormat format) {
             (w[1] != "ascii" && w[1] != "binary_little_endian" && w[1] != "binary_big_endian") ||
             w[2] != "1.0")
           bad("expected \"format ascii|binary_little_endian|binary_big_endian 1.0\"");
+        encoding = w[1];
       } else if (keyword == "comment" || keyword == "obj_info") {
       } else if (keyword == "element") {
         if (w.size() != 3 || w[2].find_first_not_of("0123456789") != std::string::npos || w[2].size() > 18)
           bad("expected \"element NAME COUNT\"");
-        element_seen = true;
         const double count = std::stod(w[2]);
         if (count * 2 > bytes) fail(count, w[1].c_str());
+        elements.push_back({w[1], static_cast<long long>(count), {}});
       } else if (keyword == "property") {
-        if (!element_seen) bad("property before any element");
+        if (elements.empty()) bad("property before any element");
         if (!(w.size() == 3 || (w.size() == 5 && w[1] == "list")))
           bad("expected \"property [list TYPE] TYPE NAME\"");
+        PlyProperty property;
+        property.list = w.size() == 5;
+        property.value = PlyTypeOf(property.list ? w[3] : w[1]);
+        if (property.value.size == 0)
+          bad("unknown property type \"" + OneLine((property.list ? w[3] : w[1]).substr(0, 16)) + "\"");
+        if (property.list) {
+          property.count = PlyTypeOf(w[2]);
+          if (property.count.size == 0 || property.count.floating)
+            bad("a list's count type must be an integer type, not \"" + OneLine(w[2].substr(0, 16)) + "\"");
+        }
+        elements.back().properties.push_back(property);
       } else if (keyword == "end_header" && w.size() == 1) {
         ended = true;
       } else {
@@ -366,6 +471,7 @@ void CheckDeclaredCounts(const std::filesystem::path& file, MeshFormat format) {
       }
     }
     if (!ended) throw InputError(name + ": PLY header without end_header");
+    CheckPlyBody(name, in, encoding, elements, bytes);
   } else if (format == MeshFormat::Stl) {
     char header[84];
     if (in.read(header, 84) && std::string(header, 5) != "solid") {

@@ -71,8 +71,9 @@ void WriteSamples(hid_t group, const Site& site, const std::vector<Sample>& samp
   WriteDataset(group, site.At("q"), H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, {s, static_cast<hsize_t>(nq)},
                q.data());
   WriteDataset(group, site.At("label"), H5T_NATIVE_INT8, H5T_STD_I8LE, {s}, label.data());
-  Handle type = VlenStringType(site);
-  const std::vector<const char*> reasons = CStrings(reason);
+  size_t width = 1;
+  const std::vector<char> reasons = FixedStringRows(reason, &width);
+  Handle type = FixedStringType(site, width);
   WriteDataset(group, site.At("reason"), type.get(), type.get(), {s}, reasons.data());
 }
 

@@ -35,13 +35,6 @@ std::string Hdf5Detail() {
   return detail;
 }
 
-Handle VlenStringType(const Site& site) {
-  Handle type = site.Own(H5Tcopy(H5T_C_S1), H5Tclose, "cannot create string type");
-  site.Check(H5Tset_size(type.get(), H5T_VARIABLE), "cannot create string type");
-  site.Check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "cannot create string type");
-  return type;
-}
-
 Handle Space(const Site& site, const std::vector<hsize_t>& dims) {
   if (dims.empty()) return site.Own(H5Screate(H5S_SCALAR), H5Sclose, "cannot create dataspace");
   return site.Own(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose,
@@ -90,15 +83,8 @@ void WriteAttribute(hid_t loc, const Site& site, const char* name, hid_t mem, hi
   at.Check(H5Awrite(attr.get(), mem, data), "cannot write attribute");
 }
 
-std::vector<const char*> CStrings(const std::vector<std::string>& strings) {
-  std::vector<const char*> out;
-  out.reserve(strings.size());
-  for (const auto& s : strings) out.push_back(s.c_str());
-  return out;
-}
-
-// Attribute strings are fixed-length (NUL-padded UTF-8, as long as the longest value): reading them never
-// touches a heap, whose corrupt bytes libhdf5 would trust.
+// Every string is fixed-length (NUL-padded UTF-8, as long as the longest value): reading them never touches
+// a heap, whose corrupt bytes libhdf5 would trust.
 Handle FixedStringType(const Site& site, size_t size) {
   Handle type = site.Own(H5Tcopy(H5T_C_S1), H5Tclose, "cannot create string type");
   site.Check(H5Tset_size(type.get(), std::max<size_t>(size, 1)), "cannot create string type");
@@ -110,10 +96,7 @@ Handle FixedStringType(const Site& site, size_t size) {
 void WriteStringsAttribute(hid_t loc, const Site& site, const char* name,
                            const std::vector<std::string>& values, bool scalar) {
   size_t size = 1;
-  for (const std::string& v : values) size = std::max(size, v.size());
-  std::vector<char> bytes(size * values.size(), '\0');
-  for (size_t i = 0; i < values.size(); ++i)
-    std::copy(values[i].begin(), values[i].end(), bytes.begin() + i * size);
+  const std::vector<char> bytes = FixedStringRows(values, &size);
   Handle type = FixedStringType(site, size);
   WriteAttribute(loc, site, name, type.get(), type.get(),
                  scalar ? std::vector<hsize_t>{} : std::vector<hsize_t>{values.size()}, bytes.data());
@@ -196,156 +179,13 @@ Handle CheckedType(const Site& site, hid_t type, H5T_class_t expected) {
   return owned;
 }
 
-Handle CheckedVlenStringType(const Site& site, hid_t type) {
-  Handle stored = CheckedType(site, type, H5T_STRING);
-  if (site.Check(H5Tis_variable_str(stored.get()), "cannot read the datatype") == 0)
-    site.Fail("expected variable-length strings, got fixed-length ones");
-  return stored;
-}
-
-std::vector<std::string> ReadVlenStrings(const Site& site, hid_t file_type, hid_t space, hsize_t n,
-                                         const std::function<herr_t(hid_t, void*)>& read) {
-  const Handle stored = CheckedVlenStringType(site, file_type);
-  const hssize_t points = site.Check(H5Sget_simple_extent_npoints(space), "cannot read the shape");
-  if (static_cast<hsize_t>(points) != n)
-    site.Fail(std::to_string(points) + " strings, expected " + std::to_string(n));
-  const hsize_t count = CheckedCount(site, {n}, H5Tget_size(stored.get()), sizeof(char*));
-  Handle type = VlenStringType(site);
-  std::vector<char*> raw(count, nullptr);
-  if (count > 0) site.Check(read(type.get(), raw.data()), "cannot read strings");
-  std::vector<std::string> out(count);
-  for (size_t i = 0; i < count; ++i) out[i] = raw[i] ? raw[i] : "";
-#if H5_VERSION_GE(1, 12, 0)
-  if (count > 0) H5Treclaim(type.get(), space, H5P_DEFAULT, raw.data());
-#else
-  if (count > 0) H5Dvlen_reclaim(type.get(), space, H5P_DEFAULT, raw.data());
-#endif
-  return out;
-}
-
-// ---- global heaps ----------------------------------------------------------------------------------
-// HDF5 1.10 keeps variable-length strings in "global heap collections" and trusts their bytes: a corrupt
-// object size makes it copy past its buffers (a crash inside the library), and a string element whose
-// length or heap index disagrees with the heap reads as garbage or overflows the string it allocates. These
-// checks parse the collections from the file's bytes first (HDF5 file format, global heap version 1, for
-// files with 8-byte addresses and lengths, HDF5's default; other files are left to HDF5).
-namespace {
-
-// A read-only mapping of a whole file.
-class MappedFile {
- public:
-  explicit MappedFile(const fs::path& file) {
-    const int fd = ::open(file.c_str(), O_RDONLY);
-    if (fd < 0) return;
-    struct stat st {};
-    if (::fstat(fd, &st) == 0 && st.st_size > 0) {
-      void* p = ::mmap(nullptr, static_cast<size_t>(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
-      if (p != MAP_FAILED) {
-        data_ = static_cast<const unsigned char*>(p);
-        size_ = static_cast<size_t>(st.st_size);
-      }
-    }
-    ::close(fd);
-  }
-  ~MappedFile() {
-    if (data_) ::munmap(const_cast<unsigned char*>(data_), size_);
-  }
-  MappedFile(const MappedFile&) = delete;
-  MappedFile& operator=(const MappedFile&) = delete;
-  const unsigned char* data() const { return data_; }
-  size_t size() const { return size_; }
-
- private:
-  const unsigned char* data_ = nullptr;
-  size_t size_ = 0;
-};
-
-uint64_t LittleEndian(const unsigned char* p, int bytes) {
-  uint64_t v = 0;
-  for (int i = bytes - 1; i >= 0; --i) v = v << 8 | p[i];
-  return v;
-}
-
-constexpr size_t kObjectHeader = 16;  // index (2), reference count (2), reserved (4), size (8)
-
-// The objects (heap index -> size in bytes) of the collection at byte `at`; false if it is not a
-// well-formed collection that lies inside the file.
-bool ParseCollection(const MappedFile& m, size_t at, std::map<uint64_t, uint64_t>* objects) {
-  const unsigned char* d = m.data();
-  if (at >= m.size() || m.size() - at < 16 || std::memcmp(d + at, "GCOL", 4) != 0 || d[at + 4] != 1)
-    return false;
-  const uint64_t size = LittleEndian(d + at + 8, 8);
-  if (size < 16 || size > m.size() - at) return false;
-  const size_t end = at + size;
-  for (size_t q = at + 16; end - q >= kObjectHeader;) {
-    const uint64_t index = LittleEndian(d + q, 2), bytes = LittleEndian(d + q + 8, 8);
-    if (index == 0) return bytes <= end - q;  // the free space, last
-    if (bytes > end - q - kObjectHeader) return false;
-    const uint64_t need = kObjectHeader + ((bytes + 7) & ~uint64_t{7});
-    if (need > end - q) return false;
-    (*objects)[index] = bytes;
-    q += need;
-  }
-  return true;
-}
-
-// HDF5's default address and length sizes, the only layout parsed here.
-bool DefaultSizes(hid_t file) {
-  const hid_t fcpl = H5Fget_create_plist(file);
-  if (fcpl < 0) return false;
-  size_t addr = 0, len = 0;
-  const bool ok = H5Pget_sizes(fcpl, &addr, &len) >= 0 && addr == 8 && len == 8;
-  H5Pclose(fcpl);
-  return ok;
-}
-
-}  // namespace
-
-void CheckGlobalHeaps(hid_t file, const Site& site) {
-  if (!DefaultSizes(file)) return;
-  const MappedFile m(site.file);
-  if (!m.data()) site.FileFail("cannot read");
-  static const unsigned char kSignature[8] = {'G', 'C', 'O', 'L', 1, 0, 0, 0};
-  const unsigned char* d = m.data();
-  for (size_t at = 0; at + 8 <= m.size();) {
-    const void* hit = ::memmem(d + at, m.size() - at, kSignature, sizeof kSignature);
-    if (!hit) break;
-    at = static_cast<size_t>(static_cast<const unsigned char*>(hit) - d);
-    std::map<uint64_t, uint64_t> objects;
-    if (!ParseCollection(m, at, &objects))
-      site.FileFail("corrupt variable-length string heap at byte " + std::to_string(at));
-    at += 8;
-  }
-}
-
-void CheckVlenStringElements(hid_t dset, const Site& site, hsize_t n) {
-  const hid_t file = H5Iget_file_id(dset);
-  if (file < 0) site.Hdf5Fail("cannot find the file");
-  const bool parse = DefaultSizes(file);
-  H5Fclose(file);
-  const haddr_t offset = H5Dget_offset(dset);
-  H5Eclear2(H5E_DEFAULT);
-  if (n == 0) return;
-  // The heap references can only be checked in wts's own layout; anything else is not read at all.
-  if (!parse)
-    site.Fail("string rows in a file of non-default HDF5 offset or length sizes (not written by wts)");
-  if (offset == HADDR_UNDEF) site.Fail("string rows not stored contiguously (not written by wts)");
-  const MappedFile m(site.file);
-  constexpr size_t kElement = 16;  // length (4), collection address (8), heap index (4)
-  if (!m.data() || offset > m.size() || n > (m.size() - offset) / kElement)
-    site.Fail("string data beyond the end of the file");
-  std::map<uint64_t, std::map<uint64_t, uint64_t>> collections;
-  for (hsize_t i = 0; i < n; ++i) {
-    const unsigned char* e = m.data() + offset + i * kElement;
-    const uint64_t length = LittleEndian(e, 4), at = LittleEndian(e + 4, 8), index = LittleEndian(e + 12, 4);
-    if (length == 0 && at == 0) continue;  // a null string
-    auto [it, fresh] = collections.try_emplace(at);
-    if (fresh && !ParseCollection(m, static_cast<size_t>(std::min<uint64_t>(at, m.size())), &it->second))
-      site.Fail("row " + std::to_string(i) + ": corrupt string heap at byte " + std::to_string(at));
-    const auto object = it->second.find(index);
-    if (object == it->second.end() || object->second != length)
-      site.Fail("row " + std::to_string(i) + ": string does not match its heap object (corrupt file)");
-  }
+std::vector<char> FixedStringRows(const std::vector<std::string>& strings, size_t* width) {
+  *width = 1;
+  for (const std::string& t : strings) *width = std::max(*width, t.size());
+  std::vector<char> bytes(strings.size() * *width, '\0');
+  for (size_t i = 0; i < strings.size(); ++i)
+    std::copy(strings[i].begin(), strings[i].end(), bytes.begin() + i * *width);
+  return bytes;
 }
 
 std::vector<std::string> ReadStringRows(hid_t group, const Site& parent, const char* name, hsize_t rows) {
@@ -353,11 +193,25 @@ std::vector<std::string> ReadStringRows(hid_t group, const Site& parent, const c
   const OpenedDataset d = OpenDataset(group, site, name);
   if (d.dims.size() != 1 || d.dims[0] != rows)
     site.Fail("expected shape (" + std::to_string(rows) + "), got " + ShapeText(d.dims));
-  CheckedVlenStringType(site, H5Dget_type(d.dset.get()));
-  CheckVlenStringElements(d.dset.get(), site, rows);
-  return ReadVlenStrings(site, H5Dget_type(d.dset.get()), d.space.get(), rows, [&](hid_t type, void* buf) {
-    return H5Dread(d.dset.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf);
-  });
+  const Handle stored = CheckedType(site, H5Dget_type(d.dset.get()), H5T_STRING);
+  if (site.Check(H5Tis_variable_str(stored.get()), "cannot read the datatype") > 0)
+    site.Fail(
+        "expected fixed-length strings, got variable-length ones (written by an earlier wts: collect it "
+        "again)");
+  const size_t width = H5Tget_size(stored.get());
+  if (width == 0 || width > 4096)
+    site.Fail("string width " + std::to_string(width) + ": expected 1..4096 bytes");
+  CheckedCount(site, {rows, static_cast<hsize_t>(width)}, 1, 1);  // rows x width bytes: within the file
+  std::vector<char> bytes(rows * width, '\0');
+  if (!bytes.empty())
+    site.Check(H5Dread(d.dset.get(), stored.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()),
+               "cannot read strings");  // as stored: no conversion
+  std::vector<std::string> out(rows);
+  for (hsize_t i = 0; i < rows; ++i) {
+    const char* begin = bytes.data() + i * width;
+    out[i].assign(begin, std::find(begin, begin + width, '\0'));
+  }
+  return out;
 }
 
 Handle OpenAttribute(hid_t loc, const Site& site, const char* name, hsize_t count, Handle* space) {
@@ -458,9 +312,7 @@ Handle OpenFile(const Site& site, unsigned flags) {
     site.FileFail("not an HDF5 file");
   }
   Handle fapl = FileAccess(site);
-  Handle file = site.Own(H5Fopen(site.file.c_str(), flags, fapl.get()), H5Fclose, "cannot open file");
-  CheckGlobalHeaps(file.get(), site);
-  return file;
+  return site.Own(H5Fopen(site.file.c_str(), flags, fapl.get()), H5Fclose, "cannot open file");
 }
 
 }  // namespace wts::hdf5

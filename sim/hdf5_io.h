@@ -98,7 +98,7 @@ struct Site {
 };
 
 // ---- shapes and types ---------------------------------------------------------------------------------
-Handle VlenStringType(const Site& site);                           // variable-length UTF-8 strings
+Handle FixedStringType(const Site& site, size_t size);  // NUL-padded UTF-8 strings of max(size, 1) bytes
 Handle Space(const Site& site, const std::vector<hsize_t>& dims);  // empty dims = scalar
 hsize_t Count(const std::vector<hsize_t>& dims);                   // product of the dims
 std::vector<hsize_t> Dims(hid_t space, const Site& site);
@@ -111,8 +111,6 @@ void WriteDataset(hid_t loc, const Site& site, hid_t mem, hid_t file, const std:
                   const void* data);
 void WriteAttribute(hid_t loc, const Site& site, const char* name, hid_t mem, hid_t file,
                     const std::vector<hsize_t>& dims, const void* data);
-// Pointers to the strings' characters (valid while `strings` lives), for variable-length string writes.
-std::vector<const char*> CStrings(const std::vector<std::string>& strings);
 // String attributes are fixed-length, NUL-padded UTF-8 (no heap: see ReadStringsAttribute); `scalar` gives a
 // scalar dataspace (one value), else one of values.size().
 void WriteStringsAttribute(hid_t loc, const Site& site, const char* name,
@@ -174,21 +172,13 @@ std::vector<T> ReadRows(hid_t group, const Site& parent, const char* name, hid_t
   return data;
 }
 
-// CheckedType for H5T_STRING that also refuses fixed-length strings.
-Handle CheckedVlenStringType(const Site& site, hid_t type);
-// Reads the `n` variable-length strings of the dataset or attribute whose datatype is `file_type` (owned
-// here) and dataspace `space` (n elements) with `read(type, buffer)`, and frees HDF5's copies. Refuses any
-// datatype but variable-length strings, and counts the file cannot hold, before reading.
-std::vector<std::string> ReadVlenStrings(const Site& site, hid_t file_type, hid_t space, hsize_t n,
-                                         const std::function<herr_t(hid_t, void*)>& read);
-// HDF5 trusts the bytes of the heaps that hold variable-length strings and can crash on corrupt ones: these
-// parse them from the file first. CheckGlobalHeaps: every heap collection of `file` (site.file) is
-// well-formed. CheckVlenStringElements: each of the `n` strings of the contiguous dataset `dset` names an
-// existing heap object of its length. InputError naming the file (and the dataset) otherwise.
-void CheckGlobalHeaps(hid_t file, const Site& site);
-void CheckVlenStringElements(hid_t dset, const Site& site, hsize_t n);
-// The 1-D string dataset `name` of `group`, which must have `rows` entries.
+// The 1-D string dataset `name` of `group`, which must have `rows` entries: fixed-length strings (NUL-padded
+// to the dataset's width), read as stored. Variable-length strings are refused: libhdf5 reads them from
+// global heap collections it trusts and that carry no checksum (corrupt ones made it crash, overflow and
+// hang, found by the fuzz targets).
 std::vector<std::string> ReadStringRows(hid_t group, const Site& parent, const char* name, hsize_t rows);
+// The rows as `WriteDataset` takes them: `strings` NUL-padded to `*width` bytes each (at least 1).
+std::vector<char> FixedStringRows(const std::vector<std::string>& strings, size_t* width);
 
 // Attribute `name` of `loc`: checks it exists and has `count` elements (0 = scalar, which may also be
 // stored as one element of rank 1).

@@ -376,6 +376,32 @@ TEST_F(MeshIoTest, MalformedFilesThrowInputErrorNamingTheFile) {
   ExpectReadError(Path("garbled.ply"));
   WriteBytes(Path("endless.ply"), "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n");
   ExpectReadError(Path("endless.ply"));
+  // CGAL sized a PLY list from its count before reading it (gigabytes for a corrupt binary count), and took
+  // a negative ASCII count as a huge size: the body is walked first.
+  const std::string ply_header =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+  WriteBytes(Path("list_ok.ply"), ply_header + "3 0 1 2\n");
+  EXPECT_EQ(ReadMesh(Path("list_ok.ply")).F.cols(), 1);
+  WriteBytes(Path("list_negative.ply"), ply_header + "-1 0 1 2\n");
+  ExpectReadError(Path("list_negative.ply"));
+  WriteBytes(Path("list_wide.ply"), ply_header + "300 0 1 2\n");  // CGAL wrapped it to 44
+  ExpectReadError(Path("list_wide.ply"));
+  WriteBytes(Path("list_fraction.ply"), ply_header + "3 0 1.5 2\n");
+  ExpectReadError(Path("list_fraction.ply"));
+  std::string binary =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n";
+  binary += std::string(36, '\0');               // three vertices at the origin
+  binary += std::string("\xff\xff\xff\x7f", 4);  // a list of 2^31 - 1 items
+  binary += std::string(12, '\0');
+  WriteBytes(Path("list_huge.ply"), binary);
+  ExpectReadError(Path("list_huge.ply"));
+  WriteBytes(Path("float_count.ply"),
+             "ply\nformat ascii 1.0\nelement face 1\nproperty list float int v\nend_header\n3 0 1 2\n");
+  ExpectReadError(Path("float_count.ply"));
+  WriteBytes(Path("binary_keyword.off"), "OFF\nBINARY.05\n");  // CGAL read the letters as BINARY
+  ExpectReadError(Path("binary_keyword.off"));
   WriteBytes(Path("huge_count.off"), "OFF\n5000000000000000000000000 1 0\n0 0 0\n");  // printed, not cast
   ExpectReadError(Path("huge_count.off"));
   WriteBytes(Path("two.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n");

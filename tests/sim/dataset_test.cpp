@@ -477,19 +477,23 @@ TEST_F(DatasetTest, UnknownSkillAndNonJsonSettingsAreRefused) {
                           {"variable.h5", "/@skill", "expected fixed-length strings"});
 }
 
+// The reasons are fixed-length strings: libhdf5 reads variable-length ones from global heap collections it
+// trusts and that carry no checksum (corrupt ones made it crash, overflow a buffer and hang, found by the
+// fuzz targets), so they are refused before any is read; so are other datatypes and widths the file cannot
+// hold.
 TEST_F(DatasetTest, StringsOfAnotherTypeAreRefused) {
   const auto records = FourScenes();
   const hsize_t s = records[0].samples.size();
-  const fs::path fixed = WriteAll("fixed.h5", records, {0, 1, 2, 3});
-  EditFile(fixed, [&](hid_t f) {
+  const fs::path variable = WriteAll("variable_rows.h5", records, {0, 1, 2, 3});
+  EditFile(variable, [&](hid_t f) {
     const hid_t type = H5Tcopy(H5T_C_S1);
-    H5Tset_size(type, 4);
-    const std::string chars(4 * s, 'x');
-    ReplaceDataset(f, "/scenes/000000/reason", type, type, {s}, chars.data());
+    H5Tset_size(type, H5T_VARIABLE);
+    const std::vector<const char*> rows(s, "x");
+    ReplaceDataset(f, "/scenes/000000/reason", type, type, {s}, rows.data());
     H5Tclose(type);
   });
-  ExpectError<InputError>([&] { DatasetReader(fixed).ReadScene(0); },
-                          {"fixed.h5", "/scenes/000000/reason", "fixed-length"});
+  ExpectError<InputError>([&] { DatasetReader(variable).ReadScene(0); },
+                          {"variable_rows.h5", "/scenes/000000/reason", "expected fixed-length strings"});
   const fs::path numbers = WriteAll("numbers.h5", records, {0, 1, 2, 3});
   const std::vector<int32_t> zeros(s, 0);
   EditFile(numbers, [&](hid_t f) {
@@ -499,29 +503,22 @@ TEST_F(DatasetTest, StringsOfAnotherTypeAreRefused) {
                           {"numbers.h5", "/scenes/000000/reason", "expected string values"});
 }
 
-// Both made HDF5 itself crash or overflow a buffer: a heap object claiming more bytes than its collection
-// holds, and a string element whose length disagrees with its heap object.
-TEST_F(DatasetTest, CorruptStringHeapsAreRefusedBeforeHdf5ReadsThem) {
+// Files in the HDF5 format before 1.8 carry no metadata checksums: refused before libhdf5 parses them (a
+// corrupt attribute name made it read past a heap block, found by the fuzz targets). wts writes the 1.8
+// format.
+TEST_F(DatasetTest, FilesWithoutMetadataChecksumsAreRefused) {
   const auto records = FourScenes();
-  const fs::path heap = WriteAll("heap.h5", records, {0, 1, 2, 3});
+  const fs::path file = WriteAll("old.h5", records, {0, 1, 2, 3});
   {
-    std::fstream io(heap, std::ios::in | std::ios::out | std::ios::binary);
-    const std::string bytes((std::istreambuf_iterator<char>(io)), std::istreambuf_iterator<char>());
-    const size_t at = bytes.find("collision with obstacle_3");
-    ASSERT_NE(at, std::string::npos);
-    const uint64_t huge = uint64_t{1} << 40;
-    io.seekp(static_cast<std::streamoff>(at - 8));  // the object's size, just before its bytes
-    io.write(reinterpret_cast<const char*>(&huge), sizeof huge);
+    std::fstream io(file, std::ios::in | std::ios::out | std::ios::binary);
+    char head[9];
+    io.read(head, 9);
+    ASSERT_EQ(std::string(head + 1, 3), "HDF");
+    EXPECT_GE(head[8], 2) << "written with superblock version 2 or later";
+    io.seekp(8);
+    io.put(0);  // superblock version 0
   }
-  ExpectError<InputError>([&] { DatasetReader reader(heap); },
-                          {"heap.h5", "corrupt variable-length string heap"});
-
-  const fs::path element = WriteAll("element.h5", records, {0, 1, 2, 3});
-  FlipByte(element, DataOffset(element, "/scenes/000000/reason"));  // the first string's length
-  const DatasetReader reader(element);
-  ExpectError<InputError>([&] { reader.ReadScene(0); },
-                          {"element.h5", "/scenes/000000/reason", "row 0", "does not match its heap object"});
-  EXPECT_NO_THROW(reader.ReadScene(1));
+  ExpectError<InputError>([&] { DatasetReader reader(file); }, {"old.h5", "superblock version 0", "collect"});
 }
 
 TEST_F(DatasetTest, DeclaredExtentsBeyondTheFileAreRefusedBeforeAllocating) {
