@@ -16,10 +16,10 @@ find_package(Threads REQUIRED)
 # with -DWTS_MPI=OFF, wts is the same program for one process.
 set(WTS_HAVE_MPI OFF)
 if(WTS_MPI)
-  find_package(MPI COMPONENTS CXX)
-  if(MPI_CXX_FOUND)
+  find_package(MPI COMPONENTS C)  # the C API only (core/mpi.cpp): no C++ bindings library
+  if(MPI_C_FOUND)
     set(WTS_HAVE_MPI ON)
-    message(STATUS "wts: MPI ${MPI_CXX_VERSION} (mpirun -n N wts collect|eval|train)")
+    message(STATUS "wts: MPI ${MPI_C_VERSION} (mpirun -n N wts collect|eval|train)")
   else()
     message(STATUS "wts: MPI not found: one process only (apt install libopenmpi-dev openmpi-bin)")
   endif()

@@ -7,6 +7,6 @@ add_library(wts::core ALIAS wts_core)
 target_include_directories(wts_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(wts_core PUBLIC Threads::Threads nlohmann_json::nlohmann_json PRIVATE wts_warnings)
 if(WTS_HAVE_MPI)  # core/mpi.cpp is the only file that includes <mpi.h>
-  target_compile_definitions(wts_core PRIVATE WTS_HAVE_MPI=1)
-  target_link_libraries(wts_core PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(wts_core PRIVATE WTS_HAVE_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  target_link_libraries(wts_core PRIVATE MPI::MPI_C)
 endif()

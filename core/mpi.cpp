@@ -10,6 +10,10 @@
 #include <mpi.h>
 #endif
 
+// Every call goes to the MPI profiling names (PMPI_*), which only the MPI library defines: Ipopt's
+// sequential MUMPS (libdmumps_seq) exports stubs named MPI_Init, MPI_Comm_rank and MPI_Finalize, and in one
+// build's link order the dynamic linker bound our MPI_Comm_rank to its stub (every process was rank 0).
+
 namespace wts::mpi {
 namespace {
 bool initialised = false;
@@ -29,7 +33,7 @@ void Check(int code, const char* what) {
   if (code != MPI_SUCCESS) {
     char text[MPI_MAX_ERROR_STRING];
     int length = 0;
-    MPI_Error_string(code, text, &length);
+    PMPI_Error_string(code, text, &length);
     throw IoError(std::string(what) + " failed: " + std::string(text, static_cast<size_t>(length)));
   }
 }
@@ -48,10 +52,10 @@ void Init(int* argc, char*** argv) {
 #ifdef WTS_HAVE_MPI
   if (initialised || !LaunchedByMpi()) return;
   int provided = 0;
-  Check(MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided), "MPI_Init_thread");
+  Check(PMPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided), "MPI_Init_thread");
   initialised = true;
-  Check(MPI_Comm_rank(MPI_COMM_WORLD, &rank), "MPI_Comm_rank");
-  Check(MPI_Comm_size(MPI_COMM_WORLD, &size), "MPI_Comm_size");
+  Check(PMPI_Comm_rank(MPI_COMM_WORLD, &rank), "MPI_Comm_rank");
+  Check(PMPI_Comm_size(MPI_COMM_WORLD, &size), "MPI_Comm_size");
 #else
   (void)argc;
   (void)argv;
@@ -65,7 +69,7 @@ void Init(int* argc, char*** argv) {
 
 void Finalize() {
 #ifdef WTS_HAVE_MPI
-  if (initialised) MPI_Finalize();
+  if (initialised) PMPI_Finalize();
 #endif
   initialised = false;
   rank = 0;
@@ -81,13 +85,13 @@ int Size() {
 
 void Barrier() {
 #ifdef WTS_HAVE_MPI
-  if (initialised) Check(MPI_Barrier(MPI_COMM_WORLD), "MPI_Barrier");
+  if (initialised) Check(PMPI_Barrier(MPI_COMM_WORLD), "MPI_Barrier");
 #endif
 }
 
 void Abort(int code) {
 #ifdef WTS_HAVE_MPI
-  if (initialised && size > 1) MPI_Abort(MPI_COMM_WORLD, code);
+  if (initialised && size > 1) PMPI_Abort(MPI_COMM_WORLD, code);
 #endif
   std::exit(code);
 }
@@ -101,7 +105,7 @@ std::vector<char> AllGatherBytes(const void* bytes, size_t count, std::vector<si
                     " bytes from one rank, more than an int counts");
     const int mine = static_cast<int>(count);
     std::vector<int> counts(static_cast<size_t>(size)), displacements(static_cast<size_t>(size));
-    Check(MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD), "MPI_Allgather");
+    Check(PMPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD), "MPI_Allgather");
     size_t total = 0;
     for (int r = 0; r < size; ++r) {
       (*offsets)[static_cast<size_t>(r)] = total;
@@ -112,8 +116,8 @@ std::vector<char> AllGatherBytes(const void* bytes, size_t count, std::vector<si
     }
     (*offsets)[static_cast<size_t>(size)] = total;
     std::vector<char> out(total);
-    Check(MPI_Allgatherv(bytes, mine, MPI_BYTE, out.data(), counts.data(), displacements.data(), MPI_BYTE,
-                         MPI_COMM_WORLD),
+    Check(PMPI_Allgatherv(bytes, mine, MPI_BYTE, out.data(), counts.data(), displacements.data(), MPI_BYTE,
+                          MPI_COMM_WORLD),
           "MPI_Allgatherv");
     return out;
   }

@@ -9,6 +9,9 @@ ROOT="$(cd "$(dirname "$0")/../.." && pwd)"
 rm -rf "$WORK"
 mkdir -p "$WORK"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1  # CI containers run as root
+# In the sanitizer build: Open MPI keeps blocks of its unloaded components at exit, which LeakSanitizer
+# reports (wts's own code is leak-checked by the single-process tests).
+if [[ -n "${ASAN_OPTIONS:-}" ]]; then export ASAN_OPTIONS="$ASAN_OPTIONS:detect_leaks=0"; fi
 cd "$ROOT"
 SLURM_NTASKS=2 LAUNCHER="mpirun --oversubscribe -n 2" SKILLS=grasp ENVS=2 SEEDS=1 WTS="$WTS_EXE" \
   bash experiments/cluster/table.sbatch 4 3 1 2 "$WORK/out" 2> "$WORK/stderr.log" ||

@@ -20,6 +20,7 @@
 
 #include "learning/model.h"
 #include "sim/dataset.h"
+#include "tests/sanitizer.h"
 #include "wts_cli.h"
 
 namespace {
@@ -49,13 +50,25 @@ void AllowRoot() {
   ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
 }
 
+// The launcher's command. Under AddressSanitizer the ranks run without leak detection: Open MPI keeps blocks
+// of its unloaded components at exit, which LeakSanitizer reports; wts's own code on these paths is checked
+// for leaks by the single-process tests of the same commands.
+std::string Launcher(int ranks) {
+  std::string prefix;
+  if (WTS_UNDER_ASAN) {
+    const char* asan = std::getenv("ASAN_OPTIONS");
+    prefix = "ASAN_OPTIONS='" + std::string(asan ? asan : "") + ":detect_leaks=0' ";
+  }
+  return prefix + kMpirun + " --oversubscribe -n " + std::to_string(ranks) + " ";
+}
+
 // `mpirun --oversubscribe -n ranks wts <args>`: exit code, stdout, stderr.
 Output Mpi(int ranks, const std::string& args) {
   AllowRoot();
   const fs::path out = fs::temp_directory_path() / ("wts_mpi_out_" + std::to_string(::getpid()));
   const fs::path err = fs::temp_directory_path() / ("wts_mpi_err_" + std::to_string(::getpid()));
-  const std::string command = kMpirun + " --oversubscribe -n " + std::to_string(ranks) + " " + WTS_EXE + " " +
-                              args + " >" + out.string() + " 2>" + err.string();
+  const std::string command =
+      Launcher(ranks) + WTS_EXE + " " + args + " >" + out.string() + " 2>" + err.string();
   const int status = std::system(command.c_str());
   Output o{WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(out), Slurp(err)};
   fs::remove(out);
@@ -177,8 +190,8 @@ TEST_F(MpiCli, KilledRankFailsTheRunAndTheRerunResumesWithOtherRanks) {
   ASSERT_EQ(one.code, 0) << one.err;
   const std::string out = P("killed.jsonl"), parts = out + ".parts";
   AllowRoot();
-  const std::string command = "exec " + kMpirun + " --oversubscribe -n 2 " + std::string(WTS_EXE) + " " +
-                              args + " --out " + out + " >" + P("killed.out") + " 2>" + P("killed.err");
+  const std::string command = "exec env " + Launcher(2) + std::string(WTS_EXE) + " " + args + " --out " +
+                              out + " >" + P("killed.out") + " 2>" + P("killed.err");
   const pid_t mpirun = ::fork();
   ASSERT_GE(mpirun, 0);
   if (mpirun == 0) {
@@ -205,6 +218,8 @@ TEST_F(MpiCli, KilledRankFailsTheRunAndTheRerunResumesWithOtherRanks) {
   ASSERT_TRUE(killed) << "no block finished in time: " << Slurp(P("killed.err"));
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_NE(WEXITSTATUS(status), 0) << "a killed rank must fail the run";
+  EXPECT_NE(Slurp(P("killed.err")).find("exited on signal 9"), std::string::npos)
+      << "the launcher names the killed process: " << Slurp(P("killed.err"));
   EXPECT_FALSE(fs::exists(out));
   ASSERT_TRUE(fs::is_directory(parts)) << "the finished and .partial blocks stay for the rerun";
 
