@@ -155,7 +155,8 @@ TriMesh TriangulateSoup(const std::vector<CgalPoint>& points, const std::vector<
 
 // CGAL's OFF header parser estimates a halfedge count in int from the counts (a float-to-int and a signed
 // overflow for huge ones, found by the fuzz targets) and reads a binary file's counts unchecked, all before
-// anything can look at them. So the header is read as text first: the keyword (one of [ST][C][N]OFF; none
+// anything can look at them; its texture reader (ST) indexes a line by a colour count it computes only for
+// coloured files. So the header is read as text first: the keyword (one of [C][N]OFF; none
 // when the file starts with the vertex count, as CGAL allows), no BINARY, then the vertex, face and edge
 // counts as whole numbers the file can hold (a vertex takes at least 6 bytes, a face 2; at most 2^28 edges).
 // A count that is no number at all is left to CGAL's parser, which fails on it before that estimate.
@@ -181,14 +182,13 @@ void CheckOffHeaderText(const std::filesystem::path& file, double bytes) {
   if (!number(tokens[0], &v)) {
     const std::string& keyword = tokens[0];
     size_t j = 0;
-    if (keyword.compare(0, 2, "ST") == 0) j += 2;
     if (j < keyword.size() && keyword[j] == 'C') ++j;
     if (j < keyword.size() && keyword[j] == 'N') ++j;
     if (keyword.substr(j) != "OFF")
       throw InputError(
           name + ": OFF header keyword \"" + OneLine(keyword.substr(0, 16)) +
-          "\" is not one of OFF, COFF, NOFF, CNOFF, STOFF, STCOFF, STNOFF, STCNOFF (binary, SKEL, "
-          "4OFF and nOFF files are not supported)");
+          "\" is not one of OFF, COFF, NOFF, CNOFF (binary, textured ST, SKEL, 4OFF and nOFF files are not "
+          "supported)");
     first = 1;
     if (tokens.size() > 1 && tokens[1].compare(0, 6, "BINARY") == 0)  // CGAL reads the letters only
       throw InputError(name + ": binary OFF files are not supported (write it as ASCII OFF)");
@@ -224,9 +224,10 @@ void CheckOffFile(const std::filesystem::path& file, double bytes) {
   CGAL::File_header_OFF header(false);
   in >> header;
   if (!in) return;  // no header the reader accepts: it fails cleanly
-  if (header.binary() || header.skel() || header.is_homogeneous() || header.n_dimensional())
-    throw InputError(name +
-                     ": binary, SKEL, homogeneous (4OFF) and n-dimensional OFF files are not supported");
+  if (header.binary() || header.skel() || header.is_homogeneous() || header.n_dimensional() ||
+      header.has_textures())
+    throw InputError(
+        name + ": binary, textured, SKEL, homogeneous (4OFF) and n-dimensional OFF files are not supported");
   const double vertices = static_cast<double>(header.size_of_vertices());
   const double faces = static_cast<double>(header.size_of_facets());
   auto too_many = [&](double declared, const char* what) {
@@ -239,7 +240,7 @@ void CheckOffFile(const std::filesystem::path& file, double bytes) {
   if (vertices * 6 > bytes + 1) too_many(vertices, "vertices");
   if (faces * 2 > bytes) too_many(faces, "faces");
   const double offset = static_cast<double>(header.index_offset());
-  const size_t coordinates = 3 + (header.has_normals() ? 3 : 0) + (header.has_textures() ? 2 : 0);
+  const size_t coordinates = 3 + (header.has_normals() ? 3 : 0);  // (textured files: refused above)
   std::string line;
   std::vector<double> entries;
   // One line as File_scanner_OFF reads it: comment lines skipped, then the line up to '#', every number on

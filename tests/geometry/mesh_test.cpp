@@ -400,6 +400,9 @@ TEST_F(MeshIoTest, MalformedFilesThrowInputErrorNamingTheFile) {
   WriteBytes(Path("float_count.ply"),
              "ply\nformat ascii 1.0\nelement face 1\nproperty list float int v\nend_header\n3 0 1 2\n");
   ExpectReadError(Path("float_count.ply"));
+  // CGAL's texture reader indexed a line by a colour count it computes only for coloured files.
+  WriteBytes(Path("textured.off"), "STOFF\n3 1 0\n0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n");
+  ExpectReadError(Path("textured.off"));
   WriteBytes(Path("binary_keyword.off"), "OFF\nBINARY.05\n");  // CGAL read the letters as BINARY
   ExpectReadError(Path("binary_keyword.off"));
   WriteBytes(Path("huge_count.off"), "OFF\n5000000000000000000000000 1 0\n0 0 0\n");  // printed, not cast
