@@ -44,10 +44,12 @@ const std::string kMpirun;
 const std::string kEval = "eval --method naive --skill grasp --env 1 --episodes 5 --no-validate --seed 1";
 const std::string kCollect = "collect --skill grasp --env 2 --scenes 5 --configs-per-scene 3 --seed 3";
 
-// Open MPI refuses to run as root unless told (CI containers run as root).
+// Open MPI refuses to run as root unless told (CI containers run as root), and its shared-memory transport's
+// single-copy mode needs ptrace rights containers often lack.
 void AllowRoot() {
   ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
   ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  ::setenv("OMPI_MCA_btl_vader_single_copy_mechanism", "none", 0);
 }
 
 // The launcher's command. Under AddressSanitizer the ranks run without leak detection: Open MPI keeps blocks
