@@ -338,7 +338,8 @@ struct PlyElement {
 // targets). So the body is walked first as the reader walks it, element by element and property by property
 // (ASCII: one number a value, read with >> as CGAL does, so every value must be one whole number of its type;
 // binary: the type's bytes), and every list count must be a whole number of at most 2^20 items that the rest
-// of the file can hold. Where the file ends early the walk stops: the reader fails there too.
+// of the file can hold. A file that ends before its last element is refused: at the end of the stream CGAL
+// returns a count it never wrote (an uninitialised variable: a huge list).
 void CheckPlyBody(const std::string& name, std::istream& in, const std::string& encoding,
                   const std::vector<PlyElement>& elements, double bytes) {
   const bool ascii = encoding == "ascii", big = encoding == "binary_big_endian";
@@ -350,10 +351,13 @@ void CheckPlyBody(const std::string& name, std::istream& in, const std::string& 
       for (const PlyProperty& p : e.properties) {
         const std::string where =
             name + ": PLY element " + OneLine(e.name.substr(0, 32)) + " " + std::to_string(item);
-        // One value of type t: false at the end of the file.
+        // One value of type t.
         auto value = [&](const PlyType& t, double* v) {
+          auto ended = [&] {
+            throw InputError(where + ": the file ends before its last element (truncated)");
+          };
           if (ascii) {
-            if (!(in >> token)) return false;
+            if (!(in >> token)) ended();
             // Plain decimal numbers only (no hex, inf or nan, which CGAL's number reader takes differently),
             // integers within their type (CGAL's >> would wrap or fail): then CGAL reads the same values.
             char* end = nullptr;
@@ -369,7 +373,7 @@ void CheckPlyBody(const std::string& name, std::istream& in, const std::string& 
             return true;
           }
           unsigned char b[8];
-          if (!in.read(reinterpret_cast<char*>(b), t.size)) return false;
+          if (!in.read(reinterpret_cast<char*>(b), t.size)) ended();
           used += t.size;
           if (t.floating) return true;  // a count is an integer type (header check)
           uint64_t u = 0;
@@ -380,10 +384,10 @@ void CheckPlyBody(const std::string& name, std::istream& in, const std::string& 
         };
         double v = 0;
         if (!p.list) {
-          if (!value(p.value, &v)) return;
+          value(p.value, &v);
           continue;
         }
-        if (!value(p.count, &v)) return;
+        value(p.count, &v);
         const double left = ascii ? body : body - used;
         if (!(v >= 0 && v <= (1 << 20) && v * (ascii ? 2 : p.value.size) <= left + 1)) {
           char shown[64];
@@ -391,8 +395,7 @@ void CheckPlyBody(const std::string& name, std::istream& in, const std::string& 
           throw InputError(where + ": a list of " + shown + " items, more than the file holds");
         }
         const long long items = static_cast<long long>(v);
-        for (long long k = 0; k < items; ++k)
-          if (!value(p.value, &v)) return;
+        for (long long k = 0; k < items; ++k) value(p.value, &v);
       }
     }
   }

@@ -383,6 +383,9 @@ TEST_F(MeshIoTest, MalformedFilesThrowInputErrorNamingTheFile) {
       "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
   WriteBytes(Path("list_ok.ply"), ply_header + "3 0 1 2\n");
   EXPECT_EQ(ReadMesh(Path("list_ok.ply")).F.cols(), 1);
+  // At the end of the stream CGAL returned a list count it never wrote (uninitialised: a huge list).
+  WriteBytes(Path("list_missing.ply"), ply_header);
+  ExpectReadError(Path("list_missing.ply"));
   WriteBytes(Path("list_negative.ply"), ply_header + "-1 0 1 2\n");
   ExpectReadError(Path("list_negative.ply"));
   WriteBytes(Path("list_wide.ply"), ply_header + "300 0 1 2\n");  // CGAL wrapped it to 44
