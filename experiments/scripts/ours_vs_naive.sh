@@ -10,6 +10,8 @@
 #                  DATA_DIR=folder of existing <skill>_env<N>_seed<S>.h5 / .wtsm to reuse (default OUT)
 #                  PAPER_SCALE=1: 500 episodes and seeds 1..6 (the paper's); THREADS=0 (every core; one per process under a launcher); LR=1e-3;
 #                  LAUNCHER="mpirun -n N" (or srun): collect, train and eval on N processes (docs/cluster.md);
+#                  TRAIN_JOBS=K trainings side by side (default 1), each through TRAIN_LAUNCHER (default
+#                  LAUNCHER; "" for plain processes, "srun -n 1 --exclusive" on a Slurm allocation);
 #                  CLIP=0 (wts train --clip-grad-norm); KEYPOINTS=links (--keypoints); POS_SCALE=0 (--pos-scale,
 #                  0 = wts train's default); SELECT=auc (wts train --select: auc | scene-auc); MESSAGES=1
 #                  (wts train --position-messages, docs/network.md "Position messages"; 0 = the paper's plain
@@ -17,7 +19,8 @@
 #                  TRAIN_SEED=S: one dataset and model per skill and env type, collected and trained with seed S,
 #                  evaluated on every seed of SEEDS (the spread is then over evaluation scenes only); default:
 #                  each seed trains its own
-# Resumable: a finished dataset, model or evaluation is never rebuilt (collect and eval resume their .partial,
+# The datasets first, then the models, then the evaluations (each output depends only on its flags, so the
+# order changes nothing). Resumable: a finished dataset, model or evaluation is never rebuilt (collect and eval resume their .partial,
 # train --resume its state); re-run with the same arguments to continue after an interruption.
 set -euo pipefail
 SCENES=${1:-50}
@@ -30,6 +33,8 @@ ENVS=${ENVS:-"1 2 3 4 5 6"}
 SEEDS=${SEEDS:-"1 2 3"}
 WTS=${WTS:-build/default/experiments/wts}
 read -ra launcher <<< "${LAUNCHER:-}"  # e.g. LAUNCHER="mpirun -n 16" or "srun" (docs/cluster.md)
+read -ra train_launcher <<< "${TRAIN_LAUNCHER-${LAUNCHER:-}}"  # "" = a plain process
+TRAIN_JOBS=${TRAIN_JOBS:-1}
 THREADS=${THREADS:-0}
 LR=${LR:-1e-3}  # Adam; the paper's 1e-4 is too slow for 40 epochs on 480 samples (affordance_table.sh)
 CLIP=${CLIP:-0}  # Adam's gradient-norm clip (0 = off, as for docs/results.md's table; 1 for larger datasets)
@@ -54,38 +59,69 @@ run() {
   local summary=$1
   shift
   if [[ ! -s "$summary" ]]; then
-    "$@" 2> "${summary%.summary.json}.log" | tail -n 1 > "$summary.tmp"
+    "$@" < /dev/null 2> "${summary%.summary.json}.log" | tail -n 1 > "$summary.tmp"
     mv "$summary.tmp" "$summary"
   fi
 }
 
-for skill in $SKILLS; do
-  for env in $ENVS; do
-    for seed in $SEEDS; do
-      name="${skill}_env${env}_seed${seed}"
-      train_seed=${TRAIN_SEED:-$seed}
-      train_name=$name
-      if [[ -n "${TRAIN_SEED:-}" ]]; then train_name="${skill}_env${env}_train${TRAIN_SEED}"; fi
-      data="$DATA_DIR/$train_name.h5"
-      model="$DATA_DIR/${train_name}_graph_small.wtsm"
-      if [[ ! -f "$data" ]]; then
-        "${launcher[@]}" "$WTS" collect --skill "$skill" --env "$env" --scenes "$SCENES" --configs-per-scene "$CONFIGS" \
-          --seed "$train_seed" --threads "$THREADS" --out "$data" 2> "$OUT/$train_name.collect.log" | tail -n 1 > "$OUT/$train_name.collect.json"
-      fi
-      # Trained: its summary is here, or a model without a training state (made elsewhere, e.g. in DATA_DIR).
-      # A model beside a state may be an interrupted run's best epoch so far: train --resume continues it.
-      if [[ ! -s "$OUT/$train_name.train.json" ]] && { [[ ! -f "$model" ]] || [[ -f "$model.state" ]]; }; then
-        "${launcher[@]}" "$WTS" train --data "$data" --model graph --preset small --epochs "$EPOCHS" --batch 32 --seed "$train_seed" \
-          --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" --select "$SELECT" "${message_flag[@]}" --out "$model" --resume --threads "$THREADS" 2> "$OUT/$train_name.train.log" | tail -n 1 > "$OUT/$train_name.train.json.tmp"
-        mv "$OUT/$train_name.train.json.tmp" "$OUT/$train_name.train.json"
-      fi
-      run "$OUT/${name}_ours.summary.json" "${launcher[@]}" "$WTS" eval --method ours --model "$model" --skill "$skill" --env "$env" \
-        --episodes "$EPISODES" --seed "$seed" --threads "$THREADS" --out "$OUT/${name}_ours.jsonl"
-      run "$OUT/${name}_naive.summary.json" "${launcher[@]}" "$WTS" eval --method naive --skill "$skill" --env "$env" \
-        --episodes "$EPISODES" --seed "$seed" --threads "$THREADS" --out "$OUT/${name}_naive.jsonl"
-    done
-  done
+# cell SKILL ENV SEED: the names of one cell's files.
+cell() {
+  skill=$1 env=$2 seed=$3
+  name="${skill}_env${env}_seed${seed}"
+  train_seed=${TRAIN_SEED:-$seed}
+  train_name=$name
+  if [[ -n "${TRAIN_SEED:-}" ]]; then train_name="${skill}_env${env}_train${TRAIN_SEED}"; fi
+  data="$DATA_DIR/$train_name.h5"
+  model="$DATA_DIR/${train_name}_graph_small.wtsm"
+}
+cells() { for skill in $SKILLS; do for env in $ENVS; do for seed in $SEEDS; do echo "$skill $env $seed"; done; done; done; }
+
+# 1. The datasets, one after the other (each on every process of the launcher).
+while read -r c; do
+  cell $c
+  if [[ ! -f "$data" ]]; then
+    "${launcher[@]}" "$WTS" collect --skill "$skill" --env "$env" --scenes "$SCENES" --configs-per-scene "$CONFIGS" \
+      --seed "$train_seed" --threads "$THREADS" --out "$data" < /dev/null 2> "$OUT/$train_name.collect.log" | tail -n 1 > "$OUT/$train_name.collect.json"
+  fi
+done < <(cells)  # (every command reads /dev/null: a launcher forwards its stdin, which is this list)
+
+# 2. The models: up to TRAIN_JOBS at once, each through TRAIN_LAUNCHER (a training uses at most the 3-4
+# processes of a batch's scenes: side by side pays more, docs/cluster.md). A failed training stops the script.
+# Trained: its summary is here, or a model without a training state (made elsewhere, e.g. in DATA_DIR).
+# A model beside a state may be an interrupted run's best epoch so far: train --resume continues it.
+train() {
+  "${train_launcher[@]}" "$WTS" train --data "$data" --model graph --preset small --epochs "$EPOCHS" --batch 32 --seed "$train_seed" \
+    --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" --select "$SELECT" "${message_flag[@]}" --out "$model" --resume --threads "$THREADS" < /dev/null 2> "$OUT/$train_name.train.log" | tail -n 1 > "$OUT/$train_name.train.json.tmp"
+  mv "$OUT/$train_name.train.json.tmp" "$OUT/$train_name.train.json"
+}
+declare -A queued
+running=0
+while read -r c; do
+  cell $c
+  if [[ -n "${queued[$train_name]:-}" ]]; then continue; fi
+  queued[$train_name]=1
+  if [[ ! -s "$OUT/$train_name.train.json" ]] && { [[ ! -f "$model" ]] || [[ -f "$model.state" ]]; }; then
+    train &
+    running=$((running + 1))
+    if ((running >= TRAIN_JOBS)); then
+      wait -n
+      running=$((running - 1))
+    fi
+  fi
+done < <(cells)
+while ((running > 0)); do
+  wait -n
+  running=$((running - 1))
 done
+
+# 3. The evaluations, one after the other (each on every process of the launcher).
+while read -r c; do
+  cell $c
+  run "$OUT/${name}_ours.summary.json" "${launcher[@]}" "$WTS" eval --method ours --model "$model" --skill "$skill" --env "$env" \
+    --episodes "$EPISODES" --seed "$seed" --threads "$THREADS" --out "$OUT/${name}_ours.jsonl"
+  run "$OUT/${name}_naive.summary.json" "${launcher[@]}" "$WTS" eval --method naive --skill "$skill" --env "$env" \
+    --episodes "$EPISODES" --seed "$seed" --threads "$THREADS" --out "$OUT/${name}_naive.jsonl"
+done < <(cells)
 
 /usr/bin/python3 - "$OUT" "$SKILLS" "$ENVS" "$SEEDS" <<'PY'
 import csv, json, pathlib, statistics, sys
