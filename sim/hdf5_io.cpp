@@ -188,6 +188,16 @@ std::vector<char> FixedStringRows(const std::vector<std::string>& strings, size_
   return bytes;
 }
 
+// The inverse of FixedStringRows: `n` rows of `width` bytes each, each string up to its first NUL.
+static std::vector<std::string> SplitFixedStrings(const std::vector<char>& bytes, hsize_t n, size_t width) {
+  std::vector<std::string> out(n);
+  for (size_t i = 0; i < out.size(); ++i) {
+    const char* begin = bytes.data() + i * width;
+    out[i].assign(begin, std::find(begin, begin + width, '\0'));
+  }
+  return out;
+}
+
 std::vector<std::string> ReadStringRows(hid_t group, const Site& parent, const char* name, hsize_t rows) {
   const Site site = parent.At(name);
   const OpenedDataset d = OpenDataset(group, site, name);
@@ -206,12 +216,7 @@ std::vector<std::string> ReadStringRows(hid_t group, const Site& parent, const c
   if (!bytes.empty())
     site.Check(H5Dread(d.dset.get(), stored.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()),
                "cannot read strings");  // as stored: no conversion
-  std::vector<std::string> out(rows);
-  for (hsize_t i = 0; i < rows; ++i) {
-    const char* begin = bytes.data() + i * width;
-    out[i].assign(begin, std::find(begin, begin + width, '\0'));
-  }
-  return out;
+  return SplitFixedStrings(bytes, rows, width);
 }
 
 Handle OpenAttribute(hid_t loc, const Site& site, const char* name, hsize_t count, Handle* space) {
@@ -245,12 +250,7 @@ std::vector<std::string> ReadStringsAttribute(hid_t loc, const Site& parent, con
   std::vector<char> bytes(n * size, '\0');
   site.Check(H5Aread(attr.get(), stored.get(), bytes.data()),
              "cannot read strings");  // as stored: no conversion
-  std::vector<std::string> out(n);
-  for (hsize_t i = 0; i < n; ++i) {
-    const char* begin = bytes.data() + i * size;
-    out[i].assign(begin, std::find(begin, begin + size, '\0'));
-  }
-  return out;
+  return SplitFixedStrings(bytes, n, size);
 }
 
 std::string ReadStringAttribute(hid_t loc, const Site& parent, const char* name) {
