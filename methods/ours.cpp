@@ -157,10 +157,6 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
     if (so.solver == StartSolverType::Ipopt) lock.lock();
     optimizer.Optimize(starts, &d.summary);
   }
-  if (d.summary.best < 0) {
-    fall_back(std::string("optimizer:") + ToString(d.summary.status));
-    return d;
-  }
 
   // 4. The feasible optima, best logit first (ties: the earlier start), checked against the perceived world
   //    (OcTree, self-collision, planner margin) and the view (occlusion, in-image), which the problem omits.
@@ -174,18 +170,60 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
   viewing.occluders = in.observation.cuboids;
   RobotData data(in.model);
   bool any_free = false;
+  std::string first_contact;  // of the best optimum in collision: "link:object"
   for (int i : order) {
     const Eigen::VectorXd& q = d.summary.runs[i].q;
-    if (collider.InCollision(&data, q)) continue;  // runs ForwardKinematics at q
+    Contact contact;
+    if (collider.InCollision(&data, q, &contact)) {  // runs ForwardKinematics at q
+      if (first_contact.empty()) first_contact = contact.link + ":" + contact.object;
+      continue;
+    }
     any_free = true;
     if (!EvaluateView(in.model, data, target_W, viewing).ok) continue;
     d.chosen_run = i;
+    d.return_fraction = 1.0;
     choice.ok = true;
     choice.q = q;
     d.start_logit = d.start_logits[static_cast<size_t>(i)];
     return d;
   }
-  fall_back(any_free ? "optimizer:target_not_in_view" : "optimizer:perceived_collision");
+  const std::string reason = d.summary.best < 0 ? std::string("optimizer:") + ToString(d.summary.status)
+                             : any_free         ? "optimizer:target_not_in_view"
+                                                : "optimizer:perceived_collision";
+
+  // 5. No optimum is usable. Every run began at a start that is free in the perceived world and views the
+  //    target, so walk each run back along the straight joint-space segment to its start and keep the point
+  //    nearest the optimum that passes the check of step 4 (t = 1 - k / kReturnSteps, k = 1..kReturnSteps;
+  //    t = 0 is the start); the best logit over the runs is the start (ties: the earlier run).
+  constexpr int kReturnSteps = 8;
+  double best_logit = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < static_cast<int>(d.summary.runs.size()); ++i) {
+    const Eigen::VectorXd& q_end = d.summary.runs[static_cast<size_t>(i)].q;
+    const Eigen::VectorXd& q_start = starts[static_cast<size_t>(i)];
+    if (q_end.size() != q_start.size() || !q_end.allFinite()) continue;
+    for (int k = 1; k <= kReturnSteps; ++k) {
+      const double t = 1.0 - static_cast<double>(k) / kReturnSteps;
+      const Eigen::VectorXd q = q_start + t * (q_end - q_start);
+      if (collider.InCollision(&data, q)) continue;
+      if (!EvaluateView(in.model, data, target_W, viewing).ok) continue;
+      const double logit = objective.Evaluate(q, nullptr);
+      if (logit > best_logit) {
+        best_logit = logit;
+        d.chosen_run = i;
+        d.return_fraction = t;
+        choice.q = q;
+        d.start_logit = d.start_logits[static_cast<size_t>(i)];
+      }
+      break;
+    }
+  }
+  if (d.chosen_run >= 0) {
+    choice.ok = true;
+    d.returned_reason = reason == "optimizer:perceived_collision" ? reason + ":" + first_contact : reason;
+    d.returned_logit = best_logit;
+    return d;
+  }
+  fall_back(reason);
   return d;
 }
 
@@ -209,12 +247,18 @@ std::string OursDetail::ToJson(StartSolverType solver) const {
   json.String("reason", choice.ok ? summary.reason : choice.reason);
   json.Integer("starts", starts_drawn).Integer("feasible_runs", summary.feasible_runs);
   json.Integer("chosen_run", chosen_run);
-  json.Number("logit", run ? run->score : !optimized ? start_logit : nan, kJsonRoundTrip);
+  json.Number("logit",
+              return_fraction < 1.0 ? returned_logit
+              : run                 ? run->score
+              : !optimized          ? start_logit
+                                    : nan,
+              kJsonRoundTrip);
   json.Number("start_logit", start_logit, kJsonRoundTrip);
   json.Number("max_violation", run ? run->max_violation : nan, kJsonRoundTrip);
   json.String("worst_constraint", run ? run->worst_constraint : "");
   json.Integer("iterations", run ? run->iterations : 0).Integer("iterations_total", iterations_total);
   json.Number("solve_ms", summary.ms, kJsonRoundTrip).Number("encode_ms", encode_ms, kJsonRoundTrip);
+  json.Number("return_fraction", return_fraction, kJsonRoundTrip).String("returned_reason", returned_reason);
   json.Integer("candidates", candidates_drawn).Bool("fallback", fallback);
   json.String("fallback_reason", fallback_reason);
   return json.Finish();

@@ -18,6 +18,7 @@
 // "optimizer:target_not_in_view" (feasible optima, none passing the check above).
 // Deterministic for a given MethodInput (the optimiser's time limits aside, see optimize/multi_start.h),
 // whatever the thread count.
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -63,8 +64,15 @@ struct OursDetail {
   std::string fallback_reason;    // ... because of this ("optimizer:infeasible", ...)
   StartOptimizerSummary summary;  // per-start runs, status, reason
   int chosen_run = -1;            // index into summary.runs of the chosen start, -1 if none
-  double encode_ms = 0.0;         // clouds -> SceneEncoding
-  double start_logit = 0.0;       // the logit at the chosen run's start configuration (NaN if none)
+  // Where on the chosen run's segment from its start (0) to its optimum (1) the choice lies: 1 = the optimum
+  // itself; < 1 = no optimum passed the perceived-world and view check, and the run was walked back toward
+  // its start (which passes by construction) until a point passed; NaN = no run chosen.
+  double return_fraction = std::numeric_limits<double>::quiet_NaN();
+  std::string returned_reason;  // with return_fraction < 1: why the optima were unusable
+                                //  ("optimizer:perceived_collision", ...) ...
+  double returned_logit = std::numeric_limits<double>::quiet_NaN();  // ... and the logit at the choice
+  double encode_ms = 0.0;                                            // clouds -> SceneEncoding
+  double start_logit = 0.0;  // the logit at the chosen run's start configuration (NaN if none)
   // One JSON object, one line, for the episode row:
   // {"solver":"ipopt","status":"converged","reason":"...","starts":3,"feasible_runs":3,"chosen_run":0,
   //  "logit":0.29,"start_logit":0.07,"max_violation":0,"worst_constraint":"","iterations":40,

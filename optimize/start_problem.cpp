@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "robot/collision.h"
 
 namespace wts {
 namespace {
@@ -34,6 +35,8 @@ const char* ToString(ConstraintKind kind) {
   switch (kind) {
     case ConstraintKind::Clearance:
       return "clearance";
+    case ConstraintKind::SelfClearance:
+      return "self_clearance";
     case ConstraintKind::CameraAngle:
       return "camera_angle";
     case ConstraintKind::CameraMinDistance:
@@ -62,6 +65,7 @@ bool StartProblemOptions::IsValid(std::string* why) const {
   if (!(softmin_temperature > 0 && Finite(softmin_temperature)))
     return fail("softmin_temperature must be > 0");
   if (!(sphere_overshoot > 0 && Finite(sphere_overshoot))) return fail("sphere_overshoot must be > 0");
+  if (!Finite(self_clearance_margin)) return fail("self_clearance_margin must be finite");
   if (!(min_distance >= 0 && max_distance >= min_distance && Finite(max_distance)))
     return fail("camera distance range must be 0 <= min_distance <= max_distance");
   if (!(max_axis_angle_deg >= 0 && max_axis_angle_deg < 90))
@@ -81,7 +85,11 @@ StartProblemData::StartProblemData(const StartProblem& problem)
       sphere_distance(problem.spheres().spheres.size(), problem.cuboids().size()),
       sphere_gradient(3, problem.spheres().spheres.size() * problem.cuboids().size()),
       sphere_weight(problem.spheres().spheres.size(), problem.cuboids().size()),
+      self_centre(3, problem.self_spheres().spheres.size()),
+      self_jacobian(3 * problem.self_spheres().spheres.size(), problem.nq()),
+      self_jacobian_ready(problem.self_spheres().spheres.size(), 0),
       q(problem.nq()) {
+  self_distance.resize(problem.max_self_sphere_pairs());
   const int pairs = static_cast<int>(problem.spheres().links.size() * problem.cuboids().size());
   clearance.g.resize(pairs);
   clearance.sphere.resize(pairs);
@@ -125,6 +133,23 @@ StartProblem::StartProblem(const RobotModel& model, const StartObjective& object
   } else {
     for (int j = 0; j < n_cuboids; ++j) info_.push_back({ConstraintKind::Clearance, -1, j});
   }
+  if (options_.self_clearance) {
+    self_spheres_ = ApproximateAllLinksWithSpheres(model, options_.sphere_overshoot);
+    std::vector<char> allowed(model.links().size() * model.links().size(), 0);
+    for (const auto& [a, b] : model.allowed_collisions())
+      allowed[a * model.links().size() + b] = allowed[b * model.links().size() + a] = 1;
+    const int n = static_cast<int>(self_spheres_.links.size());
+    for (int ea = 0; ea < n; ++ea) {
+      for (int eb = ea + 1; eb < n; ++eb) {
+        const int a = self_spheres_.links[ea], b = self_spheres_.links[eb];
+        if (allowed[a * model.links().size() + b] || ActuatedJointsBetween(model, a, b) < 3) continue;
+        self_pairs_.push_back({a, b, ea, eb});
+        info_.push_back({ConstraintKind::SelfClearance, a, -1, b});
+        max_self_sphere_pairs_ =
+            std::max(max_self_sphere_pairs_, self_spheres_.count[ea] * self_spheres_.count[eb]);
+      }
+    }
+  }
   if (options_.camera_constraints) {
     info_.push_back({ConstraintKind::CameraAngle, -1, -1});
     info_.push_back({ConstraintKind::CameraMinDistance, -1, -1});
@@ -144,6 +169,8 @@ std::string StartProblem::ConstraintName(int i) const {
       if (info.link >= 0)
         return "clearance " + model_->links()[info.link].name + " / cuboid " + std::to_string(info.cuboid);
       return "clearance robot / cuboid " + std::to_string(info.cuboid);
+    case ConstraintKind::SelfClearance:
+      return "self clearance " + model_->links()[info.link].name + " / " + model_->links()[info.other].name;
     case ConstraintKind::CameraAngle:
       return "camera angle";
     case ConstraintKind::CameraMinDistance:
@@ -220,7 +247,64 @@ void StartProblem::EvaluateConstraints(const Eigen::VectorXd& q, bool with_jacob
       }
     }
   }
+  if (!self_pairs_.empty()) row = AddSelfRows(with_jacobian, row, data);
   if (options_.camera_constraints) AddCameraRows(q, with_jacobian, row, data);
+}
+
+int StartProblem::AddSelfRows(bool with_jacobian, int row, StartProblemData* data) const {
+  // Per pair (a, b), over the sphere pairs (i of a, j of b): d_ij = |c_i - c_j| - r_i - r_j, then
+  //   c = softmin_ij d_ij - margin,  softmin = m - tau log sum exp(-(d_ij - m) / tau),  m = min d_ij;
+  //   d c / dq = sum_ij w_ij u_ij^T (J_i - J_j),  u_ij = (c_i - c_j) / |c_i - c_j|,  w = softmax(-d / tau)
+  // (J: the linear rows of a sphere centre's point Jacobian; zero for a fixed link's).
+  const std::vector<LinkSphere>& spheres = self_spheres_.spheres;
+  const int n_spheres = static_cast<int>(spheres.size());
+  for (int s = 0; s < n_spheres; ++s)
+    data->self_centre.col(s) = data->robot.X_WL[spheres[s].link] * spheres[s].centre_L;
+  // A sphere's Jacobian is computed when a pair first needs it: the softmin weights concentrate on the
+  // nearest sphere pairs, and weights below kSelfWeightFloor (which move a row's gradient by less than that,
+  // relatively) are skipped.
+  constexpr double kSelfWeightFloor = 1e-12;
+  std::fill(data->self_jacobian_ready.begin(), data->self_jacobian_ready.end(), 0);
+  auto sphere_jacobian = [&](int s) {
+    if (!data->self_jacobian_ready[s]) {
+      PointJacobian(*model_, data->robot, spheres[s].link, spheres[s].centre_L, &data->jacobian);
+      data->self_jacobian.middleRows(3 * s, 3) = data->jacobian.topRows<3>();
+      data->self_jacobian_ready[s] = 1;
+    }
+    return data->self_jacobian.middleRows(3 * s, 3);
+  };
+  const double tau = options_.softmin_temperature;
+  Eigen::VectorXd& d = data->self_distance;
+  for (const SelfPair& pair : self_pairs_) {
+    const int fa = self_spheres_.first[pair.entry_a], na = self_spheres_.count[pair.entry_a];
+    const int fb = self_spheres_.first[pair.entry_b], nb = self_spheres_.count[pair.entry_b];
+    for (int i = 0; i < na; ++i)
+      for (int j = 0; j < nb; ++j)
+        d[i * nb + j] = (data->self_centre.col(fa + i) - data->self_centre.col(fb + j)).norm() -
+                        spheres[fa + i].radius - spheres[fb + j].radius;
+    const int n = na * nb;
+    const double m = d.head(n).minCoeff();
+    d.head(n) = (-(d.head(n).array() - m) / tau).exp();  // unnormalised weights from here on
+    const double sum = d.head(n).sum();
+    data->c[row] = m - tau * std::log(sum) - options_.self_clearance_margin;
+    if (with_jacobian) {
+      auto out = data->dc_dq.row(row);
+      out.setZero();
+      for (int i = 0; i < na; ++i) {
+        for (int j = 0; j < nb; ++j) {
+          const double w = d[i * nb + j] / sum;
+          if (w < kSelfWeightFloor) continue;
+          const Vec3 delta = data->self_centre.col(fa + i) - data->self_centre.col(fb + j);
+          const double len = delta.norm();
+          if (len == 0.0) continue;  // coincident centres: no direction (a measure-zero set)
+          out.noalias() += (w / len) * (delta.transpose() * sphere_jacobian(fa + i));
+          out.noalias() -= (w / len) * (delta.transpose() * sphere_jacobian(fb + j));
+        }
+      }
+    }
+    ++row;
+  }
+  return row;
 }
 
 void StartProblem::AddCameraRows(const Eigen::VectorXd& q, bool with_jacobian, int row,

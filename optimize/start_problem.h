@@ -3,6 +3,8 @@
 //     maximise_q  s(q)
 //     subject to  lower + joint_margin <= q <= upper - joint_margin                      (bounds)
 //                 g_coll(link l, cuboid j; q) >= clearance_margin    for every link l, obstacle cuboid j
+//                 g_self(link a, link b; q) >= self_clearance_margin  for every self pair (a, b) the collider
+//                                                                     checks, three or more joints apart
 //                 angle(optical axis, direction camera -> target centroid) <= max_axis_angle
 //                 min_distance <= |p_WC(q) - c_W| <= max_distance
 // s is a StartObjective (the learned affordance through AffordanceObjective, or a toy in tests). Every
@@ -55,6 +57,14 @@ struct StartProblemOptions {
   ClearanceAggregation aggregation = ClearanceAggregation::PerCuboidSoftMin;
   double softmin_temperature = 0.005;  // m, tau of PerCuboidSoftMin
   double sphere_overshoot = 0.01;      // m, ApproximateWithSpheres' max_overshoot for the link sphere cover
+  // Self-clearance: one row per link pair that the self-collision check tests (not in
+  // RobotModel::allowed_collisions) with three or more actuated joints between them (the arm against its
+  // base, pedestal and head, which moves with j0; nearer pairs sit millimetres apart by design), over both
+  // links' sphere covers (fixed links included): softmin over the sphere pairs of
+  // |c_a - c_b| - r_a - r_b, minus the margin. Without it an optimum may fold the arm into the robot itself,
+  // which the perceived-world check after the solve then rejects.
+  bool self_clearance = true;
+  double self_clearance_margin = 0.01;  // m
   // The wrist camera must see the target as in the training rollouts (robot/viewing.h's sampler, which
   // generated the training configurations): defaults are ViewingOptions' defaults; WithViewing copies them.
   bool camera_constraints = true;
@@ -72,12 +82,19 @@ struct StartProblemOptions {
   bool IsValid(std::string* why) const;
 };
 
-enum class ConstraintKind { Clearance, CameraAngle, CameraMinDistance, CameraMaxDistance };
+enum class ConstraintKind { Clearance, SelfClearance, CameraAngle, CameraMinDistance, CameraMaxDistance };
 const char* ToString(ConstraintKind kind);
 struct ConstraintInfo {
   ConstraintKind kind = ConstraintKind::Clearance;
   int link = -1;    // clearance PerPair: the link (index into RobotModel::links()); -1 otherwise
   int cuboid = -1;  // clearance: index into the problem's cuboids; -1 for camera rows
+  int other = -1;   // self clearance: the pair's second link (`link` is the first)
+};
+
+// A self-clearance pair: links a < b and their ranges in StartProblem::self_spheres().
+struct SelfPair {
+  int link_a = -1, link_b = -1;
+  int entry_a = -1, entry_b = -1;  // indices into self_spheres().links
 };
 
 class StartProblem;
@@ -95,6 +112,10 @@ struct StartProblemData {
   Eigen::MatrixXd sphere_distance;                    // (n_spheres, n_cuboids) PerCuboidSoftMin: d_sj
   Eigen::Matrix3Xd sphere_gradient;                   // (3, n_spheres * n_cuboids) grad SDF_j at sphere s
   Eigen::MatrixXd sphere_weight;                      // (n_spheres, n_cuboids) softmin weights
+  Eigen::Matrix3Xd self_centre;                       // (3, n_self_spheres) world centres
+  Eigen::MatrixXd self_jacobian;                      // (3 n_self_spheres, nq) their linear Jacobians
+  std::vector<char> self_jacobian_ready;              // (n_self_spheres) computed in this evaluation
+  Eigen::VectorXd self_distance;                      // (max sphere pairs of a self pair) d_ij, then weights
   Eigen::VectorXd q;                                  // (nq) scratch for solver callbacks
 };
 
@@ -113,6 +134,9 @@ class StartProblem {
   const StartProblemOptions& options() const { return options_; }
   const std::vector<Cuboid>& cuboids() const { return cuboids_; }
   const SphereModel& spheres() const { return spheres_; }
+  const SphereModel& self_spheres() const { return self_spheres_; }  // every link's cover (self rows)
+  const std::vector<SelfPair>& self_pairs() const { return self_pairs_; }
+  int max_self_sphere_pairs() const { return max_self_sphere_pairs_; }
   const Vec3& target_centroid() const { return target_W_; }
   int nq() const { return model_->nq(); }
   int num_constraints() const { return static_cast<int>(info_.size()); }
@@ -138,6 +162,8 @@ class StartProblem {
 
  private:
   void AddCameraRows(const Eigen::VectorXd& q, bool with_jacobian, int row, StartProblemData* data) const;
+  // The self-clearance rows from `row` on; returns the row after them.
+  int AddSelfRows(bool with_jacobian, int row, StartProblemData* data) const;
 
   const RobotModel* model_;
   const StartObjective* objective_;
@@ -145,6 +171,9 @@ class StartProblem {
   Vec3 target_W_;
   StartProblemOptions options_;
   SphereModel spheres_;
+  SphereModel self_spheres_;
+  std::vector<SelfPair> self_pairs_;
+  int max_self_sphere_pairs_ = 0;
   std::vector<ConstraintInfo> info_;
   Eigen::VectorXd lower_, upper_;
   double cos_max_ = 1.0, sin_max_ = 0.0;  // of max_axis_angle

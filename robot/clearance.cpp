@@ -97,12 +97,13 @@ void AppendShapeSpheres(const LinkShape& shape, int link, double max_overshoot,
   }
 }
 
-SphereModel ApproximateWithSpheres(const RobotModel& model, double max_overshoot) {
+namespace {
+SphereModel CoverLinks(const RobotModel& model, double max_overshoot, bool fixed_links) {
   CheckOvershoot(max_overshoot);
   SphereModel out;
   const auto& links = model.links();
   for (int l = 0; l < static_cast<int>(links.size()); ++l) {
-    if (!links[l].moves || links[l].shapes.empty()) continue;  // fixed links: clearance independent of q
+    if ((!fixed_links && !links[l].moves) || links[l].shapes.empty()) continue;
     const int first = static_cast<int>(out.spheres.size());
     for (const LinkShape& shape : links[l].shapes) AppendShapeSpheres(shape, l, max_overshoot, &out.spheres);
     out.links.push_back(l);
@@ -110,6 +111,15 @@ SphereModel ApproximateWithSpheres(const RobotModel& model, double max_overshoot
     out.count.push_back(static_cast<int>(out.spheres.size()) - first);
   }
   return out;
+}
+}  // namespace
+
+SphereModel ApproximateWithSpheres(const RobotModel& model, double max_overshoot) {
+  return CoverLinks(model, max_overshoot, false);  // fixed links: clearance to the world independent of q
+}
+
+SphereModel ApproximateAllLinksWithSpheres(const RobotModel& model, double max_overshoot) {
+  return CoverLinks(model, max_overshoot, true);
 }
 
 double CuboidSignedDistance(const Cuboid& cuboid, const Vec3& p_W, Vec3* gradient_W) {

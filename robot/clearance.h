@@ -40,6 +40,9 @@ struct SphereModel {
 // the faces (boxes) by at most max_overshoot (m); a cylinder's end spheres also reach past its flat ends
 // (by up to ~r), which only makes the constraint conservative. Throws InputError for max_overshoot <= 0.
 SphereModel ApproximateWithSpheres(const RobotModel& model, double max_overshoot = 0.01);
+// The same cover for every link with collision shapes, fixed ones included (self-clearance: a moving link
+// against the robot's own base and pedestal).
+SphereModel ApproximateAllLinksWithSpheres(const RobotModel& model, double max_overshoot = 0.01);
 // The cover of one primitive (centres in the link frame, X_LS applied), appended to *out.
 void AppendShapeSpheres(const LinkShape& shape, int link, double max_overshoot, std::vector<LinkSphere>* out);
 

@@ -288,16 +288,14 @@ struct RobotCollider::Impl {
   }
 };
 
-namespace {
-// The number of actuated joints on the tree path between links a and b: their support chains (root first)
-// share a prefix, the joints above the common ancestor; the rest of each chain lies on the path.
+// Their support chains (root first) share a prefix, the joints above the common ancestor; the rest of each
+// chain lies on the path.
 int ActuatedJointsBetween(const RobotModel& model, int a, int b) {
   const std::vector<int>& sa = model.support_joints(a);
   const std::vector<int>& sb = model.support_joints(b);
   const auto common = std::mismatch(sa.begin(), sa.end(), sb.begin(), sb.end()).first - sa.begin();
   return static_cast<int>(sa.size() + sb.size()) - 2 * static_cast<int>(common);
 }
-}  // namespace
 
 RobotCollider::RobotCollider(const RobotModel& model, const CollisionWorld& world,
                              const CollisionOptions& options)

@@ -62,6 +62,10 @@ struct CollisionOptions {
                                             // an unknown link name throws InputError
 };
 
+// The number of actuated joints on the tree path between links a and b (0: rigidly attached). Self pairs
+// three or more apart take CollisionOptions::self_margin; the start problem's self-clearance rows use them.
+int ActuatedJointsBetween(const RobotModel& model, int a, int b);
+
 struct Contact {
   std::string link;    // robot link
   std::string object;  // world object name, or the other link for self-collision

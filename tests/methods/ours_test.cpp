@@ -237,6 +237,51 @@ TEST_F(OursTest, RankingOnlyTakesTheBestDrawnStart) {
   EXPECT_EQ(j["logit"].get<double>(), d.start_logit);
 }
 
+// A solve that leaves a usable start returns: when no optimum passes the perceived-world check (here the
+// check's margins, 6 cm to the world and 15 cm between distant links, are far above the problem's 1 cm rows,
+// so optima end closer than them), the chosen run is walked back toward its start, which the sampler drew
+// under the same check, and the first point that passes is taken; without the fallback (the paper's variant)
+// too.
+TEST_F(OursTest, AnUnusableOptimumIsWalkedBackTowardItsStart) {
+  ASSERT_TRUE(init_->ok) << init_->reason;
+  EpisodeOptions wide = *options_;
+  wide.plan.margin = 0.06;
+  wide.start_self_margin = 0.15;
+  const MethodInput in{*robot_, init_->observation, *perceived_, robot_->Home(), wide, 11};
+  OursOptions paper = Options(StartSolverType::Ipopt);
+  paper.candidates = paper.starts = 3;
+  paper.start_radius = 0.0;
+  paper.fallback_to_start = false;
+  int walked = 0;
+  for (uint64_t key : {11, 12, 13, 14}) {
+    MethodInput k = in;
+    k.key = key;
+    const OursDetail d = SelectOursDetailed(k, *model_, paper);
+    if (d.starts.empty()) continue;
+    ASSERT_TRUE(d.choice.ok) << "key " << key << ": " << d.choice.reason;
+    ASSERT_GE(d.chosen_run, 0);
+    EXPECT_FALSE(d.fallback);
+    CollisionOptions c;
+    c.margin = wide.plan.margin;
+    RobotCollider collider(*robot_, *perceived_, c);
+    RobotData data(*robot_);
+    EXPECT_FALSE(collider.InCollision(&data, d.choice.q)) << "key " << key;
+    ASSERT_TRUE(std::isfinite(d.return_fraction));
+    if (d.return_fraction < 1.0) {
+      ++walked;
+      // On the segment from the run's start to its optimum, at the reported fraction.
+      const Eigen::VectorXd& a = d.starts[static_cast<size_t>(d.chosen_run)];
+      const Eigen::VectorXd& b = d.summary.runs[static_cast<size_t>(d.chosen_run)].q;
+      EXPECT_LT((a + d.return_fraction * (b - a) - d.choice.q).norm(), 1e-12);
+      EXPECT_FALSE(d.returned_reason.empty());
+      const nlohmann::json j = nlohmann::json::parse(d.ToJson(StartSolverType::Ipopt));
+      EXPECT_EQ(j["return_fraction"].get<double>(), d.return_fraction);
+      EXPECT_EQ(j["logit"].get<double>(), d.returned_logit);
+    }
+  }
+  EXPECT_GT(walked, 0) << "no optimum needed the walk back: the test does not reach it";
+}
+
 TEST_F(OursTest, MisuseIsAnInputError) {
   EXPECT_THROW(SelectOurs(nullptr, OursOptions{}), InputError);
   OursOptions none;

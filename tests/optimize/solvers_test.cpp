@@ -55,6 +55,7 @@ class Solvers : public ::testing::TestWithParam<std::string> {
 StartProblemOptions NoCamera(ClearanceAggregation aggregation = ClearanceAggregation::PerCuboidSoftMin) {
   StartProblemOptions options;
   options.camera_constraints = false;
+  options.self_clearance = false;  // home folds the arm closer than the sphere covers allow
   options.aggregation = aggregation;
   return options;
 }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 
@@ -14,6 +15,7 @@
 #include "core/rng.h"
 #include "geometry/scene.h"
 #include "optimize/synthetic_objectives.h"
+#include "robot/collision.h"
 #include "robot/robot_source.h"
 #include "tests/finite_difference.h"
 
@@ -103,7 +105,8 @@ TEST(StartProblem, ConstraintJacobiansMatchFiniteDifferences) {
               (aggregation == ClearanceAggregation::PerPair ? static_cast<int>(problem.spheres().links.size())
                                                             : 1) *
                       3 +
-                  3);
+                  static_cast<int>(problem.self_pairs().size()) + 3);
+    EXPECT_GT(problem.self_pairs().size(), 0u);
     Rng rng(11);
     for (int trial = 0; trial < 6; ++trial) {
       const Eigen::VectorXd q = trial == 0 ? model.Home() : RandomConfiguration(model, rng);
@@ -134,6 +137,7 @@ TEST(StartProblem, CameraRowsAgreeWithTheViewingSampler) {
   const QuadraticObjective objective(model.Home());
   StartProblemOptions options;
   options.max_axis_angle_deg = 12.0;
+  options.self_clearance = false;
   const StartProblem problem(model, objective, {}, kTarget, options);
   ASSERT_EQ(problem.num_constraints(), 3);
   StartProblemData data(problem);
@@ -150,6 +154,56 @@ TEST(StartProblem, CameraRowsAgreeWithTheViewingSampler) {
     EXPECT_NEAR(data.c[0],
                 (std::cos(view.axis_angle_deg * kDeg) - std::cos(12.0 * kDeg)) / std::sin(12.0 * kDeg), 1e-5);
   }
+}
+
+// The self rows against the exact self-collision check (FCL on the links' shapes): a configuration whose
+// distant links (three or more joints apart) touch has a negative row for that pair (the sphere cover
+// contains the shapes, and the softmin is below the min), and one whose rows are all >= 0 has no such
+// contact. Configurations are drawn over the whole joint range, where the arm often folds into itself.
+TEST(StartProblem, SelfClearanceRowsAgreeWithTheSelfCollisionCheck) {
+  const RobotModel model = Sawyer();
+  const QuadraticObjective objective(model.Home());
+  StartProblemOptions options;
+  options.camera_constraints = false;
+  options.self_clearance_margin = 0.0;
+  const StartProblem problem(model, objective, {}, kTarget, options);
+  ASSERT_EQ(problem.num_constraints(), static_cast<int>(problem.self_pairs().size()));
+  StartProblemData data(problem);
+  const CollisionWorld empty;
+  CollisionOptions self_only;
+  self_only.world = false;
+  RobotCollider collider(model, empty, self_only);
+  RobotData fk(model);
+  Rng rng(17);
+  int distant_contacts = 0, clear = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    Eigen::VectorXd q(model.nq());
+    for (int i = 0; i < model.nq(); ++i) q[i] = rng.Uniform(model.lower()[i], model.upper()[i]);
+    problem.EvaluateConstraints(q, false, &data);
+    Contact contact;
+    const bool hit = collider.InCollision(&fk, q, &contact);
+    if (hit &&
+        ActuatedJointsBetween(model, model.LinkIndex(contact.link), model.LinkIndex(contact.object)) >= 3) {
+      ++distant_contacts;
+      int row = -1;
+      for (int r = 0; r < problem.num_constraints(); ++r) {
+        const ConstraintInfo& info = problem.constraint_info()[r];
+        const std::string a = model.links()[info.link].name, b = model.links()[info.other].name;
+        if ((a == contact.link && b == contact.object) || (b == contact.link && a == contact.object)) row = r;
+      }
+      ASSERT_GE(row, 0) << contact.link << " / " << contact.object << " has no self row";
+      EXPECT_LT(data.c[row], 0.0) << problem.ConstraintName(row) << " at q = " << q.transpose();
+    }
+    if (data.c.minCoeff() >= 0.0) {
+      ++clear;
+      EXPECT_FALSE(hit && ActuatedJointsBetween(model, model.LinkIndex(contact.link),
+                                                model.LinkIndex(contact.object)) >= 3)
+          << contact.link << " / " << contact.object << " touch with every self row >= 0";
+    }
+  }
+  EXPECT_GT(distant_contacts, 10);  // the draw reaches both cases
+  EXPECT_GT(clear, 10);
+  std::printf("self rows: %d distant contacts, %d of 400 clear\n", distant_contacts, clear);
 }
 
 TEST(StartProblem, SoftMinIsConservativeAndTight) {
