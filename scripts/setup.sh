@@ -28,6 +28,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # the viewer's browser test (tests/viewer): headless Chromium driven by playwright-core
   chromium
+  # the experiment scripts' tables and figures (experiments/scripts/tables.py)
+  python3 python3-matplotlib
 )
 for flag in "$@"; do
   case "$flag" in
