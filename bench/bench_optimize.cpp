@@ -9,7 +9,9 @@
 //   load cancels in the ratio), `baseline` = value-only objective evaluations and no stall stop (the plain
 //   solvers), `fast` = sim's OursOptimizerDefaults() (the gradient computed with every value
 //   and kept, Ipopt's stall stop); with both, a `ratio` row gives the median per-scene time ratio fast /
-//   baseline and the mean score difference.
+//   baseline and the mean score difference; --variant=self compares `noself` (fast, without the start
+//   problem's self-clearance rows) with `self` (fast, with them: the default problem) the same way;
+//   --self-single-row makes them one row (StartProblemOptions::self_single_row).
 // Per scene: the noisy segmented observation (head + wrist at an initial view, sim's ObserveScene), the
 // perceived cuboids as obstacles, 3 viewing configurations as starts (the sampler of the training rollouts),
 // and a smooth objective: `field` (KeypointFieldObjective over the observed target and obstacle points, exact
@@ -97,10 +99,13 @@ int main(int argc, char** argv) {
   std::string objective_name = "field";
   bool verbose = false;
   std::string only_solver, only_aggregation, variant = "both";
+  bool self_single_row = false;  // --self-single-row: StartProblemOptions::self_single_row
   std::vector<int> envs = {4, 6};
   wts::StartOptimizerOptions base;  // defaults, with a few solver settings overridable for tuning
   for (int i = 1; i < argc; ++i) {
-    if (std::strncmp(argv[i], "--scenes=", 9) == 0)
+    if (std::strcmp(argv[i], "--self-single-row") == 0)
+      self_single_row = true;
+    else if (std::strncmp(argv[i], "--scenes=", 9) == 0)
       scenes = std::atoi(argv[i] + 9);
     else if (std::strncmp(argv[i], "--objective=", 12) == 0)
       objective_name = argv[i] + 12;
@@ -131,13 +136,17 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (variant != "both" && variant != "baseline" && variant != "fast") {
-    std::fprintf(stderr, "bench_optimize: --variant must be both, baseline or fast\n");
+  if (variant != "both" && variant != "baseline" && variant != "fast" && variant != "self") {
+    std::fprintf(stderr, "bench_optimize: --variant must be both, baseline, fast or self\n");
     return 2;
   }
   std::vector<std::string> variants;
-  if (variant != "fast") variants.push_back("baseline");
-  if (variant != "baseline") variants.push_back("fast");
+  if (variant == "self") {
+    variants = {"noself", "self"};
+  } else {
+    if (variant != "fast") variants.push_back("baseline");
+    if (variant != "baseline") variants.push_back("fast");
+  }
   if (objective_name != "field" && objective_name != "graph") {
     std::fprintf(stderr, "bench_optimize: --objective must be field or graph\n");
     return 2;
@@ -228,7 +237,11 @@ int main(int argc, char** argv) {
           }
           wts::StartProblemOptions options = wts::StartProblemOptions::WithViewing(viewing_defaults);
           options.aggregation = aggregation;
+          options.self_single_row = self_single_row;
           const wts::StartProblem problem(model, *objective, c.cuboids, c.centroid, options);
+          wts::StartProblemOptions no_self = options;
+          no_self.self_clearance = false;
+          const wts::StartProblem problem_no_self(model, *objective, c.cuboids, c.centroid, no_self);
           {  // evaluation costs at the first start (value only, with gradient, constraints with Jacobian)
             wts::StartProblemData data(problem);
             const int reps = objective_name == "graph" ? 20 : 200;
@@ -247,12 +260,24 @@ int main(int argc, char** argv) {
               row.eval_constraints_us += constraints_us;
             }
           }
+          if (verbose) {  // how many starts the problem's rows already reject (the sampler's are looser)
+            wts::StartProblemData data(problem);
+            for (size_t k = 0; k < c.starts.size(); ++k) {
+              problem.EvaluateConstraints(c.starts[k], false, &data);
+              int worst = -1;
+              const double violation = problem.MaxViolation(c.starts[k], data, &worst);
+              std::printf("  env %d start %zu: max violation %.4f at %s\n", env, k, violation,
+                          problem.ConstraintName(worst).c_str());
+            }
+          }
           for (size_t v = 0; v < variants.size(); ++v) {
             Row& row = rows[v];
-            row.constraints = std::max(row.constraints, problem.num_constraints());
-            wts::StartOptimizerOptions so = variants[v] == "fast" ? FastOptions(base) : BaselineOptions(base);
+            const wts::StartProblem& p = variants[v] == "noself" ? problem_no_self : problem;
+            row.constraints = std::max(row.constraints, p.num_constraints());
+            wts::StartOptimizerOptions so =
+                variants[v] == "baseline" ? BaselineOptions(base) : FastOptions(base);
             so.solver = solver;
-            wts::StartOptimizer optimizer(problem, so);
+            wts::StartOptimizer optimizer(p, so);
             wts::StartOptimizerSummary summary;
             const auto t0 = Clock::now();
             const wts::StartResult r = optimizer.Optimize(c.starts, &summary);
@@ -302,11 +327,13 @@ int main(int argc, char** argv) {
               ++both;
             }
           }
+          const char* a = variants[1].c_str();
+          const char* b = variants[0].c_str();
           std::printf(
-              "%-4d %-6s %-19s ratio    time fast/baseline median %.3f p90 %.3f; score fast - baseline "
+              "%-4d %-6s %-19s ratio    time %s/%s median %.3f p90 %.3f; score %s - %s "
               "mean %+.4f over %d scenes feasible in both\n",
-              env, wts::ToString(solver), wts::ToString(aggregation), Percentile(ratio, 0.5),
-              Percentile(ratio, 0.9), both ? score_diff / both : 0.0, both);
+              env, wts::ToString(solver), wts::ToString(aggregation), a, b, Percentile(ratio, 0.5),
+              Percentile(ratio, 0.9), a, b, both ? score_diff / both : 0.0, both);
         }
       }
     }

@@ -128,6 +128,7 @@ CeresStartSolver::CeresStartSolver(const CeresStartOptions& options) : options_(
 StartResult CeresStartSolver::Solve(const StartProblem& problem, const Eigen::VectorXd& q_start,
                                     StartProblemData* data) {
   problem.CheckStart(q_start);
+  problem.BeginRun(q_start, data);  // the self rows relative to this start
   const Clock::time_point t0 = Clock::now();
   Eigen::VectorXd q = problem.Clamp(q_start);  // (nq) the parameter block Ceres updates in place
   StartCostFunction cost(problem, data, options_.gradient_with_value);

@@ -318,6 +318,7 @@ IpoptStartSolver::~IpoptStartSolver() = default;
 StartResult IpoptStartSolver::Solve(const StartProblem& problem, const Eigen::VectorXd& q_start,
                                     StartProblemData* data) {
   problem.CheckStart(q_start);
+  problem.BeginRun(q_start, data);  // the self rows relative to this start
   const Clock::time_point t0 = Clock::now();
   const auto deadline =
       t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.max_time_s));

@@ -90,6 +90,10 @@ StartProblemData::StartProblemData(const StartProblem& problem)
       self_jacobian_ready(problem.self_spheres().spheres.size(), 0),
       q(problem.nq()) {
   self_distance.resize(problem.max_self_sphere_pairs());
+  self_c.resize(static_cast<Eigen::Index>(problem.self_pairs().size()));
+  self_dc.resize(static_cast<Eigen::Index>(problem.self_pairs().size()), problem.nq());
+  self_weight.resize(static_cast<Eigen::Index>(problem.self_pairs().size()));
+  self_offset = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(problem.self_pairs().size()));
   const int pairs = static_cast<int>(problem.spheres().links.size() * problem.cuboids().size());
   clearance.g.resize(pairs);
   clearance.sphere.resize(pairs);
@@ -144,11 +148,13 @@ StartProblem::StartProblem(const RobotModel& model, const StartObjective& object
         const int a = self_spheres_.links[ea], b = self_spheres_.links[eb];
         if (allowed[a * model.links().size() + b] || ActuatedJointsBetween(model, a, b) < 3) continue;
         self_pairs_.push_back({a, b, ea, eb});
-        info_.push_back({ConstraintKind::SelfClearance, a, -1, b});
+        if (!options_.self_single_row) info_.push_back({ConstraintKind::SelfClearance, a, -1, b});
         max_self_sphere_pairs_ =
             std::max(max_self_sphere_pairs_, self_spheres_.count[ea] * self_spheres_.count[eb]);
       }
     }
+    if (options_.self_single_row && !self_pairs_.empty())
+      info_.push_back({ConstraintKind::SelfClearance, -1, -1, -1});
   }
   if (options_.camera_constraints) {
     info_.push_back({ConstraintKind::CameraAngle, -1, -1});
@@ -170,6 +176,7 @@ std::string StartProblem::ConstraintName(int i) const {
         return "clearance " + model_->links()[info.link].name + " / cuboid " + std::to_string(info.cuboid);
       return "clearance robot / cuboid " + std::to_string(info.cuboid);
     case ConstraintKind::SelfClearance:
+      if (info.link < 0) return "self clearance";
       return "self clearance " + model_->links()[info.link].name + " / " + model_->links()[info.other].name;
     case ConstraintKind::CameraAngle:
       return "camera angle";
@@ -251,7 +258,19 @@ void StartProblem::EvaluateConstraints(const Eigen::VectorXd& q, bool with_jacob
   if (options_.camera_constraints) AddCameraRows(q, with_jacobian, row, data);
 }
 
-int StartProblem::AddSelfRows(bool with_jacobian, int row, StartProblemData* data) const {
+void StartProblem::BeginRun(const Eigen::VectorXd& q_start, StartProblemData* data) const {
+  data->self_offset.setZero();
+  if (self_pairs_.empty()) return;
+  ForwardKinematics(*model_, &data->robot, Clamp(q_start));
+  AddSelfRows(false, 0, data, /*rows_out=*/false);  // the pair values at the start, no offset yet
+  // A pair already inside its margin at the start gets the margin again as room (the start is then that far
+  // inside the row, not on it: an interior-point solver starts from the interior).
+  const double margin = options_.self_clearance_margin;
+  for (Eigen::Index k = 0; k < data->self_c.size(); ++k)
+    data->self_offset[k] = data->self_c[k] < 0.0 ? data->self_c[k] - margin : 0.0;
+}
+
+int StartProblem::AddSelfRows(bool with_jacobian, int row, StartProblemData* data, bool rows_out) const {
   // Per pair (a, b), over the sphere pairs (i of a, j of b): d_ij = |c_i - c_j| - r_i - r_j, then
   //   c = softmin_ij d_ij - margin,  softmin = m - tau log sum exp(-(d_ij - m) / tau),  m = min d_ij;
   //   d c / dq = sum_ij w_ij u_ij^T (J_i - J_j),  u_ij = (c_i - c_j) / |c_i - c_j|,  w = softmax(-d / tau)
@@ -286,9 +305,10 @@ int StartProblem::AddSelfRows(bool with_jacobian, int row, StartProblemData* dat
     const double m = d.head(n).minCoeff();
     d.head(n) = (-(d.head(n).array() - m) / tau).exp();  // unnormalised weights from here on
     const double sum = d.head(n).sum();
-    data->c[row] = m - tau * std::log(sum) - options_.self_clearance_margin;
+    const int k = static_cast<int>(&pair - self_pairs_.data());
+    data->self_c[k] = m - tau * std::log(sum) - options_.self_clearance_margin - data->self_offset[k];
     if (with_jacobian) {
-      auto out = data->dc_dq.row(row);
+      auto out = data->self_dc.row(k);
       out.setZero();
       for (int i = 0; i < na; ++i) {
         for (int j = 0; j < nb; ++j) {
@@ -302,9 +322,24 @@ int StartProblem::AddSelfRows(bool with_jacobian, int row, StartProblemData* dat
         }
       }
     }
-    ++row;
   }
-  return row;
+  const int n_pairs = static_cast<int>(self_pairs_.size());
+  if (!rows_out) return row;
+  if (!options_.self_single_row) {
+    data->c.segment(row, n_pairs) = data->self_c;
+    if (with_jacobian) data->dc_dq.middleRows(row, n_pairs) = data->self_dc;
+    return row + n_pairs;
+  }
+  // One row: the softmin over every sphere pair of every link pair, i.e. over the pair rows (c_k + margin)
+  // with the same tau: c = softmin_k(c_k + margin) - margin, dc/dq = sum_k w_k dc_k/dq.
+  const double margin = options_.self_clearance_margin;
+  const double m = data->self_c.minCoeff() + margin;
+  Eigen::VectorXd& w = data->self_weight;
+  w = (-(data->self_c.array() + margin - m) / tau).exp();
+  const double sum = w.sum();
+  data->c[row] = m - tau * std::log(sum) - margin;
+  if (with_jacobian) data->dc_dq.row(row).noalias() = (w / sum).transpose() * data->self_dc;
+  return row + 1;
 }
 
 void StartProblem::AddCameraRows(const Eigen::VectorXd& q, bool with_jacobian, int row,

@@ -65,6 +65,9 @@ struct StartProblemOptions {
   // which the perceived-world check after the solve then rejects.
   bool self_clearance = true;
   double self_clearance_margin = 0.01;  // m
+  // One self row for all pairs (the softmin over every pair's sphere pairs, the same tau) instead of one per
+  // pair: conservative by at most tau log(pairs at the minimum), smooth, and one row for the solver.
+  bool self_single_row = false;
   // The wrist camera must see the target as in the training rollouts (robot/viewing.h's sampler, which
   // generated the training configurations): defaults are ViewingOptions' defaults; WithViewing copies them.
   bool camera_constraints = true;
@@ -88,7 +91,8 @@ struct ConstraintInfo {
   ConstraintKind kind = ConstraintKind::Clearance;
   int link = -1;    // clearance PerPair: the link (index into RobotModel::links()); -1 otherwise
   int cuboid = -1;  // clearance: index into the problem's cuboids; -1 for camera rows
-  int other = -1;   // self clearance: the pair's second link (`link` is the first)
+  int other = -1;   // self clearance: the pair's second link (`link` is the first; both -1 for the single
+                    //  row over all pairs)
 };
 
 // A self-clearance pair: links a < b and their ranges in StartProblem::self_spheres().
@@ -116,6 +120,10 @@ struct StartProblemData {
   Eigen::MatrixXd self_jacobian;                      // (3 n_self_spheres, nq) their linear Jacobians
   std::vector<char> self_jacobian_ready;              // (n_self_spheres) computed in this evaluation
   Eigen::VectorXd self_distance;                      // (max sphere pairs of a self pair) d_ij, then weights
+  Eigen::VectorXd self_c;                             // (n_self_pairs) each pair's row
+  Eigen::MatrixXd self_dc;                            // (n_self_pairs, nq) and its gradient
+  Eigen::VectorXd self_weight;                        // (n_self_pairs) single-row softmin weights
+  Eigen::VectorXd self_offset;                        // (n_self_pairs) <= 0: BeginRun's start-relative shift
   Eigen::VectorXd q;                                  // (nq) scratch for solver callbacks
 };
 
@@ -157,13 +165,19 @@ class StartProblem {
   // The variable bounds of a run from q_start (clamped first): [lower(), upper()] intersected with
   // Clamp(q_start) +- options().start_radius when that is > 0. Always contains Clamp(q_start).
   void StartBounds(const Eigen::VectorXd& q_start, Eigen::VectorXd* lower, Eigen::VectorXd* upper) const;
+  // A solver's first call for a run from q_start (clamped first): makes the self rows relative to the start.
+  // A pair whose covers already overlap at the start (the covers are conservative: a fat cylinder's end
+  // spheres bulge up to its radius past its flat faces) may not overlap more than there; every other pair
+  // keeps its margin. Without BeginRun (a fresh data) the rows are absolute.
+  void BeginRun(const Eigen::VectorXd& q_start, StartProblemData* data) const;
   // Throws InputError("start configuration: expected 7 joint values, got 6" / "... value 2 is nan").
   void CheckStart(const Eigen::VectorXd& q, const std::string& what = "start configuration") const;
 
  private:
   void AddCameraRows(const Eigen::VectorXd& q, bool with_jacobian, int row, StartProblemData* data) const;
-  // The self-clearance rows from `row` on; returns the row after them.
-  int AddSelfRows(bool with_jacobian, int row, StartProblemData* data) const;
+  // The self-clearance pair values into data->self_c (and self_dc), then, with rows_out, the rows from
+  // `row` on; returns the row after them.
+  int AddSelfRows(bool with_jacobian, int row, StartProblemData* data, bool rows_out = true) const;
 
   const RobotModel* model_;
   const StartObjective* objective_;

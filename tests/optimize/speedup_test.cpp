@@ -26,6 +26,7 @@ struct BoxPull {
   StartProblemOptions Options() const {
     StartProblemOptions o;
     o.camera_constraints = false;
+    o.self_clearance = false;  // from home, where the self rows' covers overlap (docs/optimize.md)
     return o;
   }
   StartProblem problem{model,

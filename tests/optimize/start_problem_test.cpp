@@ -206,6 +206,37 @@ TEST(StartProblem, SelfClearanceRowsAgreeWithTheSelfCollisionCheck) {
   std::printf("self rows: %d distant contacts, %d of 400 clear\n", distant_contacts, clear);
 }
 
+// BeginRun makes the self rows relative to the run's start: a pair whose covers overlap there (and only such
+// a pair) is shifted so that the start is inside its row by the margin; the shift is a constant, so the
+// Jacobian is unchanged; a fresh data has absolute rows again.
+TEST(StartProblem, SelfRowsAreRelativeToTheRunsStart) {
+  const RobotModel model = Sawyer();
+  const QuadraticObjective objective(model.Home());
+  StartProblemOptions options;
+  options.camera_constraints = false;
+  const StartProblem problem(model, objective, {}, kTarget, options);
+  StartProblemData absolute(problem), relative(problem);
+  const Eigen::VectorXd q = model.Home();  // the parked arm: its covers overlap the head's
+  problem.EvaluateConstraints(q, false, &absolute);
+  ASSERT_LT(absolute.c.minCoeff(), 0.0);
+  problem.BeginRun(q, &relative);
+  problem.EvaluateConstraints(q, false, &relative);
+  for (int r = 0; r < problem.num_constraints(); ++r) {
+    if (absolute.c[r] < 0.0) {
+      EXPECT_NEAR(relative.c[r], options.self_clearance_margin, 1e-12) << problem.ConstraintName(r);
+    } else {
+      EXPECT_EQ(relative.c[r], absolute.c[r]) << problem.ConstraintName(r);
+    }
+  }
+  Rng rng(4);
+  const Eigen::VectorXd other = RandomConfiguration(model, rng);
+  problem.EvaluateConstraints(other, true, &absolute);
+  problem.EvaluateConstraints(other, true, &relative);
+  EXPECT_EQ(relative.dc_dq, absolute.dc_dq);
+  EXPECT_LE(relative.c.minCoeff(), absolute.c.minCoeff() + 1.0);  // shifted by at most the overlap
+  EXPECT_GE((relative.c - absolute.c).minCoeff(), 0.0);           // never stricter than absolute
+}
+
 TEST(StartProblem, SoftMinIsConservativeAndTight) {
   const RobotModel model = Sawyer();
   const QuadraticObjective objective(model.Home());
