@@ -203,7 +203,6 @@ TEST(StartProblem, SelfClearanceRowsAgreeWithTheSelfCollisionCheck) {
   }
   EXPECT_GT(distant_contacts, 10);  // the draw reaches both cases
   EXPECT_GT(clear, 10);
-  std::printf("self rows: %d distant contacts, %d of 400 clear\n", distant_contacts, clear);
 }
 
 // BeginRun makes the self rows relative to the run's start: a pair whose covers overlap there (and only such
