@@ -15,9 +15,10 @@ skill, env type and seed: OUT/data/) and its models (OUT/models/): running table
 
 Scale (SCALE, default small):
   tiny   3 scenes x 3 starts per dataset, 1 epoch, 2 episodes, seed 1: a smoke test (minutes)
-  small  50 scenes x 10 starts (the paper's 500 samples per env type), 20 epochs, 34 episodes, seeds 1-3
-         (102 episodes per cell): what a 2-core machine runs in hours
-  paper  50 scenes x 10 starts, 40 epochs, 500 episodes, seeds 1-6 (the paper's), Ours (paper) with the
+  small  50 scenes x 10 starts (the paper's 500 samples per env type), 15 epochs, 34 episodes, seeds 1-3
+         (102 episodes per cell): what a 2-core machine runs in a few hours (Table 2 and 3 together: 36
+         datasets, 216 trainings of one to two minutes each on 250 scenes, 8568 episodes)
+  paper  50 scenes x 10 starts, 40 epochs (the paper gives none), 500 episodes, seeds 1-6 (the paper's), Ours (paper) with the
          paper's network preset
 Environment (overrides of the scale): SKILLS="grasp place" ENVS="1 2 3 4 5 6" (evaluated env types)
   TRAIN_ENVS="1 2 3 4 5 6" (the env types models are trained on) SEEDS SCENES CONFIGS EPOCHS EPISODES
@@ -44,7 +45,7 @@ import sys
 ALL_ENVS = [1, 2, 3, 4, 5, 6]
 SCALES = {
     "tiny": dict(scenes=3, configs=3, epochs=1, episodes=2, seeds=[1], paper_preset="small"),
-    "small": dict(scenes=50, configs=10, epochs=20, episodes=34, seeds=[1, 2, 3], paper_preset="small"),
+    "small": dict(scenes=50, configs=10, epochs=15, episodes=34, seeds=[1, 2, 3], paper_preset="small"),
     "paper": dict(scenes=50, configs=10, epochs=40, episodes=500, seeds=[1, 2, 3, 4, 5, 6], paper_preset="paper"),
 }
 
@@ -190,8 +191,14 @@ METHODS = {
 }
 
 
+# File names hold everything their content depends on, so that runs at other scales or settings in the same
+# OUT never reuse each other's files: D = scenes x starts of a dataset, T = training epochs.
+def data_tag(st):
+    return f"s{st.scenes}x{st.configs}"
+
+
 def dataset(st, skill, env, seed):
-    return st.out / "data" / f"{skill}_env{env}_seed{seed}.h5"
+    return st.out / "data" / f"{skill}_env{env}_seed{seed}_{data_tag(st)}.h5"
 
 
 def training_envs(st, protocol, env):
@@ -206,12 +213,13 @@ def training_envs(st, protocol, env):
 def model_path(st, protocol, recipe, skill, env, seed):
     tag = "env" if protocol == "per-env" else "not"
     envs = "".join(str(e) for e in training_envs(st, protocol, env))
-    return st.out / "models" / f"{recipe}_{skill}_{tag}{env}_on{envs}_seed{seed}_e{st.epochs}.wtsm"
+    return st.out / "models" / f"{recipe}_{skill}_{tag}{env}_on{envs}_seed{seed}_{data_tag(st)}_e{st.epochs}.wtsm"
 
 
 def eval_path(st, table_protocol, method, skill, env, seed):
     tag = "env" if table_protocol == "per-env" else "not"
-    return st.out / "evals" / f"{method}_{tag}_{skill}_env{env}_seed{seed}_n{st.episodes}.jsonl"
+    model = f"_{data_tag(st)}_e{st.epochs}" if METHODS.get(method, (None,))[0] else ""  # a learned method: its model's
+    return st.out / "evals" / f"{method}_{tag}_{skill}_env{env}_seed{seed}_n{st.episodes}{model}.jsonl"
 
 
 def run(cmd, log, summary):
@@ -445,19 +453,20 @@ def figures(st):
             fig, ax = plt.subplots(figsize=(5.5, 3.6))
             for method in TABLES[table][1]:
                 ours = [r for r in rows if r["method"] == method and r["skill"] == skill and r["mean"]]
-                if ours:
-                    envs = [int(r["env"]) for r in ours]
-                    ax.errorbar(envs, [float(r["mean"]) for r in ours], yerr=[float(r["std"]) for r in ours],
-                                marker="o", capsize=3, label=LABELS[method])
+                if not ours:
+                    continue  # a method wts does not have, or not run: no curve (the table says "-")
                 paper = [r for r in rows if r["method"] == method and r["skill"] == skill and r["paper_mean"]]
-                if paper:
+                envs = [int(r["env"]) for r in ours]
+                bars = ax.errorbar(envs, [float(r["mean"]) for r in ours], yerr=[float(r["std"]) for r in ours],
+                                   marker="o", capsize=3, label=LABELS[method])
+                if paper and method != "ours-paper":  # the paper's Ours is drawn once, with Ours
                     ax.plot([int(r["env"]) for r in paper], [float(r["paper_mean"]) for r in paper],
-                            linestyle=":", color="grey", alpha=0.6)
+                            linestyle=":", marker=".", color=bars[0].get_color(), alpha=0.7)
             ax.set_xlabel("env type")
             ax.set_ylabel("success %")
             ax.set_xticks(ALL_ENVS)
             ax.set_ylim(0, 100)
-            ax.set_title(f"{table}, {skill} (dotted: the paper)")
+            ax.set_title(f"{table.replace('table', 'Table ')}, {skill}: wts (solid, ± std over seeds), the paper (dotted)", fontsize=9)
             ax.legend(fontsize=7, loc="lower left")
             fig.tight_layout()
             (st.out / "figures").mkdir(exist_ok=True)

@@ -1,0 +1,214 @@
+#!/usr/bin/python3
+"""Writes the results document (docs/results.md) from what the table scripts wrote into OUT.
+
+    experiments/scripts/results_doc.py OUT [DOC=docs/results.md]
+
+Reads OUT/table1.csv, table2.csv, table3.csv (whichever exist), the figures in OUT/figures/ (copied next to
+DOC, into images/results/) and the run summaries (OUT/data, models, evals: their "seconds" give the cost).
+Every number in DOC comes from those files; the prose around them is fixed here. Rerun it after the tables
+change; never edit DOC by hand.
+"""
+import csv
+import json
+import pathlib
+import shutil
+import statistics
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import tables  # noqa: E402  (the same labels, rows and paper numbers as the table scripts)
+
+INTRO = """# Results
+
+The paper's experiments as wts regenerates them: Tables 1-3 of Vosylius and Johns (CoRL 2022) with our
+numbers and the paper's side by side, and the appendix's curves. This page is written by
+`experiments/scripts/results_doc.py OUT` from the CSVs and run summaries the table scripts left in OUT;
+every number below is in those files. Measurements behind the design choices (how repeatable the skills
+are, what an oracle choice of start reaches, the variants of Ours's start choice, the solver comparison)
+are in docs/measurements.md.
+
+Cells are success % over evaluation episodes, mean ± sample std over seeds (a seed is one repetition: its
+datasets, its models and its evaluation scenes), with the paper's mean after the slash. "-": not run, or a
+method wts does not have yet (the behaviour-cloned rows BC and BC2 need behaviour-cloned skills; wts's skills
+are scripted controllers, docs/architecture.md)."""
+
+PROSE = {
+    "table1": """**Protocol** (paper, Section 5.1): every learned method is trained on the datasets of one env type and
+evaluated on new scenes of that type. The paper compares Ours with end-to-end behaviour-cloned policies
+(BC (eef), BC (joint)) trained in clutter; wts does not have them yet.""",
+    "table2": """**Protocol** (paper, Section 5.2): leave one env type out. For env type k, every learned method is trained
+on the datasets of the other env types and evaluated on scenes of type k ("to better showcase the
+generalisation across unseen clutter"); the test `Experiments.TableScriptsRunAtTinyScale` checks, by the
+dataset fingerprints in each model's header, that no model evaluated on k saw data of k. Rows: Naive (a
+random collision-free viewing configuration, no learning), Generative (a CVAE that samples joint angles
+from the segmented cloud, docs/network.md), Ours (paper) (the method exactly as the paper states it: 3
+drawn starts, Ipopt without a trust region, no ranking, no fallback, the plain GATv2 network, Adam at 1e-4)
+and Ours (the project's recipe, "Ours and the paper's method" below).""",
+    "table3": """**Protocol**: as Table 2. Rows: the paper's ablations of the affordance model's input representation,
+each trained like Ours and used through the same start optimisation: PointNet (joint) (a global PointNet++
+feature of the clouds concatenated with q; its gradient is taken with respect to q directly), PointNet
+(Cartesian) (with the robot's key points instead of q), Ours (eef only) (the graph with only the gripper's
+key points as robot nodes), and Ours. The paper's Table 3 has no full-model row; its Ours is Table 2's.""",
+}
+
+DIFFERENCES = """## Ours and the paper's method
+
+"Ours (paper)" is the method as the paper states it; "Ours" is the project's recipe. What differs, and why
+(each measured in docs/measurements.md):
+
+| | the paper | Ours in wts | why |
+|---|---|---|---|
+| starts optimised | 3 drawn viewing configurations | the 3 best-scoring of 16 drawn | the model ranks drawn starts well; the ranking alone is most of the gain |
+| trust region | none | each joint within 0.2 rad of its start | far from the viewing sampler's configurations the model's gradient extrapolates (docs/optimize.md "Trust region") |
+| no usable optimum | the episode fails | the best drawn start itself | a drawn start is free and sees the target by construction |
+| network | GATv2 (PyG's) | GATv2 whose messages also carry the relative position | data efficiency in the shelves (docs/network.md "Position messages") |
+| Adam | 1e-4 | 1e-3 | 1e-4 does not fit in the epochs the tables train for (docs/learning.md) |
+| network preset | paper (2.4 M parameters) | small (0.6 M); Ours (paper) uses the paper preset at SCALE=paper only | a paper-preset training costs 4.5 times a small one |
+
+Shared by both rows (not in the paper's text, needed by any implementation): positions in decimetres at the
+network's input (docs/network.md "Input unit"), self-clearance rows in the start problem, and the walk back
+of a run whose optimum fails the perceived-world check toward its start (docs/optimize.md)."""
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def fmt(v):
+    return f"{float(v):.1f}"
+
+
+def table_markdown(table, rows, skills, envs):
+    methods = tables.TABLES[table][1]
+    head = "| Method | " + " | ".join(f"Env {e} {s}" for e in envs for s in skills) + " |"
+    lines = [head, "|---" * (1 + len(envs) * len(skills)) + "|"]
+    for m in methods:
+        cells = []
+        for e in envs:
+            for s in skills:
+                r = next((x for x in rows if x["method"] == m and x["skill"] == s and x["env"] == str(e)), None)
+                ours = f"{fmt(r['mean'])} ± {fmt(r['std'])}" if r and r["mean"] else "-"
+                paper = fmt(r["paper_mean"]) if r and r["paper_mean"] else "-"
+                cells.append(f"{ours} / {paper}")
+        lines.append(f"| {tables.LABELS[m]} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def findings(table, rows, skills, envs):
+    """Generated statements: who is ahead of whom by more than the spread, per env type."""
+    def cell(m, s, e):
+        r = next((x for x in rows if x["method"] == m and x["skill"] == s and x["env"] == str(e)), None)
+        return (float(r["mean"]), float(r["std"])) if r and r["mean"] else None
+
+    out = []
+    pairs = {"table1": [], "table2": [("ours", "naive"), ("ours", "generative"), ("ours", "ours-paper")],
+             "table3": [("ours", "ours-eef"), ("ours-eef", "pointnet-joint"), ("ours-eef", "pointnet-cartesian")]}
+    for a, b in pairs[table]:
+        ahead, total, gaps = 0, 0, []
+        for s in skills:
+            for e in envs:
+                ca, cb = cell(a, s, e), cell(b, s, e)
+                if ca and cb:
+                    total += 1
+                    gap = ca[0] - cb[0]
+                    gaps.append(gap)
+                    if gap > max(ca[1], cb[1]):
+                        ahead += 1
+        if total:
+            out.append(f"- {tables.LABELS[a]} is ahead of {tables.LABELS[b]} by more than the larger std in {ahead} "
+                       f"of {total} cells (difference {min(gaps):+.1f} to {max(gaps):+.1f} points).")
+    for m in tables.TABLES[table][1]:
+        diffs = []
+        for s in skills:
+            for e in envs:
+                r = next((x for x in rows if x["method"] == m and x["skill"] == s and x["env"] == str(e)), None)
+                if r and r["mean"] and r["paper_mean"]:
+                    diffs.append(float(r["mean"]) - float(r["paper_mean"]))
+        if diffs:
+            out.append(f"- {tables.LABELS[m]} against the paper: {min(diffs):+.1f} to {max(diffs):+.1f} points "
+                       f"(mean {statistics.mean(diffs):+.1f}) over {len(diffs)} cells.")
+    return "\n".join(out)
+
+
+def cost(out):
+    """Seconds per phase from the summaries, and the per-unit times behind a paper-scale estimate."""
+    phases = {"collect": 0.0, "train": 0.0, "eval": 0.0}
+    units = {"scene": [], "episode": {}}
+    for s in (out / "data").glob("*.h5.summary.json"):
+        j = json.loads(s.read_text())
+        phases["collect"] += j.get("seconds", 0.0)
+        if j.get("scenes"):
+            units["scene"].append(j["seconds"] / j["scenes"])
+    for s in (out / "models").glob("*.summary.json"):
+        phases["train"] += json.loads(s.read_text()).get("train_seconds", 0.0)
+    for s in (out / "evals").glob("*.jsonl.summary.json"):
+        j = json.loads(s.read_text())
+        phases["eval"] += j.get("seconds", 0.0)
+        if j.get("episodes"):
+            units["episode"].setdefault(j["method"], []).append(j["seconds"] / j["episodes"])
+    return phases, units
+
+
+def main():
+    if len(sys.argv) not in (2, 3):
+        print("usage: results_doc.py OUT [DOC=docs/results.md]", file=sys.stderr)
+        sys.exit(2)
+    out = pathlib.Path(sys.argv[1])
+    doc = pathlib.Path(sys.argv[2] if len(sys.argv) == 3 else "docs/results.md")
+    parts = [INTRO]
+    images = doc.parent / "images" / "results"
+    found = False
+    for table in tables.TABLES:
+        path = out / f"{table}.csv"
+        if not path.exists():
+            continue
+        rows = read_csv(path)
+        measured = [r for r in rows if r["mean"]]
+        if not measured:
+            continue
+        found = True
+        skills = [s for s in ("grasp", "place") if any(r["skill"] == s for r in measured)]
+        envs = sorted({int(r["env"]) for r in measured})
+        scale = measured[0]["scale"]
+        seeds = sorted({int(r["seeds"]) for r in measured})
+        episodes = sorted({int(r["episodes"]) for r in measured})
+        number = table[-1]
+        parts.append(f"## Table {number}\n\n{PROSE[table]}\n\n"
+                     f"    SCALE={scale} experiments/scripts/{table}.sh OUT\n\n"
+                     f"{'/'.join(map(str, seeds))} seeds, {'/'.join(map(str, episodes))} evaluation episodes per "
+                     f"cell (SCALE={scale}: experiments/scripts/tables.py gives what it means).\n\n"
+                     + table_markdown(table, rows, skills, envs) + "\n\n" + findings(table, rows, skills, envs))
+        figs = []
+        for skill in skills:
+            src = out / "figures" / f"{table}_{skill}.png"
+            if src.exists():
+                images.mkdir(parents=True, exist_ok=True)
+                shutil.copyfile(src, images / src.name)
+                figs.append(f"![{table}, {skill}](images/results/{src.name})")
+        if figs:
+            parts.append(" ".join(figs))
+    if not found:
+        print(f"results_doc.py: no table with results in {out}", file=sys.stderr)
+        sys.exit(1)
+    phases, units = cost(out)
+    lines = ["## Cost on this machine", "",
+             "Wall-clock seconds summed over the run summaries in OUT (collect and eval: the whole command; train:"
+             " the training loop), and the per-unit times they imply:", "",
+             "| phase | hours |", "|---|---|"]
+    lines += [f"| {p} | {s / 3600:.2f} |" for p, s in phases.items()]
+    if units["scene"]:
+        lines += ["", f"- a training scene (collect): median {statistics.median(units['scene']):.2f} s"]
+    for m, v in sorted(units["episode"].items()):
+        lines.append(f"- an evaluation episode of {m}: median {statistics.median(v):.2f} s")
+    parts.append("\n".join(lines))
+    parts.append(DIFFERENCES)
+    text = "\n\n".join(parts) + "\n"
+    tmp = doc.with_name(doc.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(doc)
+    print(doc)
+
+
+if __name__ == "__main__":
+    main()
