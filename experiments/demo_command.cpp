@@ -1,5 +1,6 @@
-// wts demo [--model M.wtsm] [--env N=4] [--skill grasp|place] [--seed S=0] [--episode K=0]
-//          [--solver ipopt|ceres] [--out DIR=out/demo] [--no-validate] [--robot NAME | --urdf FILE]
+// wts demo [--method ours|generative] [--model M.wtsm] [--env N=4] [--skill grasp|place] [--seed S=0]
+//          [--episode K=0] [--solver ipopt|ceres] [--samples N] [--out DIR=out/demo] [--no-validate]
+//          [--robot NAME | --urdf FILE]
 // One episode of the paper's method (methods/ours.h SelectOursDetailed) in the harness of `wts eval --method
 // ours` (sim/episode.h RunEpisode: evaluation seed space, oracle-validated scene, same starts / max-time
 // as eval's defaults), and its files in DIR, each written atomically (an existing DIR's files are replaced
@@ -15,6 +16,10 @@
 //   scene.json + meshes/           the true scene (LoadScene reads it back)
 // and a short report on stdout. Everything comes from the one RunEpisode call (its EpisodeTrace and a
 // selector that keeps the OursDetail), not from a re-run.
+//
+// --method generative: the Generative baseline (methods/generative.h) with the cvae checkpoint --model (no
+// default: from `wts train --model cvae`), as `wts eval --method generative` runs it (--samples); start.json
+// then holds q, the selection's detail (GenerativeDetail::ToJson) and q_view, and there are no solver runs.
 //
 // --model: default models/<skill>_small.wtsm, looked up relative to the current folder, then to the
 // build's ../../models/ (the binary lives in build/<preset>/experiments/, so that is <exe folder>/../../../
@@ -42,6 +47,7 @@
 #include "experiments/ours_defaults.h"
 #include "experiments/robot_args.h"
 #include "learning/model.h"
+#include "methods/generative.h"
 #include "methods/learning_data.h"
 #include "methods/ours.h"
 #include "optimize/affordance_objective.h"
@@ -58,7 +64,9 @@ namespace {
 
 struct DemoArgs {
   RobotArgs robot;
-  std::string model;  // "" = models/<skill>_small.wtsm
+  std::string method = "ours";
+  int samples = GenerativeOptions{}.samples;  // generative
+  std::string model;                          // "" = models/<skill>_small.wtsm
   int env = 4;
   std::string skill = "grasp";
   uint64_t seed = 0;
@@ -285,7 +293,63 @@ void PrintOutcomeReport(const EpisodeTrace& trace, const EpisodeResult& r, const
   std::fflush(stdout);
 }
 
+// --method generative: the one episode with the CVAE baseline; the same files, start.json with its detail.
+void RunGenerativeDemo(const DemoArgs& a) {
+  if (a.model.empty())
+    throw InputError("--model: --method generative needs a cvae checkpoint (from wts train --model cvae)");
+  GenerativeOptions generative;
+  generative.samples = a.samples;
+  std::string why;
+  if (!generative.IsValid(&why)) throw InputError("--samples: " + why);
+  const EpisodeOptions options = DemoEpisodeOptions(a);
+  GenerativeModel method = LoadGenerativeModel(a.model, a.skill, a.robot);
+  const RobotModel& robot = method.robot;
+  const fs::path dir(a.out);
+  CreateFolder(dir);
+
+  bool called = false;
+  GenerativeDetail detail;
+  const StartSelector select = [&](const MethodInput& in) {
+    called = true;
+    detail = SelectGenerativeDetailed(in, *method.model, generative);
+    detail.choice.detail_json = detail.ToJson(generative.samples);
+    return detail.choice;
+  };
+  EpisodeTrace trace;
+  const EpisodeResult r = RunEpisode("generative", select, robot, options, a.seed, a.episode, &trace);
+
+  WriteObservationFiles(dir, trace);
+  const bool has_q = called && detail.choice.ok;
+  Json start{{"ok", has_q},
+             {"reason", called ? (has_q ? "" : detail.choice.reason) : "not_selected:" + r.reason},
+             {"q", has_q ? Vector(detail.choice.q) : Json(nullptr)},
+             {"method", "generative"},
+             {"detail", called ? Json::parse(detail.ToJson(generative.samples)) : Json(nullptr)},
+             {"q_view", Vector(trace.q_view)},
+             {"model", a.model}};
+  WriteFileAtomic(dir / "start.json", start.dump(1) + "\n");
+  WriteFileAtomic(dir / "path.json", PathText(trace, r));
+  WriteFileAtomic(dir / "result.json", r.ToJson() + "\n");
+
+  PrintSceneReport(a, a.model, options, trace, r);
+  if (called) {
+    std::printf(
+        "samples:  %d of %d decoded: %d out of the joint limits, %d in collision, %d not viewing the "
+        "target, encode %.1f ms\n",
+        detail.drawn, generative.samples, detail.out_of_limits, detail.in_collision, detail.not_in_view,
+        detail.encode_ms);
+    if (has_q)
+      std::printf("start:    sample %d\n", detail.chosen);
+    else
+      std::printf("start:    none (%s)\n", detail.choice.reason.c_str());
+  }
+  PrintOutcomeReport(trace, r, dir);
+}
+
 void RunDemo(const DemoArgs& a) {
+  if (a.method == "generative") return RunGenerativeDemo(a);
+  if (a.samples != GenerativeOptions{}.samples)
+    throw InputError("--samples: only --method generative draws samples");
   const OursOptions ours = DemoOursOptions(a);
   const EpisodeOptions options = DemoEpisodeOptions(a);
   const std::string model_path = ResolveModel(a);
@@ -323,6 +387,15 @@ Runner AddDemoCommand(CLI::App& app) {
   auto a = std::make_shared<DemoArgs>();
   CLI::App* cmd =
       app.add_subcommand("demo", "one episode of the paper's method with its images, start, path and result");
+  cmd->add_option("--method", a->method,
+                  "ours (the paper's method) | generative (the CVAE baseline, --model from wts train --model "
+                  "cvae)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"ours", "generative"}));
+  cmd->add_option("--samples", a->samples,
+                  "generative: latent samples decoded; the first feasible is the start")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
   cmd->add_option(
       "--model", a->model,
       "affordance checkpoint (default models/<skill>_small.wtsm, from . or the build's ../../models)");

@@ -1,7 +1,9 @@
-// wts eval --method naive|ours --skill grasp|place --env N --episodes K --seed S --out results.jsonl
+// wts eval --method naive|ours|generative --skill grasp|place --env N --episodes K --seed S --out
+// results.jsonl
 //          [--threads T --no-validate --shard i/N --robot NAME | --urdf FILE]
 //          ours: --model M.wtsm [--solver ipopt|ceres|none --starts N --candidates C --no-fallback --max-time
 //          SECONDS]
+//          generative: --model G.wtsm (a cvae from wts train --model cvae) [--samples N]
 // Evaluation episodes 0..K-1 (sim/episode.h RunEpisode) of one method, one JSON line each
 // (EpisodeResult::ToJson), in parallel over episodes; the results depend only on the flags, not on --threads.
 //
@@ -21,6 +23,11 @@
 // train`), which must be of this --skill (its header's "skill") and robot (its "robot"); the solver's
 // wall-clock safety limit --max-time applies to each of the --starts local solves (their budget is an
 // iteration count). These flags are in the settings line (resume) and the summary of an ours run only.
+//
+// --method generative (methods/generative.h): the paper's Generative baseline with the CVAE checkpoint
+// --model (from `wts train --model cvae`, of this --skill and robot): --samples latent samples decoded per
+// episode, the first within the joint limits, free in the perceived world and viewing the target is the
+// start. --model and --samples are in the settings line and the summary of a generative run only.
 //
 // --shard i/N: only the episodes k with k % N == i (each episode's streams depend only on the flags and k, so
 // its line is the unsharded run's). The settings line carries "shard": "i/N" (a .partial of another shard is
@@ -61,6 +68,7 @@
 #include "experiments/run_summary.h"
 #include "experiments/shard.h"
 #include "learning/model.h"
+#include "methods/generative.h"
 #include "methods/learning_data.h"
 #include "methods/naive.h"
 #include "methods/ours.h"
@@ -79,6 +87,10 @@ const OursOptions& OursDefaults() {
 }
 const EpisodeOptions& EpisodeDefaults() {
   static const EpisodeOptions defaults;
+  return defaults;
+}
+const GenerativeOptions& GenerativeDefaults() {
+  static const GenerativeOptions defaults;
   return defaults;
 }
 
@@ -102,10 +114,12 @@ struct EvalArgs {
   double max_time = OursDefaults().optimizer.ipopt.max_time_s;  // s per start (kOursMaxTimeS)
   double start_radius = OursDefaults().start_radius;            // rad, 0 = no trust region
   std::string shard;                                            // "" or "i/N"
+  // --method generative
+  int samples = GenerativeDefaults().samples;
 };
 
 const std::vector<std::string>& MethodNames() {
-  static const std::vector<std::string> names{"naive", "ours"};
+  static const std::vector<std::string> names{"naive", "ours", "generative"};
   return names;
 }
 
@@ -139,6 +153,10 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
     s["fallback"] = !a.no_fallback;
     s["max_time"] = a.max_time;
     s["start_radius"] = a.start_radius;
+  }
+  if (a.method == "generative") {
+    s["model"] = a.model;
+    s["samples"] = a.samples;
   }
   if (shard.active())
     s["shard"] = shard.ToString();  // last: wts merge erases it to get the unsharded settings
@@ -182,7 +200,10 @@ class PartialLog {
 // The checks the flags' validators cannot make (one flag against another, or a library's rule); each error
 // names its flag.
 EpisodeOptions EpisodeOptionsOf(const EvalArgs& a) {
-  if (a.method != "ours" && !a.model.empty()) throw InputError("--model: only --method ours reads a model");
+  if (a.method == "naive" && !a.model.empty())
+    throw InputError("--model: only --method ours or generative reads a model");
+  if (a.method != "generative" && a.samples != GenerativeDefaults().samples)
+    throw InputError("--samples: only --method generative draws samples");
   if (a.out.empty()) throw InputError("--out: expected a file name");
   EpisodeOptions options = DefaultEpisodeOptions(a.env, ParseTask(a.skill));
   options.validate_scenes = !a.no_validate;
@@ -204,6 +225,15 @@ struct EvalJob {
 
 EvalJob MakeEvalJob(const EvalArgs& a, int threads) {
   const EpisodeOptions options = EpisodeOptionsOf(a);
+  if (a.method == "generative") {
+    if (a.model.empty())
+      throw InputError("--model: --method generative needs a cvae checkpoint (from wts train --model cvae)");
+    GenerativeModel generative = LoadGenerativeModel(a.model, a.skill, a.robot);
+    GenerativeOptions g;
+    g.samples = a.samples;
+    StartSelector select = GenerativeSelector(std::move(generative.model), g);
+    return EvalJob{options, threads, std::move(generative.robot), std::move(select)};
+  }
   MethodModel ours;
   if (a.method == "ours") ours = LoadOursModel(a);
   RobotModel model = a.method == "ours" ? std::move(ours.robot) : LoadRobot(a.robot);
@@ -299,11 +329,17 @@ Runner AddEvalCommand(CLI::App& app) {
   CLI::App* cmd =
       app.add_subcommand("eval", "evaluation episodes of a method -> one JSON line each (resumable)");
   cmd->add_option("--method", a->method,
-                  "start-configuration method: naive | ours (the learned affordance, --model)")
+                  "start-configuration method: naive | ours (the learned affordance, --model) | generative "
+                  "(the CVAE baseline, --model)")
       ->capture_default_str()
       ->check(CLI::IsMember(MethodNames()));
   cmd->add_option("--model", a->model,
-                  "ours: affordance checkpoint (.wtsm from wts train) of this skill and robot");
+                  "ours: affordance checkpoint (.wtsm from wts train) of this skill and robot; generative: a "
+                  "cvae checkpoint (wts train --model cvae)");
+  cmd->add_option("--samples", a->samples,
+                  "generative: latent samples decoded per episode; the first feasible one is the start")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
   cmd->add_option("--solver", a->solver,
                   "ours: ipopt (the paper's) | ceres | none (no optimisation: the best-scoring of "
                   "--candidates drawn starts)")

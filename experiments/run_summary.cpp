@@ -79,7 +79,7 @@ std::string EvalSummaryLine(const std::string& settings_json, const std::map<int
   line["threads"] = facts.threads;
   line["seconds"] = facts.seconds;
   for (const char* key : {"start_self_margin", "model", "solver", "starts", "candidates", "fallback",
-                          "max_time", "start_radius"})  // --method ours (and a non-zero self margin)
+                          "max_time", "start_radius", "samples"})  // ours, generative (and a self margin)
     if (s.contains(key)) line[key] = s[key];
   return line.dump();
 }

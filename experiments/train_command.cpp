@@ -1,4 +1,4 @@
-// wts train --data A.h5[,B.h5...] --model graph|graph-eef|pointnet-joint|pointnet-cartesian --out M.wtsm
+// wts train --data A.h5[,B.h5...] --model graph|graph-eef|pointnet-joint|pointnet-cartesian|cvae --out M.wtsm
 //           [--preset small|paper --config models/configs/x.yaml --skill grasp|place --epochs E --batch B
 //            --seed S --threads T --lr LR --clip-grad-norm C --weight-decay D --yaw-augmentation DEG
 //            --val-fraction F --pos-weight W
@@ -11,6 +11,11 @@
 // --resume keeps a training state beside the checkpoint (M.wtsm.state, .state.best, .state.adam, written
 // after every epoch) and continues from it when it exists: rerun the same command after an interruption,
 // or with a larger --epochs to extend a finished run; the result equals an uninterrupted run.
+// --model cvae trains the Generative baseline's conditional VAE (learning/cvae_trainer.h) on the successful
+// samples only, with the same split, batches, Adam flags, threads rule and header extras; the best epoch is
+// the lowest validation loss. Its own flags: --latent Z and --beta B (default 8 and 0.1, CvaeSettings'); the
+// joint limits that normalise q are the datasets' robot's. --resume, --pos-weight, --select,
+// --yaw-augmentation and mpirun are refused for it.
 // stderr: one line per epoch (and a progress bar on a terminal); stdout: the summary JSON, one line, last.
 // The trained parameters depend only on the flags and the data, not on --threads.
 //
@@ -37,6 +42,8 @@
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
 #include "experiments/robot_args.h"
+#include "learning/cvae.h"
+#include "learning/cvae_trainer.h"
 #include "learning/model.h"
 #include "learning/network_config.h"
 #include "learning/train_options.h"
@@ -77,6 +84,8 @@ struct TrainArgs {
   std::string select = learning::ToString(Defaults().selection);
   std::string out;
   bool resume = false;
+  int latent = 0;            // cvae: Z (0 = CvaeSettings' 8)
+  double beta = -1;          // cvae: KL weight (< 0 = CvaeSettings' 0.1)
   RobotArgs robot;           // when named, the datasets must have been recorded with it
   bool robot_named = false;  // --robot or --urdf given
 };
@@ -109,6 +118,15 @@ learning::ModelConfig MakeConfig(const TrainArgs& a, const LearningData& data) {
   config.dof = data.nq;
   config.num_keypoints = data.num_keypoints;
   config.robot_nodes.clear();
+  if (a.model == "cvae") {  // q normalised by the robot's joint limits (learning/cvae.h)
+    const RobotModel robot = LearningRobot(data.robot);
+    config.overrides["q_lower"] =
+        std::vector<double>(robot.lower().data(), robot.lower().data() + robot.nq());
+    config.overrides["q_upper"] =
+        std::vector<double>(robot.upper().data(), robot.upper().data() + robot.nq());
+    if (a.latent > 0) config.overrides["Z"] = a.latent;
+    if (a.beta >= 0) config.overrides["beta"] = a.beta;
+  }
   if (a.model == "graph-eef")
     config.robot_nodes =
         GripperKeypointIndices(LearningRobot(data.robot, KeypointSetOptions(data.keypoints)));
@@ -120,6 +138,19 @@ learning::ModelConfig MakeConfig(const TrainArgs& a, const LearningData& data) {
 learning::CheckpointSelection CheckFlags(const TrainArgs& a) {
   if (a.position_messages && !learning::HasGatLayers(a.model))
     throw InputError("--position-messages: needs --model graph or graph-eef, not " + a.model);
+  if (a.model == "cvae") {  // what the CVAE trainer does not take (learning/cvae_trainer.h)
+    if (a.resume)
+      throw InputError("--resume: not supported for --model cvae (its training keeps no state; train again)");
+    if (a.pos_weight != Defaults().pos_weight)
+      throw InputError("--pos-weight: --model cvae has no BCE weight");
+    if (a.select != learning::ToString(Defaults().selection))
+      throw InputError("--select: --model cvae picks its best epoch by the validation loss");
+    if (a.yaw_augmentation_deg > 0) throw InputError("--yaw-augmentation: not supported for --model cvae");
+    if (mpi::Distributed()) throw InputError("--model cvae: not under mpirun (one process only)");
+  } else {
+    if (a.latent != 0) throw InputError("--latent: only --model cvae has a latent space");
+    if (a.beta >= 0) throw InputError("--beta: only --model cvae has a KL weight");
+  }
   KeypointSetOptions(a.keypoints);  // InputError naming --keypoints
   learning::CheckpointSelection selection;
   try {
@@ -250,6 +281,59 @@ Json SummaryJson(const TrainArgs& a, const LearningData& data, const learning::M
               {"threads", threads}};
 }
 
+// The summary JSON line of wts train --model cvae.
+Json CvaeSummaryJson(const TrainArgs& a, const LearningData& data, const learning::CvaeModel<float>& model,
+                     const learning::CvaeTrainSummary& summary, int threads) {
+  const learning::CvaeEpochStats* best = summary.best();
+  auto opt = [](const std::optional<double>& x) { return x ? Json(*x) : Json(nullptr); };
+  return Json{{"out", a.out},
+              {"model", "cvae"},
+              {"preset", model.config().preset},
+              {"skill", data.skill},
+              {"parameters", static_cast<size_t>(model.parameters().size())},
+              {"latent", model.settings().Z},
+              {"beta", model.settings().beta},
+              {"best_epoch", summary.best_epoch},
+              {"epochs", a.epochs},
+              {"val_loss", best ? opt(best->val_loss) : Json(nullptr)},
+              {"val_recon", best ? opt(best->val_recon) : Json(nullptr)},
+              {"val_kl", best ? opt(best->val_kl) : Json(nullptr)},
+              {"train_loss", best ? Json(best->train_loss) : Json(nullptr)},
+              {"train_seconds", summary.train_seconds},
+              {"time_to_best", summary.time_to_best},
+              {"samples", summary.samples},
+              {"scenes", summary.scenes},
+              {"skipped_scenes", summary.skipped_scenes},
+              {"skipped_scenes_without_target", data.skipped_scenes},
+              {"train_scenes", summary.train_scenes},
+              {"val_scenes", summary.val_scenes},
+              {"train_samples", summary.train_samples},
+              {"val_samples", summary.val_samples},
+              {"threads", threads}};
+}
+
+// --model cvae: the positives of the datasets into the conditional VAE.
+void RunTrainCvae(const TrainArgs& a, learning::CheckpointSelection selection, const LearningData& data,
+                  const learning::ModelConfig& config) {
+  std::unique_ptr<learning::CvaeModel<float>> model;
+  try {
+    model = std::make_unique<learning::CvaeModel<float>>(config, a.seed);
+  } catch (const InputError& e) {
+    throw InputError(std::string(a.config.empty() ? "model settings" : "--config " + a.config) + ": " +
+                     e.what());
+  }
+  const learning::TrainOptions options = MakeTrainOptions(a, selection, data, config);
+  std::fprintf(stderr,
+               "wts train: cvae (%s, Z %d, beta %g), %zu parameters, %zu scenes, %ld samples (%ld positive: "
+               "the training samples), %d threads\n",
+               config.preset.c_str(), model->settings().Z, model->settings().beta,
+               static_cast<size_t>(model->parameters().size()), data.scenes.size(), data.samples,
+               data.positives, options.threads);
+  const learning::CvaeTrainSummary summary = learning::TrainCvae(*model, data.scenes, options);
+  std::printf("%s\n", CvaeSummaryJson(a, data, *model, summary, options.threads).dump().c_str());
+  std::fflush(stdout);
+}
+
 void RunTrain(const TrainArgs& a) {
   const learning::CheckpointSelection selection = CheckFlags(a);
   // Held to the end: no other run writes --out or its training state meanwhile. Under mpirun rank 0 holds
@@ -260,6 +344,7 @@ void RunTrain(const TrainArgs& a) {
   CheckRobotFlag(a, data);
   const learning::ModelConfig config = MakeConfig(a, data);
   CheckYawAugmentation(a, data);
+  if (a.model == "cvae") return RunTrainCvae(a, selection, data, config);
   const std::unique_ptr<learning::AffordanceModel<float>> model = MakeModel(a, config);
   const learning::TrainOptions options = MakeTrainOptions(a, selection, data, config);
   if (mpi::Rank() == 0)
@@ -286,9 +371,14 @@ Runner AddTrainCommand(CLI::App& app) {
   cmd->add_option("--data", a->data, "rollout datasets (wts collect), comma-separated")
       ->required()
       ->check(FileList());
-  cmd->add_option("--model", a->model, "graph | graph-eef | pointnet-joint | pointnet-cartesian")
+  cmd->add_option("--model", a->model,
+                  "graph | graph-eef | pointnet-joint | pointnet-cartesian | cvae (the Generative baseline's "
+                  "conditional VAE, trained on the successful samples)")
       ->required()
-      ->check(CLI::IsMember({"graph", "graph-eef", "pointnet-joint", "pointnet-cartesian"}));
+      ->check(CLI::IsMember({"graph", "graph-eef", "pointnet-joint", "pointnet-cartesian", "cvae"}));
+  cmd->add_option("--latent", a->latent, "cvae: latent size Z (0 = 8)")->check(CLI::Range(0, 256));
+  cmd->add_option("--beta", a->beta, "cvae: weight of the KL term (default 0.1; docs/network.md)")
+      ->check(RealIn(0, 1e6, "[]"));
   cmd->add_option("--preset", a->preset, "small | paper (default: the --config file's, else small)")
       ->check(CLI::IsMember({"small", "paper"}));
   cmd->add_option("--config", a->config, "model settings file (YAML, models/configs/*.yaml)");

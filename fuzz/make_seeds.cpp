@@ -19,6 +19,7 @@
 #include "geometry/mesh_io.h"
 #include "geometry/scene.h"
 #include "geometry/shapes.h"
+#include "learning/cvae.h"
 #include "learning/model.h"
 #include "perception/cloud_io.h"
 #include "perception/observation_io.h"
@@ -117,6 +118,18 @@ void Checkpoints(const fs::path& out) {
     learning::SaveCheckpoint((out / "checkpoint" / name).string(), *model,
                              {{"skill", "grasp"}, {"robot", "sawyer"}, {"keypoints", "links"}});
   }
+  learning::ModelConfig cvae;  // a tiny generative model (learning/cvae.h)
+  cvae.architecture = "cvae";
+  cvae.dof = robot.nq();
+  cvae.overrides = {{"a", 4},    {"b", 5},  {"C", 6},  {"G", 7}, {"max1", 10},
+                    {"max2", 4}, {"K1", 4}, {"K2", 3}, {"Z", 2}};
+  std::vector<double> lower(robot.lower().data(), robot.lower().data() + robot.nq());
+  std::vector<double> upper(robot.upper().data(), robot.upper().data() + robot.nq());
+  cvae.overrides["q_lower"] = lower;
+  cvae.overrides["q_upper"] = upper;
+  const learning::CvaeModel<float> generative(cvae, 1);
+  learning::SaveCvae((out / "checkpoint" / "cvae").string(), generative,
+                     {{"skill", "grasp"}, {"robot", "sawyer"}});
 }
 
 // A finished two-scene dataset with these header settings, as the seed file `seed`.

@@ -11,6 +11,7 @@
 #include "core/bounds.h"
 #include "core/error.h"
 #include "core/file_io.h"
+#include "learning/cvae.h"
 #include "learning/graph_model.h"
 #include "learning/model.h"
 #include "learning/pointnet_model.h"
@@ -121,6 +122,10 @@ ModelConfig ModelConfig::FromYamlFile(const std::string& path) {
 template <typename T>
 std::unique_ptr<AffordanceModel<T>> MakeModel(const ModelConfig& config, unsigned long long seed) {
   ValidateConfig(config);
+  if (config.architecture == "cvae")
+    throw InputError(
+        "model config: cvae is the generative model (learning/cvae.h CvaeModel), not an "
+        "affordance model");
   if (config.architecture == "graph" || config.architecture == "graph-eef") {
     return std::make_unique<GraphModel<T>>(config, seed);
   }
@@ -141,18 +146,15 @@ nlohmann::json ParameterTable(const ParameterStore<float>& store) {
 }
 }  // namespace
 
-void SaveCheckpoint(const std::string& path, const AffordanceModel<float>& model,
-                    const nlohmann::json& extra) {
-  const auto* base = dynamic_cast<const ModelBase<float>*>(&model);
-  if (base == nullptr) throw InternalError(path + ": cannot checkpoint a model not made by MakeModel");
-  const auto values = model.parameters();
+namespace {
+// The checkpoint file: the header line, then the float32 values; atomic (core/file_io.h).
+void WriteCheckpointFile(const std::string& path, const ModelConfig& config,
+                         const ParameterStore<float>& store, const nlohmann::json& extra) {
+  const Eigen::Map<const VectorX<float>> values(store.data(), static_cast<Eigen::Index>(store.size()));
   if (!values.allFinite()) throw InputError(path + ": refusing to save non-finite parameters");
-  nlohmann::json header = {{"format", kCheckpointFormat},
-                           {"config", model.config().ToJson()},
-                           {"parameters", ParameterTable(base->store())},
-                           {"num_values", values.size()},
-                           {"dtype", "float32-le"},
-                           {"extra", extra}};
+  nlohmann::json header = {
+      {"format", kCheckpointFormat}, {"config", config.ToJson()}, {"parameters", ParameterTable(store)},
+      {"num_values", values.size()}, {"dtype", "float32-le"},     {"extra", extra}};
   WriteAtomicWith(path, [&](const std::filesystem::path& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw IoError(path + ": cannot write checkpoint (" + tmp.string() + ")");
@@ -162,6 +164,18 @@ void SaveCheckpoint(const std::string& path, const AffordanceModel<float>& model
     out.close();
     if (!out) throw IoError(path + ": checkpoint write failed");
   });
+}
+}  // namespace
+
+void SaveCheckpoint(const std::string& path, const AffordanceModel<float>& model,
+                    const nlohmann::json& extra) {
+  const auto* base = dynamic_cast<const ModelBase<float>*>(&model);
+  if (base == nullptr) throw InternalError(path + ": cannot checkpoint a model not made by MakeModel");
+  WriteCheckpointFile(path, model.config(), base->store(), extra);
+}
+
+void SaveCvae(const std::string& path, const CvaeModel<float>& model, const nlohmann::json& extra) {
+  WriteCheckpointFile(path, model.config(), model.store(), extra);
 }
 
 namespace {
@@ -223,26 +237,36 @@ long long CheckDeclaredSize(const nlohmann::json& h, const std::string& path, st
 }
 }  // namespace
 
-std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path, nlohmann::json* header_out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot open checkpoint");
+namespace {
+// A checkpoint file read and checked up to its architecture: the header (format, dtype, declared sizes
+// against the file's length) and the stream positioned at the parameters.
+struct OpenedCheckpoint {
+  std::ifstream in;
+  nlohmann::json header;
+  long long num_values = 0;
+  std::string architecture;  // the header's config.architecture ("" when absent)
+};
+void OpenCheckpoint(const std::string& path, OpenedCheckpoint* f) {
+  f->in.open(path, std::ios::binary);
+  if (!f->in) throw IoError(path + ": cannot open checkpoint");
   std::error_code ec;
   const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
   if (ec) throw IoError(path + ": cannot read checkpoint size: " + ec.message());
   std::string line;
-  const nlohmann::json h = ReadHeaderLine(in, path, &line);
-  const std::uintmax_t header_bytes = line.size() + (in.eof() ? 0 : 1);
-  const long long num_values = CheckDeclaredSize(h, path, file_bytes - std::min(file_bytes, header_bytes));
-  ModelConfig config;
-  try {
-    config = ModelConfig::FromJson(FieldOf(h, "config"));
-  } catch (const std::exception& e) {
-    throw InputError(path + ": " + e.what());
-  }
-  auto model = MakeModel<float>(config, 0);
-  const auto& store = dynamic_cast<const ModelBase<float>&>(*model).store();
+  f->header = ReadHeaderLine(f->in, path, &line);
+  const std::uintmax_t header_bytes = line.size() + (f->in.eof() ? 0 : 1);
+  f->num_values = CheckDeclaredSize(f->header, path, file_bytes - std::min(file_bytes, header_bytes));
+  const nlohmann::json& config = FieldOf(f->header, "config");
+  if (config.is_object() && config.contains("architecture") && config["architecture"].is_string())
+    f->architecture = config["architecture"].get<std::string>();
+}
+
+// Checks the header's parameter table against the architecture's `store` and reads the values into `values`
+// (the store's).
+void ReadParameters(OpenedCheckpoint& f, const std::string& path, const ParameterStore<float>& store,
+                    Eigen::Map<VectorX<float>> values) {
   const nlohmann::json expected = ParameterTable(store);
-  const nlohmann::json& got = FieldOf(h, "parameters");
+  const nlohmann::json& got = FieldOf(f.header, "parameters");
   if (got.size() != expected.size()) {
     throw InputError(path + ": header lists " + std::to_string(got.size()) +
                      " parameter tensors, the architecture has " + std::to_string(expected.size()));
@@ -253,23 +277,56 @@ std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path, 
                        " in the header but " + expected[i].dump() + " in the architecture");
     }
   }
-  const auto n = model->parameters().size();
-  if (num_values != n) {
+  const auto n = static_cast<long long>(store.size());
+  if (f.num_values != n) {
     throw InputError(path + ": header num_values disagrees with the architecture (" + std::to_string(n) +
                      ")");
   }
   std::vector<float> buf(static_cast<std::size_t>(n));
-  in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(float)));
-  if (in.gcount() != static_cast<std::streamsize>(buf.size() * sizeof(float))) {
-    throw InputError(path + ": truncated checkpoint (" + std::to_string(in.gcount()) + " of " +
+  f.in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(buf.size() * sizeof(float)));
+  if (f.in.gcount() != static_cast<std::streamsize>(buf.size() * sizeof(float))) {
+    throw InputError(path + ": truncated checkpoint (" + std::to_string(f.in.gcount()) + " of " +
                      std::to_string(buf.size() * sizeof(float)) + " parameter bytes)");
   }
-  if (in.peek() != std::char_traits<char>::eof())
+  if (f.in.peek() != std::char_traits<char>::eof())
     throw InputError(path + ": trailing bytes after the parameters");
-  auto values = model->parameters();
-  for (Eigen::Index i = 0; i < n; ++i) values[i] = buf[static_cast<std::size_t>(i)];
+  for (std::size_t i = 0; i < buf.size(); ++i) values[static_cast<Eigen::Index>(i)] = buf[i];
   if (!values.allFinite()) throw InputError(path + ": non-finite parameter values");
-  if (header_out != nullptr) *header_out = h;
+}
+
+ModelConfig ConfigOf(const OpenedCheckpoint& f, const std::string& path) {
+  try {
+    return ModelConfig::FromJson(FieldOf(f.header, "config"));
+  } catch (const std::exception& e) {
+    throw InputError(path + ": " + e.what());
+  }
+}
+}  // namespace
+
+std::unique_ptr<AffordanceModel<float>> LoadCheckpoint(const std::string& path, nlohmann::json* header_out) {
+  OpenedCheckpoint f;
+  OpenCheckpoint(path, &f);
+  if (f.architecture == "cvae")
+    throw InputError(path + ": is a cvae model (the generative baseline): use --method generative");
+  const ModelConfig config = ConfigOf(f, path);
+  auto model = MakeModel<float>(config, 0);
+  ReadParameters(f, path, dynamic_cast<const ModelBase<float>&>(*model).store(), model->parameters());
+  if (header_out != nullptr) *header_out = f.header;
+  return model;
+}
+
+std::unique_ptr<CvaeModel<float>> LoadCvae(const std::string& path, nlohmann::json* header_out) {
+  OpenedCheckpoint f;
+  OpenCheckpoint(path, &f);
+  if (f.architecture.empty())
+    throw InputError(path + ": the header's config names no architecture (a cvae checkpoint names \"cvae\")");
+  if (f.architecture != "cvae")
+    throw InputError(path + ": is a " + f.architecture +
+                     " model, not a cvae (the generative baseline's): use it with --method ours");
+  const ModelConfig config = ConfigOf(f, path);
+  auto model = std::make_unique<CvaeModel<float>>(config, 0);
+  ReadParameters(f, path, model->store(), model->parameters());
+  if (header_out != nullptr) *header_out = f.header;
   return model;
 }
 

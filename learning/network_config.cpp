@@ -8,6 +8,7 @@
 
 #include "core/bounds.h"
 #include "core/error.h"
+#include "learning/cvae.h"
 
 namespace wts::learning {
 
@@ -73,6 +74,7 @@ NetworkSizes ResolveSizes(const ModelConfig& c) {
   for (auto it = c.overrides.begin(); it != c.overrides.end(); ++it) {
     const std::string& k = it.key();
     const nlohmann::json& v = it.value();
+    if (c.architecture == "cvae" && IsCvaeOverride(k)) continue;  // ResolveCvaeSettings' (learning/cvae.h)
     if (k == "ratio1")
       ReadOverride(v, k, &s.ratio1);
     else if (k == "max1")
@@ -106,7 +108,8 @@ NetworkSizes ResolveSizes(const ModelConfig& c) {
     } else {
       throw InputError("model config: unknown override \"" + k +
                        "\" (expected ratio1 max1 r1 K1 ratio2 max2 r2 K2 a b C G pos_scale "
-                       "position_messages)");
+                       "position_messages" +
+                       std::string(c.architecture == "cvae" ? " Z beta q_lower q_upper)" : ")"));
     }
   }
   auto positive_ratio = [](double r, const char* n) {
@@ -136,10 +139,12 @@ NetworkSizes ResolveSizes(const ModelConfig& c) {
 }
 
 void ValidateConfig(const ModelConfig& c) {
-  static const std::set<std::string> kArchs = {"graph", "graph-eef", "pointnet-joint", "pointnet-cartesian"};
+  // cvae: the Generative baseline's model (learning/cvae.h), not an affordance model.
+  static const std::set<std::string> kArchs = {"graph", "graph-eef", "pointnet-joint", "pointnet-cartesian",
+                                               "cvae"};
   if (!kArchs.count(c.architecture)) {
     throw InputError("model config: unknown architecture \"" + c.architecture +
-                     "\" (expected graph, graph-eef, pointnet-joint or pointnet-cartesian)");
+                     "\" (expected graph, graph-eef, pointnet-joint, pointnet-cartesian or cvae)");
   }
   const NetworkSizes sizes = ResolveSizes(c);
   if (sizes.position_messages && !HasGatLayers(c.architecture)) {
@@ -165,6 +170,7 @@ void ValidateConfig(const ModelConfig& c) {
   if (c.architecture == "graph-eef" && c.robot_nodes.empty()) {
     throw InputError("model config: graph-eef needs robot_nodes (the gripper's key point indices)");
   }
+  if (c.architecture == "cvae") ResolveCvaeSettings(c);  // Z, beta, the joint limits
 }
 
 bool HasGatLayers(const std::string& architecture) {

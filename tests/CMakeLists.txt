@@ -44,6 +44,11 @@ if(TARGET wts_experiments_tests)
     target_compile_definitions(wts_experiments_tests PRIVATE WTS_MPIRUN="${MPIEXEC_EXECUTABLE}")
   endif()
 endif()
+# The paper's table scripts (experiments/scripts/table1-3.sh, figures.sh) end to end at SCALE=tiny.
+add_test(NAME Experiments.TableScriptsRunAtTinyScale
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/experiments/tables_test.sh $<TARGET_FILE:wts>
+                 ${CMAKE_CURRENT_BINARY_DIR}/tables_work)
+set_tests_properties(Experiments.TableScriptsRunAtTinyScale PROPERTIES TIMEOUT 600)
 # The Slurm batch script outside Slurm, on 2 MPI processes, running a table script at a tiny scale.
 if(WTS_HAVE_MPI)
   add_test(NAME Cluster.SbatchScriptRunsATableOnMpiProcesses

@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""PyTorch reference for the affordance network's three building blocks (docs/network.md).
+"""PyTorch reference for the affordance network's three building blocks and the Generative baseline's CVAE
+(docs/network.md).
 
 Regenerate (from the repository root, with Debian's python3-torch; takes a few seconds):
 
@@ -14,6 +15,9 @@ bytes. Blocks (docs/network.md, "The PyTorch reference fixture"):
   hetero_gatv2       gat1 (to_hetero GATv2 over the 9 fully connected relations, self edges in same-type
                      relations), ReLU, gat2; L = sum_t sum(out_t * upstream:out_t).
   attention_pooling  attention pooling per node type, summed, then the head; L = BCEWithLogits(logit, 1, 2.5).
+  cvae               the Generative baseline's conditional VAE (learning/cvae.h): the cloud encoder (SA1 + SA2
+                     per cloud, global max, mean points), `enc`, the reparameterisation at fixed eps, `dec`;
+                     L = sum_s |q_n hat - q_n|^2 + beta KL.
 
 Gradients are torch autograd. Parameters are Glorot-uniform, biases small random (not zero, so that bias
 gradients are exercised). Parameters, inputs and upstream weights are rounded to 5 decimals before use, so
@@ -479,6 +483,104 @@ def make_attention_pooling():
     }
 
 
+# ---------------------------------------------------------------------------------------------------------
+# Block 4: the CVAE of the Generative baseline
+
+
+def lround(x):
+    # C++ std::lround for x >= 0: halves away from zero (Python's round() rounds halves to even)
+    return int(math.floor(x + 0.5))
+
+
+def centroid_count(ratio, n, max_count):
+    return max(1, min(lround(ratio * n), min(max_count, max(n, 1))))
+
+
+def cvae_encode_cloud(store, name, pts, cfg):
+    # SA1 + SA2 on one cloud (times pos_scale, radii with it), then the global max over the SA2 features (C)
+    s = cfg["pos_scale"]
+    p = pts * s
+    a, b, c = cfg["a"], cfg["b"], cfg["C"]
+    m1 = centroid_count(cfg["ratio1"], p.shape[0], cfg["max1"])
+    _, c1, _, f1 = set_abstraction(store, f"sa_{name}.1", [3, a, a, b], p, None, m1, cfg["r1"] * s, cfg["K1"])
+    m2 = centroid_count(cfg["ratio2"], m1, cfg["max2"])
+    _, _, _, f2 = set_abstraction(store, f"sa_{name}.2", [3 + b, b, b, c], c1, f1, m2, cfg["r2"] * s, cfg["K2"])
+    if f2.shape[0] > 1:
+        top2 = torch.topk(f2.detach(), 2, dim=0).values
+        note_margin("cvae_global_max_gap", (top2[0] - top2[1]).min())
+    return f2.max(dim=0).values
+
+
+def cvae_forward(store, cfg, target, obstacle, q, eps):
+    dof, z_dim, h, c = cfg["dof"], cfg["Z"], cfg["G"], cfg["C"]
+    lo = torch.tensor(cfg["q_lower"], dtype=DTYPE)
+    hi = torch.tensor(cfg["q_upper"], dtype=DTYPE)
+    cond = torch.cat([cvae_encode_cloud(store, "target", target, cfg),
+                      cvae_encode_cloud(store, "obstacle", obstacle, cfg),
+                      target.mean(dim=0), obstacle.mean(dim=0)])  # (2C + 6); mean points in metres
+    n = q.shape[0]
+    q_n = 2 * (q - lo) / (hi - lo) - 1  # (S, dof)
+    enc = mlp(store, "enc", [dof + 2 * c + 6, h, h, 2 * z_dim],
+              torch.cat([q_n, cond.expand(n, -1)], dim=1), record="cvae_relu_preactivation")
+    mu, logvar = enc[:, :z_dim], enc[:, z_dim:]
+    z = mu + torch.exp(0.5 * logvar) * eps
+    q_hat_n = mlp(store, "dec", [z_dim + 2 * c + 6, h, h, dof],
+                  torch.cat([z, cond.expand(n, -1)], dim=1), record="cvae_relu_preactivation")
+    recon = ((q_hat_n - q_n) ** 2).sum()
+    kl = 0.5 * (mu ** 2 + torch.exp(logvar) - 1 - logvar).sum()
+    loss = recon + cfg["beta"] * kl
+    q_hat = lo + (q_hat_n + 1) * (hi - lo) / 2
+    return {"condition": cond, "mu": mu, "logvar": logvar, "z": z, "q_hat": q_hat,
+            "recon": recon.reshape(1), "kl": kl.reshape(1), "loss": loss.reshape(1)}
+
+
+def make_cvae():
+    cfg = {"architecture": "cvae", "dof": 3, "Z": 2, "beta": 0.7, "ratio1": 0.25, "max1": 10, "r1": 0.12,
+           "K1": 4, "ratio2": 0.5, "max2": 4, "r2": 0.3, "K2": 3, "a": 8, "b": 5, "C": 6, "G": 7,
+           "pos_scale": 1.0, "q_lower": [-1.5, -2.0, -3.0], "q_upper": [1.5, 1.0, 3.0]}
+    dof, z_dim, h, c, a, b = cfg["dof"], cfg["Z"], cfg["G"], cfg["C"], cfg["a"], cfg["b"]
+    target = rounded(torch.rand(40, 3, dtype=DTYPE) * 0.25)
+    obstacle = rounded(torch.rand(25, 3, dtype=DTYPE) * 0.3 + 0.1)
+    lo = torch.tensor(cfg["q_lower"], dtype=DTYPE)
+    hi = torch.tensor(cfg["q_upper"], dtype=DTYPE)
+    q = rounded(lo + (hi - lo) * (0.1 + 0.8 * torch.rand(4, dof, dtype=DTYPE)))
+    eps = rounded(torch.randn(4, z_dim, dtype=DTYPE))
+    store = ParameterStore()
+    for cloud in ("target", "obstacle"):  # RegisterCloudEncoder's order
+        add_mlp(store, f"sa_{cloud}.1.mlp", [3, a, a, b])
+        add_mlp(store, f"sa_{cloud}.2.mlp", [3 + b, b, b, c])
+    add_mlp(store, "enc", [dof + 2 * c + 6, h, h, 2 * z_dim])
+    add_mlp(store, "dec", [z_dim + 2 * c + 6, h, h, dof])
+    out = cvae_forward(store, cfg, target, obstacle, q, eps)
+    out["loss"].sum().backward()
+
+    # self-checks: the KL closed form per dimension, and gradcheck of the loss in enc, dec and sa_target.2
+    sigma = torch.exp(0.5 * out["logvar"].detach())
+    kl_1d = (-torch.log(sigma) + 0.5 * (sigma ** 2 + out["mu"].detach() ** 2) - 0.5).sum()
+    check_close("cvae KL vs the 1-d closed form", out["kl"].detach()[0], kl_1d)
+    names = [n for n in store.tensors if n.startswith(("enc.", "dec.", "sa_target.2."))]
+    leaves = [store[n].detach().clone().requires_grad_(True) for n in names]
+
+    def loss_of(*p):
+        st = ParameterStore()
+        st.tensors = dict(store.tensors)
+        st.tensors.update({n: v for n, v in zip(names, p)})
+        return cvae_forward(st, cfg, target, obstacle, q, eps)["loss"]
+
+    gradcheck(loss_of, tuple(leaves))
+
+    config = dict(cfg)
+    config["loss"] = "output:loss = recon + beta * kl, recon = sum (q_n hat - q_n)^2, " \
+                     "kl = 1/2 sum (mu^2 + exp(logvar) - 1 - logvar); q_n = 2 (q - lo) / (hi - lo) - 1"
+    config["condition"] = "[max f_target (C), max f_obstacle (C), mean target point (3, m), " \
+                          "mean obstacle point (3, m)]"
+    return {
+        "config": config,
+        "tensors": block_tensors(store, {"target": target, "obstacle": obstacle, "q": q, "eps": eps},
+                                 out, {}, []),
+    }
+
+
 def write_fixture(path, fixture):
     # One tensor per line (readable diffs); compact separators; Python floats are shortest round-trip.
     def dump(v):
@@ -514,6 +616,7 @@ def main():
             "set_abstraction": make_set_abstraction(),
             "hetero_gatv2": make_hetero_gatv2(),
             "attention_pooling": make_attention_pooling(),
+            "cvae": make_cvae(),
         },
     }
     path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "torch_reference.json")

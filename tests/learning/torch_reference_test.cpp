@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "learning/attention_pooling.h"
+#include "learning/cvae.h"
 #include "learning/gatv2.h"
 #include "learning/set_abstraction.h"
 
@@ -64,7 +65,9 @@ class Block {
   }
   // Loads every registered parameter from param:<name> (shapes must agree) and checks that the block has
   // no parameter we did not register.
-  void LoadParameters(ParameterStore<double>& store) {
+  void LoadParameters(ParameterStore<double>& store) { LoadParameters(store, store.data()); }
+  // The same into `values`, a buffer in `store`'s layout (a model's parameters).
+  void LoadParameters(const ParameterStore<double>& store, double* values) {
     int fixture_params = 0;
     for (const auto& [k, v] : b_.at("tensors").items()) fixture_params += k.rfind("param:", 0) == 0 ? 1 : 0;
     EXPECT_EQ(fixture_params, static_cast<int>(store.specs().size())) << name_ << ": parameter count";
@@ -74,11 +77,11 @@ class Block {
       const std::vector<int> expected =
           s.vector ? std::vector<int>{s.rows} : std::vector<int>{s.rows, s.cols};
       ASSERT_EQ(Shape(key), expected) << key;
-      s.ref.Of(store.data()) = Get(key);
+      s.ref.Of(values) = Get(key);
     }
   }
-  // Compares ours with the fixture's tensor `key`.
-  void Expect(const std::string& key, const Mat& ours) {
+  // Compares ours with the fixture's tensor `key` (relative tolerance rel_tol).
+  void Expect(const std::string& key, const Mat& ours, double rel_tol = kRelTol) {
     const Mat ref = Get(key);
     ASSERT_EQ(ours.rows(), ref.rows()) << name_ << " " << key;
     ASSERT_EQ(ours.cols(), ref.cols()) << name_ << " " << key;
@@ -86,7 +89,7 @@ class Block {
     Eigen::Index at = 0;
     for (Eigen::Index i = 0; i < ref.size(); ++i) {
       const double err =
-          std::abs(ours.data()[i] - ref.data()[i]) / (kRelTol * std::abs(ref.data()[i]) + kAbsFloor);
+          std::abs(ours.data()[i] - ref.data()[i]) / (rel_tol * std::abs(ref.data()[i]) + kAbsFloor);
       if (err > worst) {
         worst = err;
         at = i;
@@ -96,10 +99,11 @@ class Block {
                           << ", torch " << ref.data()[at];
     ++compared_;
   }
-  void ExpectParameterGradients(const ParameterStore<double>& store, const Eigen::VectorXd& grads) {
+  void ExpectParameterGradients(const ParameterStore<double>& store, const Eigen::VectorXd& grads,
+                                double rel_tol = kRelTol) {
     for (const ParameterSpec& s : store.specs()) {
       Mat g = s.ref.Of(grads.data());
-      Expect("grad:" + s.name, g);
+      Expect("grad:" + s.name, g, rel_tol);
     }
   }
   // Every output and gradient tensor of the block has been compared.
@@ -122,6 +126,7 @@ TEST(TorchReference, Format) {
   EXPECT_TRUE(Fixture().at("blocks").contains("set_abstraction"));
   EXPECT_TRUE(Fixture().at("blocks").contains("hetero_gatv2"));
   EXPECT_TRUE(Fixture().at("blocks").contains("attention_pooling"));
+  EXPECT_TRUE(Fixture().at("blocks").contains("cvae"));
 }
 
 TEST(TorchReference, SetAbstraction) {
@@ -237,6 +242,45 @@ TEST(TorchReference, AttentionPoolingAndHead) {
   AttentionPoolingBackward(store.data(), pool, xp, cache, dr, grads.data(), {&dx[0], &dx[1], &dx[2]});
   b.ExpectParameterGradients(store, grads);
   for (int t = 0; t < 3; ++t) b.Expect(std::string("grad_input:x_") + kNodeTypeNames[t], dx[t]);
+  b.ExpectAllCompared();
+}
+
+// The Generative baseline's CVAE (learning/cvae.h) end to end: the cloud encoder of both clouds, the
+// condition with the mean points, enc, the reparameterisation at the fixture's eps, dec and the loss, and
+// every parameter gradient, to 1e-9 relative (both sides compute in double from the same decimal inputs).
+TEST(TorchReference, Cvae) {
+  Block b("cvae");
+  const auto& cfg = b.config();
+  ModelConfig config;
+  config.architecture = "cvae";
+  config.dof = cfg.at("dof").get<int>();
+  config.overrides = nlohmann::json::object();
+  for (const char* k : {"Z", "beta", "ratio1", "max1", "r1", "K1", "ratio2", "max2", "r2", "K2", "a", "b",
+                        "C", "G", "pos_scale", "q_lower", "q_upper"})
+    config.overrides[k] = cfg.at(k);
+  CvaeModel<double> model(config, 0);
+  b.LoadParameters(model.store(), model.parameters().data());
+  SceneClouds<double> clouds{b.GetPts("input:target"), b.GetPts("input:obstacle")};
+  const Mat q = b.Get("input:q");
+  const Mat eps = b.Get("input:eps");
+  std::vector<VectorX<double>> qs;
+  for (Eigen::Index s = 0; s < q.rows(); ++s) qs.push_back(q.row(s).transpose());
+  Eigen::VectorXd grads = Eigen::VectorXd::Zero(model.parameters().size());
+  auto ws = model.MakeWorkspace();
+  const CvaeLoss<double> loss = model.ForwardBackward(clouds, qs, eps, 1.0, grads, *ws);
+  constexpr double kTight = 1e-9;
+  b.Expect("output:condition", ws->condition, kTight);
+  b.Expect("output:mu", ws->mu, kTight);
+  b.Expect("output:logvar", ws->logvar, kTight);
+  b.Expect("output:z", ws->z, kTight);
+  Mat q_hat(q.rows(), q.cols());
+  for (Eigen::Index s = 0; s < q.rows(); ++s)
+    q_hat.row(s) = model.Denormalise(ws->dec.output().row(s).transpose()).transpose();
+  b.Expect("output:q_hat", q_hat, kTight);
+  b.Expect("output:recon", Mat::Constant(1, 1, loss.recon), kTight);
+  b.Expect("output:kl", Mat::Constant(1, 1, loss.kl), kTight);
+  b.Expect("output:loss", Mat::Constant(1, 1, loss.total), kTight);
+  b.ExpectParameterGradients(model.store(), grads, kTight);
   b.ExpectAllCompared();
 }
 

@@ -370,7 +370,7 @@ TEST(CeresCost, ResidualsAreTheSoftplusAndThePenalties) {
   const QuadraticObjective objective(model.Home() + Eigen::VectorXd::Constant(model.nq(), 0.1));
   StartProblemOptions options;
   options.min_distance = options.max_distance = 5.0;  // camera rows violated by ~4.x m
-  options.self_clearance = false;                      // the residuals counted below: objective + 3 camera
+  options.self_clearance = false;                     // the residuals counted below: objective + 3 camera
   const StartProblem problem(model, objective, {}, kTarget, options);
   StartProblemData data(problem);
   StartCostFunction cost(problem, &data);
