@@ -17,9 +17,10 @@
 // and a short report on stdout. Everything comes from the one RunEpisode call (its EpisodeTrace and a
 // selector that keeps the OursDetail), not from a re-run.
 //
-// --method generative: the Generative baseline (methods/generative.h) with the cvae checkpoint --model (no
-// default: from `wts train --model cvae`), as `wts eval --method generative` runs it (--samples); start.json
-// then holds q, the selection's detail (GenerativeDetail::ToJson) and q_view, and there are no solver runs.
+// --method generative: the Generative baseline (methods/generative.h) with the cvae checkpoint --model
+// (default models/<skill>_cvae.wtsm, looked up as below; from `wts train --model cvae`), as `wts eval
+// --method generative` runs it (--samples); start.json then holds q, the selection's detail
+// (GenerativeDetail::ToJson) and q_view, and there are no solver runs.
 //
 // --model: default models/<skill>_small.wtsm, looked up relative to the current folder, then to the
 // build's ../../models/ (the binary lives in build/<preset>/experiments/, so that is <exe folder>/../../../
@@ -82,7 +83,8 @@ std::string ResolveModel(const DemoArgs& a) {
     if (!fs::is_regular_file(a.model)) throw InputError("--model " + a.model + ": no such file");
     return a.model;
   }
-  const fs::path name = fs::path("models") / (a.skill + "_small.wtsm");
+  const fs::path name =
+      fs::path("models") / (a.skill + (a.method == "generative" ? "_cvae.wtsm" : "_small.wtsm"));
   std::vector<fs::path> tried = {name};
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
@@ -295,14 +297,12 @@ void PrintOutcomeReport(const EpisodeTrace& trace, const EpisodeResult& r, const
 
 // --method generative: the one episode with the CVAE baseline; the same files, start.json with its detail.
 void RunGenerativeDemo(const DemoArgs& a) {
-  if (a.model.empty())
-    throw InputError("--model: --method generative needs a cvae checkpoint (from wts train --model cvae)");
   GenerativeOptions generative;
   generative.samples = a.samples;
   std::string why;
   if (!generative.IsValid(&why)) throw InputError("--samples: " + why);
   const EpisodeOptions options = DemoEpisodeOptions(a);
-  GenerativeModel method = LoadGenerativeModel(a.model, a.skill, a.robot);
+  GenerativeModel method = LoadGenerativeModel(ResolveModel(a), a.skill, a.robot);
   const RobotModel& robot = method.robot;
   const fs::path dir(a.out);
   CreateFolder(dir);

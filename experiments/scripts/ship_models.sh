@@ -8,6 +8,8 @@
 #                  MODELS=models KEYPOINTS=links (wts train --keypoints) POS_SCALE=0 (--pos-scale; 0 = its default)
 #                  MESSAGES=0 (1: wts train --position-messages; the shipped models are plain: with it the
 #                  grasp model did worse, docs/results.md)
+#                  MODEL=graph (the affordance model, models/<skill>_small.wtsm) or cvae (the Generative
+#                  baseline, models/<skill>_cvae.wtsm: wts train --model cvae on the same datasets)
 # Datasets are DATA/<skill>_env<N>.h5, named and collected exactly as experiments/scripts/affordance_table.sh
 # does (an existing one is reused, so running that script first costs nothing here). Training splits by
 # scene (0.2 validation) and keeps the best epoch by validation AUC. Resumable; a finished model is kept
@@ -24,6 +26,11 @@ CLIP=${CLIP:-1}
 KEYPOINTS=${KEYPOINTS:-links}
 POS_SCALE=${POS_SCALE:-0}
 MESSAGES=${MESSAGES:-0}
+MODEL=${MODEL:-graph}
+if [[ "$MODEL" != graph && "$MODEL" != cvae ]]; then
+  echo "ship_models.sh: MODEL=$MODEL: expected graph or cvae" >&2
+  exit 2
+fi
 message_flag=()
 if [[ "$MESSAGES" == 1 ]]; then message_flag=(--position-messages); elif [[ "$MESSAGES" != 0 ]]; then
   echo "ship_models.sh: MESSAGES=$MESSAGES: expected 0 or 1" >&2
@@ -44,13 +51,25 @@ for skill in $SKILLS; do
     fi
     sets+=("$data")
   done
-  out="$MODELS/${skill}_small.wtsm"
-  work="$DATA/${skill}_all_graph_small"
-  if [[ ! -f "$work.summary.json" ]]; then
-    "${launcher[@]}" "$WTS" train --data "$(IFS=,; echo "${sets[*]}")" --model graph --preset small --epochs "$EPOCHS" \
-      --batch 32 --seed "$SEED" --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" "${message_flag[@]}" --threads "$THREADS" --out "$work.wtsm" --resume 2> "$work.log" \
-      | tail -n 1 > "$work.summary.json.tmp"
-    mv "$work.summary.json.tmp" "$work.summary.json"
+  if [[ "$MODEL" == cvae ]]; then
+    out="$MODELS/${skill}_cvae.wtsm"
+    work="$DATA/${skill}_all_cvae_small"
+    if [[ ! -f "$work.summary.json" ]]; then
+      rm -f "$work.wtsm"  # no training state for the CVAE: an interrupted training starts again
+      "$WTS" train --data "$(IFS=,; echo "${sets[*]}")" --model cvae --preset small --epochs "$EPOCHS" \
+        --batch 32 --seed "$SEED" --lr "$LR" --threads "$THREADS" --out "$work.wtsm" < /dev/null 2> "$work.log" \
+        | tail -n 1 > "$work.summary.json.tmp"
+      mv "$work.summary.json.tmp" "$work.summary.json"
+    fi
+  else
+    out="$MODELS/${skill}_small.wtsm"
+    work="$DATA/${skill}_all_graph_small"
+    if [[ ! -f "$work.summary.json" ]]; then
+      "${launcher[@]}" "$WTS" train --data "$(IFS=,; echo "${sets[*]}")" --model graph --preset small --epochs "$EPOCHS" \
+        --batch 32 --seed "$SEED" --lr "$LR" --clip-grad-norm "$CLIP" --keypoints "$KEYPOINTS" --pos-scale "$POS_SCALE" "${message_flag[@]}" --threads "$THREADS" --out "$work.wtsm" --resume 2> "$work.log" \
+        | tail -n 1 > "$work.summary.json.tmp"
+      mv "$work.summary.json.tmp" "$work.summary.json"
+    fi
   fi
   cp "$work.wtsm" "$out.tmp" && mv "$out.tmp" "$out"
   echo "$out: $(cat "$work.summary.json")"

@@ -167,8 +167,9 @@ TEST_F(GenerativeCli, MisuseIsOneLineExitTwo) {
   ExpectOneLineError("train --model cvae --resume" + data, "--resume: not supported for --model cvae");
   ExpectOneLineError("train --model cvae --pos-weight 2" + data, "--pos-weight");
   ExpectOneLineError("train --model graph --latent 4" + data, "--latent");
-  ExpectOneLineError("demo --method generative --env 1 --out " + (dir_ / "d").string(),
-                     "needs a cvae checkpoint");
+  ExpectOneLineError(
+      "demo --method generative --model " + graph.string() + " --env 1 --out " + (dir_ / "d").string(),
+      "is a graph model, not a cvae");
 }
 
 }  // namespace
