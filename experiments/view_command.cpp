@@ -42,6 +42,7 @@
 #include "experiments/view_data.h"
 #include "geometry/camera.h"
 #include "geometry/scene.h"
+#include "methods/generative.h"
 #include "methods/learning_data.h"
 #include "methods/naive.h"
 #include "methods/ours.h"
@@ -83,6 +84,7 @@ struct ViewArgs {
   bool no_fallback = !CliOursOptions().fallback_to_start;
   double max_time = CliOursOptions().optimizer.ipopt.max_time_s;
   double start_radius = CliOursOptions().start_radius;
+  int samples = GenerativeOptions{}.samples;
   bool no_validate = !EpisodeOptions{}.validate_scenes;
   double start_self_margin = EpisodeOptions{}.start_self_margin;
 };
@@ -412,11 +414,21 @@ std::unique_ptr<Replay> ReplayEpisode(const ViewArgs& a, const ordered_json& lin
       r.detail.choice.detail_json = r.detail.ToJson(ours.optimizer.solver);
       return r.detail.choice;
     };
+  } else if (method == "generative") {
+    if (a.model.empty())
+      throw InputError("--model: episode " + line["episode"].dump() +
+                       " is of --method generative: pass its cvae checkpoint");
+    GenerativeModel loaded = LoadGenerativeModel(a.model, skill, a.robot);
+    r.robot = std::move(loaded.robot);
+    GenerativeOptions generative;
+    generative.samples = a.samples;
+    select = GenerativeSelector(std::move(loaded.model), generative);  // the chosen start only, as Naive
   } else if (method == "naive") {
-    if (!a.model.empty()) throw InputError("--model: only --method ours reads a model (episode is naive)");
+    if (!a.model.empty())
+      throw InputError("--model: only --method ours or generative reads a model (episode is naive)");
     r.robot = LoadRobot(a.robot);
   } else {
-    throw InputError("method \"" + method + "\" of the results line: expected naive or ours");
+    throw InputError("method \"" + method + "\" of the results line: expected naive, ours or generative");
   }
   r.result = RunEpisode(method, select, r.robot, options, a.seed, line["episode"].get<int>(), &r.trace);
   return replay;
@@ -573,6 +585,9 @@ void AddEvalOptions(CLI::App* cmd, ViewArgs* a) {
   cmd->add_option("--start-radius", a->start_radius, "--results, ours: the evaluation's --start-radius (rad)")
       ->capture_default_str()
       ->check(RealIn(0, 10, "[]", "rad (0 = no trust region)"));
+  cmd->add_option("--samples", a->samples, "--results, generative: the evaluation's --samples")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
   cmd->add_flag("--no-validate", a->no_validate, "--results: the evaluation's --no-validate");
   cmd->add_option("--start-self-margin", a->start_self_margin,
                   "--results: the evaluation's --start-self-margin (m)")

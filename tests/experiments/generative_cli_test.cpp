@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -135,6 +136,14 @@ TEST_F(GenerativeCli, TrainRecordsTheDatasetsAndEvalAndDemoRunTheMethod) {
   EXPECT_EQ(es["model"], one.string());
   EXPECT_EQ(es["samples"], 8);
   EXPECT_FALSE(es.contains("solver"));
+  // wts view re-simulates a generative episode (and checks it equals its line) with the same flags.
+  const fs::path page = dir_ / "g.html";
+  const Output v = Wts("view --results " + res.string() + " --episode 1 --seed 2 --samples 8 --model " +
+                       one.string() + " --out " + page.string());
+  if (v.err.find("three.js is not installed") == std::string::npos || std::getenv("CI") != nullptr) {
+    ASSERT_EQ(v.code, 0) << v.err;
+    EXPECT_TRUE(fs::exists(page));
+  }
 
   const fs::path demo = dir_ / "demo";
   const Output d =
