@@ -302,7 +302,8 @@ void RunGenerativeDemo(const DemoArgs& a) {
   std::string why;
   if (!generative.IsValid(&why)) throw InputError("--samples: " + why);
   const EpisodeOptions options = DemoEpisodeOptions(a);
-  GenerativeModel method = LoadGenerativeModel(ResolveModel(a), a.skill, a.robot);
+  const std::string model_path = ResolveModel(a);
+  GenerativeModel method = LoadGenerativeModel(model_path, a.skill, a.robot);
   const RobotModel& robot = method.robot;
   const fs::path dir(a.out);
   CreateFolder(dir);
@@ -331,7 +332,7 @@ void RunGenerativeDemo(const DemoArgs& a) {
   WriteFileAtomic(dir / "path.json", PathText(trace, r));
   WriteFileAtomic(dir / "result.json", r.ToJson() + "\n");
 
-  PrintSceneReport(a, a.model, options, trace, r);
+  PrintSceneReport(a, model_path, options, trace, r);
   if (called) {
     std::printf(
         "samples:  %d of %d decoded: %d out of the joint limits, %d in collision, %d not viewing the "
