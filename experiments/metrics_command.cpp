@@ -5,7 +5,7 @@
 // the same skill, robot and key point set) and each model's own metrics are reported too.
 //
 // Why: wts train's validation split is 40 scenes at the table's 200-scene size, too few to tell models
-// apart by their metrics (docs/results.md); a held-out dataset collected with another
+// apart by their metrics (docs/measurements.md); a held-out dataset collected with another
 // --seed (its scenes never coincide with the training ones) can be as large as wanted, and scoring it takes
 // seconds, not the minutes of an evaluation run.
 //

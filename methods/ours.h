@@ -45,7 +45,7 @@ struct OursOptions {
   bool fallback_to_start = true;  // no optimised start usable: take the best-scoring drawn start itself
                                   // (free in the perceived world and viewing the target by construction)
   double start_radius = 0.2;      // rad, > 0: each joint stays within this of its start (StartProblemOptions;
-                                  // 0: none, the paper's; docs/results.md "Ours vs Naive" for why 0.2)
+                                  // 0: none, the paper's; docs/measurements.md "Ours vs Naive" for why 0.2)
   bool optimize = true;           // false: the best-scoring drawn start itself, no optimisation (the
                                   // ranking-only ablation; `wts eval --solver none`)
   bool IsValid(std::string* why) const;

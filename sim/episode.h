@@ -56,8 +56,8 @@ struct EpisodeOptions {
                             // the perceived world)
   // Starts (Naive's and Ours's drawn ones, and Ours's optimised one) keep the robot's link pairs that are
   // three or more actuated joints apart this far (m) apart (CollisionOptions::self_margin): a start that
-  // grazes the robot's own head leaves the skill's first steps no room (docs/results.md, "A self margin for
-  // starts"). 0 = touching only (the training rollouts' rule).
+  // grazes the robot's own head leaves the skill's first steps no room (docs/measurements.md, "A self margin
+  // for starts"). 0 = touching only (the training rollouts' rule).
   double start_self_margin = 0.0;
   bool IsValid(std::string* why) const;
 };
@@ -197,7 +197,7 @@ struct CollectOptions {
   double dataset_voxel = 0.01;  // stored clouds down-sampled to this (m)
   // 0: the skill's wrist noise of every dataset. Another value draws other wrist noise for the SAME scenes,
   // observations and starts, so that two collections differ only in it: how repeatable a label is
-  // (`wts collect --skill-noise-salt`, docs/results.md).
+  // (`wts collect --skill-noise-salt`, docs/measurements.md).
   uint64_t skill_noise_salt = 0;
   bool IsValid(std::string* why) const;
 };

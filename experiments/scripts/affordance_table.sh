@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Validation accuracy and ROC AUC of the affordance models trained per env type (docs/results.md "Affordance models per env type"): for each
+# Validation accuracy and ROC AUC of the affordance models trained per env type (docs/measurements.md "Affordance models per env type"): for each
 # skill and env type, collect SCENES x CONFIGS rollouts (paper: 50 x 10), train graph (small; and paper with
 # PAPER=1) and the three ablations on the same data, and write OUT/table.md with the majority-class accuracy
 # beside them.
@@ -8,7 +8,7 @@
 #                  LAUNCHER="mpirun -n N" (or srun): collect and train on N processes (docs/cluster.md)
 #                  WTS=build/default/experiments/wts
 # LR: Adam's learning rate. The paper's 1e-4 learns too slowly on 480 training samples in 40 epochs (graph
-# small, grasp env 2: validation AUC 0.775 at epoch 42 against 0.834 at epoch 38 with 1e-3; docs/results.md).
+# small, grasp env 2: validation AUC 0.775 at epoch 42 against 0.834 at epoch 38 with 1e-3; docs/measurements.md).
 # Resumable: finished datasets and models are kept; re-running continues (collect resumes its .partial).
 set -euo pipefail
 SCENES=${1:-50}

@@ -37,11 +37,11 @@ read -ra train_launcher <<< "${TRAIN_LAUNCHER-${LAUNCHER:-}}"  # "" = a plain pr
 TRAIN_JOBS=${TRAIN_JOBS:-1}
 THREADS=${THREADS:-0}
 LR=${LR:-1e-3}  # Adam; the paper's 1e-4 is too slow for 40 epochs on 480 samples (affordance_table.sh)
-CLIP=${CLIP:-0}  # Adam's gradient-norm clip (0 = off, as for docs/results.md's table; 1 for larger datasets)
+CLIP=${CLIP:-0}  # Adam's gradient-norm clip (0 = off, as for docs/measurements.md's table; 1 for larger datasets)
 KEYPOINTS=${KEYPOINTS:-links}
 POS_SCALE=${POS_SCALE:-0}
 SELECT=${SELECT:-auc}  # the best epoch by pooled (auc) or within-scene (scene-auc) validation AUC
-MESSAGES=${MESSAGES:-1}  # position messages rank starts better than the plain GATv2 (docs/results.md "Ours vs Naive")
+MESSAGES=${MESSAGES:-1}  # position messages rank starts better than the plain GATv2 (docs/measurements.md "Ours vs Naive")
 message_flag=()
 if [[ "$MESSAGES" == 1 ]]; then message_flag=(--position-messages); elif [[ "$MESSAGES" != 0 ]]; then
   echo "ours_vs_naive.sh: MESSAGES=$MESSAGES: expected 0 or 1" >&2

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# How Ours chooses its start (docs/results.md "Ours vs Naive"): with the per-env models of
+# How Ours chooses its start (docs/measurements.md "Ours vs Naive"): with the per-env models of
 # experiments/scripts/ours_vs_naive.sh, evaluate these variants of `wts eval --method ours` on the same
 # evaluation episodes (same --seed and --episodes: the same scenes and the same drawn viewing starts):
 #   paper       3 drawn starts, Ipopt from each, unbounded, no fallback (the paper's Appendix B.3)

@@ -3,11 +3,11 @@
 # rollouts from all six env types, written to models/<skill>_small.wtsm (the default of `wts demo`).
 #   experiments/scripts/ship_models.sh [SCENES=50] [CONFIGS=10] [EPOCHS=40] [SEED=1] [DATA=out/affordance]
 #     environment: SKILLS="grasp place" LR=1e-3 CLIP=1 (Adam's gradient-norm clip; without it lr 1e-3 collapsed to
-#                  a constant predictor on 2400 samples, docs/results.md) THREADS=0 WTS=build/default/experiments/wts
+#                  a constant predictor on 2400 samples, docs/measurements.md) THREADS=0 WTS=build/default/experiments/wts
 #                  LAUNCHER="mpirun -n N" (or srun): collect and train on N processes (docs/cluster.md)
 #                  MODELS=models KEYPOINTS=links (wts train --keypoints) POS_SCALE=0 (--pos-scale; 0 = its default)
 #                  MESSAGES=0 (1: wts train --position-messages; the shipped models are plain: with it the
-#                  grasp model did worse, docs/results.md)
+#                  grasp model did worse, docs/measurements.md)
 #                  MODEL=graph (the affordance model, models/<skill>_small.wtsm) or cvae (the Generative
 #                  baseline, models/<skill>_cvae.wtsm: wts train --model cvae on the same datasets)
 # Datasets are DATA/<skill>_env<N>.h5, named and collected exactly as experiments/scripts/affordance_table.sh
