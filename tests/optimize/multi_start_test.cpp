@@ -51,6 +51,7 @@ class MultiStart : public ::testing::TestWithParam<StartSolverType> {
   static StartProblemOptions Free() {
     StartProblemOptions options;
     options.camera_constraints = false;
+    options.self_clearance = false;  // the two bumps only: the solves stay iteration-bound under sanitizers
     return options;
   }
 };

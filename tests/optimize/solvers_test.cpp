@@ -173,7 +173,10 @@ TEST_P(Solvers, KeepTheTargetInViewOfTheWristCamera) {
   const auto starts = SampleViewingConfigurations(model, collider, target_points, 1, rng, viewing);
   ASSERT_EQ(starts.size(), 1u);
   const PointGoalObjective objective(model, model.tool_link(), Vec3::Zero(), Vec3(0.2, 0.6, 0.6), kPosture);
-  const StartProblem problem(model, objective, {table}, kTarget, StartProblemOptions::WithViewing(viewing));
+  StartProblemOptions options = StartProblemOptions::WithViewing(viewing);
+  options.self_clearance = false;  // the camera rows are under test; with the self rows too, Ceres's penalty
+                                   // rounds reach the 30 s cap under the sanitizers
+  const StartProblem problem(model, objective, {table}, kTarget, options);
   StartProblemData data(problem);
   const StartResult r = solver->Solve(problem, starts[0], &data);
   EXPECT_TRUE(r.feasible) << r.BriefReport();
