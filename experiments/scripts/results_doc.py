@@ -176,8 +176,9 @@ def main():
         number = table[-1]
         parts.append(f"## Table {number}\n\n{PROSE[table]}\n\n"
                      f"    SCALE={scale} experiments/scripts/{table}.sh OUT\n\n"
-                     f"{'/'.join(map(str, seeds))} seeds, {'/'.join(map(str, episodes))} evaluation episodes per "
-                     f"cell (SCALE={scale}: experiments/scripts/tables.py gives what it means).\n\n"
+                     f"{'/'.join(map(str, seeds))} seed{'' if seeds == [1] else 's'} per cell, "
+                     f"{'/'.join(map(str, episodes))} evaluation episodes per cell in all (SCALE={scale}, "
+                     f"experiments/scripts/tables.py says what it means; a std over one seed is 0).\n\n"
                      + table_markdown(table, rows, skills, envs) + "\n\n" + findings(table, rows, skills, envs))
         figs = []
         for skill in skills:
