@@ -427,7 +427,7 @@ def write_table(st, table, protocol, rows):
                     p = paper_value(table, method, skill, env)
                     if v or p:
                         m, s = mean_std(v[0]) if v else (None, None)
-                        w.writerow([method, skill, env, "" if m is None else f"{m:.2f}", "" if s is None else f"{s:.2f}",
+                        w.writerow([method, skill, env, "" if m is None else f"{m:.4f}", "" if s is None else f"{s:.4f}",
                                     len(v[0]) if v else 0, sum(v[1]) if v else 0,
                                     " ".join(f"{x:.2f}" for x in v[0]) if v else "", p[0] if p else "",
                                     p[1] if p else "", protocol, st.scale])
