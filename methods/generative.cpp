@@ -58,12 +58,7 @@ GenerativeDetail SelectGenerativeDetailed(const MethodInput& in, const learning:
 
   // 1. The condition, from the clouds as Ours (and the training data) have them: down-sampled, base frame.
   const auto te = std::chrono::steady_clock::now();
-  SegmentedCloud stored;
-  VoxelDownsample(in.observation.cloud, CollectOptions{}.dataset_voxel, &stored);
-  learning::SceneClouds<float> clouds;
-  clouds.target = ToBaseFrame(PointsOf(stored, {Role::Target}), in.model.X_WB);  // (N_t, 3)
-  clouds.obstacle =
-      ToBaseFrame(PointsOf(stored, {Role::Obstacle, Role::Structure}), in.model.X_WB);  // (N_o, 3)
+  const learning::SceneClouds<float> clouds = ModelClouds(in);
   if (clouds.target.rows() == 0) {
     choice.reason = "target_not_visible";
     return d;

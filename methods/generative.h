@@ -4,7 +4,7 @@
 // affordance.
 //
 // Per episode: the observation's target and obstacle + structure clouds, voxel down-sampled like a rollout
-// dataset and moved into the robot base frame exactly as Ours does (methods/ours.h ToBaseFrame), encoded
+// dataset and moved into the robot base frame exactly as Ours does (methods/ours.h ModelClouds), encoded
 // once into the condition c -> up to `samples` latents z ~ N(0, I) drawn from the method's own random stream
 // (MethodInput::key) -> q = decoder(z, c), in draw order. The first q that is
 //   1. within the joint limits (not clamped: a sample outside them counts as infeasible),

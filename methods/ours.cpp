@@ -45,6 +45,16 @@ learning::MatrixX3<float> ToBaseFrame(const std::vector<Eigen::Vector3f>& p_W, c
   return p_B;
 }
 
+learning::SceneClouds<float> ModelClouds(const MethodInput& in) {
+  SegmentedCloud stored;
+  VoxelDownsample(in.observation.cloud, CollectOptions{}.dataset_voxel, &stored);
+  learning::SceneClouds<float> clouds;
+  clouds.target = ToBaseFrame(PointsOf(stored, {Role::Target}), in.model.X_WB);  // (N_t, 3)
+  clouds.obstacle =
+      ToBaseFrame(PointsOf(stored, {Role::Obstacle, Role::Structure}), in.model.X_WB);  // (N_o, 3)
+  return clouds;
+}
+
 StartOptimizerOptions OursOptimizerDefaults() {
   StartOptimizerOptions o;
   o.ipopt.stall_iterations = 5;
@@ -87,12 +97,7 @@ OursDetail SelectOursDetailed(const MethodInput& in, const learning::AffordanceM
 
   // 1. The model's view of the scene, as in the training data (CollectScene): down-sampled, base frame.
   const auto te = std::chrono::steady_clock::now();
-  SegmentedCloud stored;
-  VoxelDownsample(in.observation.cloud, CollectOptions{}.dataset_voxel, &stored);
-  learning::SceneClouds<float> clouds;
-  clouds.target = ToBaseFrame(PointsOf(stored, {Role::Target}), in.model.X_WB);  // (N_t, 3)
-  clouds.obstacle =
-      ToBaseFrame(PointsOf(stored, {Role::Obstacle, Role::Structure}), in.model.X_WB);  // (N_o, 3)
+  const learning::SceneClouds<float> clouds = ModelClouds(in);
   if (clouds.target.rows() == 0) {
     choice.reason = "target_not_visible";
     return d;

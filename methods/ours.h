@@ -33,6 +33,11 @@ namespace wts {
 // InputError naming a non-finite point.
 learning::MatrixX3<float> ToBaseFrame(const std::vector<Eigen::Vector3f>& p_W, const Isometry3& X_WB);
 
+// What a learned method sees of an episode's observation, as the training data has it (CollectScene): the
+// cloud voxel down-sampled (CollectOptions::dataset_voxel), the target and the obstacle + structure points
+// in the robot base frame. Used by Ours and the Generative baseline.
+learning::SceneClouds<float> ModelClouds(const MethodInput& in);
+
 // The optimiser's defaults for the learned logit: StartOptimizerOptions' defaults plus Ipopt's stall stop
 // (5 feasible iterations gaining < 1e-3 logit end a start; see optimize/ipopt_solver.h, docs/optimize.md).
 StartOptimizerOptions OursOptimizerDefaults();

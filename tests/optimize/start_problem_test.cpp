@@ -227,13 +227,15 @@ TEST(StartProblem, SelfRowsAreRelativeToTheRunsStart) {
       EXPECT_EQ(relative.c[r], absolute.c[r]) << problem.ConstraintName(r);
     }
   }
+  const Eigen::VectorXd shift_at_start = relative.c - absolute.c;
   Rng rng(4);
   const Eigen::VectorXd other = RandomConfiguration(model, rng);
   problem.EvaluateConstraints(other, true, &absolute);
   problem.EvaluateConstraints(other, true, &relative);
   EXPECT_EQ(relative.dc_dq, absolute.dc_dq);
-  EXPECT_LE(relative.c.minCoeff(), absolute.c.minCoeff() + 1.0);  // shifted by at most the overlap
-  EXPECT_GE((relative.c - absolute.c).minCoeff(), 0.0);           // never stricter than absolute
+  // The same constant shift elsewhere: never stricter than the absolute rows.
+  EXPECT_LT((relative.c - absolute.c - shift_at_start).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GE(shift_at_start.minCoeff(), 0.0);
 }
 
 TEST(StartProblem, SoftMinIsConservativeAndTight) {
