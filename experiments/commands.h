@@ -25,6 +25,7 @@ Runner AddTrainCommand(CLI::App& app);    // wts train: rollout datasets -> affo
 Runner AddScoreCommand(
     CLI::App& app);  // wts score: one configuration in a scene folder -> logit, d logit / d q
 Runner AddMergeCommand(CLI::App& app);    // wts merge: shard outputs of collect (.h5) or eval (.jsonl) -> one
+Runner AddDemosCommand(CLI::App& app);    // wts demos: expert demonstrations for behaviour cloning -> HDF5
 Runner AddDemoCommand(CLI::App& app);     // wts demo: one episode of the paper's method, its files and report
 Runner AddMetricsCommand(CLI::App& app);  // wts metrics: checkpoints on held-out datasets -> ranking metrics
 Runner AddViewCommand(CLI::App& app);     // wts view: a scene, demo or eval episode -> one HTML page

@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   runners["score"] = wts::cli::AddScoreCommand(app);
   runners["metrics"] = wts::cli::AddMetricsCommand(app);
   runners["merge"] = wts::cli::AddMergeCommand(app);
+  runners["demos"] = wts::cli::AddDemosCommand(app);
   runners["demo"] = wts::cli::AddDemoCommand(app);
   runners["view"] = wts::cli::AddViewCommand(app);
   try {

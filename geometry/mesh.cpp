@@ -126,4 +126,25 @@ bool ConvexPart::Contains(const Vec3& p, double tolerance) const {
   return PlaneDistance(p) <= -tolerance;
 }
 
+SurfaceSampler::SurfaceSampler(const TriMesh& mesh) : mesh_(mesh) {
+  if (mesh.NumFaces() == 0) throw InputError("surface sampler: the mesh has no faces");
+  double total = 0.0;
+  for (int f = 0; f < mesh.NumFaces(); ++f) {
+    const Vec3 a = FaceVertex(mesh, f, 0);
+    total += 0.5 * (FaceVertex(mesh, f, 1) - a).cross(FaceVertex(mesh, f, 2) - a).norm();
+    cumulative_.push_back(total);
+  }
+}
+
+Vec3 SurfaceSampler::Sample(Rng& rng, int* face) const {
+  const double r = rng.Uniform() * cumulative_.back();
+  const int f =
+      static_cast<int>(std::upper_bound(cumulative_.begin(), cumulative_.end(), r) - cumulative_.begin());
+  *face = std::min(f, mesh_.NumFaces() - 1);
+  const double s = std::sqrt(rng.Uniform()), t = rng.Uniform();
+  const Vec3 a = FaceVertex(mesh_, *face, 0), b = FaceVertex(mesh_, *face, 1),
+             c = FaceVertex(mesh_, *face, 2);
+  return (1.0 - s) * a + s * (1.0 - t) * b + s * t * c;
+}
+
 }  // namespace wts

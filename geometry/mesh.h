@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "core/rng.h"
 #include "geometry/transform.h"
 
 namespace wts {
@@ -33,6 +34,24 @@ double SignedVolume(const TriMesh& mesh);
 double SurfaceArea(const TriMesh& mesh);
 // Throws InputError("<what>: ...") if the mesh is empty, has non-finite coordinates or bad indices.
 void CheckMeshValid(const TriMesh& mesh, const std::string& what);
+
+// Vertex k (0..2) of face f.
+inline Vec3 FaceVertex(const TriMesh& m, int f, int k) {
+  return m.V.col(m.F(k, f));
+}
+
+// Area-weighted uniform points on a mesh's surface (the grasp oracle's samples, the privileged experts'
+// view of a target). Keeps a reference: `mesh` must outlive it and have at least one face.
+class SurfaceSampler {
+ public:
+  explicit SurfaceSampler(const TriMesh& mesh);
+  // A point on the surface, frame of the mesh; *face receives its face.
+  Vec3 Sample(Rng& rng, int* face) const;
+
+ private:
+  const TriMesh& mesh_;
+  std::vector<double> cumulative_;  // (n_faces) cumulative areas
+};
 
 // A convex polytope given by its hull mesh; also kept as half-spaces for point-inside tests.
 // Convex parts are how objects are handed to FCL and Bullet (the paper: convex decomposition of meshes).

@@ -17,10 +17,6 @@ namespace {
 
 // ---- rays and surface samples on the target mesh (frame O)
 // --------------------------------------------------
-Vec3 FaceVertex(const TriMesh& m, int f, int k) {
-  return m.V.col(m.F(k, f));
-}
-
 Vec3 FaceNormal(const TriMesh& m, int f) {
   const Vec3 a = FaceVertex(m, f, 0);
   return (FaceVertex(m, f, 1) - a).cross(FaceVertex(m, f, 2) - a).normalized();
@@ -52,29 +48,6 @@ int CastRay(const TriMesh& m, const Vec3& o, const Vec3& d, double t_min, double
   *t_hit = best_t;
   return best;
 }
-
-struct SurfaceSampler {
-  const TriMesh& mesh;
-  std::vector<double> cumulative;  // (n_faces) cumulative areas
-  explicit SurfaceSampler(const TriMesh& m) : mesh(m) {
-    double total = 0.0;
-    for (int f = 0; f < m.NumFaces(); ++f) {
-      const Vec3 a = FaceVertex(m, f, 0);
-      total += 0.5 * (FaceVertex(m, f, 1) - a).cross(FaceVertex(m, f, 2) - a).norm();
-      cumulative.push_back(total);
-    }
-  }
-  // A point on face *face, area-weighted.
-  Vec3 Sample(Rng& rng, int* face) const {
-    const double r = rng.Uniform() * cumulative.back();
-    const int f =
-        static_cast<int>(std::upper_bound(cumulative.begin(), cumulative.end(), r) - cumulative.begin());
-    *face = std::min(f, mesh.NumFaces() - 1);
-    const double s = std::sqrt(rng.Uniform()), t = rng.Uniform();
-    const Vec3 a = FaceVertex(mesh, *face, 0), b = FaceVertex(mesh, *face, 1), c = FaceVertex(mesh, *face, 2);
-    return (1.0 - s) * a + s * (1.0 - t) * b + s * t * c;
-  }
-};
 
 struct Candidate {
   Grasp grasp;

@@ -31,16 +31,16 @@ constexpr uint64_t kBit63 = 1ull << 63;
 
 constexpr JsonNumberFormat kFixed4{true, 4};  // "%.4f": result lines and collection settings
 
-std::unique_ptr<Skill> MakeSkill(const RobotModel& model, const EpisodeOptions& options,
-                                 const HeldObject& held) {
+}  // namespace
+
+std::unique_ptr<Skill> MakeScriptedSkill(const RobotModel& model, const EpisodeOptions& options,
+                                         const HeldObject& held) {
   ScriptedSkillOptions s = options.skill;
   if (s.gripper_points_T.empty()) s.gripper_points_T = GripperPointsT(model);
   if (options.env.task == Task::Grasp) return MakeScriptedGraspSkill(s);
   s.held_bounds_T = HeldBoundsT(held);
   return MakeScriptedPlaceSkill(s);
 }
-
-}  // namespace
 
 RobotModel TaskModel(const RobotModel& model, Task task, const HeldObject& held) {
   RobotModel m = model;
@@ -356,7 +356,7 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   r.path_ms = path.ms;
   if (trace && !path.ok) trace->contact = path.contact;
   if (!path.ok) return done(false, path.reason);
-  const std::unique_ptr<Skill> skill = MakeSkill(model, options, held);
+  const std::unique_ptr<Skill> skill = MakeScriptedSkill(model, options, held);
   const StageResult run = executor.RunSkill(*skill, path.q_final, StreamKey({key, kPurposeSkill}),
                                             trace ? &trace->skill_q : nullptr);
   if (trace && !run.ok) trace->contact = run.contact;
@@ -410,7 +410,7 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
   // Rollouts from viewing configurations (collision-free in the true world), on the perceived target.
   RobotCollider collider(task_model, world.collision());
   Executor executor(task_model, world, task, task == Task::Place ? &held : nullptr, eo.execution);
-  const std::unique_ptr<Skill> skill = MakeSkill(model, eo, held);
+  const std::unique_ptr<Skill> skill = MakeScriptedSkill(model, eo, held);
   if (init.ok && options.configs_per_scene > 0) {
     Rng rng({key, kPurposeStarts});
     // The sampler checks the robot; the held object (place) is checked here: starts where it collides are

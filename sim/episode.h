@@ -155,6 +155,11 @@ struct EpisodeTrace {
   Contact contact;  // the offending pair when a collision ended the path or the skill (else empty names)
 };
 
+// The scripted skill of the episode's task with its options completed: the gripper's points from `model`,
+// and for place the held object's bounds.
+std::unique_ptr<Skill> MakeScriptedSkill(const RobotModel& model, const EpisodeOptions& options,
+                                         const HeldObject& held);
+
 // The robot as the task has it: fingers closed on the held object for place (the executor's and the skill's).
 RobotModel TaskModel(const RobotModel& model, Task task, const HeldObject& held);
 
