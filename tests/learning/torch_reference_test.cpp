@@ -2,6 +2,8 @@
 // make_torch_reference.py; format in docs/network.md) against our layers in double: parameters are loaded
 // by name into a ParameterStore, the same inputs and loss are run forward and backward, and every output
 // and gradient is compared by name (relative 1e-6 with a small absolute floor), centroid indices included.
+// The policy network has its own fixture in the same format (data/torch_policy_reference.json, written by
+// make_torch_policy_reference.py).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -13,6 +15,7 @@
 #include "learning/attention_pooling.h"
 #include "learning/cvae.h"
 #include "learning/gatv2.h"
+#include "learning/policy_model.h"
 #include "learning/set_abstraction.h"
 
 namespace wts::learning {
@@ -24,21 +27,27 @@ using Pts = MatrixN3<double>;
 constexpr double kRelTol = 1e-6;
 constexpr double kAbsFloor = 1e-10;
 
+// A fixture beside this file (WTS_TEST_DATA_DIR is tests/data, which does not exist).
+nlohmann::json ReadFixture(const std::string& file, const std::string& script) {
+  const std::string path = (std::filesystem::path(__FILE__).parent_path() / "data" / file).string();
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": missing (run tests/learning/" + script + ")");
+  return nlohmann::json::parse(in);
+}
 const nlohmann::json& Fixture() {
-  static const nlohmann::json j = [] {
-    // beside this file (WTS_TEST_DATA_DIR is tests/data, which does not exist)
-    const std::string path =
-        (std::filesystem::path(__FILE__).parent_path() / "data" / "torch_reference.json").string();
-    std::ifstream in(path);
-    if (!in) throw std::runtime_error(path + ": missing (run tests/learning/make_torch_reference.py)");
-    return nlohmann::json::parse(in);
-  }();
+  static const nlohmann::json j = ReadFixture("torch_reference.json", "make_torch_reference.py");
+  return j;
+}
+const nlohmann::json& PolicyFixture() {
+  static const nlohmann::json j =
+      ReadFixture("torch_policy_reference.json", "make_torch_policy_reference.py");
   return j;
 }
 
 class Block {
  public:
-  explicit Block(const std::string& name) : name_(name), b_(Fixture().at("blocks").at(name)) {}
+  explicit Block(const std::string& name, const nlohmann::json& fixture = Fixture())
+      : name_(name), b_(fixture.at("blocks").at(name)) {}
   const nlohmann::json& config() const { return b_.at("config"); }
   bool Has(const std::string& key) const { return b_.at("tensors").contains(key); }
   // A tensor as a (rows, cols) matrix; a vector [n] comes back as (n, 1).
@@ -281,6 +290,64 @@ TEST(TorchReference, Cvae) {
   b.Expect("output:kl", Mat::Constant(1, 1, loss.kl), kTight);
   b.Expect("output:loss", Mat::Constant(1, 1, loss.total), kTight);
   b.ExpectParameterGradients(model.store(), grads, kTight);
+  b.ExpectAllCompared();
+}
+
+// The behaviour-cloning policy (learning/policy_model.h) end to end over the fixture's 3-step sequence: the
+// per-step features, LSTM states, head outputs and R, the loss terms and every parameter gradient, to 1e-9
+// relative.
+TEST(TorchReference, Policy) {
+  EXPECT_EQ(PolicyFixture().at("format"), "wts-torch-reference-1");
+  Block b("policy", PolicyFixture());
+  const auto& cfg = b.config();
+  nlohmann::json arch = nlohmann::json::object();
+  for (const char* k : {"pos_scale", "m1", "r1", "k1", "sa1", "m2", "r2", "k2", "sa2", "global", "hidden"})
+    arch[k] = cfg.at(k);
+  PolicyNetwork<double> net(PolicyConfig::FromJson(arch), 0);
+  b.LoadParameters(net.store(), net.parameters().data());
+  const int steps = cfg.at("steps").get<int>();
+  std::vector<MatrixN3<double>> clouds;
+  std::vector<PolicyTarget<double>> targets(static_cast<std::size_t>(steps));
+  const Mat labels = b.Get("input:target_gripper");
+  for (int t = 0; t < steps; ++t) {
+    const std::string i = std::to_string(t);
+    clouds.push_back(b.GetPts("input:cloud_" + i));
+    PolicyTarget<double>& target = targets[static_cast<std::size_t>(t)];
+    target.translation = b.Get("input:target_translation_" + i);
+    target.rotation = b.Get("input:target_rotation_" + i);
+    target.gripper = labels(t, 0);
+  }
+  PolicyLossOptions options;
+  options.gripper_points = b.GetPts("input:gripper_points");
+  options.alpha = cfg.at("alpha").get<double>();
+  options.beta = cfg.at("beta").get<double>();
+  options.pos_weight = cfg.at("pos_weight").get<double>();
+  auto ws = net.MakeWorkspace();
+  Eigen::VectorXd grads = Eigen::VectorXd::Zero(net.parameters().size());
+  std::vector<PolicyOutput<double>> out;
+  const PolicySequenceLoss<double> loss =
+      net.ForwardBackward(clouds, targets, options, 1.0, grads, *ws, &out);
+  constexpr double kTight = 1e-9;
+  Mat translation(steps, 3), rot6d(steps, 6), rotation(steps, 9), logit(steps, 1);
+  for (int t = 0; t < steps; ++t) {
+    const PolicyOutput<double>& o = out[static_cast<std::size_t>(t)];
+    translation.row(t) = o.translation.transpose();
+    rot6d.row(t) = o.rot6d.transpose();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) rotation(t, 3 * r + c) = o.rotation(r, c);
+    logit(t, 0) = o.gripper_logit;
+  }
+  b.Expect("output:features", ws->lstm.input, kTight);
+  b.Expect("output:h", ws->lstm.h, kTight);
+  b.Expect("output:c", ws->lstm.c, kTight);
+  b.Expect("output:translation", translation, kTight);
+  b.Expect("output:rot6d", rot6d, kTight);
+  b.Expect("output:rotation", rotation, kTight);
+  b.Expect("output:logit", logit, kTight);
+  b.Expect("output:pose_sum", Mat::Constant(1, 1, loss.pose), kTight);
+  b.Expect("output:bce_sum", Mat::Constant(1, 1, loss.bce), kTight);
+  b.Expect("output:loss", Mat::Constant(1, 1, loss.total), kTight);
+  b.ExpectParameterGradients(net.store(), grads, kTight);
   b.ExpectAllCompared();
 }
 
