@@ -29,8 +29,8 @@ are in docs/measurements.md.
 
 Cells are success % over evaluation episodes, mean ± sample std over seeds (a seed is one repetition: its
 datasets, its models and its evaluation scenes), with the paper's mean after the slash. "-": not run, or a
-method wts does not have yet (the behaviour-cloned rows BC and BC2 need behaviour-cloned skills; wts's skills
-are scripted controllers, docs/architecture.md)."""
+method wts does not have yet (the rows BC and BC2 are end-to-end behaviour-cloned baselines, not built yet;
+every row here runs the scripted skills, docs/skills.md)."""
 
 PROSE = {
     "table1": """**Protocol** (paper, Section 5.1): every learned method is trained on the datasets of one env type and

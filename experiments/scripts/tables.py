@@ -372,9 +372,10 @@ def results(st, protocol, rows):
             summary = summary.with_name(summary.name + ".summary.json")
             if summary.exists():
                 s = json.loads(summary.read_text())
-                rates, episodes = found.setdefault((method, skill, env), ([], []))
+                rates, episodes, seeds = found.setdefault((method, skill, env), ([], [], []))
                 rates.append(100.0 * s["successes"] / s["episodes"])
                 episodes.append(s["episodes"])
+                seeds.append(seed)
     return found
 
 
@@ -387,6 +388,7 @@ def paper_value(table, method, skill, env):
 
 def write_table(st, table, protocol, rows):
     found = results(st, protocol, rows)
+    most = max((len(v[2]) for v in found.values()), default=0)
     header = "| Method | " + " | ".join(f"Env {e} {skill}" for e in st.envs for skill in st.skills) + " |"
     lines = [header, "|---" * (1 + len(st.envs) * len(st.skills)) + "|"]
     for method in rows:
@@ -394,7 +396,10 @@ def write_table(st, table, protocol, rows):
         for env in st.envs:
             for skill in st.skills:
                 v = found.get((method, skill, env))
-                cells_.append("%.1f ± %.1f" % mean_std(v[0]) if v else "-")
+                text = "%.1f ± %.1f" % mean_std(v[0]) if v else "-"
+                if v and len(v[2]) < most:  # a cell with fewer seeds than the others says which it has
+                    text += " (seed" + ("s " if len(v[2]) > 1 else " ") + " ".join(map(str, v[2])) + ")"
+                cells_.append(text)
         lines.append(f"| {LABELS[method]} | " + " | ".join(cells_) + " |")
     lines.append("| *paper:* | " + " | ".join("" for _ in st.envs for _ in st.skills) + " |")
     for method in rows:
@@ -407,7 +412,9 @@ def write_table(st, table, protocol, rows):
     counts = sorted({n for v in found.values() for n in v[1]})
     what = {"per-env": "trained on the evaluated env type", "leave-one-out":
             "trained on the other env types (" + " ".join(map(str, st.train_envs)) + " less the evaluated one)"}
-    lines += ["", f"Success %, mean ± std over seeds {' '.join(map(str, st.seeds))} (sample std; 0 for one seed); "
+    present = sorted({seed for v in found.values() for seed in v[2]})
+    lines += ["", f"Success %, mean ± std over seeds {' '.join(map(str, present)) or '-'} (sample std; 0 for one "
+              "seed; a cell with fewer seeds names them); "
               f"{'/'.join(map(str, counts)) or '-'} evaluation episodes per seed and cell; SCALE={st.scale} "
               f"({st.scenes} scenes x {st.configs} starts per dataset, {st.epochs} epochs); learned methods "
               f"{what[protocol]}. \"-\": not run, or a method wts does not have."]
