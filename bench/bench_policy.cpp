@@ -1,6 +1,7 @@
-// Policy network speed: the behaviour-cloning policy (learning/policy_model.h, the paper's size, float32) on
-// the same sequence and the same measurements as its PyTorch peer bench/torch_policy_bench.py;
-// bench/policy_vs_torch.sh runs both and prints the ratios. A measurement, not a test.
+// Policy network speed: the behaviour-cloning policy (learning/policy_model.h, PolicyConfig's defaults: the
+// paper's size, head units 0.01 m and 0.1, float32) on the same network, sequence and measurements as its
+// PyTorch peer bench/torch_policy_bench.py; bench/policy_vs_torch.sh runs both and prints the ratios. A
+// measurement, not a test.
 //   ./build/default/bench/bench_policy                  # T = 10 steps of 1024 points, 20 timed calls each
 //   ./build/default/bench/bench_policy --reps=50 --steps=10 --points=1024
 // Prints one JSON line (times in ms per call, median and p90 of the wall time, median of the process CPU

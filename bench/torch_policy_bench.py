@@ -10,8 +10,10 @@ in NumPy and the ball query from one distance matmul (both from bench/torch_grap
 abstractions and the global layer batched over --sub-batch steps at a time (every step has the same point
 count, so the steps stack; 2 keeps the largest tensor, (2, 512, 32, 128) float32, under the 32 MiB mmap
 threshold of the tuned allocator), torch.nn.LSTMCell over the steps, the heads and the loss batched over the
-steps, torch.optim.Adam (lr 1e-4). Memory: as torch_graph_bench.py, unless --allocator glibc the script
-re-executes itself with glibc malloc settings that keep freed memory for reuse (see there).
+steps, torch.optim.Adam (lr 1e-4). The heads have PolicyConfig's units: t = translation_unit *
+head_translation(h), x = rotation_unit * head_rotation(h) + the identity offset. Memory: as
+torch_graph_bench.py, unless --allocator glibc the script re-executes itself with glibc malloc settings that
+keep freed memory for reuse (see there).
 
 Measured (one JSON line on stdout; per call, median and p90 over --reps after warm-up):
   train    forward + backward of one sequence of T steps (sampling included) and one Adam step;
@@ -20,9 +22,10 @@ Measured (one JSON line on stdout; per call, median and p90 over --reps after wa
            through the sequence's clouds.
 The sequence is bench_policy.cpp's (synthetic_sequence below).
 
-Before timing, unless --no-check, the float64 version of this model is run on the inputs and parameters of
-tests/learning/data/torch_policy_reference.json (make_torch_policy_reference.py's straightforward model)
-and its outputs, loss and every parameter gradient must match the fixture to 1e-9.
+Before timing, unless --no-check, the float64 version of this model is run with the config (head units
+included), inputs and parameters of tests/learning/data/torch_policy_reference.json
+(make_torch_policy_reference.py's straightforward model) and its outputs, loss and every parameter gradient
+must match the fixture to 1e-9.
 """
 
 import argparse
@@ -40,7 +43,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import torch_graph_bench as tgb  # noqa: E402  (sampling, timing, allocator settings)
 
 PAPER = {"pos_scale": 10.0, "m1": 512, "r1": 0.02, "k1": 32, "sa1": [64, 64, 128], "m2": 128, "r2": 0.05,
-         "k2": 32, "sa2": [128, 128, 256], "global": [768, 1024, 512], "hidden": 128}
+         "k2": 32, "sa2": [128, 128, 256], "global": [768, 1024, 512], "hidden": 128,
+         "translation_unit": 0.01, "rotation_unit": 0.1}  # PolicyConfig's defaults
 LOSS = {"alpha": 1.0, "beta": 1e-3, "pos_weight": 10.0}
 GRIPPER_POINTS = [[0, 0, 0], [0.04, 0, 0.05], [-0.04, 0, 0.05], [0.04, 0, 0.1], [-0.04, 0, 0.1]]
 IDENTITY_6D = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0)
@@ -156,8 +160,10 @@ def forward(model, samples, sub_batch, state=None):
         cs.append(c)
     hseq = torch.cat(hs)
     p = model.params
-    t = F.linear(hseq, p["head_translation.weight"], p["head_translation.bias"])
-    x6 = F.linear(hseq, p["head_rotation.weight"], p["head_rotation.bias"]) + model.offset
+    # the heads in their units (docs/network.md "Output units")
+    t_unit, r_unit = model.cfg["translation_unit"], model.cfg["rotation_unit"]
+    t = t_unit * F.linear(hseq, p["head_translation.weight"], p["head_translation.bias"])
+    x6 = r_unit * F.linear(hseq, p["head_rotation.weight"], p["head_rotation.bias"]) + model.offset
     z = F.linear(hseq, p["head_gripper.weight"], p["head_gripper.bias"])[:, 0]
     return {"features": x, "h": hseq, "c": torch.cat(cs), "translation": t, "rot6d": x6,
             "rotation": rotation_6d(x6), "logit": z, "state": (h, c)}

@@ -39,6 +39,7 @@
 #include "experiments/robot_args.h"
 #include "experiments/run_summary.h"
 #include "experiments/shard.h"
+#include "experiments/skill_policy_flag.h"
 #include "perception/depth_noise.h"
 #include "sim/dataset.h"
 #include "sim/episode.h"
@@ -68,6 +69,7 @@ struct CollectArgs {
   std::string noise;            // empty = DefaultEpisodeOptions' (kinect)
   uint64_t skill_noise_salt = CollectDefaults().skill_noise_salt;
   std::string shard;  // "" or "i/N"
+  std::string skill_policy = "scripted";
 };
 
 // "x" with 0 <= x <= 1, parsed by std::stod. Throws InputError naming `option` otherwise.
@@ -104,6 +106,7 @@ CollectOptions MakeCollectOptions(const CollectArgs& a) {
   }
   std::string why;
   if (!options.IsValid(&why)) throw InputError("collect options: " + why);
+  if (a.skill_policy != "scripted") UseSkillPolicyFlag(a.skill_policy, &options.episode);
   return options;
 }
 
@@ -238,6 +241,7 @@ Runner AddCollectCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--shard", a->shard,
                   "i/N: only the scenes k with k % N == i (join the shards with wts merge)");
+  AddSkillPolicyOption(cmd, &a->skill_policy);
   AddRobotOptions(cmd, &a->robot);
   return [a] { RunCollect(*a); };
 }

@@ -24,8 +24,9 @@ Runner AddEvalCommand(CLI::App& app);     // wts eval: evaluation episodes -> JS
 Runner AddTrainCommand(CLI::App& app);    // wts train: rollout datasets -> affordance model checkpoint
 Runner AddScoreCommand(
     CLI::App& app);  // wts score: one configuration in a scene folder -> logit, d logit / d q
-Runner AddMergeCommand(CLI::App& app);    // wts merge: shard outputs of collect (.h5) or eval (.jsonl) -> one
-Runner AddDemosCommand(CLI::App& app);    // wts demos: expert demonstrations for behaviour cloning -> HDF5
+Runner AddMergeCommand(CLI::App& app);  // wts merge: shard outputs of collect (.h5) or eval (.jsonl) -> one
+Runner AddDemosCommand(CLI::App& app);  // wts demos: expert demonstrations for behaviour cloning -> HDF5
+Runner AddTrainPolicyCommand(CLI::App& app);  // wts train-policy: demonstrations -> a BC skill's policy
 Runner AddDemoCommand(CLI::App& app);     // wts demo: one episode of the paper's method, its files and report
 Runner AddMetricsCommand(CLI::App& app);  // wts metrics: checkpoints on held-out datasets -> ranking metrics
 Runner AddViewCommand(CLI::App& app);     // wts view: a scene, demo or eval episode -> one HTML page

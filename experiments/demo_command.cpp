@@ -47,6 +47,7 @@
 #include "experiments/commands.h"
 #include "experiments/ours_defaults.h"
 #include "experiments/robot_args.h"
+#include "experiments/skill_policy_flag.h"
 #include "learning/model.h"
 #include "methods/generative.h"
 #include "methods/learning_data.h"
@@ -75,6 +76,7 @@ struct DemoArgs {
   std::string solver = "ipopt";
   std::string out = "out/demo";
   bool no_validate = false;
+  std::string skill_policy = "scripted";
 };
 
 // The checkpoint: --model as given, or the shipped default looked up in ./models/ then <exe>/../../models/.
@@ -137,6 +139,7 @@ EpisodeOptions DemoEpisodeOptions(const DemoArgs& a) {
   options.validate_scenes = !a.no_validate;
   std::string why;
   if (!options.IsValid(&why)) throw InputError("episode options: " + why);
+  if (a.skill_policy != "scripted") UseSkillPolicyFlag(a.skill_policy, &options);
   return options;
 }
 
@@ -405,6 +408,7 @@ Runner AddDemoCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"grasp", "place"}));
   cmd->add_option("--seed", a->seed, "evaluation seed (as wts eval)")->capture_default_str();
+  AddSkillPolicyOption(cmd, &a->skill_policy);
   cmd->add_option("--episode", a->episode, "episode index (as wts eval)")
       ->capture_default_str()
       ->check(CLI::Range(0, 10000000));

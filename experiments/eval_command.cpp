@@ -67,6 +67,7 @@
 #include "experiments/robot_args.h"
 #include "experiments/run_summary.h"
 #include "experiments/shard.h"
+#include "experiments/skill_policy_flag.h"
 #include "learning/model.h"
 #include "methods/generative.h"
 #include "methods/learning_data.h"
@@ -105,6 +106,7 @@ struct EvalArgs {
   int threads = 0;  // 0 = every core
   bool no_validate = !EpisodeDefaults().validate_scenes;
   double start_self_margin = EpisodeDefaults().start_self_margin;  // m
+  std::string skill_policy = "scripted";  // or a behaviour-cloned skill's policy (.wtsp)
   // --method ours
   std::string model;
   std::string solver = ToString(OursDefaults().optimizer.solver);
@@ -145,6 +147,7 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
          {"robot", model.name()}, {"urdf", a.robot.urdf}};
   if (a.start_self_margin > 0)
     s["start_self_margin"] = a.start_self_margin;  // absent at 0: runs without the flag resume
+  if (a.skill_policy != "scripted") s["skill_policy"] = a.skill_policy;  // absent for the scripted skill
   if (a.method == "ours") {
     s["model"] = a.model;
     s["solver"] = a.solver;
@@ -212,6 +215,7 @@ EpisodeOptions EpisodeOptionsOf(const EvalArgs& a) {
   options.start_self_margin = a.start_self_margin;  // the one flag-set value: its error names the flag
   if (!options.IsValid(&why))
     throw InputError("--start-self-margin " + std::to_string(a.start_self_margin) + ": " + why);
+  if (a.skill_policy != "scripted") UseSkillPolicyFlag(a.skill_policy, &options);
   return options;
 }
 
@@ -367,6 +371,7 @@ Runner AddEvalCommand(CLI::App& app) {
       ->check(CLI::IsMember({"grasp", "place"}));
   cmd->add_option("--env", a->env, "environment type 1..6")->required()->check(CLI::Range(1, 6));
   cmd->add_option("--episodes", a->episodes, "episodes 0..K-1")->required()->check(CLI::Range(1, 10000000));
+  AddSkillPolicyOption(cmd, &a->skill_policy);
   cmd->add_option("--seed", a->seed, "evaluation seed (evaluation scenes never coincide with training ones)")
       ->capture_default_str();
   cmd->add_option("--out", a->out, "results file (.jsonl); written as <out>.partial until finished")

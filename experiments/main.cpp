@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   runners["metrics"] = wts::cli::AddMetricsCommand(app);
   runners["merge"] = wts::cli::AddMergeCommand(app);
   runners["demos"] = wts::cli::AddDemosCommand(app);
+  runners["train-policy"] = wts::cli::AddTrainPolicyCommand(app);
   runners["demo"] = wts::cli::AddDemoCommand(app);
   runners["view"] = wts::cli::AddViewCommand(app);
   try {

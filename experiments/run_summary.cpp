@@ -79,7 +79,8 @@ std::string EvalSummaryLine(const std::string& settings_json, const std::map<int
   line["threads"] = facts.threads;
   line["seconds"] = facts.seconds;
   for (const char* key : {"start_self_margin", "model", "solver", "starts", "candidates", "fallback",
-                          "max_time", "start_radius", "samples"})  // ours, generative (and a self margin)
+                          "max_time", "start_radius", "samples", "skill_policy"})  // ours, generative (and a
+                                                                                   // self margin, a BC skill)
     if (s.contains(key)) line[key] = s[key];
   return line.dump();
 }

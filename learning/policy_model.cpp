@@ -21,6 +21,7 @@ constexpr int kMaxWidth = 4096;
 constexpr int kMaxLayers = 8;
 constexpr int kMaxCentroids = 65536;
 constexpr int kMaxNeighbours = 1024;
+constexpr double kMaxUnit = 10.0;  // translation_unit (metres) and rotation_unit
 constexpr Eigen::Index kMaxCloudPoints = 1 << 20;
 constexpr double kMaxCoordinate = 100.0;          // metres (core/bounds.h's rule)
 constexpr std::size_t kMaxHeaderBytes = 1 << 24;  // a header line longer than this is not one
@@ -108,6 +109,8 @@ void PolicyConfig::Validate() const {
   CheckWidths(sa2, "sa2");
   CheckWidths(global, "global");
   CheckInt(hidden, 1, kMaxWidth, "hidden");
+  CheckPositive(translation_unit, kMaxUnit, "translation_unit");
+  CheckPositive(rotation_unit, kMaxUnit, "rotation_unit");
 }
 
 nlohmann::json PolicyConfig::ToJson() const {
@@ -121,7 +124,9 @@ nlohmann::json PolicyConfig::ToJson() const {
           {"k2", k2},
           {"sa2", sa2},
           {"global", global},
-          {"hidden", hidden}};
+          {"hidden", hidden},
+          {"translation_unit", translation_unit},
+          {"rotation_unit", rotation_unit}};
 }
 
 PolicyConfig PolicyConfig::FromJson(const nlohmann::json& j) {
@@ -150,6 +155,10 @@ PolicyConfig PolicyConfig::FromJson(const nlohmann::json& j) {
       c.global = ReadWidths(v, "global");
     else if (key == "hidden")
       c.hidden = ReadInt(v, "hidden");
+    else if (key == "translation_unit")
+      c.translation_unit = ReadNumber(v, "translation_unit");
+    else if (key == "rotation_unit")
+      c.rotation_unit = ReadNumber(v, "rotation_unit");
     else
       throw InputError("policy config: unknown key " + nlohmann::json(key).dump());
   }
@@ -237,12 +246,13 @@ void PolicyNetwork<T>::Heads(PolicyWorkspace<T>& ws, std::vector<PolicyOutput<T>
   LinearForward(P, head_t_, ws.lstm.h, ws.out_t);
   LinearForward(P, head_r_, ws.lstm.h, ws.out_r);
   LinearForward(P, head_g_, ws.lstm.h, ws.out_g);
+  const T ut = static_cast<T>(config_.translation_unit), ur = static_cast<T>(config_.rotation_unit);
   const Eigen::Index steps = ws.lstm.h.rows();
   out.resize(static_cast<std::size_t>(steps));
   for (Eigen::Index t = 0; t < steps; ++t) {
     PolicyOutput<T>& o = out[static_cast<std::size_t>(t)];
-    o.translation = ws.out_t.row(t).transpose();
-    o.rot6d = ws.out_r.row(t).transpose();
+    for (int k = 0; k < 3; ++k) o.translation[k] = ut * ws.out_t(t, k);
+    for (int k = 0; k < 6; ++k) o.rot6d[k] = ur * ws.out_r(t, k);
     o.rot6d[0] += T(1);  // a zero head is the identity: a1 = e1, a2 = e2
     o.rot6d[4] += T(1);
     o.rotation = Rotation6dToMatrix(o.rot6d);
@@ -307,6 +317,7 @@ PolicySequenceLoss<T> PolicyNetwork<T>::ForwardBackward(
   ws.d_out_t.resize(S, 3);
   ws.d_out_r.resize(S, 6);
   ws.d_out_g.resize(S, 1);
+  const T ut = static_cast<T>(config_.translation_unit), ur = static_cast<T>(config_.rotation_unit);
   for (Eigen::Index t = 0; t < S; ++t) {
     const PolicyOutput<T>& o = out[static_cast<std::size_t>(t)];
     Vector3<T> dt;
@@ -318,8 +329,10 @@ PolicySequenceLoss<T> PolicyNetwork<T>::ForwardBackward(
     loss.pose += l.pose;
     loss.bce += l.bce;
     loss.total += l.total;
-    for (int k = 0; k < 3; ++k) ws.d_out_t(t, k) = dt[k];  // (element-wise: GCC 12 misreads the packet copy)
-    for (int k = 0; k < 6; ++k) ws.d_out_r(t, k) = dx[k];  // the identity offset has derivative 1
+    // d head = unit * d output (the identity offset has derivative 1); element-wise: GCC 12 misreads the
+    // packet copy
+    for (int k = 0; k < 3; ++k) ws.d_out_t(t, k) = ut * dt[k];
+    for (int k = 0; k < 6; ++k) ws.d_out_r(t, k) = ur * dx[k];
     ws.d_out_g(t, 0) = dz;
   }
   loss.steps = static_cast<int>(steps);

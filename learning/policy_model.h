@@ -5,11 +5,15 @@
 //   SA1 (M1 = min(m1, N_t), r1, K1, MLP(3, sa1...))             -> centroids c1, features f1
 //   SA2 (M2 = min(m2, M1), r2, K2, MLP(3 + sa1.back(), sa2...)) -> c2, f2
 //   global PointNet layer: MLP `global` (3 + sa2.back(), global...) on [c2, f2], max over the M2 rows -> x_t
-//   (F) LSTM cell `lstm` (F -> H, learning/lstm.h), state carried from step t - 1 (zeros at the start) heads
-//   on h_t: t = Linear `head_translation` (H -> 3), metres;
-//                 x = Linear `head_rotation` (H -> 6) + (1, 0, 0, 0, 1, 0), R = Rotation6dToMatrix(x)
-//                 (learning/rotation6d.h: columns [b1 b2 b3]); the offset makes a zero head the identity;
+//   LSTM cell `lstm` (F -> H, learning/lstm.h) on x_t, state carried from step t - 1 (zeros at the start)
+//   heads on h_t: t = translation_unit * Linear `head_translation` (H -> 3), metres;
+//                 x = rotation_unit * Linear `head_rotation` (H -> 6) + (1, 0, 0, 0, 1, 0),
+//                 R = Rotation6dToMatrix(x) (learning/rotation6d.h: columns [b1 b2 b3]); the offset makes a
+//                 zero head the identity;
 //                 z = Linear `head_gripper` (H -> 1), the gripper logit (sigmoid(z) > 1/2: close).
+// The units (default 1 cm and 0.1, about 0.1 rad) put a step's motion at a head output of order 1, so that
+// Adam's updates of about lr per weight move the action by a small fraction of a step (docs/network.md
+// "Policy network", "Output units").
 // Every MLP has a plain last layer (docs/network.md "Building blocks"); the set abstractions are
 // learning/set_abstraction.h's. Names in registration order: sa1.mlp.*, sa2.mlp.*, global.*, lstm.*,
 // head_translation.*, head_rotation.*, head_gripper.*. Gradients reach every parameter, not the clouds.
@@ -48,12 +52,15 @@ struct PolicyConfig {
   std::vector<int> sa2 = {128, 128, 256};
   std::vector<int> global = {768, 1024, 512};  // widths of `global`; the last is F, the LSTM's input
   int hidden = 128;                            // H
+  double translation_unit = 0.01;  // metres per unit of head_translation's output: t = unit * head
+  double rotation_unit = 0.1;      // x = rotation_unit * head_rotation + (1, 0, 0, 0, 1, 0)
 
   int feature_size() const { return global.back(); }
   // The parameter count, computed from the sizes (before anything is allocated).
   long long ParameterCount() const;
   // Throws InputError naming the field: pos_scale in (0, 1000], m1, m2 in [1, 65536], k1, k2 in [1, 1024],
-  // r1, r2 in (0, 1] m, sa1 / sa2 / global lists of 1 to 8 widths in [1, 4096], hidden in [1, 4096].
+  // r1, r2 in (0, 1] m, sa1 / sa2 / global lists of 1 to 8 widths in [1, 4096], hidden in [1, 4096],
+  // translation_unit, rotation_unit in (0, 10].
   void Validate() const;
   nlohmann::json ToJson() const;
   // Every key optional (defaults above); an unknown key or a bad value is an InputError naming it.
@@ -63,8 +70,8 @@ struct PolicyConfig {
 // What the policy outputs at one step.
 template <typename T>
 struct PolicyOutput {
-  Vector3<T> translation = Vector3<T>::Zero();   // t of a_eef, metres
-  Vector6<T> rot6d = Vector6<T>::Zero();         // x (the head's output plus the identity offset)
+  Vector3<T> translation = Vector3<T>::Zero();   // t of a_eef, metres (translation_unit times the head's)
+  Vector6<T> rot6d = Vector6<T>::Zero();         // x (rotation_unit times the head's, plus the offset)
   Matrix3<T> rotation = Matrix3<T>::Identity();  // R of a_eef = Rotation6dToMatrix(x)
   T gripper_logit = 0;
 };
@@ -101,7 +108,7 @@ template <typename T>
 struct PolicyWorkspace {
   std::vector<PolicyStepCache<T>> steps;  // grows to the longest sequence seen
   LstmCache<T> lstm;                      // input (T, F): the per-step features
-  MatrixRM<T> out_t, out_r, out_g;        // (T, 3), (T, 6), (T, 1): the heads
+  MatrixRM<T> out_t, out_r, out_g;        // (T, 3), (T, 6), (T, 1): the heads (before the units)
   MatrixRM<T> d_out_t, d_out_r, d_out_g, d_h, d_h_part, d_x;
   MatrixN3<T> gripper_points;  // X_g cast to T
 };

@@ -34,6 +34,11 @@ constexpr uint64_t kPurposeDemoScene = 0xDE30u, kPurposeDemoTarget = 0xDE31u, kP
                    kPurposeDemoSkill = 0xDE33u;
 constexpr JsonNumberFormat kFixed4{true, 4};
 
+uint64_t DemoSkillKey(uint64_t scene_seed, uint64_t salt) {
+  return salt == 0 ? StreamKey({scene_seed, kPurposeDemoSkill})
+                   : StreamKey({scene_seed, kPurposeDemoSkill, salt});
+}
+
 // Points down-sampled to one (their mean) per occupied voxel of `voxel` m, in the order of the voxels' keys
 // (voxel <= 0 keeps them), then at most max_points of them, evenly strided: a deterministic function of the
 // points.
@@ -81,11 +86,7 @@ class RecordingExpert final : public Skill {
   SkillAction Act(const SkillObservation& obs) override {
     DemoStep step;
     step.X_WT = obs.X_WT;
-    const Isometry3 X_TW = obs.X_WT.inverse();
-    std::vector<Eigen::Vector3f> seen;
-    seen.reserve(obs.target_points_W->size());
-    for (const auto& p : *obs.target_points_W) seen.push_back((X_TW * p.cast<double>()).cast<float>());
-    step.points_T = Downsample(seen, voxel_, max_points_);
+    step.points_T = ToolFrameCloud(*obs.target_points_W, obs.X_WT, voxel_, max_points_);
     steps_->push_back(std::move(step));
     SkillObservation privileged = obs;
     privileged.target_points_W = &true_W_;
@@ -347,6 +348,30 @@ uint64_t DemoSceneSeed(uint64_t seed, int env, Task task, int index, int attempt
   return (h & ~(1ull << 63)) | (1ull << 62);
 }
 
+std::vector<Eigen::Vector3f> ToolFrameCloud(const std::vector<Eigen::Vector3f>& points_W,
+                                            const Isometry3& X_WT, double voxel, int max_points) {
+  const Isometry3 X_TW = X_WT.inverse();
+  std::vector<Eigen::Vector3f> seen;
+  seen.reserve(points_W.size());
+  for (const auto& p : points_W) seen.push_back((X_TW * p.cast<double>()).cast<float>());
+  return Downsample(seen, voxel, max_points);
+}
+
+const std::vector<Eigen::Vector3f>& CloudMemory::Update(const std::vector<Eigen::Vector3f>& points_T,
+                                                        const Isometry3& X_WT) {
+  if (static_cast<int>(points_T.size()) >= min_points_) {
+    current_ = points_T;
+    last_W_.resize(points_T.size());
+    for (size_t i = 0; i < points_T.size(); ++i)
+      last_W_[i] = (X_WT * points_T[i].cast<double>()).cast<float>();
+    return current_;
+  }
+  const Isometry3 X_TW = X_WT.inverse();
+  current_.resize(last_W_.size());
+  for (size_t i = 0; i < last_W_.size(); ++i) current_[i] = (X_TW * last_W_[i].cast<double>()).cast<float>();
+  return current_;
+}
+
 Isometry3 RelativeAction(const Demonstration& demo, int t) {
   const int T = static_cast<int>(demo.steps.size());
   if (t < 0 || t >= T)
@@ -404,7 +429,7 @@ Demonstration CollectDemonstration(const RobotModel& model, const DemoOptions& o
     RecordingExpert recorder(*expert, true_W, options.cloud_voxel, options.max_points, &steps);
     std::vector<Eigen::VectorXd> trajectory;
     const StageResult run =
-        executor.RunSkill(recorder, *start, StreamKey({demo.scene_seed, kPurposeDemoSkill}), &trajectory);
+        executor.RunSkill(recorder, *start, DemoSkillKey(demo.scene_seed, 0), &trajectory);
     if (!run.ok) {
       demo.outcome = run.reason;
       continue;
@@ -415,6 +440,22 @@ Demonstration CollectDemonstration(const RobotModel& model, const DemoOptions& o
     return demo;
   }
   return demo;
+}
+
+StageResult RunFromDemonstrationStart(const RobotModel& model, const DemoOptions& options,
+                                      const Demonstration& demo, Skill& skill, uint64_t noise_salt) {
+  if (demo.steps.empty())
+    throw InputError("demonstration without steps (" + demo.outcome + "): no start to run from");
+  const EpisodeOptions& eo = options.episode;
+  const HeldObject held = DefaultHeld();
+  const RobotModel task_model = TaskModel(model, demo.task, held);
+  EnvSpec env = eo.env;
+  env.type = demo.env;
+  env.task = demo.task;
+  const Scene scene = GenerateScene(env, demo.scene_seed);
+  const TrueWorld world(scene);
+  Executor executor(task_model, world, demo.task, demo.task == Task::Place ? &held : nullptr, eo.execution);
+  return executor.RunSkill(skill, demo.steps.front().q, DemoSkillKey(demo.scene_seed, noise_salt));
 }
 
 std::string DemoSettingsJson(const DemoOptions& o, uint64_t seed, int count) {

@@ -88,6 +88,34 @@ Isometry3 RelativeAction(const Demonstration& demo, int t);
 // expert run from it. Deterministic in (options, seed, index): independent of threads and of other indices.
 Demonstration CollectDemonstration(const RobotModel& model, const DemoOptions& options, uint64_t seed,
                                    int index);
+// A wrist view as a demonstration records it and a policy is given it: points_W in the tool frame of X_WT,
+// one point (the mean) per occupied voxel of `voxel` m (0: all), then at most max_points of them, evenly
+// strided over the voxels' key order. Deterministic in its inputs.
+std::vector<Eigen::Vector3f> ToolFrameCloud(const std::vector<Eigen::Vector3f>& points_W,
+                                            const Isometry3& X_WT, double voxel, int max_points);
+
+// The cloud a policy is given at a step, the same rule for training and deployment: the step's own points
+// (tool frame) when it has at least min_points, else the last such step's points carried into the current
+// tool frame by the robot's own motion (the D435 sees nothing nearer than 17 cm, so the last centimetres of
+// an approach are blind; the expert's estimate is frozen there too). Empty until a step has min_points.
+class CloudMemory {
+ public:
+  explicit CloudMemory(int min_points = 15) : min_points_(min_points) {}
+  void Reset() { last_W_.clear(), current_.clear(); }
+  const std::vector<Eigen::Vector3f>& Update(const std::vector<Eigen::Vector3f>& points_T,
+                                             const Isometry3& X_WT);
+
+ private:
+  int min_points_;
+  std::vector<Eigen::Vector3f> last_W_, current_;
+};
+
+// Runs `skill` where demonstration `demo` began: its scene (demo.scene_seed), its first step's configuration,
+// its wrist noise (noise_salt 0) or other noise for the same scene and start. How a learned skill does from
+// a start the expert succeeded from. InputError for a demonstration without steps.
+StageResult RunFromDemonstrationStart(const RobotModel& model, const DemoOptions& options,
+                                      const Demonstration& demo, Skill& skill, uint64_t noise_salt = 0);
+
 // Demonstration scenes are keyed apart from training (TrainSceneSeed) and evaluation (EvalSceneSeed) scenes.
 uint64_t DemoSceneSeed(uint64_t seed, int env, Task task, int index, int attempt);
 

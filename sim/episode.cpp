@@ -42,6 +42,14 @@ std::unique_ptr<Skill> MakeScriptedSkill(const RobotModel& model, const EpisodeO
   return MakeScriptedPlaceSkill(s);
 }
 
+std::unique_ptr<Skill> MakeEpisodeSkill(const RobotModel& model, const EpisodeOptions& options,
+                                        const HeldObject& held) {
+  if (!options.skill_factory) return MakeScriptedSkill(model, options, held);
+  std::unique_ptr<Skill> skill = options.skill_factory(model, options, held);
+  if (!skill) throw InputError("skill " + options.skill_name + ": the factory made no skill");
+  return skill;
+}
+
 RobotModel TaskModel(const RobotModel& model, Task task, const HeldObject& held) {
   RobotModel m = model;
   if (task == Task::Place) m.SetFingerOpening(std::min(held.width, m.max_finger_opening()));
@@ -356,7 +364,7 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   r.path_ms = path.ms;
   if (trace && !path.ok) trace->contact = path.contact;
   if (!path.ok) return done(false, path.reason);
-  const std::unique_ptr<Skill> skill = MakeScriptedSkill(model, options, held);
+  const std::unique_ptr<Skill> skill = MakeEpisodeSkill(model, options, held);
   const StageResult run = executor.RunSkill(*skill, path.q_final, StreamKey({key, kPurposeSkill}),
                                             trace ? &trace->skill_q : nullptr);
   if (trace && !run.ok) trace->contact = run.contact;
@@ -410,7 +418,7 @@ SceneRecord CollectScene(const RobotModel& model, const CollectOptions& options,
   // Rollouts from viewing configurations (collision-free in the true world), on the perceived target.
   RobotCollider collider(task_model, world.collision());
   Executor executor(task_model, world, task, task == Task::Place ? &held : nullptr, eo.execution);
-  const std::unique_ptr<Skill> skill = MakeScriptedSkill(model, eo, held);
+  const std::unique_ptr<Skill> skill = MakeEpisodeSkill(model, eo, held);
   if (init.ok && options.configs_per_scene > 0) {
     Rng rng({key, kPurposeStarts});
     // The sampler checks the robot; the held object (place) is checked here: starts where it collides are
@@ -468,6 +476,7 @@ std::string CollectSettingsJson(const CollectOptions& o, uint64_t seed, int scen
   json.Number("check_resolution", e.execution.check_resolution, kFixed4);
   json.Integer("min_obstacles", e.env.min_obstacles).Integer("max_obstacles", e.env.max_obstacles);
   if (o.skill_noise_salt != 0) json.Integer("skill_noise_salt", o.skill_noise_salt);  // written only when set
+  if (!e.skill_name.empty()) json.String("skill_policy", e.skill_name);  // written only for a learned skill
   return json.Finish();
 }
 

@@ -40,7 +40,13 @@ struct EpisodeOptions {
   EnvSpec env;  // type and task (+ clutter ranges)
   ExecutionOptions execution;
   ScriptedSkillOptions skill;  // held_bounds_T is filled from the held object for place
-  ObserveOptions observe;      // noise: the paper's (kinect) by default, see DefaultEpisodeOptions
+  // The skill every rollout and episode runs: empty = the task's scripted skill (MakeScriptedSkill); else
+  // called once per rollout or episode, from any thread, e.g. a behaviour-cloned policy (methods/
+  // policy_skill.h). `skill_name` names it in collection settings and results ("" = scripted).
+  std::function<std::unique_ptr<Skill>(const RobotModel&, const EpisodeOptions&, const HeldObject&)>
+      skill_factory;
+  std::string skill_name;
+  ObserveOptions observe;  // noise: the paper's (kinect) by default, see DefaultEpisodeOptions
   int head_width = 424, head_height = 240;  // observation cameras (the skill's own stream is execution.wrist)
   int wrist_width = 424, wrist_height = 240;
   ViewingOptions viewing;  // the start-configuration sampler (and the initial view)
@@ -159,6 +165,9 @@ struct EpisodeTrace {
 // and for place the held object's bounds.
 std::unique_ptr<Skill> MakeScriptedSkill(const RobotModel& model, const EpisodeOptions& options,
                                          const HeldObject& held);
+// The episode's skill: options.skill_factory's, else MakeScriptedSkill.
+std::unique_ptr<Skill> MakeEpisodeSkill(const RobotModel& model, const EpisodeOptions& options,
+                                        const HeldObject& held);
 
 // The robot as the task has it: fingers closed on the held object for place (the executor's and the skill's).
 RobotModel TaskModel(const RobotModel& model, Task task, const HeldObject& held);

@@ -12,9 +12,11 @@ store, rounding and writer it reuses) and prints its size. float64, torch.manual
 
 One block, `policy`: a tiny policy over a 3-step sequence from the zero state. Per step the cloud times
 pos_scale goes through SA1, SA2, the global layer (MLP on [c2, f2], max over rows), then torch.nn.LSTMCell
-(called with the store's tensors as its weight_ih, weight_hh, bias_ih, bias_hh), then the three heads; the
-6D output gets the identity offset (1, 0, 0, 0, 1, 0) and R = [b1 b2 b3] by COLUMNS (Zhou et al.; pytorch3d's
-rotation_6d_to_matrix returns the transpose). Loss = sum_t alpha * mean_g |R x_g + t - (R* x_g + t*)|_1 +
+(called with the store's tensors as its weight_ih, weight_hh, bias_ih, bias_hh), then the three heads in
+their units: t = translation_unit * head_translation(h), x = rotation_unit * head_rotation(h) + (1, 0, 0, 0,
+1, 0) (the identity offset), R = [b1 b2 b3] by COLUMNS (Zhou et al.; pytorch3d's rotation_6d_to_matrix
+returns the transpose). The units are neither 1 nor PolicyConfig's defaults (0.01, 0.1), so the fixture
+tells a missing or a hard-wired unit apart. Loss = sum_t alpha * mean_g |R x_g + t - (R* x_g + t*)|_1 +
 beta * BCEWithLogits(z, y, pos_weight); gradients are torch autograd (torch's abs has gradient 0 at 0).
 
 Self-checks: the LSTM cell against its equations written out, R orthonormal with det 1 and equal to the
@@ -34,7 +36,7 @@ import make_torch_reference as ref  # noqa: E402
 DTYPE = ref.DTYPE
 
 CONFIG = {"pos_scale": 10.0, "m1": 12, "r1": 0.03, "k1": 4, "sa1": [6, 8], "m2": 5, "r2": 0.08, "k2": 3,
-          "sa2": [8, 9], "global": [10, 12], "hidden": 7}
+          "sa2": [8, 9], "global": [10, 12], "hidden": 7, "translation_unit": 0.05, "rotation_unit": 0.3}
 LOSS = {"alpha": 1.0, "beta": 0.7, "pos_weight": 10.0}
 IDENTITY_6D = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0)
 
@@ -119,8 +121,8 @@ def forward(store, cfg, clouds, targets, gripper_points, loss_cfg, checks=False)
             ref.check_close("LSTMCell vs its equations (h)", h_next, he)
             ref.check_close("LSTMCell vs its equations (c)", c_next, ce)
         h, c = h_next, c_next
-        t = ref.linear(store, "head_translation", h[None])[0]
-        x6 = ref.linear(store, "head_rotation", h[None])[0] + offset
+        t = cfg["translation_unit"] * ref.linear(store, "head_translation", h[None])[0]
+        x6 = cfg["rotation_unit"] * ref.linear(store, "head_rotation", h[None])[0] + offset
         z = ref.linear(store, "head_gripper", h[None])[0]
         R = rotation_6d(x6)
         if checks:

@@ -1,7 +1,8 @@
 // The behaviour-cloning policy (learning/policy_model.h) and its pieces: the LSTM cell back through time, the
 // 6D rotation map, the point-matching loss and the gripper BCE against finite differences (double); the
-// whole network's loss against finite differences in every parameter on a tiny config; the default config's
-// parameter count; Act == Forward step by step; determinism; float vs double; a tiny policy overfitting three
+// whole network's loss against finite differences in every parameter on a tiny config (default and other
+// head units); the default config's parameter count; Act == Forward step by step; the head units as output
+// scales; determinism; float vs double; a tiny policy overfitting three
 // short sequences with Adam; bad input; the .wtsp checkpoint round trip and its refusals.
 #include <gtest/gtest.h>
 
@@ -362,22 +363,31 @@ TEST(PolicyNetwork, DefaultConfigIsThePapersSizeWithNamesInOrder) {
             static_cast<long long>(PolicyNetwork<double>(Tiny(), 0).parameters().size()));
 }
 
+// Tiny() with head units other than the defaults (and other than 1).
+PolicyConfig TinyWithUnits(double translation_unit = 0.37, double rotation_unit = 2.5) {
+  PolicyConfig c = Tiny();
+  c.translation_unit = translation_unit;
+  c.rotation_unit = rotation_unit;
+  return c;
+}
+
 // The whole loss in every parameter, (a) from zeros with the gripper term weighted up so that its
-// gradients are checked too, (b) with the paper's weights from a given initial state.
+// gradients are checked too, (b) with the paper's weights from a given initial state, (c) as (a) with head
+// units other than the defaults (Tiny() has the defaults, 0.01 and 0.1).
 TEST(PolicyNetwork, LossMatchesFiniteDifferencesInEveryParameter) {
-  PolicyNetwork<double> net(Tiny(), 1);
-  Randomise(net.parameters(), 2, 0.5);
   const std::vector<MatrixN3<double>> clouds = {ObjectCloud<double>(30, 3), ObjectCloud<double>(25, 4),
                                                 ObjectCloud<double>(35, 5)};
   const std::vector<PolicyTarget<double>> targets = Targets<double>(3, 6);
-  auto ws = net.MakeWorkspace();
   std::mt19937_64 rng(7);
   PolicyState<double> state;
   state.h = Random(7, 1, rng);
   state.c = Random(7, 1, rng);
-  for (int variant = 0; variant < 2; ++variant) {
-    const PolicyLossOptions o = variant == 0 ? Options(1.0, 0.7) : Options();
-    const PolicyState<double>* initial = variant == 0 ? nullptr : &state;
+  for (int variant = 0; variant < 3; ++variant) {
+    PolicyNetwork<double> net(variant == 2 ? TinyWithUnits() : Tiny(), 1);
+    Randomise(net.parameters(), 2, 0.5);
+    auto ws = net.MakeWorkspace();
+    const PolicyLossOptions o = variant == 1 ? Options() : Options(1.0, 0.7);
+    const PolicyState<double>* initial = variant == 1 ? &state : nullptr;
     const double scale = 0.6;
     Eigen::VectorXd none(0);
     auto loss = [&] {
@@ -439,6 +449,58 @@ TEST(PolicyNetwork, ActEqualsForwardStepByStepAndIsDeterministic) {
   EXPECT_EQ(id.translation, Vector3<double>::Zero());
 }
 
+// The head units are output scales: with the same parameters, translation_unit u_t and rotation_unit u_r
+// give t = (u_t / 0.01) t_default and x - offset = (u_r / 0.1) (x_default - offset), the LSTM state
+// unchanged; Act == Forward step by step holds at any units.
+TEST(PolicyNetwork, HeadUnitsScaleTheOutputs) {
+  const PolicyConfig defaults = Tiny();
+  EXPECT_EQ(defaults.translation_unit, 0.01);
+  EXPECT_EQ(defaults.rotation_unit, 0.1);
+  PolicyNetwork<double> a(defaults, 12), b(TinyWithUnits(), 12);
+  ASSERT_EQ(a.parameters(), b.parameters());
+  const std::vector<MatrixN3<double>> clouds = {ObjectCloud<double>(30, 1), ObjectCloud<double>(20, 2),
+                                                ObjectCloud<double>(25, 3)};
+  auto ws = a.MakeWorkspace();
+  PolicyState<double> end_a, end_b;
+  const std::vector<PolicyOutput<double>> oa = a.Forward(clouds, *ws, &end_a);
+  const std::vector<PolicyOutput<double>> ob = b.Forward(clouds, *ws, &end_b);
+  EXPECT_EQ(end_a.h, end_b.h);
+  Vector6<double> offset;
+  offset << 1, 0, 0, 0, 1, 0;
+  PolicyState<double> state;
+  for (std::size_t t = 0; t < clouds.size(); ++t) {
+    EXPECT_GT(oa[t].translation.norm(), 0.0);
+    EXPECT_LT((ob[t].translation - 37.0 * oa[t].translation).norm(), 1e-13 * ob[t].translation.norm()) << t;
+    EXPECT_LT(((ob[t].rot6d - offset) - 25.0 * (oa[t].rot6d - offset)).norm(), 1e-13 * ob[t].rot6d.norm())
+        << t;
+    EXPECT_EQ(ob[t].gripper_logit, oa[t].gripper_logit) << t;
+    const PolicyOutput<double> act = b.Act(clouds[t], state, *ws);
+    EXPECT_LT((act.translation - ob[t].translation).norm(), 1e-13) << t;
+    EXPECT_LT((act.rot6d - ob[t].rot6d).norm(), 1e-13) << t;
+    EXPECT_LT((act.rotation - ob[t].rotation).norm(), 1e-13) << t;
+    EXPECT_NEAR(act.gripper_logit, ob[t].gripper_logit, 1e-13) << t;
+  }
+  // b is the network with units 1 whose translation head is scaled by 0.37 and rotation head by 2.5: the
+  // same loss, and b's gradient in a head parameter is the unit times that network's (the rest the same)
+  auto unit_of = [](const std::string& name) {
+    if (name.starts_with("head_translation.")) return 0.37;
+    if (name.starts_with("head_rotation.")) return 2.5;
+    return 1.0;
+  };
+  PolicyNetwork<double> ones(TinyWithUnits(1.0, 1.0), 12);
+  for (const ParameterSpec& s : ones.store().specs()) s.ref.Vec(ones.parameters().data()) *= unit_of(s.name);
+  const std::vector<PolicyTarget<double>> targets = Targets<double>(3, 4);
+  VectorXd g1 = VectorXd::Zero(ones.parameters().size()), g2 = g1;
+  const auto l1 = ones.ForwardBackward(clouds, targets, Options(1.0, 0.7), 1.0, g1, *ws);
+  const auto l2 = b.ForwardBackward(clouds, targets, Options(1.0, 0.7), 1.0, g2, *ws);
+  EXPECT_NEAR(l1.total, l2.total, 1e-13 * std::abs(l2.total));
+  for (const ParameterSpec& s : ones.store().specs()) {
+    const VectorXd gu = s.ref.Vec(g1.data()), gb = s.ref.Vec(g2.data());
+    EXPECT_GT(gb.norm(), 0.0) << s.name;
+    EXPECT_LT((gb - unit_of(s.name) * gu).norm(), 1e-10 * gb.norm()) << s.name;
+  }
+}
+
 TEST(PolicyNetwork, FloatAgreesWithDouble) {
   PolicyNetwork<float> f(Tiny(), 4);
   PolicyNetwork<double> d(Tiny(), 4);
@@ -461,9 +523,9 @@ TEST(PolicyNetwork, FloatAgreesWithDouble) {
 }
 
 // Three sequences of four steps, each its own object path, actions and the gripper closing when the object is
-// near: a tiny policy must fit them. 1200 full-batch Adam steps (beta 0.1 so that the gripper term is fitted
-// in this little time): the loss falls by more than 20 times, the mean L1 point error below 1 cm and every
-// gripper label comes out right.
+// near: a tiny policy must fit them. 1200 full-batch Adam steps at lr 1e-3 (beta 0.1 so that the gripper term
+// is fitted in this little time): the loss falls by more than 20 times, the mean L1 point error below 1 cm
+// and every gripper label comes out right.
 TEST(PolicyNetwork, OverfitsThreeShortSequencesWithAdam) {
   PolicyConfig c;
   c.m1 = 32;
@@ -501,16 +563,13 @@ TEST(PolicyNetwork, OverfitsThreeShortSequencesWithAdam) {
     return total / 12;
   };
   const double first = epoch(false);
-  for (int i = 0; i < 1200; ++i) {
-    if (i == 800) adam.set_lr(1e-4);  // the L1 pose term chatters at 1e-3
-    epoch(true);
-  }
+  for (int i = 0; i < 1200; ++i) epoch(true);  // lr 1e-3 throughout: the head units keep its noise small
   const double last = epoch(false);
-  EXPECT_LT(last, first / 20) << "first " << first << ", last " << last;  // measured: 0.504 -> 0.0148
+  EXPECT_LT(last, first / 20) << "first " << first << ", last " << last;  // measured: 0.366 -> 0.0035
   double pose = 0;
   VectorX<float> none;
   for (int s = 0; s < 3; ++s) pose += net.ForwardBackward(clouds[s], targets[s], o, 1.0f, none, *ws).pose;
-  EXPECT_LT(pose / 12, 0.01) << "mean point error (L1, metres)";  // measured 0.0064, from 0.11
+  EXPECT_LT(pose / 12, 0.01) << "mean point error (L1, metres)";  // measured 0.0030, from 0.045
   for (int s = 0; s < 3; ++s) {
     const std::vector<PolicyOutput<float>> out = net.Forward(clouds[s], *ws);
     for (int t = 0; t < 4; ++t)
@@ -573,6 +632,36 @@ TEST(PolicyNetwork, BadInputIsRefusedNamingIt) {
   c.k2 = 0;
   wts_test::ExpectInputErrorNaming([&] { PolicyNetwork<float> n(c, 0); }, "policy config", "k2");
   EXPECT_EQ(PolicyConfig::FromJson(Tiny().ToJson()).ToJson(), Tiny().ToJson());
+  // the head units: finite, in (0, 10]; missing keys keep the defaults
+  for (const double bad_unit : {0.0, -0.01, 10.5, double(NAN), double(INFINITY)}) {
+    c = Tiny();
+    c.translation_unit = bad_unit;
+    wts_test::ExpectInputErrorNaming([&] { PolicyNetwork<float> n(c, 0); }, "policy config",
+                                     "translation_unit");
+    c = Tiny();
+    c.rotation_unit = bad_unit;
+    wts_test::ExpectInputErrorNaming([&] { c.Validate(); }, "policy config", "rotation_unit");
+  }
+  wts_test::ExpectInputErrorNaming(
+      [] {
+        PolicyConfig::FromJson({{"translation_unit", 0}});
+      },
+      "policy config", "translation_unit");
+  wts_test::ExpectInputErrorNaming(
+      [] {
+        PolicyConfig::FromJson({{"rotation_unit", "0.1"}});
+      },
+      "policy config", "rotation_unit");
+  EXPECT_NO_THROW(TinyWithUnits(10.0, 10.0).Validate());
+  const PolicyConfig units = PolicyConfig::FromJson(TinyWithUnits().ToJson());
+  EXPECT_EQ(units.translation_unit, 0.37);
+  EXPECT_EQ(units.rotation_unit, 2.5);
+  nlohmann::json without = TinyWithUnits().ToJson();
+  without.erase("translation_unit");
+  without.erase("rotation_unit");
+  const PolicyConfig kept = PolicyConfig::FromJson(without);
+  EXPECT_EQ(kept.translation_unit, 0.01);
+  EXPECT_EQ(kept.rotation_unit, 0.1);
 }
 
 // ---- checkpoint ------------------------------------------------------------------------------------------
@@ -594,20 +683,25 @@ class PolicyCheckpoint : public ::testing::Test {
 };
 
 TEST_F(PolicyCheckpoint, RoundTripAndRefusals) {
-  PolicyNetwork<float> net(Tiny(), 5);
+  PolicyNetwork<float> net(TinyWithUnits(), 5);  // units other than the defaults survive the round trip
   const std::string path = Path("p.wtsp");
   SavePolicy(path, net, {{"epochs", 3}});
   nlohmann::json header;
   const std::unique_ptr<PolicyNetwork<float>> back = LoadPolicy(path, &header);
   EXPECT_EQ(back->parameters(), net.parameters());
   EXPECT_EQ(back->config().ToJson(), net.config().ToJson());
+  EXPECT_EQ(back->config().translation_unit, 0.37);
+  EXPECT_EQ(back->config().rotation_unit, 2.5);
+  EXPECT_EQ(header.at("config").at("translation_unit"), 0.37);
   EXPECT_EQ(header.at("format"), "wts-policy-1");
   EXPECT_EQ(header.at("extra").at("epochs"), 3);
   EXPECT_EQ(header.at("num_values"), net.parameters().size());
   auto ws = net.MakeWorkspace();
   PolicyState<float> s1, s2;
   const MatrixN3<float> cloud = ObjectCloud<float>(20, 1);
-  EXPECT_EQ(net.Act(cloud, s1, *ws).translation, back->Act(cloud, s2, *ws).translation);
+  const PolicyOutput<float> o1 = net.Act(cloud, s1, *ws), o2 = back->Act(cloud, s2, *ws);
+  EXPECT_EQ(o1.translation, o2.translation);
+  EXPECT_EQ(o1.rot6d, o2.rot6d);
 
   const std::string bytes = Read(path);
   const std::size_t newline = bytes.find('\n');
@@ -646,6 +740,10 @@ TEST_F(PolicyCheckpoint, RoundTripAndRefusals) {
   badcfg["config"]["k1"] = -3;
   with(badcfg);
   wts_test::ExpectInputErrorNaming([&] { LoadPolicy(bad); }, bad, "k1");
+  badcfg = h;
+  badcfg["config"]["rotation_unit"] = 0;
+  with(badcfg);
+  wts_test::ExpectInputErrorNaming([&] { LoadPolicy(bad); }, bad, "rotation_unit");
   nlohmann::json affordance = h;
   affordance["format"] = "wts-checkpoint-1";
   with(affordance);

@@ -294,15 +294,16 @@ TEST(TorchReference, Cvae) {
 }
 
 // The behaviour-cloning policy (learning/policy_model.h) end to end over the fixture's 3-step sequence: the
-// per-step features, LSTM states, head outputs and R, the loss terms and every parameter gradient, to 1e-9
-// relative.
+// per-step features, LSTM states, head outputs (in the fixture's head units) and R, the loss terms and every
+// parameter gradient, to 1e-9 relative.
 TEST(TorchReference, Policy) {
   EXPECT_EQ(PolicyFixture().at("format"), "wts-torch-reference-1");
   Block b("policy", PolicyFixture());
   const auto& cfg = b.config();
   nlohmann::json arch = nlohmann::json::object();
-  for (const char* k : {"pos_scale", "m1", "r1", "k1", "sa1", "m2", "r2", "k2", "sa2", "global", "hidden"})
-    arch[k] = cfg.at(k);
+  for (const char* k : {"pos_scale", "m1", "r1", "k1", "sa1", "m2", "r2", "k2", "sa2", "global", "hidden",
+                        "translation_unit", "rotation_unit"})
+    arch[k] = cfg.at(k);  // every field, the head units included (the fixture's are not the defaults)
   PolicyNetwork<double> net(PolicyConfig::FromJson(arch), 0);
   b.LoadParameters(net.store(), net.parameters().data());
   const int steps = cfg.at("steps").get<int>();
