@@ -283,7 +283,8 @@ PolicyTrainSummary TrainPolicy(PolicyNetwork<float>& model, const std::vector<Po
                    options.epochs, st.train_loss, st.train_pose, st.train_bce,
                    st.val_loss
                        ? (", val " + std::to_string(*st.val_loss) + " (pose " + std::to_string(*st.val_pose) +
-                          ", gripper accuracy " + std::to_string(*st.val_gripper_accuracy) + ")")
+                          ", gripper fires early " + std::to_string(*st.val_fires_early) +
+                          ", misses the end " + std::to_string(*st.val_misses_last) + ")")
                              .c_str()
                        : "",
                    st.seconds);

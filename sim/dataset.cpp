@@ -15,6 +15,7 @@
 #include "core/error.h"
 #include "core/file_io.h"
 #include "core/rng.h"
+#include "sim/content_hash.h"
 #include "sim/hdf5_io.h"
 
 namespace wts {
@@ -142,37 +143,6 @@ int ParseSceneName(const std::string& name) {
   return std::stoi(name);
 }
 
-// ---- hashing (for the fingerprints) ---------------------------------------------------------------
-
-class Hasher {
- public:
-  explicit Hasher(uint64_t tag) : h_(Mix64(tag)) {}
-  void Add(uint64_t v) { h_ = Mix64(h_ ^ Mix64(v)); }
-  void Add(double v) {
-    uint64_t bits;
-    std::memcpy(&bits, &v, sizeof bits);
-    Add(bits);
-  }
-  void Add(float v) {
-    uint32_t bits;
-    std::memcpy(&bits, &v, sizeof bits);
-    Add(static_cast<uint64_t>(bits));
-  }
-  void Add(const std::string& s) {
-    Add(static_cast<uint64_t>(s.size()));
-    for (unsigned char c : s) Add(static_cast<uint64_t>(c));
-  }
-  void Add(const std::vector<Eigen::Vector3f>& points) {
-    Add(static_cast<uint64_t>(points.size()));
-    for (const auto& p : points)
-      for (int i = 0; i < 3; ++i) Add(p[i]);
-  }
-  uint64_t value() const { return h_; }
-
- private:
-  uint64_t h_;
-};
-
 }  // namespace
 
 // ---- validation -------------------------------------------------------------------------------------
@@ -235,7 +205,7 @@ bool IsValidRecord(const SceneRecord& record, int nq, int index, std::string* wh
 // ---- fingerprints -----------------------------------------------------------------------------------
 
 uint64_t Fingerprint(const DatasetHeader& header) {
-  Hasher h(0x6865616465720001ull);
+  ContentHasher h(0x6865616465720001ull);
   h.Add(header.format);
   h.Add(header.skill);
   h.Add(header.robot);
@@ -247,7 +217,7 @@ uint64_t Fingerprint(const DatasetHeader& header) {
 }
 
 uint64_t Fingerprint(const SceneRecord& record) {
-  Hasher h(0x7363656e65000001ull);
+  ContentHasher h(0x7363656e65000001ull);
   h.Add(record.scene_seed);
   h.Add(static_cast<uint64_t>(record.env));
   h.Add(static_cast<uint64_t>(record.task));
@@ -273,7 +243,7 @@ uint64_t Fingerprint(const SceneRecord& record) {
 }
 
 uint64_t Fingerprint(const DatasetHeader& header, const std::vector<SceneRecord>& scenes) {
-  Hasher h(Fingerprint(header));
+  ContentHasher h(Fingerprint(header));
   h.Add(static_cast<uint64_t>(scenes.size()));
   for (const SceneRecord& record : scenes) h.Add(Fingerprint(record));
   return h.value();
@@ -294,7 +264,7 @@ namespace {
 // index and its content, so that a scene changed on disk, moved to another index or taken from another run
 // does not match.
 uint64_t SceneChecksum(const DatasetHeader& header, int index, const SceneRecord& record) {
-  Hasher h(Fingerprint(header));
+  ContentHasher h(Fingerprint(header));
   h.Add(static_cast<uint64_t>(static_cast<int64_t>(index)));
   h.Add(Fingerprint(record));
   return h.value();

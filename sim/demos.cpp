@@ -22,6 +22,7 @@
 #include "geometry/mesh.h"
 #include "robot/kinematics.h"
 #include "robot/viewing.h"
+#include "sim/content_hash.h"
 #include "sim/hdf5_io.h"
 
 namespace wts {
@@ -113,32 +114,9 @@ std::string Excerpt(const std::string& value) {
 }
 
 // ---- hashing --------------------------------------------------------------------------------------------
-class Hasher {
- public:
-  explicit Hasher(uint64_t tag) : h_(Mix64(tag)) {}
-  void Add(uint64_t v) { h_ = Mix64(h_ ^ Mix64(v)); }
-  void Add(double v) {
-    uint64_t bits;
-    std::memcpy(&bits, &v, sizeof bits);
-    Add(bits);
-  }
-  void Add(float v) {
-    uint32_t bits;
-    std::memcpy(&bits, &v, sizeof bits);
-    Add(static_cast<uint64_t>(bits));
-  }
-  void Add(const std::string& s) {
-    Add(static_cast<uint64_t>(s.size()));
-    for (unsigned char c : s) Add(static_cast<uint64_t>(c));
-  }
-  uint64_t value() const { return h_; }
-
- private:
-  uint64_t h_;
-};
 
 uint64_t HeaderHash(const DemoHeader& header) {
-  Hasher h(0xDE30000000000001ull);
+  ContentHasher h(0xDE30000000000001ull);
   h.Add(header.format);
   h.Add(header.skill);
   h.Add(header.robot);
@@ -150,7 +128,7 @@ uint64_t HeaderHash(const DemoHeader& header) {
 }
 
 uint64_t DemoHash(const Demonstration& d) {
-  Hasher h(0xDE30000000000002ull);
+  ContentHasher h(0xDE30000000000002ull);
   h.Add(d.scene_seed);
   h.Add(static_cast<uint64_t>(d.env));
   h.Add(static_cast<uint64_t>(d.task));
@@ -171,7 +149,7 @@ uint64_t DemoHash(const Demonstration& d) {
 }
 
 uint64_t Checksum(const DemoHeader& header, int index, const Demonstration& demo) {
-  Hasher h(HeaderHash(header));
+  ContentHasher h(HeaderHash(header));
   h.Add(static_cast<uint64_t>(static_cast<int64_t>(index)));
   h.Add(DemoHash(demo));
   return h.value();
@@ -730,7 +708,7 @@ Demonstration DemoReader::Read(int index) const {
 }
 
 uint64_t DemoFingerprint(const DemoHeader& header, const std::vector<Demonstration>& demos) {
-  Hasher h(HeaderHash(header));
+  ContentHasher h(HeaderHash(header));
   h.Add(static_cast<uint64_t>(demos.size()));
   for (const Demonstration& d : demos) h.Add(DemoHash(d));
   return h.value();
