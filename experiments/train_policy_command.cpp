@@ -1,5 +1,6 @@
 // wts train-policy --data D.h5 [--data D2.h5 ...] --out P.wtsp
-//                  [--epochs E --batch-size B --window W --lr LR --beta B --seed S --val-fraction F --threads T
+//                  [--epochs E --batch-size B --window W --lr LR --beta B --seed S --val-fraction F --threads
+//                  T
 //                   --config FILE.json --robot NAME | --urdf FILE]
 // Trains the behaviour-cloning policy (learning/policy_model.h, the paper's network by default; --config
 // takes a JSON object of PolicyConfig fields) on demonstration files (wts demos) with the paper's loss
@@ -129,7 +130,8 @@ Runner AddTrainPolicyCommand(CLI::App& app) {
   cmd->add_option("--lr", a->lr, "Adam learning rate (paper: 1e-4)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--beta", a->beta, "weight of the gripper BCE against the point-matching loss (paper: 1e-3)")
+  cmd->add_option("--beta", a->beta,
+                  "weight of the gripper BCE against the point-matching loss (paper: 1e-3)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--seed", a->seed, "initialisation, split and shuffles")->capture_default_str();
