@@ -49,6 +49,11 @@ add_test(NAME Experiments.TableScriptsRunAtTinyScale
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/experiments/tables_test.sh $<TARGET_FILE:wts>
                  ${CMAKE_CURRENT_BINARY_DIR}/tables_work)
 set_tests_properties(Experiments.TableScriptsRunAtTinyScale PROPERTIES TIMEOUT 600)
+# The behaviour-cloned skills' script (experiments/scripts/bc_skills.sh) end to end on tiny settings.
+add_test(NAME Experiments.BcSkillsScriptRunsAtTinyScale
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/experiments/bc_skills_test.sh $<TARGET_FILE:wts>
+                 ${CMAKE_CURRENT_BINARY_DIR}/bc_skills_work)
+set_tests_properties(Experiments.BcSkillsScriptRunsAtTinyScale PROPERTIES TIMEOUT 300)
 # The Slurm batch script outside Slurm, on 2 MPI processes, running a table script at a tiny scale.
 if(WTS_HAVE_MPI)
   add_test(NAME Cluster.SbatchScriptRunsATableOnMpiProcesses
