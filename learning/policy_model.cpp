@@ -291,7 +291,8 @@ template <typename T>
 PolicySequenceLoss<T> PolicyNetwork<T>::ForwardBackward(
     std::span<const MatrixN3<T>> clouds, std::span<const PolicyTarget<T>> targets,
     const PolicyLossOptions& options, T loss_scale, Eigen::Ref<PolicyVector<T>> grad_accum,
-    PolicyWorkspace<T>& ws, std::vector<PolicyOutput<T>>* outputs, const PolicyState<T>* initial) const {
+    PolicyWorkspace<T>& ws, std::vector<PolicyOutput<T>>* outputs, const PolicyState<T>* initial,
+    PolicyState<T>* final_state) const {
   const std::size_t steps = clouds.size();
   const bool backward = grad_accum.size() > 0;
   if (backward && grad_accum.size() != static_cast<Eigen::Index>(store_.size()))
@@ -311,6 +312,7 @@ PolicySequenceLoss<T> PolicyNetwork<T>::ForwardBackward(
   PolicyState<T> start;
   if (initial != nullptr) start = *initial;
   out = Forward(clouds, ws, &start);
+  if (final_state != nullptr) *final_state = start;  // Forward advanced it past the last step
 
   const auto S = static_cast<Eigen::Index>(steps);
   ws.gripper_points = options.gripper_points.cast<T>();

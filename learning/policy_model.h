@@ -139,7 +139,8 @@ class PolicyNetwork {
   std::vector<PolicyOutput<T>> Forward(std::span<const MatrixN3<T>> clouds, PolicyWorkspace<T>& ws,
                                        PolicyState<T>* state = nullptr) const;
 
-  // Training on one sequence: forward from `initial` (nullptr or empty = zeros), the loss
+  // Training on one sequence: forward from `initial` (nullptr or empty = zeros; the state after the last step
+  // goes to `final_state` when not null: where a next window of truncated BPTT starts), the loss
   // L = loss_scale * sum_t Loss_BC(step t) (learning/policy_loss.h), back through time; ADDS dL/dparameters
   // into grad_accum (size = parameters().size(), or 0 for the loss alone). Returns the unscaled sums; the
   // step outputs go to `outputs` when not null. Throws InputError naming the bad value (clouds, targets,
@@ -149,7 +150,8 @@ class PolicyNetwork {
                                         const PolicyLossOptions& options, T loss_scale,
                                         Eigen::Ref<PolicyVector<T>> grad_accum, PolicyWorkspace<T>& ws,
                                         std::vector<PolicyOutput<T>>* outputs = nullptr,
-                                        const PolicyState<T>* initial = nullptr) const;
+                                        const PolicyState<T>* initial = nullptr,
+                                        PolicyState<T>* final_state = nullptr) const;
 
   // Deployment, one observation -> one action: the step of Forward from `state`, which it advances (reset
   // it at the start of an episode). Equals Forward over the episode's clouds step by step.

@@ -54,15 +54,15 @@ class PolicyEpochTrainer {
     Sums sums;
     const size_t T = s.clouds.size();
     const size_t w = options_.window > 0 ? static_cast<size_t>(options_.window) : T;
-    PolicyState<float> state;
+    PolicyState<float> state, next;
     std::vector<PolicyOutput<float>> outputs;
     bool early = false;
     for (size_t a = 0; a < T; a += w) {
       const size_t n = std::min(w, T - a);
       const std::span<const MatrixN3<float>> clouds(s.clouds.data() + a, n);
       const std::span<const PolicyTarget<float>> targets(s.targets.data() + a, n);
-      const PolicySequenceLoss<float> l = model_.ForwardBackward(clouds, targets, options_.loss, scale, g, ws,
-                                                                 count_gripper ? &outputs : nullptr, &state);
+      const PolicySequenceLoss<float> l = model_.ForwardBackward(
+          clouds, targets, options_.loss, scale, g, ws, count_gripper ? &outputs : nullptr, &state, &next);
       sums.total += l.total, sums.pose += l.pose, sums.bce += l.bce, sums.steps += l.steps;
       if (count_gripper)
         for (size_t k = 0; k < n; ++k) {
@@ -73,7 +73,7 @@ class PolicyEpochTrainer {
           else
             sums.misses_last += !fires;
         }
-      if (a + n < T) model_.Forward(clouds, ws, &state);  // the state the next window starts from
+      state = next;  // where the next window starts (the gradient stops there)
     }
     sums.fires_early = early;
     return sums;

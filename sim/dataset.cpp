@@ -80,20 +80,6 @@ void WriteSamples(hid_t group, const Site& site, const std::vector<Sample>& samp
 
 // ---- reading ----------------------------------------------------------------------------------------
 
-bool IsSkillName(const std::string& skill) {
-  return skill == ToString(Task::Grasp) || skill == ToString(Task::Place);
-}
-
-bool IsJsonObject(const std::string& text) {
-  const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  return !j.is_discarded() && j.is_object();
-}
-
-// The start of a value read from a file, for a message.
-std::string Excerpt(const std::string& value) {
-  return value.size() <= 40 ? value : value.substr(0, 40) + "...";
-}
-
 // The root attributes, checked (nq is read before joint_names, whose count it gives).
 DatasetHeader ReadHeader(hid_t file, const Site& root) {
   DatasetHeader h;
@@ -133,14 +119,6 @@ std::string HeaderDifference(const DatasetHeader& a, const DatasetHeader& b) {
   if (a.joint_names != b.joint_names) return "joint_names";
   if (a.settings_json != b.settings_json) return "settings_json";
   return "";
-}
-
-// "000042" -> 42; -1 for a name that is not a scene index.
-int ParseSceneName(const std::string& name) {
-  if (name.empty() || name.size() > 9 ||
-      !std::all_of(name.begin(), name.end(), [](char c) { return c >= '0' && c <= '9'; }))
-    return -1;
-  return std::stoi(name);
 }
 
 }  // namespace
@@ -445,7 +423,7 @@ struct DatasetWriter::Impl {
     if (!Exists(file.get(), "scenes")) scenes_site.Fail("missing group");
     scenes = scenes_site.Own(H5Gopen2(file.get(), "scenes", H5P_DEFAULT), H5Gclose, "cannot open group");
     for (const std::string& name : LinkNames(scenes.get(), scenes_site)) {
-      const int index = ParseSceneName(name);
+      const int index = ParseIndexName(name);
       if (index < 0 || SceneGroupPath(index) != scenes_site.At(name).path)
         scenes_site.At(name).Fail("not a scene group name (expected " + SceneGroupPath(std::max(index, 0)) +
                                   ")");

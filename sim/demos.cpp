@@ -102,17 +102,6 @@ class RecordingExpert final : public Skill {
   std::vector<DemoStep>* steps_;
 };
 
-bool IsSkillName(const std::string& skill) {
-  return skill == ToString(Task::Grasp) || skill == ToString(Task::Place);
-}
-bool IsJsonObject(const std::string& text) {
-  const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  return !j.is_discarded() && j.is_object();
-}
-std::string Excerpt(const std::string& value) {
-  return value.size() <= 40 ? value : value.substr(0, 40) + "...";
-}
-
 // ---- hashing --------------------------------------------------------------------------------------------
 
 uint64_t HeaderHash(const DemoHeader& header) {
@@ -189,13 +178,6 @@ std::string HeaderDifference(const DemoHeader& a, const DemoHeader& b) {
   if (a.joint_names != b.joint_names) return "joint_names";
   if (a.settings_json != b.settings_json) return "settings_json";
   return "";
-}
-
-int ParseDemoName(const std::string& name) {
-  if (name.empty() || name.size() > 9 ||
-      !std::all_of(name.begin(), name.end(), [](char c) { return c >= '0' && c <= '9'; }))
-    return -1;
-  return std::stoi(name);
 }
 
 // ---- one group --------------------------------------------------------------------------------------------
@@ -539,7 +521,7 @@ struct DemoWriter::Impl {
     if (!Exists(file.get(), "demos")) demos_site.Fail("missing group");
     demos = demos_site.Own(H5Gopen2(file.get(), "demos", H5P_DEFAULT), H5Gclose, "cannot open group");
     for (const std::string& name : LinkNames(demos.get(), demos_site)) {
-      const int index = ParseDemoName(name);
+      const int index = ParseIndexName(name);
       if (index < 0 || DemoGroupPath(index) != demos_site.At(name).path)
         demos_site.At(name).Fail("not a demonstration group name");
       bool done = false;

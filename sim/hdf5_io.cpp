@@ -6,12 +6,17 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <limits>
 #include <map>
 #include <string>
 #include <system_error>
+
+#include <nlohmann/json.hpp>
+
+#include "geometry/scene.h"
 
 namespace wts::hdf5 {
 namespace fs = std::filesystem;
@@ -313,6 +318,26 @@ Handle OpenFile(const Site& site, unsigned flags) {
   }
   Handle fapl = FileAccess(site);
   return site.Own(H5Fopen(site.file.c_str(), flags, fapl.get()), H5Fclose, "cannot open file");
+}
+
+bool IsSkillName(const std::string& skill) {
+  return skill == ToString(Task::Grasp) || skill == ToString(Task::Place);
+}
+
+bool IsJsonObject(const std::string& text) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  return !j.is_discarded() && j.is_object();
+}
+
+std::string Excerpt(const std::string& value) {
+  return value.size() <= 40 ? value : value.substr(0, 40) + "...";
+}
+
+int ParseIndexName(const std::string& name) {
+  if (name.empty() || name.size() > 9 ||
+      !std::all_of(name.begin(), name.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return -1;
+  return std::stoi(name);
 }
 
 }  // namespace wts::hdf5

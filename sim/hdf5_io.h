@@ -202,6 +202,12 @@ T ReadScalarAttribute(hid_t loc, const Site& parent, const char* name, hid_t mem
 // The names of the links in `group`, in name order.
 std::vector<std::string> LinkNames(hid_t group, const Site& site);
 
+// ---- shared by the record files (rollout datasets, demonstrations) -------------------------------------
+bool IsSkillName(const std::string& skill);     // "grasp" | "place"
+bool IsJsonObject(const std::string& text);     // parses as a JSON object
+std::string Excerpt(const std::string& value);  // the first 40 characters of a value read, for a message
+int ParseIndexName(const std::string& name);    // "000042" -> 42; -1 for a name that is not an index
+
 // ---- files --------------------------------------------------------------------------------------------
 // File access: H5F_CLOSE_STRONG so H5Fclose really closes (and flushes) the file even if some object
 // handle were still open. Default (earliest) format bounds: no superblock "open for writing" flag that would

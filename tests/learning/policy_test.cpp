@@ -436,7 +436,10 @@ TEST(PolicyNetwork, ActEqualsForwardStepByStepAndIsDeterministic) {
   // gradients: the same bits on a second workspace
   const std::vector<PolicyTarget<double>> targets = Targets<double>(4, 3);
   VectorXd g1 = VectorXd::Zero(a.parameters().size()), g2 = g1;
-  a.ForwardBackward(clouds, targets, Options(), 1.0, g1, *ws);
+  PolicyState<double> after;
+  a.ForwardBackward(clouds, targets, Options(), 1.0, g1, *ws, nullptr, nullptr, &after);
+  EXPECT_EQ(after.h, end.h);  // the state after the last step, as Forward's
+  EXPECT_EQ(after.c, end.c);
   auto ws3 = a.MakeWorkspace();
   a.ForwardBackward(clouds, targets, Options(), 1.0, g2, *ws3);
   EXPECT_EQ(g1, g2);
