@@ -126,28 +126,37 @@ std::vector<Cuboid> UnseenAbove(const DepthImage& image, const std::vector<Cuboi
 }
 Observation Observe(const Raycaster& raycaster, const std::vector<DepthCamera>& cameras,
                     const ObserveOptions& options, uint64_t key) {
-  Observation obs;
-  obs.views.resize(cameras.size());
-  std::vector<SensorView> sensor_views;
+  std::vector<CameraView> views(cameras.size());
+  double render_ms = 0, noise_ms = 0;
   for (size_t i = 0; i < cameras.size(); ++i) {
-    CameraView& view = obs.views[i];
+    CameraView& view = views[i];
     view.camera = cameras[i];
     auto t0 = std::chrono::steady_clock::now();
     raycaster.Render(view.camera, &view.image, options.threads);
-    obs.render_ms += MsSince(t0);
+    render_ms += MsSince(t0);
 
     t0 = std::chrono::steady_clock::now();
     const uint64_t camera_key = StreamKey({key, 0xCA3E7A, i});
     ApplyDepthNoise(options.noise, view.camera.K, StreamKey({camera_key, 1}), &view.image);
     DistortSegmentation(options.noise, StreamKey({camera_key, 2}), &view.image);
-    obs.noise_ms += MsSince(t0);
+    noise_ms += MsSince(t0);
+  }
+  Observation obs = ObserveImages(std::move(views), raycaster.Segments(), options);
+  obs.render_ms = render_ms;
+  obs.noise_ms = noise_ms;
+  return obs;
+}
 
-    t0 = std::chrono::steady_clock::now();
-    view.cloud = BackProject(view.image, view.camera, raycaster.Segments());
-    obs.cloud_ms += MsSince(t0);
+Observation ObserveImages(std::vector<CameraView> views, const std::vector<SegmentInfo>& segments,
+                          const ObserveOptions& options) {
+  Observation obs;
+  obs.views = std::move(views);
+  std::vector<SensorView> sensor_views;
+  auto t0 = std::chrono::steady_clock::now();
+  for (CameraView& view : obs.views) {
+    view.cloud = BackProject(view.image, view.camera, segments);
     sensor_views.push_back({view.cloud, view.camera.X_WC.translation()});
   }
-  auto t0 = std::chrono::steady_clock::now();
   SegmentedCloud fused;  // appended in place: no intermediate copies of the full-resolution views
   for (const CameraView& v : obs.views) fused.Append(v.cloud);
   if (options.voxel > 0) {
@@ -155,7 +164,7 @@ Observation Observe(const Raycaster& raycaster, const std::vector<DepthCamera>& 
   } else {
     obs.cloud = std::move(fused);
   }
-  obs.cloud_ms += MsSince(t0);
+  obs.cloud_ms = MsSince(t0);
 
   t0 = std::chrono::steady_clock::now();
   obs.cuboids = EstimateCuboids(obs.cloud, options.cuboids);

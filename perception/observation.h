@@ -73,4 +73,13 @@ struct Observation {
 Observation Observe(const Raycaster& raycaster, const std::vector<DepthCamera>& cameras,
                     const ObserveOptions& options, uint64_t key);
 
+// The stages after the sensor, on images already taken (a recorded observation, perception/recorded.h, or
+// Observe's rendered and distorted ones): back-projection with the segment table (segment id s > 0 is
+// segments[s - 1]; its role labels the points), fusion, down-sampling, cuboids, unseen regions, occupancy.
+// `views` hold each camera and its image (their clouds are filled here); options.noise and options.threads
+// are not used. Observe is its render and noise stages followed by this call, so the same images give the
+// same observation.
+Observation ObserveImages(std::vector<CameraView> views, const std::vector<SegmentInfo>& segments,
+                          const ObserveOptions& options);
+
 }  // namespace wts
