@@ -71,6 +71,8 @@ const char* ShapeName(ShapeType type) {
       return "capsule";
     case ShapeType::Box:
       return "box";
+    case ShapeType::Convex:
+      return "convex";
   }
   return "box";
 }
@@ -83,9 +85,22 @@ ViewJson LinksJson(const RobotModel& model) {
   ViewJson links = ViewJson::array();
   for (const RobotLink& link : model.links()) {
     ViewJson shapes = ViewJson::array();
-    for (const LinkShape& s : link.shapes)
-      shapes.push_back(
-          {{"type", ShapeName(s.type)}, {"size", Vec3Numbers(s.size)}, {"X_LS", PoseNumbers(s.X_LS)}});
+    for (const LinkShape& s : link.shapes) {
+      ViewJson shape{
+          {"type", ShapeName(s.type)}, {"size", Vec3Numbers(s.size)}, {"X_LS", PoseNumbers(s.X_LS)}};
+      if (s.type == ShapeType::Convex && s.hull) {  // the hull's triangles, in the shape frame
+        const TriMesh& hull = s.hull->hull;
+        std::vector<float> vertices;
+        for (int i = 0; i < hull.NumVertices(); ++i)
+          for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>(hull.V(k, i)));
+        std::vector<uint32_t> faces;
+        for (int f = 0; f < hull.NumFaces(); ++f)
+          for (int k = 0; k < 3; ++k) faces.push_back(static_cast<uint32_t>(hull.F(k, f)));
+        shape["vertices"] = F32Array(vertices, {static_cast<size_t>(hull.NumVertices()), 3});
+        shape["faces"] = U32Array(faces, {static_cast<size_t>(hull.NumFaces()), 3});
+      }
+      shapes.push_back(shape);
+    }
     links.push_back({{"name", link.name}, {"shapes", shapes}});
   }
   return links;

@@ -513,8 +513,9 @@ bool ReadSoup(const std::filesystem::path& file, MeshFormat format, std::vector<
 }
 
 // Index and coordinate checks CGAL's readers do not all make; the repair functions assume a valid soup.
+// `bounded`: coordinates within kMaxCoordinate too (off for ReadMeshVertices, whose caller scales them).
 void CheckSoup(const std::string& name, const std::vector<CgalPoint>& points,
-               const std::vector<Polygon>& polygons) {
+               const std::vector<Polygon>& polygons, bool bounded = true) {
   if (points.empty()) throw InputError(name + ": no vertices");
   if (polygons.empty()) throw InputError(name + ": no faces");
   for (size_t f = 0; f < polygons.size(); ++f)  // a face of 1 or 2 vertices made a Surface_mesh loop forever
@@ -527,7 +528,7 @@ void CheckSoup(const std::string& name, const std::vector<CgalPoint>& points,
       throw InputError(name + ": non-finite vertex coordinate");
     }
     // Finite but huge coordinates are no scene object and break FCL and libccd downstream.
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < 3 && bounded; ++k)
       if (!(std::abs(p[k]) <= kMaxCoordinate))
         CheckedCoordinate(p[k], name + ": vertex " + std::to_string(i) + " " + "xyz"[k]);
   }
@@ -684,6 +685,36 @@ TriMesh ReadMesh(const std::filesystem::path& file) {
   if (!std::filesystem::is_regular_file(file, ec)) throw InputError(name + ": not a regular file");
   try {
     return ReadMeshUnchecked(file, format);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::bad_alloc&) {
+    throw InputError(name + ": cannot parse as " + FormatName(format) + " (implausible element counts)");
+  } catch (const std::exception& e) {
+    throw InputError(name + ": cannot parse as " + FormatName(format) + " (" + OneLine(e.what()) + ")");
+  }
+}
+
+Eigen::Matrix3Xd ReadMeshVertices(const std::filesystem::path& file) {
+  const std::string name = file.string();
+  const MeshFormat format = FormatOrThrow(file);
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec)) throw InputError(name + ": file does not exist");
+  if (!std::filesystem::is_regular_file(file, ec)) throw InputError(name + ": not a regular file");
+  try {
+    std::vector<CgalPoint> points;
+    std::vector<Polygon> polygons;
+    CheckDeclaredCounts(file, format);
+    if (!ReadSoup(file, format, &points, &polygons))
+      throw InputError(name + ": cannot parse as " + FormatName(format));
+    CheckSoup(name, points, polygons, false);
+    std::vector<char> used(points.size(), 0);
+    for (const Polygon& polygon : polygons)
+      for (size_t v : polygon) used[v] = 1;
+    Eigen::Matrix3Xd V(3, std::count(used.begin(), used.end(), 1));
+    Eigen::Index n = 0;
+    for (size_t i = 0; i < points.size(); ++i)
+      if (used[i]) V.col(n++) << points[i].x(), points[i].y(), points[i].z();
+    return V;
   } catch (const InputError&) {
     throw;
   } catch (const std::bad_alloc&) {

@@ -12,6 +12,12 @@ namespace wts {
 // Throws InputError("<file>: <reason>") for a missing, unreadable, malformed or empty file; never crashes.
 TriMesh ReadMesh(const std::filesystem::path& file);
 
+// The vertices the faces of a mesh file use (unused ones left out), read with CGAL's IO as ReadMesh reads
+// them but without repairing or orienting the faces, and without ReadMesh's 100 m coordinate limit (the
+// caller scales them and checks the result): what a convex hull needs of a possibly messy soup. Throws
+// InputError("<file>: <reason>") like ReadMesh for a missing, unreadable, malformed or empty file.
+Eigen::Matrix3Xd ReadMeshVertices(const std::filesystem::path& file);
+
 // Writes by extension (.obj .off .ply .stl), full double precision, atomically (temp name, then rename).
 // Throws IoError naming the file on failure, InputError for an unknown extension.
 void WriteMesh(const TriMesh& mesh, const std::filesystem::path& file);

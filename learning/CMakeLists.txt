@@ -1,5 +1,5 @@
 # wts::learning: the affordance network on Eigen (parameter store, layers with explicit backward passes,
-# Adam, the four models behind model.h, checkpoints). Needs only wts::core, Eigen, nlohmann_json and yaml-cpp.
+# Adam, the four models behind model.h, checkpoints). Needs only wts::core, Eigen and nlohmann_json.
 # The dense float products (learning/kernels/sgemm.h), built for the machine's instruction set
 # (cmake/WtsArch.cmake) in a shared library whose Eigen code stays hidden inside it.
 add_library(wts_learning_kernels SHARED ${CMAKE_CURRENT_SOURCE_DIR}/kernels/sgemm.cpp)
@@ -14,7 +14,7 @@ file(GLOB WTS_LEARNING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c
 add_library(wts_learning STATIC ${WTS_LEARNING_SOURCES})
 add_library(wts::learning ALIAS wts_learning)
 target_include_directories(wts_learning PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
-target_link_libraries(wts_learning PUBLIC wts::core Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE yaml-cpp wts_warnings wts_learning_kernels)
+target_link_libraries(wts_learning PUBLIC wts::core Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE wts_warnings wts_learning_kernels)
 # Let GCC vectorise the attention edge loops with its normal cost model (the -O2 default "very-cheap" model
 # skips loops that need an epilogue; a GCC flag, not given to clang), and no errno from math functions (std::exp/std::erf in the softmax and
 # GELU loops), and `#pragma omp simd` reductions in the edge loops (no OpenMP runtime: -fopenmp-simd only honours the simd pragmas).

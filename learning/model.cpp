@@ -6,11 +6,10 @@
 #include <fstream>
 #include <limits>
 
-#include <yaml-cpp/yaml.h>
-
 #include "core/bounds.h"
 #include "core/error.h"
 #include "core/file_io.h"
+#include "core/yaml_json.h"
 #include "learning/cvae.h"
 #include "learning/graph_model.h"
 #include "learning/model.h"
@@ -20,36 +19,6 @@ namespace wts::learning {
 
 namespace {
 constexpr const char* kCheckpointFormat = "wts-checkpoint-1";
-
-nlohmann::json YamlToJson(const YAML::Node& n, const std::string& where) {
-  switch (n.Type()) {
-    case YAML::NodeType::Null:
-    case YAML::NodeType::Undefined:
-      return nullptr;
-    case YAML::NodeType::Scalar: {
-      const std::string s = n.Scalar();
-      if (n.Tag() == "!") return s;  // quoted
-      long long i = 0;
-      double d = 0;
-      bool b = false;
-      if (YAML::convert<long long>::decode(n, i)) return i;
-      if (YAML::convert<double>::decode(n, d)) return d;
-      if (YAML::convert<bool>::decode(n, b)) return b;
-      return s;
-    }
-    case YAML::NodeType::Sequence: {
-      nlohmann::json a = nlohmann::json::array();
-      for (std::size_t k = 0; k < n.size(); ++k) a.push_back(YamlToJson(n[k], where));
-      return a;
-    }
-    case YAML::NodeType::Map: {
-      nlohmann::json o = nlohmann::json::object();
-      for (const auto& kv : n) o[kv.first.as<std::string>()] = YamlToJson(kv.second, where);
-      return o;
-    }
-  }
-  throw InputError(where + ": unsupported YAML node");
-}
 
 // A JSON integer as an int, range-checked before narrowing (4294967303 is refused, not read as 7); the
 // sizes' own bounds are ValidateConfig's.
@@ -104,16 +73,16 @@ ModelConfig ModelConfig::FromJson(const nlohmann::json& j) {
 }
 
 ModelConfig ModelConfig::FromYamlFile(const std::string& path) {
-  YAML::Node root;
+  nlohmann::json j;
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile& e) {
-    throw IoError(path + ": cannot read model config: " + e.what());
-  } catch (const std::exception& e) {
-    throw InputError(path + ": cannot read model config: " + e.what());
+    j = ReadYamlAsJson(path);
+  } catch (const IoError& e) {
+    throw IoError(std::string("cannot read model config: ") + e.what());
+  } catch (const InputError& e) {
+    throw InputError(std::string("cannot read model config: ") + e.what());
   }
   try {
-    return FromJson(YamlToJson(root, path));
+    return FromJson(j);
   } catch (const std::exception& e) {
     throw InputError(path + ": " + e.what());
   }

@@ -345,7 +345,7 @@ int StartProblem::AddSelfRows(bool with_jacobian, int row, StartProblemData* dat
 void StartProblem::AddCameraRows(const Eigen::VectorXd& q, bool with_jacobian, int row,
                                  StartProblemData* data) const {
   // Camera frame C from FK: p_WC its origin, z_W its optical axis (frame z, as in EvaluateView).
-  const int cam = model_->wrist_camera_link();
+  const int cam = model_->RequiredWristCamera();
   const Isometry3& X_WC = data->robot.X_WL[cam];
   const Vec3 p_WC = X_WC.translation();
   const Vec3 z_W = X_WC.linear().col(2);

@@ -5,6 +5,9 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
 
 #include "core/error.h"
 
@@ -24,6 +27,136 @@ int Intervals(double L, double h) {
 void AddSphere(int link, const Isometry3& X_LS, const Vec3& p_S, double radius,
                std::vector<LinkSphere>* model) {
   model->push_back(LinkSphere{link, X_LS * p_S, radius});
+}
+
+// ---- convex hulls: a k-d subdivision of the hull, each cell's part of it in one sphere -------------------
+// A convex polytope as its face polygons (each a convex ring of vertices), in the shape frame S.
+using Polygon3 = std::vector<Vec3>;
+using Polytope = std::vector<Polygon3>;
+
+constexpr double kOnPlane = 1e-12;     // m: a vertex this near a cutting plane is on it (kept by both sides)
+constexpr double kFlat = 1e-10;        // m: a piece thinner than this along an axis has no volume
+constexpr int kMaxDepth = 60;          // subdivision levels (never reached: a piece's radius <= o suffices)
+constexpr double kRefineWithin = 3.0;  // a piece whose bound is within this factor of o searches a centre ...
+constexpr int kRefineSteps = 30;       // ... for at most this many steps
+
+Polytope HullPolytope(const TriMesh& hull) {
+  Polytope faces;
+  faces.reserve(static_cast<size_t>(hull.NumFaces()));
+  for (int f = 0; f < hull.NumFaces(); ++f)
+    faces.push_back({FaceVertex(hull, f, 0), FaceVertex(hull, f, 1), FaceVertex(hull, f, 2)});
+  return faces;
+}
+
+// The part of `piece` where side * (x[axis] - t) <= 0, closed by its cut face (Sutherland-Hodgman on every
+// face; the cut face is the ring of the points on the plane, ordered by angle about their mean).
+Polytope Clip(const Polytope& piece, int axis, double t, double side) {
+  Polytope out;
+  Polygon3 cut;
+  for (const Polygon3& face : piece) {
+    Polygon3 kept;
+    for (size_t i = 0; i < face.size(); ++i) {
+      const Vec3& a = face[i];
+      const Vec3& b = face[(i + 1) % face.size()];
+      const double sa = side * (a[axis] - t), sb = side * (b[axis] - t);
+      if (sa <= kOnPlane) {
+        kept.push_back(a);
+        if (sa >= -kOnPlane) cut.push_back(a);
+      }
+      if ((sa < -kOnPlane && sb > kOnPlane) || (sa > kOnPlane && sb < -kOnPlane)) {
+        Vec3 x = a + (sa / (sa - sb)) * (b - a);
+        x[axis] = t;
+        kept.push_back(x);
+        cut.push_back(x);
+      }
+    }
+    if (kept.size() >= 3) out.push_back(std::move(kept));
+  }
+  if (cut.size() >= 3) {
+    Vec3 mean = Vec3::Zero();
+    for (const Vec3& p : cut) mean += p;
+    mean /= static_cast<double>(cut.size());
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    const auto angle = [&](const Vec3& p) { return std::atan2(p[v] - mean[v], p[u] - mean[u]); };
+    std::sort(cut.begin(), cut.end(), [&](const Vec3& p, const Vec3& q) { return angle(p) < angle(q); });
+    Polygon3 ring;
+    for (const Vec3& p : cut)
+      if (ring.empty() || (p - ring.back()).norm() > kOnPlane) ring.push_back(p);
+    while (ring.size() > 1 && (ring.back() - ring.front()).norm() <= kOnPlane) ring.pop_back();
+    if (ring.size() >= 3) out.push_back(std::move(ring));
+  }
+  return out;
+}
+
+// Covers `piece` (a part of the hull, `depth` cuts deep): one sphere around a centre c inside the hull with
+// the radius R of the farthest vertex, when R - depth_in_hull(c) <= o; else the two halves across the middle
+// of the piece's longest bounding-box edge.
+void CoverHullPiece(const ConvexPart& hull, const Polytope& piece, double o, int depth, int link,
+                    const Isometry3& X, std::vector<LinkSphere>* model) {
+  Eigen::AlignedBox3d box;
+  Vec3 sum = Vec3::Zero();
+  int n = 0;
+  for (const Polygon3& face : piece) {
+    for (const Vec3& p : face) {
+      box.extend(p);
+      sum += p;
+      ++n;
+    }
+  }
+  if (n == 0) return;
+  // A piece without volume lies in the plane of its last cut, and the other side's piece holds it.
+  if (depth > 0 && box.sizes().minCoeff() <= kFlat) return;
+  // The sphere about c through the farthest vertex, and its bound: the ball of radius depth_in(c) about c is
+  // inside the hull, so every point of the sphere is within R - depth_in of the hull (none for c outside).
+  const auto candidate = [&](const Vec3& c, double* radius) {
+    double r2 = 0.0;
+    for (const Polygon3& face : piece)
+      for (const Vec3& p : face) r2 = std::max(r2, (p - c).squaredNorm());
+    *radius = std::sqrt(r2);
+    const double depth_in = -hull.PlaneDistance(c);
+    return depth_in >= -kOnPlane ? *radius - std::max(depth_in, 0.0)
+                                 : std::numeric_limits<double>::infinity();
+  };
+  // Two centres: the vertices' mean (inside the piece, so inside the hull) and the box centre.
+  Vec3 best_centre = sum / n;
+  double best_radius = 0.0, box_radius = 0.0;
+  double best_bound = candidate(best_centre, &best_radius);
+  const double box_bound = candidate(box.center(), &box_radius);
+  if (box_bound < best_bound) {
+    best_centre = box.center();
+    best_radius = box_radius;
+    best_bound = box_bound;
+  }
+  // Near the threshold a better centre may save the split: R(c) - depth_in(c) is convex in c (a maximum of
+  // distances minus a minimum of affine functions), searched over the 26 neighbours of c with a halving step.
+  if (best_bound > o && best_bound <= kRefineWithin * o) {
+    double step = 0.25 * box.sizes().maxCoeff();
+    for (int iteration = 0; iteration < kRefineSteps && best_bound > o && step > 0.01 * o; ++iteration) {
+      bool moved = false;
+      for (int k = 0; k < 27; ++k) {
+        if (k == 13) continue;  // (0, 0, 0)
+        const Vec3 c = best_centre + step * Vec3(k % 3 - 1, k / 3 % 3 - 1, k / 9 - 1).normalized();
+        double radius = 0.0;
+        const double bound = candidate(c, &radius);
+        if (bound < best_bound) {
+          best_centre = c;
+          best_radius = radius;
+          best_bound = bound;
+          moved = true;
+        }
+      }
+      if (!moved) step *= 0.5;
+    }
+  }
+  if (best_bound <= o || depth >= kMaxDepth) {
+    AddSphere(link, X, best_centre, best_radius, model);
+    return;
+  }
+  int axis = 0;
+  box.sizes().maxCoeff(&axis);
+  const double t = box.center()[axis];
+  CoverHullPiece(hull, Clip(piece, axis, t, 1.0), o, depth + 1, link, X, model);
+  CoverHullPiece(hull, Clip(piece, axis, t, -1.0), o, depth + 1, link, X, model);
 }
 
 void CheckOvershoot(double max_overshoot) {
@@ -92,6 +225,11 @@ void AppendShapeSpheres(const LinkShape& shape, int link, double max_overshoot,
           }
         }
       }
+      return;
+    }
+    case ShapeType::Convex: {
+      if (!shape.hull) throw InputError("sphere cover: convex link shape without a hull");
+      CoverHullPiece(*shape.hull, HullPolytope(shape.hull->hull), o, 0, link, X, model);
       return;
     }
   }

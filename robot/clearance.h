@@ -1,8 +1,8 @@
 #pragma once
 // Differentiable clearance between the robot's links and cuboids, for the optimiser's constraints
-// g_coll(FK_l(q), obs_j) >= margin (paper, eq. 1). Each link's collision primitives are covered by spheres
+// g_coll(FK_l(q), obs_j) >= margin (paper, eq. 1). Each link's collision shapes are covered by spheres
 // (a sphere stays itself; cylinders and capsules become overlapping spheres along their axis; boxes a grid
-// of spheres that contains them), and
+// of spheres that contains them; convex hulls of mesh collisions a k-d subdivision), and
 //     g(l, j) = min over the spheres s of link l of ( SDF_j(c_s(q)) - r_s ),
 // where SDF_j is the exact signed distance to cuboid j (negative inside). Its gradient is
 //     dg/dq = grad SDF_j(c_s*)^T * J_p(c_s*)   for the minimising sphere s*,
@@ -35,7 +35,15 @@ struct SphereModel {
 //   sphere -> itself;
 //   cylinder (r, L) -> k spheres at the centres of k equal sub-cylinders, radius sqrt(r^2 + (L/2k)^2);
 //   capsule (r, L = segment length) -> k + 1 centres along the segment (ends included), same radius rule;
-//   box -> a grid of sub-boxes, each in its circumscribed sphere.
+//   box -> a grid of sub-boxes, each in its circumscribed sphere;
+//   convex hull -> pieces of the hull, each in one sphere: a piece (at first the whole hull) is covered by
+//     the sphere about a centre c inside the hull (the mean of the piece's vertices, or its bounding box's
+//     centre when that is better) through the piece's farthest vertex, radius R, once R - d(c) <=
+//     max_overshoot, where d(c) is c's depth in the hull (distance to the nearest face plane); otherwise it
+//     is cut exactly (clipped) across the middle of its bounding box's longest edge, and each half is
+//     covered the same way. Each piece lies in its sphere, so the spheres contain the hull; the ball of
+//     radius d(c) about c lies in the hull, so every point of a sphere is within R - d(c) <= max_overshoot of
+//     the hull (a Euclidean bound; pieces deep inside get large spheres, pieces at the surface small ones).
 // k (the grid) is the smallest with the spheres bulging out of the side surface (cylinders, capsules) or
 // the faces (boxes) by at most max_overshoot (m); a cylinder's end spheres also reach past its flat ends
 // (by up to ~r), which only makes the constraint conservative. Throws InputError for max_overshoot <= 0.

@@ -11,11 +11,14 @@
 
 namespace wts {
 
-// A link primitive in its shape frame S (the caller places it at X_LS): sphere radius r + m; cylinder radius
-// r + m and length L + 2m; capsule radius r + m over the same segment length L; box sizes + 2m. So every
-// point of the inflated shape is within m of the original and every point within m of it is inside
-// (exactly for spheres, capsules and the sides of cylinders; boxes and cylinder rims are inflated to
-// the circumscribing box/cylinder of the Minkowski sum). Throws InputError for m < 0.
+// A link shape in its shape frame S (the caller places it at X_LS): sphere radius r + m; cylinder radius
+// r + m and length L + 2m; capsule radius r + m over the same segment length L; box sizes + 2m; convex: an
+// fcl::Convexd of the hull, with m > 0 the hull of its vertices each moved to the corners of a cube of half
+// size m (the Minkowski sum with that cube: CGAL's convex_hull_3 on 8 points per vertex). So every point
+// within m of the original is inside the inflated shape, and every point of it is within m of the original
+// (exactly for spheres, capsules and the sides of cylinders; boxes and cylinder rims are inflated to the
+// circumscribing box/cylinder of the Minkowski sum, convex hulls to within m sqrt(3), at their corners).
+// Throws InputError for m < 0.
 std::shared_ptr<fcl::CollisionGeometryd> MakeFclShape(const LinkShape& shape, double margin = 0.0);
 
 }  // namespace wts

@@ -37,7 +37,7 @@ inline const Isometry3& LinkPose(const RobotData& data, int link) {
   return data.X_WL[link];
 }
 inline Isometry3 WristCameraPose(const RobotModel& model, const RobotData& data) {
-  return data.X_WL[model.wrist_camera_link()];
+  return data.X_WL[model.RequiredWristCamera()];
 }
 inline Isometry3 ToolPose(const RobotModel& model, const RobotData& data) {
   return data.X_WL[model.tool_link()];

@@ -25,6 +25,8 @@
 #include "core/utf8.h"
 #include "robot/fcl_shapes.h"
 #include "robot/kinematics.h"
+#include "robot/mesh_shapes.h"
+#include "robot/robot_config.h"
 
 namespace wts {
 
@@ -55,11 +57,13 @@ std::string Quoted(const std::string& name) {
 // link's other collisions), an inertial whose mass is "nan" leaves the link massless (no key point), and a
 // link with two parent joints keeps only one of them. So the XML is read here first, strictly: every number
 // we use must parse fully as a finite value within its bounds, every <collision> must be a shape we model,
-// and every link has at most one parent joint and no cycle above it.
+// and every link has at most one parent joint and no cycle above it. (Mesh files are read after urdfdom's
+// parse, ToShape.)
 
 // Robot-only bounds (lengths and offsets use core/bounds.h).
 constexpr double kMaxAngle = 1e3;      // rad: |rpy| of an origin; |joint limit| (rad or m)
 constexpr double kMaxMass = 1e4;       // kg per link
+constexpr double kMaxScale = 1e3;      // a mesh's scale per axis (mm -> m is 0.001)
 constexpr double kMinAxisNorm = 1e-6;  // a joint axis is normalised: refuse near-zero ...
 constexpr double kMaxAxisNorm = 1e6;   // ... and huge (overflowing) vectors
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -71,6 +75,7 @@ struct Bound {
   const char* unit;
 };
 constexpr Bound kShapeSize{0.0, kMaxSize, true, "m"};
+constexpr Bound kScale{0.0, kMaxScale, true, ""};
 constexpr Bound kOffset{-kMaxCoordinate, kMaxCoordinate, false, "m"};
 constexpr Bound kAngle{-kMaxAngle, kMaxAngle, false, "rad"};
 constexpr Bound kMass{0.0, kMaxMass, false, "kg"};
@@ -156,7 +161,8 @@ void CheckInertialXml(const TiXmlElement& inertial, const std::string& where) {
     CheckNumbers(*inertia, entry, 1, kFinite, true, where, "inertia");
 }
 
-// A collision urdfdom turns into a sphere, cylinder or box (what ToShape reads).
+// A collision urdfdom turns into a sphere, cylinder, box or mesh (what ToShape reads); a mesh's file is read
+// by ToShape.
 void CheckCollisionXml(const TiXmlElement& collision, const std::string& where) {
   CheckOrigins(collision, where, "collision");
   const TiXmlElement* geometry = collision.FirstChildElement("geometry");
@@ -172,10 +178,12 @@ void CheckCollisionXml(const TiXmlElement& collision, const std::string& where) 
   } else if (type == "box") {
     CheckNumbers(*shape, "size", 3, kShapeSize, true, where, what);
   } else if (type == "mesh") {
-    throw InputError(where + ": mesh collision geometry is not supported (use sphere, cylinder or box)");
+    const char* filename = shape->Attribute("filename");
+    if (!filename || !*filename) throw InputError(where + ": collision mesh has no filename");
+    CheckNumbers(*shape, "scale", 3, kScale, false, where, what);
   } else {
     throw InputError(where + ": collision geometry <" + type +
-                     "> is not supported (use sphere, cylinder or box)");
+                     "> is not supported (use sphere, cylinder, box or mesh)");
   }
 }
 
@@ -344,7 +352,8 @@ bool PositiveFinite(const Vec3& v, int n) {
   return true;
 }
 
-// How many entries of LinkShape::size a shape type uses: sphere (r), cylinder and capsule (r, length), box.
+// How many entries of LinkShape::size a shape type uses: sphere (r), cylinder and capsule (r, length), box
+// and convex (the sizes of its bounding box).
 int SizeCount(ShapeType type) {
   switch (type) {
     case ShapeType::Sphere:
@@ -353,10 +362,23 @@ int SizeCount(ShapeType type) {
     case ShapeType::Capsule:
       return 2;
     case ShapeType::Box:
+    case ShapeType::Convex:
       return 3;
   }
   return 3;
 }
+
+// A convex shape's hull is there, closed and finite (ToShape builds it so; AttachShape takes any LinkShape).
+bool HullValid(const LinkShape& shape) {
+  return shape.hull && shape.hull->hull.NumVertices() >= 4 && shape.hull->hull.NumFaces() >= 4 &&
+         shape.hull->hull.V.allFinite() && shape.hull->planes.cols() >= 4;
+}
+
+// Where <mesh> files are found (RobotOptions::package_paths and base_dir, ROS_PACKAGE_PATH).
+struct MeshContext {
+  std::filesystem::path base_dir;
+  std::vector<std::filesystem::path> search;
+};
 
 // Adds the link pair (i, j) to the allowed collisions unless it is there or i == j; keeps no order (sort
 // after).
@@ -366,7 +388,7 @@ void AddAllowedPair(std::vector<std::pair<int, int>>* allowed, int i, int j) {
     allowed->push_back(pair);
 }
 
-LinkShape ToShape(const urdf::Collision& collision, const std::string& where) {
+LinkShape ToShape(const urdf::Collision& collision, const std::string& where, const MeshContext& meshes) {
   if (!collision.geometry) Fail(where, "collision without geometry");
   LinkShape shape;
   shape.X_LS = ToIsometry(collision.origin);
@@ -386,15 +408,20 @@ LinkShape ToShape(const urdf::Collision& collision, const std::string& where) {
       shape.type = ShapeType::Box;
       shape.size = ToVec3(static_cast<const urdf::Box&>(geometry).dim);
       break;
+    case urdf::Geometry::MESH: {
+      const auto& mesh = static_cast<const urdf::Mesh&>(geometry);
+      return LoadMeshShape(mesh.filename, ToVec3(mesh.scale), shape.X_LS, meshes.base_dir, meshes.search,
+                           where);
+    }
     default:
-      Fail(where, "mesh collision geometry is not supported (use sphere, cylinder or box)");
+      Fail(where, "collision geometry is not supported (use sphere, cylinder, box or mesh)");
   }
   if (!PositiveFinite(shape.size, SizeCount(shape.type)))
     Fail(where, "collision shape sizes must be positive and finite");
   return shape;
 }
 
-RobotLink ToLink(const urdf::Link& in, const std::string& source) {
+RobotLink ToLink(const urdf::Link& in, const std::string& source, const MeshContext& meshes) {
   RobotLink link;
   link.name = in.name;
   if (in.inertial) {
@@ -405,7 +432,7 @@ RobotLink ToLink(const urdf::Link& in, const std::string& source) {
     }
   }
   for (const auto& collision : in.collision_array) {
-    if (collision) link.shapes.push_back(ToShape(*collision, source + ": link " + Quoted(in.name)));
+    if (collision) link.shapes.push_back(ToShape(*collision, source + ": link " + Quoted(in.name), meshes));
   }
   return link;
 }
@@ -456,10 +483,10 @@ RobotJoint ToJoint(const urdf::Joint& in, const std::string& source) {
 
 // Depth-first pre-order from the root: parents always come before children (links and joints), children
 // in urdfdom's order (by joint name).
-void AddSubtree(const urdf::Link& in, int parent_joint, const std::string& source,
+void AddSubtree(const urdf::Link& in, int parent_joint, const std::string& source, const MeshContext& meshes,
                 std::vector<RobotLink>* links, std::vector<RobotJoint>* joints) {
   const int index = static_cast<int>(links->size());
-  links->push_back(ToLink(in, source));
+  links->push_back(ToLink(in, source, meshes));
   links->back().parent_joint = parent_joint;
   for (const auto& child_joint : in.child_joints) {
     auto it = std::find_if(in.child_links.begin(), in.child_links.end(), [&](const urdf::LinkSharedPtr& l) {
@@ -470,28 +497,31 @@ void AddSubtree(const urdf::Link& in, int parent_joint, const std::string& sourc
     joint.parent_link = index;
     joint.child_link = static_cast<int>(links->size());
     joints->push_back(joint);
-    AddSubtree(**it, static_cast<int>(joints->size()) - 1, source, links, joints);
+    AddSubtree(**it, static_cast<int>(joints->size()) - 1, source, meshes, links, joints);
   }
 }
 
 // ---- geometry helpers for the finger and contact rules ---------------------------------------------------
 
-// Half extent of a shape along the unit direction u_L (in the link frame): its support function minus the
-// centre's projection.
-double HalfExtent(const LinkShape& shape, const Vec3& u_L) {
+// Support function of a shape along the unit direction u_L (in the link frame): the largest u_L . p over its
+// points p (in L). The primitives are symmetric about S's origin; a hull is not.
+double Support(const LinkShape& shape, const Vec3& u_L) {
   const Vec3 u_S = shape.X_LS.linear().transpose() * u_L;
+  const double centre = shape.X_LS.translation().dot(u_L);
   switch (shape.type) {
     case ShapeType::Sphere:
-      return shape.size[0];
+      return centre + shape.size[0];
     case ShapeType::Box:
-      return 0.5 * u_S.cwiseAbs().dot(shape.size);
+      return centre + 0.5 * u_S.cwiseAbs().dot(shape.size);
     case ShapeType::Cylinder:
-      return shape.size[0] * std::sqrt(std::max(0.0, 1.0 - u_S.z() * u_S.z())) +
+      return centre + shape.size[0] * std::sqrt(std::max(0.0, 1.0 - u_S.z() * u_S.z())) +
              0.5 * shape.size[1] * std::abs(u_S.z());
     case ShapeType::Capsule:
-      return shape.size[0] + 0.5 * shape.size[1] * std::abs(u_S.z());
+      return centre + shape.size[0] + 0.5 * shape.size[1] * std::abs(u_S.z());
+    case ShapeType::Convex:
+      return centre + (u_S.transpose() * shape.hull->hull.V).maxCoeff();
   }
-  return 0.0;
+  return centre;
 }
 
 // Extreme coordinate of a link's shapes along u_W (max if sign = +1, min if -1), at pose X_WL.
@@ -500,15 +530,21 @@ double ShapesExtreme(const std::vector<LinkShape>& shapes, const Isometry3& X_WL
   double best = -sign * std::numeric_limits<double>::infinity();
   const Vec3 u_L = X_WL.linear().transpose() * u_W;
   for (const LinkShape& shape : shapes) {
-    const double c = (X_WL * shape.X_LS.translation()).dot(u_W) + sign * HalfExtent(shape, u_L);
+    const double c = X_WL.translation().dot(u_W) + sign * Support(shape, sign * u_L);
     best = sign > 0 ? std::max(best, c) : std::min(best, c);
   }
   return best;
 }
 
+// Centre of a shape in L: S's origin, or the centre of a hull's bounding box.
+Vec3 ShapeCentre(const LinkShape& shape) {
+  if (shape.type == ShapeType::Convex) return shape.X_LS * shape.hull->hull.Bounds().center();
+  return shape.X_LS.translation();
+}
+
 Vec3 ShapesCentre(const std::vector<LinkShape>& shapes, const Isometry3& X_WL) {
   Vec3 sum = Vec3::Zero();
-  for (const LinkShape& shape : shapes) sum += X_WL * shape.X_LS.translation();
+  for (const LinkShape& shape : shapes) sum += X_WL * ShapeCentre(shape);
   return shapes.empty() ? X_WL.translation() : Vec3(sum / static_cast<double>(shapes.size()));
 }
 
@@ -616,7 +652,9 @@ RobotModel RobotModel::FromUrdfFile(const std::filesystem::path& file, const Rob
   if (!in) throw IoError(file.string() + ": cannot open");
   std::ostringstream text;
   text << in.rdbuf();
-  return FromUrdfString(text.str(), file.string(), options);
+  RobotOptions with_dir = options;
+  if (with_dir.base_dir.empty()) with_dir.base_dir = file.parent_path();  // empty for "robot.urdf": the cwd
+  return FromUrdfString(text.str(), file.string(), with_dir);
 }
 
 RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string& source,
@@ -627,7 +665,8 @@ RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string&
   RobotModel m;
   m.name_ = urdf->getName();
   m.source_ = source;
-  AddSubtree(*urdf->getRoot(), -1, source, &m.links_, &m.joints_);
+  const MeshContext meshes{options.base_dir, PackageSearchPath(options.package_paths)};
+  AddSubtree(*urdf->getRoot(), -1, source, meshes, &m.links_, &m.joints_);
   CheckAllRead(m.links_, collisions, source);
   m.root_ = 0;
   m.IndexJoints();
@@ -742,20 +781,19 @@ void RobotModel::FindAllowedCollisions(const std::vector<std::pair<std::string, 
 }
 
 RobotModel RobotModel::Shipped(const std::string& name, const RobotOptions& options) {
-  RobotOptions with_home = options;
-  if (with_home.home.size() == 0) {
-    if (name == "sawyer") {
-      // Raised and retracted: the tool 34 cm above the table, 1 cm behind its near edge, pointing down and
-      // forward. Sawyer's own "neutral" pose [0, -1.18, 0, 2.18, 0, 0.57, 3.3161] holds the hand 8 cm above
-      // the table where drawers, shelves and obstacles stand: it collided in 31-39 % of env 2/4/6 scenes.
-      with_home.home = (Eigen::VectorXd(7) << 0, -1.7, 0, 2.1, 0, 1.8, 3.3161).finished();
-    } else if (name == "panda") {
-      with_home.home = (Eigen::VectorXd(7) << 0, -0.785, 0, -2.356, 0, 1.571, 0.785).finished();  // "ready"
-    }
-  }
-  if (name == "sawyer" && with_home.allowed_pairs.empty())
-    with_home.allowed_pairs = {{"right_arm_base_link", "right_l1"}};
-  return FromUrdfString(ShippedUrdf(name), name + ".urdf", with_home);
+  // robot/models/<name>.yaml: frames, fingers, home (for Sawyer a raised, retracted pose: its own "neutral"
+  // pose holds the hand 8 cm above the table, where it collided in 31-39 % of env 2/4/6 scenes) and the
+  // allowed pairs, with the caller's options on top.
+  const RobotOptions described = ApplyRobotConfig(ShippedRobotConfig(name), options);
+  return FromUrdfString(ShippedUrdf(name), name + ".urdf", described);
+}
+
+int RobotModel::RequiredWristCamera() const {
+  if (wrist_camera_ < 0)
+    Fail(source_,
+         "the robot has no wrist camera (RobotOptions::wrist_camera_frame): give --robot-config with "
+         "wrist_camera_frame");
+  return wrist_camera_;
 }
 
 std::string RobotModel::ShippedUrdf(const std::string& name) {
@@ -825,6 +863,9 @@ void RobotModel::AttachShape(int link, const LinkShape& shape, const std::vector
   }
   if (!PositiveFinite(shape.size, SizeCount(shape.type))) {
     Fail(source_, "attached shape on " + links_[link].name + ": sizes must be positive and finite");
+  }
+  if (shape.type == ShapeType::Convex && !HullValid(shape)) {
+    Fail(source_, "attached shape on " + links_[link].name + ": a convex shape needs a closed finite hull");
   }
   for (int t : touching) check_link(t);
   links_[link].shapes.push_back(shape);

@@ -4,12 +4,14 @@
 // Nothing here is Sawyer-specific: joints, limits, key points, camera and tool frames all come from the URDF
 // and RobotOptions.
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "geometry/mesh.h"
 #include "geometry/transform.h"
 
 namespace wts {
@@ -18,13 +20,19 @@ struct RobotData;
 
 enum class JointType { Fixed, Revolute, Continuous, Prismatic };
 
-// Collision primitive of a link, in the link frame L. Cylinders and capsules are along the shape's local z.
-enum class ShapeType { Sphere, Cylinder, Capsule, Box };
+// Collision shape of a link, placed in the link frame L at X_LS (its shape frame S). Cylinders and capsules
+// are along the shape's local z. Convex: the convex hull of a URDF <mesh> (robot/mesh_shapes.h), in S with
+// the URDF scale applied; it need not be centred on S's origin.
+enum class ShapeType { Sphere, Cylinder, Capsule, Box, Convex };
 struct LinkShape {
   ShapeType type = ShapeType::Sphere;
-  Vec3 size =
-      Vec3::Zero();  // sphere: (r, 0, 0); cylinder, capsule: (r, length, 0); box: (x, y, z) full sizes
+  // sphere: (r, 0, 0); cylinder, capsule: (r, length, 0); box: (x, y, z) full sizes; convex: the full sizes
+  // of the hull's bounding box in S
+  Vec3 size = Vec3::Zero();
   Isometry3 X_LS = Isometry3::Identity();
+  // Convex only: the hull (closed, outward faces, vertices in S) and its face planes; shared by the copies of
+  // the shape (it never changes). Null for the primitives.
+  std::shared_ptr<const ConvexPart> hull;
 };
 
 struct RobotLink {
@@ -81,14 +89,23 @@ struct RobotOptions {
   // Shipped("sawyer") adds {right_arm_base_link, right_l1}: l1's estimated 14 cm envelope dips into the base
   // cylinder at common shoulder angles, while the real shoulder sits on l0, above the base.
   std::vector<std::pair<std::string, std::string>> allowed_pairs;
+  // Where <mesh filename="..."> collision meshes are found (robot/mesh_shapes.h). package://PKG/REST: in the
+  // first of these directories, then of the ROS_PACKAGE_PATH environment variable's (colon separated), that
+  // has a subdirectory PKG or is itself named PKG. file://PATH and plain paths: relative ones against
+  // base_dir; empty base_dir = the URDF file's folder (FromUrdfFile) or the working directory
+  // (FromUrdfString).
+  std::vector<std::filesystem::path> package_paths;
+  std::filesystem::path base_dir;
 };
 
 class RobotModel {
  public:
   // Throw InputError naming the file (or source) and element: malformed XML, unknown frame, no actuated
   // joints, a link with two parent joints or a cycle, a key point link that does not exist, bad limits, and
-  // any number urdfdom would skip or accept but that is not finite and within bounds (collision sizes,
-  // masses, inertias, origins, axes, limits), or a collision that is not a sphere, cylinder or box.
+  // any number urdfdom would skip or accept but that is not finite and within bounds (collision sizes, mesh
+  // scales, masses, inertias, origins, axes, limits), a collision that is not a sphere, cylinder, box or
+  // mesh, and a collision mesh that cannot be found, read or hulled (robot/mesh_shapes.h). Each <mesh>
+  // becomes one convex hull (ShapeType::Convex).
   static RobotModel FromUrdfFile(const std::filesystem::path& file, const RobotOptions& options = {});
   static RobotModel FromUrdfString(const std::string& xml, const std::string& source,
                                    const RobotOptions& options = {});
@@ -112,7 +129,10 @@ class RobotModel {
   int tool_link() const { return tool_; }
   const std::vector<int>& gripper_links() const { return gripper_links_; }  // see RobotOptions::gripper_links
   const std::vector<int>& finger_links() const { return finger_links_; }    // RobotOptions::finger_links
-  int wrist_camera_link() const { return wrist_camera_; }
+  int wrist_camera_link() const { return wrist_camera_; }  // -1: the robot has no wrist camera
+  // wrist_camera_link(), or InputError "<source>: the robot has no wrist camera (RobotOptions::
+  // wrist_camera_frame): give --robot-config with wrist_camera_frame" for a robot without one.
+  int RequiredWristCamera() const;
   int head_camera_link() const { return head_camera_; }
 
   const Eigen::VectorXd& lower() const { return lower_; }
@@ -143,8 +163,8 @@ class RobotModel {
   // A rigidly attached object (e.g. the held object of the place task): `shape` is added to `link`'s
   // collision shapes, and the pairs (link, t) for t in `touching` (the links it rests against: the gripper)
   // become allowed collisions. Throws InputError for a link out of range or a finger link (SetFingerOpening
-  // owns their shapes), or a shape size that is not positive and finite. Not thread-safe, like
-  // SetFingerOpening.
+  // owns their shapes), a shape size that is not positive and finite, or a convex shape without a hull of
+  // finite vertices. Not thread-safe, like SetFingerOpening.
   void AttachShape(int link, const LinkShape& shape, const std::vector<int>& touching);
 
   // Throws InputError("expected 7 joint values, got 6") or naming a non-finite value.

@@ -141,7 +141,7 @@ std::vector<Eigen::VectorXd> SampleViewingConfigurations(const RobotModel& model
   IkOptions ik = options.ik;
   ik.free_roll = true;  // the roll about the optical axis is free: any roll sees the target
   const Isometry3 X_LF = Isometry3::Identity();
-  const int link = model.wrist_camera_link();
+  const int link = model.RequiredWristCamera();
 
   std::vector<Eigen::VectorXd> out;
   out.reserve(n);

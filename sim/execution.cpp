@@ -63,6 +63,7 @@ std::vector<Vec3> GripperPointsT(const RobotModel& model) {
   for (int l : model.gripper_links()) {
     for (const LinkShape& shape : model.links()[l].shapes) {
       Vec3 half = Vec3::Zero();
+      Vec3 centre_S = Vec3::Zero();  // the box's centre in S: a hull's bounding box need not be centred
       switch (shape.type) {
         case ShapeType::Sphere:
           half = Vec3::Constant(shape.size.x());
@@ -76,11 +77,17 @@ std::vector<Vec3> GripperPointsT(const RobotModel& model) {
         case ShapeType::Box:
           half = 0.5 * shape.size;
           break;
+        case ShapeType::Convex: {
+          const Eigen::AlignedBox3d box = shape.hull->hull.Bounds();
+          half = 0.5 * box.sizes();
+          centre_S = box.center();
+          break;
+        }
       }
       const Isometry3 X_TS = X_TW * data.X_WL[l] * shape.X_LS;
       for (int k = 0; k < 8; ++k)
-        out.push_back(X_TS * Vec3((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(),
-                                  (k & 4 ? 1 : -1) * half.z()));
+        out.push_back(X_TS * (centre_S + Vec3((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(),
+                                              (k & 4 ? 1 : -1) * half.z())));
     }
   }
   return out;

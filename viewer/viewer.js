@@ -374,8 +374,21 @@
         return g;
       case 'box':
         return new THREE.BoxGeometry(size[0], size[1], size[2]);
+      case 'convex': {  // a mesh collision's hull: triangles in the shape frame
+        const v = decodeArray(s.vertices, where + '.vertices', 'f32', [null, 3]);
+        const f = decodeArray(s.faces, where + '.faces', 'u32', [null, 3]);
+        checkFinite(v.data, where + '.vertices');
+        for (let k = 0; k < f.data.length; ++k) {
+          if (f.data[k] >= v.shape[0]) fail(where + '.faces', 'index ' + f.data[k] + ' >= ' + v.shape[0] + ' vertices');
+        }
+        g = new THREE.BufferGeometry();
+        g.setAttribute('position', new THREE.BufferAttribute(v.data, 3));
+        g.setIndex(new THREE.BufferAttribute(f.data, 1));
+        g.computeVertexNormals();
+        return g;
+      }
       default:
-        return fail(where + '.type', JSON.stringify(s.type) + ' is not sphere/cylinder/capsule/box');
+        return fail(where + '.type', JSON.stringify(s.type) + ' is not sphere/cylinder/capsule/box/convex');
     }
   }
 

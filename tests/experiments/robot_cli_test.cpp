@@ -1,12 +1,16 @@
-// wts robot | plan | views end to end on a scene written by `wts scene`.
+// wts robot | plan | views end to end on a scene written by `wts scene`; a vendor-style URDF with mesh
+// collisions through --package-path and ROS_PACKAGE_PATH.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
 
+#include "tests/vendor_urdf.h"
 #include "wts_cli.h"
 
 namespace {
@@ -78,6 +82,51 @@ TEST_F(RobotCli, HugeMarginAndCountAreFlagErrors) {
   ExpectOneLineError("plan" + scene + " --to home --margin -0.1", "--margin");
   ExpectOneLineError("views" + scene + " --count 1000000000", "--count");
   ExpectOneLineError("views" + scene + " --count -1", "--count");
+}
+
+// Largest difference between the numbers of two JSON documents of the same shape.
+double MaxDifference(const nlohmann::json& a, const nlohmann::json& b) {
+  if (a.is_number() && b.is_number()) return std::abs(a.get<double>() - b.get<double>());
+  if (a.type() != b.type() || a.size() != b.size()) return INFINITY;
+  double worst = 0;
+  if (a.is_object()) {
+    for (auto it = a.begin(); it != a.end(); ++it)
+      worst = b.contains(it.key()) ? std::max(worst, MaxDifference(*it, b[it.key()])) : INFINITY;
+  } else if (a.is_array()) {
+    for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, MaxDifference(a[i], b[i]));
+  }
+  return worst;
+}
+
+// The shipped Sawyer with every collision a package:// mesh (tests/vendor_urdf.h): found through
+// --package-path (repeatable) or ROS_PACKAGE_PATH, with the shipped robot's frames and key points; without
+// either, one line naming the package.
+TEST_F(RobotCli, VendorUrdfWithMeshCollisionsThroughPackagePaths) {
+  ::unsetenv("ROS_PACKAGE_PATH");
+  const fs::path root = fs::temp_directory_path() / ("wts_robot_cli_vendor_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  const wts_test::VendorRobot vendor = wts_test::WriteVendorRobot("sawyer", root / "src");
+  const std::string urdf = "robot --urdf " + vendor.urdf.string();
+  const std::string packages =
+      " --package-path " + (root / "none").string() + " --package-path " + vendor.root.string();
+  const Output home = Wts(urdf + packages + " --q home");
+  ASSERT_EQ(home.code, 0) << home.err;
+  EXPECT_EQ(nlohmann::json::parse(home.out)["keypoints"].size(), 8u);
+  const std::string q = " --q=0,-1.7,0,2.1,0,1.8,3.3161";
+  const Output ours = Wts(urdf + packages + q), shipped = Wts("robot" + q);
+  ASSERT_EQ(ours.code, 0) << ours.err;
+  ASSERT_EQ(shipped.code, 0) << shipped.err;
+  const auto a = nlohmann::json::parse(ours.out), b = nlohmann::json::parse(shipped.out);
+  EXPECT_LT(MaxDifference(a["frames"], b["frames"]), 1e-9);
+  EXPECT_LT(MaxDifference(a["keypoints"], b["keypoints"]), 1e-9);
+  ::setenv("ROS_PACKAGE_PATH", ("/nonexistent:" + vendor.root.string()).c_str(), 1);
+  const Output env = Wts(urdf + q);
+  ::unsetenv("ROS_PACKAGE_PATH");
+  ASSERT_EQ(env.code, 0) << env.err;
+  EXPECT_LT(MaxDifference(nlohmann::json::parse(env.out)["frames"], a["frames"]), 1e-9);
+  ExpectOneLineError(urdf + q, "package 'sawyer_description'");
+  ExpectOneLineError(urdf + " --package-path " + (root / "none").string() + q, (root / "none").string());
+  fs::remove_all(root);
 }
 
 }  // namespace

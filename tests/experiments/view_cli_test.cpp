@@ -19,6 +19,7 @@
 #include "perception/cloud_io.h"
 #include "perception/observation_io.h"
 #include "tests/test_folder.h"
+#include "tests/vendor_urdf.h"
 #include "wts_cli.h"
 
 namespace {
@@ -115,6 +116,30 @@ TEST_F(ViewCli, SceneFolderPageCarriesTheSceneCloudCuboidsAndRobot) {
   EXPECT_EQ(data["cameras"][0]["images"].size(), 2u);
   EXPECT_TRUE(data["contact"].is_null());
   EXPECT_EQ(wts_test::Lines(o.out).size(), 1u);
+}
+
+// With a vendor-style URDF (every collision a package:// mesh, tests/vendor_urdf.h) each shape is a convex
+// hull that carries its triangles.
+TEST_F(ViewCli, VendorUrdfPageCarriesTheHullTriangles) {
+  const fs::path scene = dir_ / "scene";
+  ASSERT_EQ(Wts("scene --env 1 --seed 4 --out " + scene.string() + " --width 320 --height 240").code, 0);
+  const wts_test::VendorRobot vendor = wts_test::WriteVendorRobot("panda", dir_ / "src");
+  Output o;
+  if (!WritePage(
+          scene.string() + " --urdf " + vendor.urdf.string() + " --package-path " + vendor.root.string(), &o))
+    GTEST_SKIP() << o.err;
+  const json data = PageData(scene / "view.html");
+  size_t hulls = 0;
+  for (const auto& link : data["robot"]["links"]) {
+    for (const auto& shape : link["shapes"]) {
+      EXPECT_EQ(shape["type"], "convex");
+      ExpectArray(shape["vertices"], "f32", 4);
+      ExpectArray(shape["faces"], "u32", 4);
+      EXPECT_GE(shape["faces"]["shape"][0].get<size_t>(), 4u);
+      ++hulls;
+    }
+  }
+  EXPECT_EQ(hulls, vendor.meshes.size());
 }
 
 TEST_F(ViewCli, DemoFolderPageCarriesTheStartsPathAndWristCamera) {

@@ -177,6 +177,15 @@ std::vector<Vec3> SurfaceSamples(const LinkShape& shape, Rng& rng, int n) {
         out.push_back(p);
         break;
       }
+      case ShapeType::Convex: {  // a point on a hull triangle
+        const TriMesh& hull = shape.hull->hull;
+        const int f = std::min(static_cast<int>(rng.Uniform() * hull.NumFaces()), hull.NumFaces() - 1);
+        double u = rng.Uniform(), v = rng.Uniform();
+        if (u + v > 1) u = 1 - u, v = 1 - v;
+        out.push_back(FaceVertex(hull, f, 0) + u * (FaceVertex(hull, f, 1) - FaceVertex(hull, f, 0)) +
+                      v * (FaceVertex(hull, f, 2) - FaceVertex(hull, f, 0)));
+        break;
+      }
     }
   }
   return out;
@@ -202,23 +211,25 @@ double Overshoot(const LinkShape& shape, const LinkSphere& sphere) {
       return Vec3(c.x(), c.y(), std::max(std::abs(c.z()) - half, 0.0)).norm() + sphere.radius - r;
     case ShapeType::Box:
       return (c.cwiseAbs() + Vec3::Constant(sphere.radius) - 0.5 * shape.size).maxCoeff();
+    case ShapeType::Convex:  // beyond the face planes (the Euclidean bound is checked in mesh_shapes_test)
+      return shape.hull->PlaneDistance(c) + sphere.radius;
   }
   return 0;
 }
 
 TEST(SphereCover, EachPrimitiveIsContainedWithBoundedOvershoot) {
   Rng rng(8);
-  LinkShape sphere{ShapeType::Sphere, Vec3(0.05, 0, 0), MakePose(Vec3(0.1, 0, 0))};
+  LinkShape sphere{ShapeType::Sphere, Vec3(0.05, 0, 0), MakePose(Vec3(0.1, 0, 0)), nullptr};
   LinkShape cylinder{ShapeType::Cylinder, Vec3(0.06, 0.34, 0),
-                     MakePose(Vec3(0, 0.02, 0.1), RotationRpy(0.3, 1.0, 0))};
+                     MakePose(Vec3(0, 0.02, 0.1), RotationRpy(0.3, 1.0, 0)), nullptr};
   LinkShape disc{ShapeType::Cylinder, Vec3(0.143, 0.136, 0),
-                 MakePose(Vec3::Zero(), RotationRpy(0, std::numbers::pi / 2, 0))};
+                 MakePose(Vec3::Zero(), RotationRpy(0, std::numbers::pi / 2, 0)), nullptr};
   LinkShape capsule{ShapeType::Capsule, Vec3(0.04, 0.25, 0),
-                    MakePose(Vec3(0, 0, 0.2), RotationRpy(1.0, 0, 0.5))};
-  LinkShape ball{ShapeType::Capsule, Vec3(0.04, 0.0, 0), Isometry3::Identity()};
-  LinkShape box{ShapeType::Box, Vec3(0.075, 0.0848, 0.093), MakePose(Vec3(0, 0, 0.04))};
+                    MakePose(Vec3(0, 0, 0.2), RotationRpy(1.0, 0, 0.5)), nullptr};
+  LinkShape ball{ShapeType::Capsule, Vec3(0.04, 0.0, 0), Isometry3::Identity(), nullptr};
+  LinkShape box{ShapeType::Box, Vec3(0.075, 0.0848, 0.093), MakePose(Vec3(0, 0, 0.04)), nullptr};
   LinkShape plate{ShapeType::Box, Vec3(0.022, 0.00635, 0.0375),
-                  MakePose(Vec3(0, 0.05, 0.13), RotationRpy(0, 0, 0.4))};
+                  MakePose(Vec3(0, 0.05, 0.13), RotationRpy(0, 0, 0.4)), nullptr};
   for (double overshoot : {0.01, 0.003}) {
     for (const LinkShape& shape : {sphere, cylinder, disc, capsule, ball, box, plate}) {
       std::vector<LinkSphere> spheres;

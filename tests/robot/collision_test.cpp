@@ -105,6 +105,9 @@ bool LinkContains(const RobotModel& model, const RobotData& data, int link, cons
       case ShapeType::Box:
         if ((p.cwiseAbs() - 0.5 * shape.size).maxCoeff() <= pad) return true;
         break;
+      case ShapeType::Convex:  // within pad of every face plane: a superset of the hull grown by pad
+        if (shape.hull->PlaneDistance(p) <= pad) return true;
+        break;
     }
   }
   return false;

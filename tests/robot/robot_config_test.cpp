@@ -1,0 +1,196 @@
+// Robot description files (robot/robot_config.h): every field read, relative paths resolved against the
+// file's folder, MoveIt SRDF disabled pairs added, and bad files one InputError line naming the file and key.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+
+#include "core/error.h"
+#include "core/file_io.h"
+#include "robot/robot_config.h"
+#include "robot/robot_source.h"
+#include "tests/expect_input_error.h"
+#include "tests/test_folder.h"
+
+namespace wts {
+namespace {
+
+namespace fs = std::filesystem;
+using wts_test::ExpectInputErrorNaming;
+
+class RobotConfigFile : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = wts_test::FreshTestFolder("wts_robot_config"); }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(RobotConfigFile, ReadsEveryFieldAndResolvesPathsAgainstItsFolder) {
+  WriteFileAtomic(dir_ / "arm.srdf", R"(<?xml version="1.0"?>
+<robot name="arm">
+  <group name="arm"><chain base_link="base" tip_link="hand"/></group>
+  <disable_collisions link1="base" link2="link2" reason="Never"/>
+  <disable_collisions link1="link5" link2="hand" reason="Adjacent"/>
+</robot>)");
+  WriteFileAtomic(dir_ / "arm.yaml", R"(format: wts-robot-1
+urdf: urdf/arm.urdf
+tool_frame: tcp
+wrist_camera_frame: null
+head_camera_frame: head_optical
+finger_links: [finger_a, finger_b]
+gripper_links: [hand, finger_a, finger_b]
+keypoint_links: [link1, link2, hand]
+home: [0, -1.5, 0.25]
+allowed_collisions:
+  - [link1, link3]
+srdf: arm.srdf
+package_paths: [meshes, /opt/robots]
+)");
+  const RobotConfig c = ReadRobotConfig(dir_ / "arm.yaml");
+  EXPECT_EQ(c.urdf, dir_ / "urdf/arm.urdf");
+  const RobotOptions& o = c.options;
+  EXPECT_EQ(o.tool_frame, "tcp");
+  EXPECT_EQ(o.wrist_camera_frame, "") << "null: no wrist camera";
+  EXPECT_EQ(o.head_camera_frame, "head_optical");
+  EXPECT_EQ(o.finger_links, (std::vector<std::string>{"finger_a", "finger_b"}));
+  EXPECT_EQ(o.gripper_links.size(), 3u);
+  EXPECT_EQ(o.keypoint_links, (std::vector<std::string>{"link1", "link2", "hand"}));
+  ASSERT_EQ(o.home.size(), 3);
+  EXPECT_EQ(o.home[1], -1.5);
+  using Pair = std::pair<std::string, std::string>;
+  EXPECT_EQ(o.allowed_pairs, (std::vector<Pair>{{"link1", "link3"}, {"base", "link2"}, {"link5", "hand"}}));
+  ASSERT_EQ(o.package_paths.size(), 2u);
+  EXPECT_EQ(o.package_paths[0], dir_ / "meshes");
+  EXPECT_EQ(o.package_paths[1], fs::path("/opt/robots"));
+}
+
+TEST_F(RobotConfigFile, AbsentKeysAreTheDefaultToolFrameAndNoCamerasOrFingers) {
+  const RobotConfig c = ParseRobotConfig("format: wts-robot-1\n", "min.yaml", dir_);
+  const RobotOptions defaults;
+  EXPECT_TRUE(c.urdf.empty());
+  EXPECT_EQ(c.options.tool_frame, defaults.tool_frame);
+  EXPECT_EQ(c.options.wrist_camera_frame, "") << "not listed: no wrist camera";
+  EXPECT_EQ(c.options.head_camera_frame, "");
+  EXPECT_TRUE(c.options.finger_links.empty());
+  EXPECT_EQ(c.options.home.size(), 0);
+}
+
+TEST_F(RobotConfigFile, BadFilesAreOneLineNamingTheFileAndKey) {
+  const std::string f = "format: wts-robot-1\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"tool_frame: tcp\n", "format"},
+      {"format: wts-robot-2\n", "format"},
+      {f + "tool_fram: tcp\n", "tool_fram"},
+      {f + "tool_frame: [a, b]\n", "tool_frame"},
+      {f + "tool_frame: ''\n", "tool_frame"},
+      {f + "finger_links: left\n", "finger_links"},
+      {f + "home: [0, .nan, 1]\n", "home[1]"},
+      {f + "home: [0, x]\n", "home[1]"},
+      {f + "home: []\n", "home"},
+      {f + "allowed_collisions: [[a, b, c]]\n", "allowed_collisions[0]"},
+      {f + "allowed_collisions: [[a, 3]]\n", "allowed_collisions[0][1]"},
+      {f + "package_paths: here\n", "package_paths"},
+      {"- a\n- b\n", "mapping"},
+      {"format: [unclosed\n", "not YAML"},
+  };
+  for (const auto& [text, key] : cases)
+    ExpectInputErrorNaming([&] { ParseRobotConfig(text, "bad.yaml", dir_); }, "bad.yaml", key);
+  WriteFileAtomic(dir_ / "bad.srdf", "<robot><disable_collisions link1=\"a\"/></robot>");
+  ExpectInputErrorNaming([&] { ParseRobotConfig(f + "srdf: bad.srdf\n", "bad.yaml", dir_); }, "bad.srdf",
+                         "needs link1 and link2");
+  WriteFileAtomic(dir_ / "not.srdf", "<robot><unclosed></robot>");
+  ExpectInputErrorNaming([&] { ParseRobotConfig(f + "srdf: not.srdf\n", "bad.yaml", dir_); }, "not.srdf",
+                         "not an SRDF");
+  EXPECT_THROW(ParseRobotConfig(f + "srdf: missing.srdf\n", "bad.yaml", dir_), IoError);
+  EXPECT_THROW(ReadRobotConfig(dir_ / "missing.yaml"), IoError);
+}
+
+}  // namespace
+}  // namespace wts
+
+namespace wts {
+namespace {
+
+// A two-joint arm without the default frame names: no tool_center_point, no cameras, no fingers.
+constexpr const char* kArmUrdf = R"(<?xml version="1.0"?>
+<robot name="arm2">
+  <link name="base"><collision><geometry><box size="0.2 0.2 0.1"/></geometry></collision></link>
+  <link name="l1">
+    <inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+    <collision><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.04" length="0.3"/></geometry></collision>
+  </link>
+  <link name="l2">
+    <inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+    <collision><origin xyz="0 0 0.1"/><geometry><cylinder radius="0.03" length="0.2"/></geometry></collision>
+  </link>
+  <link name="flange"/>
+  <link name="cam"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.1"/>
+    <axis xyz="0 0 1"/><limit lower="-2" upper="2" velocity="1" effort="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0 0 0.3"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="2" velocity="1" effort="1"/></joint>
+  <joint name="f" type="fixed"><parent link="l2"/><child link="flange"/><origin xyz="0 0 0.2"/></joint>
+  <joint name="c" type="fixed"><parent link="flange"/><child link="cam"/><origin xyz="0.05 0 0"/></joint>
+</robot>)";
+
+class DescribedRobot : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = wts_test::FreshTestFolder("wts_described_robot");
+    fs::create_directories(dir_ / "urdf");
+    WriteFileAtomic(dir_ / "urdf/arm2.urdf", kArmUrdf);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(DescribedRobot, TheShippedRobotsAreDescribedByTheirYaml) {
+  const RobotModel sawyer = RobotModel::Shipped("sawyer");
+  EXPECT_EQ(sawyer.Home(), (Eigen::VectorXd(7) << 0, -1.7, 0, 2.1, 0, 1.8, 3.3161).finished());
+  const int base = sawyer.LinkIndex("right_arm_base_link"), l1 = sawyer.LinkIndex("right_l1");
+  const auto& allowed = sawyer.allowed_collisions();
+  EXPECT_TRUE(std::find(allowed.begin(), allowed.end(),
+                        std::make_pair(std::min(base, l1), std::max(base, l1))) != allowed.end());
+  EXPECT_EQ(sawyer.links()[sawyer.tool_link()].name, "tool_center_point");
+  EXPECT_GE(sawyer.RequiredWristCamera(), 0);
+  const RobotModel panda = RobotModel::Shipped("panda");
+  EXPECT_EQ(panda.Home(), (Eigen::VectorXd(7) << 0, -0.785, 0, -2.356, 0, 1.571, 0.785).finished());
+  EXPECT_EQ(panda.finger_links().size(), 2u);
+  EXPECT_THROW(ShippedRobotConfig("ur5"), InputError);
+}
+
+TEST_F(DescribedRobot, AUrdfWithoutADescriptionGetsDerivedFramesAndNoCameras) {
+  RobotSource source;
+  source.urdf = (dir_ / "urdf/arm2.urdf").string();
+  const RobotModel m = LoadRobot(source);
+  EXPECT_EQ(m.nq(), 2);
+  EXPECT_EQ(m.links()[m.tool_link()].name, "l2") << "the child link of the last actuated joint";
+  EXPECT_EQ(m.wrist_camera_link(), -1);
+  EXPECT_TRUE(m.finger_links().empty());
+  ExpectInputErrorNaming([&] { m.RequiredWristCamera(); }, "arm2.urdf",
+                         "give --robot-config with wrist_camera_frame");
+}
+
+TEST_F(DescribedRobot, ADescriptionNamesTheUrdfAndItsFrames) {
+  WriteFileAtomic(dir_ / "arm2.yaml", R"(format: wts-robot-1
+urdf: urdf/arm2.urdf
+tool_frame: flange
+wrist_camera_frame: cam
+home: [0.5, -0.25]
+)");
+  RobotSource source;
+  source.config = (dir_ / "arm2.yaml").string();
+  const RobotModel m = LoadRobot(source);
+  EXPECT_EQ(m.links()[m.tool_link()].name, "flange");
+  EXPECT_EQ(m.links()[m.RequiredWristCamera()].name, "cam");
+  EXPECT_EQ(m.Home(), Eigen::Vector2d(0.5, -0.25));
+  // --urdf overrides the description's urdf; a frame the URDF lacks is one line naming it.
+  WriteFileAtomic(dir_ / "bad.yaml", "format: wts-robot-1\ntool_frame: gripper_tip\nfinger_links: []\n");
+  source.config = (dir_ / "bad.yaml").string();
+  source.urdf = (dir_ / "urdf/arm2.urdf").string();
+  ExpectInputErrorNaming([&] { LoadRobot(source); }, "arm2.urdf", "gripper_tip");
+}
+
+}  // namespace
+}  // namespace wts
