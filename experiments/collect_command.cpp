@@ -36,6 +36,7 @@
 #include "core/stopwatch.h"
 #include "experiments/commands.h"
 #include "experiments/distributed.h"
+#include "experiments/objects_flag.h"
 #include "experiments/robot_args.h"
 #include "experiments/run_summary.h"
 #include "experiments/shard.h"
@@ -70,6 +71,7 @@ struct CollectArgs {
   uint64_t skill_noise_salt = CollectDefaults().skill_noise_salt;
   std::string shard;  // "" or "i/N"
   std::string skill_policy = "scripted";
+  ObjectsArgs objects;
 };
 
 // "x" with 0 <= x <= 1, parsed by std::stod. Throws InputError naming `option` otherwise.
@@ -107,6 +109,7 @@ CollectOptions MakeCollectOptions(const CollectArgs& a) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("collect options: " + why);
   if (a.skill_policy != "scripted") UseSkillPolicyFlag(a.skill_policy, &options.episode);
+  UseObjectsFlag(a.objects, a.robot, &options.episode.env);
   return options;
 }
 
@@ -157,7 +160,8 @@ void CollectShard(const CollectArgs& a, const CollectJob& job, const Shard& shar
   header.robot = model.name();
   header.nq = model.nq();
   header.joint_names = model.joint_names();
-  header.settings_json = CollectSettingsJson(options, a.seed, a.scenes);
+  header.settings_json =
+      WithObjectSetSettings(CollectSettingsJson(options, a.seed, a.scenes), options.episode.env);
   if (shard.active()) header.settings_json = ShardSettingsJson(header.settings_json, shard);
   DatasetWriter writer = DatasetWriter::Open(out, header);  // resumes a .partial with the same header
 
@@ -242,6 +246,7 @@ Runner AddCollectCommand(CLI::App& app) {
   cmd->add_option("--shard", a->shard,
                   "i/N: only the scenes k with k % N == i (join the shards with wts merge)");
   AddSkillPolicyOption(cmd, &a->skill_policy);
+  AddObjectsOptions(cmd, &a->objects);
   AddRobotOptions(cmd, &a->robot);
   return [a] { RunCollect(*a); };
 }

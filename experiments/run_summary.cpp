@@ -79,8 +79,8 @@ std::string EvalSummaryLine(const std::string& settings_json, const std::map<int
   line["threads"] = facts.threads;
   line["seconds"] = facts.seconds;
   for (const char* key : {"start_self_margin", "model", "solver", "starts", "candidates", "fallback",
-                          "max_time", "start_radius", "samples", "skill_policy"})  // ours, generative (and a
-                                                                                   // self margin, a BC skill)
+                          "max_time", "start_radius", "samples", "skill_policy",
+                          "object_set"})  // ours, generative (and a self margin, a BC skill, an object set)
     if (s.contains(key)) line[key] = s[key];
   return line.dump();
 }
@@ -127,6 +127,7 @@ std::string CollectSummaryLine(const fs::path& out, const std::string& skill,
   j["resumed_scenes"] = facts.resumed_scenes;
   j["dropped_incomplete"] = facts.dropped_incomplete;
   j["fingerprint"] = Hex(DatasetFingerprint(out));
+  if (s.contains("object_set")) j["object_set"] = s["object_set"];
   j["threads"] = facts.threads;
   j["seconds"] = facts.seconds;
   return j.dump();

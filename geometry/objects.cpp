@@ -392,6 +392,8 @@ double DensityOf(ObjectKind kind) {
       return 950.0;
     case ObjectKind::Basket:
       return 600.0;
+    case ObjectKind::Mesh:
+      return 500.0;
   }
   return 1000.0;
 }
@@ -436,6 +438,7 @@ constexpr KindName kKindNames[] = {
     {ObjectKind::Pan, "pan"},
     {ObjectKind::Bin, "bin"},
     {ObjectKind::Basket, "basket"},
+    {ObjectKind::Mesh, "mesh"},
 };
 
 }  // namespace
@@ -496,6 +499,8 @@ ObjectModel MakeObject(ObjectKind kind, Rng& rng) {
     case ObjectKind::Basket:
       b = MakeBasketObject(rng);
       break;
+    case ObjectKind::Mesh:
+      throw InputError("MakeObject: mesh objects come from files (geometry/object_set.h), not procedural");
     default:
       throw InputError("MakeObject: invalid object kind " + std::to_string(static_cast<int>(kind)));
   }

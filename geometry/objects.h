@@ -30,6 +30,8 @@ enum class ObjectKind {
   Pan,
   Bin,
   Basket,
+  // a mesh from a file (geometry/object_set.h), not procedural
+  Mesh,
 };
 
 const char* ToString(ObjectKind kind);

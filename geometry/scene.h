@@ -7,6 +7,7 @@
 // table.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,13 +24,24 @@ enum class Task : uint8_t { Grasp = 0, Place = 1 };  // grasp: target is an obje
 const char* ToString(Task task);
 Task ParseTask(const std::string& name);  // throws InputError
 
+struct ObjectSet;  // geometry/object_set.h
+// Which of a scene's objects an object set provides (the others stay procedural).
+enum class ObjectSetUse : uint8_t { Both = 0, Targets = 1, Obstacles = 2 };
+const char* ToString(ObjectSetUse use);
+ObjectSetUse ParseObjectSetUse(const std::string& name);  // throws InputError
+
 struct EnvSpec {
   int type = 1;  // 1 target only; 2 +obstacles; 3 drawer; 4 drawer+obstacles; 5 shelf; 6 shelf+obstacles
   Task task = Task::Grasp;
   int min_obstacles = 6;  // env 2, 4, 6 (inclusive range, drawn uniformly)
   int max_obstacles = 12;
   double near_radius = 0.25;  // obstacles are placed within this distance of the target (m)
-  bool IsValid(std::string* why) const;
+  // Objects from mesh files (geometry/object_set.h), shared read-only: null = the procedural objects only
+  // (and then every scene is what it always was). With a set, the targets and/or the obstacles
+  // (`objects_use`) are drawn from its objects usable for that role instead of the procedural kinds.
+  std::shared_ptr<const ObjectSet> objects = nullptr;
+  ObjectSetUse objects_use = ObjectSetUse::Both;
+  bool IsValid(std::string* why) const;  // with a set: it has an object for every role it provides here
   bool HasObstacles() const { return type == 2 || type == 4 || type == 6; }
   bool HasDrawer() const { return type == 3 || type == 4; }
   bool HasShelf() const { return type == 5 || type == 6; }
@@ -78,8 +90,14 @@ struct GenerateOptions {
   int min_visible_pixels = 60;   // in a 160 x 96 head render
 };
 
-// Throws InputError for an invalid spec. Deterministic: same (spec, seed) -> identical scene.
+// Throws InputError for an invalid spec. Deterministic: same (spec, seed) -> identical scene. With an object
+// set, a spec whose every draw fails (e.g. targets too large for the env's structures) is an InputError.
 Scene GenerateScene(const EnvSpec& spec, uint64_t seed, const GenerateOptions& options = {});
+
+// The table and `model` as the target (its SceneObject::kind `kind`), upright at the centre of the target
+// region (TargetRegionCentre, in reach), nothing else: env 1 of `task` with a given target, for checking
+// an object on its own (an object set's grasp check).
+Scene ObjectOnTable(const ObjectModel& model, const std::string& kind, Task task);
 
 // Minimum distance between the convex parts of two placed objects (FCL; negative = penetration depth
 // estimate, 0 when touching). Exposed for tests and the generator.

@@ -22,6 +22,7 @@
 #include "core/error.h"
 #include "geometry/camera.h"
 #include "geometry/fcl_convex.h"
+#include "geometry/object_set.h"
 #include "geometry/scene.h"
 #include "geometry/shapes.h"
 #include "geometry/structures.h"
@@ -293,6 +294,22 @@ Task ParseTask(const std::string& name) {
   if (name == "place") return Task::Place;
   throw InputError("task '" + name + "': expected grasp or place");
 }
+const char* ToString(ObjectSetUse use) {
+  switch (use) {
+    case ObjectSetUse::Both:
+      return "both";
+    case ObjectSetUse::Targets:
+      return "targets";
+    case ObjectSetUse::Obstacles:
+      return "obstacles";
+  }
+  return "?";
+}
+ObjectSetUse ParseObjectSetUse(const std::string& name) {
+  for (ObjectSetUse use : {ObjectSetUse::Both, ObjectSetUse::Targets, ObjectSetUse::Obstacles})
+    if (name == ToString(use)) return use;
+  throw InputError("object set use '" + name + "': expected targets, obstacles or both");
+}
 
 bool EnvSpec::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
@@ -306,6 +323,18 @@ bool EnvSpec::IsValid(std::string* why) const {
                 ": expected 0 <= min <= max <= 30");
   if (!(near_radius > 0.05 && near_radius < 1.0))
     return fail("near_radius " + std::to_string(near_radius) + ": expected 0.05..1 m");
+  if (objects) {
+    const std::string split = std::string(" in the ") + ToString(objects->split) + " split (" +
+                              std::to_string(objects->objects.size()) + " objects; wts objects check " +
+                              objects->dir + " says why)";
+    if (objects_use != ObjectSetUse::Obstacles && objects->Targets(task).empty())
+      return fail(objects->dir + ": no object usable as a " +
+                  (task == Task::Grasp ? "grasp target (graspable, resting stably upright)"
+                                       : "place target (a container with an open top)") +
+                  split);
+    if (objects_use != ObjectSetUse::Targets && HasObstacles() && objects->obstacles.empty())
+      return fail(objects->dir + ": no object usable as an obstacle" + split);
+  }
   return true;
 }
 
@@ -323,15 +352,39 @@ double ObjectDistance(const SceneObject& a, const SceneObject& b) {
 namespace {
 
 // Places the target (and the structure around it for env 3-6). Returns false to ask for a new draw.
+// One of the object set's objects usable for a role (`pool`: indices into the set), drawn uniformly.
+const ObjectSetEntry& DrawFromSet(const ObjectSet& set, const std::vector<int>& pool, Rng& rng) {
+  return set.objects[static_cast<size_t>(
+      pool[static_cast<size_t>(rng.UniformInt(0, static_cast<int>(pool.size()) - 1))])];
+}
+
+// The SceneObject::kind of an object set's object.
+std::string SetKind(const ObjectSetEntry& e) {
+  return "set:" + e.name;
+}
+
+bool SetTargets(const EnvSpec& spec) {
+  return spec.objects && spec.objects_use != ObjectSetUse::Obstacles;
+}
+bool SetObstacles(const EnvSpec& spec) {
+  return spec.objects && spec.objects_use != ObjectSetUse::Targets;
+}
+
 bool PlaceTargetAndStructure(Builder& b, Rng& rng) {
   const EnvSpec& spec = b.spec;
-  const auto& kinds = spec.task == Task::Grasp ? GraspableKinds() : ContainerKinds();
   SceneObject target;
   target.name = "target";
   target.role = Role::Target;
-  const ObjectKind kind = kinds[rng.UniformInt(0, static_cast<int>(kinds.size()) - 1)];
-  target.kind = ToString(kind);
-  target.model = MakeObject(kind, rng);
+  if (SetTargets(spec)) {
+    const ObjectSetEntry& e = DrawFromSet(*spec.objects, spec.objects->Targets(spec.task), rng);
+    target.kind = SetKind(e);
+    target.model = e.model;
+  } else {
+    const auto& kinds = spec.task == Task::Grasp ? GraspableKinds() : ContainerKinds();
+    const ObjectKind kind = kinds[rng.UniformInt(0, static_cast<int>(kinds.size()) - 1)];
+    target.kind = ToString(kind);
+    target.model = MakeObject(kind, rng);
+  }
   const double radius = FootprintRadius(target.model), height = Height(target.model);
   const double yaw = rng.Uniform(-std::numbers::pi, std::numbers::pi);
   const Eigen::Vector2d p = SampleReachablePoint(rng);
@@ -436,9 +489,18 @@ void PlaceObstacles(Builder& b, Rng& rng) {
   const double min_visibility = 0.7 * b.TargetVisibility();
   int placed = 0;
   for (int n = 0; n < count; ++n) {
-    const auto& kinds = ObstacleKinds();
-    const ObjectKind kind = kinds[rng.UniformInt(0, static_cast<int>(kinds.size()) - 1)];
-    ObjectModel model = MakeObject(kind, rng);
+    std::string kind_name;
+    ObjectModel model;
+    if (SetObstacles(spec)) {
+      const ObjectSetEntry& e = DrawFromSet(*spec.objects, spec.objects->obstacles, rng);
+      kind_name = SetKind(e);
+      model = e.model;
+    } else {
+      const auto& kinds = ObstacleKinds();
+      const ObjectKind kind = kinds[rng.UniformInt(0, static_cast<int>(kinds.size()) - 1)];
+      kind_name = ToString(kind);
+      model = MakeObject(kind, rng);
+    }
     const double radius = FootprintRadius(model), height = Height(model);
     for (int attempt = 0; attempt < b.options.max_attempts; ++attempt) {
       double pick = rng.Uniform(0.0, total_weight);
@@ -466,7 +528,7 @@ void PlaceObstacles(Builder& b, Rng& rng) {
       SceneObject obstacle;
       obstacle.name = "obstacle_" + std::to_string(placed);
       obstacle.role = Role::Obstacle;
-      obstacle.kind = ToString(kind);
+      obstacle.kind = kind_name;
       obstacle.model = model;
       obstacle.X_WO = YawPose(p_W.x(), p_W.y(), p_W.z(), rng.Uniform(-std::numbers::pi, std::numbers::pi));
       std::vector<PartGeometry> g = BuildGeometry(obstacle);
@@ -505,8 +567,31 @@ Scene GenerateScene(const EnvSpec& spec, uint64_t seed, const GenerateOptions& o
     if (spec.HasObstacles()) PlaceObstacles(b, rng);
     return std::move(b.scene);
   }
+  if (spec.objects)  // the set's objects, not the generator, are what cannot be placed
+    throw InputError(spec.objects->dir + ": no valid env " + std::to_string(spec.type) + " scene (seed " +
+                     std::to_string(seed) + ") in " + std::to_string(options.max_attempts) +
+                     " draws with these objects: are its targets too large for the env's structures?");
   throw InternalError("GenerateScene(env " + std::to_string(spec.type) + ", seed " + std::to_string(seed) +
                       "): no valid scene in " + std::to_string(options.max_attempts) + " draws");
+}
+
+Scene ObjectOnTable(const ObjectModel& model, const std::string& kind, Task task) {
+  Scene scene;
+  scene.spec.type = 1;
+  scene.spec.task = task;
+  scene.objects.push_back(MakeTable());
+  scene.supports.push_back(TableSupport());
+  SceneObject target;
+  target.name = "target";
+  target.role = Role::Target;
+  target.kind = kind;
+  target.model = model;
+  const Vec3 p = TargetRegionCentre();
+  target.X_WO = YawPose(p.x(), p.y(), 0.0, 0.0);
+  scene.objects.push_back(std::move(target));
+  scene.target = 1;
+  scene.target_support = scene.supports[0];
+  return scene;
 }
 
 }  // namespace wts

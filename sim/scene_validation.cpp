@@ -9,6 +9,7 @@ namespace wts {
 namespace {
 
 constexpr uint64_t kPurposeOracle = 0x0AC1E5u;
+constexpr uint64_t kPurposeTableGrasps = 0x0B1EC76A5Fu;
 
 }  // namespace
 
@@ -51,6 +52,13 @@ OracleResult ValidateScene(const Scene& scene, const RobotModel& model, const Va
     if (result.reason.empty() && !result.feasible) result.reason = plan.reason;  // the best grasp's failure
   }
   return result;
+}
+
+int CountTableGrasps(const ObjectModel& object, const RobotModel& model, uint64_t key,
+                     const GraspOracleOptions& options) {
+  const Scene scene = ObjectOnTable(object, "object", Task::Grasp);
+  Rng rng({kPurposeTableGrasps, key});
+  return static_cast<int>(FindAntipodalGrasps(scene, scene.target, model, options, rng).size());
 }
 
 }  // namespace wts

@@ -38,4 +38,10 @@ struct OracleResult {
 // model.X_WB must be RobotBasePose(). Deterministic: (scene, options) -> same result.
 OracleResult ValidateScene(const Scene& scene, const RobotModel& model, const ValidateOptions& options = {});
 
+// The grasp oracle's check of one object for an object set (geometry/object_set.h): the collision-free
+// antipodal grasps (of the floating gripper of `model`, at most options.max_grasps) of `object` standing
+// upright alone on the open table (ObjectOnTable), drawn from the stream `key`. Deterministic.
+int CountTableGrasps(const ObjectModel& object, const RobotModel& model, uint64_t key,
+                     const GraspOracleOptions& options = {});
+
 }  // namespace wts
