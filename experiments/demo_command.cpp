@@ -45,6 +45,7 @@
 #include "core/rng.h"
 #include "core/stopwatch.h"
 #include "experiments/commands.h"
+#include "experiments/objects_flag.h"
 #include "experiments/ours_defaults.h"
 #include "experiments/robot_args.h"
 #include "experiments/skill_policy_flag.h"
@@ -56,6 +57,7 @@
 #include "perception/cloud_io.h"
 #include "perception/observation_io.h"
 #include "perception/point_cloud.h"
+#include "perception/recorded.h"
 #include "sim/episode.h"
 
 namespace wts::cli {
@@ -77,6 +79,8 @@ struct DemoArgs {
   std::string out = "out/demo";
   bool no_validate = false;
   std::string skill_policy = "scripted";
+  std::string export_observation;  // "" = none; else the folder of the episode's recorded observation
+  ObjectsArgs objects;
 };
 
 // The checkpoint: --model as given, or the shipped default looked up in ./models/ then <exe>/../../models/.
@@ -104,6 +108,7 @@ std::string ResolveModel(const DemoArgs& a) {
 // What the demo keeps of the one selection RunEpisode makes (its starts and their logits are in the detail).
 struct SelectionRecord {
   bool called = false;
+  uint64_t method_key = 0;  // MethodInput::key: the selection's random stream
   OursDetail detail;
 };
 
@@ -140,6 +145,7 @@ EpisodeOptions DemoEpisodeOptions(const DemoArgs& a) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("episode options: " + why);
   if (a.skill_policy != "scripted") UseSkillPolicyFlag(a.skill_policy, &options);
+  UseObjectsFlag(a.objects, a.robot, &options.env);
   return options;
 }
 
@@ -164,6 +170,24 @@ void WriteObservationFiles(const fs::path& dir, const EpisodeTrace& trace) {
                           "cuboids.json", "occupancy.bt"})
       RemoveStale(dir / f);
   }
+}
+
+// --export-observation DIR: what the method was given, as a recorded observation (perception/recorded.h) in
+// the world frame with the robot's base pose, its q at the time (home) and the task; `wts start
+// --observation DIR --method-key <start.json's method_key>` then chooses the same start.
+void ExportObservation(const DemoArgs& a, const RobotModel& robot, const EpisodeTrace& trace) {
+  if (a.export_observation.empty()) return;
+  if (!trace.observed || trace.views.empty())
+    throw InputError("--export-observation: the episode has no observation to export (no valid scene)");
+  RecordedObservation rec;
+  rec.frame = "world";
+  rec.X_FB = robot.X_WB;
+  rec.robot = robot.name();
+  rec.task = ParseTask(a.skill);
+  rec.q = robot.Home();
+  for (const CameraView& v : trace.views) rec.views.push_back(CameraView{v.camera, v.image, {}});
+  rec.segments = trace.segments;
+  WriteRecordedObservation(a.export_observation, rec);
 }
 
 // The start the selection chose: its run (if optimised), its logit, and whether there is a q at all.
@@ -224,6 +248,7 @@ Json StartJson(const SelectionRecord& rec, const ChosenStart& c, const OursOptio
   start["runs"] = RunsJson(d);
   start["q_view"] = Vector(trace.q_view);
   start["model"] = model_path;
+  start["method_key"] = std::to_string(rec.method_key);
   return start;
 }
 
@@ -312,9 +337,11 @@ void RunGenerativeDemo(const DemoArgs& a) {
   CreateFolder(dir);
 
   bool called = false;
+  uint64_t method_key = 0;
   GenerativeDetail detail;
   const StartSelector select = [&](const MethodInput& in) {
     called = true;
+    method_key = in.key;
     detail = SelectGenerativeDetailed(in, *method.model, generative);
     detail.choice.detail_json = detail.ToJson(generative.samples);
     return detail.choice;
@@ -323,6 +350,7 @@ void RunGenerativeDemo(const DemoArgs& a) {
   const EpisodeResult r = RunEpisode("generative", select, robot, options, a.seed, a.episode, &trace);
 
   WriteObservationFiles(dir, trace);
+  ExportObservation(a, robot, trace);
   const bool has_q = called && detail.choice.ok;
   Json start{{"ok", has_q},
              {"reason", called ? (has_q ? "" : detail.choice.reason) : "not_selected:" + r.reason},
@@ -330,7 +358,8 @@ void RunGenerativeDemo(const DemoArgs& a) {
              {"method", "generative"},
              {"detail", called ? Json::parse(detail.ToJson(generative.samples)) : Json(nullptr)},
              {"q_view", Vector(trace.q_view)},
-             {"model", a.model}};
+             {"model", a.model},
+             {"method_key", std::to_string(method_key)}};
   WriteFileAtomic(dir / "start.json", start.dump(1) + "\n");
   WriteFileAtomic(dir / "path.json", PathText(trace, r));
   WriteFileAtomic(dir / "result.json", r.ToJson() + "\n");
@@ -367,6 +396,7 @@ void RunDemo(const DemoArgs& a) {
   SelectionRecord rec;
   const StartSelector select = [&](const MethodInput& in) {
     rec.called = true;
+    rec.method_key = in.key;
     rec.detail = SelectOursDetailed(in, *model, ours);
     rec.detail.choice.detail_json = rec.detail.ToJson(ours.optimizer.solver);
     return rec.detail.choice;
@@ -375,6 +405,7 @@ void RunDemo(const DemoArgs& a) {
   const EpisodeResult r = RunEpisode("ours", select, robot, options, a.seed, a.episode, &trace);
 
   WriteObservationFiles(dir, trace);
+  ExportObservation(a, robot, trace);
   const ChosenStart chosen = ChosenStartOf(rec);
   WriteFileAtomic(dir / "start.json", StartJson(rec, chosen, ours, r, trace, model_path).dump(1) + "\n");
   WriteFileAtomic(dir / "path.json", PathText(trace, r));
@@ -409,6 +440,7 @@ Runner AddDemoCommand(CLI::App& app) {
       ->check(CLI::IsMember({"grasp", "place"}));
   cmd->add_option("--seed", a->seed, "evaluation seed (as wts eval)")->capture_default_str();
   AddSkillPolicyOption(cmd, &a->skill_policy);
+  AddObjectsOptions(cmd, &a->objects);
   cmd->add_option("--episode", a->episode, "episode index (as wts eval)")
       ->capture_default_str()
       ->check(CLI::Range(0, 10000000));
@@ -416,6 +448,8 @@ Runner AddDemoCommand(CLI::App& app) {
   cmd->add_option("--out", a->out, "output folder (its files are replaced one by one)")
       ->capture_default_str();
   cmd->add_flag("--no-validate", a->no_validate, "skip the oracle check of the scene (ValidateScene)");
+  cmd->add_option("--export-observation", a->export_observation,
+                  "also write what the method saw as a recorded observation folder (for wts start)");
   AddRobotOptions(cmd, &a->robot);
   return [a] { RunDemo(*a); };
 }

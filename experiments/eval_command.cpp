@@ -62,6 +62,7 @@
 #include "experiments/commands.h"
 #include "experiments/distributed.h"
 #include "experiments/flag_checks.h"
+#include "experiments/objects_flag.h"
 #include "experiments/ours_defaults.h"
 #include "experiments/results_file.h"
 #include "experiments/robot_args.h"
@@ -81,11 +82,7 @@ using Json = nlohmann::ordered_json;
 
 namespace {
 
-// The ours defaults (OursOptions' with the CLI's safety limit) and the episodes': one place for each default.
-const OursOptions& OursDefaults() {
-  static const OursOptions defaults = CliOursOptions();
-  return defaults;
-}
+// The episodes' and the Generative baseline's defaults (the ours flags': DefaultOursFlags): one place each.
 const EpisodeOptions& EpisodeDefaults() {
   static const EpisodeOptions defaults;
   return defaults;
@@ -107,15 +104,11 @@ struct EvalArgs {
   bool no_validate = !EpisodeDefaults().validate_scenes;
   double start_self_margin = EpisodeDefaults().start_self_margin;  // m
   std::string skill_policy = "scripted";  // or a behaviour-cloned skill's policy (.wtsp)
+  ObjectsArgs objects;
   // --method ours
   std::string model;
-  std::string solver = ToString(OursDefaults().optimizer.solver);
-  int starts = OursDefaults().starts;
-  int candidates = OursDefaults().candidates;
-  bool no_fallback = !OursDefaults().fallback_to_start;
-  double max_time = OursDefaults().optimizer.ipopt.max_time_s;  // s per start (kOursMaxTimeS)
-  double start_radius = OursDefaults().start_radius;            // rad, 0 = no trust region
-  std::string shard;                                            // "" or "i/N"
+  OursFlags ours = DefaultOursFlags();  // --solver, --starts, ... (experiments/ours_defaults.h)
+  std::string shard;                    // "" or "i/N"
   // --method generative
   int samples = GenerativeDefaults().samples;
 };
@@ -135,8 +128,7 @@ MethodModel LoadOursModel(const EvalArgs& a) {
 }
 
 OursOptions OursOptionsOf(const EvalArgs& a) {
-  return OursOptionsOf(
-      OursFlags{a.solver, a.starts, a.candidates, a.max_time, a.start_radius, a.no_fallback});
+  return OursOptionsOf(a.ours);
 }
 
 // The .partial's first line is {"eval_settings": <this>}: everything that determines the results (not
@@ -150,12 +142,12 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
   if (a.skill_policy != "scripted") s["skill_policy"] = a.skill_policy;  // absent for the scripted skill
   if (a.method == "ours") {
     s["model"] = a.model;
-    s["solver"] = a.solver;
-    s["starts"] = a.starts;
-    s["candidates"] = a.candidates;
-    s["fallback"] = !a.no_fallback;
-    s["max_time"] = a.max_time;
-    s["start_radius"] = a.start_radius;
+    s["solver"] = a.ours.solver;
+    s["starts"] = a.ours.starts;
+    s["candidates"] = a.ours.candidates;
+    s["fallback"] = !a.ours.no_fallback;
+    s["max_time"] = a.ours.max_time;
+    s["start_radius"] = a.ours.start_radius;
   }
   if (a.method == "generative") {
     s["model"] = a.model;
@@ -216,6 +208,7 @@ EpisodeOptions EpisodeOptionsOf(const EvalArgs& a) {
   if (!options.IsValid(&why))
     throw InputError("--start-self-margin " + std::to_string(a.start_self_margin) + ": " + why);
   if (a.skill_policy != "scripted") UseSkillPolicyFlag(a.skill_policy, &options);
+  UseObjectsFlag(a.objects, a.robot, &options.env);
   return options;
 }
 
@@ -279,7 +272,8 @@ void EvalShard(const EvalArgs& a, const EvalJob& job, const Shard& shard, const 
     throw InputError("--out " + out.string() + " exists: delete it or choose another --out");
 
   const fs::path partial = out.string() + ".partial";
-  const Json settings_object = Settings(a, shard, model);
+  Json settings_object = Settings(a, shard, model);
+  AddObjectSetJson(options.env, &settings_object);
   const std::string settings = Json{{"eval_settings", settings_object}}.dump();
   const int todo_total = shard.Size(a.episodes);  // this run's episodes
   std::map<int, std::string> lines;
@@ -344,34 +338,14 @@ Runner AddEvalCommand(CLI::App& app) {
                   "generative: latent samples decoded per episode; the first feasible one is the start")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000));
-  cmd->add_option("--solver", a->solver,
-                  "ours: ipopt (the paper's) | ceres | none (no optimisation: the best-scoring of "
-                  "--candidates drawn starts)")
-      ->capture_default_str();
-  cmd->add_option("--starts", a->starts, "ours: viewing configurations optimised from")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 100));
-  cmd->add_option("--candidates", a->candidates,
-                  "ours: viewing configurations drawn and scored; the --starts best are optimised (= "
-                  "--starts: the paper's)")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 1000));
-  cmd->add_flag("--no-fallback", a->no_fallback,
-                "ours: no optimised start usable = a failed episode (default: the best-scoring drawn start)");
-  cmd->add_option("--max-time", a->max_time,
-                  "ours: wall-clock safety limit per start (s); the budget is the solver's iteration limit")
-      ->capture_default_str()
-      ->check(RealIn(0, 3600, "(]", "seconds"));
-  cmd->add_option("--start-radius", a->start_radius,
-                  "ours: trust region, rad: each joint stays within this of its start (0 = none)")
-      ->capture_default_str()
-      ->check(RealIn(0, 10, "[]", "rad (0 = no trust region)"));
+  AddOursFlags(cmd, &a->ours, "ours: ");
   cmd->add_option("--skill", a->skill, "grasp or place")
       ->capture_default_str()
       ->check(CLI::IsMember({"grasp", "place"}));
   cmd->add_option("--env", a->env, "environment type 1..6")->required()->check(CLI::Range(1, 6));
   cmd->add_option("--episodes", a->episodes, "episodes 0..K-1")->required()->check(CLI::Range(1, 10000000));
   AddSkillPolicyOption(cmd, &a->skill_policy);
+  AddObjectsOptions(cmd, &a->objects);
   cmd->add_option("--seed", a->seed, "evaluation seed (evaluation scenes never coincide with training ones)")
       ->capture_default_str();
   cmd->add_option("--out", a->out, "results file (.jsonl); written as <out>.partial until finished")

@@ -3,7 +3,10 @@
 // otherwise: OursOptions' (methods/ours.h), with a wall-clock safety limit of kOursMaxTimeS per local solve.
 #include <string>
 
+#include <CLI/CLI.hpp>
+
 #include "core/error.h"
+#include "experiments/flag_checks.h"
 #include "methods/ours.h"
 #include "optimize/multi_start.h"
 
@@ -30,6 +33,43 @@ struct OursFlags {
   double max_time = 0, start_radius = 0;  // s per start; rad (0 = no trust region)
   bool no_fallback = false;
 };
+
+// The flags' defaults: CliOursOptions'.
+inline OursFlags DefaultOursFlags() {
+  const OursOptions o = CliOursOptions();
+  return OursFlags{ToString(o.optimizer.solver), o.starts,       o.candidates,
+                   o.optimizer.ipopt.max_time_s, o.start_radius, !o.fallback_to_start};
+}
+
+// Registers --solver, --starts, --candidates, --no-fallback, --max-time and --start-radius on `cmd`, each
+// help text after `prefix` (e.g. "ours: " where other methods share the command).
+inline void AddOursFlags(CLI::App* cmd, OursFlags* f, const std::string& prefix = "") {
+  cmd->add_option("--solver", f->solver,
+                  prefix +
+                      "ipopt (the paper's) | ceres | none (no optimisation: the best-scoring of "
+                      "--candidates drawn starts)")
+      ->capture_default_str();
+  cmd->add_option("--starts", f->starts, prefix + "viewing configurations optimised from")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--candidates", f->candidates,
+                  prefix +
+                      "viewing configurations drawn and scored; the --starts best are optimised (= "
+                      "--starts: the paper's)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_flag("--no-fallback", f->no_fallback,
+                prefix + "no optimised start usable = no start (default: the best-scoring drawn start)");
+  cmd->add_option(
+         "--max-time", f->max_time,
+         prefix + "wall-clock safety limit per start (s); the budget is the solver's iteration limit")
+      ->capture_default_str()
+      ->check(RealIn(0, 3600, "(]", "seconds"));
+  cmd->add_option("--start-radius", f->start_radius,
+                  prefix + "trust region, rad: each joint stays within this of its start (0 = none)")
+      ->capture_default_str()
+      ->check(RealIn(0, 10, "[]", "rad (0 = no trust region)"));
+}
 
 // OursOptions of the flags. Throws InputError naming the flag (each flag's own range is checked by its
 // validator; here the rules between flags and OursOptions::IsValid).

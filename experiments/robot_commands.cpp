@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
+#include "experiments/joint_values.h"
 #include "experiments/robot_args.h"
 #include "geometry/json_io.h"
 #include "geometry/scene.h"
@@ -31,30 +32,6 @@ namespace {
 
 // `wts views --count`: each configuration is sampled and stored, so the count bounds time and memory.
 constexpr int kMaxViewCount = 10000;
-
-// "q0,q1,...", or "home".
-Eigen::VectorXd ParseQ(const RobotModel& model, const std::string& text, const std::string& option) {
-  if (text == "home") return model.Home();
-  std::vector<double> values;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      size_t used = 0;
-      values.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw InputError(option + ": '" + item + "' is not a number");
-    }
-  }
-  Eigen::VectorXd q = Eigen::Map<Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
-  try {
-    model.CheckConfiguration(q);
-  } catch (const InputError& e) {
-    throw InputError(option + ": " + e.what());
-  }
-  return q;
-}
 
 Json VectorJson(const Eigen::VectorXd& v) {
   return Json(std::vector<double>(v.data(), v.data() + v.size()));

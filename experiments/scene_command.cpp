@@ -8,6 +8,9 @@
 //   cuboids.json            the known obstacles: table + one box per obstacle / structure board
 //   occupancy.bt            OctoMap occupancy (free space carved from the camera)
 //   summary.json            counts and timings
+// and with --export-observation DIR2 the head view as a recorded observation (perception/recorded.h: depth in
+// metres as float32 .npy, segment ids, intrinsics, the camera pose and the robot's base pose in the world
+// frame, the segments' roles), the input of `wts start`.
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -21,12 +24,14 @@
 #include "core/stopwatch.h"
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
+#include "experiments/objects_flag.h"
 #include "geometry/camera.h"
 #include "geometry/scene.h"
 #include "perception/cloud_io.h"
 #include "perception/observation.h"
 #include "perception/observation_io.h"
 #include "perception/raycaster.h"
+#include "perception/recorded.h"
 
 namespace wts::cli {
 namespace fs = std::filesystem;
@@ -44,6 +49,8 @@ struct SceneArgs {
   double voxel = ObserveOptions{}.voxel;
   double occupancy_resolution = OccupancyOptions{}.resolution;
   int threads = ObserveOptions{}.threads;
+  std::string export_observation;  // "" = none; else a recorded observation folder (perception/recorded.h)
+  ObjectsArgs objects;
 };
 
 // Creates DIR and proves it writable before any work is done, so a bad --out fails fast and cleanly.
@@ -108,6 +115,7 @@ void RunScene(const SceneArgs& a) {
   spec.task = ParseTask(a.task);
   std::string why;
   if (!spec.IsValid(&why)) throw InputError("--env: " + why);
+  UseObjectsFlag(a.objects, RobotSource{}, &spec);  // grasp targets checked with the shipped Sawyer's 2F-85
   const DepthCamera head = HeadCamera(a.width, a.height);  // throws InputError for a bad resolution
   ObserveOptions options;
   options.noise.model = ParseNoiseModel(a.noise);
@@ -136,9 +144,19 @@ void RunScene(const SceneArgs& a) {
 
   WriteFileAtomic(dir / "cuboids.json", CuboidsJson(obs.cuboids));
   WriteOccupancy(*obs.occupancy, (dir / "occupancy.bt").string());
+  if (!a.export_observation.empty()) {  // the head view as a real robot would record it, in the world frame
+    RecordedObservation rec;
+    rec.frame = "world";
+    rec.X_FB = RobotBasePose();
+    rec.task = spec.task;
+    rec.views.push_back(CameraView{obs.views[0].camera, obs.views[0].image, {}});
+    rec.segments = raycaster.Segments();
+    WriteRecordedObservation(a.export_observation, rec);
+  }
 
   const size_t target_px = TargetPixels(image, raycaster);
-  const Json summary = SummaryJson(a, scene, raycaster, obs, target_px, generate_ms, build_ms);
+  Json summary = SummaryJson(a, scene, raycaster, obs, target_px, generate_ms, build_ms);
+  AddObjectSetJson(spec, &summary, /*with_dir=*/true);
   WriteFileAtomic(dir / "summary.json", summary.dump(1) + "\n");
   std::printf(
       "wts scene: env %d seed %llu (%s): %zu objects, target %s with %zu px / %zu points, render %.1f ms -> "
@@ -168,6 +186,9 @@ Runner AddSceneCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(RealIn(0.001, 0.5, "()", "m"));
   cmd->add_option("--threads", args->threads, "ray casting threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--export-observation", args->export_observation,
+                  "also write the head view as a recorded observation folder (the input of wts start)");
+  AddObjectsOptions(cmd, &args->objects);
   return [args] { RunScene(*args); };
 }
 

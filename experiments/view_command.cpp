@@ -78,12 +78,7 @@ struct ViewArgs {
   // As `wts eval` (its flags and defaults): what the results line does not record.
   uint64_t seed = 0;
   std::string model;
-  std::string solver = ToString(CliOursOptions().optimizer.solver);
-  int starts = CliOursOptions().starts;
-  int candidates = CliOursOptions().candidates;
-  bool no_fallback = !CliOursOptions().fallback_to_start;
-  double max_time = CliOursOptions().optimizer.ipopt.max_time_s;
-  double start_radius = CliOursOptions().start_radius;
+  OursFlags ours = DefaultOursFlags();  // the evaluation's --solver, --starts, ...
   int samples = GenerativeOptions{}.samples;
   bool no_validate = !EpisodeOptions{}.validate_scenes;
   double start_self_margin = EpisodeOptions{}.start_self_margin;
@@ -369,8 +364,7 @@ void RunFolder(const ViewArgs& a) {
 // ---- an evaluation episode ----------------------------------------------------------------------------
 // As `wts eval`'s options for --method ours.
 OursOptions OursOptionsOf(const ViewArgs& a) {
-  return OursOptionsOf(
-      OursFlags{a.solver, a.starts, a.candidates, a.max_time, a.start_radius, a.no_fallback});
+  return OursOptionsOf(a.ours);
 }
 
 EpisodeOptions EpisodeOptionsOf(const ViewArgs& a, int env, Task task) {
@@ -571,20 +565,7 @@ void RunView(const ViewArgs& a) {
 void AddEvalOptions(CLI::App* cmd, ViewArgs* a) {
   cmd->add_option("--seed", a->seed, "--results: the evaluation's --seed")->capture_default_str();
   cmd->add_option("--model", a->model, "--results, ours: the evaluation's --model");
-  cmd->add_option("--solver", a->solver, "--results, ours: the evaluation's --solver")->capture_default_str();
-  cmd->add_option("--starts", a->starts, "--results, ours: the evaluation's --starts")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 100));
-  cmd->add_option("--candidates", a->candidates, "--results, ours: the evaluation's --candidates")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 1000));
-  cmd->add_flag("--no-fallback", a->no_fallback, "--results, ours: the evaluation's --no-fallback");
-  cmd->add_option("--max-time", a->max_time, "--results, ours: the evaluation's --max-time (s)")
-      ->capture_default_str()
-      ->check(RealIn(0, 3600, "(]", "seconds"));
-  cmd->add_option("--start-radius", a->start_radius, "--results, ours: the evaluation's --start-radius (rad)")
-      ->capture_default_str()
-      ->check(RealIn(0, 10, "[]", "rad (0 = no trust region)"));
+  AddOursFlags(cmd, &a->ours, "--results, ours (as the evaluation ran): ");
   cmd->add_option("--samples", a->samples, "--results, generative: the evaluation's --samples")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000));
