@@ -266,11 +266,77 @@ std::string EpisodeResult::ToJson() const {
   return json.Raw("ms", ms.Finish()).Finish();
 }
 
-EpisodeResult RunEpisode(const std::string& method, const StartSelector& select, const RobotModel& model,
-                         const EpisodeOptions& options, uint64_t seed, int episode, EpisodeTrace* trace) {
+namespace {
+
+// PrepareEpisode with the planning model given (RunEpisode has it already); options and episode checked.
+PreparedEpisode Prepare(const RobotModel& model, const RobotModel& plan_model, const EpisodeOptions& options,
+                        uint64_t seed, int episode) {
+  PreparedEpisode p;
+  // 1. An oracle-validated evaluation scene.
+  p.scene = std::make_unique<Scene>();
+  Scene& scene = *p.scene;
+  const auto tv = std::chrono::steady_clock::now();
+  for (int attempt = 0; attempt < options.max_scene_attempts && !p.valid; ++attempt) {
+    p.scene_attempts = attempt + 1;
+    p.scene_seed = EvalSceneSeed(seed, options.env.type, options.env.task, episode, attempt);
+    scene = GenerateScene(options.env, p.scene_seed);
+    if (!options.validate_scenes) {
+      p.valid = true;
+      break;
+    }
+    // The robot stands at home in the real scene: a scene whose furniture overlaps it cannot exist, and one
+    // within the planner's margin of it cannot be planned in (EpisodeOptions::home_clearance).
+    if (!HomeIsClear(plan_model, scene, options.home_clearance)) continue;
+    p.valid = ValidateScene(scene, model, options.oracle).feasible;
+  }
+  p.validate_ms = MsSince(tv);
+  p.target_kind = scene.Target().kind;
+  p.key = StreamKey({seed, static_cast<uint64_t>(options.env.type), static_cast<uint64_t>(options.env.task),
+                     static_cast<uint64_t>(episode)});
+  if (!p.valid) {
+    p.reason = "no_valid_scene";
+    return p;
+  }
+
+  // 2. Observe (head + wrist at an initial view); the parked robot's surroundings are known free space.
+  p.world = std::make_unique<TrueWorld>(scene);
+  p.init = ObserveScene(model, *p.world, options, true, StreamKey({p.key, kPurposeObserve}));
+  ClearUnseenAroundRobot(plan_model, model.Home(), options.plan.margin, &p.init.observation.cuboids);
+  p.observe_ms = p.init.ms;
+  if (!p.init.ok) {
+    p.reason = p.init.reason;
+    return p;
+  }
+  p.perceived = std::make_unique<CollisionWorld>(CollisionWorld::FromObservation(
+      p.init.observation.cuboids, p.init.observation.occupancy.get(), CollisionWorld::Occupancy::LeafBoxes));
+  return p;
+}
+
+void CheckEpisode(const EpisodeOptions& options, int episode) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("episode options: " + why);
   if (episode < 0) throw InputError("episode index " + std::to_string(episode) + " is negative");
+}
+
+}  // namespace
+
+PreparedEpisode PrepareEpisode(const RobotModel& model, const EpisodeOptions& options, uint64_t seed,
+                               int episode) {
+  CheckEpisode(options, episode);
+  return Prepare(model, PlanningModel(model, options.env.task, DefaultHeld()), options, seed, episode);
+}
+
+uint64_t EpisodePlanSeed(uint64_t episode_key) {
+  return StreamKey({episode_key, kPurposePlan});
+}
+
+uint64_t EpisodeSkillKey(uint64_t episode_key, uint64_t salt) {
+  return salt == 0 ? StreamKey({episode_key, kPurposeSkill}) : StreamKey({episode_key, kPurposeSkill, salt});
+}
+
+EpisodeResult RunEpisode(const std::string& method, const StartSelector& select, const RobotModel& model,
+                         const EpisodeOptions& options, uint64_t seed, int episode, EpisodeTrace* trace) {
+  CheckEpisode(options, episode);
   const auto t0 = std::chrono::steady_clock::now();
   EpisodeResult r;
   r.method = method;
@@ -287,39 +353,22 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   const RobotModel task_model = TaskModel(model, options.env.task, held);
   const RobotModel plan_model = PlanningModel(model, options.env.task, held);
 
-  // 1. An oracle-validated evaluation scene.
-  Scene scene;
-  bool valid = false;
-  const auto tv = std::chrono::steady_clock::now();
-  for (int attempt = 0; attempt < options.max_scene_attempts && !valid; ++attempt) {
-    r.scene_attempts = attempt + 1;
-    r.scene_seed = EvalSceneSeed(seed, options.env.type, options.env.task, episode, attempt);
-    scene = GenerateScene(options.env, r.scene_seed);
-    if (!options.validate_scenes) {
-      valid = true;
-      break;
-    }
-    // The robot stands at home in the real scene: a scene whose furniture overlaps it cannot exist, and one
-    // within the planner's margin of it cannot be planned in (EpisodeOptions::home_clearance).
-    if (!HomeIsClear(plan_model, scene, options.home_clearance)) continue;
-    valid = ValidateScene(scene, model, options.oracle).feasible;
-  }
-  r.validate_ms = MsSince(tv);
-  r.target_kind = scene.Target().kind;
+  // 1. An oracle-validated evaluation scene, 2. its initial observation (Prepare).
+  const PreparedEpisode prepared = Prepare(model, plan_model, options, seed, episode);
+  r.scene_attempts = prepared.scene_attempts;
+  r.scene_seed = prepared.scene_seed;
+  r.validate_ms = prepared.validate_ms;
+  r.target_kind = prepared.target_kind;
   if (trace) {
     trace->has_scene = true;
-    trace->scene = scene;
+    trace->scene = *prepared.scene;
   }
-  if (!valid) return done(false, "no_valid_scene");
-  const uint64_t key = StreamKey({seed, static_cast<uint64_t>(options.env.type),
-                                  static_cast<uint64_t>(options.env.task), static_cast<uint64_t>(episode)});
-
-  // 2. Observe (head + wrist at an initial view), 3. choose where to start.
-  const TrueWorld world(scene);
-  InitialObservation init = ObserveScene(model, world, options, true, StreamKey({key, kPurposeObserve}));
+  if (!prepared.valid) return done(false, prepared.reason);
+  const uint64_t key = prepared.key;
+  const TrueWorld& world = *prepared.world;
+  const InitialObservation& init = prepared.init;
   const Eigen::VectorXd q_home = model.Home();
-  ClearUnseenAroundRobot(plan_model, q_home, options.plan.margin, &init.observation.cuboids);
-  r.observe_ms = init.ms;
+  r.observe_ms = prepared.observe_ms;
   if (trace) {
     trace->segments = world.raycaster().Segments();
     trace->observed = true;
@@ -331,8 +380,9 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
     trace->q_view = init.q_view;
   }
   if (!init.ok) return done(false, init.reason);
-  const CollisionWorld perceived = CollisionWorld::FromObservation(
-      init.observation.cuboids, init.observation.occupancy.get(), CollisionWorld::Occupancy::LeafBoxes);
+
+  // 3. Choose where to start.
+  const CollisionWorld& perceived = *prepared.perceived;
   const auto ts = std::chrono::steady_clock::now();
   const StartChoice choice = select(MethodInput{plan_model, init.observation, perceived, q_home, options,
                                                 StreamKey({key, kPurposeSelect})});
@@ -343,7 +393,7 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
 
   // 4. Plan home -> start in the perceived world (with the held object for place).
   PlanOptions plan = options.plan;
-  plan.seed = StreamKey({key, kPurposePlan});
+  plan.seed = EpisodePlanSeed(key);
   const PlanResult planned = PlanPath(plan_model, perceived, q_home, choice.q, plan);
   r.plan_ms = planned.plan_ms + planned.simplify_ms;
   if (trace) {
@@ -365,8 +415,8 @@ EpisodeResult RunEpisode(const std::string& method, const StartSelector& select,
   if (trace && !path.ok) trace->contact = path.contact;
   if (!path.ok) return done(false, path.reason);
   const std::unique_ptr<Skill> skill = MakeEpisodeSkill(model, options, held);
-  const StageResult run = executor.RunSkill(*skill, path.q_final, StreamKey({key, kPurposeSkill}),
-                                            trace ? &trace->skill_q : nullptr);
+  const StageResult run =
+      executor.RunSkill(*skill, path.q_final, EpisodeSkillKey(key), trace ? &trace->skill_q : nullptr);
   if (trace && !run.ok) trace->contact = run.contact;
   r.skill_ms = run.ms - run.judge_ms;
   r.judge_ms = run.judge_ms;

@@ -191,6 +191,32 @@ bool HomeIsClear(const RobotModel& model, const Scene& scene, double clearance);
 int ClearUnseenAroundRobot(const RobotModel& model, const Eigen::VectorXd& q, double margin,
                            std::vector<Cuboid>* cuboids);
 
+// RunEpisode's stages before the method chooses: the episode's evaluation scene (attempts until one is
+// valid), its initial observation with the unseen regions around the parked robot cleared, and the perceived
+// world that selection and planning use. `wts ceiling` (sim/ceiling.h) starts from exactly what `wts eval`
+// episode k sees through it. Movable: the scene and the worlds are on the heap (the true world refers to the
+// scene). Throws InputError for invalid options or a negative episode index, as RunEpisode.
+struct PreparedEpisode {
+  uint64_t key = 0;  // the episode's stream key: its later draws (selection, plan, skill) are keyed from it
+  uint64_t scene_seed = 0;
+  int scene_attempts = 0;  // scenes generated until one validated
+  std::string target_kind;
+  double validate_ms = 0, observe_ms = 0;
+  bool valid = false;  // a scene validated (else reason is "no_valid_scene" and nothing was observed)
+  std::string reason;  // "" when the episode goes on to selection, else why it ends here
+  std::unique_ptr<Scene> scene;               // the validated scene (the last attempt's when none validated)
+  std::unique_ptr<TrueWorld> world;           // on *scene, when valid
+  InitialObservation init;                    // when valid
+  std::unique_ptr<CollisionWorld> perceived;  // when reason is "": cuboids + OcTree leaf boxes
+};
+PreparedEpisode PrepareEpisode(const RobotModel& model, const EpisodeOptions& options, uint64_t seed,
+                               int episode);
+// The streams an episode's later stages draw from, keyed by PreparedEpisode::key: the planner's seed, and the
+// skill's wrist noise; salt 0 is the episode's own noise, another salt other noise for the same scene,
+// observation and start (as `wts collect --skill-noise-salt`: how repeatable an outcome is).
+uint64_t EpisodePlanSeed(uint64_t episode_key);
+uint64_t EpisodeSkillKey(uint64_t episode_key, uint64_t salt = 0);
+
 // Generates scene attempts until one is valid: the robot at home is home_clearance from everything in it and
 // the oracle validates it (or max_scene_attempts), observes it, selects,
 // plans from q_home = model.Home(), executes, runs the scripted skill, judges. model.X_WB must be

@@ -54,6 +54,11 @@ add_test(NAME Experiments.BcSkillsScriptRunsAtTinyScale
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/experiments/bc_skills_test.sh $<TARGET_FILE:wts>
                  ${CMAKE_CURRENT_BINARY_DIR}/bc_skills_work)
 set_tests_properties(Experiments.BcSkillsScriptRunsAtTinyScale PROPERTIES TIMEOUT 300)
+# The ceiling script (experiments/scripts/ceiling.sh) at SCALE=tiny on env type 1, both skills (seconds).
+add_test(NAME Experiments.CeilingScriptRunsAtTinyScale
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/experiments/ceiling_script_test.sh $<TARGET_FILE:wts>
+                 ${CMAKE_CURRENT_BINARY_DIR}/ceiling_work)
+set_tests_properties(Experiments.CeilingScriptRunsAtTinyScale PROPERTIES TIMEOUT 300)
 # The Slurm batch script outside Slurm, on 2 MPI processes, running a table script at a tiny scale.
 if(WTS_HAVE_MPI)
   add_test(NAME Cluster.SbatchScriptRunsATableOnMpiProcesses
