@@ -30,5 +30,8 @@ Runner AddTrainPolicyCommand(CLI::App& app);  // wts train-policy: demonstration
 Runner AddDemoCommand(CLI::App& app);     // wts demo: one episode of the paper's method, its files and report
 Runner AddMetricsCommand(CLI::App& app);  // wts metrics: checkpoints on held-out datasets -> ranking metrics
 Runner AddViewCommand(CLI::App& app);     // wts view: a scene, demo or eval episode -> one HTML page
+Runner AddObjectsCommand(CLI::App& app);  // wts objects check|export: object sets (folders of meshes)
+Runner AddStartCommand(CLI::App& app);  // wts start: a recorded observation -> the chosen start and its plan
+Runner AddCeilingCommand(CLI::App& app);  // wts ceiling: the best of N starts per eval episode, replayed
 
 }  // namespace wts::cli

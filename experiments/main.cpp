@@ -43,6 +43,9 @@ int main(int argc, char** argv) {
   runners["train-policy"] = wts::cli::AddTrainPolicyCommand(app);
   runners["demo"] = wts::cli::AddDemoCommand(app);
   runners["view"] = wts::cli::AddViewCommand(app);
+  runners["objects"] = wts::cli::AddObjectsCommand(app);
+  runners["start"] = wts::cli::AddStartCommand(app);
+  runners["ceiling"] = wts::cli::AddCeilingCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
