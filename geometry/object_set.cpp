@@ -655,7 +655,9 @@ void ReadObjectsJson(const fs::path& file, std::vector<Source>* sources) {
     r.Fail("objects", "expected an object {\"<name>\": {\"scale\": ..., \"role\": ...}}");
   for (const auto& [name, value] : objects.items()) {
     const std::string path = "objects." + name;
-    auto it = std::find_if(sources->begin(), sources->end(), [&](const Source& s) { return s.name == name; });
+    const std::string& wanted = name;  // a structured binding cannot be captured before C++20 in clang 14
+    auto it =
+        std::find_if(sources->begin(), sources->end(), [&](const Source& s) { return s.name == wanted; });
     if (it == sources->end()) r.Fail(path, "no such object in " + file.parent_path().string());
     if (!value.is_object()) r.Fail(path, "expected an object {\"scale\": ..., \"role\": ...}");
     for (const auto& [key, v] : value.items()) {

@@ -94,8 +94,8 @@ TEST_F(RobotConfigFile, BadFilesAreOneLineNamingTheFileAndKey) {
       {"- a\n- b\n", "mapping"},
       {"format: [unclosed\n", "not YAML"},
   };
-  for (const auto& [text, key] : cases)
-    ExpectInputErrorNaming([&] { ParseRobotConfig(text, "bad.yaml", dir_); }, "bad.yaml", key);
+  for (const auto& c : cases)
+    ExpectInputErrorNaming([&] { ParseRobotConfig(c.first, "bad.yaml", dir_); }, "bad.yaml", c.second);
   WriteFileAtomic(dir_ / "bad.srdf", "<robot><disable_collisions link1=\"a\"/></robot>");
   ExpectInputErrorNaming([&] { ParseRobotConfig(f + "srdf: bad.srdf\n", "bad.yaml", dir_); }, "bad.srdf",
                          "needs link1 and link2");
