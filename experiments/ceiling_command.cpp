@@ -88,36 +88,6 @@ Json Settings(const CeilingArgs& a, const Shard& shard, const RobotModel& model)
 
 // Appends lines to the .partial, each sealed with its checksum (results_file.h Sealed), flushed and synced
 // before Append returns. Not thread-safe by itself.
-class PartialLog {
- public:
-  PartialLog(const fs::path& path, const std::string& settings) : path_(path), settings_(settings) {
-    file_ = std::fopen(path.c_str(), "ab");
-    if (!file_) throw IoError(path.string() + ": cannot open for appending: " + std::strerror(errno));
-  }
-  ~PartialLog() {
-    if (file_) std::fclose(file_);
-  }
-  PartialLog(const PartialLog&) = delete;
-  PartialLog& operator=(const PartialLog&) = delete;
-  void Append(const std::string& line) {
-    const std::string bytes = Sealed(settings_, line) + "\n";
-    if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size() || std::fflush(file_) != 0)
-      throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
-    if (::fsync(::fileno(file_)) != 0)
-      throw IoError(path_.string() + ": fsync failed: " + std::strerror(errno));
-  }
-  void Close() {
-    FILE* f = file_;
-    file_ = nullptr;
-    if (f && std::fclose(f) != 0) throw IoError(path_.string() + ": close failed: " + std::strerror(errno));
-  }
-
- private:
-  fs::path path_;
-  std::string settings_;
-  FILE* file_ = nullptr;
-};
-
 // The summary over the episode lines of this run (resumed ones included).
 Json Summary(const Json& settings, const std::map<int, std::string>& lines, int replays) {
   long ceilings = 0, any = 0, drawn = 0, with_success = 0, always = 0;

@@ -45,6 +45,7 @@
 #include "core/rng.h"
 #include "core/stopwatch.h"
 #include "experiments/commands.h"
+#include "experiments/json_values.h"
 #include "experiments/objects_flag.h"
 #include "experiments/ours_defaults.h"
 #include "experiments/robot_args.h"
@@ -111,19 +112,6 @@ struct SelectionRecord {
   uint64_t method_key = 0;  // MethodInput::key: the selection's random stream
   OursDetail detail;
 };
-
-double Sigmoid(double x) {
-  return 1.0 / (1.0 + std::exp(-x));
-}
-
-Json Vector(const Eigen::VectorXd& v) {
-  Json a = Json::array();
-  for (int i = 0; i < v.size(); ++i) a.push_back(std::isfinite(v[i]) ? Json(v[i]) : Json(nullptr));
-  return a;
-}
-Json Number(double x) {
-  return std::isfinite(x) ? Json(x) : Json(nullptr);
-}
 
 void RemoveStale(const fs::path& file) {
   std::error_code ec;
@@ -210,20 +198,20 @@ ChosenStart ChosenStartOf(const SelectionRecord& rec) {
 Json RunsJson(const OursDetail& d) {
   Json runs = Json::array();
   for (size_t i = 0; i < d.starts.size(); ++i) {
-    Json run{{"start", Vector(d.starts[i])},
-             {"start_logit", Number(d.start_logits[i])},
-             {"start_p", Number(Sigmoid(d.start_logits[i]))}};
+    Json run{{"start", VectorOrNulls(d.starts[i])},
+             {"start_logit", NumberOrNull(d.start_logits[i])},
+             {"start_p", NumberOrNull(Sigmoid(d.start_logits[i]))}};
     if (i < d.summary.runs.size()) {
       const StartResult& s = d.summary.runs[i];
-      run["q"] = Vector(s.q);
-      run["logit"] = Number(s.score);
+      run["q"] = VectorOrNulls(s.q);
+      run["logit"] = NumberOrNull(s.score);
       run["status"] = ToString(s.status);
       run["message"] = s.message;
       run["feasible"] = s.feasible;
-      run["max_violation"] = Number(s.max_violation);
+      run["max_violation"] = NumberOrNull(s.max_violation);
       run["worst_constraint"] = s.worst_constraint;
       run["iterations"] = s.iterations;
-      run["ms"] = Number(s.ms);
+      run["ms"] = NumberOrNull(s.ms);
     }
     runs.push_back(run);
   }
@@ -237,16 +225,16 @@ Json StartJson(const SelectionRecord& rec, const ChosenStart& c, const OursOptio
   const double nan = std::numeric_limits<double>::quiet_NaN();
   Json start{{"ok", rec.called && d.choice.ok},
              {"reason", rec.called ? (d.choice.ok ? "" : d.choice.reason) : "not_selected:" + r.reason},
-             {"q", c.has_q ? Vector(d.choice.q) : Json(nullptr)},
-             {"logit", Number(c.logit)},
-             {"p", Number(c.has_q ? Sigmoid(c.logit) : nan)},
+             {"q", c.has_q ? VectorOrNulls(d.choice.q) : Json(nullptr)},
+             {"logit", NumberOrNull(c.logit)},
+             {"p", NumberOrNull(c.has_q ? Sigmoid(c.logit) : nan)},
              {"chosen_run", d.chosen_run},
              {"fallback", d.fallback},
-             {"start_logit", Number(d.start_logit)},
+             {"start_logit", NumberOrNull(d.start_logit)},
              {"solver", rec.called ? Json::parse(d.ToJson(ours.optimizer.solver)) : Json(nullptr)},
              {"solver_brief", rec.called ? d.summary.BriefReport() : ""}};
   start["runs"] = RunsJson(d);
-  start["q_view"] = Vector(trace.q_view);
+  start["q_view"] = VectorOrNulls(trace.q_view);
   start["model"] = model_path;
   start["method_key"] = std::to_string(rec.method_key);
   return start;
@@ -255,14 +243,14 @@ Json StartJson(const SelectionRecord& rec, const ChosenStart& c, const OursOptio
 // path.json: the planned path home -> q*, one waypoint per line (a path has tens to hundreds of them).
 std::string PathText(const EpisodeTrace& trace, const EpisodeResult& r) {
   Json waypoints = Json::array();
-  for (const Eigen::VectorXd& q : trace.plan.path) waypoints.push_back(Vector(q));
+  for (const Eigen::VectorXd& q : trace.plan.path) waypoints.push_back(VectorOrNulls(q));
   Json path{{"planned", trace.planned},
             {"status", trace.planned ? ToString(trace.plan.status) : "not_planned"},
             {"reason", trace.plan.reason},
-            {"from", Vector(trace.q_home)},
-            {"to", Vector(r.q_start)},
-            {"plan_ms", Number(trace.plan.plan_ms)},
-            {"simplify_ms", Number(trace.plan.simplify_ms)}};
+            {"from", VectorOrNulls(trace.q_home)},
+            {"to", VectorOrNulls(r.q_start)},
+            {"plan_ms", NumberOrNull(trace.plan.plan_ms)},
+            {"simplify_ms", NumberOrNull(trace.plan.simplify_ms)}};
   std::string path_text = "{\n";
   for (const auto& [key, value] : path.items())
     path_text += " " + Json(key).dump() + ": " + value.dump() + ",\n";
@@ -354,10 +342,10 @@ void RunGenerativeDemo(const DemoArgs& a) {
   const bool has_q = called && detail.choice.ok;
   Json start{{"ok", has_q},
              {"reason", called ? (has_q ? "" : detail.choice.reason) : "not_selected:" + r.reason},
-             {"q", has_q ? Vector(detail.choice.q) : Json(nullptr)},
+             {"q", has_q ? VectorOrNulls(detail.choice.q) : Json(nullptr)},
              {"method", "generative"},
              {"detail", called ? Json::parse(detail.ToJson(generative.samples)) : Json(nullptr)},
-             {"q_view", Vector(trace.q_view)},
+             {"q_view", VectorOrNulls(trace.q_view)},
              {"model", a.model},
              {"method_key", std::to_string(method_key)}};
   WriteFileAtomic(dir / "start.json", start.dump(1) + "\n");

@@ -160,38 +160,6 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
 
 // Appends result lines to the .partial, each with its checksum (Sealed), flushed and synced before Append
 // returns. Not thread-safe by itself.
-class PartialLog {
- public:
-  PartialLog(const fs::path& path, const std::string& settings) : path_(path), settings_(settings) {
-    file_ = std::fopen(path.c_str(), "ab");
-    if (!file_) throw IoError(path.string() + ": cannot open for appending: " + std::strerror(errno));
-  }
-  ~PartialLog() {
-    if (file_) std::fclose(file_);
-  }
-  PartialLog(const PartialLog&) = delete;
-  PartialLog& operator=(const PartialLog&) = delete;
-  void Append(const std::string& line) {
-    const std::string bytes = Sealed(settings_, line) + "\n";
-    if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size() || std::fflush(file_) != 0)
-      throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
-    if (::fsync(::fileno(file_)) != 0)
-      throw IoError(path_.string() + ": fsync failed: " + std::strerror(errno));
-  }
-  void Close() {
-    if (file_ && std::fclose(file_) != 0) {
-      file_ = nullptr;
-      throw IoError(path_.string() + ": close failed: " + std::strerror(errno));
-    }
-    file_ = nullptr;
-  }
-
- private:
-  fs::path path_;
-  std::string settings_;
-  FILE* file_ = nullptr;
-};
-
 // The checks the flags' validators cannot make (one flag against another, or a library's rule); each error
 // names its flag.
 EpisodeOptions EpisodeOptionsOf(const EvalArgs& a) {

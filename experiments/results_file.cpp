@@ -1,9 +1,13 @@
 // Reading `wts eval` results (results_file.h).
 #include "experiments/results_file.h"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <utility>
 #include <vector>
 
@@ -174,6 +178,30 @@ ordered_json EpisodeLineOf(const std::string& text, const std::string& file, int
 
 ordered_json EpisodeLine(const std::string& file, int episode) {
   return EpisodeLineOf(ReadFile(file), file, episode);
+}
+
+PartialLog::PartialLog(const std::filesystem::path& path, const std::string& settings)
+    : path_(path), settings_(settings) {
+  file_ = std::fopen(path.c_str(), "ab");
+  if (!file_) throw IoError(path.string() + ": cannot open for appending: " + std::strerror(errno));
+}
+
+PartialLog::~PartialLog() {
+  if (file_) std::fclose(file_);
+}
+
+void PartialLog::Append(const std::string& line) {
+  const std::string bytes = Sealed(settings_, line) + "\n";
+  if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size() || std::fflush(file_) != 0)
+    throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
+  if (::fsync(::fileno(file_)) != 0)
+    throw IoError(path_.string() + ": fsync failed: " + std::strerror(errno));
+}
+
+void PartialLog::Close() {
+  FILE* f = file_;
+  file_ = nullptr;
+  if (f && std::fclose(f) != 0) throw IoError(path_.string() + ": close failed: " + std::strerror(errno));
 }
 
 }  // namespace wts::cli

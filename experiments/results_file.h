@@ -4,6 +4,7 @@
 // error is an InputError naming the file and line.
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -17,6 +18,23 @@ namespace wts::cli {
 // A result line as the .partial holds it: the line, a tab and the 16-hex-digit FNV-1a hash of the settings
 // line, a newline byte and the result line. The hash ties each line to its bytes and to its run's settings.
 std::string Sealed(const std::string& settings, const std::string& line);
+
+// Appends result lines to a .partial, each sealed with its checksum (Sealed), flushed and synced before
+// Append returns (a line on disk survives a crash). Not thread-safe by itself. IoError naming the file.
+class PartialLog {
+ public:
+  PartialLog(const std::filesystem::path& path, const std::string& settings);
+  ~PartialLog();
+  PartialLog(const PartialLog&) = delete;
+  PartialLog& operator=(const PartialLog&) = delete;
+  void Append(const std::string& line);
+  void Close();
+
+ private:
+  std::filesystem::path path_;
+  std::string settings_;
+  FILE* file_ = nullptr;
+};
 
 // Whether `episode` (a JSON integer, of any nlohmann::basic_json) is in 0..episodes-1, compared at 64 bits:
 // 4294967297 is not episode 1.

@@ -31,6 +31,7 @@
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
 #include "experiments/joint_values.h"
+#include "experiments/json_values.h"
 #include "experiments/ours_defaults.h"
 #include "experiments/robot_args.h"
 #include "geometry/json_io.h"
@@ -62,18 +63,6 @@ struct StartArgs {
   OursFlags ours = DefaultOursFlags();
   double start_self_margin = EpisodeOptions{}.start_self_margin;
 };
-
-Json Vector(const Eigen::VectorXd& v) {
-  Json a = Json::array();
-  for (int i = 0; i < v.size(); ++i) a.push_back(std::isfinite(v[i]) ? Json(v[i]) : Json(nullptr));
-  return a;
-}
-Json Number(double x) {
-  return std::isfinite(x) ? Json(x) : Json(nullptr);
-}
-double Sigmoid(double x) {
-  return 1.0 / (1.0 + std::exp(-x));
-}
 
 uint64_t ParseKey(const std::string& text) {
   if (text.empty() || text.size() > 20 || text.find_first_not_of("0123456789") != std::string::npos)
@@ -190,15 +179,15 @@ void RunStart(const StartArgs& a) {
            {"skill", skill},
            {"frame", rec.frame},
            {"joint_names", robot.joint_names()},
-           {"q_current", Vector(q_now)},
-           {"q_start", detail.choice.ok ? Vector(detail.choice.q) : Json(nullptr)},
-           {"logit", Number(logit)},
-           {"p", Number(detail.choice.ok ? Sigmoid(logit) : nan)},
+           {"q_current", VectorOrNulls(q_now)},
+           {"q_start", detail.choice.ok ? VectorOrNulls(detail.choice.q) : Json(nullptr)},
+           {"logit", NumberOrNull(logit)},
+           {"p", NumberOrNull(detail.choice.ok ? Sigmoid(logit) : nan)},
            {"fallback", detail.fallback},
            {"method_key", std::to_string(key)}};
   out["solver"] = target_points > 0 ? Json::parse(detail.ToJson(ours.optimizer.solver)) : Json(nullptr);
   Json path = Json::array();
-  for (const Eigen::VectorXd& q : planned.path) path.push_back(Vector(q));
+  for (const Eigen::VectorXd& q : planned.path) path.push_back(VectorOrNulls(q));
   out["plan"] = Json{{"status", has_plan ? ToString(planned.status) : "not_planned"},
                      {"reason", planned.reason},
                      {"waypoints", path}};

@@ -36,6 +36,7 @@
 #include "core/file_io.h"
 #include "experiments/commands.h"
 #include "experiments/flag_checks.h"
+#include "experiments/json_values.h"
 #include "experiments/ours_defaults.h"
 #include "experiments/results_file.h"
 #include "experiments/robot_args.h"
@@ -84,9 +85,6 @@ struct ViewArgs {
   double start_self_margin = EpisodeOptions{}.start_self_margin;
 };
 
-double Sigmoid(double x) {
-  return 1.0 / (1.0 + std::exp(-x));
-}
 double Round4(double x) {
   return std::round(x * 1e4) / 1e4;
 }

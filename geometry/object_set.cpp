@@ -113,16 +113,6 @@ TriMesh PartsVertices(const ObjectModel& model) {
   return all;
 }
 
-double FootprintRadius(const ObjectModel& m) {
-  double r = 0.0;
-  for (int i = 0; i < m.mesh.NumVertices(); ++i) r = std::max(r, m.mesh.V.col(i).head<2>().norm());
-  return r;
-}
-
-double Height(const ObjectModel& m) {
-  return m.mesh.V.row(2).maxCoeff();
-}
-
 // Volume and first moment of a closed mesh by the divergence theorem (tetrahedra from the origin).
 void AddMoments(const TriMesh& mesh, double* volume, Vec3* first) {
   for (int f = 0; f < mesh.NumFaces(); ++f) {
@@ -812,7 +802,7 @@ ObjectSetEntry LoadEntry(const fs::path& dir, const Source& s, const ObjectSetOp
   e.resting = FindRestingPoses(e.model, e.com);
   e.min_width = MinHorizontalWidth(e.model);
 
-  const double radius = FootprintRadius(e.model), height = Height(e.model);
+  const double radius = FootprintRadius(e.model), height = ObjectHeight(e.model);
   if (e.reposed) e.notes.push_back("turned onto its most stable face (not stable on its lowest one)");
   if (!e.resting.upright) {
     e.notes.push_back(std::isfinite(e.resting.upright_margin)

@@ -558,4 +558,14 @@ ObjectModel ObjectFromMesh(TriMesh mesh, std::vector<TriMesh> parts, double dens
   return model;
 }
 
+double FootprintRadius(const ObjectModel& m) {
+  double r = 0.0;
+  for (int i = 0; i < m.mesh.NumVertices(); ++i) r = std::max(r, m.mesh.V.col(i).head<2>().norm());
+  return r;
+}
+
+double ObjectHeight(const ObjectModel& m) {
+  return m.mesh.V.row(2).maxCoeff();
+}
+
 }  // namespace wts

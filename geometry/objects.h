@@ -56,6 +56,10 @@ struct ObjectModel {
 // Draws the dimensions of `kind` from realistic ranges (documented in objects.cpp) and builds the model.
 ObjectModel MakeObject(ObjectKind kind, Rng& rng);
 
+// The bounding circle radius of the object's footprint about its origin and its height (frame O), m.
+double FootprintRadius(const ObjectModel& model);
+double ObjectHeight(const ObjectModel& model);
+
 // Kinds used by the scene generator for each role.
 const std::vector<ObjectKind>& GraspableKinds();  // targets for the grasp skill (fit the 85 mm stroke)
 const std::vector<ObjectKind>& ContainerKinds();  // targets for the place skill

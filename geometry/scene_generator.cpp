@@ -209,16 +209,6 @@ struct Builder {
   }
 };
 
-// Bounding circle radius of the object's footprint about its origin (frame O), m.
-double FootprintRadius(const ObjectModel& m) {
-  double r = 0.0;
-  for (int i = 0; i < m.mesh.NumVertices(); ++i) r = std::max(r, m.mesh.V.col(i).head<2>().norm());
-  return r;
-}
-double Height(const ObjectModel& m) {
-  return m.mesh.V.row(2).maxCoeff();
-}
-
 // True if the rotated footprint rectangle (half sizes `half`, yaw, centre xy) lies inside the support.
 bool FootprintInside(const Support& s, const Eigen::Vector2d& centre_W, double radius) {
   const Vec3 p_S = s.X_WS.inverse() * Vec3(centre_W.x(), centre_W.y(), s.X_WS.translation().z());
@@ -385,7 +375,7 @@ bool PlaceTargetAndStructure(Builder& b, Rng& rng) {
     target.kind = ToString(kind);
     target.model = MakeObject(kind, rng);
   }
-  const double radius = FootprintRadius(target.model), height = Height(target.model);
+  const double radius = FootprintRadius(target.model), height = ObjectHeight(target.model);
   const double yaw = rng.Uniform(-std::numbers::pi, std::numbers::pi);
   const Eigen::Vector2d p = SampleReachablePoint(rng);
 
@@ -501,7 +491,7 @@ void PlaceObstacles(Builder& b, Rng& rng) {
       kind_name = ToString(kind);
       model = MakeObject(kind, rng);
     }
-    const double radius = FootprintRadius(model), height = Height(model);
+    const double radius = FootprintRadius(model), height = ObjectHeight(model);
     for (int attempt = 0; attempt < b.options.max_attempts; ++attempt) {
       double pick = rng.Uniform(0.0, total_weight);
       size_t c = 0;
