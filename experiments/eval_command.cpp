@@ -137,6 +137,8 @@ Json Settings(const EvalArgs& a, const Shard& shard, const RobotModel& model) {
   Json s{{"method", a.method},    {"skill", a.skill},       {"env", a.env},
          {"seed", a.seed},        {"episodes", a.episodes}, {"validate_scenes", !a.no_validate},
          {"robot", model.name()}, {"urdf", a.robot.urdf}};
+  if (!a.robot.config.empty()) s["robot_config"] = a.robot.config;  // absent without: earlier runs resume
+  if (!a.robot.package_paths.empty()) s["package_paths"] = a.robot.package_paths;
   if (a.start_self_margin > 0)
     s["start_self_margin"] = a.start_self_margin;  // absent at 0: runs without the flag resume
   if (a.skill_policy != "scripted") s["skill_policy"] = a.skill_policy;  // absent for the scripted skill

@@ -340,7 +340,7 @@ ordered_json DemoFolderData(const fs::path& dir, const RobotModel& robot_in) {
     ForwardKinematics(robot, &fk, poses[1].q);
     const EpisodeOptions defaults;
     data["cameras"].push_back(ViewCamera("wrist", WristCameraPose(robot, fk),
-                                         D435Intrinsics(defaults.wrist_width, defaults.wrist_height), {}));
+                                         robot.wrist_camera_model().Intrinsics(defaults.wrist_width, defaults.wrist_height), {}));
   }
   return data;
 }

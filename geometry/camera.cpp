@@ -14,10 +14,6 @@ namespace {
 constexpr int kMaxImageSide = 8192;
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 
-// The D435's depth field of view (Intel's datasheet).
-constexpr double kD435HfovDeg = 87.0;
-constexpr double kD435VfovDeg = 58.0;
-
 // Head mount: the camera sits this high above the robot base origin (frame B) and looks this far above the
 // centre of the target region (docs/architecture.md, "Frames").
 constexpr double kHeadHeightAboveBase = 0.70;
@@ -52,12 +48,29 @@ bool CameraIntrinsics::IsValid(std::string* why) const {
 }
 
 CameraIntrinsics D435Intrinsics(int width, int height) {
-  const CameraIntrinsics K = CameraIntrinsics::FromFov(width, height, kD435HfovDeg, kD435VfovDeg);
+  return CameraModel{}.Intrinsics(width, height);
+}
+
+CameraIntrinsics CameraModel::Intrinsics(int width, int height) const {
+  const CameraIntrinsics K = CameraIntrinsics::FromFov(width, height, hfov_deg, vfov_deg);
   std::string why;
   if (!K.IsValid(&why)) {
     throw InputError("resolution " + std::to_string(width) + "x" + std::to_string(height) + ": " + why);
   }
   return K;
+}
+
+bool CameraModel::IsValid(std::string* why) const {
+  std::ostringstream msg;
+  if (!(hfov_deg > 0 && hfov_deg < 180 && vfov_deg > 0 && vfov_deg < 180)) {
+    msg << "fields of view " << hfov_deg << " x " << vfov_deg << " degrees must be in (0, 180)";
+  } else if (!(min_depth >= 0 && max_depth > min_depth && std::isfinite(max_depth))) {
+    msg << "depth range " << min_depth << " to " << max_depth << " m must have 0 <= min < max < inf";
+  } else {
+    return true;
+  }
+  if (why) *why = msg.str();
+  return false;
 }
 
 Isometry3 LookAt(const Vec3& eye, const Vec3& target, const Vec3& up) {
@@ -79,9 +92,15 @@ Isometry3 LookAt(const Vec3& eye, const Vec3& target, const Vec3& up) {
 }
 
 DepthCamera HeadCamera(int width, int height) {
+  return HeadCamera(CameraModel{}, width, height);
+}
+
+DepthCamera HeadCamera(const CameraModel& model, int width, int height) {
   DepthCamera camera;
   camera.name = "head";
-  camera.K = D435Intrinsics(width, height);
+  camera.K = model.Intrinsics(width, height);
+  camera.min_depth = model.min_depth;
+  camera.max_depth = model.max_depth;
   const Vec3 p_WEye = RobotBasePose() * Vec3(0.0, 0.0, kHeadHeightAboveBase);
   const Vec3 p_WTarget = TargetRegionCentre() + Vec3(0.0, 0.0, kHeadLookAboveRegion);
   camera.X_WC = LookAt(p_WEye, p_WTarget);

@@ -19,6 +19,18 @@ struct CameraIntrinsics {
 // RealSense D435 depth stream: 87 x 58 degrees field of view. Throws InputError for a bad resolution.
 CameraIntrinsics D435Intrinsics(int width = 848, int height = 480);
 
+// A depth camera as a robot description states it, independent of the resolution a run renders at: full
+// fields of view (degrees, principal point at the image centre) and the range it returns depth in (m).
+// Default: the RealSense D435's depth stream (Intel's datasheet: 87 x 58 degrees, 0.17 to 3 m).
+struct CameraModel {
+  double hfov_deg = 87.0, vfov_deg = 58.0;
+  double min_depth = 0.17, max_depth = 3.0;
+  // The intrinsics at width x height (FromFov). Throws InputError for a bad resolution.
+  CameraIntrinsics Intrinsics(int width, int height) const;
+  bool IsValid(std::string* why) const;  // fields of view in (0, 180), 0 <= min_depth < max_depth < inf
+  bool operator==(const CameraModel&) const = default;
+};
+
 struct DepthCamera {
   std::string name;  // "head", "wrist"
   CameraIntrinsics K;
@@ -36,5 +48,7 @@ Isometry3 LookAt(const Vec3& eye, const Vec3& target, const Vec3& up = Vec3::Uni
 // The head camera: a D435 on a fixed mount over the robot base, looking down at the table
 // (pose documented in docs/architecture.md).
 DepthCamera HeadCamera(int width = 848, int height = 480);
+// The head camera of `model` (a camera model) on the same fixed mount.
+DepthCamera HeadCamera(const CameraModel& model, int width, int height);
 
 }  // namespace wts

@@ -112,4 +112,25 @@ bool FirstJointTurnsAboutBaseZ(const RobotModel& model) {
   return true;
 }
 
+DepthCamera RobotWristCamera(const RobotModel& model, const RobotData& data, int width, int height) {
+  const CameraModel& wrist = model.wrist_camera_model();
+  DepthCamera camera;
+  camera.name = "wrist";
+  camera.K = wrist.Intrinsics(width, height);
+  camera.X_WC = WristCameraPose(model, data);
+  camera.min_depth = wrist.min_depth;
+  camera.max_depth = wrist.max_depth;
+  return camera;
+}
+
+DepthCamera RobotHeadCamera(const RobotModel& model, int width, int height) {
+  DepthCamera camera = HeadCamera(model.head_camera_model(), width, height);
+  if (model.head_camera_link() >= 0) {
+    RobotData data(model);
+    ForwardKinematics(model, &data, model.Home());
+    camera.X_WC = data.X_WL[model.head_camera_link()];
+  }
+  return camera;
+}
+
 }  // namespace wts

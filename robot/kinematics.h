@@ -43,6 +43,14 @@ inline Isometry3 ToolPose(const RobotModel& model, const RobotData& data) {
   return data.X_WL[model.tool_link()];
 }
 
+// The robot's wrist camera (RobotModel::wrist_camera_model) at its pose in `data`, rendering width x
+// height. InputError for a robot without one (RequiredWristCamera) or a bad resolution.
+DepthCamera RobotWristCamera(const RobotModel& model, const RobotData& data, int width, int height);
+// The head camera the robot observes a scene with (RobotModel::head_camera_model): at the head camera
+// link's pose with the robot at home when the robot has one (RobotOptions::head_camera_frame), else on the
+// standard fixed mount over the base (HeadCamera). InputError for a bad resolution.
+DepthCamera RobotHeadCamera(const RobotModel& model, int width, int height);
+
 // Whether turning joint 0 by an angle turns every key point by that angle about the world z axis through
 // the world origin, FK checked at a few configurations (1e-9 m). With X_WB = identity (the learning models'
 // base frame) that is the base z axis: a scene and the robot turned together about it are then the same

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "core/error.h"
 #include "core/file_io.h"
@@ -39,6 +40,29 @@ std::vector<std::string> Names(const Json& j, const std::string& source, const s
   return out;
 }
 
+// [a, b], two finite numbers.
+std::pair<double, double> Pair(const Json& j, const std::string& source, const std::string& key,
+                               const char* what) {
+  if (!j.is_array() || j.size() != 2) Fail(source, key, std::string("expected [") + what + "]");
+  for (size_t i = 0; i < 2; ++i) {
+    if (!j[i].is_number() || !std::isfinite(j[i].get<double>()))
+      Fail(source, key + "[" + std::to_string(i) + "]", "expected a finite number");
+  }
+  return {j[0].get<double>(), j[1].get<double>()};
+}
+
+// <camera>_fov_deg and <camera>_depth_range into *camera, checked.
+void ReadCameraModel(const Json& root, const std::string& source, const std::string& camera,
+                     CameraModel* model) {
+  const std::string fov = camera + "_fov_deg", range = camera + "_depth_range";
+  if (root.contains(fov))
+    std::tie(model->hfov_deg, model->vfov_deg) = Pair(root[fov], source, fov, "horizontal, vertical");
+  if (root.contains(range))
+    std::tie(model->min_depth, model->max_depth) = Pair(root[range], source, range, "min, max");
+  std::string why;
+  if (!model->IsValid(&why)) Fail(source, root.contains(fov) ? fov : range, why);
+}
+
 fs::path Relative(const Json& j, const std::string& source, const std::string& key, const fs::path& dir) {
   const fs::path p(Text(j, source, key));
   return p.is_absolute() ? p : dir / p;
@@ -54,6 +78,10 @@ RobotConfig ParseRobotConfig(const std::string& text, const std::string& source,
                                                  "tool_frame",
                                                  "wrist_camera_frame",
                                                  "head_camera_frame",
+                                                 "wrist_camera_fov_deg",
+                                                 "wrist_camera_depth_range",
+                                                 "head_camera_fov_deg",
+                                                 "head_camera_depth_range",
                                                  "finger_links",
                                                  "gripper_links",
                                                  "keypoint_links",
@@ -84,6 +112,8 @@ RobotConfig ParseRobotConfig(const std::string& text, const std::string& source,
     if (!root.contains(key)) continue;
     *field = root[key].is_null() ? "" : Text(root[key], source, key);
   }
+  ReadCameraModel(root, source, "wrist_camera", &o.wrist_camera_model);
+  ReadCameraModel(root, source, "head_camera", &o.head_camera_model);
   if (root.contains("finger_links")) o.finger_links = Names(root["finger_links"], source, "finger_links");
   if (root.contains("gripper_links")) o.gripper_links = Names(root["gripper_links"], source, "gripper_links");
   if (root.contains("keypoint_links"))
@@ -149,6 +179,9 @@ RobotOptions ApplyRobotConfig(const RobotConfig& config, const RobotOptions& cal
   if (caller.wrist_camera_frame != defaults.wrist_camera_frame)
     o.wrist_camera_frame = caller.wrist_camera_frame;
   if (caller.head_camera_frame != defaults.head_camera_frame) o.head_camera_frame = caller.head_camera_frame;
+  if (caller.wrist_camera_model != defaults.wrist_camera_model)
+    o.wrist_camera_model = caller.wrist_camera_model;
+  if (caller.head_camera_model != defaults.head_camera_model) o.head_camera_model = caller.head_camera_model;
   if (caller.finger_links != defaults.finger_links) o.finger_links = caller.finger_links;
   if (!caller.gripper_links.empty()) o.gripper_links = caller.gripper_links;
   o.allowed_pairs.insert(o.allowed_pairs.end(), caller.allowed_pairs.begin(), caller.allowed_pairs.end());

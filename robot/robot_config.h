@@ -8,7 +8,11 @@
 //   urdf: sawyer.urdf                  optional: the URDF, relative to this file (--urdf overrides it)
 //   tool_frame: tool_center_point      the grasp point between the fingertips (a URDF link; this default)
 //   wrist_camera_frame: wrist_camera_optical    optional: the wrist camera's optical frame (a link)
-//   head_camera_frame: head_camera_optical      optional: the head camera's optical frame
+//   head_camera_frame: head_camera_optical      optional: the head camera's optical frame, when the robot
+//                                      carries it (default: the standard fixed mount, wts::HeadCamera)
+//   wrist_camera_fov_deg: [87, 58]     optional: full horizontal, vertical fields of view (default: D435)
+//   wrist_camera_depth_range: [0.17, 3.0]       optional: metres the camera returns depth in (default: D435)
+//   head_camera_fov_deg, head_camera_depth_range: the same for the head camera
 //   finger_links: [left_finger, right_finger]   optional: the links SetFingerOpening moves
 // (a camera or the fingers not listed: the robot has none; a command that needs them says so)
 //   gripper_links: []                  optional: the gripper's links (default: from the tool frame)

@@ -673,6 +673,13 @@ RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string&
   m.tool_ = OptionLink(m, options.tool_frame, "tool_frame");
   m.wrist_camera_ = OptionLink(m, options.wrist_camera_frame, "wrist_camera_frame");
   m.head_camera_ = OptionLink(m, options.head_camera_frame, "head_camera_frame");
+  for (const auto& [camera, model, option] :
+       {std::tuple{&m.wrist_camera_model_, &options.wrist_camera_model, "wrist_camera_model"},
+        std::tuple{&m.head_camera_model_, &options.head_camera_model, "head_camera_model"}}) {
+    std::string why;
+    if (!model->IsValid(&why)) Fail(source, std::string("RobotOptions::") + option + ": " + why);
+    *camera = *model;
+  }
   m.gripper_links_ = GripperLinks(m, options);
   m.keypoints_ = CentreOfMassKeypoints(m, options);
   if (m.keypoints_.empty())

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "geometry/camera.h"
 #include "geometry/mesh.h"
 #include "geometry/transform.h"
 
@@ -74,7 +75,12 @@ struct RobotOptions {
   bool gripper_keypoints = false;
   std::string tool_frame = "tool_center_point";  // the grasp point between the fingertips
   std::string wrist_camera_frame = "wrist_camera_optical";
-  std::string head_camera_frame = "head_camera_optical";
+  // The head camera's optical frame when the robot carries it (a link; the camera is where the link is with
+  // the robot at home); empty = the standard fixed mount over the base (wts::HeadCamera), which the shipped
+  // robots use (their URDFs' head_camera_optical links reproduce it to 1e-6 m, for display).
+  std::string head_camera_frame;
+  // The cameras' fields of view and depth ranges (default: the D435's, geometry/camera.h).
+  CameraModel wrist_camera_model, head_camera_model;
   std::vector<std::string> finger_links = {"left_finger", "right_finger"};  // moved by SetFingerOpening
   std::vector<std::string> gripper_links;  // links that make up the gripper (for "eef only" key points);
                                            // empty = the highest link reached from the tool frame's link
@@ -133,7 +139,9 @@ class RobotModel {
   // wrist_camera_link(), or InputError "<source>: the robot has no wrist camera (RobotOptions::
   // wrist_camera_frame): give --robot-config with wrist_camera_frame" for a robot without one.
   int RequiredWristCamera() const;
-  int head_camera_link() const { return head_camera_; }
+  int head_camera_link() const { return head_camera_; }  // -1: the standard fixed mount
+  const CameraModel& wrist_camera_model() const { return wrist_camera_model_; }
+  const CameraModel& head_camera_model() const { return head_camera_model_; }
 
   const Eigen::VectorXd& lower() const { return lower_; }
   const Eigen::VectorXd& upper() const { return upper_; }
@@ -190,6 +198,7 @@ class RobotModel {
   std::vector<int> gripper_links_;
   Eigen::VectorXd lower_, upper_, velocity_, home_;
   int root_ = -1, tool_ = -1, wrist_camera_ = -1, head_camera_ = -1;
+  CameraModel wrist_camera_model_, head_camera_model_;
   double finger_opening_ = 0.0, max_opening_ = 0.0;
   std::vector<std::vector<LinkShape>> finger_shapes_open_;  // finger shapes at the URDF pose
   std::vector<Vec3> finger_outward_L_;                      // per finger: unit direction away from the other

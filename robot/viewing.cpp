@@ -90,7 +90,8 @@ bool ViewingOptions::IsValid(std::string* why) const {
   if (!(min_visible >= 0 && min_visible <= 1)) return fail("min_visible must be in [0, 1]");
   if (home_seeds < 0 || !(home_seed_spread >= 0)) return fail("home_seeds and home_seed_spread must be >= 0");
   std::string k;
-  if (!wrist.IsValid(&k)) return fail("wrist camera: " + k);
+  if (wrist_width <= 0 || wrist_height <= 0 || wrist_width > 8192 || wrist_height > 8192)
+    return fail("wrist camera resolution must be 1..8192 pixels per side");
   return ik.IsValid(why);
 }
 
@@ -103,7 +104,7 @@ ViewQuality EvaluateView(const RobotModel& model, const RobotData& data,
   const Vec3 c_C = X_CW * Centroid(target_points_W);
   view.distance = c_C.norm();
   view.axis_angle_deg = std::acos(std::clamp(c_C.z() / std::max(view.distance, 1e-12), -1.0, 1.0)) / kDeg;
-  const CameraIntrinsics& K = options.wrist;
+  const CameraIntrinsics K = model.wrist_camera_model().Intrinsics(options.wrist_width, options.wrist_height);
   size_t inside = 0;
   for (const Eigen::Vector3f& p : target_points_W) {
     const Vec3 p_C = X_CW * p.cast<double>();

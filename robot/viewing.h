@@ -21,8 +21,8 @@ struct ViewingOptions {
   double max_axis_angle_deg = 10.0;  // angle between the optical axis and the direction to the centroid
   double min_in_image = 0.9;         // fraction of target points that must project inside the image
   double min_elevation_deg = 15.0;   // camera at least this far above the target's horizontal plane
-  CameraIntrinsics wrist = D435Intrinsics(424, 240);
-  int max_attempts = 60;  // camera poses tried per requested configuration
+  int wrist_width = 424, wrist_height = 240;  // the resolution the wrist camera (the robot's) is checked at
+  int max_attempts = 60;                      // camera poses tried per requested configuration
   // Line of sight: with occluders given (the perceived cuboids), at least min_visible of up to 24 target
   // points (evenly strided) must be seen from the camera centre without the segment crossing an occluder
   // (the table and target cuboids are ignored, and so are boxes containing the point itself; the segment's

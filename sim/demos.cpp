@@ -427,7 +427,7 @@ std::string DemoSettingsJson(const DemoOptions& o, uint64_t seed, int count) {
       .Integer("expert_points", o.expert_points);
   json.Number("cloud_voxel", o.cloud_voxel, kFixed4).Integer("max_points", o.max_points);
   json.Integer("skill_noise", static_cast<int>(e.execution.noise.model));
-  json.Integers("skill_wrist", {e.execution.wrist.width, e.execution.wrist.height});
+  json.Integers("skill_wrist", {e.execution.wrist_width, e.execution.wrist_height});
   json.Number("control_rate", e.execution.control_rate, kFixed4);
   json.Number("check_resolution", e.execution.check_resolution, kFixed4);
   return json.Finish();

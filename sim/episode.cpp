@@ -192,7 +192,7 @@ InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world,
                                 const EpisodeOptions& options, bool build_occupancy, uint64_t key) {
   const auto t0 = std::chrono::steady_clock::now();
   InitialObservation out;
-  const DepthCamera head = HeadCamera(options.head_width, options.head_height);
+  const DepthCamera head = RobotHeadCamera(model, options.head_width, options.head_height);
   ObserveOptions first = options.observe;
   first.build_occupancy = false;
   const Observation head_only = Observe(world.raycaster(), {head}, first, StreamKey({key, 1}));
@@ -201,7 +201,8 @@ InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world,
     RobotCollider collider(model, world.collision());
     Rng rng({key, kPurposeView});
     ViewingOptions viewing = options.viewing;
-    viewing.wrist = D435Intrinsics(options.wrist_width, options.wrist_height);
+    viewing.wrist_width = options.wrist_width;
+    viewing.wrist_height = options.wrist_height;
     viewing.occluders = head_only.cuboids;
     const auto views = SampleViewingConfigurations(model, collider, target, 1, rng, viewing);
     if (!views.empty()) out.q_view = views.front();
@@ -210,11 +211,7 @@ InitialObservation ObserveScene(const RobotModel& model, const TrueWorld& world,
   if (out.q_view.size() > 0) {
     RobotData data(model);
     ForwardKinematics(model, &data, out.q_view);
-    DepthCamera wrist;
-    wrist.name = "wrist";
-    wrist.K = D435Intrinsics(options.wrist_width, options.wrist_height);
-    wrist.X_WC = WristCameraPose(model, data);
-    cameras.push_back(wrist);
+    cameras.push_back(RobotWristCamera(model, data, options.wrist_width, options.wrist_height));
   }
   ObserveOptions observe = options.observe;
   observe.build_occupancy = build_occupancy;
@@ -521,7 +518,7 @@ std::string CollectSettingsJson(const CollectOptions& o, uint64_t seed, int scen
   json.Integer("noise", static_cast<int>(e.observe.noise.model));
   json.Integer("skill_noise", static_cast<int>(e.execution.noise.model));
   json.Integers("head", {e.head_width, e.head_height}).Integers("wrist", {e.wrist_width, e.wrist_height});
-  json.Integers("skill_wrist", {e.execution.wrist.width, e.execution.wrist.height});
+  json.Integers("skill_wrist", {e.execution.wrist_width, e.execution.wrist_height});
   json.Number("control_rate", e.execution.control_rate, kFixed4);
   json.Number("check_resolution", e.execution.check_resolution, kFixed4);
   json.Integer("min_obstacles", e.env.min_obstacles).Integer("max_obstacles", e.env.max_obstacles);

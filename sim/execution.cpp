@@ -114,7 +114,8 @@ bool ExecutionOptions::IsValid(std::string* why) const {
   if (!(max_skill_time > 0)) return fail("max_skill_time must be > 0");
   if (!(lift_height >= 0)) return fail("lift_height must be >= 0");
   std::string k;
-  if (!wrist.IsValid(&k)) return fail("wrist camera: " + k);
+  if (wrist_width <= 0 || wrist_height <= 0 || wrist_width > 8192 || wrist_height > 8192)
+    return fail("wrist camera resolution must be 1..8192 pixels per side");
   if (!gripper.IsValid(&k)) return fail("gripper: " + k);
   if (!lift.IsValid(&k)) return fail("lift: " + k);
   if (!drop.IsValid(&k)) return fail("drop: " + k);
@@ -299,7 +300,10 @@ struct Executor::Impl {
   void SeeTarget(const Isometry3& X_WC, uint64_t key) {
     DepthCamera cam;
     cam.name = "wrist";
-    cam.K = options.wrist;
+    const CameraModel& wrist = model.wrist_camera_model();
+    cam.K = wrist.Intrinsics(options.wrist_width, options.wrist_height);
+    cam.min_depth = wrist.min_depth;
+    cam.max_depth = wrist.max_depth;
     cam.X_WC = X_WC;
     world.raycaster().Render(cam, &image, 1);
     target_points.clear();

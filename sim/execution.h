@@ -80,7 +80,9 @@ struct ExecutionOptions {
   double posture_gain = 1.0;       // 1/s: null-space pull towards the start configuration
   double velocity_scale = 1.0;     // joint speeds capped at this x the URDF limits
   double max_skill_time = 10.0;    // s; past it: "skill_timeout"
-  CameraIntrinsics wrist = D435Intrinsics(212, 120);  // the skill's wrist stream (a quarter of 848 x 480)
+  // The skill's wrist stream: the robot's wrist camera (RobotModel::wrist_camera_model) at this resolution
+  // (a quarter of the D435's 848 x 480).
+  int wrist_width = 212, wrist_height = 120;
   NoiseOptions noise;         // depth noise + segmentation distortion of the wrist stream
   double lift_height = 0.10;  // m, arm lift after closing (grasp)
   GripperGeometry gripper;

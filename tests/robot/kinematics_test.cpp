@@ -94,7 +94,7 @@ TEST(KinematicsTest, PointJacobianMatchesFiniteDifferences) {
     Rng rng({7, 1});
     const std::vector<int> links = {model.tool_link(), model.wrist_camera_link(),
                                     model.LinkIndex("left_finger"), model.keypoints()[2].link,
-                                    model.head_camera_link()};
+                                    model.LinkIndex("head_camera_optical")};
     double worst = 0;
     for (int trial = 0; trial < 20; ++trial) {
       const Eigen::VectorXd q = RandomQ(model, rng);

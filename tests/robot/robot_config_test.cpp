@@ -3,13 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <string>
 
 #include "core/error.h"
 #include "core/file_io.h"
+#include "robot/kinematics.h"
 #include "robot/robot_config.h"
 #include "robot/robot_source.h"
+#include "robot/viewing.h"
 #include "tests/expect_input_error.h"
 #include "tests/test_folder.h"
 
@@ -38,6 +41,9 @@ urdf: urdf/arm.urdf
 tool_frame: tcp
 wrist_camera_frame: null
 head_camera_frame: head_optical
+wrist_camera_fov_deg: [70, 42.5]
+wrist_camera_depth_range: [0.1, 2]
+head_camera_fov_deg: [90, 60]
 finger_links: [finger_a, finger_b]
 gripper_links: [hand, finger_a, finger_b]
 keypoint_links: [link1, link2, hand]
@@ -53,6 +59,8 @@ package_paths: [meshes, /opt/robots]
   EXPECT_EQ(o.tool_frame, "tcp");
   EXPECT_EQ(o.wrist_camera_frame, "") << "null: no wrist camera";
   EXPECT_EQ(o.head_camera_frame, "head_optical");
+  EXPECT_EQ(o.wrist_camera_model, (CameraModel{70, 42.5, 0.1, 2.0}));
+  EXPECT_EQ(o.head_camera_model, (CameraModel{90, 60, 0.17, 3.0})) << "the range not given: the D435's";
   EXPECT_EQ(o.finger_links, (std::vector<std::string>{"finger_a", "finger_b"}));
   EXPECT_EQ(o.gripper_links.size(), 3u);
   EXPECT_EQ(o.keypoint_links, (std::vector<std::string>{"link1", "link2", "hand"}));
@@ -91,6 +99,11 @@ TEST_F(RobotConfigFile, BadFilesAreOneLineNamingTheFileAndKey) {
       {f + "allowed_collisions: [[a, b, c]]\n", "allowed_collisions[0]"},
       {f + "allowed_collisions: [[a, 3]]\n", "allowed_collisions[0][1]"},
       {f + "package_paths: here\n", "package_paths"},
+      {f + "wrist_camera_fov_deg: [87]\n", "wrist_camera_fov_deg"},
+      {f + "wrist_camera_fov_deg: [87, .nan]\n", "wrist_camera_fov_deg[1]"},
+      {f + "wrist_camera_fov_deg: [187, 58]\n", "wrist_camera_fov_deg: fields of view"},
+      {f + "head_camera_depth_range: [1, 0.5]\n", "head_camera_depth_range: depth range"},
+      {f + "head_camera_depth_range: [-0.1, 0.5]\n", "head_camera_depth_range"},
       {"- a\n- b\n", "mapping"},
       {"format: [unclosed\n", "not YAML"},
   };
@@ -190,6 +203,50 @@ home: [0.5, -0.25]
   source.config = (dir_ / "bad.yaml").string();
   source.urdf = (dir_ / "urdf/arm2.urdf").string();
   ExpectInputErrorNaming([&] { LoadRobot(source); }, "arm2.urdf", "gripper_tip");
+}
+
+// The description's cameras are the ones the robot sees with: the wrist camera's field of view and depth
+// range where the wrist camera renders and where the viewing rule projects the target; a head camera on a
+// link is at that link with the robot at home, one not on a link on the standard mount.
+TEST_F(DescribedRobot, TheDescribedCamerasAreTheOnesTheRobotSeesWith) {
+  WriteFileAtomic(dir_ / "arm2.yaml", R"(format: wts-robot-1
+urdf: urdf/arm2.urdf
+tool_frame: flange
+wrist_camera_frame: cam
+wrist_camera_fov_deg: [60, 40]
+wrist_camera_depth_range: [0.1, 1.5]
+head_camera_frame: flange
+head_camera_fov_deg: [70, 50]
+home: [0.5, -0.25]
+)");
+  RobotSource source;
+  source.config = (dir_ / "arm2.yaml").string();
+  const RobotModel m = LoadRobot(source);
+  RobotData data(m);
+  ForwardKinematics(m, &data, m.Home());
+  const DepthCamera wrist = RobotWristCamera(m, data, 640, 480);
+  EXPECT_NEAR(wrist.K.fx, 320.0 / std::tan(30.0 * M_PI / 180.0), 1e-9);
+  EXPECT_NEAR(wrist.K.fy, 240.0 / std::tan(20.0 * M_PI / 180.0), 1e-9);
+  EXPECT_EQ(wrist.min_depth, 0.1);
+  EXPECT_EQ(wrist.max_depth, 1.5);
+  EXPECT_TRUE(wrist.X_WC.isApprox(data.X_WL[m.LinkIndex("cam")], 1e-12));
+  const DepthCamera head = RobotHeadCamera(m, 320, 240);
+  EXPECT_TRUE(head.X_WC.isApprox(data.X_WL[m.LinkIndex("flange")], 1e-12)) << "on its link, at home";
+  EXPECT_NEAR(head.K.fx, 160.0 / std::tan(35.0 * M_PI / 180.0), 1e-9);
+  EXPECT_EQ(head.min_depth, 0.17) << "the D435's, not given";
+
+  // A target 35 degrees off the wrist camera's axis: in the D435's 87 degree image, outside this one's 60.
+  const Vec3 off_axis = wrist.X_WC * Vec3(std::tan(35.0 * M_PI / 180.0) * 0.4, 0, 0.4);
+  const std::vector<Eigen::Vector3f> target = {off_axis.cast<float>()};
+  ViewingOptions viewing;
+  EXPECT_EQ(EvaluateView(m, data, target, viewing).in_image, 0.0);
+  RobotSource d435 = source;
+  WriteFileAtomic(dir_ / "d435.yaml",
+                  "format: wts-robot-1\nurdf: urdf/arm2.urdf\ntool_frame: flange\n"
+                  "wrist_camera_frame: cam\nhome: [0.5, -0.25]\n");
+  d435.config = (dir_ / "d435.yaml").string();
+  const RobotModel wide = LoadRobot(d435);
+  EXPECT_EQ(EvaluateView(wide, data, target, viewing).in_image, 1.0);
 }
 
 }  // namespace

@@ -69,7 +69,8 @@ TEST(RobotModelTest, LoadsSawyer) {
   EXPECT_EQ(model.links()[model.root_link()].name, "right_arm_base_link");
   EXPECT_EQ(model.links()[model.tool_link()].name, "tool_center_point");
   EXPECT_EQ(model.links()[model.wrist_camera_link()].name, "wrist_camera_optical");
-  EXPECT_EQ(model.links()[model.head_camera_link()].name, "head_camera_optical");
+  EXPECT_EQ(model.head_camera_link(), -1) << "the standard fixed mount";
+  EXPECT_GE(model.FindLink("head_camera_optical"), 0) << "shown by the URDF";
   EXPECT_DOUBLE_EQ(model.lower()[1], -3.8095);
   EXPECT_DOUBLE_EQ(model.upper()[6], 4.7124);
   EXPECT_DOUBLE_EQ(model.velocity_limits()[4], 3.485);
@@ -303,17 +304,21 @@ TEST(RobotModelTest, AllowedCollisionPairs) {
   EXPECT_FALSE(Allowed(model, "head", "right_l5"));
 }
 
-// The URDF's head camera mount reproduces wts::HeadCamera() when the base sits at RobotBasePose().
+// The URDF's head camera link reproduces wts::HeadCamera() when the base sits at RobotBasePose(), and the
+// shipped robots observe from exactly that mount.
 TEST(RobotModelTest, HeadCameraMountMatchesHeadCamera) {
   for (const char* name : {"sawyer", "panda"}) {
     RobotModel model = RobotModel::Shipped(name);
     model.X_WB = RobotBasePose();
     RobotData data(model);
     ForwardKinematics(model, &data, model.Home());
-    const Isometry3 X_WC = data.X_WL[model.head_camera_link()];
+    const Isometry3 X_WC = data.X_WL[model.LinkIndex("head_camera_optical")];
     const Isometry3 expected = HeadCamera().X_WC;
     EXPECT_LT((X_WC.matrix() - expected.matrix()).cwiseAbs().maxCoeff(), 1e-6) << name << "\n"
                                                                                << X_WC.matrix();
+    const DepthCamera head = RobotHeadCamera(model, 424, 240);
+    EXPECT_EQ(head.X_WC.matrix(), HeadCamera(424, 240).X_WC.matrix()) << name;
+    EXPECT_EQ(head.K.fx, HeadCamera(424, 240).K.fx) << name;
   }
 }
 
