@@ -124,8 +124,8 @@ TEST(MallocTest, KinematicsAllocateNothing) {
       for (int j = 0; j < model.nq(); ++j) q[j] = rng.Uniform(model.lower()[j], model.upper()[j]);
       qs.push_back(q);
     }
-    const std::vector<int> links = {model.tool_link(), model.wrist_camera_link(), model.LinkIndex("head_camera_optical"),
-                                    model.keypoints().back().link};
+    const std::vector<int> links = {model.tool_link(), model.wrist_camera_link(),
+                                    model.LinkIndex("head_camera_optical"), model.keypoints().back().link};
     double checksum = 0;
     bool threw = false;
     long news = -1;
