@@ -339,8 +339,9 @@ ordered_json DemoFolderData(const fs::path& dir, const RobotModel& robot_in) {
     RobotData fk(robot);
     ForwardKinematics(robot, &fk, poses[1].q);
     const EpisodeOptions defaults;
-    data["cameras"].push_back(ViewCamera("wrist", WristCameraPose(robot, fk),
-                                         robot.wrist_camera_model().Intrinsics(defaults.wrist_width, defaults.wrist_height), {}));
+    data["cameras"].push_back(
+        ViewCamera("wrist", WristCameraPose(robot, fk),
+                   robot.wrist_camera_model().Intrinsics(defaults.wrist_width, defaults.wrist_height), {}));
   }
   return data;
 }
