@@ -63,6 +63,50 @@ void ReadCameraModel(const Json& root, const std::string& source, const std::str
   if (!model->IsValid(&why)) Fail(source, root.contains(fov) ? fov : range, why);
 }
 
+// The gripper mapping: max_opening, pad_size [x, y, z], finger_half [x, z], palm_half [x, y], palm_offset.
+GripperDescription ReadGripper(const Json& j, const std::string& source) {
+  if (!j.is_object()) Fail(source, "gripper", "expected a mapping (max_opening, pad_size, finger_half, ...)");
+  GripperDescription g;
+  auto number = [&](const std::string& key, bool zero_ok) {
+    const Json& v = j[key];
+    const std::string name = "gripper." + key;
+    if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0 ||
+        (!zero_ok && v.get<double>() == 0))
+      Fail(source, name, zero_ok ? "expected a finite number >= 0 (m)" : "expected a finite number > 0 (m)");
+    return v.get<double>();
+  };
+  auto vector = [&](const std::string& key, int n) {
+    const Json& v = j[key];
+    const std::string name = "gripper." + key;
+    if (!v.is_array() || static_cast<int>(v.size()) != n)
+      Fail(source, name, "expected " + std::to_string(n) + " numbers (m)");
+    Eigen::VectorXd out(n);
+    for (int i = 0; i < n; ++i) {
+      if (!v[i].is_number() || !std::isfinite(v[i].get<double>()) || v[i].get<double>() <= 0)
+        Fail(source, name + "[" + std::to_string(i) + "]", "expected a finite number > 0 (m)");
+      out[i] = v[i].get<double>();
+    }
+    return out;
+  };
+  for (const auto& [key, unused] : j.items()) {
+    if (key == "max_opening") {
+      g.max_opening = number(key, false);
+    } else if (key == "pad_size") {
+      g.pad_size = Vec3(vector(key, 3));
+    } else if (key == "finger_half") {
+      g.finger_half = Eigen::Vector2d(vector(key, 2));
+    } else if (key == "palm_half") {
+      g.palm_half = Eigen::Vector2d(vector(key, 2));
+    } else if (key == "palm_offset") {
+      g.palm_offset = number(key, true);
+    } else {
+      Fail(source, "gripper." + key,
+           "unknown key (expected max_opening, pad_size, finger_half, palm_half, palm_offset)");
+    }
+  }
+  return g;
+}
+
 fs::path Relative(const Json& j, const std::string& source, const std::string& key, const fs::path& dir) {
   const fs::path p(Text(j, source, key));
   return p.is_absolute() ? p : dir / p;
@@ -83,6 +127,7 @@ RobotConfig ParseRobotConfig(const std::string& text, const std::string& source,
                                                  "head_camera_fov_deg",
                                                  "head_camera_depth_range",
                                                  "finger_links",
+                                                 "gripper",
                                                  "gripper_links",
                                                  "keypoint_links",
                                                  "home",
@@ -114,6 +159,7 @@ RobotConfig ParseRobotConfig(const std::string& text, const std::string& source,
   }
   ReadCameraModel(root, source, "wrist_camera", &o.wrist_camera_model);
   ReadCameraModel(root, source, "head_camera", &o.head_camera_model);
+  if (root.contains("gripper")) o.gripper = ReadGripper(root["gripper"], source);
   if (root.contains("finger_links")) o.finger_links = Names(root["finger_links"], source, "finger_links");
   if (root.contains("gripper_links")) o.gripper_links = Names(root["gripper_links"], source, "gripper_links");
   if (root.contains("keypoint_links"))
@@ -182,6 +228,12 @@ RobotOptions ApplyRobotConfig(const RobotConfig& config, const RobotOptions& cal
   if (caller.wrist_camera_model != defaults.wrist_camera_model)
     o.wrist_camera_model = caller.wrist_camera_model;
   if (caller.head_camera_model != defaults.head_camera_model) o.head_camera_model = caller.head_camera_model;
+  for (const auto& [mine, theirs] : {std::pair{&o.gripper.max_opening, &caller.gripper.max_opening},
+                                     std::pair{&o.gripper.palm_offset, &caller.gripper.palm_offset}})
+    if (*theirs) *mine = *theirs;
+  if (caller.gripper.pad_size) o.gripper.pad_size = caller.gripper.pad_size;
+  if (caller.gripper.finger_half) o.gripper.finger_half = caller.gripper.finger_half;
+  if (caller.gripper.palm_half) o.gripper.palm_half = caller.gripper.palm_half;
   if (caller.finger_links != defaults.finger_links) o.finger_links = caller.finger_links;
   if (!caller.gripper_links.empty()) o.gripper_links = caller.gripper_links;
   o.allowed_pairs.insert(o.allowed_pairs.end(), caller.allowed_pairs.begin(), caller.allowed_pairs.end());

@@ -680,6 +680,19 @@ RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string&
     if (!model->IsValid(&why)) Fail(source, std::string("RobotOptions::") + option + ": " + why);
     *camera = *model;
   }
+  {
+    const GripperDescription& g = options.gripper;
+    auto positive = [&](bool ok, const char* field) {
+      if (!ok) Fail(source, std::string("RobotOptions::gripper.") + field + ": expected finite values > 0");
+    };
+    auto all_positive = [](const auto& v) { return v.allFinite() && (v.array() > 0).all(); };
+    positive(!g.max_opening || (std::isfinite(*g.max_opening) && *g.max_opening > 0), "max_opening");
+    positive(!g.pad_size || all_positive(*g.pad_size), "pad_size");
+    positive(!g.finger_half || all_positive(*g.finger_half), "finger_half");
+    positive(!g.palm_half || all_positive(*g.palm_half), "palm_half");
+    positive(!g.palm_offset || (std::isfinite(*g.palm_offset) && *g.palm_offset >= 0), "palm_offset");
+    m.gripper_ = g;
+  }
   m.gripper_links_ = GripperLinks(m, options);
   m.keypoints_ = CentreOfMassKeypoints(m, options);
   if (m.keypoints_.empty())

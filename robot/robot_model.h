@@ -5,6 +5,7 @@
 // and RobotOptions.
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -61,6 +62,17 @@ struct KeyPoint {
   Vec3 p_L = Vec3::Zero();  // position in the link frame (the link's centre of mass by default)
 };
 
+// The gripper's dimensions as the scripted skills (sim/skill.h ScriptedSkillOptions) and the Bullet judges
+// (sim/physics.h GripperGeometry) use them, in the tool frame T (z the approach, y the closing axis). A
+// field not given keeps those options' defaults (the Robotiq 2F-85's).
+struct GripperDescription {
+  std::optional<double> max_opening;           // m: the stroke, the largest gap between the pads
+  std::optional<Vec3> pad_size;                // m: one pad's extent along T x, y (thickness), z (height)
+  std::optional<Eigen::Vector2d> finger_half;  // m: half the pad and finger extent along T x and along T z
+  std::optional<Eigen::Vector2d> palm_half;    // m: half the gripper body's extent along T x and T y
+  std::optional<double> palm_offset;           // m: from the body's front face to the tool centre point
+};
+
 struct RobotOptions {
   // Links whose centres of mass are the key points, in order. Empty = the default rule: the child link of
   // every actuated joint (q order) that has mass > 0, then the heaviest gripper link (see gripper_links) if
@@ -81,6 +93,7 @@ struct RobotOptions {
   std::string head_camera_frame;
   // The cameras' fields of view and depth ranges (default: the D435's, geometry/camera.h).
   CameraModel wrist_camera_model, head_camera_model;
+  GripperDescription gripper;
   std::vector<std::string> finger_links = {"left_finger", "right_finger"};  // moved by SetFingerOpening
   std::vector<std::string> gripper_links;  // links that make up the gripper (for "eef only" key points);
                                            // empty = the highest link reached from the tool frame's link
@@ -142,6 +155,7 @@ class RobotModel {
   int head_camera_link() const { return head_camera_; }  // -1: the standard fixed mount
   const CameraModel& wrist_camera_model() const { return wrist_camera_model_; }
   const CameraModel& head_camera_model() const { return head_camera_model_; }
+  const GripperDescription& gripper() const { return gripper_; }
 
   const Eigen::VectorXd& lower() const { return lower_; }
   const Eigen::VectorXd& upper() const { return upper_; }
@@ -199,6 +213,7 @@ class RobotModel {
   Eigen::VectorXd lower_, upper_, velocity_, home_;
   int root_ = -1, tool_ = -1, wrist_camera_ = -1, head_camera_ = -1;
   CameraModel wrist_camera_model_, head_camera_model_;
+  GripperDescription gripper_;
   double finger_opening_ = 0.0, max_opening_ = 0.0;
   std::vector<std::vector<LinkShape>> finger_shapes_open_;  // finger shapes at the URDF pose
   std::vector<Vec3> finger_outward_L_;                      // per finger: unit direction away from the other

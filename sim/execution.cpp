@@ -197,7 +197,7 @@ struct Executor::Impl {
   uint16_t target_segment = 0;
 
   Impl(const RobotModel& m, const TrueWorld& w, Task t, const HeldObject* h, const ExecutionOptions& o)
-      : model(m), world(w), task(t), options(o), data(m) {
+      : model(m), world(w), task(t), options(WithRobotGripper(m, o)), data(m) {
     std::string why;
     if (!options.IsValid(&why)) throw InputError("execution options: " + why);
     if (task == Task::Place && !h) throw InputError("executor: the place task needs a held object");
@@ -377,6 +377,17 @@ struct Executor::Impl {
     return q.cwiseMax(model.lower()).cwiseMin(model.upper());
   }
 };
+
+ExecutionOptions WithRobotGripper(const RobotModel& model, ExecutionOptions options) {
+  const GripperDescription& g = model.gripper();
+  if (g.max_opening) options.gripper.max_opening = *g.max_opening;
+  if (g.pad_size) {
+    options.gripper.pad_length = g.pad_size->x();
+    options.gripper.pad_thickness = g.pad_size->y();
+    options.gripper.pad_height = g.pad_size->z();
+  }
+  return options;
+}
 
 Executor::Executor(const RobotModel& model, const TrueWorld& world, Task task, const HeldObject* held,
                    const ExecutionOptions& options)

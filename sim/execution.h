@@ -91,6 +91,10 @@ struct ExecutionOptions {
   bool IsValid(std::string* why) const;
 };
 
+// `options` with the judges' gripper (the pads, the stroke) the robot's description gives
+// (RobotModel::gripper), the rest as given. The Executor applies it to its options.
+ExecutionOptions WithRobotGripper(const RobotModel& model, ExecutionOptions options);
+
 // Outcome of one stage (path or skill). `reason` is "" on success, else e.g. "path_collision:right_l4:shelf".
 struct StageResult {
   bool ok = false;

@@ -59,6 +59,11 @@ add_test(NAME Experiments.CeilingScriptRunsAtTinyScale
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/experiments/ceiling_script_test.sh $<TARGET_FILE:wts>
                  ${CMAKE_CURRENT_BINARY_DIR}/ceiling_work)
 set_tests_properties(Experiments.CeilingScriptRunsAtTinyScale PROPERTIES TIMEOUT 300)
+# The object set script (experiments/scripts/object_set.sh) at SCALE=tiny: seen and unseen objects.
+add_test(NAME Experiments.ObjectSetScriptRunsAtTinyScale
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/experiments/object_set_test.sh $<TARGET_FILE:wts>
+                 ${CMAKE_CURRENT_BINARY_DIR}/object_set_work)
+set_tests_properties(Experiments.ObjectSetScriptRunsAtTinyScale PROPERTIES TIMEOUT 300)
 # The Slurm batch script outside Slurm, on 2 MPI processes, running a table script at a tiny scale.
 if(WTS_HAVE_MPI)
   add_test(NAME Cluster.SbatchScriptRunsATableOnMpiProcesses

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -16,6 +17,7 @@
 
 #include "learning/model.h"
 #include "robot/robot_model.h"
+#include "tests/vendor_urdf.h"
 #include "wts_cli.h"
 
 namespace {
@@ -92,6 +94,56 @@ TEST_F(OursCli, BadInputIsOneLineExitTwo) {
       "eval --method naive --skill grasp --env 2 --episodes 1 --model " + model + " --out " + out, "--model");
   EXPECT_FALSE(fs::exists(out + ".partial"));
   EXPECT_FALSE(fs::exists(out));
+}
+
+// Ours end to end on a vendor-style robot: the Panda of tests/vendor_urdf.h (every collision a package://
+// mesh in millimetres) with its description file, through collect, train and eval at a tiny scale; the
+// description's robot is the one every stage records and checks.
+TEST_F(OursCli, EndToEndOnAVendorUrdfWithMeshesAndADescription) {
+  const wts_test::VendorRobot vendor = wts_test::WriteVendorRobot("panda", dir_ / "src");
+  // A vendor's description: MoveIt's SRDF for the pairs that never collide, the YAML for the rest.
+  std::string srdf = "<?xml version=\"1.0\"?>\n<robot name=\"panda\">\n";
+  for (const auto& [a, b] : std::vector<std::pair<int, int>>{
+           {0, 2}, {0, 3}, {0, 4}, {1, 3}, {1, 4}, {2, 4}, {2, 6}, {3, 5}, {3, 6}, {3, 7}, {4, 6}, {4, 7}})
+    srdf += "  <disable_collisions link1=\"panda_link" + std::to_string(a) + "\" link2=\"panda_link" +
+            std::to_string(b) + "\" reason=\"Never\"/>\n";
+  WriteText(dir_ / "panda.srdf", srdf + "</robot>\n");
+  WriteText(dir_ / "panda.yaml",
+            "format: wts-robot-1\n"
+            "urdf: src/panda_description/urdf/panda.urdf\n"
+            "srdf: panda.srdf\n"
+            "package_paths: [src]\n"
+            "tool_frame: tool_center_point\n"
+            "wrist_camera_frame: wrist_camera_optical\n"
+            "finger_links: [left_finger, right_finger]\n"
+            "gripper: {max_opening: 0.08, pad_size: [0.021, 0.009, 0.027],\n"
+            "          finger_half: [0.0105, 0.0135], palm_half: [0.045, 0.1],\n"
+            "          palm_offset: 0.0184}\n"
+            "home: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]\n");
+  const std::string robot = " --robot-config " + (dir_ / "panda.yaml").string();
+  const std::string data = (dir_ / "d.h5").string(), model = (dir_ / "m.wtsm").string();
+  Output o =
+      Wts("collect --skill grasp --env 1 --scenes 4 --configs-per-scene 4 --seed 1 --threads 2 --out " +
+          data + robot);
+  ASSERT_EQ(o.code, 0) << o.err;
+  o = Wts("train --data " + data + " --model graph --epochs 1 --seed 1 --threads 2 --out " + model + robot);
+  ASSERT_EQ(o.code, 0) << o.err;
+  const fs::path out = dir_ / "ours.jsonl";
+  o = Wts("eval --method ours --model " + model +
+          " --skill grasp --env 2 --episodes 2 --seed 1 --threads 2 --out " + out.string() + robot);
+  ASSERT_EQ(o.code, 0) << o.err;
+  const std::vector<std::string> lines = Lines(Slurp(out));
+  ASSERT_EQ(lines.size(), 2u);
+  for (const std::string& line : lines) {
+    const json j = json::parse(line);
+    EXPECT_EQ(j["method"], "ours");
+    if (j.contains("q_start") && j["q_start"].is_array()) EXPECT_EQ(j["q_start"].size(), 7u) << line;
+  }
+  EXPECT_EQ(LastLine(o)["episodes"], 2) << o.out;
+  // The checkpoint is the Panda's: on the default robot (the shipped Sawyer) it is refused.
+  ExpectOneLineError("eval --method ours --model " + model + " --skill grasp --env 2 --episodes 1 --out " +
+                         (dir_ / "x.jsonl").string(),
+                     "robot");
 }
 
 }  // namespace

@@ -44,6 +44,10 @@ head_camera_frame: head_optical
 wrist_camera_fov_deg: [70, 42.5]
 wrist_camera_depth_range: [0.1, 2]
 head_camera_fov_deg: [90, 60]
+gripper:
+  max_opening: 0.08
+  pad_size: [0.021, 0.009, 0.027]
+  palm_offset: 0
 finger_links: [finger_a, finger_b]
 gripper_links: [hand, finger_a, finger_b]
 keypoint_links: [link1, link2, hand]
@@ -61,6 +65,11 @@ package_paths: [meshes, /opt/robots]
   EXPECT_EQ(o.head_camera_frame, "head_optical");
   EXPECT_EQ(o.wrist_camera_model, (CameraModel{70, 42.5, 0.1, 2.0}));
   EXPECT_EQ(o.head_camera_model, (CameraModel{90, 60, 0.17, 3.0})) << "the range not given: the D435's";
+  EXPECT_EQ(o.gripper.max_opening, 0.08);
+  ASSERT_TRUE(o.gripper.pad_size.has_value());
+  EXPECT_EQ(*o.gripper.pad_size, Vec3(0.021, 0.009, 0.027));
+  EXPECT_EQ(o.gripper.palm_offset, 0.0);
+  EXPECT_FALSE(o.gripper.palm_half.has_value()) << "not given: the skill's default";
   EXPECT_EQ(o.finger_links, (std::vector<std::string>{"finger_a", "finger_b"}));
   EXPECT_EQ(o.gripper_links.size(), 3u);
   EXPECT_EQ(o.keypoint_links, (std::vector<std::string>{"link1", "link2", "hand"}));
@@ -104,6 +113,11 @@ TEST_F(RobotConfigFile, BadFilesAreOneLineNamingTheFileAndKey) {
       {f + "wrist_camera_fov_deg: [187, 58]\n", "wrist_camera_fov_deg: fields of view"},
       {f + "head_camera_depth_range: [1, 0.5]\n", "head_camera_depth_range: depth range"},
       {f + "head_camera_depth_range: [-0.1, 0.5]\n", "head_camera_depth_range"},
+      {f + "gripper: 0.08\n", "gripper: expected a mapping"},
+      {f + "gripper: {max_opening: -1}\n", "gripper.max_opening"},
+      {f + "gripper: {pad_size: [0.02, 0.01]}\n", "gripper.pad_size: expected 3"},
+      {f + "gripper: {palm_half: [0.04, .inf]}\n", "gripper.palm_half[1]"},
+      {f + "gripper: {fingers: 2}\n", "gripper.fingers: unknown key"},
       {"- a\n- b\n", "mapping"},
       {"format: [unclosed\n", "not YAML"},
   };

@@ -112,6 +112,47 @@ TEST(GraspSkill, SucceedsFacingTheTargetAndCollidesWithABarAcrossItsApproach) {
   FAIL() << "no start on the open table from which the grasp skill succeeds (6 scenes x 6 starts)";
 }
 
+// The robot's gripper, where its description gives one, is the judges' and the skill's: the Panda's Franka
+// Hand (robot/models/panda.yaml), the Sawyer's 2F-85 (the options' defaults, its description gives none).
+TEST(GraspSkill, TheGripperIsTheRobotsDescriptions) {
+  const ExecutionOptions defaults;
+  const ExecutionOptions sawyer = WithRobotGripper(RobotModel::Shipped("sawyer"), defaults);
+  EXPECT_EQ(sawyer.gripper.max_opening, defaults.gripper.max_opening);
+  EXPECT_EQ(sawyer.gripper.pad_height, defaults.gripper.pad_height);
+  const RobotModel panda = RobotModel::Shipped("panda");
+  const ExecutionOptions hand = WithRobotGripper(panda, defaults);
+  EXPECT_EQ(hand.gripper.max_opening, 0.08);
+  EXPECT_EQ(hand.gripper.pad_length, 0.021);
+  EXPECT_EQ(hand.gripper.pad_thickness, 0.009);
+  EXPECT_EQ(hand.gripper.pad_height, 0.027);
+  EXPECT_LE(*panda.gripper().max_opening, panda.max_finger_opening() + 1e-12)
+      << "the URDF's fingers open as far";
+}
+
+// With its own gripper the Panda grasps on the open table from some drawn start (as the Sawyer above).
+TEST(GraspSkill, ThePandaGraspsOnTheOpenTable) {
+  RobotModel panda = RobotModel::Shipped("panda");
+  panda.X_WB = RobotBasePose();
+  EpisodeOptions options = DefaultEpisodeOptions(1, Task::Grasp);
+  int successes = 0, runs = 0;
+  for (uint64_t seed = 0; seed < 4 && successes == 0; ++seed) {
+    const Scene scene = GenerateScene(EnvSpec{.type = 1, .task = Task::Grasp}, seed);
+    const CollisionWorld cworld = CollisionWorld::FromScene(scene);
+    RobotCollider collider(panda, cworld);
+    Rng rng({seed, 77});
+    const TrueWorld world(scene);
+    Executor executor(panda, world, Task::Grasp, nullptr, options.execution);
+    for (const Eigen::VectorXd& q :
+         SampleViewingConfigurations(panda, collider, TargetVertices(scene), 4, rng)) {
+      const auto skill = MakeScriptedSkill(panda, options, HeldObject{});
+      const StageResult run = executor.RunSkill(*skill, q, 1);
+      ++runs;
+      successes += run.ok;
+    }
+  }
+  EXPECT_GT(successes, 0) << "no success in " << runs << " runs";
+}
+
 TEST(Executor, MotionCheckCatchesABoardThinnerThanTheResolutionStep) {
   // Two free configurations whose straight motion sweeps the hand through a 5 mm board between them.
   const RobotModel model = Sawyer();
