@@ -15,12 +15,12 @@
 //   head_camera_fov_deg, head_camera_depth_range: the same for the head camera
 //   finger_links: [left_finger, right_finger]   optional: the links SetFingerOpening moves
 // (a camera or the fingers not listed: the robot has none; a command that needs them says so)
-//   gripper:                           optional: the gripper's dimensions in the tool frame for the scripted
-//     max_opening: 0.085               skills and the Bullet judges (RobotOptions::gripper; each key optional,
-//     pad_size: [0.022, 0.00635, 0.0375]   default the Robotiq 2F-85's): the stroke, a pad's x, y, z,
-//     finger_half: [0.025, 0.02]       half the pad and finger extent along x and z, half the body's extent
-//     palm_half: [0.0375, 0.0424]      along x and y, and the body's front face to the tool centre point
-//     palm_offset: 0.045
+//   gripper:                           optional: the gripper in the tool frame, for the scripted skills
+//     max_opening: 0.085               and the Bullet judges (RobotOptions::gripper; each key optional,
+//     pad_size: [0.022, 0.00635, 0.0375]   default the Robotiq 2F-85's): the stroke, one pad's x, y, z,
+//     finger_half: [0.025, 0.02]       half the pad and finger extent along x and z, half the body's
+//     palm_half: [0.0375, 0.0424]      extent along x and y, and the body's front face to the tool
+//     palm_offset: 0.045               centre point
 //   gripper_links: []                  optional: the gripper's links (default: from the tool frame)
 //   keypoint_links: []                 optional: the key point links (default: the actuated links' children)
 //   home: [0, -1.7, 0, 2.1, 0, 1.8, 3.3161]     optional: radians (default: the limits' midpoints)
