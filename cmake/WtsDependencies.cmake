@@ -36,6 +36,7 @@ if(NOT TARGET wts::embree)
 endif()
 
 # ---- robot, collision, planning ----------------------------------------------------------------------
+find_package(assimp REQUIRED)                      # -> assimp::assimp: COLLADA collision meshes (robot/)
 find_package(urdfdom REQUIRED)                     # no version file on Debian 12: never ask for a version
 find_package(ompl REQUIRED)                        # no imported target; OMPL_LIBRARIES names a missing boost lib
 find_library(WTS_OMPL_LIBRARY NAMES ompl HINTS ${OMPL_LIBRARY_DIR} REQUIRED)

@@ -8,6 +8,11 @@
 #include <sstream>
 #include <system_error>
 
+#include <assimp/config.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <assimp/Importer.hpp>
+
 #include "core/bounds.h"
 #include "core/error.h"
 #include "geometry/mesh_io.h"
@@ -105,6 +110,44 @@ LinkShape MakeConvexShape(const Eigen::Matrix3Xd& points_S, const Isometry3& X_L
   return shape;
 }
 
+Eigen::Matrix3Xd ReadColladaVertices(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw InputError(file.string() + ": file does not exist");
+  Assimp::Importer importer;
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  const aiScene* scene = importer.ReadFile(file.string(), 0);
+  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
+    throw InputError(file.string() + ": cannot read it as COLLADA (Assimp: " + importer.GetErrorString() +
+                     ")");
+  std::vector<Vec3> points;
+  // Depth first over the node tree with each node's transform to the root (an explicit stack: a hostile file
+  // may nest deeply).
+  std::vector<std::pair<const aiNode*, aiMatrix4x4>> stack = {
+      {scene->mRootNode, scene->mRootNode->mTransformation}};
+  while (!stack.empty()) {
+    const auto [node, X] = stack.back();
+    stack.pop_back();
+    for (unsigned i = 0; i < node->mNumMeshes; ++i) {
+      if (node->mMeshes[i] >= scene->mNumMeshes) continue;
+      const aiMesh* mesh = scene->mMeshes[node->mMeshes[i]];
+      for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
+        const aiVector3D p = X * mesh->mVertices[v];
+        points.emplace_back(p.x, p.y, p.z);
+      }
+    }
+    for (unsigned c = 0; c < node->mNumChildren; ++c)
+      stack.emplace_back(node->mChildren[c], X * node->mChildren[c]->mTransformation);
+  }
+  if (points.empty()) throw InputError(file.string() + ": no mesh vertices in the COLLADA file");
+  Eigen::Matrix3Xd V(3, static_cast<Eigen::Index>(points.size()));
+  for (size_t i = 0; i < points.size(); ++i) V.col(static_cast<Eigen::Index>(i)) = points[i];
+  for (Eigen::Index i = 0; i < V.cols(); ++i) {
+    if (!V.col(i).allFinite())
+      throw InputError(file.string() + ": vertex " + std::to_string(i) + " is not finite");
+  }
+  return V;
+}
+
 LinkShape LoadMeshShape(const std::string& uri, const Vec3& scale, const Isometry3& X_LS,
                         const fs::path& base_dir, const std::vector<fs::path>& search,
                         const std::string& where) {
@@ -118,13 +161,9 @@ LinkShape LoadMeshShape(const std::string& uri, const Vec3& scale, const Isometr
   std::string extension = file.extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (extension == ".dae")
-    throw InputError(at +
-                     ": COLLADA (.dae) meshes are not supported: no library of the stack reads COLLADA "
-                     "(CGAL reads STL, OBJ, PLY and OFF); export the collision mesh as one of those");
   Eigen::Matrix3Xd V;
   try {
-    V = ReadMeshVertices(file);
+    V = extension == ".dae" ? ReadColladaVertices(file) : ReadMeshVertices(file);
   } catch (const InputError& e) {
     throw InputError(at + ": " + e.what());
   }

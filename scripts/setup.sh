@@ -17,7 +17,7 @@ PACKAGES=(
   libcgal-dev libgmp-dev libmpfr-dev libembree-dev libtbb-dev libeigen3-dev liboctomap-dev libpng-dev
   # robot, collision, physics, planning
   liburdfdom-dev liburdfdom-headers-dev libfcl-dev libccd-dev libbullet-dev libompl-dev libboost-filesystem-dev
-  liborocos-kdl-dev libkdl-parser-dev
+  liborocos-kdl-dev libkdl-parser-dev libassimp-dev
   # optimisation
   libceres-dev coinor-libipopt-dev
   # files, CLI, configs

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -516,6 +517,48 @@ TEST_F(MeshErrors, AGoodMeshLoads) {
   EXPECT_TRUE(shape.size.isApprox(Vec3(0.2, 0.1, 0.05), 1e-12)) << shape.size.transpose();
 }
 
+// A COLLADA file as exporters write it: a mesh in millimetres (<unit meter="0.001">), Z_UP, under a node
+// that moves it 10 mm along x. Vertices and triangles of `mesh` (given in millimetres).
+std::string ColladaOf(const TriMesh& mesh) {
+  std::ostringstream s;
+  s << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
+    << "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\n"
+    << "<asset><unit name=\"millimeter\" meter=\"0.001\"/><up_axis>Z_UP</up_axis></asset>\n"
+    << "<library_geometries><geometry id=\"g\" name=\"g\"><mesh>\n"
+    << "<source id=\"g-pos\"><float_array id=\"g-pos-array\" count=\"" << 3 * mesh.NumVertices() << "\">";
+  for (int i = 0; i < mesh.NumVertices(); ++i)
+    s << mesh.V(0, i) << " " << mesh.V(1, i) << " " << mesh.V(2, i) << " ";
+  s << "</float_array><technique_common><accessor source=\"#g-pos-array\" count=\"" << mesh.NumVertices()
+    << "\" stride=\"3\"><param name=\"X\" type=\"float\"/><param name=\"Y\" type=\"float\"/>"
+    << "<param name=\"Z\" type=\"float\"/></accessor></technique_common></source>\n"
+    << "<vertices id=\"g-vtx\"><input semantic=\"POSITION\" source=\"#g-pos\"/></vertices>\n"
+    << "<triangles count=\"" << mesh.NumFaces()
+    << "\"><input semantic=\"VERTEX\" source=\"#g-vtx\" offset=\"0\"/><p>";
+  for (int f = 0; f < mesh.NumFaces(); ++f)
+    s << mesh.F(0, f) << " " << mesh.F(1, f) << " " << mesh.F(2, f) << " ";
+  s << "</p></triangles></mesh></geometry></library_geometries>\n"
+    << "<library_visual_scenes><visual_scene id=\"s\" name=\"s\"><node id=\"n\" name=\"n\">"
+    << "<matrix sid=\"transform\">1 0 0 10 0 1 0 0 0 0 1 0 0 0 0 1</matrix><instance_geometry url=\"#g\"/>"
+    << "</node></visual_scene></library_visual_scenes>\n"
+    << "<scene><instance_visual_scene url=\"#s\"/></scene>\n</COLLADA>\n";
+  return s.str();
+}
+
+// COLLADA collision meshes (Assimp): the unit and the node transforms applied, the up axis not, as a ROS
+// description's meshes mean them; then scaled and hulled as any other mesh.
+TEST_F(MeshErrors, AColladaMeshLoadsInMetresAsWritten) {
+  Write(dir_ / "pkgs" / "arm" / "meshes" / "box.dae", ColladaOf(MakeBox(Vec3(100, 200, 300))));
+  const RobotModel model = Load("<mesh filename='package://arm/meshes/box.dae' scale='1 1 0.5'/>");
+  const LinkShape& shape = model.links()[model.LinkIndex("b")].shapes.at(0);
+  ASSERT_EQ(shape.type, ShapeType::Convex);
+  EXPECT_TRUE(shape.size.isApprox(Vec3(0.1, 0.2, 0.15), 1e-6)) << shape.size.transpose();  // Assimp: floats
+  const Eigen::AlignedBox3d bounds = shape.hull->hull.Bounds();
+  EXPECT_NEAR(bounds.center().x(), 0.01, 1e-7) << "the node's 10 mm";
+  const Eigen::Matrix3Xd V = ReadColladaVertices(dir_ / "pkgs" / "arm" / "meshes" / "box.dae");
+  EXPECT_GE(V.cols(), 8);  // Assimp may repeat a vertex per triangle
+  EXPECT_NEAR(V.row(2).maxCoeff(), 0.15, 1e-7) << "z stays z (Z_UP not turned to Y_UP)";
+}
+
 TEST_F(MeshErrors, MissingFile) {
   ExpectRefused("<mesh filename='package://arm/meshes/nope.stl'/>",
                 {"collision mesh filename 'package://arm/meshes/nope.stl'", "nope.stl: file does not exist"});
@@ -573,10 +616,13 @@ TEST_F(MeshErrors, UnknownPackageListsTheDirectoriesSearched) {
 
 TEST_F(MeshErrors, UnsupportedFormatsAndSchemes) {
   Write(dir_ / "pkgs" / "arm" / "meshes" / "link.dae", "<COLLADA/>");
+  Write(dir_ / "pkgs" / "arm" / "meshes" / "junk.dae", "not xml at all");
   Write(dir_ / "pkgs" / "arm" / "meshes" / "link.3ds", "3ds");
-  ExpectRefused(
-      "<mesh filename='package://arm/meshes/link.dae'/>",
-      {"filename 'package://arm/meshes/link.dae'", "COLLADA (.dae) meshes are not supported", "STL"});
+  ExpectRefused("<mesh filename='package://arm/meshes/link.dae'/>",
+                {"filename 'package://arm/meshes/link.dae'", "link.dae: "});
+  ExpectRefused("<mesh filename='package://arm/meshes/junk.dae'/>",
+                {"filename 'package://arm/meshes/junk.dae'", "junk.dae: cannot read it as COLLADA"});
+  ExpectRefused("<mesh filename='package://arm/meshes/none.dae'/>", {"none.dae: file does not exist"});
   ExpectRefused("<mesh filename='package://arm/meshes/link.3ds'/>",
                 {"filename", "unknown mesh extension \".3ds\""});
   ExpectRefused("<mesh filename='http://example.org/box.stl'/>",
