@@ -64,15 +64,13 @@ void ReadCameraModel(const Json& root, const std::string& source, const std::str
 }
 
 // The gripper mapping: max_opening, pad_size [x, y, z], finger_half [x, z], palm_half [x, y], palm_offset.
+// Shapes are checked here, values by GripperDescription::IsValid.
 GripperDescription ReadGripper(const Json& j, const std::string& source) {
   if (!j.is_object()) Fail(source, "gripper", "expected a mapping (max_opening, pad_size, finger_half, ...)");
   GripperDescription g;
-  auto number = [&](const std::string& key, bool zero_ok) {
+  auto number = [&](const std::string& key) {
     const Json& v = j[key];
-    const std::string name = "gripper." + key;
-    if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0 ||
-        (!zero_ok && v.get<double>() == 0))
-      Fail(source, name, zero_ok ? "expected a finite number >= 0 (m)" : "expected a finite number > 0 (m)");
+    if (!v.is_number()) Fail(source, "gripper." + key, "expected a number (m)");
     return v.get<double>();
   };
   auto vector = [&](const std::string& key, int n) {
@@ -82,15 +80,14 @@ GripperDescription ReadGripper(const Json& j, const std::string& source) {
       Fail(source, name, "expected " + std::to_string(n) + " numbers (m)");
     Eigen::VectorXd out(n);
     for (int i = 0; i < n; ++i) {
-      if (!v[i].is_number() || !std::isfinite(v[i].get<double>()) || v[i].get<double>() <= 0)
-        Fail(source, name + "[" + std::to_string(i) + "]", "expected a finite number > 0 (m)");
+      if (!v[i].is_number()) Fail(source, name + "[" + std::to_string(i) + "]", "expected a number (m)");
       out[i] = v[i].get<double>();
     }
     return out;
   };
   for (const auto& [key, unused] : j.items()) {
     if (key == "max_opening") {
-      g.max_opening = number(key, false);
+      g.max_opening = number(key);
     } else if (key == "pad_size") {
       g.pad_size = Vec3(vector(key, 3));
     } else if (key == "finger_half") {
@@ -98,12 +95,14 @@ GripperDescription ReadGripper(const Json& j, const std::string& source) {
     } else if (key == "palm_half") {
       g.palm_half = Eigen::Vector2d(vector(key, 2));
     } else if (key == "palm_offset") {
-      g.palm_offset = number(key, true);
+      g.palm_offset = number(key);
     } else {
       Fail(source, "gripper." + key,
            "unknown key (expected max_opening, pad_size, finger_half, palm_half, palm_offset)");
     }
   }
+  std::string why;
+  if (!g.IsValid(&why)) throw InputError(source + ": gripper." + why);
   return g;
 }
 
@@ -228,9 +227,8 @@ RobotOptions ApplyRobotConfig(const RobotConfig& config, const RobotOptions& cal
   if (caller.wrist_camera_model != defaults.wrist_camera_model)
     o.wrist_camera_model = caller.wrist_camera_model;
   if (caller.head_camera_model != defaults.head_camera_model) o.head_camera_model = caller.head_camera_model;
-  for (const auto& [mine, theirs] : {std::pair{&o.gripper.max_opening, &caller.gripper.max_opening},
-                                     std::pair{&o.gripper.palm_offset, &caller.gripper.palm_offset}})
-    if (*theirs) *mine = *theirs;
+  if (caller.gripper.max_opening) o.gripper.max_opening = caller.gripper.max_opening;
+  if (caller.gripper.palm_offset) o.gripper.palm_offset = caller.gripper.palm_offset;
   if (caller.gripper.pad_size) o.gripper.pad_size = caller.gripper.pad_size;
   if (caller.gripper.finger_half) o.gripper.finger_half = caller.gripper.finger_half;
   if (caller.gripper.palm_half) o.gripper.palm_half = caller.gripper.palm_half;

@@ -36,6 +36,25 @@ const char* UrdfText(const std::string& name);
 const char* Names();
 }  // namespace shipped
 
+bool GripperDescription::IsValid(std::string* why) const {
+  // True when one of the n values is not finite or not > 0 (>= 0 with zero_ok); `why` names it.
+  auto bad = [&](const std::string& name, const double* v, int n, bool zero_ok) {
+    for (int i = 0; i < n; ++i) {
+      if (std::isfinite(v[i]) && (v[i] > 0 || (zero_ok && v[i] == 0))) continue;
+      if (why)
+        *why = (n == 1 ? name : name + "[" + std::to_string(i) + "]") +
+               (zero_ok ? ": expected a finite number >= 0 (m)" : ": expected a finite number > 0 (m)");
+      return true;
+    }
+    return false;
+  };
+  return !((max_opening && bad("max_opening", &*max_opening, 1, false)) ||
+           (pad_size && bad("pad_size", pad_size->data(), 3, false)) ||
+           (finger_half && bad("finger_half", finger_half->data(), 2, false)) ||
+           (palm_half && bad("palm_half", palm_half->data(), 2, false)) ||
+           (palm_offset && bad("palm_offset", &*palm_offset, 1, true)));
+}
+
 namespace {
 
 // Continuous joints get a finite range so that uniform sampling and clamping make sense: one full turn either
@@ -681,17 +700,9 @@ RobotModel RobotModel::FromUrdfString(const std::string& xml, const std::string&
     *camera = *model;
   }
   {
-    const GripperDescription& g = options.gripper;
-    auto positive = [&](bool ok, const char* field) {
-      if (!ok) Fail(source, std::string("RobotOptions::gripper.") + field + ": expected finite values > 0");
-    };
-    auto all_positive = [](const auto& v) { return v.allFinite() && (v.array() > 0).all(); };
-    positive(!g.max_opening || (std::isfinite(*g.max_opening) && *g.max_opening > 0), "max_opening");
-    positive(!g.pad_size || all_positive(*g.pad_size), "pad_size");
-    positive(!g.finger_half || all_positive(*g.finger_half), "finger_half");
-    positive(!g.palm_half || all_positive(*g.palm_half), "palm_half");
-    positive(!g.palm_offset || (std::isfinite(*g.palm_offset) && *g.palm_offset >= 0), "palm_offset");
-    m.gripper_ = g;
+    std::string why;
+    if (!options.gripper.IsValid(&why)) Fail(source, "RobotOptions::gripper." + why);
+    m.gripper_ = options.gripper;
   }
   m.gripper_links_ = GripperLinks(m, options);
   m.keypoints_ = CentreOfMassKeypoints(m, options);

@@ -71,6 +71,9 @@ struct GripperDescription {
   std::optional<Eigen::Vector2d> finger_half;  // m: half the pad and finger extent along T x and along T z
   std::optional<Eigen::Vector2d> palm_half;    // m: half the gripper body's extent along T x and T y
   std::optional<double> palm_offset;           // m: from the body's front face to the tool centre point
+  // Every given field finite and > 0 (palm_offset >= 0); else false, with `why` naming the field, e.g.
+  // "palm_half[1]: expected a finite number > 0 (m)".
+  bool IsValid(std::string* why) const;
 };
 
 struct RobotOptions {

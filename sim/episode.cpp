@@ -37,16 +37,7 @@ constexpr JsonNumberFormat kFixed4{true, 4};  // "%.4f": result lines and collec
 
 std::unique_ptr<Skill> MakeScriptedSkill(const RobotModel& model, const EpisodeOptions& options,
                                          const HeldObject& held) {
-  ScriptedSkillOptions s = options.skill;
-  const GripperDescription& g = model.gripper();  // the robot's gripper, where its description gives it
-  if (g.max_opening) s.max_opening = *g.max_opening;
-  if (g.finger_half)
-    std::tie(s.gripper_half_length, s.gripper_half_height) =
-        std::pair((*g.finger_half)[0], (*g.finger_half)[1]);
-  if (g.palm_half)
-    std::tie(s.palm_half_length, s.palm_half_width) = std::pair((*g.palm_half)[0], (*g.palm_half)[1]);
-  if (g.palm_offset) s.palm_offset = *g.palm_offset;
-  if (s.gripper_points_T.empty()) s.gripper_points_T = GripperPointsT(model);
+  ScriptedSkillOptions s = WithRobotGripper(model, options.skill);
   if (options.env.task == Task::Grasp) return MakeScriptedGraspSkill(s);
   s.held_bounds_T = HeldBoundsT(held);
   return MakeScriptedPlaceSkill(s);

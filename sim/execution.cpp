@@ -389,6 +389,22 @@ ExecutionOptions WithRobotGripper(const RobotModel& model, ExecutionOptions opti
   return options;
 }
 
+ScriptedSkillOptions WithRobotGripper(const RobotModel& model, ScriptedSkillOptions options) {
+  const GripperDescription& g = model.gripper();
+  if (g.max_opening) options.max_opening = *g.max_opening;
+  if (g.finger_half) {
+    options.gripper_half_length = g.finger_half->x();
+    options.gripper_half_height = g.finger_half->y();
+  }
+  if (g.palm_half) {
+    options.palm_half_length = g.palm_half->x();
+    options.palm_half_width = g.palm_half->y();
+  }
+  if (g.palm_offset) options.palm_offset = *g.palm_offset;
+  if (options.gripper_points_T.empty()) options.gripper_points_T = GripperPointsT(model);
+  return options;
+}
+
 Executor::Executor(const RobotModel& model, const TrueWorld& world, Task task, const HeldObject* held,
                    const ExecutionOptions& options)
     : impl_(std::make_unique<Impl>(model, world, task, held, options)) {}

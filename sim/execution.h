@@ -94,6 +94,9 @@ struct ExecutionOptions {
 // `options` with the judges' gripper (the pads, the stroke) the robot's description gives
 // (RobotModel::gripper), the rest as given. The Executor applies it to its options.
 ExecutionOptions WithRobotGripper(const RobotModel& model, ExecutionOptions options);
+// `options` with the scripted skills' gripper (the stroke, the finger and body extents, the body's offset)
+// the robot's description gives, and gripper_points_T = GripperPointsT(model) when empty; the rest as given.
+ScriptedSkillOptions WithRobotGripper(const RobotModel& model, ScriptedSkillOptions options);
 
 // Outcome of one stage (path or skill). `reason` is "" on success, else e.g. "path_collision:right_l4:shelf".
 struct StageResult {

@@ -137,7 +137,9 @@ TEST_F(OursCli, EndToEndOnAVendorUrdfWithMeshesAndADescription) {
   for (const std::string& line : lines) {
     const json j = json::parse(line);
     EXPECT_EQ(j["method"], "ours");
-    if (j.contains("q_start") && j["q_start"].is_array()) EXPECT_EQ(j["q_start"].size(), 7u) << line;
+    if (j.contains("q_start") && j["q_start"].is_array()) {
+      EXPECT_EQ(j["q_start"].size(), 7u) << line;
+    }
   }
   EXPECT_EQ(LastLine(o)["episodes"], 2) << o.out;
   // The checkpoint is the Panda's: on the default robot (the shipped Sawyer) it is refused.

@@ -127,6 +127,19 @@ TEST(GraspSkill, TheGripperIsTheRobotsDescriptions) {
   EXPECT_EQ(hand.gripper.pad_height, 0.027);
   EXPECT_LE(*panda.gripper().max_opening, panda.max_finger_opening() + 1e-12)
       << "the URDF's fingers open as far";
+  const ScriptedSkillOptions skill_defaults;
+  const ScriptedSkillOptions sawyer_skill = WithRobotGripper(RobotModel::Shipped("sawyer"), skill_defaults);
+  EXPECT_EQ(sawyer_skill.max_opening, skill_defaults.max_opening);
+  EXPECT_EQ(sawyer_skill.palm_offset, skill_defaults.palm_offset);
+  EXPECT_FALSE(sawyer_skill.gripper_points_T.empty()) << "the body's corners from the collision shapes";
+  const ScriptedSkillOptions hand_skill = WithRobotGripper(panda, skill_defaults);
+  EXPECT_EQ(hand_skill.max_opening, 0.08);
+  EXPECT_EQ(hand_skill.palm_offset, *panda.gripper().palm_offset);
+  RobotOptions bad;
+  bad.gripper.palm_half = Eigen::Vector2d(0.04, -0.01);
+  std::string why;
+  EXPECT_FALSE(bad.gripper.IsValid(&why));
+  EXPECT_EQ(why, "palm_half[1]: expected a finite number > 0 (m)");
 }
 
 // With its own gripper the Panda grasps on the open table from some drawn start (as the Sawyer above).
