@@ -43,12 +43,22 @@ dataset fingerprints in each model's header, that no model evaluated on k saw da
 random collision-free viewing configuration, no learning), Generative (a CVAE that samples joint angles
 from the segmented cloud, docs/network.md), Ours (paper) (the method exactly as the paper states it: 3
 drawn starts, Ipopt without a trust region, no ranking, no fallback, the plain GATv2 network, Adam at 1e-4)
-and Ours (the project's recipe, "Ours and the paper's method" below).""",
+and Ours (the project's recipe, "Ours and the paper's method" below). docs/measurements.md section 3
+measures where Ours falls short of the paper and why: the grasp skill's outcome does not repeat in clutter,
+and in the shelves of env 5 the models rank the starts of one scene worse than chance (section 3.4).""",
     "table3": """**Protocol**: as Table 2. Rows: the paper's ablations of the affordance model's input representation,
 each trained like Ours and used through the same start optimisation: PointNet (joint) (a global PointNet++
 feature of the clouds concatenated with q; its gradient is taken with respect to q directly), PointNet
 (Cartesian) (with the robot's key points instead of q), Ours (eef only) (the graph with only the gripper's
-key points as robot nodes), and Ours. The paper's Table 3 has no full-model row; its Ours is Table 2's.""",
+key points as robot nodes), and Ours. The paper's Table 3 has no full-model row; its Ours is Table 2's.
+
+Why the paper's order (graph > eef only > PointNet) need not appear here: every row chooses among the same
+drawn viewing starts (the 3 best-scoring of 16 optimised within a 0.2 rad trust region, the best drawn start
+when no optimum is usable), so a representation changes the outcome only through how it ranks starts the
+sampler already made feasible. The paper optimises 3 drawn starts without bound, so a model that extrapolates
+badly moves its starts far into failure; here a weak model can do little worse than a random drawn start.
+Where the grasp skill's outcome does not repeat (docs/measurements.md section 3.1), no ranking can be far
+ahead of another.""",
 }
 
 DIFFERENCES = """## Ours and the paper's method
@@ -131,23 +141,117 @@ def findings(table, rows, skills, envs):
     return "\n".join(out)
 
 
+# Training the paper's network preset costs this many times the small preset's, a scene an epoch (docs/cluster.md
+# "Measured here": 0.105 s against 0.023 s on one thread); the paper-scale estimate applies it to Ours (paper).
+PAPER_PRESET_FACTOR = 4.5
+
+
 def cost(out):
-    """Seconds per phase from the summaries, and the per-unit times behind a paper-scale estimate."""
-    phases = {"collect": 0.0, "train": 0.0, "eval": 0.0}
-    units = {"scene": [], "episode": {}}
-    for s in (out / "data").glob("*.h5.summary.json"):
+    """Run seconds from the summaries in OUT, by table, and the per-unit medians behind a paper-scale estimate.
+
+    A file belongs to a table when its method (evals) or training recipe (models) is one of the table's rows
+    and its protocol tag (env: per env type, not: leave one out) is the table's; datasets serve every table.
+    Per-unit times count only the work a run did itself (a resumed run's earlier scenes or episodes are not
+    in its seconds)."""
+    units = {"scene": [], "epoch": {}, "episode": {}}
+    datasets = 0.0
+    for s in (out / "data").glob("*.summary.json"):
         j = json.loads(s.read_text())
-        phases["collect"] += j.get("seconds", 0.0)
-        if j.get("scenes"):
-            units["scene"].append(j["seconds"] / j["scenes"])
+        datasets += j.get("seconds", 0.0)
+        done = j.get("scenes", 0) - j.get("resumed_scenes", 0)
+        if done > 0 and j.get("seconds"):
+            units["scene"].append(j["seconds"] / done)
+    runs = []  # (kind, name, tag, seconds)
     for s in (out / "models").glob("*.summary.json"):
-        phases["train"] += json.loads(s.read_text()).get("train_seconds", 0.0)
+        j = json.loads(s.read_text())
+        recipe, _, tag = s.name.split("_")[:3]
+        runs.append(("train", recipe, tag[:3], j.get("train_seconds", 0.0)))
+        if j.get("train_scenes") and j.get("epochs") and j.get("train_seconds"):
+            units["epoch"].setdefault(recipe, []).append(j["train_seconds"] / (j["train_scenes"] * j["epochs"]))
     for s in (out / "evals").glob("*.jsonl.summary.json"):
         j = json.loads(s.read_text())
-        phases["eval"] += j.get("seconds", 0.0)
-        if j.get("episodes"):
-            units["episode"].setdefault(j["method"], []).append(j["seconds"] / j["episodes"])
-    return phases, units
+        method, tag = s.name.split("_")[:2]
+        runs.append(("eval", method, tag, j.get("seconds", 0.0)))
+        done = j.get("episodes", 0) - j.get("resumed_episodes", 0)
+        if done > 0 and j.get("seconds"):
+            units["episode"].setdefault(method, []).append(j["seconds"] / done)
+    by_table = {}
+    for table, (protocol, methods) in tables.TABLES.items():
+        tag = "env" if protocol == "per-env" else "not"
+        recipes = {tables.METHODS[m][0] for m in methods if m in tables.METHODS and tables.METHODS[m][0]}
+        train = sum(sec for kind, name, t, sec in runs if kind == "train" and t == tag and name in recipes)
+        ev = sum(sec for kind, name, t, sec in runs if kind == "eval" and t == tag and name in methods)
+        if train or ev:
+            by_table[table] = (train, ev)
+    return datasets, by_table, {k: v for k, v in units.items()}
+
+
+def paper_estimate(units):
+    """Run hours at SCALE=paper from the per-unit medians: (datasets, {table: (train, eval)}), or None."""
+    p = tables.SCALES["paper"]
+    cells = 2 * len(tables.ALL_ENVS) * len(p["seeds"])  # skills x env types x seeds: datasets, trainings, cells
+    if not units["scene"]:
+        return None
+    datasets = cells * p["scenes"] * statistics.median(units["scene"])
+    out = {}
+    for table, (protocol, methods) in tables.TABLES.items():
+        envs_trained = 1 if protocol == "per-env" else len(tables.ALL_ENVS) - 1
+        train = ev = 0.0
+        complete = True
+        for m in methods:
+            if m in tables.NOT_BUILT:
+                continue
+            recipe = tables.METHODS[m][0]
+            if recipe:
+                if recipe not in units["epoch"]:
+                    complete = False
+                    continue
+                factor = PAPER_PRESET_FACTOR if recipe == "graph-paper" and p["paper_preset"] == "paper" else 1.0
+                scenes = envs_trained * p["scenes"] * 0.8  # a fifth of the scenes is held out for validation
+                train += cells * scenes * p["epochs"] * statistics.median(units["epoch"][recipe]) * factor
+            if m not in units["episode"]:
+                complete = False
+                continue
+            ev += cells * p["episodes"] * statistics.median(units["episode"][m])
+        if complete:
+            out[table] = (train, ev)
+    return datasets, out
+
+
+def cost_section(out):
+    datasets, by_table, units = cost(out)
+    hours = lambda sec: f"{sec / 3600:.1f}"  # noqa: E731
+    lines = ["## Cost on this machine", "",
+             "Run hours: the sum of each run's own seconds in the summaries in OUT (collect and eval: the whole"
+             " command; train: the training loop). The datasets serve every table and count once; a row in two"
+             " tables (Ours) counts in each. Runs that shared the cores (trainings side by side) or were paused"
+             " count their whole time, so a phase's wall-clock can be less than its run hours.", "",
+             "| | collect | train | eval | total |", "|---|---|---|---|---|",
+             f"| datasets (every table) | {hours(datasets)} | | | {hours(datasets)} |"]
+    for table, (train, ev) in by_table.items():
+        lines.append(f"| Table {table[-1]} | | {hours(train)} | {hours(ev)} | {hours(train + ev)} |")
+    lines += ["", "Per unit, the median over runs:", ""]
+    if units["scene"]:
+        lines.append(f"- a training scene collected (its rollouts from every start): "
+                     f"{statistics.median(units['scene']):.2f} s")
+    for recipe, v in sorted(units["epoch"].items()):
+        lines.append(f"- a training scene an epoch, training recipe {recipe}: {statistics.median(v):.3f} s")
+    for m, v in sorted(units["episode"].items()):
+        lines.append(f"- an evaluation episode, {tables.LABELS.get(m, m)}: {statistics.median(v):.2f} s")
+    estimate = paper_estimate(units)
+    if estimate:
+        p = tables.SCALES["paper"]
+        d, per_table = estimate
+        lines += ["", f"`SCALE=paper` ({p['scenes']} scenes x {p['configs']} starts a dataset, {p['epochs']} epochs, "
+                  f"{p['episodes']} episodes per cell and seed, {len(p['seeds'])} seeds) estimated from these medians"
+                  f" (Ours (paper) trains the paper's network preset there: {PAPER_PRESET_FACTOR} times the small"
+                  " preset's cost, docs/cluster.md \"Measured here\"), in run hours on this machine, for the rows wts has:", "",
+                  "| | collect | train | eval | total |", "|---|---|---|---|---|",
+                  f"| datasets (every table) | {hours(d)} | | | {hours(d)} |"]
+        for table, (train, ev) in per_table.items():
+            lines.append(f"| Table {table[-1]} | | {hours(train)} | {hours(ev)} | {hours(train + ev)} |")
+        lines += ["", "docs/cluster.md says how a cluster splits them (`SHARD`, `LAUNCHER`, `TRAIN_JOBS`)."]
+    return "\n".join(lines)
 
 
 def main():
@@ -192,17 +296,7 @@ def main():
     if not found:
         print(f"results_doc.py: no table with results in {out}", file=sys.stderr)
         sys.exit(1)
-    phases, units = cost(out)
-    lines = ["## Cost on this machine", "",
-             "Wall-clock seconds summed over the run summaries in OUT (collect and eval: the whole command; train:"
-             " the training loop), and the per-unit times they imply:", "",
-             "| phase | hours |", "|---|---|"]
-    lines += [f"| {p} | {s / 3600:.2f} |" for p, s in phases.items()]
-    if units["scene"]:
-        lines += ["", f"- a training scene (collect): median {statistics.median(units['scene']):.2f} s"]
-    for m, v in sorted(units["episode"].items()):
-        lines.append(f"- an evaluation episode of {m}: median {statistics.median(v):.2f} s")
-    parts.append("\n".join(lines))
+    parts.append(cost_section(out))
     parts.append(DIFFERENCES)
     text = "\n\n".join(parts) + "\n"
     tmp = doc.with_name(doc.name + ".tmp")

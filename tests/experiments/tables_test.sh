@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The table scripts end to end at SCALE=tiny (one skill, evaluated on env type 2, models trained on env
 # types 1-3): every table's CSV has its columns and a row per method with results, the methods wts lacks
-# print "-", a second run changes nothing (resumable), the figures are written, and the leave-one-out rule
-# holds: every model a Table 2 or 3 evaluation used was trained on datasets of env types 1 and 3 only, and
-# Table 1's on env type 2 only (by the datasets' fingerprints recorded in the model header).
+# print "-", a second run changes nothing (resumable), the figures and the results document (with its cost
+# section and paper-scale estimate) are written, and the leave-one-out rule holds: every model a Table 2 or
+# 3 evaluation used was trained on datasets of env types 1 and 3 only, and Table 1's on env type 2 only (by
+# the datasets' fingerprints recorded in the model header).
 #   tests/experiments/tables_test.sh WTS_EXE WORK_DIR
 set -euo pipefail
 WTS_EXE=$1
@@ -23,6 +24,12 @@ after=$(ls -l --time-style=full-iso "$WORK"/out/models "$WORK"/out/evals "$WORK"
 [[ "$before" == "$after" ]] || { echo "a second run of table2.sh rebuilt something"; exit 1; }
 bash experiments/scripts/figures.sh "$WORK/out" > "$WORK/figures.stdout" 2> "$WORK/figures.stderr" ||
   { echo "figures.sh failed:"; cat "$WORK/figures.stderr"; exit 1; }
+/usr/bin/python3 experiments/scripts/results_doc.py "$WORK/out" "$WORK/doc/results.md" > /dev/null ||
+  { echo "results_doc.py failed"; exit 1; }
+for want in "## Table 1" "## Table 2" "## Table 3" "| Table 2 | |" "\`SCALE=paper\`" "images/results/table2_grasp.png"; do
+  grep -qF -- "$want" "$WORK/doc/results.md" || { echo "results.md has no '$want'"; exit 1; }
+done
+[[ -s "$WORK/doc/images/results/table3_grasp.png" ]] || { echo "results_doc.py copied no figure"; exit 1; }
 # A job array's way: collect shards, then collect (which merges them) and train, then eval shards, then the
 # table (which merges them): the same Table 1 as the unsharded run.
 for phases in collect eval; do
