@@ -153,7 +153,7 @@ def cost(out):
     and its protocol tag (env: per env type, not: leave one out) is the table's; datasets serve every table.
     Per-unit times count only the work a run did itself (a resumed run's earlier scenes or episodes are not
     in its seconds)."""
-    units = {"scene": [], "epoch": {}, "episode": {}}
+    units = {"scene": [], "epoch": {}, "episode": {}, "train_fraction": []}
     datasets = 0.0
     for s in (out / "data").glob("*.summary.json"):
         j = json.loads(s.read_text())
@@ -164,26 +164,27 @@ def cost(out):
     runs = []  # (kind, name, tag, seconds)
     for s in (out / "models").glob("*.summary.json"):
         j = json.loads(s.read_text())
-        recipe, _, tag = s.name.split("_")[:3]
-        runs.append(("train", recipe, tag[:3], j.get("train_seconds", 0.0)))
+        recipe, tag = tables.parse_model_name(s.name)
+        runs.append(("train", recipe, tag, j.get("train_seconds", 0.0)))
         if j.get("train_scenes") and j.get("epochs") and j.get("train_seconds"):
             units["epoch"].setdefault(recipe, []).append(j["train_seconds"] / (j["train_scenes"] * j["epochs"]))
+            units["train_fraction"].append(j["train_scenes"] / j["scenes"])
     for s in (out / "evals").glob("*.jsonl.summary.json"):
         j = json.loads(s.read_text())
-        method, tag = s.name.split("_")[:2]
+        method, tag = tables.parse_eval_name(s.name)
         runs.append(("eval", method, tag, j.get("seconds", 0.0)))
         done = j.get("episodes", 0) - j.get("resumed_episodes", 0)
         if done > 0 and j.get("seconds"):
             units["episode"].setdefault(method, []).append(j["seconds"] / done)
     by_table = {}
     for table, (protocol, methods) in tables.TABLES.items():
-        tag = "env" if protocol == "per-env" else "not"
+        tag = tables.protocol_tag(protocol)
         recipes = {tables.METHODS[m][0] for m in methods if m in tables.METHODS and tables.METHODS[m][0]}
         train = sum(sec for kind, name, t, sec in runs if kind == "train" and t == tag and name in recipes)
         ev = sum(sec for kind, name, t, sec in runs if kind == "eval" and t == tag and name in methods)
         if train or ev:
             by_table[table] = (train, ev)
-    return datasets, by_table, {k: v for k, v in units.items()}
+    return datasets, by_table, units
 
 
 def paper_estimate(units):
@@ -193,6 +194,7 @@ def paper_estimate(units):
     if not units["scene"]:
         return None
     datasets = cells * p["scenes"] * statistics.median(units["scene"])
+    train_fraction = statistics.median(units["train_fraction"]) if units["train_fraction"] else 1.0
     out = {}
     for table, (protocol, methods) in tables.TABLES.items():
         envs_trained = 1 if protocol == "per-env" else len(tables.ALL_ENVS) - 1
@@ -207,7 +209,7 @@ def paper_estimate(units):
                     complete = False
                     continue
                 factor = PAPER_PRESET_FACTOR if recipe == "graph-paper" and p["paper_preset"] == "paper" else 1.0
-                scenes = envs_trained * p["scenes"] * 0.8  # a fifth of the scenes is held out for validation
+                scenes = envs_trained * p["scenes"] * train_fraction  # the rest are validation scenes
                 train += cells * scenes * p["epochs"] * statistics.median(units["epoch"][recipe]) * factor
             if m not in units["episode"]:
                 complete = False
@@ -220,7 +222,10 @@ def paper_estimate(units):
 
 def cost_section(out):
     datasets, by_table, units = cost(out)
-    hours = lambda sec: f"{sec / 3600:.1f}"  # noqa: E731
+
+    def hours(sec):
+        return f"{sec / 3600:.1f}"
+
     lines = ["## Cost on this machine", "",
              "Run hours: the sum of each run's own seconds in the summaries in OUT (collect and eval: the whole"
              " command; train: the training loop). The datasets serve every table and count once; a row in two"

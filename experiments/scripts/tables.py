@@ -210,16 +210,33 @@ def training_envs(st, protocol, env):
     return others
 
 
+def protocol_tag(protocol):
+    """The protocol's tag in model and evaluation file names: env (per env type) or not (leave one out)."""
+    return "env" if protocol == "per-env" else "not"
+
+
 def model_path(st, protocol, recipe, skill, env, seed):
-    tag = "env" if protocol == "per-env" else "not"
+    tag = protocol_tag(protocol)
     envs = "".join(str(e) for e in training_envs(st, protocol, env))
     return st.out / "models" / f"{recipe}_{skill}_{tag}{env}_on{envs}_seed{seed}_{data_tag(st)}_e{st.epochs}.wtsm"
 
 
 def eval_path(st, table_protocol, method, skill, env, seed):
-    tag = "env" if table_protocol == "per-env" else "not"
+    tag = protocol_tag(table_protocol)
     model = f"_{data_tag(st)}_e{st.epochs}" if METHODS.get(method, (None,))[0] else ""  # a learned method: its model's
     return st.out / "evals" / f"{method}_{tag}_{skill}_env{env}_seed{seed}_n{st.episodes}{model}.jsonl"
+
+
+def parse_model_name(name):
+    """(recipe, protocol tag) of a file named by model_path (or its summary)."""
+    recipe, _, tag = name.split("_")[:3]
+    return recipe, tag[:3]
+
+
+def parse_eval_name(name):
+    """(method, protocol tag) of a file named by eval_path (or its summary)."""
+    method, tag = name.split("_")[:2]
+    return method, tag
 
 
 def run(cmd, log, summary):

@@ -26,8 +26,12 @@ bash experiments/scripts/figures.sh "$WORK/out" > "$WORK/figures.stdout" 2> "$WO
   { echo "figures.sh failed:"; cat "$WORK/figures.stderr"; exit 1; }
 /usr/bin/python3 experiments/scripts/results_doc.py "$WORK/out" "$WORK/doc/results.md" > /dev/null ||
   { echo "results_doc.py failed"; exit 1; }
-for want in "## Table 1" "## Table 2" "## Table 3" "| Table 2 | |" "\`SCALE=paper\`" "images/results/table2_grasp.png"; do
+for want in "## Table 1" "## Table 2" "## Table 3" "\`SCALE=paper\`" "images/results/table2_grasp.png"; do
   grep -qF -- "$want" "$WORK/doc/results.md" || { echo "results.md has no '$want'"; exit 1; }
+done
+for t in 1 2 3; do  # a row in the run hours and one in the SCALE=paper estimate
+  rows=$(grep -cF -- "| Table $t | |" "$WORK/doc/results.md" || true)
+  [[ $rows == 2 ]] || { echo "results.md has $rows cost rows for Table $t, expected 2"; exit 1; }
 done
 [[ -s "$WORK/doc/images/results/table3_grasp.png" ]] || { echo "results_doc.py copied no figure"; exit 1; }
 # A job array's way: collect shards, then collect (which merges them) and train, then eval shards, then the

@@ -199,6 +199,31 @@ TEST_F(DescribedRobot, AUrdfWithoutADescriptionGetsDerivedFramesAndNoCameras) {
                          "give --robot-config with wrist_camera_frame");
 }
 
+// One check of a gripper's values, for a description file (BadFilesAreOneLine... above) and for options
+// given in code alike.
+TEST_F(DescribedRobot, TheGrippersValuesAreCheckedOnceForFilesAndOptions) {
+  GripperDescription g;
+  std::string why;
+  EXPECT_TRUE(g.IsValid(&why)) << "nothing given: the skills' defaults";
+  g.palm_offset = 0.0;
+  EXPECT_TRUE(g.IsValid(&why)) << "the tool point may sit at the body's face";
+  g.palm_half = Eigen::Vector2d(0.04, -0.01);
+  EXPECT_FALSE(g.IsValid(&why));
+  EXPECT_EQ(why, "palm_half[1]: expected a finite number > 0 (m)");
+  g.palm_half.reset();
+  g.max_opening = 0.0;
+  EXPECT_FALSE(g.IsValid(&why));
+  EXPECT_EQ(why, "max_opening: expected a finite number > 0 (m)");
+  RobotOptions options;
+  options.tool_frame = "flange";
+  options.wrist_camera_frame = "cam";
+  options.finger_links.clear();
+  EXPECT_NO_THROW(RobotModel::FromUrdfString(kArmUrdf, "arm2.urdf", options));
+  options.gripper.pad_size = Vec3(0.02, std::nan(""), 0.03);
+  ExpectInputErrorNaming([&] { RobotModel::FromUrdfString(kArmUrdf, "arm2.urdf", options); }, "arm2.urdf",
+                         "RobotOptions::gripper.pad_size[1]: expected a finite number > 0 (m)");
+}
+
 TEST_F(DescribedRobot, ADescriptionNamesTheUrdfAndItsFrames) {
   WriteFileAtomic(dir_ / "arm2.yaml", R"(format: wts-robot-1
 urdf: urdf/arm2.urdf

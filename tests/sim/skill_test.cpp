@@ -135,11 +135,6 @@ TEST(GraspSkill, TheGripperIsTheRobotsDescriptions) {
   const ScriptedSkillOptions hand_skill = WithRobotGripper(panda, skill_defaults);
   EXPECT_EQ(hand_skill.max_opening, 0.08);
   EXPECT_EQ(hand_skill.palm_offset, *panda.gripper().palm_offset);
-  RobotOptions bad;
-  bad.gripper.palm_half = Eigen::Vector2d(0.04, -0.01);
-  std::string why;
-  EXPECT_FALSE(bad.gripper.IsValid(&why));
-  EXPECT_EQ(why, "palm_half[1]: expected a finite number > 0 (m)");
 }
 
 // With its own gripper the Panda grasps on the open table from some drawn start (as the Sawyer above).
